@@ -1,0 +1,33 @@
+//! The one way to a robot. The simulator and every real robot implement [`RobotDriver`];
+//! the engine never knows which it is talking to.
+
+use crate::spec::RobotSpec;
+use crate::types::{ActuatorCommand, SensorFrame};
+
+/// A fault reported by a driver.
+#[derive(Debug, thiserror::Error)]
+pub enum DriverError {
+    #[error("robot link lost: {0}")]
+    Disconnected(String),
+    #[error("device error on {device}: {message}")]
+    Device { device: String, message: String },
+    #[error("command rejected: {0}")]
+    Rejected(String),
+}
+
+/// A robot: non-blocking on both sides, so that a real robot whose frames arrive on their own
+/// threads and a simulator stepped by its caller fit the same shape.
+pub trait RobotDriver: Send {
+    /// Size, limits and sensors of this robot.
+    fn spec(&self) -> &RobotSpec;
+
+    /// The driver's clock, in seconds; the stamps of its frames are on this clock.
+    fn now_s(&self) -> f64;
+
+    /// Sends one command. Drivers enforce their own limits whatever they are asked
+    /// (velocities are clamped, pan angles limited to the head's range).
+    fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError>;
+
+    /// Appends every frame that arrived since the last call, oldest first. Never blocks.
+    fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError>;
+}

@@ -1,0 +1,22 @@
+//! The robot-facing side of mission control.
+//!
+//! - [`types`]: sensor frames and actuator commands, in SI units.
+//! - [`spec`]: what a robot is (size, limits, sensors).
+//! - [`driver`]: the [`RobotDriver`] trait, the only way to a robot.
+//! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
+//! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
+
+pub mod driver;
+pub mod sim;
+pub mod spec;
+pub mod types;
+pub mod world;
+
+pub use driver::{DriverError, RobotDriver};
+pub use sim::{SimConfig, SimError, Simulator};
+pub use spec::{CameraSpec, LaserSpec, RobotSpec};
+pub use types::{
+    wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,
+    VelocityCommand,
+};
+pub use world::{TruthGrid, World, WorldError, WorldObject, WorldRoom};

@@ -1,0 +1,326 @@
+//! The built-in simulator: a [`RobotDriver`] over a [`World`], stepped by its caller.
+//!
+//! Models (defaults in [`SimConfig`]; see also `docs/worlds.md`):
+//! - Base: differential drive. Commands are clamped to the robot's speed limits, then the
+//!   actual velocity approaches them within the acceleration limits; the pose follows the exact
+//!   arc. A step that would make the footprint disc touch a wall or object is not taken: the
+//!   robot stays put, its velocity drops to zero, and one collision is counted per contact
+//!   episode (the episode ends once the robot is clear again by a small margin).
+//! - Odometry: every step, and for now exactly the true pose (no drift).
+//! - Camera: every step, the head's pan angle (tilt 0); the head turns toward its target at
+//!   `pan_rate_rad_s`.
+//! - Laser: every `laser_period_s`, from t = 0; ray cast against walls and objects, Gaussian
+//!   range noise of `range_noise_m`, clamped below at `range_min_m`; no return (infinity)
+//!   beyond `range_max_m`.
+//! - Randomness: one ChaCha8 generator seeded with `seed`, so the same seed, world and
+//!   commands give bit-identical frames.
+//!
+//! Frames queue until [`RobotDriver::poll`] drains them; callers that step without polling
+//! should poll regularly.
+
+mod config;
+mod kinematics;
+mod laser;
+mod scene;
+
+#[cfg(test)]
+mod tests;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::Normal;
+
+use crate::driver::{DriverError, RobotDriver};
+use crate::spec::RobotSpec;
+use crate::types::{ActuatorCommand, CameraState, Odometry, Pose2, SensorFrame, VelocityCommand};
+use crate::world::World;
+
+pub use config::{SimConfig, SimError};
+
+use kinematics::{approach, integrate_arc};
+use scene::Scene;
+
+/// Contact ends once the robot is this far clear of everything (or twice a full-speed step,
+/// if larger), so creeping against a wall is one collision, not one per step.
+const CONTACT_RELEASE_M: f64 = 0.05;
+
+/// A simulated robot in a world.
+pub struct Simulator {
+    world: World,
+    config: SimConfig,
+    scene: Scene,
+    rng: ChaCha8Rng,
+    noise: Normal<f64>,
+    steps: u64,
+    scans: u64,
+    pose: Pose2,
+    command: VelocityCommand,
+    velocity: VelocityCommand,
+    pan_rad: f64,
+    pan_target_rad: f64,
+    in_contact: bool,
+    collisions: u64,
+    distance_m: f64,
+    rejected_commands: u64,
+    queue: Vec<SensorFrame>,
+}
+
+impl std::fmt::Debug for Simulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulator")
+            .field("world", &self.world.name)
+            .field("time_s", &self.time_s())
+            .field("pose", &self.pose)
+            .field("collisions", &self.collisions)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulator {
+    /// A simulator with the robot at the world's start pose, with its first odometry, camera
+    /// and laser frames (t = 0) already queued.
+    pub fn new(world: World, config: SimConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        check_world(&world)?;
+        let scene = Scene::new(&world);
+        let start = world.start;
+        let radius_m = config.robot.radius_m;
+        if scene.clearance_m([start.x, start.y], radius_m) < radius_m {
+            return Err(SimError::World {
+                world: world.name.clone(),
+                reason: format!(
+                    "start ({:.2}, {:.2}) leaves the robot (radius {radius_m} m) touching a wall or object",
+                    start.x, start.y
+                ),
+            });
+        }
+        let noise =
+            Normal::new(0.0, config.robot.laser.range_noise_m).map_err(|_| SimError::Config {
+                field: "robot.laser.range_noise_m",
+                rule: "non-negative and finite",
+                value: config.robot.laser.range_noise_m,
+            })?;
+        let mut sim = Self {
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            noise,
+            steps: 0,
+            scans: 0,
+            pose: start,
+            command: VelocityCommand::STOP,
+            velocity: VelocityCommand::STOP,
+            pan_rad: 0.0,
+            pan_target_rad: 0.0_f64.clamp(
+                config.robot.camera.pan_min_rad,
+                config.robot.camera.pan_max_rad,
+            ),
+            in_contact: false,
+            collisions: 0,
+            distance_m: 0.0,
+            rejected_commands: 0,
+            queue: Vec::new(),
+            world,
+            config,
+            scene,
+        };
+        sim.pan_rad = sim.pan_target_rad;
+        sim.emit_frames();
+        Ok(sim)
+    }
+
+    /// Advances one `dt_s` and queues that step's frames.
+    pub fn step(&mut self) {
+        let dt = self.config.dt_s;
+        let linear = approach(
+            self.velocity.linear_m_s,
+            self.command.linear_m_s,
+            self.config.max_linear_accel_m_s2 * dt,
+        );
+        let angular = approach(
+            self.velocity.angular_rad_s,
+            self.command.angular_rad_s,
+            self.config.max_angular_accel_rad_s2 * dt,
+        );
+        let next = integrate_arc(self.pose, linear, angular, dt);
+        let radius = self.config.robot.radius_m;
+        if self.scene.clearance_m([next.x, next.y], radius) < radius {
+            if !self.in_contact {
+                self.collisions += 1;
+                self.in_contact = true;
+            }
+            self.velocity = VelocityCommand::STOP;
+        } else {
+            self.distance_m += (next.x - self.pose.x).hypot(next.y - self.pose.y);
+            self.pose = next;
+            self.velocity = VelocityCommand {
+                linear_m_s: linear,
+                angular_rad_s: angular,
+            };
+            if self.in_contact {
+                let release = CONTACT_RELEASE_M.max(2.0 * self.config.robot.max_linear_m_s * dt);
+                let clear = self.scene.clearance_m([next.x, next.y], radius + release);
+                self.in_contact = clear < radius + release;
+            }
+        }
+        let cam = &self.config.robot.camera;
+        self.pan_rad = approach(self.pan_rad, self.pan_target_rad, cam.pan_rate_rad_s * dt);
+        self.steps += 1;
+        self.emit_frames();
+    }
+
+    fn emit_frames(&mut self) {
+        let stamp_s = self.time_s();
+        // Odometry is exact for now; drift comes with a later odometry model.
+        let odom_pose = self.pose;
+        self.queue.push(SensorFrame::Odometry(Odometry {
+            stamp_s,
+            pose: odom_pose,
+            linear_m_s: self.velocity.linear_m_s,
+            angular_rad_s: self.velocity.angular_rad_s,
+        }));
+        self.queue.push(SensorFrame::Camera(CameraState {
+            stamp_s,
+            pan_rad: self.pan_rad,
+            tilt_rad: 0.0,
+            odom_pose,
+        }));
+        // Scan n is due at n * period; the half-step slack absorbs rounding in the times.
+        let due_s = self.scans as f64 * self.config.laser_period_s;
+        if stamp_s + self.config.dt_s / 2.0 >= due_s {
+            let scan = laser::scan(
+                &self.scene,
+                &self.config.robot.laser,
+                self.pose,
+                odom_pose,
+                stamp_s,
+                &self.noise,
+                &mut self.rng,
+            );
+            self.queue.push(SensorFrame::Laser(scan));
+            self.scans += 1;
+        }
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 * self.config.dt_s
+    }
+
+    pub fn true_pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// Contact events so far, counted on entering contact.
+    pub fn collisions(&self) -> u64 {
+        self.collisions
+    }
+
+    /// Whether the robot is in a contact episode now.
+    pub fn in_contact(&self) -> bool {
+        self.in_contact
+    }
+
+    pub fn distance_travelled_m(&self) -> f64 {
+        self.distance_m
+    }
+
+    /// Commands with NaN values, which were turned into a stop (velocity) or ignored (pan).
+    pub fn rejected_commands(&self) -> u64 {
+        self.rejected_commands
+    }
+
+    /// The base's actual velocity (after acceleration limits and collisions).
+    pub fn velocity(&self) -> VelocityCommand {
+        self.velocity
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    pub fn pan_rad(&self) -> f64 {
+        self.pan_rad
+    }
+}
+
+/// The world's fields are public, so a caller may have edited a loaded world; never let
+/// non-finite or negative geometry into the scene.
+fn check_world(world: &World) -> Result<(), SimError> {
+    let bad = |reason: String| SimError::World {
+        world: world.name.clone(),
+        reason,
+    };
+    if !world.start.is_finite() {
+        return Err(bad("start pose is not finite".into()));
+    }
+    if world
+        .walls
+        .iter()
+        .flatten()
+        .flatten()
+        .any(|v| !v.is_finite())
+    {
+        return Err(bad("a wall coordinate is not finite".into()));
+    }
+    for o in &world.objects {
+        if !(o.x.is_finite() && o.y.is_finite() && o.radius.is_finite() && o.radius > 0.0) {
+            return Err(bad(format!(
+                "object {} has a bad position or radius",
+                o.label
+            )));
+        }
+    }
+    Ok(())
+}
+
+impl RobotDriver for Simulator {
+    fn spec(&self) -> &RobotSpec {
+        &self.config.robot
+    }
+
+    fn now_s(&self) -> f64 {
+        self.time_s()
+    }
+
+    fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError> {
+        let spec = &self.config.robot;
+        match *command {
+            ActuatorCommand::Velocity(v) => {
+                if v.linear_m_s.is_nan() || v.angular_rad_s.is_nan() {
+                    self.rejected_commands += 1;
+                    self.command = VelocityCommand::STOP;
+                } else {
+                    self.command = VelocityCommand {
+                        linear_m_s: v
+                            .linear_m_s
+                            .clamp(-spec.max_linear_m_s, spec.max_linear_m_s),
+                        angular_rad_s: v
+                            .angular_rad_s
+                            .clamp(-spec.max_angular_rad_s, spec.max_angular_rad_s),
+                    };
+                }
+            }
+            ActuatorCommand::Pan { pan_rad } => {
+                if pan_rad.is_nan() {
+                    self.rejected_commands += 1;
+                } else {
+                    let cam = &spec.camera;
+                    self.pan_target_rad = pan_rad.clamp(cam.pan_min_rad, cam.pan_max_rad);
+                }
+            }
+            // An immediate stop, not limited by deceleration: it is the safety command.
+            ActuatorCommand::Stop => {
+                self.command = VelocityCommand::STOP;
+                self.velocity = VelocityCommand::STOP;
+            }
+        }
+        Ok(())
+    }
+
+    fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError> {
+        frames.append(&mut self.queue);
+        Ok(())
+    }
+}

@@ -1,0 +1,149 @@
+//! Sensor frames and actuator commands exchanged between a robot driver and the engine.
+//!
+//! Frames: world/odometry frame is x right, y up, angles counter-clockwise in radians.
+//! Every frame carries `stamp_s`, the driver's clock in seconds.
+
+use nalgebra::{Isometry2, Point2, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// A planar pose: position in metres, heading in radians (counter-clockwise from +x).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose2 {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+impl Pose2 {
+    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
+        Self { x, y, theta }
+    }
+
+    pub fn position(&self) -> Point2<f64> {
+        Point2::new(self.x, self.y)
+    }
+
+    /// `parent_from_self` as an isometry: maps points in this pose's frame to the parent frame.
+    pub fn to_isometry(&self) -> Isometry2<f64> {
+        Isometry2::new(Vector2::new(self.x, self.y), self.theta)
+    }
+
+    pub fn from_isometry(iso: &Isometry2<f64>) -> Self {
+        Self::new(iso.translation.x, iso.translation.y, iso.rotation.angle())
+    }
+
+    /// `self ∘ other`: `other` expressed in this pose's frame, composed into the parent frame.
+    pub fn compose(&self, other: &Pose2) -> Pose2 {
+        Self::from_isometry(&(self.to_isometry() * other.to_isometry()))
+    }
+
+    pub fn distance_to(&self, other: &Pose2) -> f64 {
+        (self.x - other.x).hypot(self.y - other.y)
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    }
+}
+
+/// Wraps an angle to (-pi, pi].
+pub fn wrap_angle(angle_rad: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut a = angle_rad % two_pi;
+    if a <= -std::f64::consts::PI {
+        a += two_pi;
+    } else if a > std::f64::consts::PI {
+        a -= two_pi;
+    }
+    a
+}
+
+/// One planar laser scan, beams ordered counter-clockwise (right to left).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaserScan {
+    pub stamp_s: f64,
+    /// Robot pose in the odometry frame at `stamp_s` (drivers interpolate odometry to the scan
+    /// time, as CARMEN logs do), so the engine never has to synchronise two streams.
+    pub odom_pose: Pose2,
+    /// Mounting pose of the scanner on the robot (`robot_from_laser`).
+    pub laser_in_robot: Pose2,
+    /// Angle of the first beam in the laser frame.
+    pub angle_min_rad: f64,
+    pub angle_increment_rad: f64,
+    pub range_min_m: f64,
+    pub range_max_m: f64,
+    /// One range per beam. A value that is not finite or is `>= range_max_m` means no return:
+    /// the beam saw free space up to `range_max_m`.
+    pub ranges_m: Vec<f32>,
+}
+
+impl LaserScan {
+    pub fn beam_angle_rad(&self, index: usize) -> f64 {
+        self.angle_min_rad + self.angle_increment_rad * index as f64
+    }
+}
+
+/// Wheel odometry: pose in the odometry frame and measured velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Odometry {
+    pub stamp_s: f64,
+    pub pose: Pose2,
+    pub linear_m_s: f64,
+    pub angular_rad_s: f64,
+}
+
+/// Where the pan-tilt head points, relative to the robot's heading (positive pan = left).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraState {
+    pub stamp_s: f64,
+    pub pan_rad: f64,
+    pub tilt_rad: f64,
+    /// Robot pose in the odometry frame when the head was at this angle.
+    pub odom_pose: Pose2,
+}
+
+/// Everything a driver reports.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum SensorFrame {
+    Odometry(Odometry),
+    Laser(LaserScan),
+    Camera(CameraState),
+}
+
+impl SensorFrame {
+    pub fn stamp_s(&self) -> f64 {
+        match self {
+            Self::Odometry(o) => o.stamp_s,
+            Self::Laser(l) => l.stamp_s,
+            Self::Camera(c) => c.stamp_s,
+        }
+    }
+}
+
+/// Base velocity in the robot frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VelocityCommand {
+    pub linear_m_s: f64,
+    pub angular_rad_s: f64,
+}
+
+impl VelocityCommand {
+    pub const STOP: Self = Self {
+        linear_m_s: 0.0,
+        angular_rad_s: 0.0,
+    };
+}
+
+/// Everything the engine can ask of a robot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ActuatorCommand {
+    /// Drive the base; drivers clamp to the robot's limits.
+    Velocity(VelocityCommand),
+    /// Move the camera head to an absolute pan angle (relative to the robot's heading);
+    /// the head moves at its own rate and reports its angle in [`CameraState`] frames.
+    Pan { pan_rad: f64 },
+    /// Stop the base now.
+    Stop,
+}

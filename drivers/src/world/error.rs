@@ -1,0 +1,52 @@
+//! Why a world could not be loaded. Every message is one line naming the file and the problem,
+//! so a user can fix the file without a debugger.
+
+/// A world or map file that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// The world file itself (JSON, or a map_server YAML loaded as a world) is unusable.
+    #[error("world file {file}: {reason}")]
+    World { file: String, reason: String },
+    /// A map_server YAML or its image is unusable.
+    #[error("map {file}: {reason}")]
+    Map { file: String, reason: String },
+}
+
+impl WorldError {
+    pub(crate) fn world(file: &str, reason: impl Into<String>) -> Self {
+        Self::World {
+            file: file.to_owned(),
+            reason: one_line(reason.into()),
+        }
+    }
+
+    pub(crate) fn map(file: &str, reason: impl Into<String>) -> Self {
+        Self::Map {
+            file: file.to_owned(),
+            reason: one_line(reason.into()),
+        }
+    }
+
+    /// The file the error is about.
+    pub fn file(&self) -> &str {
+        match self {
+            Self::World { file, .. } | Self::Map { file, .. } => file,
+        }
+    }
+
+    /// The problem, without the file name.
+    pub fn reason(&self) -> &str {
+        match self {
+            Self::World { reason, .. } | Self::Map { reason, .. } => reason,
+        }
+    }
+}
+
+/// Parser and OS messages sometimes span lines; a log line or a CLI error must not.
+fn one_line(text: String) -> String {
+    if text.contains(['\n', '\r']) {
+        text.split_whitespace().collect::<Vec<_>>().join(" ")
+    } else {
+        text
+    }
+}

@@ -1,0 +1,144 @@
+//! JSON world files and map_server YAMLs loaded as worlds.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::contour::{wall_segments, SIMPLIFY_TOLERANCE_PX};
+use super::mapserver::load_map;
+use super::pixels::PixelGrid;
+use super::{start, validate, World, WorldError, WorldObject, WorldRoom};
+use crate::types::Pose2;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    /// Defaults to the file name.
+    name: Option<String>,
+    walls: Option<Vec<Vec<[f64; 2]>>>,
+    map: Option<String>,
+    #[serde(default)]
+    objects: Vec<WorldObject>,
+    #[serde(default)]
+    rooms: Vec<WorldRoom>,
+    start: Option<StartPose>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartPose {
+    x: f64,
+    y: f64,
+    #[serde(default)]
+    theta: f64,
+}
+
+fn stem(label: &str) -> String {
+    let name = label.split(" (").next().unwrap_or(label);
+    Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| name.to_owned())
+}
+
+pub(crate) fn from_json_str(
+    text: &str,
+    base_dir: &Path,
+    label: &str,
+    start_override: Option<Pose2>,
+) -> Result<World, WorldError> {
+    let file: WorldFile = serde_json::from_str(text)
+        .map_err(|e| WorldError::world(label, format!("bad JSON: {e}")))?;
+    let err = |reason: String| WorldError::world(label, reason);
+    validate::check_fields(
+        file.walls.as_deref(),
+        &file.objects,
+        &file.rooms,
+        file.start.as_ref().map(|s| [s.x, s.y, s.theta]),
+    )
+    .map_err(err)?;
+    let file_start = file.start.map(|s| Pose2::new(s.x, s.y, s.theta));
+    let start = start_override.or(file_start);
+    let name = file.name.unwrap_or_else(|| stem(label));
+    let world = match (file.walls, file.map) {
+        (Some(_), Some(_)) => return Err(err("has both `walls` and `map`; give one".into())),
+        (None, None) => return Err(err("has neither `walls` nor `map`; give one".into())),
+        (Some(polylines), None) => {
+            let start = start.ok_or_else(|| err("start: missing".into()))?;
+            World {
+                name,
+                walls: polylines
+                    .iter()
+                    .flat_map(|line| line.windows(2).map(|w| [w[0], w[1]]))
+                    .collect(),
+                objects: file.objects,
+                rooms: file.rooms,
+                start,
+                pixels: None,
+            }
+        }
+        (None, Some(map)) => {
+            let pixels = load_map(&base_dir.join(&map))?;
+            map_world(name, pixels, file.objects, file.rooms, start, label)?
+        }
+    };
+    validate::check_world(&world).map_err(err)?;
+    Ok(world)
+}
+
+/// A map_server YAML on its own: no objects, start found near the map centre if not given.
+pub(crate) fn from_map_yaml(
+    path: &Path,
+    start_override: Option<Pose2>,
+) -> Result<World, WorldError> {
+    let label = path.display().to_string();
+    let pixels = load_map(path)?;
+    let world = map_world(
+        stem(&label),
+        pixels,
+        Vec::new(),
+        Vec::new(),
+        start_override,
+        &label,
+    )?;
+    validate::check_world(&world).map_err(|e| WorldError::world(&label, e))?;
+    Ok(world)
+}
+
+fn map_world(
+    name: String,
+    mut pixels: PixelGrid,
+    objects: Vec<WorldObject>,
+    rooms: Vec<WorldRoom>,
+    start: Option<Pose2>,
+    label: &str,
+) -> Result<World, WorldError> {
+    let start = match start {
+        Some(s) => s,
+        None => start::find_start(&pixels)
+            .map(|[x, y]| Pose2::new(x, y, 0.0))
+            .ok_or_else(|| WorldError::world(label, start::NO_START_REASON))?,
+    };
+    validate::check_start_finite(&start).map_err(|e| WorldError::world(label, e))?;
+    let seed = pixels.pixel_of([start.x, start.y]);
+    if pixels.is_solid(seed[0], seed[1]) {
+        return Err(WorldError::world(
+            label,
+            format!(
+                "start ({:.2}, {:.2}) is inside a wall or unmapped area",
+                start.x, start.y
+            ),
+        ));
+    }
+    // Floor not connected to the start is unreachable: solid for the simulator and the truth.
+    pixels.restrict_to_component(seed);
+    let walls = wall_segments(&pixels, SIMPLIFY_TOLERANCE_PX);
+    Ok(World {
+        name,
+        walls,
+        objects,
+        rooms,
+        start,
+        pixels: Some(pixels),
+    })
+}

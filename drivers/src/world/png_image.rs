@@ -1,0 +1,80 @@
+//! PNG map images via the `png` crate; colour is reduced to luminance (Rec. 601).
+
+use std::io::Cursor;
+
+use super::image::{GreyImage, MAX_PIXELS};
+
+pub(crate) fn decode(bytes: &[u8]) -> Result<GreyImage, String> {
+    let mut decoder = png::Decoder::new(Cursor::new(bytes));
+    // Palette and sub-byte depths expand to 8 bits, 16-bit samples are reduced to 8.
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().map_err(|e| format!("bad PNG: {e}"))?;
+    let size = reader
+        .output_buffer_size()
+        .filter(|&n| n <= MAX_PIXELS * 4)
+        .ok_or_else(|| "PNG is too large".to_owned())?;
+    let mut buf = vec![0u8; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| format!("bad PNG: {e}"))?;
+    let channels = match info.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return Err("PNG palette was not expanded".to_owned()),
+    };
+    let (width, height) = (info.width as usize, info.height as usize);
+    let mut pixels = Vec::with_capacity(width * height);
+    for row in buf.chunks(info.line_size).take(height) {
+        for px in row.chunks(channels).take(width) {
+            let grey = if channels >= 3 {
+                let l = 299 * u32::from(px[0]) + 587 * u32::from(px[1]) + 114 * u32::from(px[2]);
+                ((l + 500) / 1000) as u8
+            } else {
+                px[0]
+            };
+            pixels.push(grey);
+        }
+    }
+    if pixels.len() != width * height {
+        return Err(format!("truncated PNG: {width}x{height} px expected"));
+    }
+    Ok(GreyImage {
+        width,
+        height,
+        pixels,
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Encodes a small PNG for tests.
+    pub(crate) fn encode(width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, width, height);
+            enc.set_color(color);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut w = enc.write_header().unwrap();
+            w.write_image_data(data).unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn grey_and_rgb() {
+        let img = decode(&encode(2, 1, png::ColorType::Grayscale, &[0, 200])).unwrap();
+        assert_eq!(img.pixels, vec![0, 200]);
+        let rgb = encode(2, 1, png::ColorType::Rgb, &[255, 255, 255, 255, 0, 0]);
+        assert_eq!(decode(&rgb).unwrap().pixels, vec![255, 76]);
+    }
+
+    #[test]
+    fn truncated_png_is_an_error() {
+        let bytes = encode(4, 4, png::ColorType::Grayscale, &[9; 16]);
+        assert!(decode(&bytes[..bytes.len() - 20]).is_err());
+    }
+}

@@ -1,0 +1,238 @@
+//! Every kind of bad input gives a one-line error naming the file and the problem.
+
+use std::path::Path;
+
+use super::{assert_error, square_room, TempDir};
+use crate::{Pose2, World};
+
+fn parse(text: &str) -> Result<World, crate::WorldError> {
+    World::from_json_str(text, Path::new("."), "foo.json", None)
+}
+
+const START: &str = r#""start": {"x": 2, "y": 2, "theta": 0}"#;
+
+#[test]
+fn a_valid_square_room_loads() {
+    let w = parse(&square_room(START)).unwrap();
+    assert_eq!(w.name, "square");
+    assert_eq!(w.walls.len(), 4);
+    assert_eq!(w.start, Pose2::new(2.0, 2.0, 0.0));
+}
+
+#[test]
+fn missing_file_and_unknown_type() {
+    assert_error(
+        World::load(Path::new("/nonexistent/foo.json"), None),
+        &["world file /nonexistent/foo.json: cannot read"],
+    );
+    assert_error(
+        World::load(Path::new("foo.txt"), None),
+        &["foo.txt", "unsupported"],
+    );
+    assert_error(
+        World::resolve("no-such-world", None),
+        &["no-such-world", "not a built-in", "pacom"],
+    );
+}
+
+#[test]
+fn malformed_json_names_line_and_column() {
+    assert_error(
+        parse("{\n  \"name\": \"x\",\n  oops\n}"),
+        &["world file foo.json: bad JSON", "line 3 column"],
+    );
+    assert_error(
+        parse(&square_room(&format!("{START}, \"colour\": 1"))),
+        &["unknown field `colour`"],
+    );
+    assert_error(
+        parse(&square_room(r#""start": {"x": 2, "y": 2, "heading": 0}"#)),
+        &["unknown field `heading`"],
+    );
+    assert_error(
+        parse(&square_room(&format!(
+            r#"{START}, "objects": [{{"label": "a", "x": 1, "y": 1, "radius": 0.2, "z": 0}}]"#
+        ))),
+        &["unknown field `z`"],
+    );
+}
+
+#[test]
+fn walls_xor_map() {
+    assert_error(
+        parse(&format!(r#"{{"name": "x", {START}}}"#)),
+        &["neither `walls` nor `map`"],
+    );
+    assert_error(
+        parse(&square_room(&format!(r#""map": "m.yaml", {START}"#))),
+        &["both `walls` and `map`"],
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    assert_error(
+        parse(&square_room(r#""start": {"x": 1e999, "y": 2}"#)),
+        &["foo.json", "bad JSON"],
+    );
+    let nan = Pose2::new(f64::NAN, 1.0, 0.0);
+    let r = World::from_json_str(&square_room(START), Path::new("."), "foo.json", Some(nan));
+    assert_error(r, &["foo.json", "start: must be finite"]);
+}
+
+#[test]
+fn polylines_objects_rooms() {
+    let text = r#"{"walls": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]], [[1, 1]]], "start": {"x": 2, "y": 2}}"#;
+    assert_error(
+        parse(text),
+        &["walls[1]: a polyline needs at least 2 points, got 1"],
+    );
+    let obj = |o: &str| parse(&square_room(&format!(r#"{START}, "objects": [{o}]"#)));
+    assert_error(
+        obj(r#"{"label": "a", "x": 1, "y": 1, "radius": -0.2}"#),
+        &["world file foo.json: objects[0].radius: must be positive, got -0.2"],
+    );
+    assert_error(
+        obj(r#"{"label": "a", "x": 1, "y": 1, "radius": 0}"#),
+        &["objects[0].radius"],
+    );
+    assert_error(
+        obj(r#"{"label": "", "x": 1, "y": 1, "radius": 0.2}"#),
+        &["objects[0].label"],
+    );
+    assert_error(
+        obj(r#"{"label": "box", "x": 0.1, "y": 1, "radius": 0.2}"#),
+        &["objects[0] (box)", "overlaps a wall"],
+    );
+    let room = parse(&square_room(&format!(
+        r#"{START}, "rooms": [{{"name": "r", "polygon": [[0, 0], [1, 1]]}}]"#
+    )));
+    assert_error(room, &["rooms[0].polygon: needs at least 3 points, got 2"]);
+}
+
+#[test]
+fn bad_start_poses() {
+    let at = |x: f64, y: f64| {
+        World::from_json_str(
+            &square_room(START),
+            Path::new("."),
+            "foo.json",
+            Some(Pose2::new(x, y, 0.0)),
+        )
+    };
+    assert_error(
+        at(0.0, 2.0),
+        &["world file foo.json: start (0.00, 2.00) is inside a wall"],
+    );
+    assert_error(at(0.1, 2.0), &["start (0.10, 2.00) is 0.10 m from a wall"]);
+    assert_error(at(6.0, 2.0), &["start (6.00, 2.00) is not enclosed"]);
+    let object = |y: f64| {
+        let o = format!(r#""objects": [{{"label": "box", "x": 2, "y": {y}, "radius": 0.3}}]"#);
+        parse(&square_room(&format!("{START}, {o}")))
+    };
+    assert_error(
+        object(2.2),
+        &["start (2.00, 2.00) is inside objects[0] (box)"],
+    );
+    assert_error(
+        object(2.5),
+        &["start (2.00, 2.00) is 0.20 m from objects[0] (box)"],
+    );
+    assert_error(parse(&square_room(r#""name2": 1"#)), &["unknown field"]);
+    let open = r#"{"walls": [[[0, 0], [4, 0], [4, 4], [0, 4]]], "start": {"x": 2, "y": 2}}"#;
+    assert_error(parse(open), &["not enclosed"]);
+    let missing = r#"{"walls": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]]}"#;
+    assert_error(parse(missing), &["start: missing"]);
+}
+
+fn write_map(dir: &TempDir, yaml: &str, image: Option<&[u8]>) -> std::path::PathBuf {
+    if let Some(bytes) = image {
+        dir.write("m.pgm", bytes);
+    }
+    dir.write("m.yaml", yaml)
+}
+
+const GOOD_YAML: &str = "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+
+/// A 12x12 px room: a 1-pixel black border around white floor.
+fn room_pgm() -> Vec<u8> {
+    let mut bytes = b"P5\n12 12\n255\n".to_vec();
+    for y in 0..12 {
+        for x in 0..12 {
+            let border = x == 0 || y == 0 || x == 11 || y == 11;
+            bytes.push(if border { 0 } else { 254 });
+        }
+    }
+    bytes
+}
+
+#[test]
+fn map_files() {
+    let dir = TempDir::new("map-errors");
+    let ok = World::load(&write_map(&dir, GOOD_YAML, Some(&room_pgm())), None).unwrap();
+    assert!(ok.is_map_world());
+    assert!(ok.objects.is_empty());
+
+    let yaml = write_map(&dir, &GOOD_YAML.replace("0.1\n", "-0.1\n"), None);
+    assert_error(
+        World::load(&yaml, None),
+        &["map ", "m.yaml: resolution must be positive, got -0.1"],
+    );
+    let yaml = write_map(&dir, &GOOD_YAML.replace("0.65", "1.5"), None);
+    assert_error(
+        World::load(&yaml, None),
+        &["occupied_thresh must be in [0, 1], got 1.5"],
+    );
+    let yaml = write_map(&dir, &GOOD_YAML.replace("0.196", "-0.1"), None);
+    assert_error(World::load(&yaml, None), &["free_thresh must be in [0, 1]"]);
+    let yaml = write_map(&dir, &GOOD_YAML.replace("[0, 0, 0]", "[0, 0, 0.5]"), None);
+    assert_error(World::load(&yaml, None), &["origin yaw"]);
+    let yaml = write_map(&dir, "image: [\n", None);
+    assert_error(World::load(&yaml, None), &["m.yaml: bad YAML"]);
+    let yaml = write_map(&dir, &GOOD_YAML.replace("m.pgm", "missing.pgm"), None);
+    assert_error(
+        World::load(&yaml, None),
+        &["image missing.pgm: cannot read"],
+    );
+
+    let pgm = room_pgm();
+    let yaml = write_map(&dir, GOOD_YAML, Some(&pgm[..pgm.len() - 5]));
+    assert_error(World::load(&yaml, None), &["image m.pgm: truncated"]);
+    let mut long = pgm.clone();
+    long.extend_from_slice(&[0; 7]);
+    let yaml = write_map(&dir, GOOD_YAML, Some(&long));
+    assert_error(
+        World::load(&yaml, None),
+        &["image m.pgm: size does not match header"],
+    );
+    let yaml = write_map(&dir, GOOD_YAML, Some(b"GIF89a garbage"));
+    assert_error(World::load(&yaml, None), &["image m.pgm: not a PGM"]);
+    let yaml = write_map(&dir, GOOD_YAML, Some(b"P5\n2 2\n65535\n\0\0\0\0\0\0\0\0"));
+    assert_error(World::load(&yaml, None), &["maxval 65535"]);
+
+    // All solid: nowhere to start.
+    let mut solid = b"P5\n4 4\n255\n".to_vec();
+    solid.extend_from_slice(&[0; 16]);
+    let yaml = write_map(&dir, GOOD_YAML, Some(&solid));
+    assert_error(World::load(&yaml, None), &["m.yaml", "no free spot"]);
+    // A start given on a solid pixel.
+    let yaml = write_map(&dir, GOOD_YAML, Some(&pgm));
+    assert_error(
+        World::load(&yaml, Some(Pose2::new(0.05, 0.05, 0.0))),
+        &["start (0.05, 0.05) is inside a wall"],
+    );
+}
+
+#[test]
+fn json_world_with_a_bad_map_names_the_map() {
+    let dir = TempDir::new("json-map-errors");
+    dir.write("m.yaml", GOOD_YAML.replace("m.pgm", "nope.pgm"));
+    let json = dir.write(
+        "w.json",
+        r#"{"name": "w", "map": "m.yaml", "start": {"x": 0.6, "y": 0.6}}"#,
+    );
+    assert_error(
+        World::load(&json, None),
+        &["map ", "m.yaml: image nope.pgm: cannot read"],
+    );
+}

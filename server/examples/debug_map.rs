@@ -1,0 +1,130 @@
+//! Developer tool: runs a mission and writes a picture of the engine's map at the end
+//! (grid, view-map, frontiers, blacklist, goals, true trajectory, true walls).
+//! `cargo run --release -p server --example debug_map -- pacom combined 1 out.png`
+
+use drivers::{Pose2, World};
+use server::engine::frontier::find_frontiers;
+use server::engine::{GoalOutcome, Occupancy, Strategy};
+use server::mission::{run_observed, MissionSpec};
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let world_name = args.get(1).map(String::as_str).unwrap_or("pacom");
+    let strategy = Strategy::parse(args.get(2).map(String::as_str).unwrap_or("combined")).unwrap_or(Strategy::Combined);
+    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let out = args.get(4).cloned().unwrap_or_else(|| "debug.png".into());
+    let world = World::resolve(world_name, None)?;
+    let mut spec = MissionSpec::new(world.clone(), strategy, seed);
+    if let Some(t) = args.get(5).and_then(|s| s.parse().ok()) {
+        spec.max_sim_time_s = t;
+    }
+    let mut trajectory: Vec<Pose2> = Vec::new();
+    let mut last: Option<(Vec<f32>, Vec<bool>, server::engine::geometry::GridGeometry, Vec<server::engine::GoalRecord>, Vec<server::engine::blacklist::BlacklistedArea>, Vec<bool>)> = None;
+    let mut collisions = 0;
+    let result = run_observed(&spec, |sim, engine| {
+        let p = sim.true_pose();
+        if sim.collisions() > collisions {
+            collisions = sim.collisions();
+            println!("collision at t={:.2} pose {:?} engine pose {:?}", sim.time_s(), p, engine.pose());
+        }
+        if trajectory.last().is_none_or(|q| q.distance_to(&p) > 0.02) {
+            trajectory.push(p);
+        }
+        if engine.outcome().is_some() || sim.time_s() + 0.06 >= spec.max_sim_time_s {
+            let f = find_frontiers(engine.grid(), 1);
+            last = Some((
+                engine.grid().log_odds().to_vec(),
+                engine.view_map().layer().as_slice().to_vec(),
+                *engine.grid().geometry(),
+                engine.goals().to_vec(),
+                engine.blacklist().areas().to_vec(),
+                f.is_frontier,
+            ));
+        }
+    })?;
+    println!("{}", result.summary_line());
+    let Some((log_odds, seen, g, goals, black, frontier)) = last else { return Ok(()) };
+    let truth = world.truth_grid(g.resolution_m);
+    let grid0 = server::engine::OccupancyGrid::new(Default::default());
+    let (mut unknown, mut occupied, mut near_obj) = (0, 0, 0);
+    for cell in truth.free_cells() {
+        let st = g.index(cell).map(|i| grid0.classify(log_odds[i])).unwrap_or(Occupancy::Unknown);
+        if st != Occupancy::Free {
+            let c = g.center_of(cell);
+            let o = world.objects.iter().any(|o| ((c.x - o.x).powi(2) + (c.y - o.y).powi(2)).sqrt() < o.radius + 0.08);
+            if o { near_obj += 1 }
+            if st == Occupancy::Unknown { unknown += 1 } else { occupied += 1 }
+        }
+    }
+    println!("truth free {} missed: unknown {unknown} occupied {occupied} (near objects {near_obj})", truth.free_count());
+    let scale = 3usize;
+    let (w, h) = (g.width * scale, g.height * scale);
+    let mut img = vec![0u8; w * h * 3];
+    let put = |img: &mut Vec<u8>, x: i64, y: i64, c: [u8; 3]| {
+        if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+            let row = h - 1 - y as usize;
+            let i = (row * w + x as usize) * 3;
+            img[i..i + 3].copy_from_slice(&c);
+        }
+    };
+    let grid = server::engine::OccupancyGrid::new(Default::default());
+    for i in 0..g.len() {
+        let c = match grid.classify(log_odds[i]) {
+            Occupancy::Unknown => [120, 120, 120],
+            Occupancy::Occupied => [0, 0, 0],
+            Occupancy::Free if frontier[i] => [0, 0, 255],
+            Occupancy::Free if seen[i] => [200, 255, 200],
+            Occupancy::Free => [255, 255, 255],
+        };
+        let (cx, cy) = (i % g.width, i / g.width);
+        for dy in 0..scale {
+            for dx in 0..scale {
+                put(&mut img, (cx * scale + dx) as i64, (cy * scale + dy) as i64, c);
+            }
+        }
+    }
+    let to_px = |x: f64, y: f64| -> (i64, i64) {
+        (
+            ((x / g.resolution_m - g.origin[0] as f64) * scale as f64) as i64,
+            ((y / g.resolution_m - g.origin[1] as f64) * scale as f64) as i64,
+        )
+    };
+    for seg in &world.walls {
+        for k in 0..200 {
+            let t = k as f64 / 199.0;
+            let (x, y) = to_px(seg[0][0] + t * (seg[1][0] - seg[0][0]), seg[0][1] + t * (seg[1][1] - seg[0][1]));
+            put(&mut img, x, y, [255, 0, 0]);
+        }
+    }
+    for p in &trajectory {
+        let (x, y) = to_px(p.x, p.y);
+        put(&mut img, x, y, [255, 140, 0]);
+    }
+    for b in &black {
+        for k in 0..100 {
+            let a = k as f64 / 100.0 * std::f64::consts::TAU;
+            let (x, y) = to_px(b.x + b.radius_m * a.cos(), b.y + b.radius_m * a.sin());
+            put(&mut img, x, y, [160, 0, 160]);
+        }
+    }
+    for goal in &goals {
+        let p = goal.candidate.pose;
+        let c = match goal.outcome {
+            GoalOutcome::Reached => [0, 160, 0],
+            GoalOutcome::Abandoned => [255, 0, 255],
+            _ => [255, 200, 0],
+        };
+        for k in 0..12 {
+            let (x, y) = to_px(p.x + 0.02 * k as f64 * p.theta.cos(), p.y + 0.02 * k as f64 * p.theta.sin());
+            for d in -1..=1 {
+                put(&mut img, x + d, y, c);
+                put(&mut img, x, y + d, c);
+            }
+        }
+    }
+    let file = std::fs::File::create(&out)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.write_header()?.write_image_data(&img)?;
+    Ok(())
+}

@@ -1,0 +1,151 @@
+//! The `mission-control` command line.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+use drivers::{Pose2, World};
+
+use crate::engine::{Strategy, Weights};
+use crate::mission::{self, MissionSpec};
+
+#[derive(Debug, Parser)]
+#[command(name = "mission-control", version, about = "Mission control for autonomous indoor exploration robots")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one whole mission headless, as fast as the machine allows.
+    Run(RunArgs),
+    /// List the built-in worlds.
+    Worlds,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct RunArgs {
+    /// A built-in world name (see `worlds`) or a path to a world JSON or map_server YAML.
+    #[arg(long, default_value = "pacom")]
+    pub world: String,
+    /// vision, frontier, combined (paper, section 5) or custom.
+    #[arg(long, default_value = "combined")]
+    pub strategy: String,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Override the strategy's weight of S_obj.
+    #[arg(long)]
+    pub lambda_obj: Option<f64>,
+    /// Override the strategy's weight of S_map.
+    #[arg(long)]
+    pub lambda_map: Option<f64>,
+    /// Override the strategy's weight of S_dist.
+    #[arg(long)]
+    pub lambda_dist: Option<f64>,
+    /// Simulated seconds after which the mission stops with outcome `timeout`.
+    #[arg(long, default_value_t = 3600.0)]
+    pub max_sim_time: f64,
+    /// Start pose `x,y,theta` (metres, radians), for worlds without one.
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pub start: Option<Pose2>,
+    /// Write the result JSON here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl Default for RunArgs {
+    fn default() -> Self {
+        Self {
+            world: "pacom".into(),
+            strategy: "combined".into(),
+            seed: 1,
+            lambda_obj: None,
+            lambda_map: None,
+            lambda_dist: None,
+            max_sim_time: 3600.0,
+            start: None,
+            out: None,
+        }
+    }
+}
+
+fn parse_pose(text: &str) -> Result<Pose2, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected x,y,theta, got {text:?}"));
+    }
+    let mut v = [0.0; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        *slot = part
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("{part:?} is not a finite number"))?;
+    }
+    Ok(Pose2::new(v[0], v[1], v[2]))
+}
+
+/// A problem with what the user asked for: reported on one line, exit status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Builds the mission a `run` asks for, checking every argument.
+pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
+    let strategy = Strategy::parse(&args.strategy).ok_or_else(|| {
+        UsageError(format!(
+            "--strategy: unknown strategy {:?} (expected vision, frontier, combined or custom)",
+            args.strategy
+        ))
+    })?;
+    let preset = strategy.weights();
+    let weights = Weights {
+        lambda_obj: args.lambda_obj.unwrap_or(preset.lambda_obj),
+        lambda_map: args.lambda_map.unwrap_or(preset.lambda_map),
+        lambda_dist: args.lambda_dist.unwrap_or(preset.lambda_dist),
+    };
+    weights.validate().map_err(|e| UsageError(format!("weights: {e}")))?;
+    if !(args.max_sim_time.is_finite() && args.max_sim_time > 0.0) {
+        return Err(UsageError(format!(
+            "--max-sim-time: must be a positive number of seconds, got {}",
+            args.max_sim_time
+        )));
+    }
+    let world = World::resolve(&args.world, args.start).map_err(|e| UsageError(e.to_string()))?;
+    let mut spec = MissionSpec::new(world, strategy, args.seed);
+    spec.weights = weights;
+    if weights != preset {
+        spec.strategy_name = Strategy::Custom.name().to_string();
+    }
+    spec.max_sim_time_s = args.max_sim_time;
+    Ok(spec)
+}
+
+/// Runs a mission, prints its summary, writes its result JSON.
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let spec = mission_spec(args)?;
+    let result = mission::run(&spec).context("mission failed")?;
+    println!("{}", result.summary_line());
+    if let Some(path) = &args.out {
+        let json = serde_json::to_string_pretty(&result).context("serialising the result")?;
+        std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+pub fn list_worlds() -> anyhow::Result<()> {
+    for name in World::builtin_names() {
+        match World::builtin(name) {
+            Some(Ok(w)) => println!(
+                "{name:10} {:6.1} m2 free, {:2} objects, {} rooms",
+                w.free_area_m2(0.05),
+                w.objects.len(),
+                w.rooms.len()
+            ),
+            Some(Err(e)) => println!("{name:10} (invalid: {e})"),
+            None => {}
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,159 @@
+//! Everything the engine can be tuned with, with the defaults the paper and the simulator
+//! suggest. One struct, so that a mission is fully described by its config and its seed.
+
+use serde::{Deserialize, Serialize};
+
+use super::costmap::CostmapParams;
+use super::grid::OccupancyParams;
+
+/// The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Weights {
+    pub lambda_obj: f64,
+    pub lambda_map: f64,
+    pub lambda_dist: f64,
+}
+
+/// The presets of the paper's section 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Strategy {
+    /// (1, 0, 0.6): look for unseen floor with the camera only (5.1).
+    Vision,
+    /// (0, 1, 0.6): classical frontiers for the laser map (5.2).
+    Frontier,
+    /// (1, 1, 0.6): both (5.3).
+    Combined,
+    /// Weights given by the user.
+    Custom,
+}
+
+impl Strategy {
+    pub const PRESETS: [Strategy; 3] = [Strategy::Vision, Strategy::Frontier, Strategy::Combined];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Vision => "vision",
+            Self::Frontier => "frontier",
+            Self::Combined => "combined",
+            Self::Custom => "custom",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "vision" => Some(Self::Vision),
+            "frontier" => Some(Self::Frontier),
+            "combined" => Some(Self::Combined),
+            "custom" => Some(Self::Custom),
+            _ => None,
+        }
+    }
+
+    /// The preset's weights; `Custom` starts from `Combined`'s.
+    pub fn weights(self) -> Weights {
+        let (lambda_obj, lambda_map) = match self {
+            Self::Vision => (1.0, 0.0),
+            Self::Frontier => (0.0, 1.0),
+            Self::Combined | Self::Custom => (1.0, 1.0),
+        };
+        Weights {
+            lambda_obj,
+            lambda_map,
+            lambda_dist: 0.6,
+        }
+    }
+}
+
+/// Largest weight accepted; the terms are normalised to [0, 1], so larger weights only
+/// rescale the score.
+pub const MAX_WEIGHT: f64 = 100.0;
+
+impl Weights {
+    /// `Err` names the first weight that is not finite or outside `[0, MAX_WEIGHT]`, or says
+    /// that no exploration term has weight.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("lambda_obj", self.lambda_obj),
+            ("lambda_map", self.lambda_map),
+            ("lambda_dist", self.lambda_dist),
+        ] {
+            if !v.is_finite() || !(0.0..=MAX_WEIGHT).contains(&v) {
+                return Err(format!("{name} must be a number in [0, {MAX_WEIGHT}], got {v}"));
+            }
+        }
+        if self.lambda_obj == 0.0 && self.lambda_map == 0.0 {
+            return Err("lambda_obj and lambda_map are both 0: nothing to explore for".into());
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineConfig {
+    pub weights: Weights,
+    pub occupancy: OccupancyParams,
+    /// `None`: derived from the robot's radius ([`CostmapParams::for_robot`]).
+    pub costmap: Option<CostmapParams>,
+    /// Seed of the candidate sampler.
+    pub seed: u64,
+    /// Candidates per decision (paper: 50).
+    pub candidates: usize,
+    /// Radius of the half-disc in front of the robot where candidates are drawn first.
+    pub local_radius_m: f64,
+    /// Below this weighted gain (cells) every local candidate is deemed not worth it and the
+    /// whole map is sampled instead.
+    pub local_min_gain_cells: f64,
+    /// Below this weighted gain (cells) a candidate has nothing left to gain.
+    pub min_gain_cells: f64,
+    /// Unseen areas smaller than this are not sampled around.
+    pub min_region_cells: usize,
+    /// Frontier regions smaller than this count for nothing: along walls, gaps between laser
+    /// hits make one- and two-cell "frontiers" that no pose can clear.
+    pub min_frontier_cells: usize,
+    /// Stop when the camera has seen this fraction of the known free area (paper: 95 %).
+    pub camera_coverage_goal: f64,
+    /// Arrived when this close to the goal position.
+    pub goal_tolerance_m: f64,
+    pub heading_tolerance_rad: f64,
+    /// A goal whose remaining path has not shrunk by `progress_min_m` in this long is abandoned.
+    pub progress_timeout_s: f64,
+    pub progress_min_m: f64,
+    /// Radius of the area blacklisted around an abandoned goal.
+    pub blacklist_radius_m: f64,
+    /// This many abandoned goals in a row: the mission is stalled.
+    pub max_consecutive_failures: usize,
+    /// Pure-pursuit lookahead along the path.
+    pub lookahead_m: f64,
+    /// Sweep the camera at each reached goal (paper). Off: the camera only looks ahead.
+    pub sweep_at_goal: bool,
+    /// Turn once on the spot before the first decision: the laser sees only the front half.
+    pub initial_spin: bool,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        Self {
+            weights: Strategy::Combined.weights(),
+            occupancy: OccupancyParams::default(),
+            costmap: None,
+            seed: 0,
+            candidates: 50,
+            local_radius_m: 4.0,
+            local_min_gain_cells: 40.0,
+            min_gain_cells: 8.0,
+            min_region_cells: 4,
+            min_frontier_cells: 12,
+            camera_coverage_goal: 0.95,
+            goal_tolerance_m: 0.12,
+            heading_tolerance_rad: 0.15,
+            progress_timeout_s: 10.0,
+            progress_min_m: 0.15,
+            blacklist_radius_m: 0.6,
+            max_consecutive_failures: 8,
+            lookahead_m: 0.45,
+            sweep_at_goal: true,
+            initial_spin: true,
+        }
+    }
+}

@@ -1,0 +1,744 @@
+//! The mission state machine: decide, go, sweep, repeat, until the camera has seen enough.
+
+use drivers::{ActuatorCommand, CameraState, LaserScan, Pose2, RobotSpec, SensorFrame, VelocityCommand};
+use nalgebra::Point2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::blacklist::Blacklist;
+use super::components::unseen_areas;
+use super::config::{EngineConfig, Weights};
+use super::costmap::{Costmap, CostmapParams, Traversal};
+use super::follower::{FollowStep, Follower, FollowerParams};
+use super::frontier::find_frontiers;
+use super::gain::GainEvaluator;
+use super::geometry::Cell;
+use super::grid::{Occupancy, OccupancyGrid};
+use super::path::Path;
+use super::sampling::{SampledPose, Sampler, Target};
+use super::scoring::{best, score_all, Candidate, CandidateSource, Dominant};
+use super::travel::TravelMap;
+use super::viewmap::ViewMap;
+
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error("invalid weights: {0}")]
+    Weights(String),
+    #[error("invalid engine config: {0}")]
+    Config(String),
+}
+
+/// How an exploration ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The camera has seen the target fraction of the known free area.
+    Complete,
+    /// No candidate anywhere has anything left to gain.
+    Exhausted,
+    /// Too many goals in a row could not be reached.
+    Stalled,
+}
+
+/// What the mission is doing now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionPhase {
+    /// Waiting for the first odometry and scan.
+    Starting,
+    Exploring,
+    Finished,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalOutcome {
+    Pending,
+    Reached,
+    /// No path any more, or no progress for too long; its area is blacklisted.
+    Abandoned,
+    /// The goal itself turned out to be too close to an obstacle.
+    Invalidated,
+}
+
+/// One chosen goal and why it was chosen.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalRecord {
+    pub decided_at_s: f64,
+    pub candidate: Candidate,
+    pub dominant: Dominant,
+    /// Candidates evaluated for this decision.
+    pub candidates_evaluated: usize,
+    pub outcome: GoalOutcome,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct EngineStats {
+    pub decisions: u64,
+    pub goals_reached: u64,
+    pub goals_abandoned: u64,
+    pub replans: u64,
+    pub safety_stops: u64,
+    /// Frames with non-finite values, ignored.
+    pub rejected_frames: u64,
+}
+
+#[derive(Debug, Clone)]
+enum State {
+    Starting,
+    /// Turning on the spot once at the start, so that a forward-looking laser maps all
+    /// around the robot before the first decision.
+    Spinning { last_theta: f64, turned_rad: f64, started_s: f64 },
+    Deciding,
+    Navigating(Navigation),
+    Sweeping(Sweep),
+    Finished(Outcome),
+}
+
+#[derive(Debug, Clone)]
+struct Navigation {
+    follower: Follower,
+    goal_index: usize,
+    best_remaining_m: f64,
+    last_progress_s: f64,
+    /// Since when the safety check has kept the robot from driving forward.
+    blocked_since_s: Option<f64>,
+    /// Backing off an obstacle until then.
+    backing_until_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Sweep {
+    /// Heading to pan_min first, then to pan_max.
+    to_max: bool,
+    stage_started_s: f64,
+}
+
+/// Obstacles within the footprint's width plus this margin count as in the robot's way.
+const SAFETY_MARGIN_M: f64 = 0.04;
+/// Forward speed is limited so the robot could stop within this time before an obstacle.
+const SAFETY_STOP_TIME_S: f64 = 0.6;
+/// Closer than this to an obstacle ahead, forward motion stops.
+const SAFETY_STOP_M: f64 = 0.04;
+/// Forward motion blocked this long: back off.
+const BACKUP_AFTER_S: f64 = 2.5;
+const BACKUP_DURATION_S: f64 = 2.0;
+const BACKUP_SPEED_M_S: f64 = 0.1;
+/// Camera updates are skipped while neither the robot nor the head has moved this much.
+const VIEW_UPDATE_MOVE_M: f64 = 0.03;
+const VIEW_UPDATE_TURN_RAD: f64 = 0.02;
+
+#[derive(Debug)]
+pub struct Engine {
+    config: EngineConfig,
+    spec: RobotSpec,
+    costmap_params: CostmapParams,
+    follower_params: FollowerParams,
+    grid: OccupancyGrid,
+    view: ViewMap,
+    blacklist: Blacklist,
+    rng: ChaCha8Rng,
+    pose: Option<Pose2>,
+    now_s: f64,
+    pan_rad: f64,
+    last_view_update: Option<(Pose2, f64)>,
+    scans: u64,
+    state: State,
+    goals: Vec<GoalRecord>,
+    last_candidates: Vec<Candidate>,
+    stats: EngineStats,
+    consecutive_failures: usize,
+    /// Free distance in front of the footprint along the robot's heading, from the latest scan.
+    clear_ahead_m: f64,
+    path_check_needed: bool,
+}
+
+impl Engine {
+    pub fn new(config: EngineConfig, spec: RobotSpec) -> Result<Self, EngineError> {
+        config.weights.validate().map_err(EngineError::Weights)?;
+        if config.candidates == 0 {
+            return Err(EngineError::Config("candidates must be at least 1".into()));
+        }
+        if !(config.camera_coverage_goal > 0.0 && config.camera_coverage_goal <= 1.0) {
+            return Err(EngineError::Config(format!(
+                "camera_coverage_goal must be in (0, 1], got {}",
+                config.camera_coverage_goal
+            )));
+        }
+        let costmap_params = config.costmap.unwrap_or_else(|| CostmapParams::for_robot(spec.radius_m));
+        let follower_params = FollowerParams {
+            max_linear_m_s: spec.max_linear_m_s,
+            max_angular_rad_s: spec.max_angular_rad_s,
+            lookahead_m: config.lookahead_m,
+            goal_tolerance_m: config.goal_tolerance_m,
+            heading_tolerance_rad: config.heading_tolerance_rad,
+            turn_in_place_rad: 0.8,
+        };
+        let grid = OccupancyGrid::new(config.occupancy);
+        let view = ViewMap::new(*grid.geometry());
+        let rng = ChaCha8Rng::seed_from_u64(config.seed);
+        Ok(Self {
+            config,
+            spec,
+            costmap_params,
+            follower_params,
+            grid,
+            view,
+            blacklist: Blacklist::default(),
+            rng,
+            pose: None,
+            now_s: 0.0,
+            pan_rad: 0.0,
+            last_view_update: None,
+            scans: 0,
+            state: State::Starting,
+            goals: Vec::new(),
+            last_candidates: Vec::new(),
+            stats: EngineStats::default(),
+            consecutive_failures: 0,
+            clear_ahead_m: f64::INFINITY,
+            path_check_needed: false,
+        })
+    }
+
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    pub fn grid(&self) -> &OccupancyGrid {
+        &self.grid
+    }
+
+    pub fn view_map(&self) -> &ViewMap {
+        &self.view
+    }
+
+    pub fn pose(&self) -> Option<Pose2> {
+        self.pose
+    }
+
+    pub fn goals(&self) -> &[GoalRecord] {
+        &self.goals
+    }
+
+    /// Candidates of the latest decision, scored.
+    pub fn last_candidates(&self) -> &[Candidate] {
+        &self.last_candidates
+    }
+
+    pub fn blacklist(&self) -> &Blacklist {
+        &self.blacklist
+    }
+
+    pub fn stats(&self) -> EngineStats {
+        self.stats
+    }
+
+    /// The path being followed, if any.
+    pub fn current_path(&self) -> Option<&Path> {
+        match &self.state {
+            State::Navigating(n) => Some(n.follower.path()),
+            _ => None,
+        }
+    }
+
+    pub fn phase(&self) -> MissionPhase {
+        match self.state {
+            State::Starting => MissionPhase::Starting,
+            State::Finished(_) => MissionPhase::Finished,
+            _ => MissionPhase::Exploring,
+        }
+    }
+
+    pub fn outcome(&self) -> Option<Outcome> {
+        match self.state {
+            State::Finished(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// (seen, free) cells: the camera's coverage of the known free area.
+    pub fn camera_coverage_counts(&self) -> (usize, usize) {
+        self.view.coverage_of(&self.grid)
+    }
+
+    /// Feeds one frame; returns the commands to send now (possibly none).
+    pub fn handle(&mut self, frame: &SensorFrame) -> Vec<ActuatorCommand> {
+        if !frame_is_finite(frame) {
+            self.stats.rejected_frames += 1;
+            return Vec::new();
+        }
+        self.now_s = self.now_s.max(frame.stamp_s());
+        match frame {
+            SensorFrame::Laser(scan) => {
+                self.integrate_scan(scan);
+                Vec::new()
+            }
+            SensorFrame::Camera(camera) => {
+                self.observe_camera(camera);
+                Vec::new()
+            }
+            SensorFrame::Odometry(odom) => {
+                self.pose = Some(odom.pose);
+                self.tick()
+            }
+        }
+    }
+
+    fn integrate_scan(&mut self, scan: &LaserScan) {
+        let pose = scan.odom_pose;
+        if self.scans == 0 {
+            self.grid.clear_footprint(pose.position(), self.spec.radius_m);
+        }
+        self.grid.integrate_scan(scan, &pose);
+        self.view.fit(self.grid.geometry());
+        self.scans += 1;
+        self.clear_ahead_m = clear_ahead_m(scan, self.spec.radius_m + SAFETY_MARGIN_M);
+        self.path_check_needed = true;
+    }
+
+    fn observe_camera(&mut self, camera: &CameraState) {
+        self.pan_rad = camera.pan_rad;
+        if self.scans == 0 {
+            return;
+        }
+        let pose = camera.odom_pose;
+        if let Some((last, last_pan)) = self.last_view_update {
+            let moved = last.distance_to(&pose) >= VIEW_UPDATE_MOVE_M
+                || drivers::wrap_angle(last.theta - pose.theta).abs() >= VIEW_UPDATE_TURN_RAD
+                || (last_pan - camera.pan_rad).abs() >= VIEW_UPDATE_TURN_RAD;
+            if !moved {
+                return;
+            }
+        }
+        let fan = ViewMap::camera_fan(&self.spec.camera, &pose, camera.pan_rad);
+        self.view.observe(&self.grid, &fan);
+        self.last_view_update = Some((pose, camera.pan_rad));
+    }
+
+    fn tick(&mut self) -> Vec<ActuatorCommand> {
+        let Some(pose) = self.pose else {
+            return Vec::new();
+        };
+        let state = std::mem::replace(&mut self.state, State::Deciding);
+        let (next, commands) = match state {
+            State::Starting if self.scans == 0 => (State::Starting, Vec::new()),
+            State::Starting if self.config.initial_spin => self.spin(pose.theta, 0.0, self.now_s, &pose),
+            State::Spinning {
+                last_theta,
+                turned_rad,
+                started_s,
+            } => {
+                let turned = turned_rad + drivers::wrap_angle(pose.theta - last_theta).abs();
+                self.spin(pose.theta, turned, started_s, &pose)
+            }
+            State::Starting | State::Deciding => self.decide_and_go(&pose),
+            State::Navigating(nav) => self.navigate(nav, &pose),
+            State::Sweeping(sweep) => self.sweep(sweep, &pose),
+            State::Finished(o) => (State::Finished(o), Vec::new()),
+        };
+        self.state = next;
+        commands
+    }
+
+    fn spin(&mut self, theta: f64, turned_rad: f64, started_s: f64, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        // A base that does not turn (fault) must not hold the mission.
+        let limit_s = 3.0 * std::f64::consts::TAU / self.spec.max_angular_rad_s.max(0.1);
+        if turned_rad >= std::f64::consts::TAU || self.now_s - started_s > limit_s {
+            let (state, mut commands) = self.decide_and_go(pose);
+            commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
+            return (state, commands);
+        }
+        let v = VelocityCommand {
+            linear_m_s: 0.0,
+            angular_rad_s: self.spec.max_angular_rad_s,
+        };
+        (
+            State::Spinning {
+                last_theta: theta,
+                turned_rad,
+                started_s,
+            },
+            vec![ActuatorCommand::Velocity(v)],
+        )
+    }
+
+    fn finish(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {
+        self.last_candidates.clear();
+        (
+            State::Finished(outcome),
+            vec![ActuatorCommand::Stop, ActuatorCommand::Pan { pan_rad: 0.0 }],
+        )
+    }
+
+    /// The mission is complete when every objective with a weight is met: the camera's when it
+    /// has seen `camera_coverage_goal` of the known free area (paper, section 4), the laser's
+    /// when no frontier is left to gain. A met objective drops out of the score, so the robot
+    /// does not polish the camera's last percents while frontiers remain, and comes back in if
+    /// newly found space lowers the coverage again.
+    fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let (seen, free) = self.camera_coverage_counts();
+        let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
+        let configured = self.config.weights;
+        if camera_done && configured.lambda_map == 0.0 {
+            return self.finish(Outcome::Complete);
+        }
+        if self.consecutive_failures >= self.config.max_consecutive_failures {
+            return self.finish(Outcome::Stalled);
+        }
+        let w = if camera_done {
+            Weights {
+                lambda_obj: 0.0,
+                ..configured
+            }
+        } else {
+            configured
+        };
+        self.stats.decisions += 1;
+        let plan = self.decide(pose, &w);
+        let Some((candidate, path, evaluated)) = plan else {
+            let outcome = if camera_done { Outcome::Complete } else { Outcome::Exhausted };
+            return self.finish(outcome);
+        };
+        self.goals.push(GoalRecord {
+            decided_at_s: self.now_s,
+            dominant: candidate.dominant(&w),
+            candidate: candidate.clone(),
+            candidates_evaluated: evaluated,
+            outcome: GoalOutcome::Pending,
+        });
+        let nav = Navigation {
+            best_remaining_m: path.length_m(),
+            follower: Follower::new(self.follower_params, path, candidate.pose.theta),
+            goal_index: self.goals.len() - 1,
+            last_progress_s: self.now_s,
+            blocked_since_s: None,
+            backing_until_s: None,
+        };
+        self.navigate(nav, pose)
+    }
+
+    /// One decision: the best candidate, its path and how many candidates were scored.
+    fn decide(&mut self, pose: &Pose2, weights: &Weights) -> Option<(Candidate, Path, usize)> {
+        let mut costmap = Costmap::build(&self.grid, self.costmap_params);
+        costmap.open_footprint(&self.grid, pose.position(), self.spec.radius_m);
+        let travel = TravelMap::compute(&costmap, pose.position());
+        let frontiers = find_frontiers(&self.grid, self.config.min_frontier_cells);
+        let frontier_cells = frontiers.region_mask();
+        let excluded = self.blacklist.mask(self.grid.geometry());
+        let mut gains = GainEvaluator::new(
+            &self.grid,
+            &self.view,
+            &frontier_cells,
+            &excluded,
+            &self.spec.camera,
+            &self.spec.laser,
+        );
+        let w = *weights;
+        let sampler = Sampler {
+            costmap: &costmap,
+            travel: &travel,
+            blacklist: &self.blacklist,
+        };
+        let n = self.config.candidates;
+        let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
+        let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
+        score_all(&mut candidates, &w);
+        let mut chosen = best(&candidates, &w, self.config.local_min_gain_cells);
+        if chosen.is_none() {
+            let unseen = if w.lambda_obj > 0.0 {
+                unseen_areas(&self.grid, &self.view, self.config.min_region_cells)
+            } else {
+                Vec::new()
+            };
+            let camera = &self.spec.camera;
+            let mut targets: Vec<Target<'_>> = unseen
+                .iter()
+                .map(|region| Target {
+                    region,
+                    distance_min_m: camera.perception_min_m + 0.1,
+                    distance_max_m: (camera.perception_max_m - 0.3).max(camera.perception_min_m + 0.2),
+                })
+                .collect();
+            if w.lambda_map > 0.0 {
+                targets.extend(frontiers.regions.iter().map(|region| Target {
+                    region,
+                    distance_min_m: 0.4,
+                    distance_max_m: 2.5_f64.min(self.spec.laser.range_max_m),
+                }));
+            }
+            let global = sampler.global(&targets, n, &mut self.rng);
+            candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
+            score_all(&mut candidates, &w);
+            chosen = best(&candidates, &w, self.config.min_gain_cells);
+        }
+        let evaluated = candidates.len();
+        let result = chosen.and_then(|i| {
+            let c = candidates[i].clone();
+            let cells = travel.path_to(c.pose.position())?;
+            let path = Path::from_cells(self.grid.geometry(), &cells, c.pose.position());
+            Some((c, path, evaluated))
+        });
+        self.last_candidates = candidates;
+        result
+    }
+
+    fn navigate(&mut self, mut nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        if std::mem::take(&mut self.path_check_needed) {
+            match self.check_path(&nav) {
+                PathCheck::Fine => {}
+                PathCheck::GoalInvalid => {
+                    self.goals[nav.goal_index].outcome = GoalOutcome::Invalidated;
+                    return self.decide_and_go(pose);
+                }
+                PathCheck::Blocked => match self.replan(&nav, pose) {
+                    Some(path) => {
+                        self.stats.replans += 1;
+                        let heading = self.goals[nav.goal_index].candidate.pose.theta;
+                        nav.best_remaining_m = nav.best_remaining_m.min(path.length_m());
+                        nav.follower = Follower::new(self.follower_params, path, heading);
+                    }
+                    None => return self.abandon(nav, pose),
+                },
+            }
+        }
+        let remaining = nav.follower.remaining_m();
+        if remaining < nav.best_remaining_m - self.config.progress_min_m || nav.follower.is_at_position() {
+            if !nav.follower.is_at_position() || nav.best_remaining_m > 0.0 {
+                nav.last_progress_s = self.now_s;
+            }
+            nav.best_remaining_m = nav.best_remaining_m.min(remaining);
+        }
+        if self.now_s - nav.last_progress_s > self.config.progress_timeout_s {
+            return self.abandon(nav, pose);
+        }
+        if let Some(until) = nav.backing_until_s {
+            if self.now_s < until && self.rear_is_free(pose) {
+                let v = VelocityCommand {
+                    linear_m_s: -BACKUP_SPEED_M_S,
+                    angular_rad_s: 0.0,
+                };
+                return (State::Navigating(nav), vec![ActuatorCommand::Velocity(v)]);
+            }
+            nav.backing_until_s = None;
+            nav.blocked_since_s = None;
+            self.path_check_needed = true;
+            if let Some(path) = self.replan(&nav, pose) {
+                self.stats.replans += 1;
+                let heading = self.goals[nav.goal_index].candidate.pose.theta;
+                nav.follower = Follower::new(self.follower_params, path, heading);
+            }
+        }
+        match nav.follower.step(pose) {
+            FollowStep::Drive(mut v) => {
+                let safe_m_s = (self.clear_ahead_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
+                if v.linear_m_s > safe_m_s {
+                    v.linear_m_s = safe_m_s;
+                    if safe_m_s == 0.0 {
+                        self.stats.safety_stops += u64::from(nav.blocked_since_s.is_none());
+                        let since = *nav.blocked_since_s.get_or_insert(self.now_s);
+                        if self.now_s - since > BACKUP_AFTER_S {
+                            nav.backing_until_s = Some(self.now_s + BACKUP_DURATION_S);
+                        }
+                    }
+                } else {
+                    nav.blocked_since_s = None;
+                }
+                (State::Navigating(nav), vec![ActuatorCommand::Velocity(v)])
+            }
+            FollowStep::Arrived => {
+                self.goals[nav.goal_index].outcome = GoalOutcome::Reached;
+                self.stats.goals_reached += 1;
+                self.consecutive_failures = 0;
+                self.start_sweep()
+            }
+        }
+    }
+
+    fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let goal = &mut self.goals[nav.goal_index];
+        goal.outcome = GoalOutcome::Abandoned;
+        let at = goal.candidate.pose.position();
+        self.blacklist.add(at, self.config.blacklist_radius_m);
+        self.stats.goals_abandoned += 1;
+        self.consecutive_failures += 1;
+        let (state, mut commands) = self.decide_and_go(pose);
+        commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
+        (state, commands)
+    }
+
+    fn start_sweep(&mut self) -> (State, Vec<ActuatorCommand>) {
+        if !self.config.sweep_at_goal {
+            return (State::Deciding, vec![ActuatorCommand::Velocity(VelocityCommand::STOP)]);
+        }
+        let sweep = Sweep {
+            to_max: false,
+            stage_started_s: self.now_s,
+        };
+        (
+            State::Sweeping(sweep),
+            vec![
+                ActuatorCommand::Velocity(VelocityCommand::STOP),
+                ActuatorCommand::Pan {
+                    pan_rad: self.spec.camera.pan_min_rad,
+                },
+            ],
+        )
+    }
+
+    fn sweep(&mut self, mut sweep: Sweep, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let camera = &self.spec.camera;
+        let target = if sweep.to_max { camera.pan_max_rad } else { camera.pan_min_rad };
+        // A head that never reports reaching its target (hardware fault) must not hold the
+        // mission: give each stage twice its nominal time plus a margin.
+        let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
+        let timed_out = self.now_s - sweep.stage_started_s > 2.0 * nominal_s + 2.0;
+        let there = (self.pan_rad - target).abs() < 0.01;
+        if !(there || timed_out) {
+            return (State::Sweeping(sweep), vec![ActuatorCommand::Velocity(VelocityCommand::STOP)]);
+        }
+        if !sweep.to_max {
+            sweep.to_max = true;
+            sweep.stage_started_s = self.now_s;
+            let cmd = ActuatorCommand::Pan {
+                pan_rad: camera.pan_max_rad,
+            };
+            return (State::Sweeping(sweep), vec![cmd]);
+        }
+        // Look ahead again while driving to the next goal.
+        let (state, mut commands) = self.decide_and_go(pose);
+        commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
+        (state, commands)
+    }
+
+    fn check_path(&self, nav: &Navigation) -> PathCheck {
+        let g = *self.grid.geometry();
+        let lethal = self.costmap_params.lethal_radius_m;
+        let goal_clear = self.costmap_params.inflation_radius_m;
+        let path = nav.follower.path();
+        if let Some(goal) = path.goal() {
+            if self.occupied_within(goal, goal_clear) {
+                return PathCheck::GoalInvalid;
+            }
+        }
+        // Only the stretch ahead matters; the robot itself may be close to something.
+        let points = path.points();
+        let start = path.index_at(nav.follower.progress_m());
+        let mut travelled = 0.0;
+        for i in start..points.len() {
+            if i > start {
+                travelled += (points[i] - points[i - 1]).norm();
+            }
+            if travelled < 0.15 {
+                continue;
+            }
+            if travelled > 3.0 {
+                break;
+            }
+            if self.occupied_within(points[i], lethal) || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied {
+                return PathCheck::Blocked;
+            }
+        }
+        PathCheck::Fine
+    }
+
+    fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
+        let g = *self.grid.geometry();
+        let r = nalgebra::Vector2::new(radius_m, radius_m);
+        let (lo, hi): (Cell, Cell) = (g.cell_of(p - r), g.cell_of(p + r));
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                if self.grid.state([cx, cy]) == Occupancy::Occupied && (g.center_of([cx, cy]) - p).norm() < radius_m {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Nothing known to be occupied in the strip the footprint would sweep backing off 0.3 m.
+    fn rear_is_free(&self, pose: &Pose2) -> bool {
+        let back = Point2::new(pose.x - 0.3 * pose.theta.cos(), pose.y - 0.3 * pose.theta.sin());
+        !self.occupied_within(back, self.spec.radius_m + 0.02)
+    }
+
+    fn replan(&self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
+        let goal = nav.follower.path().goal()?;
+        let mut costmap = Costmap::build(&self.grid, self.costmap_params);
+        costmap.open_footprint(&self.grid, pose.position(), self.spec.radius_m);
+        let g = *costmap.geometry();
+        if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
+            return None;
+        }
+        let travel = TravelMap::compute(&costmap, pose.position());
+        let cells = travel.path_to(goal)?;
+        Some(Path::from_cells(&g, &cells, goal))
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PathCheck {
+    Fine,
+    Blocked,
+    GoalInvalid,
+}
+
+fn evaluate(
+    gains: &mut GainEvaluator<'_>,
+    poses: &[SampledPose],
+    source: CandidateSource,
+    w: &Weights,
+) -> Vec<Candidate> {
+    poses
+        .iter()
+        .map(|s| {
+            let obj = if w.lambda_obj > 0.0 { gains.camera_gain(&s.pose) } else { 0 };
+            let map = if w.lambda_map > 0.0 { gains.laser_gain(&s.pose) } else { 0 };
+            Candidate::new(s.pose, source, obj, map, s.travel_m)
+        })
+        .collect()
+}
+
+/// How far the robot can drive straight ahead before its footprint (widened to
+/// `half_width_m`) meets a laser return.
+fn clear_ahead_m(scan: &LaserScan, half_width_m: f64) -> f64 {
+    let mount = scan.laser_in_robot.to_isometry();
+    let mut clear = f64::INFINITY;
+    for (i, &r) in scan.ranges_m.iter().enumerate() {
+        let r = r as f64;
+        if !(r.is_finite() && r >= scan.range_min_m && r < scan.range_max_m) {
+            continue;
+        }
+        let a = scan.beam_angle_rad(i);
+        let p = mount * Point2::new(r * a.cos(), r * a.sin());
+        if p.x > 0.0 && p.y.abs() < half_width_m {
+            // Distance until the disc's front edge reaches the point.
+            let ahead = p.x - (half_width_m * half_width_m - p.y * p.y).sqrt();
+            clear = clear.min(ahead.max(0.0));
+        }
+    }
+    clear
+}
+
+fn frame_is_finite(frame: &SensorFrame) -> bool {
+    match frame {
+        SensorFrame::Odometry(o) => {
+            o.stamp_s.is_finite() && o.pose.is_finite() && o.linear_m_s.is_finite() && o.angular_rad_s.is_finite()
+        }
+        SensorFrame::Laser(l) => {
+            l.stamp_s.is_finite()
+                && l.odom_pose.is_finite()
+                && l.laser_in_robot.is_finite()
+                && l.angle_min_rad.is_finite()
+                && l.angle_increment_rad.is_finite()
+                && l.range_max_m.is_finite()
+                && l.range_max_m > 0.0
+                && l.range_max_m <= 100.0
+                && l.ranges_m.len() <= 100_000
+        }
+        SensorFrame::Camera(c) => {
+            c.stamp_s.is_finite() && c.pan_rad.is_finite() && c.tilt_rad.is_finite() && c.odom_pose.is_finite()
+        }
+    }
+}

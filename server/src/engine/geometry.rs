@@ -1,0 +1,221 @@
+//! Where grid cells are in the world, and a dense layer of per-cell values over that geometry.
+//!
+//! World cell `[i, j]` covers `[i*res, (i+1)*res) x [j*res, (j+1)*res)`: every layer, and the
+//! simulator's ground truth, share this alignment, so cells compare without resampling.
+
+use nalgebra::Point2;
+
+/// A world cell index.
+pub type Cell = [i64; 2];
+
+/// The rectangle of world cells a layer stores.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridGeometry {
+    pub resolution_m: f64,
+    /// World cell index of local column 0, row 0.
+    pub origin: Cell,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl GridGeometry {
+    pub fn cell_of(&self, point: Point2<f64>) -> Cell {
+        [
+            (point.x / self.resolution_m).floor() as i64,
+            (point.y / self.resolution_m).floor() as i64,
+        ]
+    }
+
+    pub fn center_of(&self, cell: Cell) -> Point2<f64> {
+        Point2::new(
+            (cell[0] as f64 + 0.5) * self.resolution_m,
+            (cell[1] as f64 + 0.5) * self.resolution_m,
+        )
+    }
+
+    /// Dense index of a world cell, or `None` outside the layer.
+    #[inline]
+    pub fn index(&self, cell: Cell) -> Option<usize> {
+        let cx = cell[0] - self.origin[0];
+        let cy = cell[1] - self.origin[1];
+        if cx < 0 || cy < 0 || cx >= self.width as i64 || cy >= self.height as i64 {
+            return None;
+        }
+        Some(cy as usize * self.width + cx as usize)
+    }
+
+    #[inline]
+    pub fn cell_at(&self, index: usize) -> Cell {
+        [
+            self.origin[0] + (index % self.width) as i64,
+            self.origin[1] + (index / self.width) as i64,
+        ]
+    }
+
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Smallest chunk-aligned geometry covering both `self` and the cells `[min, max]`.
+    pub fn grown_to_cover(&self, min: Cell, max: Cell, chunk: i64) -> GridGeometry {
+        let lo = [
+            min[0].min(self.origin[0]),
+            min[1].min(self.origin[1]),
+        ];
+        let hi = [
+            max[0].max(self.origin[0] + self.width as i64 - 1),
+            max[1].max(self.origin[1] + self.height as i64 - 1),
+        ];
+        let lo = [lo[0].div_euclid(chunk) * chunk, lo[1].div_euclid(chunk) * chunk];
+        let hi = [
+            (hi[0].div_euclid(chunk) + 1) * chunk - 1,
+            (hi[1].div_euclid(chunk) + 1) * chunk - 1,
+        ];
+        GridGeometry {
+            resolution_m: self.resolution_m,
+            origin: lo,
+            width: (hi[0] - lo[0] + 1) as usize,
+            height: (hi[1] - lo[1] + 1) as usize,
+        }
+    }
+
+    pub fn contains_all(&self, min: Cell, max: Cell) -> bool {
+        self.index(min).is_some() && self.index(max).is_some()
+    }
+
+    /// World-frame rectangle covered: (min corner, max corner) in metres.
+    pub fn bounds_m(&self) -> (Point2<f64>, Point2<f64>) {
+        let r = self.resolution_m;
+        (
+            Point2::new(self.origin[0] as f64 * r, self.origin[1] as f64 * r),
+            Point2::new(
+                (self.origin[0] + self.width as i64) as f64 * r,
+                (self.origin[1] + self.height as i64) as f64 * r,
+            ),
+        )
+    }
+}
+
+/// A dense per-cell layer.
+#[derive(Debug, Clone)]
+pub struct Layer<T> {
+    geometry: GridGeometry,
+    cells: Vec<T>,
+    fill: T,
+}
+
+impl<T: Copy> Layer<T> {
+    pub fn new(geometry: GridGeometry, fill: T) -> Self {
+        Self {
+            geometry,
+            cells: vec![fill; geometry.len()],
+            fill,
+        }
+    }
+
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    #[inline]
+    pub fn get(&self, cell: Cell) -> Option<T> {
+        self.geometry.index(cell).map(|i| self.cells[i])
+    }
+
+    /// The value at a cell, or the fill value outside the layer.
+    #[inline]
+    pub fn get_or_fill(&self, cell: Cell) -> T {
+        self.get(cell).unwrap_or(self.fill)
+    }
+
+    #[inline]
+    pub fn get_mut(&mut self, cell: Cell) -> Option<&mut T> {
+        self.geometry.index(cell).map(|i| &mut self.cells[i])
+    }
+
+    pub fn as_slice(&self) -> &[T] {
+        &self.cells
+    }
+
+    pub fn as_mut_slice(&mut self) -> &mut [T] {
+        &mut self.cells
+    }
+
+    pub fn fill_value(&self) -> T {
+        self.fill
+    }
+
+    /// Reallocates to `geometry` (which must contain the current one), keeping values.
+    pub fn resize_to(&mut self, geometry: GridGeometry) {
+        if geometry == self.geometry {
+            return;
+        }
+        let mut cells = vec![self.fill; geometry.len()];
+        let old = self.geometry;
+        for row in 0..old.height {
+            let world_row = old.origin[1] + row as i64;
+            let first = [old.origin[0], world_row];
+            if let Some(dst) = geometry.index(first) {
+                let src = row * old.width;
+                cells[dst..dst + old.width].copy_from_slice(&self.cells[src..src + old.width]);
+            }
+        }
+        self.geometry = geometry;
+        self.cells = cells;
+    }
+
+    pub fn reset(&mut self, geometry: GridGeometry) {
+        self.geometry = geometry;
+        self.cells.clear();
+        self.cells.resize(geometry.len(), self.fill);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geom() -> GridGeometry {
+        GridGeometry {
+            resolution_m: 0.05,
+            origin: [-10, -10],
+            width: 20,
+            height: 20,
+        }
+    }
+
+    #[test]
+    fn cell_of_negative_coordinates_floors() {
+        let g = geom();
+        assert_eq!(g.cell_of(Point2::new(-0.01, 0.01)), [-1, 0]);
+        assert_eq!(g.cell_of(Point2::new(0.049, -0.051)), [0, -2]);
+    }
+
+    #[test]
+    fn index_round_trips_and_rejects_outside() {
+        let g = geom();
+        for cell in [[-10, -10], [9, 9], [0, 3]] {
+            let i = g.index(cell).expect("inside");
+            assert_eq!(g.cell_at(i), cell);
+        }
+        assert!(g.index([10, 0]).is_none());
+        assert!(g.index([0, -11]).is_none());
+    }
+
+    #[test]
+    fn resize_keeps_values_at_their_world_cells() {
+        let mut layer = Layer::new(geom(), 0u8);
+        *layer.get_mut([3, -4]).expect("inside") = 7;
+        let bigger = geom().grown_to_cover([-30, -5], [40, 12], 16);
+        assert!(bigger.contains_all([-30, -5], [40, 12]));
+        assert!(bigger.contains_all([-10, -10], [9, 9]));
+        layer.resize_to(bigger);
+        assert_eq!(layer.get([3, -4]), Some(7));
+        assert_eq!(layer.get([35, 0]), Some(0));
+        assert_eq!(layer.as_slice().iter().filter(|&&v| v == 7).count(), 1);
+    }
+}

@@ -1,0 +1,323 @@
+//! Log-odds occupancy grid that grows as the robot discovers space.
+
+use drivers::{LaserScan, Pose2};
+use nalgebra::Point2;
+
+use super::geometry::{Cell, GridGeometry, Layer};
+use super::raycast::RayCells;
+
+/// What the map believes about a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Occupancy {
+    Unknown,
+    Free,
+    Occupied,
+}
+
+/// Log-odds increments and thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OccupancyParams {
+    pub resolution_m: f64,
+    /// Added to a cell where a beam ended (a hit).
+    pub log_odds_hit: f32,
+    /// Added to each cell a beam passed through.
+    pub log_odds_miss: f32,
+    pub log_odds_min: f32,
+    pub log_odds_max: f32,
+    /// Above: occupied.
+    pub occupied_threshold: f32,
+    /// Below: free.
+    pub free_threshold: f32,
+    /// Growth happens in blocks of this many cells, so that a moving robot does not
+    /// reallocate the grid at every scan.
+    pub chunk_cells: i64,
+}
+
+impl Default for OccupancyParams {
+    fn default() -> Self {
+        Self {
+            resolution_m: 0.05,
+            log_odds_hit: 0.85,
+            log_odds_miss: -0.4,
+            log_odds_min: -4.0,
+            log_odds_max: 4.0,
+            occupied_threshold: 0.4,
+            free_threshold: -0.2,
+            chunk_cells: 16,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct OccupancyGrid {
+    params: OccupancyParams,
+    log_odds: Layer<f32>,
+    /// Bumped whenever the geometry changes, so dependent layers know to follow.
+    generation: u64,
+}
+
+impl OccupancyGrid {
+    pub fn new(params: OccupancyParams) -> Self {
+        let geometry = GridGeometry {
+            resolution_m: params.resolution_m,
+            origin: [0, 0],
+            width: 0,
+            height: 0,
+        };
+        Self {
+            params,
+            log_odds: Layer::new(geometry, 0.0),
+            generation: 0,
+        }
+    }
+
+    pub fn params(&self) -> &OccupancyParams {
+        &self.params
+    }
+
+    pub fn geometry(&self) -> &GridGeometry {
+        self.log_odds.geometry()
+    }
+
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn log_odds(&self) -> &[f32] {
+        self.log_odds.as_slice()
+    }
+
+    #[inline]
+    pub fn classify(&self, log_odds: f32) -> Occupancy {
+        if log_odds > self.params.occupied_threshold {
+            Occupancy::Occupied
+        } else if log_odds < self.params.free_threshold {
+            Occupancy::Free
+        } else {
+            Occupancy::Unknown
+        }
+    }
+
+    #[inline]
+    pub fn state(&self, cell: Cell) -> Occupancy {
+        self.classify(self.log_odds.get_or_fill(cell))
+    }
+
+    #[inline]
+    pub fn state_at_index(&self, index: usize) -> Occupancy {
+        self.classify(self.log_odds.as_slice()[index])
+    }
+
+    /// Makes sure the cells of the box `[min, max]` (metres) are stored.
+    pub fn ensure_covers(&mut self, min: Point2<f64>, max: Point2<f64>) {
+        let g = *self.geometry();
+        let (cmin, cmax) = (g.cell_of(min), g.cell_of(max));
+        if g.width > 0 && g.contains_all(cmin, cmax) {
+            return;
+        }
+        let grown = if g.width == 0 {
+            let seed = GridGeometry {
+                origin: cmin,
+                width: 1,
+                height: 1,
+                ..g
+            };
+            seed.grown_to_cover(cmin, cmax, self.params.chunk_cells)
+        } else {
+            g.grown_to_cover(cmin, cmax, self.params.chunk_cells)
+        };
+        self.log_odds.resize_to(grown);
+        self.generation += 1;
+    }
+
+    fn add(&mut self, cell: Cell, delta: f32) {
+        let (lo, hi) = (self.params.log_odds_min, self.params.log_odds_max);
+        if let Some(v) = self.log_odds.get_mut(cell) {
+            *v = (*v + delta).clamp(lo, hi);
+        }
+    }
+
+    /// Marks the robot's footprint free where nothing was seen yet: the robot stands there.
+    pub fn clear_footprint(&mut self, center: Point2<f64>, radius_m: f64) {
+        let r = radius_m;
+        self.ensure_covers(center - nalgebra::Vector2::new(r, r), center + nalgebra::Vector2::new(r, r));
+        let g = *self.geometry();
+        let (lo, hi) = (
+            g.cell_of(Point2::new(center.x - r, center.y - r)),
+            g.cell_of(Point2::new(center.x + r, center.y + r)),
+        );
+        let free = self.params.log_odds_miss;
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                let c = g.center_of([cx, cy]);
+                if (c - center).norm() <= r && self.state([cx, cy]) == Occupancy::Unknown {
+                    if let Some(v) = self.log_odds.get_mut([cx, cy]) {
+                        *v = free;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Integrates one scan taken at `robot_pose` (odometry frame, or corrected pose).
+    /// Beams with no return clear free space up to `range_max_m`; hits mark their end cell.
+    /// Non-finite or negative ranges are beams with no information and are skipped.
+    pub fn integrate_scan(&mut self, scan: &LaserScan, robot_pose: &Pose2) {
+        let laser_pose = robot_pose.compose(&scan.laser_in_robot);
+        let origin = laser_pose.position();
+        // Grow only to what the beams reach, not to a disc of the sensor's range: indoors most
+        // beams end at a wall, and a tight grid keeps every per-decision pass small.
+        let (mut lo, mut hi) = (origin, origin);
+        for (i, &range) in scan.ranges_m.iter().enumerate() {
+            let Some(length) = beam_length(range, scan) else { continue };
+            let angle = laser_pose.theta + scan.beam_angle_rad(i);
+            let end = Point2::new(origin.x + length * angle.cos(), origin.y + length * angle.sin());
+            lo = Point2::new(lo.x.min(end.x), lo.y.min(end.y));
+            hi = Point2::new(hi.x.max(end.x), hi.y.max(end.y));
+        }
+        self.ensure_covers(lo, hi);
+        let res = self.params.resolution_m;
+        let (hit, miss) = (self.params.log_odds_hit, self.params.log_odds_miss);
+        for (i, &range) in scan.ranges_m.iter().enumerate() {
+            let Some(length) = beam_length(range, scan) else { continue };
+            let is_hit = length < scan.range_max_m;
+            let angle = laser_pose.theta + scan.beam_angle_rad(i);
+            let end = Point2::new(origin.x + length * angle.cos(), origin.y + length * angle.sin());
+            let mut ray = RayCells::new(origin, end, res);
+            let end_cell = ray.end_cell();
+            for cell in ray.by_ref() {
+                if cell == end_cell {
+                    break;
+                }
+                self.add(cell, miss);
+            }
+            if is_hit {
+                self.add(end_cell, hit);
+            } else {
+                self.add(end_cell, miss);
+            }
+        }
+    }
+
+    /// Replaces the map by clear-cut states on `geometry` (hand-made maps, loaded maps).
+    pub fn set_from_states(&mut self, geometry: &GridGeometry, states: &[Occupancy]) {
+        let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);
+        self.log_odds.reset(*geometry);
+        for (v, s) in self.log_odds.as_mut_slice().iter_mut().zip(states) {
+            *v = match s {
+                Occupancy::Free => free,
+                Occupancy::Occupied => occupied,
+                Occupancy::Unknown => 0.0,
+            };
+        }
+        self.generation += 1;
+    }
+
+    /// Counts of (free, occupied) cells.
+    pub fn counts(&self) -> (usize, usize) {
+        let mut free = 0;
+        let mut occupied = 0;
+        for &v in self.log_odds.as_slice() {
+            match self.classify(v) {
+                Occupancy::Free => free += 1,
+                Occupancy::Occupied => occupied += 1,
+                Occupancy::Unknown => {}
+            }
+        }
+        (free, occupied)
+    }
+}
+
+/// Length of the free stretch of a beam (a hit ends before `range_max_m`), or `None` for a
+/// beam with no information (NaN, negative, shorter than the sensor's minimum).
+fn beam_length(range_m: f32, scan: &LaserScan) -> Option<f64> {
+    let range = range_m as f64;
+    if range.is_nan() || range < scan.range_min_m {
+        return None;
+    }
+    if range.is_finite() && range < scan.range_max_m {
+        Some(range)
+    } else {
+        Some(scan.range_max_m)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A scan whose beams are given as (angle, range) pairs, one beam per pair.
+    pub(crate) fn scan_from(angle_min: f64, increment: f64, ranges: Vec<f32>) -> LaserScan {
+        LaserScan {
+            stamp_s: 0.0,
+            odom_pose: Pose2::default(),
+            laser_in_robot: Pose2::default(),
+            angle_min_rad: angle_min,
+            angle_increment_rad: increment,
+            range_min_m: 0.05,
+            range_max_m: 8.0,
+            ranges_m: ranges,
+        }
+    }
+
+    #[test]
+    fn a_beam_frees_its_path_and_marks_its_hit() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let scan = scan_from(0.0, 0.0, vec![1.0]);
+        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0));
+        assert_eq!(grid.state([0, 0]), Occupancy::Free);
+        assert_eq!(grid.state([10, 0]), Occupancy::Free);
+        assert_eq!(grid.state([20, 0]), Occupancy::Occupied);
+        assert_eq!(grid.state([21, 0]), Occupancy::Unknown);
+        assert_eq!(grid.state([5, 3]), Occupancy::Unknown);
+    }
+
+    #[test]
+    fn no_return_clears_to_max_range_without_a_hit() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let scan = scan_from(std::f64::consts::FRAC_PI_2, 0.0, vec![f32::INFINITY]);
+        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0));
+        assert_eq!(grid.state([0, 159]), Occupancy::Free);
+        assert_eq!(grid.counts().1, 0);
+    }
+
+    #[test]
+    fn nan_beams_are_ignored() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let scan = scan_from(0.0, 0.1, vec![f32::NAN, -1.0]);
+        grid.integrate_scan(&scan, &Pose2::default());
+        assert_eq!(grid.counts(), (0, 0));
+    }
+
+    #[test]
+    fn repeated_free_evidence_overrides_one_spurious_hit() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let pose = Pose2::new(0.02, 0.02, 0.0);
+        grid.integrate_scan(&scan_from(0.0, 0.0, vec![0.5]), &pose);
+        assert_eq!(grid.state([10, 0]), Occupancy::Occupied);
+        for _ in 0..4 {
+            grid.integrate_scan(&scan_from(0.0, 0.0, vec![2.0]), &pose);
+        }
+        assert_eq!(grid.state([10, 0]), Occupancy::Free);
+    }
+
+    #[test]
+    fn grid_grows_to_negative_coordinates_and_keeps_old_cells() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &Pose2::new(0.02, 0.02, 0.0));
+        let generation = grid.generation();
+        grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &Pose2::new(-20.0, -20.0, 0.0));
+        assert!(grid.generation() > generation);
+        assert_eq!(grid.state([20, 0]), Occupancy::Occupied);
+        assert_eq!(grid.state([-380, -400]), Occupancy::Occupied);
+    }
+
+    #[test]
+    fn footprint_is_free_but_seen_walls_stay() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        grid.integrate_scan(&scan_from(0.0, 0.0, vec![0.2]), &Pose2::new(0.02, 0.02, 0.0));
+        grid.clear_footprint(Point2::new(0.0, 0.0), 0.25);
+        assert_eq!(grid.state([-4, 0]), Occupancy::Free);
+        assert_eq!(grid.state([4, 0]), Occupancy::Occupied);
+    }
+}

@@ -1,0 +1,34 @@
+//! The exploration engine (paper, sections 3-4), sans-IO: it takes timestamped sensor frames
+//! and returns actuator commands. It never sleeps, spawns, reads files or sockets, and never
+//! looks at a clock: time is the frames' stamps. Tokio, axum and wgpu never appear here.
+//!
+//! Data flow per frame (see `explorer`): laser scans go into the occupancy [`grid`], camera
+//! states into the [`viewmap`]; at each odometry frame the mission state machine either
+//! decides (costmap, travel distances, frontiers, unseen areas, sampling, scoring), follows
+//! its path, or sweeps the camera.
+
+pub mod blacklist;
+pub mod components;
+pub mod config;
+pub mod costmap;
+pub mod explorer;
+pub mod follower;
+pub mod frontier;
+pub mod gain;
+pub mod geometry;
+pub mod grid;
+pub mod path;
+pub mod raycast;
+pub mod sampling;
+pub mod scoring;
+#[cfg(test)]
+pub(crate) mod testgrid;
+pub mod travel;
+pub mod viewmap;
+pub mod visibility;
+
+pub use config::{EngineConfig, Strategy, Weights};
+pub use explorer::{Engine, EngineError, EngineStats, GoalOutcome, GoalRecord, MissionPhase, Outcome};
+pub use grid::{Occupancy, OccupancyGrid};
+pub use scoring::{Candidate, CandidateSource, Dominant};
+pub use viewmap::ViewMap;

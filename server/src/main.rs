@@ -1,0 +1,24 @@
+//! `mission-control`: runs missions headless, lists worlds.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use server::cli::{self, Cli, Command, UsageError};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let outcome = match &cli.command {
+        None => cli::run(&cli::RunArgs::default()),
+        Some(Command::Run(args)) => cli::run(args),
+        Some(Command::Worlds) => cli::list_worlds(),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // Usage errors (bad world file, bad flag) exit 2 like clap's own; others 1.
+            let code = if e.downcast_ref::<UsageError>().is_some() { 2 } else { 1 };
+            eprintln!("error: {e:#}");
+            ExitCode::from(code)
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! Coverage against ground truth: the share of the true free cells (rasterised at the map
+//! resolution, connected to the start) that the laser map has observed and that the camera
+//! has seen.
+//!
+//! "Observed" means known, free or occupied: a true free cell that touches a wall is often
+//! mapped occupied, because the wall's laser hits fall on either side of a cell edge, and that
+//! is the map being as right as its resolution allows, not a part left unexplored.
+
+use drivers::TruthGrid;
+
+use crate::engine::{Occupancy, OccupancyGrid, ViewMap};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coverage {
+    pub laser: f64,
+    pub camera: f64,
+}
+
+/// Both coverages. The engine's grid and the truth share cell alignment (see
+/// `engine::geometry`), so each truth cell is looked up directly.
+pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Coverage {
+    let total = truth.free_count();
+    if total == 0 {
+        return Coverage { laser: 0.0, camera: 0.0 };
+    }
+    let geometry = *grid.geometry();
+    let seen = view.layer();
+    let (mut laser, mut camera) = (0usize, 0usize);
+    for cell in truth.free_cells() {
+        let Some(i) = geometry.index(cell) else {
+            continue;
+        };
+        if grid.state_at_index(i) != Occupancy::Unknown {
+            laser += 1;
+        }
+        if seen.as_slice().get(i).copied().unwrap_or(false) {
+            camera += 1;
+        }
+    }
+    Coverage {
+        laser: laser as f64 / total as f64,
+        camera: camera as f64 / total as f64,
+    }
+}

@@ -1,0 +1,179 @@
+//! A headless mission: the built-in simulator driven by the engine as fast as the machine
+//! allows, measured against the world's ground truth.
+
+pub mod coverage;
+pub mod result;
+pub mod seed;
+
+use std::time::Instant;
+
+use drivers::{RobotDriver, SimConfig, Simulator, World};
+
+use crate::engine::{Engine, EngineConfig, Outcome, Strategy, Weights};
+pub use result::{DecisionTimes, GoalSummary, MissionOutcome, MissionResult, SeriesSample};
+
+/// Everything that defines a mission; with the same spec, the same result (timings aside).
+#[derive(Debug, Clone)]
+pub struct MissionSpec {
+    pub world: World,
+    /// Name reported in results (`custom` when weights were overridden).
+    pub strategy_name: String,
+    pub weights: Weights,
+    pub seed: u64,
+    /// Simulated time after which the mission ends with `timeout`.
+    pub max_sim_time_s: f64,
+    /// Base engine configuration; weights and seed are set from this spec.
+    pub engine: EngineConfig,
+    /// Base simulator configuration; the seed is set from this spec.
+    pub sim: SimConfig,
+}
+
+impl MissionSpec {
+    pub fn new(world: World, strategy: Strategy, seed: u64) -> Self {
+        Self {
+            world,
+            strategy_name: strategy.name().to_string(),
+            weights: strategy.weights(),
+            seed,
+            max_sim_time_s: 3600.0,
+            engine: EngineConfig::default(),
+            sim: SimConfig::default(),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    #[error(transparent)]
+    Engine(#[from] crate::engine::EngineError),
+    #[error("simulator: {0}")]
+    Simulator(#[from] drivers::SimError),
+    #[error("robot driver: {0}")]
+    Driver(#[from] drivers::DriverError),
+    #[error("--max-sim-time must be a positive number of seconds, got {0}")]
+    MaxSimTime(f64),
+}
+
+/// Coverage is sampled at every decision and at least this often.
+const SERIES_PERIOD_S: f64 = 10.0;
+
+/// Runs a whole mission.
+pub fn run(spec: &MissionSpec) -> Result<MissionResult, MissionError> {
+    run_observed(spec, |_, _| {})
+}
+
+/// Runs a whole mission, calling `observe` after every simulator step (and once at the end)
+/// with the simulator and the engine, for tools that record more than the result.
+pub fn run_observed(
+    spec: &MissionSpec,
+    mut observe: impl FnMut(&Simulator, &Engine),
+) -> Result<MissionResult, MissionError> {
+    if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
+        return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
+    }
+    let wall_start = Instant::now();
+    let sim_config = SimConfig {
+        seed: seed::derive(spec.seed, seed::SIMULATOR),
+        ..spec.sim.clone()
+    };
+    let mut sim = Simulator::new(spec.world.clone(), sim_config)?;
+    let engine_config = EngineConfig {
+        weights: spec.weights,
+        seed: seed::derive(spec.seed, seed::ENGINE),
+        ..spec.engine.clone()
+    };
+    let mut engine = Engine::new(engine_config, sim.spec().clone())?;
+    let resolution_m = engine.grid().params().resolution_m;
+    let truth = spec.world.truth_grid(resolution_m);
+
+    let mut frames = Vec::new();
+    let mut decision_ms = Vec::new();
+    let mut series = Vec::new();
+    let mut last_sample_s = f64::NEG_INFINITY;
+    let outcome = loop {
+        sim.step();
+        frames.clear();
+        sim.poll(&mut frames)?;
+        for frame in &frames {
+            let before = engine.stats().decisions;
+            let t0 = Instant::now();
+            let commands = engine.handle(frame);
+            if engine.stats().decisions > before {
+                decision_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+                last_sample_s = f64::NEG_INFINITY;
+            }
+            for command in &commands {
+                sim.send(command)?;
+            }
+        }
+        observe(&sim, &engine);
+        if sim.time_s() - last_sample_s >= SERIES_PERIOD_S && series.last().map(|s: &SeriesSample| s.t) != Some(sim.time_s()) {
+            series.push(sample(&sim, &engine, &truth));
+            last_sample_s = sim.time_s();
+        }
+        if let Some(o) = engine.outcome() {
+            break match o {
+                Outcome::Complete => MissionOutcome::Complete,
+                Outcome::Exhausted => MissionOutcome::Exhausted,
+                Outcome::Stalled => MissionOutcome::Stalled,
+            };
+        }
+        if sim.time_s() >= spec.max_sim_time_s {
+            sim.send(&drivers::ActuatorCommand::Stop)?;
+            break MissionOutcome::Timeout;
+        }
+    };
+    let last = sample(&sim, &engine, &truth);
+    if series.last().map(|s: &SeriesSample| s.t) != Some(last.t) {
+        series.push(last);
+    }
+    let (seen, free) = engine.camera_coverage_counts();
+    let goals = engine
+        .goals()
+        .iter()
+        .map(|g| GoalSummary {
+            t: g.decided_at_s,
+            pose: g.candidate.pose,
+            s_obj: g.candidate.s_obj,
+            s_map: g.candidate.s_map,
+            s_dist: g.candidate.s_dist,
+            score: g.candidate.score,
+            obj_cells: g.candidate.obj_cells,
+            map_cells: g.candidate.map_cells,
+            travel_m: g.candidate.travel_m,
+            dominant: g.dominant,
+            source: g.candidate.source,
+            outcome: g.outcome,
+        })
+        .collect();
+    Ok(MissionResult {
+        world: spec.world.name.clone(),
+        strategy: spec.strategy_name.clone(),
+        lambdas: spec.weights,
+        seed: spec.seed,
+        outcome,
+        sim_time_s: sim.time_s(),
+        path_length_m: sim.distance_travelled_m(),
+        decisions: engine.stats().decisions,
+        collisions: sim.collisions(),
+        laser_coverage: last.laser_coverage,
+        camera_coverage: last.camera_coverage,
+        camera_coverage_of_known: if free > 0 { seen as f64 / free as f64 } else { 0.0 },
+        free_area_m2: truth.free_count() as f64 * resolution_m * resolution_m,
+        wall_time_s: wall_start.elapsed().as_secs_f64(),
+        decision_ms: DecisionTimes::from_ms(decision_ms),
+        engine: engine.stats(),
+        series,
+        goals,
+    })
+}
+
+fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {
+    let c = coverage::measure(truth, engine.grid(), engine.view_map());
+    SeriesSample {
+        t: sim.time_s(),
+        distance_m: sim.distance_travelled_m(),
+        laser_coverage: c.laser,
+        camera_coverage: c.camera,
+    }
+}

@@ -1,0 +1,135 @@
+//! The result JSON of a headless mission. Field names are part of the product's interface
+//! (documented in docs/result-json.md); timing fields are the only ones that vary between
+//! two runs with the same seed and arguments.
+
+use drivers::Pose2;
+use serde::Serialize;
+
+use crate::engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, Weights};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionOutcome {
+    Complete,
+    Exhausted,
+    Stalled,
+    Timeout,
+}
+
+impl MissionOutcome {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Complete => "complete",
+            Self::Exhausted => "exhausted",
+            Self::Stalled => "stalled",
+            Self::Timeout => "timeout",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DecisionTimes {
+    pub median: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+impl DecisionTimes {
+    pub fn from_ms(mut samples: Vec<f64>) -> Self {
+        if samples.is_empty() {
+            return Self { median: 0.0, p95: 0.0, max: 0.0 };
+        }
+        samples.sort_by(f64::total_cmp);
+        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
+        Self {
+            median: at(0.5),
+            p95: at(0.95),
+            max: at(1.0),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SeriesSample {
+    pub t: f64,
+    pub distance_m: f64,
+    pub laser_coverage: f64,
+    pub camera_coverage: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalSummary {
+    pub t: f64,
+    pub pose: Pose2,
+    pub s_obj: f64,
+    pub s_map: f64,
+    pub s_dist: f64,
+    pub score: f64,
+    pub obj_cells: usize,
+    pub map_cells: usize,
+    pub travel_m: f64,
+    pub dominant: Dominant,
+    pub source: CandidateSource,
+    pub outcome: GoalOutcome,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionResult {
+    pub world: String,
+    pub strategy: String,
+    pub lambdas: Weights,
+    pub seed: u64,
+    pub outcome: MissionOutcome,
+    pub sim_time_s: f64,
+    pub path_length_m: f64,
+    pub decisions: u64,
+    pub collisions: u64,
+    pub laser_coverage: f64,
+    pub camera_coverage: f64,
+    /// The engine's own estimate: camera-seen share of the free area it knows.
+    pub camera_coverage_of_known: f64,
+    pub free_area_m2: f64,
+    pub wall_time_s: f64,
+    pub decision_ms: DecisionTimes,
+    pub engine: EngineStats,
+    pub series: Vec<SeriesSample>,
+    pub goals: Vec<GoalSummary>,
+}
+
+impl MissionResult {
+    /// The one-line summary printed by `mission-control run`.
+    pub fn summary_line(&self) -> String {
+        let speedup = if self.wall_time_s > 0.0 { self.sim_time_s / self.wall_time_s } else { 0.0 };
+        format!(
+            "{} {} seed {}: {} after {:.1} s simulated ({:.2} s wall, {:.0}x real time), path {:.1} m, \
+             {} decisions, laser coverage {:.1} %, camera coverage {:.1} %, {} collisions, median decision {:.2} ms",
+            self.world,
+            self.strategy,
+            self.seed,
+            self.outcome.name(),
+            self.sim_time_s,
+            self.wall_time_s,
+            speedup,
+            self.path_length_m,
+            self.decisions,
+            100.0 * self.laser_coverage,
+            100.0 * self.camera_coverage,
+            self.collisions,
+            self.decision_ms.median,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decision_time_quantiles() {
+        let t = DecisionTimes::from_ms((1..=100).map(f64::from).collect());
+        assert_eq!(t.max, 100.0);
+        assert!((t.median - 50.0).abs() <= 1.0);
+        assert!((t.p95 - 95.0).abs() <= 1.0);
+        assert_eq!(DecisionTimes::from_ms(vec![]).max, 0.0);
+    }
+}

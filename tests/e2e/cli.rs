@@ -1,0 +1,149 @@
+//! The `mission-control` binary: a whole run, its result JSON, and clear errors with exit
+//! status 2 for bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use crate::support::{shared_map, temp_dir};
+
+fn mission_control(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        .args(args)
+        .output()
+        .expect("run mission-control")
+}
+
+fn stderr_of(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit status 2, one line of error that contains each of `needles`, and no panic.
+fn assert_usage_error(args: &[&str], needles: &[&str]) {
+    let o = mission_control(args);
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: stderr {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line, got {err:?}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: {err:?} should mention {n:?}");
+    }
+}
+
+#[test]
+fn run_writes_the_result_json_and_prints_a_summary() {
+    let dir = temp_dir("cli-run");
+    let out = dir.join("result.json");
+    let o = mission_control(&[
+        "run", "--world", "pacom", "--strategy", "combined", "--seed", "1", "--out",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    assert!(stdout.contains("pacom combined seed 1: complete"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
+    for key in [
+        "world", "strategy", "lambdas", "seed", "outcome", "sim_time_s", "path_length_m", "decisions",
+        "collisions", "laser_coverage", "camera_coverage", "wall_time_s", "decision_ms", "series", "goals",
+    ] {
+        assert!(v.get(key).is_some(), "result JSON lacks {key}");
+    }
+    for key in ["median", "p95", "max"] {
+        assert!(v["decision_ms"][key].as_f64().is_some());
+    }
+    let goal = &v["goals"][0];
+    for key in ["s_obj", "s_map", "s_dist", "pose"] {
+        assert!(goal.get(key).is_some(), "goal lacks {key}: {goal}");
+    }
+    assert_eq!(v["lambdas"]["lambda_dist"], 0.6);
+    let sample = &v["series"][0];
+    for key in ["t", "distance_m", "laser_coverage", "camera_coverage"] {
+        assert!(sample.get(key).is_some());
+    }
+}
+
+#[test]
+fn worlds_lists_the_built_in_worlds() {
+    let o = mission_control(&["worlds"]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    for w in ["pacom", "office", "house"] {
+        assert!(s.contains(w), "{s}");
+    }
+}
+
+#[test]
+fn weight_overrides_make_a_custom_strategy() {
+    let dir = temp_dir("cli-custom");
+    let out = dir.join("r.json");
+    let o = mission_control(&[
+        "run", "--world", "pacom", "--lambda-dist", "0.3", "--max-sim-time", "30", "--out",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
+    assert_eq!(v["strategy"], "custom");
+    assert_eq!(v["lambdas"]["lambda_dist"], 0.3);
+    assert_eq!(v["outcome"], "timeout");
+}
+
+#[test]
+fn bad_flags_are_clear_errors_with_status_2() {
+    assert_usage_error(&["run", "--strategy", "greedy"], &["--strategy", "greedy"]);
+    assert_usage_error(&["run", "--lambda-obj", "-1"], &["lambda_obj", "-1"]);
+    assert_usage_error(&["run", "--lambda-map", "NaN"], &["lambda_map", "NaN"]);
+    assert_usage_error(&["run", "--lambda-obj", "0", "--lambda-map", "0", "--strategy", "combined"], &["both 0"]);
+    assert_usage_error(&["run", "--max-sim-time", "0"], &["--max-sim-time"]);
+    assert_usage_error(&["run", "--max-sim-time", "inf"], &["--max-sim-time"]);
+    assert_usage_error(&["run", "--world", "atlantis"], &["atlantis"]);
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p.to_str().expect("utf-8 path").to_string()
+}
+
+#[test]
+fn bad_world_files_are_clear_errors_with_status_2() {
+    let dir = temp_dir("cli-worlds");
+    let box_walls = r#"[[[0,0],[4,0],[4,4],[0,4],[0,0]]]"#;
+    let malformed = write(&dir, "malformed.json", "{\"name\": \"x\", \"walls\": [");
+    assert_usage_error(&["run", "--world", &malformed], &["malformed.json"]);
+    let in_wall = write(
+        &dir,
+        "in_wall.json",
+        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":0.0,"y":2.0,"theta":0}}}}"#),
+    );
+    assert_usage_error(&["run", "--world", &in_wall], &["in_wall.json", "start"]);
+    let outside = write(
+        &dir,
+        "outside.json",
+        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":9.0,"y":9.0,"theta":0}}}}"#),
+    );
+    assert_usage_error(&["run", "--world", &outside], &["outside.json"]);
+    let huge = write(
+        &dir,
+        "huge.json",
+        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":1e999,"y":2.0,"theta":0}}}}"#),
+    );
+    assert_usage_error(&["run", "--world", &huge], &["huge.json"]);
+    let missing = dir.join("nowhere.json");
+    assert_usage_error(&["run", "--world", missing.to_str().expect("utf-8")], &["nowhere.json"]);
+    // A map whose image is shorter than its header says.
+    std::fs::write(dir.join("short.pgm"), b"P5\n10 10\n255\n\xfe\xfe\xfe").expect("write");
+    let yaml = write(
+        &dir,
+        "short.yaml",
+        "image: short.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    );
+    assert_usage_error(&["run", "--world", &yaml], &["short"]);
+}
+
+#[test]
+fn a_map_server_yaml_is_a_world() {
+    let yaml = shared_map("lse_arena.yaml");
+    let o = mission_control(&["run", "--world", yaml.to_str().expect("utf-8"), "--max-sim-time", "20"]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+}

@@ -1,0 +1,75 @@
+//! Whole missions on the built-in worlds against ground truth (paper, section 5).
+
+use server::engine::Strategy;
+
+use crate::support::run_builtin;
+
+#[test]
+fn combined_explores_pacom_completely_without_collision() {
+    let r = run_builtin("pacom", Strategy::Combined, 1);
+    println!("{}", r.summary_line());
+    assert_eq!(r.outcome.name(), "complete");
+    assert!(r.laser_coverage >= 0.99, "laser coverage {}", r.laser_coverage);
+    assert!(r.camera_coverage >= 0.95, "camera coverage {}", r.camera_coverage);
+    assert_eq!(r.collisions, 0);
+    assert!(r.goals.len() as u64 <= r.decisions);
+    // The series is a time series of non-decreasing laser coverage ending at the result.
+    let last = r.series.last().expect("series");
+    assert_eq!(last.laser_coverage, r.laser_coverage);
+    assert!(r.series.windows(2).all(|w| w[0].t < w[1].t && w[0].distance_m <= w[1].distance_m));
+}
+
+/// Section 5: vision alone misses the room it never gets close to with the laser; frontier
+/// alone sees less with the camera than the combined strategy; combined gets both.
+#[test]
+fn presets_behave_as_section_5_says_on_pacom() {
+    for seed in 1..=3 {
+        let vision = run_builtin("pacom", Strategy::Vision, seed);
+        let frontier = run_builtin("pacom", Strategy::Frontier, seed);
+        let combined = run_builtin("pacom", Strategy::Combined, seed);
+        for r in [&vision, &frontier, &combined] {
+            println!("{}", r.summary_line());
+            assert_eq!(r.collisions, 0, "{}", r.summary_line());
+        }
+        assert!(
+            vision.laser_coverage < 0.95,
+            "seed {seed}: vision alone should leave part of the laser map unexplored, got {}",
+            vision.laser_coverage
+        );
+        assert!(combined.laser_coverage >= 0.99, "seed {seed}: {}", combined.summary_line());
+        assert!(frontier.laser_coverage >= 0.99, "seed {seed}: {}", frontier.summary_line());
+        assert!(
+            frontier.camera_coverage < combined.camera_coverage,
+            "seed {seed}: frontier camera {} vs combined {}",
+            frontier.camera_coverage,
+            combined.camera_coverage
+        );
+    }
+}
+
+#[test]
+fn same_seed_gives_the_same_mission() {
+    let strip = |r: &server::mission::MissionResult| {
+        let mut v = serde_json::to_value(r).expect("json");
+        let o = v.as_object_mut().expect("object");
+        o.remove("wall_time_s");
+        o.remove("decision_ms");
+        v
+    };
+    let a = run_builtin("pacom", Strategy::Combined, 7);
+    let b = run_builtin("pacom", Strategy::Combined, 7);
+    assert_eq!(strip(&a), strip(&b));
+    let c = run_builtin("pacom", Strategy::Combined, 8);
+    assert_ne!(strip(&a), strip(&c), "a different seed should give a different mission");
+}
+
+#[test]
+fn office_and_house_are_explored_too() {
+    for world in ["office", "house"] {
+        let r = run_builtin(world, Strategy::Combined, 1);
+        println!("{}", r.summary_line());
+        assert_eq!(r.collisions, 0, "{world}");
+        assert!(r.laser_coverage >= 0.98, "{world}: {}", r.summary_line());
+        assert!(r.camera_coverage >= 0.93, "{world}: {}", r.summary_line());
+    }
+}
