@@ -6,6 +6,9 @@
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
 
+// Tests may unwrap: a panic there is a failed test, which is what we want.
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
+
 pub mod driver;
 pub mod sim;
 pub mod spec;

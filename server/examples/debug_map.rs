@@ -122,6 +122,22 @@ fn main() -> anyhow::Result<()> {
             }
         }
     }
+    // CROP=x0,y0,x1,y1 (metres) keeps only that part of the picture.
+    let (mut img, mut w, mut h) = (img, w, h);
+    if let Ok(crop) = std::env::var("CROP") {
+        let v: Vec<f64> = crop.split(',').filter_map(|t| t.parse().ok()).collect();
+        if v.len() == 4 {
+            let (x0, y0) = to_px(v[0], v[1]);
+            let (x1, y1) = to_px(v[2], v[3]);
+            let (x0, x1) = (x0.clamp(0, w as i64) as usize, x1.clamp(0, w as i64) as usize);
+            let (r0, r1) = ((h as i64 - y1).clamp(0, h as i64) as usize, (h as i64 - y0).clamp(0, h as i64) as usize);
+            let mut out = Vec::new();
+            for row in r0..r1 {
+                out.extend_from_slice(&img[(row * w + x0) * 3..(row * w + x1) * 3]);
+            }
+            (img, w, h) = (out, x1 - x0, r1 - r0);
+        }
+    }
     let file = std::fs::File::create(&out)?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
     enc.set_color(png::ColorType::Rgb);

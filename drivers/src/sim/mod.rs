@@ -1,4 +1,5 @@
-//! The built-in simulator: a [`RobotDriver`] over a [`World`], stepped by its caller.
+//! The built-in simulator: a [`RobotDriver`](crate::RobotDriver) over a [`World`], stepped by
+//! its caller.
 //!
 //! Models (defaults in [`SimConfig`]; see also `docs/worlds.md`):
 //! - Base: differential drive. Commands are clamped to the robot's speed limits, then the
@@ -15,9 +16,10 @@
 //! - Randomness: one ChaCha8 generator seeded with `seed`, so the same seed, world and
 //!   commands give bit-identical frames.
 //!
-//! Frames queue until [`RobotDriver::poll`] drains them; callers that step without polling
-//! should poll regularly.
+//! Frames queue until [`poll`](crate::RobotDriver::poll) drains them; callers that step without
+//! polling should poll regularly.
 
+mod commands;
 mod config;
 mod kinematics;
 mod laser;
@@ -30,9 +32,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Normal;
 
-use crate::driver::{DriverError, RobotDriver};
-use crate::spec::RobotSpec;
-use crate::types::{ActuatorCommand, CameraState, Odometry, Pose2, SensorFrame, VelocityCommand};
+use crate::types::{CameraState, Odometry, Pose2, SensorFrame, VelocityCommand};
 use crate::world::World;
 
 pub use config::{SimConfig, SimError};
@@ -142,7 +142,7 @@ impl Simulator {
         );
         let next = integrate_arc(self.pose, linear, angular, dt);
         let radius = self.config.robot.radius_m;
-        if self.scene.clearance_m([next.x, next.y], radius) < radius {
+        if self.blocked(self.pose, next) {
             if !self.in_contact {
                 self.collisions += 1;
                 self.in_contact = true;
@@ -165,6 +165,20 @@ impl Simulator {
         self.pan_rad = approach(self.pan_rad, self.pan_target_rad, cam.pan_rate_rad_s * dt);
         self.steps += 1;
         self.emit_frames();
+    }
+
+    /// Whether the footprint touches anything on the way from `from` to `to`. Steps are short
+    /// (0.02 m at default limits), but a config with a long step is checked along the chord so
+    /// the robot cannot jump through a wall.
+    fn blocked(&self, from: Pose2, to: Pose2) -> bool {
+        let radius = self.config.robot.radius_m;
+        let length = (to.x - from.x).hypot(to.y - from.y);
+        let samples = (2.0 * length / radius).ceil().clamp(1.0, 10_000.0) as usize;
+        (1..=samples).any(|k| {
+            let f = k as f64 / samples as f64;
+            let p = [from.x + f * (to.x - from.x), from.y + f * (to.y - from.y)];
+            self.scene.clearance_m(p, radius) < radius
+        })
     }
 
     fn emit_frames(&mut self) {
@@ -273,54 +287,4 @@ fn check_world(world: &World) -> Result<(), SimError> {
         }
     }
     Ok(())
-}
-
-impl RobotDriver for Simulator {
-    fn spec(&self) -> &RobotSpec {
-        &self.config.robot
-    }
-
-    fn now_s(&self) -> f64 {
-        self.time_s()
-    }
-
-    fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError> {
-        let spec = &self.config.robot;
-        match *command {
-            ActuatorCommand::Velocity(v) => {
-                if v.linear_m_s.is_nan() || v.angular_rad_s.is_nan() {
-                    self.rejected_commands += 1;
-                    self.command = VelocityCommand::STOP;
-                } else {
-                    self.command = VelocityCommand {
-                        linear_m_s: v
-                            .linear_m_s
-                            .clamp(-spec.max_linear_m_s, spec.max_linear_m_s),
-                        angular_rad_s: v
-                            .angular_rad_s
-                            .clamp(-spec.max_angular_rad_s, spec.max_angular_rad_s),
-                    };
-                }
-            }
-            ActuatorCommand::Pan { pan_rad } => {
-                if pan_rad.is_nan() {
-                    self.rejected_commands += 1;
-                } else {
-                    let cam = &spec.camera;
-                    self.pan_target_rad = pan_rad.clamp(cam.pan_min_rad, cam.pan_max_rad);
-                }
-            }
-            // An immediate stop, not limited by deceleration: it is the safety command.
-            ActuatorCommand::Stop => {
-                self.command = VelocityCommand::STOP;
-                self.velocity = VelocityCommand::STOP;
-            }
-        }
-        Ok(())
-    }
-
-    fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError> {
-        frames.append(&mut self.queue);
-        Ok(())
-    }
 }

@@ -164,3 +164,42 @@ impl Scene {
         best
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::geometry::ray_segment;
+    use rand::{Rng, SeedableRng};
+
+    /// The BVH ray cast must find the same nearest wall as trying every wall.
+    #[test]
+    fn bvh_ray_cast_matches_brute_force_on_willow() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/maps/willow.json");
+        let world = World::load(&path, None).unwrap();
+        let scene = Scene::new(&world);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (lo, hi) = world.bounds();
+        let mut mismatches = Vec::new();
+        for _ in 0..3000 {
+            let o = [rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1])];
+            let a: f64 = rng.random_range(-3.2..3.2);
+            let dir = [a.cos(), a.sin()];
+            let brute = scene
+                .walls
+                .iter()
+                .filter_map(|s| ray_segment(o, dir, s[0], s[1]))
+                .filter(|&t| t <= 8.0)
+                .fold(None, |b: Option<f64>, t| Some(b.map_or(t, |b| b.min(t))));
+            let fast = scene.cast_walls(o, dir, 8.0);
+            let same = match (brute, fast) {
+                (Some(x), Some(y)) => (x - y).abs() < 1e-6,
+                (None, None) => true,
+                _ => false,
+            };
+            if !same {
+                mismatches.push((o, a, brute, fast));
+            }
+        }
+        assert!(mismatches.is_empty(), "{} mismatches, e.g. {:?}", mismatches.len(), &mismatches[..mismatches.len().min(3)]);
+    }
+}

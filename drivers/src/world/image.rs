@@ -12,8 +12,9 @@ pub(crate) struct GreyImage {
     pub pixels: Vec<u8>,
 }
 
-/// Largest image accepted; far beyond any floor plan, small enough not to exhaust memory.
-pub(crate) const MAX_PIXELS: usize = 1 << 28;
+/// Largest image accepted (about 5800 px square): far beyond any floor plan, small enough that
+/// tracing its walls cannot exhaust memory.
+pub(crate) const MAX_PIXELS: usize = 1 << 25;
 
 /// Reads a map image, choosing the decoder by its magic bytes. The error is the reason only.
 pub(crate) fn read_grey_image(path: &Path) -> Result<GreyImage, String> {

@@ -4,7 +4,7 @@ use super::pixels::PixelGrid;
 use super::{TruthGrid, World};
 
 /// Truth grids larger than this are refused rather than exhausting memory.
-pub(crate) const MAX_TRUTH_CELLS: usize = 100_000_000;
+pub(crate) const MAX_TRUTH_CELLS: usize = 40_000_000;
 
 /// Tolerance, in pixels, so that a cell edge lying on a pixel edge does not overlap the
 /// neighbouring pixel through rounding.

@@ -58,14 +58,16 @@ impl TruthGrid {
 
     /// World cell indices of every free cell, row by row.
     pub fn free_cells(&self) -> impl Iterator<Item = [i64; 2]> + '_ {
-        self.free.iter().enumerate().filter_map(|(i, &f)| {
-            f.then(|| {
+        self.free
+            .iter()
+            .enumerate()
+            .filter(|(_, &f)| f)
+            .map(|(i, _)| {
                 [
                     self.origin_cell[0] + (i % self.width) as i64,
                     self.origin_cell[1] + (i / self.width) as i64,
                 ]
             })
-        })
     }
 
     /// Centre of a world cell, in metres.

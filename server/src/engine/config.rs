@@ -65,6 +65,31 @@ impl Strategy {
     }
 }
 
+/// When the camera is swept left to right at a reached goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SweepPolicy {
+    /// At every goal.
+    Always,
+    /// At goals chosen while the camera objective has weight (the default). The paper's
+    /// frontier-only runs take "images ... all recorded during motion between exploration
+    /// points" (section 5.2): a goal picked for the laser alone is not worth the sweep's time.
+    WhenLooking,
+    /// Never: the camera only looks ahead.
+    Never,
+}
+
+impl SweepPolicy {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "always" => Some(Self::Always),
+            "when-looking" => Some(Self::WhenLooking),
+            "never" => Some(Self::Never),
+            _ => None,
+        }
+    }
+}
+
 /// Largest weight accepted; the terms are normalised to [0, 1], so larger weights only
 /// rescale the score.
 pub const MAX_WEIGHT: f64 = 100.0;
@@ -125,8 +150,8 @@ pub struct EngineConfig {
     pub max_consecutive_failures: usize,
     /// Pure-pursuit lookahead along the path.
     pub lookahead_m: f64,
-    /// Sweep the camera at each reached goal (paper). Off: the camera only looks ahead.
-    pub sweep_at_goal: bool,
+    /// When to sweep the camera at a reached goal.
+    pub sweep: SweepPolicy,
     /// Turn once on the spot before the first decision: the laser sees only the front half.
     pub initial_spin: bool,
 }
@@ -152,7 +177,7 @@ impl Default for EngineConfig {
             blacklist_radius_m: 0.6,
             max_consecutive_failures: 8,
             lookahead_m: 0.45,
-            sweep_at_goal: true,
+            sweep: SweepPolicy::WhenLooking,
             initial_spin: true,
         }
     }

@@ -50,6 +50,8 @@ pub struct Costmap {
     /// Distance from each cell centre to the nearest occupied cell centre.
     clearance_m: Vec<f32>,
     traversal: Vec<Traversal>,
+    /// [`Costmap::cost_factor`] per cell, precomputed: the planner reads it 16 times per cell.
+    factor: Vec<f32>,
 }
 
 impl Costmap {
@@ -72,12 +74,15 @@ impl Costmap {
                 }
             })
             .collect();
-        Self {
+        let mut costmap = Self {
             geometry,
             params,
             clearance_m,
             traversal,
-        }
+            factor: Vec::new(),
+        };
+        costmap.factor = (0..geometry.len()).map(|i| costmap.compute_factor(i) as f32).collect();
+        costmap
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -98,22 +103,32 @@ impl Costmap {
         self.clearance_m[index] as f64
     }
 
-    /// Lets the robot leave the disc it stands on even when it is too close to something
-    /// (after being pushed, or when a wall appears beside it): free and unknown cells of its
-    /// footprint become passable.
-    pub fn open_footprint(&mut self, grid: &OccupancyGrid, center: nalgebra::Point2<f64>, radius_m: f64) {
+    /// Lets the robot leave where it stands even when it is closer to something than the lethal
+    /// radius (after being pushed, or when a wall appears beside it): within `escape_radius_m`
+    /// of it, free and unknown cells where the footprint physically fits (clearance of at least
+    /// `robot_radius_m`) become passable, and so do the unknown cells under the robot itself.
+    pub fn open_escape(
+        &mut self,
+        grid: &OccupancyGrid,
+        center: nalgebra::Point2<f64>,
+        robot_radius_m: f64,
+        escape_radius_m: f64,
+    ) {
         let g = self.geometry;
-        let lo = g.cell_of(center - nalgebra::Vector2::new(radius_m, radius_m));
-        let hi = g.cell_of(center + nalgebra::Vector2::new(radius_m, radius_m));
+        let r = escape_radius_m.max(robot_radius_m);
+        let lo = g.cell_of(center - nalgebra::Vector2::new(r, r));
+        let hi = g.cell_of(center + nalgebra::Vector2::new(r, r));
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
                 let Some(i) = g.index([cx, cy]) else { continue };
-                let inside = (g.center_of([cx, cy]) - center).norm() <= radius_m;
-                if inside
-                    && self.traversal[i] == Traversal::Blocked
-                    && grid.state_at_index(i) != Occupancy::Occupied
-                {
+                let d = (g.center_of([cx, cy]) - center).norm();
+                let fits = self.clearance_m[i] as f64 >= robot_radius_m;
+                let state = grid.state_at_index(i);
+                let usable = (state == Occupancy::Free && fits && d <= r)
+                    || (state == Occupancy::Unknown && d <= robot_radius_m);
+                if usable && self.traversal[i] == Traversal::Blocked {
                     self.traversal[i] = Traversal::Tight;
+                    self.factor[i] = self.compute_factor(i) as f32;
                 }
             }
         }
@@ -122,6 +137,10 @@ impl Costmap {
     /// Cost of crossing a cell, as a multiple of its length; infinite when blocked.
     #[inline]
     pub fn cost_factor(&self, index: usize) -> f64 {
+        self.factor[index] as f64
+    }
+
+    fn compute_factor(&self, index: usize) -> f64 {
         let p = &self.params;
         match self.traversal[index] {
             Traversal::Blocked => f64::INFINITY,

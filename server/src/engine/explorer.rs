@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::blacklist::Blacklist;
 use super::components::unseen_areas;
-use super::config::{EngineConfig, Weights};
+use super::config::{EngineConfig, SweepPolicy, Weights};
 use super::costmap::{Costmap, CostmapParams, Traversal};
 use super::follower::{FollowStep, Follower, FollowerParams};
 use super::frontier::find_frontiers;
@@ -68,6 +68,8 @@ pub struct GoalRecord {
     pub decided_at_s: f64,
     pub candidate: Candidate,
     pub dominant: Dominant,
+    /// The weights in force for this decision (a met objective has weight 0).
+    pub weights: Weights,
     /// Candidates evaluated for this decision.
     pub candidates_evaluated: usize,
     pub outcome: GoalOutcome,
@@ -80,6 +82,7 @@ pub struct EngineStats {
     pub goals_abandoned: u64,
     pub replans: u64,
     pub safety_stops: u64,
+    pub sweeps: u64,
     /// Frames with non-finite values, ignored.
     pub rejected_frames: u64,
 }
@@ -125,6 +128,9 @@ const SAFETY_STOP_M: f64 = 0.04;
 const BACKUP_AFTER_S: f64 = 2.5;
 const BACKUP_DURATION_S: f64 = 2.0;
 const BACKUP_SPEED_M_S: f64 = 0.1;
+/// Around the robot, cells too close to obstacles for planning but wide enough for the
+/// footprint stay passable, so that a robot that ended up there can get out.
+const ESCAPE_RADIUS_M: f64 = 0.6;
 /// Camera updates are skipped while neither the robot nor the head has moved this much.
 const VIEW_UPDATE_MOVE_M: f64 = 0.03;
 const VIEW_UPDATE_TURN_RAD: f64 = 0.02;
@@ -374,9 +380,10 @@ impl Engine {
 
     /// The mission is complete when every objective with a weight is met: the camera's when it
     /// has seen `camera_coverage_goal` of the known free area (paper, section 4), the laser's
-    /// when no frontier is left to gain. A met objective drops out of the score, so the robot
-    /// does not polish the camera's last percents while frontiers remain, and comes back in if
-    /// newly found space lowers the coverage again.
+    /// when no frontier is left to gain. Once the camera's is met, the score keeps its weights
+    /// (the paper's function does not change) but only candidates that still gain frontier are
+    /// eligible, so the robot finishes the laser map instead of polishing the view-map; new
+    /// space lowering the coverage brings the camera objective back.
     fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
         let (seen, free) = self.camera_coverage_counts();
         let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
@@ -387,16 +394,9 @@ impl Engine {
         if self.consecutive_failures >= self.config.max_consecutive_failures {
             return self.finish(Outcome::Stalled);
         }
-        let w = if camera_done {
-            Weights {
-                lambda_obj: 0.0,
-                ..configured
-            }
-        } else {
-            configured
-        };
+        let w = configured;
         self.stats.decisions += 1;
-        let plan = self.decide(pose, &w);
+        let plan = self.decide(pose, &w, camera_done);
         let Some((candidate, path, evaluated)) = plan else {
             let outcome = if camera_done { Outcome::Complete } else { Outcome::Exhausted };
             return self.finish(outcome);
@@ -404,6 +404,7 @@ impl Engine {
         self.goals.push(GoalRecord {
             decided_at_s: self.now_s,
             dominant: candidate.dominant(&w),
+            weights: w,
             candidate: candidate.clone(),
             candidates_evaluated: evaluated,
             outcome: GoalOutcome::Pending,
@@ -420,9 +421,9 @@ impl Engine {
     }
 
     /// One decision: the best candidate, its path and how many candidates were scored.
-    fn decide(&mut self, pose: &Pose2, weights: &Weights) -> Option<(Candidate, Path, usize)> {
+    fn decide(&mut self, pose: &Pose2, weights: &Weights, laser_only: bool) -> Option<(Candidate, Path, usize)> {
         let mut costmap = Costmap::build(&self.grid, self.costmap_params);
-        costmap.open_footprint(&self.grid, pose.position(), self.spec.radius_m);
+        costmap.open_escape(&self.grid, pose.position(), self.spec.radius_m, ESCAPE_RADIUS_M);
         let travel = TravelMap::compute(&costmap, pose.position());
         let frontiers = find_frontiers(&self.grid, self.config.min_frontier_cells);
         let frontier_cells = frontiers.region_mask();
@@ -445,9 +446,9 @@ impl Engine {
         let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
         let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
         score_all(&mut candidates, &w);
-        let mut chosen = best(&candidates, &w, self.config.local_min_gain_cells);
+        let mut chosen = best(&candidates, &w, self.config.local_min_gain_cells, laser_only);
         if chosen.is_none() {
-            let unseen = if w.lambda_obj > 0.0 {
+            let unseen = if w.lambda_obj > 0.0 && !laser_only {
                 unseen_areas(&self.grid, &self.view, self.config.min_region_cells)
             } else {
                 Vec::new()
@@ -471,7 +472,7 @@ impl Engine {
             let global = sampler.global(&targets, n, &mut self.rng);
             candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
             score_all(&mut candidates, &w);
-            chosen = best(&candidates, &w, self.config.min_gain_cells);
+            chosen = best(&candidates, &w, self.config.min_gain_cells, laser_only);
         }
         let evaluated = candidates.len();
         let result = chosen.and_then(|i| {
@@ -486,7 +487,7 @@ impl Engine {
 
     fn navigate(&mut self, mut nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
         if std::mem::take(&mut self.path_check_needed) {
-            match self.check_path(&nav) {
+            match self.check_path(&nav, pose) {
                 PathCheck::Fine => {}
                 PathCheck::GoalInvalid => {
                     self.goals[nav.goal_index].outcome = GoalOutcome::Invalidated;
@@ -551,7 +552,7 @@ impl Engine {
                 self.goals[nav.goal_index].outcome = GoalOutcome::Reached;
                 self.stats.goals_reached += 1;
                 self.consecutive_failures = 0;
-                self.start_sweep()
+                self.start_sweep(nav.goal_index)
             }
         }
     }
@@ -568,10 +569,17 @@ impl Engine {
         (state, commands)
     }
 
-    fn start_sweep(&mut self) -> (State, Vec<ActuatorCommand>) {
-        if !self.config.sweep_at_goal {
+    fn start_sweep(&mut self, goal_index: usize) -> (State, Vec<ActuatorCommand>) {
+        let looking = self.goals[goal_index].weights.lambda_obj > 0.0;
+        let sweep = match self.config.sweep {
+            SweepPolicy::Always => true,
+            SweepPolicy::WhenLooking => looking,
+            SweepPolicy::Never => false,
+        };
+        if !sweep {
             return (State::Deciding, vec![ActuatorCommand::Velocity(VelocityCommand::STOP)]);
         }
+        self.stats.sweeps += 1;
         let sweep = Sweep {
             to_max: false,
             stage_started_s: self.now_s,
@@ -612,7 +620,7 @@ impl Engine {
         (state, commands)
     }
 
-    fn check_path(&self, nav: &Navigation) -> PathCheck {
+    fn check_path(&self, nav: &Navigation, pose: &Pose2) -> PathCheck {
         let g = *self.grid.geometry();
         let lethal = self.costmap_params.lethal_radius_m;
         let goal_clear = self.costmap_params.inflation_radius_m;
@@ -630,13 +638,14 @@ impl Engine {
             if i > start {
                 travelled += (points[i] - points[i - 1]).norm();
             }
-            if travelled < 0.15 {
-                continue;
-            }
             if travelled > 3.0 {
                 break;
             }
-            if self.occupied_within(points[i], lethal) || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied {
+            // Near the robot the planner may use escape cells (see `ESCAPE_RADIUS_M`): there
+            // only a footprint that does not fit blocks the path.
+            let near = (points[i] - pose.position()).norm() < ESCAPE_RADIUS_M;
+            let radius = if near { self.spec.radius_m } else { lethal };
+            if self.occupied_within(points[i], radius) || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied {
                 return PathCheck::Blocked;
             }
         }
@@ -666,7 +675,7 @@ impl Engine {
     fn replan(&self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
         let mut costmap = Costmap::build(&self.grid, self.costmap_params);
-        costmap.open_footprint(&self.grid, pose.position(), self.spec.radius_m);
+        costmap.open_escape(&self.grid, pose.position(), self.spec.radius_m, ESCAPE_RADIUS_M);
         let g = *costmap.geometry();
         if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
             return None;

@@ -5,12 +5,15 @@
 use drivers::{CameraSpec, LaserSpec, Pose2};
 
 use super::grid::OccupancyGrid;
-use super::viewmap::{ViewMap, CAMERA_RAY_SPACING_CELLS};
+use super::viewmap::ViewMap;
 use super::visibility::{cast_fan, Fan};
 
 /// Rays of the laser fan are at most this many cells apart at full range. Frontiers are
 /// lines of cells, so a sparser fan than the camera's still counts them well.
-const LASER_RAY_SPACING_CELLS: f64 = 2.0;
+const LASER_RAY_SPACING_CELLS: f64 = 3.0;
+/// The camera term is a score, not a map update: a fan sparser than the view-map's counts
+/// the same areas in proportion, at a third of the cost.
+const CAMERA_GAIN_RAY_SPACING_CELLS: f64 = 2.0;
 
 /// Counts cells without counting any twice, reusing one stamp buffer across candidates.
 #[derive(Debug)]
@@ -59,7 +62,7 @@ impl<'a> GainEvaluator<'a> {
     /// Unseen free cells within the perception distances over the full sweep from `pose`.
     pub fn camera_gain(&mut self, pose: &Pose2) -> usize {
         let fan = ViewMap::sweep_fan(self.camera, pose);
-        let step = fan.step_for(self.grid.geometry().resolution_m, CAMERA_RAY_SPACING_CELLS);
+        let step = fan.step_for(self.grid.geometry().resolution_m, CAMERA_GAIN_RAY_SPACING_CELLS);
         let epoch = self.next_epoch();
         let (view, excluded, stamp) = (self.view, self.excluded, &mut self.stamp);
         let mut count = 0;
@@ -147,8 +150,9 @@ mod tests {
         let blacklisted = GainEvaluator::new(&grid, &view, &f.is_frontier, &all, &spec.camera, &spec.laser).camera_gain(&pose);
         assert_eq!(blacklisted, 0);
         let newly = view.observe(&grid, &ViewMap::sweep_fan(&spec.camera, &pose));
-        assert!(before > 0 && (before as f64 - newly as f64).abs() < 0.05 * newly as f64, "{before} vs {newly}");
+        // The gain's sparser fan counts most of what a sweep then marks.
+        assert!(before > 0 && before <= newly && before as f64 > 0.7 * newly as f64, "{before} vs {newly}");
         let after = GainEvaluator::new(&grid, &view, &f.is_frontier, &none, &spec.camera, &spec.laser).camera_gain(&pose);
-        assert_eq!(after, 0);
+        assert!(after * 100 <= before, "{after} left after the sweep");
     }
 }

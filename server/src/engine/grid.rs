@@ -4,7 +4,7 @@ use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
 use super::geometry::{Cell, GridGeometry, Layer};
-use super::raycast::RayCells;
+use super::raycast::walk;
 
 /// What the map believes about a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,13 +130,6 @@ impl OccupancyGrid {
         self.generation += 1;
     }
 
-    fn add(&mut self, cell: Cell, delta: f32) {
-        let (lo, hi) = (self.params.log_odds_min, self.params.log_odds_max);
-        if let Some(v) = self.log_odds.get_mut(cell) {
-            *v = (*v + delta).clamp(lo, hi);
-        }
-    }
-
     /// Marks the robot's footprint free where nothing was seen yet: the robot stands there.
     pub fn clear_footprint(&mut self, center: Point2<f64>, radius_m: f64) {
         let r = radius_m;
@@ -176,26 +169,21 @@ impl OccupancyGrid {
             hi = Point2::new(hi.x.max(end.x), hi.y.max(end.y));
         }
         self.ensure_covers(lo, hi);
-        let res = self.params.resolution_m;
+        let geometry = *self.geometry();
         let (hit, miss) = (self.params.log_odds_hit, self.params.log_odds_miss);
+        let (lo_limit, hi_limit) = (self.params.log_odds_min, self.params.log_odds_max);
+        let cells = self.log_odds.as_mut_slice();
         for (i, &range) in scan.ranges_m.iter().enumerate() {
             let Some(length) = beam_length(range, scan) else { continue };
             let is_hit = length < scan.range_max_m;
             let angle = laser_pose.theta + scan.beam_angle_rad(i);
             let end = Point2::new(origin.x + length * angle.cos(), origin.y + length * angle.sin());
-            let mut ray = RayCells::new(origin, end, res);
-            let end_cell = ray.end_cell();
-            for cell in ray.by_ref() {
-                if cell == end_cell {
-                    break;
-                }
-                self.add(cell, miss);
-            }
-            if is_hit {
-                self.add(end_cell, hit);
-            } else {
-                self.add(end_cell, miss);
-            }
+            walk(&geometry, origin, end, |index, _, last| {
+                let delta = if last && is_hit { hit } else { miss };
+                let v = &mut cells[index];
+                *v = (*v + delta).clamp(lo_limit, hi_limit);
+                true
+            });
         }
     }
 

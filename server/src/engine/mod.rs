@@ -27,7 +27,7 @@ pub mod travel;
 pub mod viewmap;
 pub mod visibility;
 
-pub use config::{EngineConfig, Strategy, Weights};
+pub use config::{EngineConfig, Strategy, SweepPolicy, Weights};
 pub use explorer::{Engine, EngineError, EngineStats, GoalOutcome, GoalRecord, MissionPhase, Outcome};
 pub use grid::{Occupancy, OccupancyGrid};
 pub use scoring::{Candidate, CandidateSource, Dominant};

@@ -88,11 +88,18 @@ pub fn score_all(candidates: &mut [Candidate], w: &Weights) {
     }
 }
 
-/// Index of the best-scoring candidate among those worth going to; ties go to the earlier one.
-pub fn best(candidates: &[Candidate], w: &Weights, min_gain_cells: f64) -> Option<usize> {
+/// Index of the best-scoring candidate among those worth going to (weighted gain at least
+/// `min_gain_cells`; with `frontier_required`, its frontier gain alone); ties go to the
+/// earlier one.
+pub fn best(candidates: &[Candidate], w: &Weights, min_gain_cells: f64, frontier_required: bool) -> Option<usize> {
     let mut best: Option<usize> = None;
     for (i, c) in candidates.iter().enumerate() {
-        if c.weighted_gain(w) < min_gain_cells {
+        let gain = if frontier_required {
+            w.lambda_map * c.map_cells as f64
+        } else {
+            c.weighted_gain(w)
+        };
+        if gain < min_gain_cells {
             continue;
         }
         if best.is_none_or(|b| c.score > candidates[b].score) {
@@ -131,11 +138,11 @@ mod tests {
         let mut c = vec![cand(200, 5, 3.0), cand(20, 80, 3.0)];
         let vision = Strategy::Vision.weights();
         score_all(&mut c, &vision);
-        assert_eq!(best(&c, &vision, 1.0), Some(0));
+        assert_eq!(best(&c, &vision, 1.0, false), Some(0));
         assert_eq!(c[0].dominant(&vision), Dominant::Vision);
         let frontier = Strategy::Frontier.weights();
         score_all(&mut c, &frontier);
-        assert_eq!(best(&c, &frontier, 1.0), Some(1));
+        assert_eq!(best(&c, &frontier, 1.0, false), Some(1));
         assert_eq!(c[1].dominant(&frontier), Dominant::Frontier);
     }
 
@@ -144,7 +151,17 @@ mod tests {
         let w = Strategy::Combined.weights();
         let mut c = vec![cand(100, 50, 10.0), cand(95, 48, 1.0), cand(0, 1, 0.0)];
         score_all(&mut c, &w);
-        assert_eq!(best(&c, &w, 8.0), Some(1));
-        assert_eq!(best(&[cand(0, 3, 1.0)], &w, 8.0), None);
+        assert_eq!(best(&c, &w, 8.0, false), Some(1));
+        assert_eq!(best(&[cand(0, 3, 1.0)], &w, 8.0, false), None);
+    }
+
+    #[test]
+    fn once_the_camera_is_done_only_frontier_gain_makes_a_candidate_eligible() {
+        let w = Strategy::Combined.weights();
+        let mut c = vec![cand(500, 2, 0.5), cand(10, 30, 4.0)];
+        score_all(&mut c, &w);
+        assert_eq!(best(&c, &w, 8.0, false), Some(0));
+        assert_eq!(best(&c, &w, 8.0, true), Some(1));
+        assert_eq!(best(&c[..1], &w, 8.0, true), None);
     }
 }

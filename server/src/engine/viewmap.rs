@@ -8,8 +8,7 @@ use super::grid::{Occupancy, OccupancyGrid};
 use super::visibility::{cast_fan, Fan};
 
 /// Rays of a camera fan are at most this many cells apart at the far perception distance.
-/// Candidate gains use the same fan, so a pose's gain is exactly what a sweep there marks.
-pub(crate) const CAMERA_RAY_SPACING_CELLS: f64 = 0.7;
+const CAMERA_RAY_SPACING_CELLS: f64 = 0.7;
 
 #[derive(Debug, Clone)]
 pub struct ViewMap {

@@ -5,7 +5,7 @@ use nalgebra::Point2;
 
 use super::geometry::{Cell, GridGeometry};
 use super::grid::{Occupancy, OccupancyGrid};
-use super::raycast::RayCells;
+use super::raycast;
 
 /// Anything that can say what a cell is.
 pub trait CellStates {
@@ -59,6 +59,10 @@ pub fn cast_fan<S: CellStates>(
         return;
     }
     let rays = ((fan.end_rad - fan.start_rad) / step_rad).ceil().max(0.0) as usize + 1;
+    let res = geometry.resolution_m;
+    // The fan's origin relative to the layer's corner, so cell centres need no division.
+    let ox = fan.origin.x - geometry.origin[0] as f64 * res;
+    let oy = fan.origin.y - geometry.origin[1] as f64 * res;
     let min_sq = fan.range_min_m * fan.range_min_m;
     let max_sq = fan.range_max_m * fan.range_max_m;
     for k in 0..rays {
@@ -68,31 +72,26 @@ pub fn cast_fan<S: CellStates>(
             fan.origin.y + fan.range_max_m * angle.sin(),
         );
         let mut unknown_run = 0;
-        for cell in RayCells::new(fan.origin, end, geometry.resolution_m) {
-            let Some(index) = geometry.index(cell) else {
-                break;
-            };
-            match states.state_at(index) {
-                Occupancy::Occupied => break,
-                Occupancy::Unknown => {
-                    unknown_run += 1;
-                    if unknown_run > MAX_UNKNOWN_RUN {
-                        break;
-                    }
-                }
-                Occupancy::Free => {
-                    unknown_run = 0;
-                    let center = geometry.center_of(cell);
-                    let d_sq = (center - fan.origin).norm_squared();
-                    if d_sq > max_sq {
-                        break;
-                    }
-                    if d_sq >= min_sq {
-                        visit(index, cell, d_sq.sqrt());
-                    }
-                }
+        raycast::walk(&geometry, fan.origin, end, |index, local, _| match states.state_at(index) {
+            Occupancy::Occupied => false,
+            Occupancy::Unknown => {
+                unknown_run += 1;
+                unknown_run <= MAX_UNKNOWN_RUN
             }
-        }
+            Occupancy::Free => {
+                unknown_run = 0;
+                let (dx, dy) = ((local[0] as f64 + 0.5) * res - ox, (local[1] as f64 + 0.5) * res - oy);
+                let d_sq = dx * dx + dy * dy;
+                if d_sq > max_sq {
+                    return false;
+                }
+                if d_sq >= min_sq {
+                    let cell = [local[0] + geometry.origin[0], local[1] + geometry.origin[1]];
+                    visit(index, cell, d_sq.sqrt());
+                }
+                true
+            }
+        });
     }
 }
 

@@ -159,3 +159,17 @@ fn willow_mission() {
         s.distance_travelled_m()
     );
 }
+
+#[test]
+fn a_fast_robot_cannot_jump_through_walls() {
+    let mut c = SimConfig::default();
+    c.robot.max_linear_m_s = 60.0;
+    c.max_linear_accel_m_s2 = 1e4;
+    let world = room(4.0, 4.0, "", Pose2::new(2.0, 2.0, 0.0));
+    let mut s = Simulator::new(world, c).unwrap();
+    drive(&mut s, 60.0, 0.0);
+    run_for(&mut s, 1.0);
+    let p = s.true_pose();
+    assert!(p.x > 0.25 && p.x < 3.75, "escaped to {p:?}");
+    assert_eq!(s.collisions(), 1);
+}
