@@ -34,16 +34,16 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Override the strategy's weight of S_obj.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub lambda_obj: Option<f64>,
     /// Override the strategy's weight of S_map.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub lambda_map: Option<f64>,
     /// Override the strategy's weight of S_dist.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub lambda_dist: Option<f64>,
     /// Simulated seconds after which the mission stops with outcome `timeout`.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub max_sim_time: f64,
     /// Start pose `x,y,theta` (metres, radians), for worlds without one.
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]

@@ -6,7 +6,20 @@ use clap::Parser;
 use server::cli::{self, Cli, Command, UsageError};
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // One line, like every other usage error; `--help` has the rest.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("error: invalid arguments");
+            eprintln!("{first} (see --help)");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help and --version: clap prints them and exits 0.
+            e.exit()
+        }
+    };
     let outcome = match &cli.command {
         None => cli::run(&cli::RunArgs::default()),
         Some(Command::Run(args)) => cli::run(args),
