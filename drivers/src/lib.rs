@@ -7,7 +7,6 @@
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
 
 // Tests may unwrap: a panic there is a failed test, which is what we want.
-#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod driver;
 pub mod sim;

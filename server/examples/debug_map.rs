@@ -7,10 +7,21 @@ use server::engine::frontier::find_frontiers;
 use server::engine::{GoalOutcome, Occupancy, Strategy};
 use server::mission::{run_observed, MissionSpec};
 
+/// The engine's layers at the end of the mission.
+struct Snapshot {
+    log_odds: Vec<f32>,
+    seen: Vec<bool>,
+    geometry: server::engine::geometry::GridGeometry,
+    goals: Vec<server::engine::GoalRecord>,
+    blacklist: Vec<server::engine::blacklist::BlacklistedArea>,
+    frontier: Vec<bool>,
+}
+
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let world_name = args.get(1).map(String::as_str).unwrap_or("pacom");
-    let strategy = Strategy::parse(args.get(2).map(String::as_str).unwrap_or("combined")).unwrap_or(Strategy::Combined);
+    let strategy = Strategy::parse(args.get(2).map(String::as_str).unwrap_or("combined"))
+        .unwrap_or(Strategy::Combined);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let out = args.get(4).cloned().unwrap_or_else(|| "debug.png".into());
     let world = World::resolve(world_name, None)?;
@@ -19,44 +30,74 @@ fn main() -> anyhow::Result<()> {
         spec.max_sim_time_s = t;
     }
     let mut trajectory: Vec<Pose2> = Vec::new();
-    let mut last: Option<(Vec<f32>, Vec<bool>, server::engine::geometry::GridGeometry, Vec<server::engine::GoalRecord>, Vec<server::engine::blacklist::BlacklistedArea>, Vec<bool>)> = None;
+    let mut last: Option<Snapshot> = None;
     let mut collisions = 0;
     let result = run_observed(&spec, |sim, engine| {
         let p = sim.true_pose();
         if sim.collisions() > collisions {
             collisions = sim.collisions();
-            println!("collision at t={:.2} pose {:?} engine pose {:?}", sim.time_s(), p, engine.pose());
+            println!(
+                "collision at t={:.2} pose {:?} engine pose {:?}",
+                sim.time_s(),
+                p,
+                engine.pose()
+            );
         }
         if trajectory.last().is_none_or(|q| q.distance_to(&p) > 0.02) {
             trajectory.push(p);
         }
         if engine.outcome().is_some() || sim.time_s() + 0.06 >= spec.max_sim_time_s {
             let f = find_frontiers(engine.grid(), 1);
-            last = Some((
-                engine.grid().log_odds().to_vec(),
-                engine.view_map().layer().as_slice().to_vec(),
-                *engine.grid().geometry(),
-                engine.goals().to_vec(),
-                engine.blacklist().areas().to_vec(),
-                f.is_frontier,
-            ));
+            last = Some(Snapshot {
+                log_odds: engine.grid().log_odds().to_vec(),
+                seen: engine.view_map().layer().as_slice().to_vec(),
+                geometry: *engine.grid().geometry(),
+                goals: engine.goals().to_vec(),
+                blacklist: engine.blacklist().areas().to_vec(),
+                frontier: f.is_frontier,
+            });
         }
     })?;
     println!("{}", result.summary_line());
-    let Some((log_odds, seen, g, goals, black, frontier)) = last else { return Ok(()) };
+    let Some(Snapshot {
+        log_odds,
+        seen,
+        geometry: g,
+        goals,
+        blacklist: black,
+        frontier,
+    }) = last
+    else {
+        return Ok(());
+    };
     let truth = world.truth_grid(g.resolution_m);
     let grid0 = server::engine::OccupancyGrid::new(Default::default());
     let (mut unknown, mut occupied, mut near_obj) = (0, 0, 0);
     for cell in truth.free_cells() {
-        let st = g.index(cell).map(|i| grid0.classify(log_odds[i])).unwrap_or(Occupancy::Unknown);
+        let st = g
+            .index(cell)
+            .map(|i| grid0.classify(log_odds[i]))
+            .unwrap_or(Occupancy::Unknown);
         if st != Occupancy::Free {
             let c = g.center_of(cell);
-            let o = world.objects.iter().any(|o| ((c.x - o.x).powi(2) + (c.y - o.y).powi(2)).sqrt() < o.radius + 0.08);
-            if o { near_obj += 1 }
-            if st == Occupancy::Unknown { unknown += 1 } else { occupied += 1 }
+            let o = world
+                .objects
+                .iter()
+                .any(|o| ((c.x - o.x).powi(2) + (c.y - o.y).powi(2)).sqrt() < o.radius + 0.08);
+            if o {
+                near_obj += 1
+            }
+            if st == Occupancy::Unknown {
+                unknown += 1
+            } else {
+                occupied += 1
+            }
         }
     }
-    println!("truth free {} missed: unknown {unknown} occupied {occupied} (near objects {near_obj})", truth.free_count());
+    println!(
+        "truth free {} missed: unknown {unknown} occupied {occupied} (near objects {near_obj})",
+        truth.free_count()
+    );
     let scale = 3usize;
     let (w, h) = (g.width * scale, g.height * scale);
     let mut img = vec![0u8; w * h * 3];
@@ -79,7 +120,12 @@ fn main() -> anyhow::Result<()> {
         let (cx, cy) = (i % g.width, i / g.width);
         for dy in 0..scale {
             for dx in 0..scale {
-                put(&mut img, (cx * scale + dx) as i64, (cy * scale + dy) as i64, c);
+                put(
+                    &mut img,
+                    (cx * scale + dx) as i64,
+                    (cy * scale + dy) as i64,
+                    c,
+                );
             }
         }
     }
@@ -92,7 +138,10 @@ fn main() -> anyhow::Result<()> {
     for seg in &world.walls {
         for k in 0..200 {
             let t = k as f64 / 199.0;
-            let (x, y) = to_px(seg[0][0] + t * (seg[1][0] - seg[0][0]), seg[0][1] + t * (seg[1][1] - seg[0][1]));
+            let (x, y) = to_px(
+                seg[0][0] + t * (seg[1][0] - seg[0][0]),
+                seg[0][1] + t * (seg[1][1] - seg[0][1]),
+            );
             put(&mut img, x, y, [255, 0, 0]);
         }
     }
@@ -115,7 +164,10 @@ fn main() -> anyhow::Result<()> {
             _ => [255, 200, 0],
         };
         for k in 0..12 {
-            let (x, y) = to_px(p.x + 0.02 * k as f64 * p.theta.cos(), p.y + 0.02 * k as f64 * p.theta.sin());
+            let (x, y) = to_px(
+                p.x + 0.02 * k as f64 * p.theta.cos(),
+                p.y + 0.02 * k as f64 * p.theta.sin(),
+            );
             for d in -1..=1 {
                 put(&mut img, x + d, y, c);
                 put(&mut img, x, y + d, c);
@@ -129,8 +181,14 @@ fn main() -> anyhow::Result<()> {
         if v.len() == 4 {
             let (x0, y0) = to_px(v[0], v[1]);
             let (x1, y1) = to_px(v[2], v[3]);
-            let (x0, x1) = (x0.clamp(0, w as i64) as usize, x1.clamp(0, w as i64) as usize);
-            let (r0, r1) = ((h as i64 - y1).clamp(0, h as i64) as usize, (h as i64 - y0).clamp(0, h as i64) as usize);
+            let (x0, x1) = (
+                x0.clamp(0, w as i64) as usize,
+                x1.clamp(0, w as i64) as usize,
+            );
+            let (r0, r1) = (
+                (h as i64 - y1).clamp(0, h as i64) as usize,
+                (h as i64 - y0).clamp(0, h as i64) as usize,
+            );
             let mut out = Vec::new();
             for row in r0..r1 {
                 out.extend_from_slice(&img[(row * w + x0) * 3..(row * w + x1) * 3]);

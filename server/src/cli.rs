@@ -9,7 +9,11 @@ use crate::engine::{Strategy, Weights};
 use crate::mission::{self, MissionSpec};
 
 #[derive(Debug, Parser)]
-#[command(name = "mission-control", version, about = "Mission control for autonomous indoor exploration robots")]
+#[command(
+    name = "mission-control",
+    version,
+    about = "Mission control for autonomous indoor exploration robots"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -104,7 +108,9 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
         lambda_map: args.lambda_map.unwrap_or(preset.lambda_map),
         lambda_dist: args.lambda_dist.unwrap_or(preset.lambda_dist),
     };
-    weights.validate().map_err(|e| UsageError(format!("weights: {e}")))?;
+    weights
+        .validate()
+        .map_err(|e| UsageError(format!("weights: {e}")))?;
     if !(args.max_sim_time.is_finite() && args.max_sim_time > 0.0) {
         return Err(UsageError(format!(
             "--max-sim-time: must be a positive number of seconds, got {}",

@@ -35,17 +35,41 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     let dir = temp_dir("cli-run");
     let out = dir.join("result.json");
     let o = mission_control(&[
-        "run", "--world", "pacom", "--strategy", "combined", "--seed", "1", "--out",
+        "run",
+        "--world",
+        "pacom",
+        "--strategy",
+        "combined",
+        "--seed",
+        "1",
+        "--out",
         out.to_str().expect("utf-8 path"),
     ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(stdout.lines().count(), 1, "{stdout}");
-    assert!(stdout.contains("pacom combined seed 1: complete"), "{stdout}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
+    assert!(
+        stdout.contains("pacom combined seed 1: complete"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
     for key in [
-        "world", "strategy", "lambdas", "seed", "outcome", "sim_time_s", "path_length_m", "decisions",
-        "collisions", "laser_coverage", "camera_coverage", "wall_time_s", "decision_ms", "series", "goals",
+        "world",
+        "strategy",
+        "lambdas",
+        "seed",
+        "outcome",
+        "sim_time_s",
+        "path_length_m",
+        "decisions",
+        "collisions",
+        "laser_coverage",
+        "camera_coverage",
+        "wall_time_s",
+        "decision_ms",
+        "series",
+        "goals",
     ] {
         assert!(v.get(key).is_some(), "result JSON lacks {key}");
     }
@@ -78,11 +102,19 @@ fn weight_overrides_make_a_custom_strategy() {
     let dir = temp_dir("cli-custom");
     let out = dir.join("r.json");
     let o = mission_control(&[
-        "run", "--world", "pacom", "--lambda-dist", "0.3", "--max-sim-time", "30", "--out",
+        "run",
+        "--world",
+        "pacom",
+        "--lambda-dist",
+        "0.3",
+        "--max-sim-time",
+        "30",
+        "--out",
         out.to_str().expect("utf-8 path"),
     ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("json");
     assert_eq!(v["strategy"], "custom");
     assert_eq!(v["lambdas"]["lambda_dist"], 0.3);
     assert_eq!(v["outcome"], "timeout");
@@ -93,7 +125,18 @@ fn bad_flags_are_clear_errors_with_status_2() {
     assert_usage_error(&["run", "--strategy", "greedy"], &["--strategy", "greedy"]);
     assert_usage_error(&["run", "--lambda-obj", "-1"], &["lambda_obj", "-1"]);
     assert_usage_error(&["run", "--lambda-map", "NaN"], &["lambda_map", "NaN"]);
-    assert_usage_error(&["run", "--lambda-obj", "0", "--lambda-map", "0", "--strategy", "combined"], &["both 0"]);
+    assert_usage_error(
+        &[
+            "run",
+            "--lambda-obj",
+            "0",
+            "--lambda-map",
+            "0",
+            "--strategy",
+            "combined",
+        ],
+        &["both 0"],
+    );
     assert_usage_error(&["run", "--max-sim-time", "0"], &["--max-sim-time"]);
     assert_usage_error(&["run", "--max-sim-time", "inf"], &["--max-sim-time"]);
     assert_usage_error(&["run", "--world", "atlantis"], &["atlantis"]);
@@ -114,23 +157,32 @@ fn bad_world_files_are_clear_errors_with_status_2() {
     let in_wall = write(
         &dir,
         "in_wall.json",
-        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":0.0,"y":2.0,"theta":0}}}}"#),
+        &format!(
+            r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":0.0,"y":2.0,"theta":0}}}}"#
+        ),
     );
     assert_usage_error(&["run", "--world", &in_wall], &["in_wall.json", "start"]);
     let outside = write(
         &dir,
         "outside.json",
-        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":9.0,"y":9.0,"theta":0}}}}"#),
+        &format!(
+            r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":9.0,"y":9.0,"theta":0}}}}"#
+        ),
     );
     assert_usage_error(&["run", "--world", &outside], &["outside.json"]);
     let huge = write(
         &dir,
         "huge.json",
-        &format!(r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":1e999,"y":2.0,"theta":0}}}}"#),
+        &format!(
+            r#"{{"name":"w","walls":{box_walls},"objects":[],"start":{{"x":1e999,"y":2.0,"theta":0}}}}"#
+        ),
     );
     assert_usage_error(&["run", "--world", &huge], &["huge.json"]);
     let missing = dir.join("nowhere.json");
-    assert_usage_error(&["run", "--world", missing.to_str().expect("utf-8")], &["nowhere.json"]);
+    assert_usage_error(
+        &["run", "--world", missing.to_str().expect("utf-8")],
+        &["nowhere.json"],
+    );
     // A map whose image is shorter than its header says.
     std::fs::write(dir.join("short.pgm"), b"P5\n10 10\n255\n\xfe\xfe\xfe").expect("write");
     let yaml = write(
@@ -144,6 +196,12 @@ fn bad_world_files_are_clear_errors_with_status_2() {
 #[test]
 fn a_map_server_yaml_is_a_world() {
     let yaml = shared_map("lse_arena.yaml");
-    let o = mission_control(&["run", "--world", yaml.to_str().expect("utf-8"), "--max-sim-time", "20"]);
+    let o = mission_control(&[
+        "run",
+        "--world",
+        yaml.to_str().expect("utf-8"),
+        "--max-sim-time",
+        "20",
+    ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
 }

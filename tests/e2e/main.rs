@@ -1,5 +1,8 @@
 //! End-to-end tests: whole missions on the built-in worlds, and the command line.
 
+// A test binary: a failed expectation is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod cli;
 mod missions;
 mod support;

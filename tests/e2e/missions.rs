@@ -9,14 +9,25 @@ fn combined_explores_pacom_completely_without_collision() {
     let r = run_builtin("pacom", Strategy::Combined, 1);
     println!("{}", r.summary_line());
     assert_eq!(r.outcome.name(), "complete");
-    assert!(r.laser_coverage >= 0.99, "laser coverage {}", r.laser_coverage);
-    assert!(r.camera_coverage >= 0.95, "camera coverage {}", r.camera_coverage);
+    assert!(
+        r.laser_coverage >= 0.99,
+        "laser coverage {}",
+        r.laser_coverage
+    );
+    assert!(
+        r.camera_coverage >= 0.95,
+        "camera coverage {}",
+        r.camera_coverage
+    );
     assert_eq!(r.collisions, 0);
     assert!(r.goals.len() as u64 <= r.decisions);
     // The series is a time series of non-decreasing laser coverage ending at the result.
     let last = r.series.last().expect("series");
     assert_eq!(last.laser_coverage, r.laser_coverage);
-    assert!(r.series.windows(2).all(|w| w[0].t < w[1].t && w[0].distance_m <= w[1].distance_m));
+    assert!(r
+        .series
+        .windows(2)
+        .all(|w| w[0].t < w[1].t && w[0].distance_m <= w[1].distance_m));
 }
 
 /// Section 5: vision alone misses what it never gets close to with the laser; frontier alone
@@ -41,9 +52,21 @@ fn presets_behave_as_section_5_says_on_pacom() {
             "seed {seed}: vision alone should leave part of the laser map unexplored, got {}",
             vision.laser_coverage
         );
-        assert!(combined.laser_coverage >= 0.99, "seed {seed}: {}", combined.summary_line());
-        assert!(combined.camera_coverage >= 0.95, "seed {seed}: {}", combined.summary_line());
-        assert!(frontier.laser_coverage >= 0.99, "seed {seed}: {}", frontier.summary_line());
+        assert!(
+            combined.laser_coverage >= 0.99,
+            "seed {seed}: {}",
+            combined.summary_line()
+        );
+        assert!(
+            combined.camera_coverage >= 0.95,
+            "seed {seed}: {}",
+            combined.summary_line()
+        );
+        assert!(
+            frontier.laser_coverage >= 0.99,
+            "seed {seed}: {}",
+            frontier.summary_line()
+        );
         frontier_camera.push(frontier.camera_coverage);
         combined_camera.push(combined.camera_coverage);
     }
@@ -67,7 +90,11 @@ fn same_seed_gives_the_same_mission() {
     let b = run_builtin("pacom", Strategy::Combined, 7);
     assert_eq!(strip(&a), strip(&b));
     let c = run_builtin("pacom", Strategy::Combined, 8);
-    assert_ne!(strip(&a), strip(&c), "a different seed should give a different mission");
+    assert_ne!(
+        strip(&a),
+        strip(&c),
+        "a different seed should give a different mission"
+    );
 }
 
 #[test]

@@ -8,7 +8,9 @@ use server::engine::Strategy;
 use server::mission::{self, MissionResult, MissionSpec};
 
 pub fn run_builtin(world: &str, strategy: Strategy, seed: u64) -> MissionResult {
-    let world = World::builtin(world).expect("built-in world").expect("valid world");
+    let world = World::builtin(world)
+        .expect("built-in world")
+        .expect("valid world");
     let spec = MissionSpec::new(world, strategy, seed);
     mission::run(&spec).expect("mission runs")
 }
@@ -17,7 +19,8 @@ pub fn run_builtin(world: &str, strategy: Strategy, seed: u64) -> MissionResult 
 pub fn temp_dir(tag: &str) -> PathBuf {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
     let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-    let dir = std::env::temp_dir().join(format!("mission-control-{tag}-{}-{n}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("mission-control-{tag}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
@@ -25,5 +28,7 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 
 /// ../shared/maps/NAME, beside the repository.
 pub fn shared_map(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/maps").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/maps")
+        .join(name)
 }

@@ -174,14 +174,18 @@ mod tests {
     /// The BVH ray cast must find the same nearest wall as trying every wall.
     #[test]
     fn bvh_ray_cast_matches_brute_force_on_willow() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/maps/willow.json");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/maps/willow.json");
         let world = World::load(&path, None).unwrap();
         let scene = Scene::new(&world);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let (lo, hi) = world.bounds();
         let mut mismatches = Vec::new();
         for _ in 0..3000 {
-            let o = [rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1])];
+            let o = [
+                rng.random_range(lo[0]..hi[0]),
+                rng.random_range(lo[1]..hi[1]),
+            ];
             let a: f64 = rng.random_range(-3.2..3.2);
             let dir = [a.cos(), a.sin()];
             let brute = scene
@@ -200,6 +204,11 @@ mod tests {
                 mismatches.push((o, a, brute, fast));
             }
         }
-        assert!(mismatches.is_empty(), "{} mismatches, e.g. {:?}", mismatches.len(), &mismatches[..mismatches.len().min(3)]);
+        assert!(
+            mismatches.is_empty(),
+            "{} mismatches, e.g. {:?}",
+            mismatches.len(),
+            &mismatches[..mismatches.len().min(3)]
+        );
     }
 }

@@ -107,7 +107,8 @@ mod tests {
 
     #[test]
     fn unseen_areas_exclude_seen_and_non_free_cells() {
-        let grid = TestGrid::from_ascii(0.1, &["....#....", "....#....", "....#...."]).to_occupancy();
+        let grid =
+            TestGrid::from_ascii(0.1, &["....#....", "....#....", "....#...."]).to_occupancy();
         let view = ViewMap::new(*grid.geometry());
         let areas = unseen_areas(&grid, &view, 1);
         assert_eq!(areas.len(), 2);

@@ -104,7 +104,9 @@ impl Weights {
             ("lambda_dist", self.lambda_dist),
         ] {
             if !v.is_finite() || !(0.0..=MAX_WEIGHT).contains(&v) {
-                return Err(format!("{name} must be a number in [0, {MAX_WEIGHT}], got {v}"));
+                return Err(format!(
+                    "{name} must be a number in [0, {MAX_WEIGHT}], got {v}"
+                ));
             }
         }
         if self.lambda_obj == 0.0 && self.lambda_map == 0.0 {

@@ -81,7 +81,9 @@ impl Costmap {
             traversal,
             factor: Vec::new(),
         };
-        costmap.factor = (0..geometry.len()).map(|i| costmap.compute_factor(i) as f32).collect();
+        costmap.factor = (0..geometry.len())
+            .map(|i| costmap.compute_factor(i) as f32)
+            .collect();
         costmap
     }
 
@@ -217,7 +219,8 @@ fn transform_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
         }
         loop {
             let p = v[k];
-            let s = ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+            let s =
+                ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
             if s <= z[k] && k > 0 {
                 k -= 1;
                 continue;
@@ -277,7 +280,9 @@ mod tests {
 
     #[test]
     fn distance_transform_without_targets_is_infinite() {
-        assert!(distance_transform(&[false; 6], 3, 2).iter().all(|d| d.is_infinite()));
+        assert!(distance_transform(&[false; 6], 3, 2)
+            .iter()
+            .all(|d| d.is_infinite()));
     }
 
     #[test]
@@ -292,7 +297,11 @@ mod tests {
         let g = *cm.geometry();
         let at = |x_cells: i64| g.index([x_cells, 20]).expect("inside");
         assert_eq!(cm.traversal(at(0)), Traversal::Blocked);
-        assert_eq!(cm.traversal(at(6)), Traversal::Blocked, "0.30 m < lethal 0.31 m");
+        assert_eq!(
+            cm.traversal(at(6)),
+            Traversal::Blocked,
+            "0.30 m < lethal 0.31 m"
+        );
         assert_eq!(cm.traversal(at(7)), Traversal::Tight, "0.35 m");
         assert_eq!(cm.traversal(at(9)), Traversal::Clear, "0.45 m");
         assert!(cm.cost_factor(at(9)) > cm.cost_factor(at(20)));

@@ -1,6 +1,8 @@
 //! The mission state machine: decide, go, sweep, repeat, until the camera has seen enough.
 
-use drivers::{ActuatorCommand, CameraState, LaserScan, Pose2, RobotSpec, SensorFrame, VelocityCommand};
+use drivers::{
+    ActuatorCommand, CameraState, LaserScan, Pose2, RobotSpec, SensorFrame, VelocityCommand,
+};
 use nalgebra::Point2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -92,7 +94,11 @@ enum State {
     Starting,
     /// Turning on the spot once at the start, so that a forward-looking laser maps all
     /// around the robot before the first decision.
-    Spinning { last_theta: f64, turned_rad: f64, started_s: f64 },
+    Spinning {
+        last_theta: f64,
+        turned_rad: f64,
+        started_s: f64,
+    },
     Deciding,
     Navigating(Navigation),
     Sweeping(Sweep),
@@ -172,7 +178,9 @@ impl Engine {
                 config.camera_coverage_goal
             )));
         }
-        let costmap_params = config.costmap.unwrap_or_else(|| CostmapParams::for_robot(spec.radius_m));
+        let costmap_params = config
+            .costmap
+            .unwrap_or_else(|| CostmapParams::for_robot(spec.radius_m));
         let follower_params = FollowerParams {
             max_linear_m_s: spec.max_linear_m_s,
             max_angular_rad_s: spec.max_angular_rad_s,
@@ -295,7 +303,8 @@ impl Engine {
     fn integrate_scan(&mut self, scan: &LaserScan) {
         let pose = scan.odom_pose;
         if self.scans == 0 {
-            self.grid.clear_footprint(pose.position(), self.spec.radius_m);
+            self.grid
+                .clear_footprint(pose.position(), self.spec.radius_m);
         }
         self.grid.integrate_scan(scan, &pose);
         self.view.fit(self.grid.geometry());
@@ -330,7 +339,9 @@ impl Engine {
         let state = std::mem::replace(&mut self.state, State::Deciding);
         let (next, commands) = match state {
             State::Starting if self.scans == 0 => (State::Starting, Vec::new()),
-            State::Starting if self.config.initial_spin => self.spin(pose.theta, 0.0, self.now_s, &pose),
+            State::Starting if self.config.initial_spin => {
+                self.spin(pose.theta, 0.0, self.now_s, &pose)
+            }
             State::Spinning {
                 last_theta,
                 turned_rad,
@@ -348,7 +359,13 @@ impl Engine {
         commands
     }
 
-    fn spin(&mut self, theta: f64, turned_rad: f64, started_s: f64, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+    fn spin(
+        &mut self,
+        theta: f64,
+        turned_rad: f64,
+        started_s: f64,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
         // A base that does not turn (fault) must not hold the mission.
         let limit_s = 3.0 * std::f64::consts::TAU / self.spec.max_angular_rad_s.max(0.1);
         if turned_rad >= std::f64::consts::TAU || self.now_s - started_s > limit_s {
@@ -398,7 +415,11 @@ impl Engine {
         self.stats.decisions += 1;
         let plan = self.decide(pose, &w, camera_done);
         let Some((candidate, path, evaluated)) = plan else {
-            let outcome = if camera_done { Outcome::Complete } else { Outcome::Exhausted };
+            let outcome = if camera_done {
+                Outcome::Complete
+            } else {
+                Outcome::Exhausted
+            };
             return self.finish(outcome);
         };
         self.goals.push(GoalRecord {
@@ -421,9 +442,19 @@ impl Engine {
     }
 
     /// One decision: the best candidate, its path and how many candidates were scored.
-    fn decide(&mut self, pose: &Pose2, weights: &Weights, laser_only: bool) -> Option<(Candidate, Path, usize)> {
+    fn decide(
+        &mut self,
+        pose: &Pose2,
+        weights: &Weights,
+        laser_only: bool,
+    ) -> Option<(Candidate, Path, usize)> {
         let mut costmap = Costmap::build(&self.grid, self.costmap_params);
-        costmap.open_escape(&self.grid, pose.position(), self.spec.radius_m, ESCAPE_RADIUS_M);
+        costmap.open_escape(
+            &self.grid,
+            pose.position(),
+            self.spec.radius_m,
+            ESCAPE_RADIUS_M,
+        );
         let travel = TravelMap::compute(&costmap, pose.position());
         let frontiers = find_frontiers(&self.grid, self.config.min_frontier_cells);
         let frontier_cells = frontiers.region_mask();
@@ -446,7 +477,12 @@ impl Engine {
         let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
         let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
         score_all(&mut candidates, &w);
-        let mut chosen = best(&candidates, &w, self.config.local_min_gain_cells, laser_only);
+        let mut chosen = best(
+            &candidates,
+            &w,
+            self.config.local_min_gain_cells,
+            laser_only,
+        );
         if chosen.is_none() {
             let unseen = if w.lambda_obj > 0.0 && !laser_only {
                 unseen_areas(&self.grid, &self.view, self.config.min_region_cells)
@@ -459,7 +495,8 @@ impl Engine {
                 .map(|region| Target {
                     region,
                     distance_min_m: camera.perception_min_m + 0.1,
-                    distance_max_m: (camera.perception_max_m - 0.3).max(camera.perception_min_m + 0.2),
+                    distance_max_m: (camera.perception_max_m - 0.3)
+                        .max(camera.perception_min_m + 0.2),
                 })
                 .collect();
             if w.lambda_map > 0.0 {
@@ -505,7 +542,9 @@ impl Engine {
             }
         }
         let remaining = nav.follower.remaining_m();
-        if remaining < nav.best_remaining_m - self.config.progress_min_m || nav.follower.is_at_position() {
+        if remaining < nav.best_remaining_m - self.config.progress_min_m
+            || nav.follower.is_at_position()
+        {
             if !nav.follower.is_at_position() || nav.best_remaining_m > 0.0 {
                 nav.last_progress_s = self.now_s;
             }
@@ -577,7 +616,10 @@ impl Engine {
             SweepPolicy::Never => false,
         };
         if !sweep {
-            return (State::Deciding, vec![ActuatorCommand::Velocity(VelocityCommand::STOP)]);
+            return (
+                State::Deciding,
+                vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
+            );
         }
         self.stats.sweeps += 1;
         let sweep = Sweep {
@@ -597,14 +639,21 @@ impl Engine {
 
     fn sweep(&mut self, mut sweep: Sweep, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
         let camera = &self.spec.camera;
-        let target = if sweep.to_max { camera.pan_max_rad } else { camera.pan_min_rad };
+        let target = if sweep.to_max {
+            camera.pan_max_rad
+        } else {
+            camera.pan_min_rad
+        };
         // A head that never reports reaching its target (hardware fault) must not hold the
         // mission: give each stage twice its nominal time plus a margin.
         let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
         let timed_out = self.now_s - sweep.stage_started_s > 2.0 * nominal_s + 2.0;
         let there = (self.pan_rad - target).abs() < 0.01;
         if !(there || timed_out) {
-            return (State::Sweeping(sweep), vec![ActuatorCommand::Velocity(VelocityCommand::STOP)]);
+            return (
+                State::Sweeping(sweep),
+                vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
+            );
         }
         if !sweep.to_max {
             sweep.to_max = true;
@@ -645,7 +694,9 @@ impl Engine {
             // only a footprint that does not fit blocks the path.
             let near = (points[i] - pose.position()).norm() < ESCAPE_RADIUS_M;
             let radius = if near { self.spec.radius_m } else { lethal };
-            if self.occupied_within(points[i], radius) || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied {
+            if self.occupied_within(points[i], radius)
+                || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied
+            {
                 return PathCheck::Blocked;
             }
         }
@@ -658,7 +709,9 @@ impl Engine {
         let (lo, hi): (Cell, Cell) = (g.cell_of(p - r), g.cell_of(p + r));
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
-                if self.grid.state([cx, cy]) == Occupancy::Occupied && (g.center_of([cx, cy]) - p).norm() < radius_m {
+                if self.grid.state([cx, cy]) == Occupancy::Occupied
+                    && (g.center_of([cx, cy]) - p).norm() < radius_m
+                {
                     return true;
                 }
             }
@@ -668,14 +721,22 @@ impl Engine {
 
     /// Nothing known to be occupied in the strip the footprint would sweep backing off 0.3 m.
     fn rear_is_free(&self, pose: &Pose2) -> bool {
-        let back = Point2::new(pose.x - 0.3 * pose.theta.cos(), pose.y - 0.3 * pose.theta.sin());
+        let back = Point2::new(
+            pose.x - 0.3 * pose.theta.cos(),
+            pose.y - 0.3 * pose.theta.sin(),
+        );
         !self.occupied_within(back, self.spec.radius_m + 0.02)
     }
 
     fn replan(&self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
         let mut costmap = Costmap::build(&self.grid, self.costmap_params);
-        costmap.open_escape(&self.grid, pose.position(), self.spec.radius_m, ESCAPE_RADIUS_M);
+        costmap.open_escape(
+            &self.grid,
+            pose.position(),
+            self.spec.radius_m,
+            ESCAPE_RADIUS_M,
+        );
         let g = *costmap.geometry();
         if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
             return None;
@@ -702,8 +763,16 @@ fn evaluate(
     poses
         .iter()
         .map(|s| {
-            let obj = if w.lambda_obj > 0.0 { gains.camera_gain(&s.pose) } else { 0 };
-            let map = if w.lambda_map > 0.0 { gains.laser_gain(&s.pose) } else { 0 };
+            let obj = if w.lambda_obj > 0.0 {
+                gains.camera_gain(&s.pose)
+            } else {
+                0
+            };
+            let map = if w.lambda_map > 0.0 {
+                gains.laser_gain(&s.pose)
+            } else {
+                0
+            };
             Candidate::new(s.pose, source, obj, map, s.travel_m)
         })
         .collect()
@@ -733,7 +802,10 @@ fn clear_ahead_m(scan: &LaserScan, half_width_m: f64) -> f64 {
 fn frame_is_finite(frame: &SensorFrame) -> bool {
     match frame {
         SensorFrame::Odometry(o) => {
-            o.stamp_s.is_finite() && o.pose.is_finite() && o.linear_m_s.is_finite() && o.angular_rad_s.is_finite()
+            o.stamp_s.is_finite()
+                && o.pose.is_finite()
+                && o.linear_m_s.is_finite()
+                && o.angular_rad_s.is_finite()
         }
         SensorFrame::Laser(l) => {
             l.stamp_s.is_finite()
@@ -747,7 +819,10 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
                 && l.ranges_m.len() <= 100_000
         }
         SensorFrame::Camera(c) => {
-            c.stamp_s.is_finite() && c.pan_rad.is_finite() && c.tilt_rad.is_finite() && c.odom_pose.is_finite()
+            c.stamp_s.is_finite()
+                && c.pan_rad.is_finite()
+                && c.tilt_rad.is_finite()
+                && c.odom_pose.is_finite()
         }
     }
 }

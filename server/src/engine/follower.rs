@@ -136,7 +136,9 @@ mod tests {
             match follower.step(&pose) {
                 FollowStep::Arrived => return (pose, true),
                 FollowStep::Drive(v) => {
-                    assert!(v.linear_m_s.abs() <= 0.4 + 1e-12 && v.angular_rad_s.abs() <= 1.0 + 1e-12);
+                    assert!(
+                        v.linear_m_s.abs() <= 0.4 + 1e-12 && v.angular_rad_s.abs() <= 1.0 + 1e-12
+                    );
                     pose.theta += v.angular_rad_s * dt;
                     pose.x += v.linear_m_s * dt * pose.theta.cos();
                     pose.y += v.linear_m_s * dt * pose.theta.sin();
@@ -148,11 +150,18 @@ mod tests {
 
     #[test]
     fn follows_an_l_shaped_path_and_ends_at_goal_heading() {
-        let path = Path::from_points(vec![Point2::new(0.0, 0.0), Point2::new(2.0, 0.0), Point2::new(2.0, 2.0)]);
+        let path = Path::from_points(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(2.0, 0.0),
+            Point2::new(2.0, 2.0),
+        ]);
         let mut f = Follower::new(params(), path, std::f64::consts::PI);
         let (pose, arrived) = drive(&mut f, Pose2::new(0.0, 0.0, 0.0), 2000);
         assert!(arrived, "{pose:?} {}", f.remaining_m());
-        assert!((pose.position() - Point2::new(2.0, 2.0)).norm() <= 0.12, "{pose:?}");
+        assert!(
+            (pose.position() - Point2::new(2.0, 2.0)).norm() <= 0.12,
+            "{pose:?}"
+        );
         assert!(wrap_angle(pose.theta - std::f64::consts::PI).abs() <= 0.1);
     }
 

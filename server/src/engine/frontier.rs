@@ -71,12 +71,7 @@ mod tests {
         let grid = TestGrid::from_ascii(
             0.1,
             &[
-                "########",
-                "#......?",
-                "#......?",
-                "#...####",
-                "#...?###",
-                "########",
+                "########", "#......?", "#......?", "#...####", "#...?###", "########",
             ],
         )
         .to_occupancy();
@@ -84,7 +79,11 @@ mod tests {
         // Two cells beside the right-hand opening, one beside the unknown pocket.
         assert_eq!(f.count, 3, "{:?}", f.is_frontier);
         assert_eq!(f.regions.len(), 2);
-        let opening = f.regions.iter().find(|r| r.len() == 2).expect("opening region");
+        let opening = f
+            .regions
+            .iter()
+            .find(|r| r.len() == 2)
+            .expect("opening region");
         assert!((opening.centroid.x - 0.65).abs() < 1e-9);
         let big = find_frontiers(&grid, 2);
         assert_eq!(big.regions.len(), 1);

@@ -62,7 +62,10 @@ impl<'a> GainEvaluator<'a> {
     /// Unseen free cells within the perception distances over the full sweep from `pose`.
     pub fn camera_gain(&mut self, pose: &Pose2) -> usize {
         let fan = ViewMap::sweep_fan(self.camera, pose);
-        let step = fan.step_for(self.grid.geometry().resolution_m, CAMERA_GAIN_RAY_SPACING_CELLS);
+        let step = fan.step_for(
+            self.grid.geometry().resolution_m,
+            CAMERA_GAIN_RAY_SPACING_CELLS,
+        );
         let epoch = self.next_epoch();
         let (view, excluded, stamp) = (self.view, self.excluded, &mut self.stamp);
         let mut count = 0;
@@ -130,7 +133,14 @@ mod tests {
         let view = ViewMap::new(*grid.geometry());
         let excluded = vec![false; grid.geometry().len()];
         let spec = RobotSpec::default();
-        let mut gains = GainEvaluator::new(&grid, &view, &f.is_frontier, &excluded, &spec.camera, &spec.laser);
+        let mut gains = GainEvaluator::new(
+            &grid,
+            &view,
+            &f.is_frontier,
+            &excluded,
+            &spec.camera,
+            &spec.laser,
+        );
         let facing = gains.laser_gain(&Pose2::new(1.0, 1.05, 0.0));
         let away = gains.laser_gain(&Pose2::new(1.0, 1.05, std::f64::consts::PI));
         assert!(facing >= 18, "facing the opening saw {facing} of 20");
@@ -146,13 +156,40 @@ mod tests {
         let pose = Pose2::new(2.0, 1.05, 0.0);
         let none = vec![false; grid.geometry().len()];
         let all = vec![true; grid.geometry().len()];
-        let before = GainEvaluator::new(&grid, &view, &f.is_frontier, &none, &spec.camera, &spec.laser).camera_gain(&pose);
-        let blacklisted = GainEvaluator::new(&grid, &view, &f.is_frontier, &all, &spec.camera, &spec.laser).camera_gain(&pose);
+        let before = GainEvaluator::new(
+            &grid,
+            &view,
+            &f.is_frontier,
+            &none,
+            &spec.camera,
+            &spec.laser,
+        )
+        .camera_gain(&pose);
+        let blacklisted = GainEvaluator::new(
+            &grid,
+            &view,
+            &f.is_frontier,
+            &all,
+            &spec.camera,
+            &spec.laser,
+        )
+        .camera_gain(&pose);
         assert_eq!(blacklisted, 0);
         let newly = view.observe(&grid, &ViewMap::sweep_fan(&spec.camera, &pose));
         // The gain's sparser fan counts most of what a sweep then marks.
-        assert!(before > 0 && before <= newly && before as f64 > 0.7 * newly as f64, "{before} vs {newly}");
-        let after = GainEvaluator::new(&grid, &view, &f.is_frontier, &none, &spec.camera, &spec.laser).camera_gain(&pose);
+        assert!(
+            before > 0 && before <= newly && before as f64 > 0.7 * newly as f64,
+            "{before} vs {newly}"
+        );
+        let after = GainEvaluator::new(
+            &grid,
+            &view,
+            &f.is_frontier,
+            &none,
+            &spec.camera,
+            &spec.laser,
+        )
+        .camera_gain(&pose);
         assert!(after * 100 <= before, "{after} left after the sweep");
     }
 }

@@ -62,15 +62,15 @@ impl GridGeometry {
 
     /// Smallest chunk-aligned geometry covering both `self` and the cells `[min, max]`.
     pub fn grown_to_cover(&self, min: Cell, max: Cell, chunk: i64) -> GridGeometry {
-        let lo = [
-            min[0].min(self.origin[0]),
-            min[1].min(self.origin[1]),
-        ];
+        let lo = [min[0].min(self.origin[0]), min[1].min(self.origin[1])];
         let hi = [
             max[0].max(self.origin[0] + self.width as i64 - 1),
             max[1].max(self.origin[1] + self.height as i64 - 1),
         ];
-        let lo = [lo[0].div_euclid(chunk) * chunk, lo[1].div_euclid(chunk) * chunk];
+        let lo = [
+            lo[0].div_euclid(chunk) * chunk,
+            lo[1].div_euclid(chunk) * chunk,
+        ];
         let hi = [
             (hi[0].div_euclid(chunk) + 1) * chunk - 1,
             (hi[1].div_euclid(chunk) + 1) * chunk - 1,

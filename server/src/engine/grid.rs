@@ -133,7 +133,10 @@ impl OccupancyGrid {
     /// Marks the robot's footprint free where nothing was seen yet: the robot stands there.
     pub fn clear_footprint(&mut self, center: Point2<f64>, radius_m: f64) {
         let r = radius_m;
-        self.ensure_covers(center - nalgebra::Vector2::new(r, r), center + nalgebra::Vector2::new(r, r));
+        self.ensure_covers(
+            center - nalgebra::Vector2::new(r, r),
+            center + nalgebra::Vector2::new(r, r),
+        );
         let g = *self.geometry();
         let (lo, hi) = (
             g.cell_of(Point2::new(center.x - r, center.y - r)),
@@ -162,9 +165,14 @@ impl OccupancyGrid {
         // beams end at a wall, and a tight grid keeps every per-decision pass small.
         let (mut lo, mut hi) = (origin, origin);
         for (i, &range) in scan.ranges_m.iter().enumerate() {
-            let Some(length) = beam_length(range, scan) else { continue };
+            let Some(length) = beam_length(range, scan) else {
+                continue;
+            };
             let angle = laser_pose.theta + scan.beam_angle_rad(i);
-            let end = Point2::new(origin.x + length * angle.cos(), origin.y + length * angle.sin());
+            let end = Point2::new(
+                origin.x + length * angle.cos(),
+                origin.y + length * angle.sin(),
+            );
             lo = Point2::new(lo.x.min(end.x), lo.y.min(end.y));
             hi = Point2::new(hi.x.max(end.x), hi.y.max(end.y));
         }
@@ -174,10 +182,15 @@ impl OccupancyGrid {
         let (lo_limit, hi_limit) = (self.params.log_odds_min, self.params.log_odds_max);
         let cells = self.log_odds.as_mut_slice();
         for (i, &range) in scan.ranges_m.iter().enumerate() {
-            let Some(length) = beam_length(range, scan) else { continue };
+            let Some(length) = beam_length(range, scan) else {
+                continue;
+            };
             let is_hit = length < scan.range_max_m;
             let angle = laser_pose.theta + scan.beam_angle_rad(i);
-            let end = Point2::new(origin.x + length * angle.cos(), origin.y + length * angle.sin());
+            let end = Point2::new(
+                origin.x + length * angle.cos(),
+                origin.y + length * angle.sin(),
+            );
             walk(&geometry, origin, end, |index, _, last| {
                 let delta = if last && is_hit { hit } else { miss };
                 let v = &mut cells[index];
@@ -292,9 +305,15 @@ pub(crate) mod tests {
     #[test]
     fn grid_grows_to_negative_coordinates_and_keeps_old_cells() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
-        grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &Pose2::new(0.02, 0.02, 0.0));
+        grid.integrate_scan(
+            &scan_from(0.0, 0.0, vec![1.0]),
+            &Pose2::new(0.02, 0.02, 0.0),
+        );
         let generation = grid.generation();
-        grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &Pose2::new(-20.0, -20.0, 0.0));
+        grid.integrate_scan(
+            &scan_from(0.0, 0.0, vec![1.0]),
+            &Pose2::new(-20.0, -20.0, 0.0),
+        );
         assert!(grid.generation() > generation);
         assert_eq!(grid.state([20, 0]), Occupancy::Occupied);
         assert_eq!(grid.state([-380, -400]), Occupancy::Occupied);
@@ -303,7 +322,10 @@ pub(crate) mod tests {
     #[test]
     fn footprint_is_free_but_seen_walls_stay() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
-        grid.integrate_scan(&scan_from(0.0, 0.0, vec![0.2]), &Pose2::new(0.02, 0.02, 0.0));
+        grid.integrate_scan(
+            &scan_from(0.0, 0.0, vec![0.2]),
+            &Pose2::new(0.02, 0.02, 0.0),
+        );
         grid.clear_footprint(Point2::new(0.0, 0.0), 0.25);
         assert_eq!(grid.state([-4, 0]), Occupancy::Free);
         assert_eq!(grid.state([4, 0]), Occupancy::Occupied);

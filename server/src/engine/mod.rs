@@ -28,7 +28,9 @@ pub mod viewmap;
 pub mod visibility;
 
 pub use config::{EngineConfig, Strategy, SweepPolicy, Weights};
-pub use explorer::{Engine, EngineError, EngineStats, GoalOutcome, GoalRecord, MissionPhase, Outcome};
+pub use explorer::{
+    Engine, EngineError, EngineStats, GoalOutcome, GoalRecord, MissionPhase, Outcome,
+};
 pub use grid::{Occupancy, OccupancyGrid};
 pub use scoring::{Candidate, CandidateSource, Dominant};
 pub use viewmap::ViewMap;

@@ -63,7 +63,11 @@ impl Path {
             let (a, b) = (self.points[i - 1], self.points[i]);
             let ab = b - a;
             let len_sq = ab.norm_squared();
-            let t = if len_sq > 0.0 { ((p - a).dot(&ab) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if len_sq > 0.0 {
+                ((p - a).dot(&ab) / len_sq).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let along = (s0 + t * (s1 - s0)).clamp(from_m, limit);
             let d = (self.point_at(along) - p).norm_squared();
             if d < best_d {
@@ -81,7 +85,9 @@ impl Path {
 
     /// Index of the last path point at or before arc length `at_m`.
     pub fn index_at(&self, at_m: f64) -> usize {
-        self.along_m.partition_point(|&s| s <= at_m).saturating_sub(1)
+        self.along_m
+            .partition_point(|&s| s <= at_m)
+            .saturating_sub(1)
     }
 
     /// The point at arc length `at_m` (clamped to the path).
@@ -98,7 +104,11 @@ impl Path {
         }
         let (a, b) = (self.points[i - 1], self.points[i]);
         let seg = self.along_m[i] - self.along_m[i - 1];
-        let t = if seg > 0.0 { (at_m - self.along_m[i - 1]) / seg } else { 1.0 };
+        let t = if seg > 0.0 {
+            (at_m - self.along_m[i - 1]) / seg
+        } else {
+            1.0
+        };
         a + (b - a) * t
     }
 }
@@ -139,8 +149,16 @@ mod tests {
 
     #[test]
     fn goal_replaces_last_cell_centre() {
-        let g = GridGeometry { resolution_m: 0.5, origin: [0, 0], width: 4, height: 4 };
+        let g = GridGeometry {
+            resolution_m: 0.5,
+            origin: [0, 0],
+            width: 4,
+            height: 4,
+        };
         let p = Path::from_cells(&g, &[[0, 0], [1, 0]], Point2::new(0.6, 0.3));
-        assert_eq!(p.points(), &[Point2::new(0.25, 0.25), Point2::new(0.6, 0.3)]);
+        assert_eq!(
+            p.points(),
+            &[Point2::new(0.25, 0.25), Point2::new(0.6, 0.3)]
+        );
     }
 }

@@ -142,12 +142,18 @@ mod tests {
 
     #[test]
     fn horizontal_ray_visits_each_cell_once() {
-        assert_eq!(cells((0.5, 0.5), (3.5, 0.5)), vec![[0, 0], [1, 0], [2, 0], [3, 0]]);
+        assert_eq!(
+            cells((0.5, 0.5), (3.5, 0.5)),
+            vec![[0, 0], [1, 0], [2, 0], [3, 0]]
+        );
     }
 
     #[test]
     fn negative_direction_and_coordinates() {
-        assert_eq!(cells((0.5, 0.5), (-1.5, 0.5)), vec![[0, 0], [-1, 0], [-2, 0]]);
+        assert_eq!(
+            cells((0.5, 0.5), (-1.5, 0.5)),
+            vec![[0, 0], [-1, 0], [-2, 0]]
+        );
     }
 
     #[test]
@@ -163,10 +169,22 @@ mod tests {
 
     #[test]
     fn walk_visits_the_same_cells_as_the_cell_iterator() {
-        let g = GridGeometry { resolution_m: 0.5, origin: [-10, -10], width: 20, height: 20 };
-        for &(a, b) in &[((0.1, 0.2), (3.7, -2.9)), ((-4.9, 4.9), (4.9, -4.9)), ((1.0, 1.0), (1.0, -3.0)), ((0.3, 0.3), (0.4, 0.2))] {
+        let g = GridGeometry {
+            resolution_m: 0.5,
+            origin: [-10, -10],
+            width: 20,
+            height: 20,
+        };
+        for &(a, b) in &[
+            ((0.1, 0.2), (3.7, -2.9)),
+            ((-4.9, 4.9), (4.9, -4.9)),
+            ((1.0, 1.0), (1.0, -3.0)),
+            ((0.3, 0.3), (0.4, 0.2)),
+        ] {
             let (a, b) = (Point2::new(a.0, a.1), Point2::new(b.0, b.1));
-            let expected: Vec<usize> = RayCells::new(a, b, 0.5).map(|c| g.index(c).expect("inside")).collect();
+            let expected: Vec<usize> = RayCells::new(a, b, 0.5)
+                .map(|c| g.index(c).expect("inside"))
+                .collect();
             let mut got = Vec::new();
             let mut last_flags = Vec::new();
             walk(&g, a, b, |i, _, last| {
@@ -182,25 +200,45 @@ mod tests {
 
     #[test]
     fn walk_stops_at_the_layer_edge_and_when_told() {
-        let g = GridGeometry { resolution_m: 1.0, origin: [0, 0], width: 4, height: 1 };
+        let g = GridGeometry {
+            resolution_m: 1.0,
+            origin: [0, 0],
+            width: 4,
+            height: 1,
+        };
         let mut got = Vec::new();
-        walk(&g, Point2::new(0.5, 0.5), Point2::new(10.5, 0.5), |i, local, _| {
-            assert_eq!(local, [i as i64, 0]);
-            got.push(i);
-            true
-        });
+        walk(
+            &g,
+            Point2::new(0.5, 0.5),
+            Point2::new(10.5, 0.5),
+            |i, local, _| {
+                assert_eq!(local, [i as i64, 0]);
+                got.push(i);
+                true
+            },
+        );
         assert_eq!(got, vec![0, 1, 2, 3]);
         got.clear();
-        walk(&g, Point2::new(0.5, 0.5), Point2::new(10.5, 0.5), |i, _, _| {
-            got.push(i);
-            i < 1
-        });
+        walk(
+            &g,
+            Point2::new(0.5, 0.5),
+            Point2::new(10.5, 0.5),
+            |i, _, _| {
+                got.push(i);
+                i < 1
+            },
+        );
         assert_eq!(got, vec![0, 1]);
         let mut none = true;
-        walk(&g, Point2::new(-3.0, 0.5), Point2::new(2.5, 0.5), |_, _, _| {
-            none = false;
-            true
-        });
+        walk(
+            &g,
+            Point2::new(-3.0, 0.5),
+            Point2::new(2.5, 0.5),
+            |_, _, _| {
+                none = false;
+                true
+            },
+        );
         assert!(none, "a ray starting outside the layer visits nothing");
     }
 

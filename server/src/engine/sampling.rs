@@ -57,14 +57,21 @@ impl Sampler<'_> {
 
     /// Up to `count` poses uniformly in the half-disc of `radius_m` in front of `robot`, with
     /// uniformly random headings.
-    pub fn local(&self, robot: &Pose2, radius_m: f64, count: usize, rng: &mut ChaCha8Rng) -> Vec<SampledPose> {
+    pub fn local(
+        &self,
+        robot: &Pose2,
+        radius_m: f64,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<SampledPose> {
         let mut out = Vec::with_capacity(count);
         for _ in 0..count * ATTEMPTS_PER_CANDIDATE {
             if out.len() == count {
                 break;
             }
             let r = radius_m * rng.random::<f64>().sqrt();
-            let bearing = robot.theta + rng.random_range(-std::f64::consts::FRAC_PI_2..=std::f64::consts::FRAC_PI_2);
+            let bearing = robot.theta
+                + rng.random_range(-std::f64::consts::FRAC_PI_2..=std::f64::consts::FRAC_PI_2);
             let p = Point2::new(robot.x + r * bearing.cos(), robot.y + r * bearing.sin());
             let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
             if let Some(travel_m) = self.usable(p) {
@@ -80,7 +87,12 @@ impl Sampler<'_> {
     /// Up to `count` poses that observe the targets: pick a target (uniformly, so small areas
     /// get their chance), a cell in it, then a standpoint at a distance the sensor works at,
     /// facing the cell.
-    pub fn global(&self, targets: &[Target<'_>], count: usize, rng: &mut ChaCha8Rng) -> Vec<SampledPose> {
+    pub fn global(
+        &self,
+        targets: &[Target<'_>],
+        count: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<SampledPose> {
         let mut out = Vec::with_capacity(count);
         if targets.is_empty() {
             return out;
@@ -138,7 +150,11 @@ mod tests {
     fn local_samples_are_in_front_reachable_and_clear() {
         let (cm, travel) = two_rooms();
         let blacklist = Blacklist::default();
-        let s = Sampler { costmap: &cm, travel: &travel, blacklist: &blacklist };
+        let s = Sampler {
+            costmap: &cm,
+            travel: &travel,
+            blacklist: &blacklist,
+        };
         let robot = Pose2::new(1.0, 1.0, 0.0);
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let poses = s.local(&robot, 1.5, 50, &mut rng);
@@ -147,7 +163,10 @@ mod tests {
             assert!(p.pose.x >= 1.0 - 1e-9, "behind the robot: {:?}", p.pose);
             assert!(p.pose.distance_to(&robot) <= 1.5 + 1e-9);
             assert!(p.travel_m.is_finite());
-            let i = cm.geometry().index(cm.geometry().cell_of(p.pose.position())).expect("inside");
+            let i = cm
+                .geometry()
+                .index(cm.geometry().cell_of(p.pose.position()))
+                .expect("inside");
             assert_eq!(cm.traversal(i), Traversal::Clear);
         }
     }
@@ -157,7 +176,11 @@ mod tests {
         let (cm, travel) = two_rooms();
         let mut blacklist = Blacklist::default();
         blacklist.add(Point2::new(1.5, 1.0), 0.6);
-        let s = Sampler { costmap: &cm, travel: &travel, blacklist: &blacklist };
+        let s = Sampler {
+            costmap: &cm,
+            travel: &travel,
+            blacklist: &blacklist,
+        };
         let robot = Pose2::new(1.0, 1.0, 0.0);
         let a = s.local(&robot, 1.5, 20, &mut ChaCha8Rng::seed_from_u64(7));
         let b = s.local(&robot, 1.5, 20, &mut ChaCha8Rng::seed_from_u64(7));
@@ -177,9 +200,17 @@ mod tests {
             }
         }
         let regions = components(&g, &mask, 1);
-        let targets = [Target { region: &regions[0], distance_min_m: 0.5, distance_max_m: 1.0 }];
+        let targets = [Target {
+            region: &regions[0],
+            distance_min_m: 0.5,
+            distance_max_m: 1.0,
+        }];
         let blacklist = Blacklist::default();
-        let s = Sampler { costmap: &cm, travel: &travel, blacklist: &blacklist };
+        let s = Sampler {
+            costmap: &cm,
+            travel: &travel,
+            blacklist: &blacklist,
+        };
         let poses = s.global(&targets, 30, &mut ChaCha8Rng::seed_from_u64(3));
         assert_eq!(poses.len(), 30);
         let center = regions[0].centroid;

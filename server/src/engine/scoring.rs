@@ -47,7 +47,13 @@ pub struct Candidate {
 }
 
 impl Candidate {
-    pub fn new(pose: Pose2, source: CandidateSource, obj_cells: usize, map_cells: usize, travel_m: f64) -> Self {
+    pub fn new(
+        pose: Pose2,
+        source: CandidateSource,
+        obj_cells: usize,
+        map_cells: usize,
+        travel_m: f64,
+    ) -> Self {
         Self {
             pose,
             source,
@@ -81,9 +87,21 @@ pub fn score_all(candidates: &mut [Candidate], w: &Weights) {
     let max_map = candidates.iter().map(|c| c.map_cells).max().unwrap_or(0) as f64;
     let max_travel = candidates.iter().map(|c| c.travel_m).fold(0.0, f64::max);
     for c in candidates.iter_mut() {
-        c.s_obj = if max_obj > 0.0 { c.obj_cells as f64 / max_obj } else { 0.0 };
-        c.s_map = if max_map > 0.0 { c.map_cells as f64 / max_map } else { 0.0 };
-        c.s_dist = if max_travel > 0.0 { 1.0 - c.travel_m / max_travel } else { 1.0 };
+        c.s_obj = if max_obj > 0.0 {
+            c.obj_cells as f64 / max_obj
+        } else {
+            0.0
+        };
+        c.s_map = if max_map > 0.0 {
+            c.map_cells as f64 / max_map
+        } else {
+            0.0
+        };
+        c.s_dist = if max_travel > 0.0 {
+            1.0 - c.travel_m / max_travel
+        } else {
+            1.0
+        };
         c.score = w.lambda_obj * c.s_obj + w.lambda_map * c.s_map + w.lambda_dist * c.s_dist;
     }
 }
@@ -91,7 +109,12 @@ pub fn score_all(candidates: &mut [Candidate], w: &Weights) {
 /// Index of the best-scoring candidate among those worth going to (weighted gain at least
 /// `min_gain_cells`; with `frontier_required`, its frontier gain alone); ties go to the
 /// earlier one.
-pub fn best(candidates: &[Candidate], w: &Weights, min_gain_cells: f64, frontier_required: bool) -> Option<usize> {
+pub fn best(
+    candidates: &[Candidate],
+    w: &Weights,
+    min_gain_cells: f64,
+    frontier_required: bool,
+) -> Option<usize> {
     let mut best: Option<usize> = None;
     for (i, c) in candidates.iter().enumerate() {
         let gain = if frontier_required {

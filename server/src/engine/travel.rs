@@ -100,7 +100,9 @@ impl TravelMap {
                 if dx != 0 && dy != 0 {
                     let side_a = (y * w + nx) as usize;
                     let side_b = (ny * w + x) as usize;
-                    if !costmap.cost_factor(side_a).is_finite() || !costmap.cost_factor(side_b).is_finite() {
+                    if !costmap.cost_factor(side_a).is_finite()
+                        || !costmap.cost_factor(side_b).is_finite()
+                    {
                         continue;
                     }
                 }
@@ -201,7 +203,10 @@ mod tests {
         let t = TravelMap::compute(&cm, Point2::new(0.5, 3.5));
         assert!(t.cost_to(Point2::new(4.5, 3.5)).is_none());
         assert!(t.path_to(Point2::new(4.5, 0.5)).is_none());
-        assert!((t.cost_to(Point2::new(1.5, 2.5)).expect("reachable") - std::f64::consts::SQRT_2).abs() < 1e-6);
+        assert!(
+            (t.cost_to(Point2::new(1.5, 2.5)).expect("reachable") - std::f64::consts::SQRT_2).abs()
+                < 1e-6
+        );
     }
 
     #[test]

@@ -126,7 +126,11 @@ mod tests {
         let seen = |x: f64, y: f64| view.layer().get(g.cell_of(nalgebra::Point2::new(x, y)));
         assert_eq!(seen(2.0, 1.05), Some(true), "ahead, 1.5 m");
         assert_eq!(seen(0.8, 1.05), Some(false), "closer than perception_min");
-        assert_eq!(seen(1.5, 1.9), Some(false), "outside the 50 degree field of view");
+        assert_eq!(
+            seen(1.5, 1.9),
+            Some(false),
+            "outside the 50 degree field of view"
+        );
         // A wedge of 50 degrees between 0.5 m and 3 m covers about 3.8 m2, less the wall clipping.
         let area = newly as f64 * 0.05 * 0.05;
         assert!((1.5..4.0).contains(&area), "area {area}");

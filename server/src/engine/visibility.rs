@@ -55,7 +55,9 @@ pub fn cast_fan<S: CellStates>(
     mut visit: impl FnMut(usize, Cell, f64),
 ) {
     let geometry = *states.geometry();
-    if geometry.is_empty() || !(fan.end_rad >= fan.start_rad) || !fan.origin.x.is_finite() {
+    let valid =
+        fan.end_rad >= fan.start_rad && fan.origin.x.is_finite() && fan.origin.y.is_finite();
+    if geometry.is_empty() || !valid {
         return;
     }
     let rays = ((fan.end_rad - fan.start_rad) / step_rad).ceil().max(0.0) as usize + 1;
@@ -72,24 +74,29 @@ pub fn cast_fan<S: CellStates>(
             fan.origin.y + fan.range_max_m * angle.sin(),
         );
         let mut unknown_run = 0;
-        raycast::walk(&geometry, fan.origin, end, |index, local, _| match states.state_at(index) {
-            Occupancy::Occupied => false,
-            Occupancy::Unknown => {
-                unknown_run += 1;
-                unknown_run <= MAX_UNKNOWN_RUN
-            }
-            Occupancy::Free => {
-                unknown_run = 0;
-                let (dx, dy) = ((local[0] as f64 + 0.5) * res - ox, (local[1] as f64 + 0.5) * res - oy);
-                let d_sq = dx * dx + dy * dy;
-                if d_sq > max_sq {
-                    return false;
+        raycast::walk(&geometry, fan.origin, end, |index, local, _| {
+            match states.state_at(index) {
+                Occupancy::Occupied => false,
+                Occupancy::Unknown => {
+                    unknown_run += 1;
+                    unknown_run <= MAX_UNKNOWN_RUN
                 }
-                if d_sq >= min_sq {
-                    let cell = [local[0] + geometry.origin[0], local[1] + geometry.origin[1]];
-                    visit(index, cell, d_sq.sqrt());
+                Occupancy::Free => {
+                    unknown_run = 0;
+                    let (dx, dy) = (
+                        (local[0] as f64 + 0.5) * res - ox,
+                        (local[1] as f64 + 0.5) * res - oy,
+                    );
+                    let d_sq = dx * dx + dy * dy;
+                    if d_sq > max_sq {
+                        return false;
+                    }
+                    if d_sq >= min_sq {
+                        let cell = [local[0] + geometry.origin[0], local[1] + geometry.origin[1]];
+                        visit(index, cell, d_sq.sqrt());
+                    }
+                    true
                 }
-                true
             }
         });
     }
@@ -122,7 +129,10 @@ mod tests {
         let mut seen = Vec::new();
         cast_fan(&grid, &fan, 0.01, |_, cell, d| seen.push((cell, d)));
         assert!(seen.iter().all(|&(_, d)| (0.5..=3.0).contains(&d)));
-        assert!(seen.iter().all(|&(c, _)| c[0] < 20), "saw through the wall: {seen:?}");
+        assert!(
+            seen.iter().all(|&(c, _)| c[0] < 20),
+            "saw through the wall: {seen:?}"
+        );
         assert_eq!(seen.first().map(|s| s.0), Some([5, 1]));
         assert_eq!(seen.last().map(|s| s.0), Some([19, 1]));
     }
@@ -140,7 +150,10 @@ mod tests {
         let mut top = Vec::new();
         cast_fan(&grid, &fan, 0.01, |_, c, _| top.push(c[0]));
         assert_eq!(top.len(), 11, "one unknown cell is a gap, not a wall");
-        let fan = Fan { origin: Point2::new(0.05, 0.15), ..fan };
+        let fan = Fan {
+            origin: Point2::new(0.05, 0.15),
+            ..fan
+        };
         let mut bottom = Vec::new();
         cast_fan(&grid, &fan, 0.01, |_, c, _| bottom.push(c[0]));
         assert_eq!(bottom, vec![0, 1, 2, 3]);

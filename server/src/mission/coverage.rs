@@ -21,7 +21,10 @@ pub struct Coverage {
 pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Coverage {
     let total = truth.free_count();
     if total == 0 {
-        return Coverage { laser: 0.0, camera: 0.0 };
+        return Coverage {
+            laser: 0.0,
+            camera: 0.0,
+        };
     }
     let geometry = *grid.geometry();
     let seen = view.layer();

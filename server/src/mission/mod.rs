@@ -107,7 +107,9 @@ pub fn run_observed(
             }
         }
         observe(&sim, &engine);
-        if sim.time_s() - last_sample_s >= SERIES_PERIOD_S && series.last().map(|s: &SeriesSample| s.t) != Some(sim.time_s()) {
+        if sim.time_s() - last_sample_s >= SERIES_PERIOD_S
+            && series.last().map(|s: &SeriesSample| s.t) != Some(sim.time_s())
+        {
             series.push(sample(&sim, &engine, &truth));
             last_sample_s = sim.time_s();
         }
@@ -158,7 +160,11 @@ pub fn run_observed(
         collisions: sim.collisions(),
         laser_coverage: last.laser_coverage,
         camera_coverage: last.camera_coverage,
-        camera_coverage_of_known: if free > 0 { seen as f64 / free as f64 } else { 0.0 },
+        camera_coverage_of_known: if free > 0 {
+            seen as f64 / free as f64
+        } else {
+            0.0
+        },
         free_area_m2: truth.free_count() as f64 * resolution_m * resolution_m,
         wall_time_s: wall_start.elapsed().as_secs_f64(),
         decision_ms: DecisionTimes::from_ms(decision_ms),

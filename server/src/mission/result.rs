@@ -37,7 +37,11 @@ pub struct DecisionTimes {
 impl DecisionTimes {
     pub fn from_ms(mut samples: Vec<f64>) -> Self {
         if samples.is_empty() {
-            return Self { median: 0.0, p95: 0.0, max: 0.0 };
+            return Self {
+                median: 0.0,
+                p95: 0.0,
+                max: 0.0,
+            };
         }
         samples.sort_by(f64::total_cmp);
         let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
@@ -99,7 +103,11 @@ pub struct MissionResult {
 impl MissionResult {
     /// The one-line summary printed by `mission-control run`.
     pub fn summary_line(&self) -> String {
-        let speedup = if self.wall_time_s > 0.0 { self.sim_time_s / self.wall_time_s } else { 0.0 };
+        let speedup = if self.wall_time_s > 0.0 {
+            self.sim_time_s / self.wall_time_s
+        } else {
+            0.0
+        };
         format!(
             "{} {} seed {}: {} after {:.1} s simulated ({:.2} s wall, {:.0}x real time), path {:.1} m, \
              {} decisions, laser coverage {:.1} %, camera coverage {:.1} %, {} collisions, median decision {:.2} ms",
