@@ -4,7 +4,8 @@
 
 use drivers::{CameraSpec, LaserSpec, Pose2};
 
-use super::grid::OccupancyGrid;
+use super::grid::{Occupancy, OccupancyGrid};
+use super::integral::SummedArea;
 use super::viewmap::ViewMap;
 use super::visibility::{cast_fan, Fan};
 
@@ -26,6 +27,9 @@ pub struct GainEvaluator<'a> {
     laser: &'a LaserSpec,
     stamp: Vec<u32>,
     epoch: u32,
+    /// Unseen free cells and countable frontier cells, for skipping poses with nothing around.
+    unseen_table: SummedArea,
+    frontier_table: SummedArea,
 }
 
 impl<'a> GainEvaluator<'a> {
@@ -38,6 +42,11 @@ impl<'a> GainEvaluator<'a> {
         camera: &'a CameraSpec,
         laser: &'a LaserSpec,
     ) -> Self {
+        let geometry = grid.geometry();
+        let unseen_table = SummedArea::new(geometry, |i| {
+            !excluded[i] && !view.is_seen_index(i) && grid.state_at_index(i) == Occupancy::Free
+        });
+        let frontier_table = SummedArea::new(geometry, |i| is_frontier[i] && !excluded[i]);
         Self {
             grid,
             view,
@@ -45,8 +54,10 @@ impl<'a> GainEvaluator<'a> {
             excluded,
             camera,
             laser,
-            stamp: vec![0; grid.geometry().len()],
+            stamp: vec![0; geometry.len()],
             epoch: 0,
+            unseen_table,
+            frontier_table,
         }
     }
 
@@ -61,6 +72,9 @@ impl<'a> GainEvaluator<'a> {
 
     /// Unseen free cells within the perception distances over the full sweep from `pose`.
     pub fn camera_gain(&mut self, pose: &Pose2) -> usize {
+        if self.unseen_table.count_around(pose.position(), self.camera.perception_max_m) == 0 {
+            return 0;
+        }
         let fan = ViewMap::sweep_fan(self.camera, pose);
         let step = fan.step_for(
             self.grid.geometry().resolution_m,
@@ -83,6 +97,9 @@ impl<'a> GainEvaluator<'a> {
     /// Frontier cells in the laser's field of view from `pose`.
     pub fn laser_gain(&mut self, pose: &Pose2) -> usize {
         let laser_pose = pose.compose(&self.laser.laser_in_robot);
+        if self.frontier_table.count_around(laser_pose.position(), self.laser.range_max_m) == 0 {
+            return 0;
+        }
         let fan = Fan {
             origin: laser_pose.position(),
             start_rad: laser_pose.theta - self.laser.fov_rad / 2.0,

@@ -17,6 +17,7 @@ pub mod frontier;
 pub mod gain;
 pub mod geometry;
 pub mod grid;
+pub mod integral;
 pub mod path;
 pub mod raycast;
 pub mod sampling;
