@@ -32,8 +32,19 @@ fn main() -> anyhow::Result<()> {
     let mut trajectory: Vec<Pose2> = Vec::new();
     let mut last: Option<Snapshot> = None;
     let mut collisions = 0;
+    let mut goals_seen = 0;
+    let verbose = std::env::var("VERBOSE").is_ok();
     let result = run_observed(&spec, |sim, engine| {
         let p = sim.true_pose();
+        if verbose && engine.goals().len() != goals_seen {
+            goals_seen = engine.goals().len();
+            let g = &engine.goals()[goals_seen - 1];
+            println!(
+                "t={:.1} robot ({:.2}, {:.2}, {:.2}) new goal ({:.2}, {:.2}) travel {:.1} m, path {:?} m, stats {:?}",
+                sim.time_s(), p.x, p.y, p.theta, g.candidate.pose.x, g.candidate.pose.y, g.candidate.travel_m,
+                engine.current_path().map(|p| p.length_m()), engine.stats()
+            );
+        }
         if sim.collisions() > collisions {
             collisions = sim.collisions();
             println!(
@@ -98,6 +109,34 @@ fn main() -> anyhow::Result<()> {
         "truth free {} missed: unknown {unknown} occupied {occupied} (near objects {near_obj})",
         truth.free_count()
     );
+    if std::env::var("CHECK_WALLS").is_ok() {
+        let mut far = 0;
+        let mut total = 0;
+        for i in 0..g.len() {
+            if grid0.classify(log_odds[i]) != Occupancy::Occupied {
+                continue;
+            }
+            total += 1;
+            let c = g.center_of(g.cell_at(i));
+            let d = world
+                .walls
+                .iter()
+                .map(|w| seg_dist([c.x, c.y], w[0], w[1]))
+                .fold(f64::INFINITY, f64::min);
+            let d_obj = world
+                .objects
+                .iter()
+                .map(|o| ((c.x - o.x).hypot(c.y - o.y) - o.radius).abs())
+                .fold(f64::INFINITY, f64::min);
+            if d.min(d_obj) > 0.1 {
+                far += 1;
+                if far <= 3 {
+                    println!("occupied cell at ({:.2}, {:.2}) is {d:.2} m from the nearest wall", c.x, c.y);
+                }
+            }
+        }
+        println!("{far} of {total} occupied cells are more than 10 cm from any wall or object");
+    }
     let scale = 3usize;
     let (w, h) = (g.width * scale, g.height * scale);
     let mut img = vec![0u8; w * h * 3];
@@ -201,4 +240,15 @@ fn main() -> anyhow::Result<()> {
     enc.set_color(png::ColorType::Rgb);
     enc.write_header()?.write_image_data(&img)?;
     Ok(())
+}
+
+fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
+    let l = abx * abx + aby * aby;
+    let t = if l > 0.0 {
+        (((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / l).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * abx).hypot(p[1] - a[1] - t * aby)
 }

@@ -115,6 +115,8 @@ struct Navigation {
     blocked_since_s: Option<f64>,
     /// Backing off an obstacle until then.
     backing_until_s: Option<f64>,
+    /// Tracking the path closely until then (the safety check stopped the robot).
+    precise_until_s: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -124,8 +126,10 @@ struct Sweep {
     stage_started_s: f64,
 }
 
-/// Obstacles within the footprint's width plus this margin count as in the robot's way.
-const SAFETY_MARGIN_M: f64 = 0.04;
+/// Obstacles within the footprint's width plus this margin count as in the robot's way. Less
+/// than the planner's lethal margin (a wall surface is at least 3.5 cm farther than that from
+/// any path), or the safety check would veto paths the planner finds, in narrow doors.
+const SAFETY_MARGIN_M: f64 = 0.015;
 /// Forward speed is limited so the robot could stop within this time before an obstacle.
 const SAFETY_STOP_TIME_S: f64 = 0.6;
 /// Closer than this to an obstacle ahead, forward motion stops.
@@ -134,6 +138,8 @@ const SAFETY_STOP_M: f64 = 0.04;
 const BACKUP_AFTER_S: f64 = 2.5;
 const BACKUP_DURATION_S: f64 = 2.0;
 const BACKUP_SPEED_M_S: f64 = 0.1;
+/// After a safety stop, follow the path closely for this long.
+const PRECISE_FOR_S: f64 = 6.0;
 /// Around the robot, cells too close to obstacles for planning but wide enough for the
 /// footprint stay passable, so that a robot that ended up there can get out.
 const ESCAPE_RADIUS_M: f64 = 0.6;
@@ -437,6 +443,7 @@ impl Engine {
             last_progress_s: self.now_s,
             blocked_since_s: None,
             backing_until_s: None,
+            precise_until_s: f64::NEG_INFINITY,
         };
         self.navigate(nav, pose)
     }
@@ -570,6 +577,7 @@ impl Engine {
                 nav.follower = Follower::new(self.follower_params, path, heading);
             }
         }
+        nav.follower.set_precise(self.now_s < nav.precise_until_s);
         match nav.follower.step(pose) {
             FollowStep::Drive(mut v) => {
                 let safe_m_s = (self.clear_ahead_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
@@ -577,6 +585,7 @@ impl Engine {
                     v.linear_m_s = safe_m_s;
                     if safe_m_s == 0.0 {
                         self.stats.safety_stops += u64::from(nav.blocked_since_s.is_none());
+                        nav.precise_until_s = self.now_s + PRECISE_FOR_S;
                         let since = *nav.blocked_since_s.get_or_insert(self.now_s);
                         if self.now_s - since > BACKUP_AFTER_S {
                             nav.backing_until_s = Some(self.now_s + BACKUP_DURATION_S);

@@ -31,7 +31,13 @@ pub struct Follower {
     goal_heading_rad: f64,
     progress_m: f64,
     at_position: bool,
+    precise: bool,
 }
+
+/// In precise mode the follower aims at a point this close ahead and turns on the spot for
+/// smaller errors, so it tracks the path itself instead of cutting its corners.
+const PRECISE_LOOKAHEAD_M: f64 = 0.15;
+const PRECISE_TURN_IN_PLACE_RAD: f64 = 0.3;
 
 impl Follower {
     pub fn new(params: FollowerParams, path: Path, goal_heading_rad: f64) -> Self {
@@ -41,7 +47,13 @@ impl Follower {
             goal_heading_rad,
             progress_m: 0.0,
             at_position: false,
+            precise: false,
         }
+    }
+
+    /// Track the path closely (after the safety check stopped the robot at a corner).
+    pub fn set_precise(&mut self, precise: bool) {
+        self.precise = precise;
     }
 
     pub fn path(&self) -> &Path {
@@ -85,15 +97,20 @@ impl Follower {
             }
             return FollowStep::Drive(turn(error, p.max_angular_rad_s));
         }
-        let target = self.path.point_at(self.progress_m + p.lookahead_m);
+        let (lookahead_m, turn_in_place_rad) = if self.precise {
+            (PRECISE_LOOKAHEAD_M, PRECISE_TURN_IN_PLACE_RAD)
+        } else {
+            (p.lookahead_m, p.turn_in_place_rad)
+        };
+        let target = self.path.point_at(self.progress_m + lookahead_m);
         let to_target = target - position;
         let error = wrap_angle(to_target.y.atan2(to_target.x) - pose.theta);
-        if error.abs() > p.turn_in_place_rad {
+        if error.abs() > turn_in_place_rad {
             return FollowStep::Drive(turn(error, p.max_angular_rad_s));
         }
         let distance_to_goal = (goal - position).norm();
         // Slow down in curves and when closing in on the goal, so the stop is within tolerance.
-        let linear = (p.max_linear_m_s * (1.0 - 0.7 * error.abs() / p.turn_in_place_rad))
+        let linear = (p.max_linear_m_s * (1.0 - 0.7 * error.abs() / turn_in_place_rad))
             .min(0.6 * distance_to_goal + 0.05)
             .clamp(0.0, p.max_linear_m_s);
         let angular = (2.0 * error).clamp(-p.max_angular_rad_s, p.max_angular_rad_s);
@@ -163,6 +180,27 @@ mod tests {
             "{pose:?}"
         );
         assert!(wrap_angle(pose.theta - std::f64::consts::PI).abs() <= 0.1);
+    }
+
+    #[test]
+    fn precise_mode_keeps_closer_to_a_sharp_corner() {
+        let corner = Point2::new(2.0, 0.0);
+        let path = Path::from_points(vec![Point2::new(0.0, 0.0), corner, Point2::new(2.0, 2.0)]);
+        let closest = |precise: bool| {
+            let mut f = Follower::new(params(), path.clone(), std::f64::consts::FRAC_PI_2);
+            f.set_precise(precise);
+            let mut pose = Pose2::new(0.0, 0.0, 0.0);
+            let mut best = f64::INFINITY;
+            for _ in 0..2000 {
+                let FollowStep::Drive(v) = f.step(&pose) else { break };
+                pose.theta += v.angular_rad_s * 0.05;
+                pose.x += v.linear_m_s * 0.05 * pose.theta.cos();
+                pose.y += v.linear_m_s * 0.05 * pose.theta.sin();
+                best = best.min((pose.position() - corner).norm());
+            }
+            best
+        };
+        assert!(closest(true) < 0.5 * closest(false), "{} vs {}", closest(true), closest(false));
     }
 
     #[test]
