@@ -131,7 +131,10 @@ fn main() -> anyhow::Result<()> {
             if d.min(d_obj) > 0.1 {
                 far += 1;
                 if far <= 3 {
-                    println!("occupied cell at ({:.2}, {:.2}) is {d:.2} m from the nearest wall", c.x, c.y);
+                    println!(
+                        "occupied cell at ({:.2}, {:.2}) is {d:.2} m from the nearest wall",
+                        c.x, c.y
+                    );
                 }
             }
         }

@@ -7,8 +7,11 @@ use super::grid::{Occupancy, OccupancyGrid};
 /// How the planner may use a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Traversal {
-    /// Occupied, unknown, or so close to an obstacle that the footprint would touch it.
+    /// Occupied, unknown, or so close to an obstacle that the footprint could touch it.
     Blocked,
+    /// Closer than the lethal radius but still clear of obstacles: passable at a high cost, so
+    /// that a gap the robot could squeeze through (or did) is never a wall to the planner.
+    Squeeze,
     /// Passable, but closer to an obstacle than the inflation radius (narrow doors).
     Tight,
     /// Clear of obstacles by at least the inflation radius; goals must be here.
@@ -17,7 +20,10 @@ pub enum Traversal {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostmapParams {
-    /// Closer than this to an obstacle the robot would collide (robot radius + safety).
+    /// Closer than this (cell centre to occupied cell centre) the footprint could touch the
+    /// obstacle: a wall surface lies anywhere in its cell, up to half a cell diagonal away.
+    pub squeeze_radius_m: f64,
+    /// Closer than this to an obstacle the planner avoids the cell unless it must.
     pub lethal_radius_m: f64,
     /// Cells farther than this from obstacles are [`Traversal::Clear`].
     pub inflation_radius_m: f64,
@@ -27,6 +33,8 @@ pub struct CostmapParams {
     pub proximity_weight: f64,
     /// Cost multiplier of [`Traversal::Tight`] cells.
     pub tight_factor: f64,
+    /// Cost multiplier of [`Traversal::Squeeze`] cells.
+    pub squeeze_factor: f64,
 }
 
 impl CostmapParams {
@@ -34,11 +42,13 @@ impl CostmapParams {
         Self {
             // A wall seen by the laser lies anywhere in its cell: half a cell of margin for
             // that, plus a little for the follower's tracking error.
+            squeeze_radius_m: radius_m + 0.036,
             lethal_radius_m: radius_m + 0.06,
             inflation_radius_m: radius_m + 0.17,
             proximity_band_m: 0.3,
             proximity_weight: 1.0,
             tight_factor: 8.0,
+            squeeze_factor: 40.0,
         }
     }
 }
@@ -105,10 +115,11 @@ impl Costmap {
         self.clearance_m[index] as f64
     }
 
-    /// Lets the robot leave where it stands even when it is closer to something than the lethal
-    /// radius (after being pushed, or when a wall appears beside it): within `escape_radius_m`
-    /// of it, free and unknown cells where the footprint physically fits (clearance of at least
-    /// `robot_radius_m`) become passable, and so do the unknown cells under the robot itself.
+    /// Lets the robot leave where it stands when it is closer to something than the planner
+    /// allows (after being pushed, or when a wall appears beside it): within `escape_radius_m`
+    /// of it, free cells at least as clear as the robot's own cell become passable, and so do
+    /// the unknown cells under it. Only as clear, never less: the robot can get out, but can
+    /// not creep through a gap narrower than the planner's by escaping step after step.
     pub fn open_escape(
         &mut self,
         grid: &OccupancyGrid,
@@ -117,6 +128,10 @@ impl Costmap {
         escape_radius_m: f64,
     ) {
         let g = self.geometry;
+        let Some(here) = g.index(g.cell_of(center)) else {
+            return;
+        };
+        let own_clearance = (self.clearance_m[here] as f64).min(self.params.squeeze_radius_m);
         let r = escape_radius_m.max(robot_radius_m);
         let lo = g.cell_of(center - nalgebra::Vector2::new(r, r));
         let hi = g.cell_of(center + nalgebra::Vector2::new(r, r));
@@ -124,12 +139,12 @@ impl Costmap {
             for cx in lo[0]..=hi[0] {
                 let Some(i) = g.index([cx, cy]) else { continue };
                 let d = (g.center_of([cx, cy]) - center).norm();
-                let fits = self.clearance_m[i] as f64 >= robot_radius_m;
+                let as_clear = self.clearance_m[i] as f64 >= own_clearance - 1e-6;
                 let state = grid.state_at_index(i);
-                let usable = (state == Occupancy::Free && fits && d <= r)
+                let usable = (state == Occupancy::Free && as_clear && d <= r)
                     || (state == Occupancy::Unknown && d <= robot_radius_m);
                 if usable && self.traversal[i] == Traversal::Blocked {
-                    self.traversal[i] = Traversal::Tight;
+                    self.traversal[i] = Traversal::Squeeze;
                     self.factor[i] = self.compute_factor(i) as f32;
                 }
             }
@@ -147,6 +162,7 @@ impl Costmap {
         match self.traversal[index] {
             Traversal::Blocked => f64::INFINITY,
             Traversal::Tight => p.tight_factor,
+            Traversal::Squeeze => p.squeeze_factor,
             Traversal::Clear => {
                 let beyond = self.clearance_m[index] as f64 - p.inflation_radius_m;
                 if beyond >= p.proximity_band_m {
@@ -160,8 +176,10 @@ impl Costmap {
 }
 
 fn classify(clearance_m: f64, p: &CostmapParams) -> Traversal {
-    if clearance_m < p.lethal_radius_m {
+    if clearance_m < p.squeeze_radius_m {
         Traversal::Blocked
+    } else if clearance_m < p.lethal_radius_m {
+        Traversal::Squeeze
     } else if clearance_m < p.inflation_radius_m {
         Traversal::Tight
     } else {
@@ -298,8 +316,13 @@ mod tests {
         let at = |x_cells: i64| g.index([x_cells, 20]).expect("inside");
         assert_eq!(cm.traversal(at(0)), Traversal::Blocked);
         assert_eq!(
-            cm.traversal(at(6)),
+            cm.traversal(at(5)),
             Traversal::Blocked,
+            "0.25 m < squeeze 0.286 m"
+        );
+        assert_eq!(
+            cm.traversal(at(6)),
+            Traversal::Squeeze,
             "0.30 m < lethal 0.31 m"
         );
         assert_eq!(cm.traversal(at(7)), Traversal::Tight, "0.35 m");
@@ -307,6 +330,25 @@ mod tests {
         assert!(cm.cost_factor(at(9)) > cm.cost_factor(at(20)));
         assert_eq!(cm.cost_factor(at(20)), 1.0);
         assert!(cm.cost_factor(at(0)).is_infinite());
+    }
+
+    #[test]
+    fn escape_opens_only_cells_at_least_as_clear_as_the_robot() {
+        let mut rows = vec!["#".repeat(30)];
+        for _ in 0..40 {
+            rows.push(format!("#{}", ".".repeat(29)));
+        }
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        let mut cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let g = *cm.geometry();
+        let at = |x_cells: i64| g.index([x_cells, 20]).expect("inside");
+        // Robot pushed to 0.20 m from the left wall (cell 4): it may go right, not left.
+        let robot = g.center_of([4, 20]);
+        cm.open_escape(&grid, robot, 0.25, 0.6);
+        assert_eq!(cm.traversal(at(4)), Traversal::Squeeze);
+        assert_eq!(cm.traversal(at(5)), Traversal::Squeeze);
+        assert_eq!(cm.traversal(at(3)), Traversal::Blocked);
     }
 
     #[test]

@@ -192,7 +192,9 @@ mod tests {
             let mut pose = Pose2::new(0.0, 0.0, 0.0);
             let mut best = f64::INFINITY;
             for _ in 0..2000 {
-                let FollowStep::Drive(v) = f.step(&pose) else { break };
+                let FollowStep::Drive(v) = f.step(&pose) else {
+                    break;
+                };
                 pose.theta += v.angular_rad_s * 0.05;
                 pose.x += v.linear_m_s * 0.05 * pose.theta.cos();
                 pose.y += v.linear_m_s * 0.05 * pose.theta.sin();
@@ -200,7 +202,12 @@ mod tests {
             }
             best
         };
-        assert!(closest(true) < 0.5 * closest(false), "{} vs {}", closest(true), closest(false));
+        assert!(
+            closest(true) < 0.5 * closest(false),
+            "{} vs {}",
+            closest(true),
+            closest(false)
+        );
     }
 
     #[test]

@@ -72,7 +72,11 @@ impl<'a> GainEvaluator<'a> {
 
     /// Unseen free cells within the perception distances over the full sweep from `pose`.
     pub fn camera_gain(&mut self, pose: &Pose2) -> usize {
-        if self.unseen_table.count_around(pose.position(), self.camera.perception_max_m) == 0 {
+        if self
+            .unseen_table
+            .count_around(pose.position(), self.camera.perception_max_m)
+            == 0
+        {
             return 0;
         }
         let fan = ViewMap::sweep_fan(self.camera, pose);
@@ -97,7 +101,11 @@ impl<'a> GainEvaluator<'a> {
     /// Frontier cells in the laser's field of view from `pose`.
     pub fn laser_gain(&mut self, pose: &Pose2) -> usize {
         let laser_pose = pose.compose(&self.laser.laser_in_robot);
-        if self.frontier_table.count_around(laser_pose.position(), self.laser.range_max_m) == 0 {
+        if self
+            .frontier_table
+            .count_around(laser_pose.position(), self.laser.range_max_m)
+            == 0
+        {
             return 0;
         }
         let fan = Fan {

@@ -63,17 +63,29 @@ mod tests {
         };
         let mask: Vec<bool> = (0..g.len()).map(|i| (i * 7 + i / 3) % 5 == 0).collect();
         let table = SummedArea::new(&g, |i| mask[i]);
-        for &(cx, cy, half) in &[(0.5, 0.5, 1.0), (-2.5, -1.5, 0.4), (5.0, 4.0, 2.0), (0.0, 0.0, 100.0), (50.0, 50.0, 1.0)] {
+        for &(cx, cy, half) in &[
+            (0.5, 0.5, 1.0),
+            (-2.5, -1.5, 0.4),
+            (5.0, 4.0, 2.0),
+            (0.0, 0.0, 100.0),
+            (50.0, 50.0, 1.0),
+        ] {
             let c = Point2::new(cx, cy);
             let lo = g.cell_of(Point2::new(cx - half, cy - half));
             let hi = g.cell_of(Point2::new(cx + half, cy + half));
             let brute = (0..g.len())
                 .filter(|&i| {
                     let cell = g.cell_at(i);
-                    mask[i] && (lo[0]..=hi[0]).contains(&cell[0]) && (lo[1]..=hi[1]).contains(&cell[1])
+                    mask[i]
+                        && (lo[0]..=hi[0]).contains(&cell[0])
+                        && (lo[1]..=hi[1]).contains(&cell[1])
                 })
                 .count() as u32;
-            assert_eq!(table.count_around(c, half), brute, "at ({cx}, {cy}) +- {half}");
+            assert_eq!(
+                table.count_around(c, half),
+                brute,
+                "at ({cx}, {cy}) +- {half}"
+            );
         }
     }
 }

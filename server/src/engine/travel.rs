@@ -172,6 +172,8 @@ mod tests {
     fn costmap(rows: &[&str]) -> Costmap {
         let grid = TestGrid::from_ascii(1.0, rows).to_occupancy();
         let params = CostmapParams {
+            squeeze_radius_m: 0.5,
+            squeeze_factor: 5.0,
             lethal_radius_m: 0.5,
             inflation_radius_m: 0.5,
             proximity_band_m: 0.0,
