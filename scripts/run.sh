@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# The main job: installs what is missing, builds in release, and runs mission-control
+# (with no arguments: the pacom mission, printing its summary). Arguments go to mission-control.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+exec cargo run --quiet --release --locked -p server --bin mission-control -- "$@"
