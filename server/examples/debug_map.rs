@@ -112,8 +112,8 @@ fn main() -> anyhow::Result<()> {
     if std::env::var("CHECK_WALLS").is_ok() {
         let mut far = 0;
         let mut total = 0;
-        for i in 0..g.len() {
-            if grid0.classify(log_odds[i]) != Occupancy::Occupied {
+        for (i, &l) in log_odds.iter().enumerate() {
+            if grid0.classify(l) != Occupancy::Occupied {
                 continue;
             }
             total += 1;

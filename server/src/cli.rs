@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 use drivers::{Pose2, World};
 
-use crate::engine::{Strategy, Weights};
+use crate::engine::{Strategy, SweepPolicy, Weights};
 use crate::mission::{self, MissionSpec};
 
 #[derive(Debug, Parser)]
@@ -49,6 +49,10 @@ pub struct RunArgs {
     /// Simulated seconds after which the mission stops with outcome `timeout`.
     #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub max_sim_time: f64,
+    /// When to sweep the camera at a reached goal: always, when-looking (goals chosen while the
+    /// camera objective has weight; the paper's frontier runs do not sweep) or never.
+    #[arg(long, default_value = "when-looking")]
+    pub sweep: String,
     /// Start pose `x,y,theta` (metres, radians), for worlds without one.
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
     pub start: Option<Pose2>,
@@ -67,6 +71,7 @@ impl Default for RunArgs {
             lambda_map: None,
             lambda_dist: None,
             max_sim_time: 3600.0,
+            sweep: "when-looking".into(),
             start: None,
             out: None,
         }
@@ -117,6 +122,12 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
             args.max_sim_time
         )));
     }
+    let sweep = SweepPolicy::parse(&args.sweep).ok_or_else(|| {
+        UsageError(format!(
+            "--sweep: unknown policy {:?} (expected always, when-looking or never)",
+            args.sweep
+        ))
+    })?;
     let world = World::resolve(&args.world, args.start).map_err(|e| UsageError(e.to_string()))?;
     let mut spec = MissionSpec::new(world, strategy, args.seed);
     spec.weights = weights;
@@ -124,6 +135,7 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
         spec.strategy_name = Strategy::Custom.name().to_string();
     }
     spec.max_sim_time_s = args.max_sim_time;
+    spec.engine.sweep = sweep;
     Ok(spec)
 }
 
@@ -154,4 +166,40 @@ pub fn list_worlds() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poses_parse_and_bad_ones_say_why() {
+        assert_eq!(parse_pose("1, -2.5,0.3"), Ok(Pose2::new(1.0, -2.5, 0.3)));
+        assert!(parse_pose("1,2").unwrap_err().contains("x,y,theta"));
+        assert!(parse_pose("1,2,NaN").unwrap_err().contains("NaN"));
+        assert!(parse_pose("1,two,3").unwrap_err().contains("two"));
+    }
+
+    #[test]
+    fn overridden_weights_make_a_custom_mission_and_flags_are_checked() {
+        let args = RunArgs {
+            lambda_dist: Some(0.2),
+            sweep: "always".into(),
+            ..RunArgs::default()
+        };
+        let spec = mission_spec(&args).expect("valid");
+        assert_eq!(spec.strategy_name, "custom");
+        assert_eq!(spec.weights.lambda_dist, 0.2);
+        assert_eq!(spec.engine.sweep, SweepPolicy::Always);
+        let preset = mission_spec(&RunArgs::default()).expect("valid");
+        assert_eq!(preset.strategy_name, "combined");
+        let bad = RunArgs {
+            sweep: "sometimes".into(),
+            ..RunArgs::default()
+        };
+        assert!(mission_spec(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("--sweep"));
+    }
 }

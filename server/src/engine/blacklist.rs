@@ -40,6 +40,13 @@ impl Blacklist {
     /// Per-cell mask of blacklisted cells over `geometry`.
     pub fn mask(&self, geometry: &GridGeometry) -> Vec<bool> {
         let mut mask = vec![false; geometry.len()];
+        self.for_each_cell(geometry, |i| mask[i] = true);
+        mask
+    }
+
+    /// Calls `f(dense index)` for each cell of `geometry` whose centre is in a blacklisted
+    /// area (once per area that holds it).
+    pub fn for_each_cell(&self, geometry: &GridGeometry, mut f: impl FnMut(usize)) {
         for a in &self.areas {
             let c = Point2::new(a.x, a.y);
             let r = nalgebra::Vector2::new(a.radius_m, a.radius_m);
@@ -48,13 +55,12 @@ impl Blacklist {
                 for cx in lo[0]..=hi[0] {
                     if let Some(i) = geometry.index([cx, cy]) {
                         if (geometry.center_of([cx, cy]) - c).norm() <= a.radius_m {
-                            mask[i] = true;
+                            f(i);
                         }
                     }
                 }
             }
         }
-        mask
     }
 }
 

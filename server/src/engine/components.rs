@@ -2,8 +2,10 @@
 
 use nalgebra::Point2;
 
+use super::blacklist::Blacklist;
+use super::cellflags::CellFlags;
 use super::geometry::GridGeometry;
-use super::grid::{Occupancy, OccupancyGrid};
+use super::grid::OccupancyGrid;
 use super::viewmap::ViewMap;
 
 /// A connected set of cells (dense indices into the layer geometry).
@@ -23,18 +25,54 @@ impl Component {
     }
 }
 
+/// A set of cells being labelled.
+pub trait Labelling {
+    /// True the first time it is asked about a cell of the set (which it then marks taken).
+    fn take(&mut self, index: usize) -> bool;
+}
+
+/// A cell mask with its own marks.
+struct MaskLabelling<'a> {
+    mask: &'a [bool],
+    taken: Vec<bool>,
+}
+
+impl Labelling for MaskLabelling<'_> {
+    #[inline]
+    fn take(&mut self, index: usize) -> bool {
+        let first = self.mask[index] && !self.taken[index];
+        self.taken[index] |= first;
+        first
+    }
+}
+
 /// Labels the 8-connected components of the cells where `mask` is true.
 /// Components smaller than `min_cells` are dropped.
 pub fn components(geometry: &GridGeometry, mask: &[bool], min_cells: usize) -> Vec<Component> {
+    let mut labelling = MaskLabelling {
+        mask,
+        taken: vec![false; mask.len()],
+    };
+    components_of(geometry, 0..mask.len(), &mut labelling, min_cells)
+}
+
+/// The 8-connected components of a labelling's cells, each grown from the first of `starts`
+/// (increasing indices) in it, neighbours in row order: the same components, cells in the
+/// same order, as [`components`] on a mask of those cells when `starts` holds all of them.
+/// Components smaller than `min_cells` are dropped.
+pub fn components_of(
+    geometry: &GridGeometry,
+    starts: impl IntoIterator<Item = usize>,
+    set: &mut impl Labelling,
+    min_cells: usize,
+) -> Vec<Component> {
     let (w, h) = (geometry.width as i64, geometry.height as i64);
-    let mut visited = vec![false; mask.len()];
     let mut out = Vec::new();
     let mut stack = Vec::new();
-    for start in 0..mask.len() {
-        if !mask[start] || visited[start] {
+    for start in starts {
+        if !set.take(start) {
             continue;
         }
-        visited[start] = true;
         stack.push(start);
         let mut cells = Vec::new();
         let (mut sx, mut sy) = (0.0, 0.0);
@@ -50,8 +88,7 @@ pub fn components(geometry: &GridGeometry, mask: &[bool], min_cells: usize) -> V
                         continue;
                     }
                     let n = (ny * w + nx) as usize;
-                    if mask[n] && !visited[n] {
-                        visited[n] = true;
+                    if set.take(n) {
                         stack.push(n);
                     }
                 }
@@ -71,11 +108,11 @@ pub fn components(geometry: &GridGeometry, mask: &[bool], min_cells: usize) -> V
 }
 
 /// Free cells the camera has not seen yet, grouped into connected areas (paper, Fig. 1 right).
+/// A decision gets them from its [`CellFlags`]; this is for tools and tests.
 pub fn unseen_areas(grid: &OccupancyGrid, view: &ViewMap, min_cells: usize) -> Vec<Component> {
-    let mask: Vec<bool> = (0..grid.geometry().len())
-        .map(|i| grid.state_at_index(i) == Occupancy::Free && !view.is_seen_index(i))
-        .collect();
-    components(grid.geometry(), &mask, min_cells)
+    let mut cells = CellFlags::default();
+    cells.rebuild(grid, Some(view), &Blacklist::default());
+    cells.unseen_areas(min_cells)
 }
 
 #[cfg(test)]

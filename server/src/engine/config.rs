@@ -184,3 +184,72 @@ impl Default for EngineConfig {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_have_the_papers_weights_and_names_round_trip() {
+        assert_eq!(
+            Strategy::Vision.weights(),
+            Weights {
+                lambda_obj: 1.0,
+                lambda_map: 0.0,
+                lambda_dist: 0.6
+            }
+        );
+        assert_eq!(
+            Strategy::Frontier.weights(),
+            Weights {
+                lambda_obj: 0.0,
+                lambda_map: 1.0,
+                lambda_dist: 0.6
+            }
+        );
+        assert_eq!(
+            Strategy::Combined.weights(),
+            Weights {
+                lambda_obj: 1.0,
+                lambda_map: 1.0,
+                lambda_dist: 0.6
+            }
+        );
+        for s in [
+            Strategy::Vision,
+            Strategy::Frontier,
+            Strategy::Combined,
+            Strategy::Custom,
+        ] {
+            assert_eq!(Strategy::parse(s.name()), Some(s));
+        }
+        assert_eq!(Strategy::parse("greedy"), None);
+    }
+
+    #[test]
+    fn weights_outside_their_range_are_named() {
+        let ok = Strategy::Combined.weights();
+        assert!(ok.validate().is_ok());
+        let nan = Weights {
+            lambda_dist: f64::NAN,
+            ..ok
+        };
+        assert!(nan.validate().unwrap_err().contains("lambda_dist"));
+        let big = Weights {
+            lambda_map: 1e6,
+            ..ok
+        };
+        assert!(big.validate().unwrap_err().contains("lambda_map"));
+        let none = Weights {
+            lambda_obj: 0.0,
+            lambda_map: 0.0,
+            ..ok
+        };
+        assert!(none.validate().unwrap_err().contains("both 0"));
+        assert_eq!(
+            SweepPolicy::parse("when-looking"),
+            Some(SweepPolicy::WhenLooking)
+        );
+        assert_eq!(SweepPolicy::parse("sometimes"), None);
+    }
+}

@@ -1,6 +1,7 @@
 //! Clearance from obstacles and what it means for a circular robot: where it may stand, where it
 //! may pass only carefully, and how much each cell costs to cross.
 
+use super::distance::{DistanceTransform, BEYOND};
 use super::geometry::GridGeometry;
 use super::grid::{Occupancy, OccupancyGrid};
 
@@ -38,6 +39,15 @@ pub struct CostmapParams {
 }
 
 impl CostmapParams {
+    /// The largest clearance any threshold looks at: farther from obstacles than this, every
+    /// cell is [`Traversal::Clear`] with cost factor 1.
+    pub fn max_clearance_m(&self) -> f64 {
+        self.squeeze_radius_m
+            .max(self.lethal_radius_m)
+            .max(self.inflation_radius_m)
+            .max(self.inflation_radius_m + self.proximity_band_m)
+    }
+
     pub fn for_robot(radius_m: f64) -> Self {
         Self {
             // A wall seen by the laser lies anywhere in its cell: half a cell of margin for
@@ -57,44 +67,104 @@ impl CostmapParams {
 pub struct Costmap {
     geometry: GridGeometry,
     params: CostmapParams,
-    /// Distance from each cell centre to the nearest occupied cell centre.
+    /// Distance from each cell centre to the nearest occupied cell centre, exact up to
+    /// [`CostmapParams::max_clearance_m`] and infinite beyond (see [`Costmap::clearance_m`]).
     clearance_m: Vec<f32>,
     traversal: Vec<Traversal>,
     /// [`Costmap::cost_factor`] per cell, precomputed: the planner reads it 16 times per cell.
+    /// Stored with a ring of blocked cells around the grid (see [`Costmap::padded_factors`]).
     factor: Vec<f32>,
+    /// No cell has a finite factor outside these bounds.
+    factor_range: (f32, f32),
+    /// Working memory of the distance transform, kept for the next rebuild.
+    transform: DistanceTransform,
 }
 
 impl Costmap {
     pub fn build(grid: &OccupancyGrid, params: CostmapParams) -> Self {
-        let geometry = *grid.geometry();
-        let occupied: Vec<bool> = (0..geometry.len())
-            .map(|i| grid.state_at_index(i) == Occupancy::Occupied)
-            .collect();
-        let res = geometry.resolution_m;
-        let clearance_m: Vec<f32> = distance_transform(&occupied, geometry.width, geometry.height)
-            .into_iter()
-            .map(|d2| (d2.sqrt() * res) as f32)
-            .collect();
-        let traversal = (0..geometry.len())
-            .map(|i| {
-                if grid.state_at_index(i) != Occupancy::Free {
-                    Traversal::Blocked
-                } else {
-                    classify(clearance_m[i] as f64, &params)
-                }
-            })
-            .collect();
-        let mut costmap = Self {
-            geometry,
-            params,
-            clearance_m,
-            traversal,
-            factor: Vec::new(),
-        };
-        costmap.factor = (0..geometry.len())
-            .map(|i| costmap.compute_factor(i) as f32)
-            .collect();
+        let mut costmap = Self::new(params);
+        costmap.rebuild(grid);
         costmap
+    }
+
+    /// An empty costmap for [`Costmap::rebuild`] to fill. Its buffers are reused by every
+    /// rebuild: on a large map a decision would otherwise allocate (and fault in) several
+    /// grid-sized vectors.
+    pub fn new(params: CostmapParams) -> Self {
+        Self {
+            geometry: GridGeometry {
+                resolution_m: 1.0,
+                origin: [0, 0],
+                width: 0,
+                height: 0,
+            },
+            params,
+            clearance_m: Vec::new(),
+            traversal: Vec::new(),
+            factor: Vec::new(),
+            factor_range: (f32::INFINITY, f32::NEG_INFINITY),
+            transform: DistanceTransform::default(),
+        }
+    }
+
+    /// Recomputes every cell from `grid` (whatever geometry it has now).
+    pub fn rebuild(&mut self, grid: &OccupancyGrid) {
+        let geometry = *grid.geometry();
+        let n = geometry.len();
+        self.geometry = geometry;
+        self.clearance_m.resize(n, 0.0);
+        self.traversal.resize(n, Traversal::Blocked);
+        let (w, h) = (geometry.width, geometry.height);
+        let padded = if n == 0 { 0 } else { (w + 2) * (h + 2) };
+        self.factor.resize(padded, f32::INFINITY);
+        if n > 0 {
+            // The ring; the cells inside are all written below.
+            let pw = w + 2;
+            self.factor[..pw].fill(f32::INFINITY);
+            self.factor[(h + 1) * pw..].fill(f32::INFINITY);
+            for y in 1..=h {
+                self.factor[y * pw] = f32::INFINITY;
+                self.factor[y * pw + w + 1] = f32::INFINITY;
+            }
+        }
+        let res = geometry.resolution_m;
+        let params = self.params;
+        // Distances are exact up to one cell more than any threshold needs, so rounding can not
+        // carry a cell beyond the cap across a threshold (see `max_clearance_m`).
+        let cap_cells = (params.max_clearance_m() / res).ceil();
+        let cap_cells = if cap_cells.is_finite() && cap_cells >= 0.0 {
+            cap_cells as usize + 1
+        } else {
+            usize::MAX
+        };
+        let log_odds = grid.log_odds();
+        let free = FreeCells::new(&params, res, cap_cells);
+        self.factor_range = free.factor_range;
+        let (clearance, traversal, factor) =
+            (&mut self.clearance_m, &mut self.traversal, &mut self.factor);
+        self.transform.run(
+            w,
+            h,
+            cap_cells,
+            |i| grid.classify(log_odds[i]) == Occupancy::Occupied,
+            |y, squared| {
+                let row = y * w..(y + 1) * w;
+                let cells = squared
+                    .iter()
+                    .zip(&log_odds[row.clone()])
+                    .zip(&mut clearance[row.clone()])
+                    .zip(traversal[row].iter_mut().zip(&mut factor[padded_row(y, w)]));
+                for (((&d2, &lo), c), (t, f)) in cells {
+                    let cell = free.at(d2);
+                    *c = cell.clearance_m;
+                    (*t, *f) = if grid.classify(lo) == Occupancy::Free {
+                        (cell.traversal, cell.factor)
+                    } else {
+                        (Traversal::Blocked, f32::INFINITY)
+                    };
+                }
+            },
+        );
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -110,6 +180,8 @@ impl Costmap {
         self.traversal[index]
     }
 
+    /// Distance to the nearest obstacle; infinite when farther than
+    /// [`CostmapParams::max_clearance_m`] (plus a cell), where no threshold cares.
     #[inline]
     pub fn clearance_m(&self, index: usize) -> f64 {
         self.clearance_m[index] as f64
@@ -145,7 +217,10 @@ impl Costmap {
                     || (state == Occupancy::Unknown && d <= robot_radius_m);
                 if usable && self.traversal[i] == Traversal::Blocked {
                     self.traversal[i] = Traversal::Squeeze;
-                    self.factor[i] = self.compute_factor(i) as f32;
+                    let value =
+                        factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params)
+                            as f32;
+                    self.factor[padded_index(i, g.width)] = value;
                 }
             }
         }
@@ -154,22 +229,135 @@ impl Costmap {
     /// Cost of crossing a cell, as a multiple of its length; infinite when blocked.
     #[inline]
     pub fn cost_factor(&self, index: usize) -> f64 {
-        self.factor[index] as f64
+        self.factor[padded_index(index, self.geometry.width)] as f64
     }
 
-    fn compute_factor(&self, index: usize) -> f64 {
-        let p = &self.params;
-        match self.traversal[index] {
-            Traversal::Blocked => f64::INFINITY,
-            Traversal::Tight => p.tight_factor,
-            Traversal::Squeeze => p.squeeze_factor,
-            Traversal::Clear => {
-                let beyond = self.clearance_m[index] as f64 - p.inflation_radius_m;
-                if beyond >= p.proximity_band_m {
-                    1.0
-                } else {
-                    1.0 + p.proximity_weight * (1.0 - beyond / p.proximity_band_m)
-                }
+    /// Bounds on the finite cost factors of the cells (all lie within), so on what a step
+    /// costs, for the planner's queue.
+    pub fn factor_range(&self) -> (f64, f64) {
+        (
+            f64::from(self.factor_range.0),
+            f64::from(self.factor_range.1),
+        )
+    }
+
+    /// All cost factors, row-major, on the grid with a ring of blocked (infinite) cells added
+    /// around it: `width + 2` per row, grid cell `(x, y)` at `(y + 1) * (width + 2) + x + 1`.
+    /// Every grid cell has its 8 neighbours there, so the planner needs no bounds checks.
+    /// Empty for an empty grid.
+    #[inline]
+    pub fn padded_factors(&self) -> &[f32] {
+        &self.factor
+    }
+}
+
+/// Index in the padded layout of [`Costmap::padded_factors`] of dense index `index`.
+#[inline]
+pub fn padded_index(index: usize, width: usize) -> usize {
+    (index / width + 1) * (width + 2) + index % width + 1
+}
+
+/// The grid cells of row `y` in the padded layout.
+fn padded_row(y: usize, width: usize) -> std::ops::Range<usize> {
+    let start = (y + 1) * (width + 2) + 1;
+    start..start + width
+}
+
+/// A free cell's clearance, class and cost factor, which depend only on its squared distance
+/// to the nearest obstacle.
+#[derive(Debug, Clone, Copy)]
+struct FreeCell {
+    clearance_m: f32,
+    traversal: Traversal,
+    factor: f32,
+}
+
+impl FreeCell {
+    fn new(squared_cells: u32, res: f64, params: &CostmapParams) -> Self {
+        let clearance_m = if squared_cells == BEYOND {
+            f32::INFINITY
+        } else {
+            (f64::from(squared_cells).sqrt() * res) as f32
+        };
+        let traversal = classify(clearance_m as f64, params);
+        Self {
+            clearance_m,
+            traversal,
+            factor: factor_of(traversal, clearance_m as f64, params) as f32,
+        }
+    }
+}
+
+/// [`FreeCell`]s by squared distance. Below the transform's cap only a few hundred squared
+/// distances occur, so a rebuild works each out once instead of once per cell.
+struct FreeCells {
+    res: f64,
+    params: CostmapParams,
+    table: Vec<FreeCell>,
+    beyond: FreeCell,
+    /// Bounds on the finite factors of the cells in the table and beyond.
+    factor_range: (f32, f32),
+}
+
+/// Squared distances tabulated at most; a larger cap (odd parameters) computes the rest.
+const TABULATED: usize = 1 << 14;
+
+impl FreeCells {
+    fn new(params: &CostmapParams, res: f64, cap_cells: usize) -> Self {
+        let all = cap_cells
+            .checked_mul(cap_cells)
+            .and_then(|sq| sq.checked_add(1));
+        let entries = all.map_or(TABULATED, |n| n.min(TABULATED));
+        let table: Vec<FreeCell> = (0..entries as u32)
+            .map(|d2| FreeCell::new(d2, res, params))
+            .collect();
+        let beyond = FreeCell::new(BEYOND, res, params);
+        let mut factor_range = (f32::INFINITY, f32::NEG_INFINITY);
+        // Squeeze: what `Costmap::open_escape` may add.
+        for f in table
+            .iter()
+            .chain([&beyond])
+            .map(|c| c.factor)
+            .chain([params.squeeze_factor as f32])
+        {
+            if f.is_finite() {
+                factor_range = (factor_range.0.min(f), factor_range.1.max(f));
+            }
+        }
+        // Past the table (odd parameters only) factors are computed as they come, unbounded.
+        if all != Some(entries) {
+            factor_range = (0.0, f32::INFINITY);
+        }
+        Self {
+            res,
+            params: *params,
+            table,
+            beyond,
+            factor_range,
+        }
+    }
+
+    #[inline]
+    fn at(&self, squared_cells: u32) -> FreeCell {
+        match self.table.get(squared_cells as usize) {
+            Some(c) => *c,
+            None if squared_cells == BEYOND => self.beyond,
+            None => FreeCell::new(squared_cells, self.res, &self.params),
+        }
+    }
+}
+
+fn factor_of(traversal: Traversal, clearance_m: f64, p: &CostmapParams) -> f64 {
+    match traversal {
+        Traversal::Blocked => f64::INFINITY,
+        Traversal::Tight => p.tight_factor,
+        Traversal::Squeeze => p.squeeze_factor,
+        Traversal::Clear => {
+            let beyond = clearance_m - p.inflation_radius_m;
+            if beyond >= p.proximity_band_m {
+                1.0
+            } else {
+                1.0 + p.proximity_weight * (1.0 - beyond / p.proximity_band_m)
             }
         }
     }
@@ -187,121 +375,10 @@ fn classify(clearance_m: f64, p: &CostmapParams) -> Traversal {
     }
 }
 
-/// Exact squared Euclidean distance (in cells) to the nearest `true` cell, by Felzenszwalb and
-/// Huttenlocher's separable lower-envelope algorithm. Infinite where there is none.
-pub fn distance_transform(targets: &[bool], width: usize, height: usize) -> Vec<f64> {
-    let mut d: Vec<f64> = targets
-        .iter()
-        .map(|&t| if t { 0.0 } else { f64::INFINITY })
-        .collect();
-    let n = width.max(height);
-    let mut f = vec![0.0; n];
-    let mut out = vec![0.0; n];
-    let mut v = vec![0usize; n];
-    let mut z = vec![0.0; n + 1];
-    for x in 0..width {
-        for y in 0..height {
-            f[y] = d[y * width + x];
-        }
-        transform_1d(&f[..height], &mut out[..height], &mut v, &mut z);
-        for y in 0..height {
-            d[y * width + x] = out[y];
-        }
-    }
-    for y in 0..height {
-        let row = &mut d[y * width..(y + 1) * width];
-        f[..width].copy_from_slice(row);
-        transform_1d(&f[..width], &mut out[..width], &mut v, &mut z);
-        row.copy_from_slice(&out[..width]);
-    }
-    d
-}
-
-fn transform_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
-    let n = f.len();
-    if n == 0 {
-        return;
-    }
-    // Skip leading infinite samples: parabolas rooted at infinity never form the envelope.
-    let Some(first) = f.iter().position(|x| x.is_finite()) else {
-        out.fill(f64::INFINITY);
-        return;
-    };
-    let mut k = 0;
-    v[0] = first;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    for q in first + 1..n {
-        if !f[q].is_finite() {
-            continue;
-        }
-        loop {
-            let p = v[k];
-            let s =
-                ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
-            if s <= z[k] && k > 0 {
-                k -= 1;
-                continue;
-            }
-            if s <= z[k] {
-                // k == 0 and the new parabola dominates everywhere.
-                v[0] = q;
-                z[1] = f64::INFINITY;
-                break;
-            }
-            k += 1;
-            v[k] = q;
-            z[k] = s;
-            z[k + 1] = f64::INFINITY;
-            break;
-        }
-    }
-    let mut k = 0;
-    for (q, o) in out.iter_mut().enumerate() {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let p = v[k];
-        let dq = q as f64 - p as f64;
-        *o = dq * dq + f[p];
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::engine::testgrid::TestGrid;
-
-    #[test]
-    fn distance_transform_matches_brute_force() {
-        let (w, h) = (13, 9);
-        let mut targets = vec![false; w * h];
-        for &(x, y) in &[(0, 0), (7, 3), (12, 8), (5, 8), (6, 3)] {
-            targets[y * w + x] = true;
-        }
-        let d = distance_transform(&targets, w, h);
-        for y in 0..h {
-            for x in 0..w {
-                let brute = targets
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &t)| t)
-                    .map(|(i, _)| {
-                        let (tx, ty) = ((i % w) as f64, (i / w) as f64);
-                        (tx - x as f64).powi(2) + (ty - y as f64).powi(2)
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                assert_eq!(d[y * w + x], brute, "at ({x}, {y})");
-            }
-        }
-    }
-
-    #[test]
-    fn distance_transform_without_targets_is_infinite() {
-        assert!(distance_transform(&[false; 6], 3, 2)
-            .iter()
-            .all(|d| d.is_infinite()));
-    }
 
     #[test]
     fn cells_near_walls_are_blocked_then_tight_then_clear() {
@@ -330,6 +407,22 @@ mod tests {
         assert!(cm.cost_factor(at(9)) > cm.cost_factor(at(20)));
         assert_eq!(cm.cost_factor(at(20)), 1.0);
         assert!(cm.cost_factor(at(0)).is_infinite());
+    }
+
+    #[test]
+    fn padded_factors_ring_the_grid_with_blocked_cells() {
+        let grid = TestGrid::from_ascii(1.0, &["...", "..."]).to_occupancy();
+        let cm = Costmap::build(&grid, CostmapParams::for_robot(0.0));
+        let padded = cm.padded_factors();
+        assert_eq!(padded.len(), 5 * 4);
+        for (p, f) in padded.iter().enumerate() {
+            let (x, y) = (p % 5, p / 5);
+            let ring = x == 0 || y == 0 || x == 4 || y == 3;
+            assert_eq!(f.is_infinite(), ring, "at ({x}, {y})");
+        }
+        for i in 0..6 {
+            assert_eq!(padded[padded_index(i, 3)] as f64, cm.cost_factor(i));
+        }
     }
 
     #[test]

@@ -9,11 +9,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::blacklist::Blacklist;
-use super::components::unseen_areas;
+use super::cellflags::CellFlags;
 use super::config::{EngineConfig, SweepPolicy, Weights};
 use super::costmap::{Costmap, CostmapParams, Traversal};
 use super::follower::{FollowStep, Follower, FollowerParams};
-use super::frontier::find_frontiers;
 use super::gain::GainEvaluator;
 use super::geometry::Cell;
 use super::grid::{Occupancy, OccupancyGrid};
@@ -156,6 +155,11 @@ pub struct Engine {
     grid: OccupancyGrid,
     view: ViewMap,
     blacklist: Blacklist,
+    /// What each cell is for the decision: rebuilt at each, kept for its buffers.
+    cells: CellFlags,
+    /// Rebuilt at every decision and replan; kept so that their buffers are reused.
+    costmap: Costmap,
+    travel: TravelMap,
     rng: ChaCha8Rng,
     pose: Option<Pose2>,
     now_s: f64,
@@ -206,6 +210,9 @@ impl Engine {
             grid,
             view,
             blacklist: Blacklist::default(),
+            cells: CellFlags::default(),
+            costmap: Costmap::new(costmap_params),
+            travel: TravelMap::new(),
             rng,
             pose: None,
             now_s: 0.0,
@@ -408,7 +415,9 @@ impl Engine {
     /// eligible, so the robot finishes the laser map instead of polishing the view-map; new
     /// space lowering the coverage brings the camera objective back.
     fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        let (seen, free) = self.camera_coverage_counts();
+        self.cells
+            .rebuild(&self.grid, Some(&self.view), &self.blacklist);
+        let (seen, free) = self.cells.coverage();
         let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
         let configured = self.config.weights;
         if camera_done && configured.lambda_map == 0.0 {
@@ -455,34 +464,30 @@ impl Engine {
         weights: &Weights,
         laser_only: bool,
     ) -> Option<(Candidate, Path, usize)> {
-        let mut costmap = Costmap::build(&self.grid, self.costmap_params);
-        costmap.open_escape(
+        self.costmap.rebuild(&self.grid);
+        self.costmap.open_escape(
             &self.grid,
             pose.position(),
             self.spec.radius_m,
             ESCAPE_RADIUS_M,
         );
-        let travel = TravelMap::compute(&costmap, pose.position());
-        let frontiers = find_frontiers(&self.grid, self.config.min_frontier_cells);
-        let frontier_cells = frontiers.region_mask();
-        let excluded = self.blacklist.mask(self.grid.geometry());
-        let mut gains = GainEvaluator::new(
-            &self.grid,
-            &self.view,
-            &frontier_cells,
-            &excluded,
-            &self.spec.camera,
-            &self.spec.laser,
-        );
+        self.travel.recompute(&self.costmap, pose.position());
+        let (costmap, travel) = (&self.costmap, &self.travel);
+        let frontier_regions = self.cells.frontier_regions(self.config.min_frontier_cells);
         let w = *weights;
         let sampler = Sampler {
-            costmap: &costmap,
-            travel: &travel,
+            costmap,
+            travel,
             blacklist: &self.blacklist,
         };
         let n = self.config.candidates;
         let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
-        let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
+        let mut candidates = evaluate(
+            &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+            &local,
+            CandidateSource::Local,
+            &w,
+        );
         score_all(&mut candidates, &w);
         let mut chosen = best(
             &candidates,
@@ -492,7 +497,7 @@ impl Engine {
         );
         if chosen.is_none() {
             let unseen = if w.lambda_obj > 0.0 && !laser_only {
-                unseen_areas(&self.grid, &self.view, self.config.min_region_cells)
+                self.cells.unseen_areas(self.config.min_region_cells)
             } else {
                 Vec::new()
             };
@@ -507,14 +512,19 @@ impl Engine {
                 })
                 .collect();
             if w.lambda_map > 0.0 {
-                targets.extend(frontiers.regions.iter().map(|region| Target {
+                targets.extend(frontier_regions.iter().map(|region| Target {
                     region,
                     distance_min_m: 0.4,
                     distance_max_m: 2.5_f64.min(self.spec.laser.range_max_m),
                 }));
             }
             let global = sampler.global(&targets, n, &mut self.rng);
-            candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
+            candidates.extend(evaluate(
+                &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+                &global,
+                CandidateSource::Global,
+                &w,
+            ));
             score_all(&mut candidates, &w);
             chosen = best(&candidates, &w, self.config.min_gain_cells, laser_only);
         }
@@ -737,9 +747,10 @@ impl Engine {
         !self.occupied_within(back, self.spec.radius_m + 0.02)
     }
 
-    fn replan(&self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
+    fn replan(&mut self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
-        let mut costmap = Costmap::build(&self.grid, self.costmap_params);
+        let costmap = &mut self.costmap;
+        costmap.rebuild(&self.grid);
         costmap.open_escape(
             &self.grid,
             pose.position(),
@@ -750,8 +761,8 @@ impl Engine {
         if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
             return None;
         }
-        let travel = TravelMap::compute(&costmap, pose.position());
-        let cells = travel.path_to(goal)?;
+        self.travel.recompute_to(costmap, pose.position(), goal);
+        let cells = self.travel.path_to(goal)?;
         Some(Path::from_cells(&g, &cells, goal))
     }
 }
@@ -835,3 +846,7 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "explorer_tests.rs"]
+mod tests;

@@ -1,7 +1,9 @@
 //! Frontier cells (free cells next to unknown ones, Yamauchi 1997) grouped into regions.
 
-use super::components::{components, Component};
-use super::grid::{Occupancy, OccupancyGrid};
+use super::blacklist::Blacklist;
+use super::cellflags::{CellFlags, FRONTIER};
+use super::components::Component;
+use super::grid::OccupancyGrid;
 
 #[derive(Debug, Clone)]
 pub struct Frontiers {
@@ -27,36 +29,15 @@ impl Frontiers {
 }
 
 /// Finds frontier cells: free cells with an unknown 4-neighbour (cells beyond the stored
-/// grid are unknown).
+/// grid are unknown). A decision gets them from its [`CellFlags`]; this is for tools and
+/// tests that want them alone.
 pub fn find_frontiers(grid: &OccupancyGrid, min_region_cells: usize) -> Frontiers {
-    let g = *grid.geometry();
-    let (w, h) = (g.width, g.height);
-    let mut is_frontier = vec![false; g.len()];
-    let mut count = 0;
-    let unknown = |x: usize, y: usize| grid.state_at_index(y * w + x) == Occupancy::Unknown;
-    for y in 0..h {
-        for x in 0..w {
-            if grid.state_at_index(y * w + x) != Occupancy::Free {
-                continue;
-            }
-            let frontier = x == 0
-                || y == 0
-                || x + 1 == w
-                || y + 1 == h
-                || unknown(x - 1, y)
-                || unknown(x + 1, y)
-                || unknown(x, y - 1)
-                || unknown(x, y + 1);
-            if frontier {
-                is_frontier[y * w + x] = true;
-                count += 1;
-            }
-        }
-    }
-    let regions = components(&g, &is_frontier, min_region_cells);
+    let mut cells = CellFlags::default();
+    cells.rebuild(grid, None, &Blacklist::default());
+    let regions = cells.frontier_regions(min_region_cells);
     Frontiers {
-        is_frontier,
-        count,
+        is_frontier: cells.flags().iter().map(|f| f & FRONTIER != 0).collect(),
+        count: cells.frontier_count(),
         regions,
     }
 }

@@ -163,16 +163,23 @@ impl OccupancyGrid {
         let origin = laser_pose.position();
         // Grow only to what the beams reach, not to a disc of the sensor's range: indoors most
         // beams end at a wall, and a tight grid keeps every per-decision pass small.
+        // Each beam's end, worked out once for both passes (the trigonometry is most of it).
+        let beams: Vec<(Point2<f64>, bool)> = scan
+            .ranges_m
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &range)| {
+                let length = beam_length(range, scan)?;
+                let angle = laser_pose.theta + scan.beam_angle_rad(i);
+                let end = Point2::new(
+                    origin.x + length * angle.cos(),
+                    origin.y + length * angle.sin(),
+                );
+                Some((end, length < scan.range_max_m))
+            })
+            .collect();
         let (mut lo, mut hi) = (origin, origin);
-        for (i, &range) in scan.ranges_m.iter().enumerate() {
-            let Some(length) = beam_length(range, scan) else {
-                continue;
-            };
-            let angle = laser_pose.theta + scan.beam_angle_rad(i);
-            let end = Point2::new(
-                origin.x + length * angle.cos(),
-                origin.y + length * angle.sin(),
-            );
+        for (end, _) in &beams {
             lo = Point2::new(lo.x.min(end.x), lo.y.min(end.y));
             hi = Point2::new(hi.x.max(end.x), hi.y.max(end.y));
         }
@@ -181,16 +188,7 @@ impl OccupancyGrid {
         let (hit, miss) = (self.params.log_odds_hit, self.params.log_odds_miss);
         let (lo_limit, hi_limit) = (self.params.log_odds_min, self.params.log_odds_max);
         let cells = self.log_odds.as_mut_slice();
-        for (i, &range) in scan.ranges_m.iter().enumerate() {
-            let Some(length) = beam_length(range, scan) else {
-                continue;
-            };
-            let is_hit = length < scan.range_max_m;
-            let angle = laser_pose.theta + scan.beam_angle_rad(i);
-            let end = Point2::new(
-                origin.x + length * angle.cos(),
-                origin.y + length * angle.sin(),
-            );
+        for &(end, is_hit) in &beams {
             walk(&geometry, origin, end, |index, _, last| {
                 let delta = if last && is_hit { hit } else { miss };
                 let v = &mut cells[index];

@@ -8,9 +8,12 @@
 //! its path, or sweeps the camera.
 
 pub mod blacklist;
+pub mod bucket_queue;
+pub mod cellflags;
 pub mod components;
 pub mod config;
 pub mod costmap;
+pub mod distance;
 pub mod explorer;
 pub mod follower;
 pub mod frontier;

@@ -58,7 +58,7 @@ pub fn walk(
 
 /// Step direction, parameter of the first cell boundary, parameter between boundaries.
 #[inline]
-fn axis(d: f64, f: f64, c: i64) -> (i64, f64, f64) {
+pub(super) fn axis(d: f64, f: f64, c: i64) -> (i64, f64, f64) {
     if d > 0.0 {
         (1, ((c + 1) as f64 - f) / d, 1.0 / d)
     } else if d < 0.0 {

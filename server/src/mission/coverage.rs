@@ -45,3 +45,51 @@ pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Cover
         camera: camera as f64 / total as f64,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::geometry::GridGeometry;
+    use crate::engine::grid::{Occupancy, OccupancyParams};
+
+    #[test]
+    fn coverage_counts_observed_and_seen_truth_cells() {
+        // Truth: a 4 x 1 strip of free cells at world cells x 0..4, y 0.
+        let truth = TruthGrid {
+            resolution_m: 0.05,
+            origin_cell: [0, 0],
+            width: 4,
+            height: 1,
+            free: vec![true; 4],
+        };
+        let g = GridGeometry {
+            resolution_m: 0.05,
+            origin: [0, 0],
+            width: 4,
+            height: 1,
+        };
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        // Free, occupied (a wall cell the truth calls free: still observed), unknown, free.
+        grid.set_from_states(
+            &g,
+            &[
+                Occupancy::Free,
+                Occupancy::Occupied,
+                Occupancy::Unknown,
+                Occupancy::Free,
+            ],
+        );
+        let mut view = ViewMap::new(g);
+        let fan = crate::engine::visibility::Fan {
+            origin: nalgebra::Point2::new(0.025, 0.025),
+            start_rad: 0.0,
+            end_rad: 0.0,
+            range_min_m: 0.0,
+            range_max_m: 0.04,
+        };
+        view.observe(&grid, &fan);
+        let c = measure(&truth, &grid, &view);
+        assert_eq!(c.laser, 0.75);
+        assert_eq!(c.camera, 0.25);
+    }
+}

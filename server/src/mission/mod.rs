@@ -152,6 +152,7 @@ pub fn run_observed(
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
         lambdas: spec.weights,
+        sweep: spec.engine.sweep,
         seed: spec.seed,
         outcome,
         sim_time_s: sim.time_s(),

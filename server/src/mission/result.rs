@@ -5,7 +5,7 @@
 use drivers::Pose2;
 use serde::Serialize;
 
-use crate::engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, Weights};
+use crate::engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, SweepPolicy, Weights};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -82,6 +82,8 @@ pub struct MissionResult {
     pub world: String,
     pub strategy: String,
     pub lambdas: Weights,
+    /// When the camera was swept at reached goals.
+    pub sweep: SweepPolicy,
     pub seed: u64,
     pub outcome: MissionOutcome,
     pub sim_time_s: f64,

@@ -1,0 +1,150 @@
+//! The mission state machine on small simulated worlds: it starts, explores, gives up on what it
+//! cannot reach, and ends.
+
+use std::path::Path;
+
+use drivers::{
+    ActuatorCommand, Odometry, Pose2, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator,
+    World,
+};
+
+use super::*;
+use crate::engine::config::Strategy;
+
+fn world(json: &str) -> World {
+    World::from_json_str(json, Path::new("."), "test.json", None).expect("valid test world")
+}
+
+/// Runs engine and simulator together until the engine finishes or `max_s` passes.
+fn run(world: World, max_s: f64) -> (Engine, Simulator) {
+    let mut sim = Simulator::new(world, SimConfig::default()).expect("simulator");
+    let config = EngineConfig {
+        weights: Strategy::Combined.weights(),
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(config, sim.spec().clone()).expect("engine");
+    let mut frames = Vec::new();
+    while engine.outcome().is_none() && sim.time_s() < max_s {
+        frames.clear();
+        sim.poll(&mut frames).expect("poll");
+        for f in &frames {
+            for c in engine.handle(f) {
+                sim.send(&c).expect("send");
+            }
+        }
+        sim.step();
+    }
+    (engine, sim)
+}
+
+fn odometry(t: f64, pose: Pose2) -> SensorFrame {
+    SensorFrame::Odometry(Odometry {
+        stamp_s: t,
+        pose,
+        linear_m_s: 0.0,
+        angular_rad_s: 0.0,
+    })
+}
+
+#[test]
+fn frames_with_non_finite_values_are_rejected_and_change_nothing() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    assert!(engine
+        .handle(&odometry(f64::NAN, Pose2::default()))
+        .is_empty());
+    assert!(engine
+        .handle(&odometry(0.1, Pose2::new(f64::INFINITY, 0.0, 0.0)))
+        .is_empty());
+    assert_eq!(engine.stats().rejected_frames, 2);
+    assert_eq!(engine.pose(), None);
+    assert_eq!(engine.phase(), MissionPhase::Starting);
+}
+
+#[test]
+fn invalid_weights_are_refused() {
+    let config = EngineConfig {
+        weights: Weights {
+            lambda_obj: -1.0,
+            lambda_map: 1.0,
+            lambda_dist: 0.6,
+        },
+        ..EngineConfig::default()
+    };
+    let err = Engine::new(config, RobotSpec::default()).expect_err("negative weight");
+    assert!(err.to_string().contains("lambda_obj"), "{err}");
+}
+
+#[test]
+fn waits_for_a_scan_then_turns_on_the_spot() {
+    let mut sim = Simulator::new(
+        world(r#"{"walls": [[[0,0],[4,0],[4,4],[0,4],[0,0]]], "start": {"x": 2, "y": 2}}"#),
+        SimConfig::default(),
+    )
+    .expect("simulator");
+    let mut engine = Engine::new(EngineConfig::default(), sim.spec().clone()).expect("engine");
+    assert!(
+        engine
+            .handle(&odometry(0.0, Pose2::new(2.0, 2.0, 0.0)))
+            .is_empty(),
+        "no scan yet"
+    );
+    let mut frames = Vec::new();
+    sim.poll(&mut frames).expect("poll");
+    for f in &frames {
+        engine.handle(f);
+    }
+    // The next control tick, now that a scan is in.
+    let commands = engine.handle(&odometry(0.05, Pose2::new(2.0, 2.0, 0.0)));
+    let Some(ActuatorCommand::Velocity(v)) = commands.last() else {
+        panic!("expected a velocity command, got {commands:?}");
+    };
+    assert_eq!(v.linear_m_s, 0.0);
+    assert_eq!(v.angular_rad_s, RobotSpec::default().max_angular_rad_s);
+}
+
+#[test]
+fn a_small_room_is_explored_to_completion() {
+    let (engine, sim) = run(
+        world(
+            r#"{"walls": [[[0,0],[4,0],[4,3],[0,3],[0,0]]],
+                  "objects": [{"label": "box", "x": 3.0, "y": 1.0, "radius": 0.2}],
+                  "start": {"x": 1, "y": 1.5, "theta": 0}}"#,
+        ),
+        600.0,
+    );
+    assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    assert_eq!(sim.collisions(), 0);
+    let (seen, free) = engine.camera_coverage_counts();
+    assert!(seen as f64 >= 0.95 * free as f64, "{seen} of {free}");
+    assert!(engine.stats().goals_reached >= 1);
+    assert!(engine.current_path().is_none());
+}
+
+/// Regression: the laser sees a second room through a slot too narrow for the robot. Its
+/// frontier is unreachable; the mission must end instead of trying for it forever.
+#[test]
+fn unreachable_frontier_seen_through_a_slot_does_not_hold_the_mission() {
+    let (engine, sim) = run(
+        world(
+            r#"{"walls": [[[0,0],[8,0],[8,4],[0,4],[0,0]],
+                            [[4,0],[4,1.8]], [[4,2.2],[4,4]]],
+                  "start": {"x": 1.5, "y": 2.0, "theta": 0}}"#,
+        ),
+        1500.0,
+    );
+    assert!(
+        matches!(
+            engine.outcome(),
+            Some(Outcome::Complete | Outcome::Exhausted)
+        ),
+        "ended {:?} at {:.0} s, stats {:?}",
+        engine.outcome(),
+        sim.time_s(),
+        engine.stats()
+    );
+    assert_eq!(sim.collisions(), 0);
+    assert!(
+        sim.true_pose().x < 4.0,
+        "the robot got through a 0.4 m slot"
+    );
+}
