@@ -49,12 +49,7 @@ pub struct CellFlags {
 impl Default for CellFlags {
     fn default() -> Self {
         Self {
-            geometry: GridGeometry {
-                resolution_m: 1.0,
-                origin: [0, 0],
-                width: 0,
-                height: 0,
-            },
+            geometry: GridGeometry::EMPTY,
             flags: Vec::new(),
             free: 0,
             seen_free: 0,

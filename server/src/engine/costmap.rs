@@ -92,12 +92,7 @@ impl Costmap {
     /// grid-sized vectors.
     pub fn new(params: CostmapParams) -> Self {
         Self {
-            geometry: GridGeometry {
-                resolution_m: 1.0,
-                origin: [0, 0],
-                width: 0,
-                height: 0,
-            },
+            geometry: GridGeometry::EMPTY,
             params,
             clearance_m: Vec::new(),
             traversal: Vec::new(),

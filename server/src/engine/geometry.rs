@@ -19,6 +19,14 @@ pub struct GridGeometry {
 }
 
 impl GridGeometry {
+    /// No cells: what a layer has before its first data.
+    pub const EMPTY: GridGeometry = GridGeometry {
+        resolution_m: 1.0,
+        origin: [0, 0],
+        width: 0,
+        height: 0,
+    };
+
     pub fn cell_of(&self, point: Point2<f64>) -> Cell {
         [
             (point.x / self.resolution_m).floor() as i64,

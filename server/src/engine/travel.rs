@@ -53,12 +53,7 @@ impl TravelMap {
     /// Reaches nothing until [`TravelMap::recompute`]d; its buffers are then reused.
     pub fn new() -> Self {
         Self {
-            geometry: GridGeometry {
-                resolution_m: 1.0,
-                origin: [0, 0],
-                width: 0,
-                height: 0,
-            },
+            geometry: GridGeometry::EMPTY,
             start: None,
             cost_m: Vec::new(),
             parent: Vec::new(),
