@@ -32,6 +32,7 @@ fn main() -> anyhow::Result<()> {
     let mut trajectory: Vec<Pose2> = Vec::new();
     let mut last: Option<Snapshot> = None;
     let mut collisions = 0;
+    let mut history: Vec<(f64, Pose2, drivers::VelocityCommand)> = Vec::new();
     let mut goals_seen = 0;
     let verbose = std::env::var("VERBOSE").is_ok();
     let result = run_observed(&spec, |sim, engine| {
@@ -45,13 +46,37 @@ fn main() -> anyhow::Result<()> {
                 engine.current_path().map(|p| p.length_m()), engine.stats()
             );
         }
+        history.push((sim.time_s(), p, sim.velocity()));
         if sim.collisions() > collisions {
             collisions = sim.collisions();
+            let g = *engine.grid().geometry();
+            for dy in -8..=8 {
+                let row: String = (-8..=8)
+                    .map(|dx| {
+                        let c = g.cell_of(nalgebra::Point2::new(
+                            p.x + dx as f64 * 0.05,
+                            p.y + dy as f64 * 0.05,
+                        ));
+                        match engine.grid().state(c) {
+                            Occupancy::Occupied => '#',
+                            Occupancy::Free => '.',
+                            Occupancy::Unknown => '?',
+                        }
+                    })
+                    .collect();
+                println!("   {row}");
+            }
+            for (t, q, v) in history.iter().rev().take(6).rev() {
+                println!(
+                    "   t={t:.2} pose ({:.3}, {:.3}, {:.3}) v {:.3} w {:.3}",
+                    q.x, q.y, q.theta, v.linear_m_s, v.angular_rad_s
+                );
+            }
             println!(
-                "collision at t={:.2} pose {:?} engine pose {:?}",
+                "collision at t={:.2} pose {:?} velocity {:?}",
                 sim.time_s(),
                 p,
-                engine.pose()
+                sim.velocity()
             );
         }
         if trajectory.last().is_none_or(|q| q.distance_to(&p) > 0.02) {

@@ -137,6 +137,8 @@ const SAFETY_STOP_M: f64 = 0.04;
 const BACKUP_AFTER_S: f64 = 2.5;
 const BACKUP_DURATION_S: f64 = 2.0;
 const BACKUP_SPEED_M_S: f64 = 0.1;
+/// How far ahead of the footprint the map-based safety check looks.
+const MAP_SAFETY_LOOKAHEAD_M: f64 = 0.5;
 /// After a safety stop, follow the path closely for this long.
 const PRECISE_FOR_S: f64 = 6.0;
 /// Around the robot, cells too close to obstacles for planning but wide enough for the
@@ -590,7 +592,10 @@ impl Engine {
         nav.follower.set_precise(self.now_s < nav.precise_until_s);
         match nav.follower.step(pose) {
             FollowStep::Drive(mut v) => {
-                let safe_m_s = (self.clear_ahead_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
+                // The latest scan can slip past a wall's very end (no beam hits a corner
+                // exactly); the map remembers the corner's cell.
+                let clear_m = self.clear_ahead_m.min(self.clear_ahead_on_map_m(pose));
+                let safe_m_s = (clear_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
                 if v.linear_m_s > safe_m_s {
                     v.linear_m_s = safe_m_s;
                     if safe_m_s == 0.0 {
@@ -736,6 +741,37 @@ impl Engine {
             }
         }
         false
+    }
+
+    /// Like [`clear_ahead_m`] but against the occupancy grid's occupied cells near the robot,
+    /// each taken as a disc of half a cell diagonal (a wall's surface lies anywhere in its cell).
+    fn clear_ahead_on_map_m(&self, pose: &Pose2) -> f64 {
+        let g = *self.grid.geometry();
+        let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
+        let half_width_m = self.spec.radius_m + SAFETY_MARGIN_M + half_diagonal_m;
+        let reach_m = half_width_m + MAP_SAFETY_LOOKAHEAD_M;
+        let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
+        let r = nalgebra::Vector2::new(reach_m, reach_m);
+        let (lo, hi) = (
+            g.cell_of(pose.position() - r),
+            g.cell_of(pose.position() + r),
+        );
+        let mut clear = f64::INFINITY;
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                if self.grid.state([cx, cy]) != Occupancy::Occupied {
+                    continue;
+                }
+                let c = g.center_of([cx, cy]);
+                let (dx, dy) = (c.x - pose.x, c.y - pose.y);
+                let (ahead, lateral) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+                if ahead > 0.0 && lateral.abs() < half_width_m {
+                    let front = ahead - (half_width_m * half_width_m - lateral * lateral).sqrt();
+                    clear = clear.min(front.max(0.0));
+                }
+            }
+        }
+        clear
     }
 
     /// Nothing known to be occupied in the strip the footprint would sweep backing off 0.3 m.

@@ -52,6 +52,13 @@ impl Default for OccupancyParams {
 pub struct OccupancyGrid {
     params: OccupancyParams,
     log_odds: Layer<f32>,
+    /// Per cell, the number of the last scan that updated it: a scan updates a cell at most
+    /// once, and a hit wins over the misses of the same scan. Without this, the many beams
+    /// that graze a wall's cells on their way past erase the wall the few beams that end on it
+    /// found (walls lying on cell edges vanished from the map this way, and the robot drove
+    /// into a door jamb it had mapped free).
+    scan_stamp: Layer<u32>,
+    scans: u32,
     /// Bumped whenever the geometry changes, so dependent layers know to follow.
     generation: u64,
 }
@@ -67,6 +74,8 @@ impl OccupancyGrid {
         Self {
             params,
             log_odds: Layer::new(geometry, 0.0),
+            scan_stamp: Layer::new(geometry, 0),
+            scans: 0,
             generation: 0,
         }
     }
@@ -187,12 +196,32 @@ impl OccupancyGrid {
         let geometry = *self.geometry();
         let (hit, miss) = (self.params.log_odds_hit, self.params.log_odds_miss);
         let (lo_limit, hi_limit) = (self.params.log_odds_min, self.params.log_odds_max);
+        self.scan_stamp.resize_to(geometry);
+        if self.scans == u32::MAX {
+            self.scan_stamp.as_mut_slice().fill(0);
+            self.scans = 0;
+        }
+        self.scans += 1;
+        let scan_id = self.scans;
         let cells = self.log_odds.as_mut_slice();
+        let stamp = self.scan_stamp.as_mut_slice();
         for &(end, is_hit) in &beams {
-            walk(&geometry, origin, end, |index, _, last| {
-                let delta = if last && is_hit { hit } else { miss };
-                let v = &mut cells[index];
-                *v = (*v + delta).clamp(lo_limit, hi_limit);
+            if !is_hit {
+                continue;
+            }
+            if let Some(index) = geometry.index(geometry.cell_of(end)) {
+                if stamp[index] != scan_id {
+                    stamp[index] = scan_id;
+                    cells[index] = (cells[index] + hit).clamp(lo_limit, hi_limit);
+                }
+            }
+        }
+        for &(end, _) in &beams {
+            walk(&geometry, origin, end, |index, _, _| {
+                if stamp[index] != scan_id {
+                    stamp[index] = scan_id;
+                    cells[index] = (cells[index] + miss).clamp(lo_limit, hi_limit);
+                }
                 true
             });
         }
@@ -298,6 +327,34 @@ pub(crate) mod tests {
             grid.integrate_scan(&scan_from(0.0, 0.0, vec![2.0]), &pose);
         }
         assert_eq!(grid.state([10, 0]), Occupancy::Free);
+    }
+
+    /// Regression: a wall lying on a cell edge (y = 0), seen at a grazing angle. The beams that
+    /// end on its far part all pass through the cells of its near part first; one scan's worth
+    /// of those misses used to erase the near part the beams ending there had hit.
+    #[test]
+    fn a_wall_seen_at_a_grazing_angle_stays_occupied() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let pose = Pose2::new(-4.0, 0.3, 0.0);
+        // Beams ending on the wall line from x = 2.0 to x = 3.0, just on its upper side.
+        let (first, last) = ((-0.3f64).atan2(6.0), (-0.3f64).atan2(7.0));
+        let increment = 0.0002;
+        let beams = ((last - first) / increment) as usize + 1;
+        let ranges: Vec<f32> = (0..beams)
+            .map(|k| {
+                let a = first + increment * k as f64;
+                (0.2999 / (-a).sin()) as f32
+            })
+            .collect();
+        grid.integrate_scan(&scan_from(first, increment, ranges), &pose);
+        for x in [2.02, 2.5, 2.95] {
+            let cell = grid.geometry().cell_of(Point2::new(x, 0.001));
+            assert_eq!(
+                grid.state(cell),
+                Occupancy::Occupied,
+                "wall cell at x = {x}"
+            );
+        }
     }
 
     #[test]
