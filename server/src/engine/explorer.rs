@@ -748,7 +748,9 @@ impl Engine {
     fn clear_ahead_on_map_m(&self, pose: &Pose2) -> f64 {
         let g = *self.grid.geometry();
         let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
-        let half_width_m = self.spec.radius_m + SAFETY_MARGIN_M + half_diagonal_m;
+        // Exactly the contact bound, no margin: the planner's squeeze class lets paths pass
+        // occupied cell centres at just over this, and the check must not veto them.
+        let half_width_m = self.spec.radius_m + half_diagonal_m;
         let reach_m = half_width_m + MAP_SAFETY_LOOKAHEAD_M;
         let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
         let r = nalgebra::Vector2::new(reach_m, reach_m);
