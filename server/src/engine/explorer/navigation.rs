@@ -1,0 +1,260 @@
+//! Going to the chosen goal: following the path, the safety checks in front of the footprint,
+//! backing off, replanning, and giving up on a goal (which blacklists its area).
+
+use drivers::{ActuatorCommand, LaserScan, Pose2, VelocityCommand};
+use nalgebra::Point2;
+
+use super::*;
+
+/// Obstacles within the footprint's width plus this margin count as in the robot's way. Less
+/// than the planner's lethal margin (a wall surface is at least 3.5 cm farther than that from
+/// any path), or the safety check would veto paths the planner finds, in narrow doors.
+pub(super) const SAFETY_MARGIN_M: f64 = 0.015;
+/// Forward speed is limited so the robot could stop within this time before an obstacle.
+const SAFETY_STOP_TIME_S: f64 = 0.6;
+/// Closer than this to an obstacle ahead, forward motion stops.
+const SAFETY_STOP_M: f64 = 0.04;
+/// Forward motion blocked this long: back off.
+const BACKUP_AFTER_S: f64 = 2.5;
+const BACKUP_DURATION_S: f64 = 2.0;
+const BACKUP_SPEED_M_S: f64 = 0.1;
+/// How far ahead of the footprint the map-based safety check looks.
+const MAP_SAFETY_LOOKAHEAD_M: f64 = 0.5;
+/// After a safety stop, follow the path closely for this long.
+const PRECISE_FOR_S: f64 = 6.0;
+
+impl Engine {
+    pub(super) fn navigate(
+        &mut self,
+        mut nav: Navigation,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
+        if std::mem::take(&mut self.path_check_needed) {
+            match self.check_path(&nav, pose) {
+                PathCheck::Fine => {}
+                PathCheck::GoalInvalid => {
+                    self.goals[nav.goal_index].outcome = GoalOutcome::Invalidated;
+                    return self.decide_and_go(pose);
+                }
+                PathCheck::Blocked => match self.replan(&nav, pose) {
+                    Some(path) => {
+                        self.stats.replans += 1;
+                        let heading = self.goals[nav.goal_index].candidate.pose.theta;
+                        nav.best_remaining_m = nav.best_remaining_m.min(path.length_m());
+                        nav.follower = Follower::new(self.follower_params, path, heading);
+                    }
+                    None => return self.abandon(nav, pose),
+                },
+            }
+        }
+        let remaining = nav.follower.remaining_m();
+        if remaining < nav.best_remaining_m - self.config.progress_min_m
+            || nav.follower.is_at_position()
+        {
+            if !nav.follower.is_at_position() || nav.best_remaining_m > 0.0 {
+                nav.last_progress_s = self.now_s;
+            }
+            nav.best_remaining_m = nav.best_remaining_m.min(remaining);
+        }
+        if self.now_s - nav.last_progress_s > self.config.progress_timeout_s {
+            return self.abandon(nav, pose);
+        }
+        if let Some(until) = nav.backing_until_s {
+            if self.now_s < until && self.rear_is_free(pose) {
+                let v = VelocityCommand {
+                    linear_m_s: -BACKUP_SPEED_M_S,
+                    angular_rad_s: 0.0,
+                };
+                return (State::Navigating(nav), vec![ActuatorCommand::Velocity(v)]);
+            }
+            nav.backing_until_s = None;
+            nav.blocked_since_s = None;
+            self.path_check_needed = true;
+            if let Some(path) = self.replan(&nav, pose) {
+                self.stats.replans += 1;
+                let heading = self.goals[nav.goal_index].candidate.pose.theta;
+                nav.follower = Follower::new(self.follower_params, path, heading);
+            }
+        }
+        nav.follower.set_precise(self.now_s < nav.precise_until_s);
+        match nav.follower.step(pose) {
+            FollowStep::Drive(mut v) => {
+                // The latest scan can slip past a wall's very end (no beam hits a corner
+                // exactly); the map remembers the corner's cell.
+                let clear_m = self.clear_ahead_m.min(self.clear_ahead_on_map_m(pose));
+                let safe_m_s = (clear_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
+                if v.linear_m_s > safe_m_s {
+                    v.linear_m_s = safe_m_s;
+                    if safe_m_s == 0.0 {
+                        self.stats.safety_stops += u64::from(nav.blocked_since_s.is_none());
+                        nav.precise_until_s = self.now_s + PRECISE_FOR_S;
+                        let since = *nav.blocked_since_s.get_or_insert(self.now_s);
+                        if self.now_s - since > BACKUP_AFTER_S {
+                            nav.backing_until_s = Some(self.now_s + BACKUP_DURATION_S);
+                        }
+                    }
+                } else {
+                    nav.blocked_since_s = None;
+                }
+                (State::Navigating(nav), vec![ActuatorCommand::Velocity(v)])
+            }
+            FollowStep::Arrived => {
+                self.goals[nav.goal_index].outcome = GoalOutcome::Reached;
+                self.stats.goals_reached += 1;
+                self.consecutive_failures = 0;
+                self.start_sweep(nav.goal_index)
+            }
+        }
+    }
+
+    fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let goal = &mut self.goals[nav.goal_index];
+        goal.outcome = GoalOutcome::Abandoned;
+        let at = goal.candidate.pose.position();
+        self.blacklist.add(at, self.config.blacklist_radius_m);
+        self.stats.goals_abandoned += 1;
+        self.consecutive_failures += 1;
+        let (state, mut commands) = self.decide_and_go(pose);
+        commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
+        (state, commands)
+    }
+
+    fn check_path(&self, nav: &Navigation, pose: &Pose2) -> PathCheck {
+        let g = *self.grid.geometry();
+        let lethal = self.costmap_params.lethal_radius_m;
+        let goal_clear = self.costmap_params.inflation_radius_m;
+        let path = nav.follower.path();
+        if let Some(goal) = path.goal() {
+            if self.occupied_within(goal, goal_clear) {
+                return PathCheck::GoalInvalid;
+            }
+        }
+        // Only the stretch ahead matters; the robot itself may be close to something.
+        let points = path.points();
+        let start = path.index_at(nav.follower.progress_m());
+        let mut travelled = 0.0;
+        for i in start..points.len() {
+            if i > start {
+                travelled += (points[i] - points[i - 1]).norm();
+            }
+            if travelled > 3.0 {
+                break;
+            }
+            // Near the robot the planner may use escape cells (see `ESCAPE_RADIUS_M`): there
+            // only a footprint that does not fit blocks the path.
+            let near = (points[i] - pose.position()).norm() < ESCAPE_RADIUS_M;
+            let radius = if near { self.spec.radius_m } else { lethal };
+            if self.occupied_within(points[i], radius)
+                || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied
+            {
+                return PathCheck::Blocked;
+            }
+        }
+        PathCheck::Fine
+    }
+
+    fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
+        let g = *self.grid.geometry();
+        let r = nalgebra::Vector2::new(radius_m, radius_m);
+        let (lo, hi): (Cell, Cell) = (g.cell_of(p - r), g.cell_of(p + r));
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                if self.grid.state([cx, cy]) == Occupancy::Occupied
+                    && (g.center_of([cx, cy]) - p).norm() < radius_m
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Like [`clear_ahead_m`] but against the occupancy grid's occupied cells near the robot,
+    /// each taken as a disc of half a cell diagonal (a wall's surface lies anywhere in its cell).
+    fn clear_ahead_on_map_m(&self, pose: &Pose2) -> f64 {
+        let g = *self.grid.geometry();
+        let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
+        // Exactly the contact bound, no margin: the planner's squeeze class lets paths pass
+        // occupied cell centres at just over this, and the check must not veto them.
+        let half_width_m = self.spec.radius_m + half_diagonal_m;
+        let reach_m = half_width_m + MAP_SAFETY_LOOKAHEAD_M;
+        let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
+        let r = nalgebra::Vector2::new(reach_m, reach_m);
+        let (lo, hi) = (
+            g.cell_of(pose.position() - r),
+            g.cell_of(pose.position() + r),
+        );
+        let mut clear = f64::INFINITY;
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                if self.grid.state([cx, cy]) != Occupancy::Occupied {
+                    continue;
+                }
+                let c = g.center_of([cx, cy]);
+                let (dx, dy) = (c.x - pose.x, c.y - pose.y);
+                let (ahead, lateral) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+                if ahead > 0.0 && lateral.abs() < half_width_m {
+                    let front = ahead - (half_width_m * half_width_m - lateral * lateral).sqrt();
+                    clear = clear.min(front.max(0.0));
+                }
+            }
+        }
+        clear
+    }
+
+    /// Nothing known to be occupied in the strip the footprint would sweep backing off 0.3 m.
+    fn rear_is_free(&self, pose: &Pose2) -> bool {
+        let back = Point2::new(
+            pose.x - 0.3 * pose.theta.cos(),
+            pose.y - 0.3 * pose.theta.sin(),
+        );
+        !self.occupied_within(back, self.spec.radius_m + 0.02)
+    }
+
+    fn replan(&mut self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
+        let goal = nav.follower.path().goal()?;
+        let costmap = &mut self.costmap;
+        costmap.rebuild(&self.grid);
+        costmap.open_escape(
+            &self.grid,
+            pose.position(),
+            self.spec.radius_m,
+            ESCAPE_RADIUS_M,
+        );
+        let g = *costmap.geometry();
+        if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
+            return None;
+        }
+        self.travel.recompute_to(costmap, pose.position(), goal);
+        let cells = self.travel.path_to(goal)?;
+        Some(Path::from_cells(&g, &cells, goal))
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PathCheck {
+    Fine,
+    Blocked,
+    GoalInvalid,
+}
+
+/// How far the robot can drive straight ahead before its footprint (widened to
+/// `half_width_m`) meets a laser return.
+pub(super) fn clear_ahead_m(scan: &LaserScan, half_width_m: f64) -> f64 {
+    let mount = scan.laser_in_robot.to_isometry();
+    let mut clear = f64::INFINITY;
+    for (i, &r) in scan.ranges_m.iter().enumerate() {
+        let r = r as f64;
+        if !(r.is_finite() && r >= scan.range_min_m && r < scan.range_max_m) {
+            continue;
+        }
+        let a = scan.beam_angle_rad(i);
+        let p = mount * Point2::new(r * a.cos(), r * a.sin());
+        if p.x > 0.0 && p.y.abs() < half_width_m {
+            // Distance until the disc's front edge reaches the point.
+            let ahead = p.x - (half_width_m * half_width_m - p.y * p.y).sqrt();
+            clear = clear.min(ahead.max(0.0));
+        }
+    }
+    clear
+}
