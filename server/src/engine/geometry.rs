@@ -94,18 +94,6 @@ impl GridGeometry {
     pub fn contains_all(&self, min: Cell, max: Cell) -> bool {
         self.index(min).is_some() && self.index(max).is_some()
     }
-
-    /// World-frame rectangle covered: (min corner, max corner) in metres.
-    pub fn bounds_m(&self) -> (Point2<f64>, Point2<f64>) {
-        let r = self.resolution_m;
-        (
-            Point2::new(self.origin[0] as f64 * r, self.origin[1] as f64 * r),
-            Point2::new(
-                (self.origin[0] + self.width as i64) as f64 * r,
-                (self.origin[1] + self.height as i64) as f64 * r,
-            ),
-        )
-    }
 }
 
 /// A dense per-cell layer.

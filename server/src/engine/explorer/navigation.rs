@@ -38,10 +38,8 @@ impl Engine {
                 }
                 PathCheck::Blocked => match self.replan(&nav, pose) {
                     Some(path) => {
-                        self.stats.replans += 1;
-                        let heading = self.goals[nav.goal_index].candidate.pose.theta;
                         nav.best_remaining_m = nav.best_remaining_m.min(path.length_m());
-                        nav.follower = Follower::new(self.follower_params, path, heading);
+                        self.follow(&mut nav, path);
                     }
                     None => return self.abandon(nav, pose),
                 },
@@ -71,9 +69,7 @@ impl Engine {
             nav.blocked_since_s = None;
             self.path_check_needed = true;
             if let Some(path) = self.replan(&nav, pose) {
-                self.stats.replans += 1;
-                let heading = self.goals[nav.goal_index].candidate.pose.theta;
-                nav.follower = Follower::new(self.follower_params, path, heading);
+                self.follow(&mut nav, path);
             }
         }
         nav.follower.set_precise(self.now_s < nav.precise_until_s);
@@ -105,6 +101,13 @@ impl Engine {
                 self.start_sweep(nav.goal_index)
             }
         }
+    }
+
+    /// Follows a replanned path to the same goal.
+    fn follow(&mut self, nav: &mut Navigation, path: Path) {
+        self.stats.replans += 1;
+        let heading = self.goals[nav.goal_index].candidate.pose.theta;
+        nav.follower = Follower::new(self.follower_params, path, heading);
     }
 
     fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
@@ -193,9 +196,8 @@ impl Engine {
                 let c = g.center_of([cx, cy]);
                 let (dx, dy) = (c.x - pose.x, c.y - pose.y);
                 let (ahead, lateral) = (dx * cos + dy * sin, -dx * sin + dy * cos);
-                if ahead > 0.0 && lateral.abs() < half_width_m {
-                    let front = ahead - (half_width_m * half_width_m - lateral * lateral).sqrt();
-                    clear = clear.min(front.max(0.0));
+                if let Some(d) = distance_to_contact(ahead, lateral, half_width_m) {
+                    clear = clear.min(d);
                 }
             }
         }
@@ -250,11 +252,16 @@ pub(super) fn clear_ahead_m(scan: &LaserScan, half_width_m: f64) -> f64 {
         }
         let a = scan.beam_angle_rad(i);
         let p = mount * Point2::new(r * a.cos(), r * a.sin());
-        if p.x > 0.0 && p.y.abs() < half_width_m {
-            // Distance until the disc's front edge reaches the point.
-            let ahead = p.x - (half_width_m * half_width_m - p.y * p.y).sqrt();
-            clear = clear.min(ahead.max(0.0));
+        if let Some(d) = distance_to_contact(p.x, p.y, half_width_m) {
+            clear = clear.min(d);
         }
     }
     clear
+}
+
+/// How far a disc of radius `half_width_m` at the origin drives along +x before its front
+/// edge reaches the point (`ahead`, `lateral`) in its frame; `None` if it never does.
+fn distance_to_contact(ahead: f64, lateral: f64, half_width_m: f64) -> Option<f64> {
+    (ahead > 0.0 && lateral.abs() < half_width_m)
+        .then(|| (ahead - (half_width_m * half_width_m - lateral * lateral).sqrt()).max(0.0))
 }
