@@ -1,6 +1,7 @@
 //! The robot-facing side of mission control.
 //!
 //! - [`types`]: sensor frames and actuator commands, in SI units.
+//! - [`detection`]: what an object detector reports for one image.
 //! - [`spec`]: what a robot is (size, limits, sensors).
 //! - [`driver`]: the [`RobotDriver`] trait, the only way to a robot.
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
@@ -8,12 +9,14 @@
 
 // Tests may unwrap: a panic there is a failed test, which is what we want.
 
+pub mod detection;
 pub mod driver;
 pub mod sim;
 pub mod spec;
 pub mod types;
 pub mod world;
 
+pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
 pub use sim::{SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};

@@ -109,6 +109,8 @@ pub enum SensorFrame {
     Odometry(Odometry),
     Laser(LaserScan),
     Camera(CameraState),
+    /// The object detector's output for one image.
+    Detections(crate::detection::Detections),
 }
 
 impl SensorFrame {
@@ -117,6 +119,7 @@ impl SensorFrame {
             Self::Odometry(o) => o.stamp_s,
             Self::Laser(l) => l.stamp_s,
             Self::Camera(c) => c.stamp_s,
+            Self::Detections(d) => d.stamp_s,
         }
     }
 }

@@ -23,6 +23,7 @@ pub mod grid;
 pub mod integral;
 pub mod path;
 pub mod raycast;
+pub mod rooms;
 pub mod sampling;
 pub mod scoring;
 #[cfg(test)]

@@ -291,6 +291,7 @@ impl Engine {
                 self.observe_camera(camera);
                 Vec::new()
             }
+            SensorFrame::Detections(_) => Vec::new(),
             SensorFrame::Odometry(odom) => {
                 self.pose = Some(odom.pose);
                 self.tick()
@@ -634,6 +635,9 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
                 && c.pan_rad.is_finite()
                 && c.tilt_rad.is_finite()
                 && c.odom_pose.is_finite()
+        }
+        SensorFrame::Detections(d) => {
+            d.stamp_s.is_finite() && d.pan_rad.is_finite() && d.odom_pose.is_finite()
         }
     }
 }

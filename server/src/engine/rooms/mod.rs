@@ -1,0 +1,1 @@
+//! Room segmentation (in progress).
