@@ -21,6 +21,7 @@ pub mod gain;
 pub mod geometry;
 pub mod grid;
 pub mod integral;
+pub mod objects;
 pub mod path;
 pub mod raycast;
 pub mod rooms;

@@ -1,0 +1,344 @@
+//! The objects of the semantic map (paper, section 3): one Kalman filter per object in the
+//! world frame, fed by the detector's range-bearing measurements.
+//!
+//! Per detection frame: each valid detection becomes a world point with a covariance
+//! ([`kalman::measurement_in_world`]); detections the map says are behind a wall are dropped;
+//! the rest are associated, nearest first, to the track of the same label with the smallest
+//! Mahalanobis distance inside the gate (at most one detection per track per image);
+//! unmatched detections start new tracks. Every track the camera should have seen in that
+//! image ([`sight::should_see`]) and did not gets a miss. Tracks of the same label whose
+//! estimates agree within the merge gate are fused, so that an object first seen twice from
+//! far away does not stay two objects.
+
+pub mod ellipse;
+pub mod kalman;
+pub mod sight;
+pub mod track;
+
+use drivers::{CameraSpec, Detections};
+use serde::{Deserialize, Serialize};
+
+use super::grid::OccupancyGrid;
+use ellipse::CHI2_2DOF_95;
+use kalman::{measurement_in_world, PositionFilter, WorldMeasurement};
+use sight::{blocked_by_wall, should_see, SightMargins};
+pub use track::{Track, TrackId, TrackSummary};
+
+/// Tuning of the object layer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObjectParams {
+    /// Association gate on the squared Mahalanobis distance (chi-square, 2 dof; 9.21 = 99 %).
+    pub gate_chi2: f64,
+    /// Two tracks of the same label closer than this (squared Mahalanobis under the sum of
+    /// their covariances) are one object.
+    pub merge_chi2: f64,
+    /// Detections below this confidence are ignored.
+    pub min_confidence: f64,
+    /// A detection whose line of sight crosses an occupied cell this far short of its point
+    /// (beyond three range sigmas) is dropped: the camera cannot see through a wall.
+    pub wall_check_short_m: f64,
+    /// Margins of the "should have seen it" test behind misses.
+    pub miss_fov_margin_rad: f64,
+    pub miss_range_margin_m: f64,
+    pub miss_stop_short_m: f64,
+}
+
+impl Default for ObjectParams {
+    fn default() -> Self {
+        Self {
+            gate_chi2: 9.21,
+            merge_chi2: CHI2_2DOF_95,
+            min_confidence: 0.0,
+            wall_check_short_m: 0.35,
+            miss_fov_margin_rad: 5.0_f64.to_radians(),
+            miss_range_margin_m: 0.2,
+            miss_stop_short_m: 0.4,
+        }
+    }
+}
+
+impl ObjectParams {
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("gate_chi2", self.gate_chi2),
+            ("merge_chi2", self.merge_chi2),
+            ("wall_check_short_m", self.wall_check_short_m),
+            ("miss_fov_margin_rad", self.miss_fov_margin_rad),
+            ("miss_range_margin_m", self.miss_range_margin_m),
+            ("miss_stop_short_m", self.miss_stop_short_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("objects.{name} must be finite and >= 0, got {v}"));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.min_confidence) {
+            return Err(format!(
+                "objects.min_confidence must be in [0, 1], got {}",
+                self.min_confidence
+            ));
+        }
+        Ok(())
+    }
+
+    fn sight_margins(&self) -> SightMargins {
+        SightMargins {
+            fov_margin_rad: self.miss_fov_margin_rad,
+            range_margin_m: self.miss_range_margin_m,
+            stop_short_m: self.miss_stop_short_m,
+        }
+    }
+}
+
+/// Counts of what happened to detections and tracks.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ObjectStats {
+    pub frames: u64,
+    pub detections: u64,
+    /// NaN, infinite or out-of-range values: dropped, never near a filter.
+    pub rejected_invalid: u64,
+    /// Seen through a wall of the map.
+    pub rejected_behind_wall: u64,
+    pub rejected_low_confidence: u64,
+    pub tracks_created: u64,
+    pub tracks_merged: u64,
+    pub tracks_removed: u64,
+}
+
+/// What one detection frame did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameOutcome {
+    /// Tracks updated by a detection in this image.
+    pub detected: Vec<TrackId>,
+    /// Tracks that should have been seen in this image and were not.
+    pub missed: Vec<TrackId>,
+    pub created: Vec<TrackId>,
+    /// `(kept, merged away)` pairs.
+    pub merged: Vec<(TrackId, TrackId)>,
+}
+
+/// Every object track.
+#[derive(Debug, Clone, Default)]
+pub struct ObjectMap {
+    params: ObjectParams,
+    tracks: Vec<Track>,
+    next_id: TrackId,
+    stats: ObjectStats,
+}
+
+impl ObjectMap {
+    pub fn new(params: ObjectParams) -> Self {
+        Self {
+            params,
+            tracks: Vec::new(),
+            next_id: 1,
+            stats: ObjectStats::default(),
+        }
+    }
+
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    pub fn get(&self, id: TrackId) -> Option<&Track> {
+        self.tracks.iter().find(|t| t.id == id)
+    }
+
+    pub fn get_mut(&mut self, id: TrackId) -> Option<&mut Track> {
+        self.tracks.iter_mut().find(|t| t.id == id)
+    }
+
+    pub fn stats(&self) -> ObjectStats {
+        self.stats
+    }
+
+    pub fn params(&self) -> &ObjectParams {
+        &self.params
+    }
+
+    /// Removes a track from the map (a detection the robot could not confirm).
+    pub fn remove(&mut self, id: TrackId) -> Option<Track> {
+        let i = self.tracks.iter().position(|t| t.id == id)?;
+        self.stats.tracks_removed += 1;
+        Some(self.tracks.remove(i))
+    }
+
+    /// Whether the camera in this frame's pose should have seen `track`.
+    pub fn should_see(
+        &self,
+        grid: &OccupancyGrid,
+        camera: &CameraSpec,
+        frame: &Detections,
+        track: &Track,
+    ) -> bool {
+        should_see(
+            grid,
+            camera,
+            &self.params.sight_margins(),
+            &frame.odom_pose,
+            frame.pan_rad,
+            track.mean(),
+        )
+    }
+
+    /// Integrates one detection frame (the caller has checked the frame's pose and stamp are
+    /// finite; each detection is checked here).
+    pub fn integrate(
+        &mut self,
+        frame: &Detections,
+        grid: &OccupancyGrid,
+        camera: &CameraSpec,
+    ) -> FrameOutcome {
+        self.stats.frames += 1;
+        let camera_at = frame.odom_pose.position();
+        let mut measurements: Vec<(usize, WorldMeasurement)> = Vec::new();
+        for (i, d) in frame.detections.iter().enumerate() {
+            self.stats.detections += 1;
+            if !d.is_valid() {
+                self.stats.rejected_invalid += 1;
+                continue;
+            }
+            if d.confidence < self.params.min_confidence {
+                self.stats.rejected_low_confidence += 1;
+                continue;
+            }
+            let bearing_in_world = frame.odom_pose.theta + frame.pan_rad + d.bearing_rad;
+            let m = measurement_in_world(
+                camera_at,
+                bearing_in_world,
+                d.range_m,
+                d.range_sigma_m,
+                d.bearing_sigma_rad,
+            );
+            if !(m.point.coords.iter().all(|v| v.is_finite())
+                && m.covariance.iter().all(|v| v.is_finite()))
+            {
+                self.stats.rejected_invalid += 1;
+                continue;
+            }
+            let short_m = 3.0 * d.range_sigma_m + self.params.wall_check_short_m;
+            if blocked_by_wall(grid, camera_at, m.point, short_m) {
+                self.stats.rejected_behind_wall += 1;
+                continue;
+            }
+            measurements.push((i, m));
+        }
+
+        // Every (detection, track) pair inside the gate, nearest first.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (k, (i, m)) in measurements.iter().enumerate() {
+            let label = &frame.detections[*i].label;
+            for (t, track) in self.tracks.iter().enumerate() {
+                if &track.label != label {
+                    continue;
+                }
+                if let Some(d2) = track.filter.mahalanobis_sq(m) {
+                    if d2 <= self.params.gate_chi2 {
+                        pairs.push((d2, k, t));
+                    }
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut measurement_used = vec![false; measurements.len()];
+        let mut track_used = vec![false; self.tracks.len()];
+        let mut outcome = FrameOutcome::default();
+        for (_, k, t) in pairs {
+            if measurement_used[k] || track_used[t] {
+                continue;
+            }
+            let (i, m) = &measurements[k];
+            let d = &frame.detections[*i];
+            let track = &mut self.tracks[t];
+            if track.filter.update(m) {
+                measurement_used[k] = true;
+                track_used[t] = true;
+                track.hits += 1;
+                track.last_seen_s = frame.stamp_s;
+                if d.confidence > track.best_confidence {
+                    track.best_confidence = d.confidence;
+                    if d.image.is_some() {
+                        track.image = d.image.clone();
+                    }
+                }
+                outcome.detected.push(track.id);
+            }
+        }
+        // Misses, before new tracks exist (a new track was seen by definition).
+        for t in 0..self.tracks.len() {
+            if !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t]) {
+                self.tracks[t].misses += 1;
+                outcome.missed.push(self.tracks[t].id);
+            }
+        }
+        for (k, (i, m)) in measurements.iter().enumerate() {
+            if measurement_used[k] {
+                continue;
+            }
+            let d = &frame.detections[*i];
+            let id = self.next_id;
+            self.next_id += 1;
+            self.stats.tracks_created += 1;
+            self.tracks.push(Track {
+                id,
+                label: d.label.clone(),
+                filter: PositionFilter::from_measurement(m),
+                hits: 1,
+                misses: 0,
+                first_seen_s: frame.stamp_s,
+                last_seen_s: frame.stamp_s,
+                best_confidence: d.confidence,
+                image: d.image.clone(),
+                visits: 0,
+            });
+            outcome.created.push(id);
+        }
+        outcome.merged = self.merge_duplicates();
+        outcome
+    }
+
+    /// Fuses tracks of the same label that agree; the older track (smaller id) is kept.
+    fn merge_duplicates(&mut self) -> Vec<(TrackId, TrackId)> {
+        let mut merged = Vec::new();
+        let mut a = 0;
+        while a < self.tracks.len() {
+            let mut b = a + 1;
+            while b < self.tracks.len() {
+                let (ta, tb) = (&self.tracks[a], &self.tracks[b]);
+                let agree = ta.label == tb.label
+                    && agree_sq(&ta.filter, &tb.filter).is_some_and(|d2| d2 <= self.params.merge_chi2);
+                let fused = agree.then(|| ta.filter.fuse(&tb.filter)).flatten();
+                if let Some(filter) = fused {
+                    let gone = self.tracks.remove(b);
+                    let kept = &mut self.tracks[a];
+                    kept.filter = filter;
+                    kept.hits += gone.hits;
+                    kept.misses += gone.misses;
+                    kept.first_seen_s = kept.first_seen_s.min(gone.first_seen_s);
+                    kept.last_seen_s = kept.last_seen_s.max(gone.last_seen_s);
+                    if gone.best_confidence > kept.best_confidence {
+                        kept.best_confidence = gone.best_confidence;
+                        if gone.image.is_some() {
+                            kept.image = gone.image;
+                        }
+                    }
+                    self.stats.tracks_merged += 1;
+                    merged.push((kept.id, gone.id));
+                } else {
+                    b += 1;
+                }
+            }
+            a += 1;
+        }
+        merged
+    }
+}
+
+fn agree_sq(a: &PositionFilter, b: &PositionFilter) -> Option<f64> {
+    let d = b.mean - a.mean;
+    let inv = (a.covariance + b.covariance).try_inverse()?;
+    Some((d.transpose() * inv * d)[(0, 0)])
+}
+
+#[cfg(test)]
+mod tests;
