@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use super::costmap::CostmapParams;
 use super::grid::OccupancyParams;
+use super::improve::ImprovementParams;
+use super::objects::ObjectParams;
 
 /// The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -156,6 +158,10 @@ pub struct EngineConfig {
     pub sweep: SweepPolicy,
     /// Turn once on the spot before the first decision: the laser sees only the front half.
     pub initial_spin: bool,
+    /// Object tracks: association, merging, misses.
+    pub objects: ObjectParams,
+    /// The uncertainty-reduction phase after exploration.
+    pub improvement: ImprovementParams,
 }
 
 impl Default for EngineConfig {
@@ -181,6 +187,8 @@ impl Default for EngineConfig {
             lookahead_m: 0.45,
             sweep: SweepPolicy::WhenLooking,
             initial_spin: true,
+            objects: ObjectParams::default(),
+            improvement: ImprovementParams::default(),
         }
     }
 }

@@ -18,6 +18,7 @@ pub mod explorer;
 pub mod follower;
 pub mod frontier;
 pub mod gain;
+pub mod improve;
 pub mod geometry;
 pub mod grid;
 pub mod integral;

@@ -15,6 +15,7 @@ use super::follower::{FollowStep, Follower, FollowerParams};
 use super::gain::GainEvaluator;
 use super::geometry::Cell;
 use super::grid::{Occupancy, OccupancyGrid};
+use super::objects::ObjectMap;
 use super::path::Path;
 use super::sampling::{SampledPose, Sampler, Target};
 use super::scoring::{best, score_all, Candidate, CandidateSource, Dominant};
@@ -48,6 +49,8 @@ pub enum MissionPhase {
     /// Waiting for the first odometry and scan.
     Starting,
     Exploring,
+    /// Exploration is over; revisiting uncertain objects (paper, section 4).
+    Improving,
     Finished,
 }
 
@@ -100,13 +103,26 @@ enum State {
     Deciding,
     Navigating(Navigation),
     Sweeping(Sweep),
+    /// Standing at a viewing position with the head on an object.
+    Looking(Look),
     Finished(Outcome),
+}
+
+/// Why the robot is driving somewhere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Purpose {
+    /// To an exploration goal, `goals[index]`.
+    Explore(usize),
+    /// To a viewing position, `visits[index]`.
+    Improve(usize),
 }
 
 #[derive(Debug, Clone)]
 struct Navigation {
     follower: Follower,
-    goal_index: usize,
+    purpose: Purpose,
+    /// Heading wanted at the goal.
+    heading_rad: f64,
     best_remaining_m: f64,
     last_progress_s: f64,
     /// Since when the safety check has kept the robot from driving forward.
@@ -159,11 +175,38 @@ pub struct Engine {
     /// Free distance in front of the footprint along the robot's heading, from the latest scan.
     clear_ahead_m: f64,
     path_check_needed: bool,
+    objects: ObjectMap,
+    /// When and how exploration ended, once it has.
+    exploration_end: Option<ExplorationEnd>,
+    visits: Vec<ImprovementVisit>,
+    trajectory: Vec<TrajectoryPoint>,
 }
+
+/// The end of the exploration phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExplorationEnd {
+    pub outcome: Outcome,
+    pub t_s: f64,
+}
+
+/// A pose of the robot's trajectory (its own estimate).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrajectoryPoint {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+/// Trajectory points are kept every this far or this much turn.
+const TRAJECTORY_STEP_M: f64 = 0.1;
+const TRAJECTORY_TURN_RAD: f64 = 0.3;
 
 impl Engine {
     pub fn new(config: EngineConfig, spec: RobotSpec) -> Result<Self, EngineError> {
         config.weights.validate().map_err(EngineError::Weights)?;
+        config.objects.validate().map_err(EngineError::Config)?;
+        config.improvement.validate().map_err(EngineError::Config)?;
         if config.candidates == 0 {
             return Err(EngineError::Config("candidates must be at least 1".into()));
         }
@@ -187,6 +230,7 @@ impl Engine {
         let grid = OccupancyGrid::new(config.occupancy);
         let view = ViewMap::new(*grid.geometry());
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let objects = ObjectMap::new(config.objects);
         Ok(Self {
             config,
             spec,
@@ -211,6 +255,10 @@ impl Engine {
             consecutive_failures: 0,
             clear_ahead_m: f64::INFINITY,
             path_check_needed: false,
+            objects,
+            exploration_end: None,
+            visits: Vec::new(),
+            trajectory: Vec::new(),
         })
     }
 
@@ -259,8 +307,29 @@ impl Engine {
         match self.state {
             State::Starting => MissionPhase::Starting,
             State::Finished(_) => MissionPhase::Finished,
+            _ if self.exploration_end.is_some() => MissionPhase::Improving,
             _ => MissionPhase::Exploring,
         }
+    }
+
+    /// The semantic map's objects.
+    pub fn objects(&self) -> &ObjectMap {
+        &self.objects
+    }
+
+    /// How exploration ended, once it has (the improvement phase may still be running).
+    pub fn exploration_end(&self) -> Option<ExplorationEnd> {
+        self.exploration_end
+    }
+
+    /// The improvement phase's visits so far.
+    pub fn improvement_visits(&self) -> &[ImprovementVisit] {
+        &self.visits
+    }
+
+    /// The robot's path so far, every [`TRAJECTORY_STEP_M`].
+    pub fn trajectory(&self) -> &[TrajectoryPoint] {
+        &self.trajectory
     }
 
     pub fn outcome(&self) -> Option<Outcome> {
@@ -291,9 +360,13 @@ impl Engine {
                 self.observe_camera(camera);
                 Vec::new()
             }
-            SensorFrame::Detections(_) => Vec::new(),
+            SensorFrame::Detections(detections) => {
+                self.observe_detections(detections);
+                Vec::new()
+            }
             SensorFrame::Odometry(odom) => {
                 self.pose = Some(odom.pose);
+                self.record_trajectory(odom.stamp_s, odom.pose);
                 self.tick()
             }
         }
@@ -331,6 +404,21 @@ impl Engine {
         self.last_view_update = Some((pose, camera.pan_rad));
     }
 
+    fn record_trajectory(&mut self, t: f64, pose: Pose2) {
+        let far = self.trajectory.last().is_none_or(|p| {
+            (p.x - pose.x).hypot(p.y - pose.y) >= TRAJECTORY_STEP_M
+                || drivers::wrap_angle(p.theta - pose.theta).abs() >= TRAJECTORY_TURN_RAD
+        });
+        if far {
+            self.trajectory.push(TrajectoryPoint {
+                t,
+                x: pose.x,
+                y: pose.y,
+                theta: pose.theta,
+            });
+        }
+    }
+
     fn tick(&mut self) -> Vec<ActuatorCommand> {
         let Some(pose) = self.pose else {
             return Vec::new();
@@ -352,6 +440,7 @@ impl Engine {
             State::Starting | State::Deciding => self.decide_and_go(&pose),
             State::Navigating(nav) => self.navigate(nav, &pose),
             State::Sweeping(sweep) => self.sweep(sweep, &pose),
+            State::Looking(look) => self.look(look, &pose),
             State::Finished(o) => (State::Finished(o), Vec::new()),
         };
         self.state = next;
@@ -407,7 +496,7 @@ impl Engine {
         let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
         let configured = self.config.weights;
         if camera_done && configured.lambda_map == 0.0 {
-            return self.finish(Outcome::Complete);
+            return self.end_exploration(Outcome::Complete, pose);
         }
         if self.consecutive_failures >= self.config.max_consecutive_failures {
             return self.finish(Outcome::Stalled);
@@ -421,7 +510,7 @@ impl Engine {
             } else {
                 Outcome::Exhausted
             };
-            return self.finish(outcome);
+            return self.end_exploration(outcome, pose);
         };
         self.goals.push(GoalRecord {
             decided_at_s: self.now_s,
@@ -434,7 +523,8 @@ impl Engine {
         let nav = Navigation {
             best_remaining_m: path.length_m(),
             follower: Follower::new(self.follower_params, path, candidate.pose.theta),
-            goal_index: self.goals.len() - 1,
+            purpose: Purpose::Explore(self.goals.len() - 1),
+            heading_rad: candidate.pose.theta,
             last_progress_s: self.now_s,
             blocked_since_s: None,
             backing_until_s: None,
@@ -636,13 +726,17 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
                 && c.tilt_rad.is_finite()
                 && c.odom_pose.is_finite()
         }
+        // Each detection is checked (and counted) by the object map.
         SensorFrame::Detections(d) => {
             d.stamp_s.is_finite() && d.pan_rad.is_finite() && d.odom_pose.is_finite()
         }
     }
 }
 
+mod improving;
 mod navigation;
+pub use improving::{ImprovementVisit, VisitOutcome};
+use improving::Look;
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]
 mod tests;

@@ -33,8 +33,8 @@ impl Engine {
             match self.check_path(&nav, pose) {
                 PathCheck::Fine => {}
                 PathCheck::GoalInvalid => {
-                    self.goals[nav.goal_index].outcome = GoalOutcome::Invalidated;
-                    return self.decide_and_go(pose);
+                    self.goal_failed(&nav, GoalOutcome::Invalidated);
+                    return self.next_goal(pose);
                 }
                 PathCheck::Blocked => match self.replan(&nav, pose) {
                     Some(path) => {
@@ -94,32 +94,58 @@ impl Engine {
                 }
                 (State::Navigating(nav), vec![ActuatorCommand::Velocity(v)])
             }
-            FollowStep::Arrived => {
-                self.goals[nav.goal_index].outcome = GoalOutcome::Reached;
-                self.stats.goals_reached += 1;
-                self.consecutive_failures = 0;
-                self.start_sweep(nav.goal_index)
-            }
+            FollowStep::Arrived => match nav.purpose {
+                Purpose::Explore(index) => {
+                    self.goals[index].outcome = GoalOutcome::Reached;
+                    self.stats.goals_reached += 1;
+                    self.consecutive_failures = 0;
+                    self.start_sweep(index)
+                }
+                Purpose::Improve(index) => self.start_look(index, pose),
+            },
         }
     }
 
     /// Follows a replanned path to the same goal.
     fn follow(&mut self, nav: &mut Navigation, path: Path) {
         self.stats.replans += 1;
-        let heading = self.goals[nav.goal_index].candidate.pose.theta;
-        nav.follower = Follower::new(self.follower_params, path, heading);
+        nav.follower = Follower::new(self.follower_params, path, nav.heading_rad);
     }
 
     fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        let goal = &mut self.goals[nav.goal_index];
-        goal.outcome = GoalOutcome::Abandoned;
-        let at = goal.candidate.pose.position();
-        self.blacklist.add(at, self.config.blacklist_radius_m);
-        self.stats.goals_abandoned += 1;
-        self.consecutive_failures += 1;
-        let (state, mut commands) = self.decide_and_go(pose);
+        self.goal_failed(&nav, GoalOutcome::Abandoned);
+        let (state, mut commands) = self.next_goal(pose);
         commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
         (state, commands)
+    }
+
+    /// Records a goal that will not be reached. An exploration goal's area is blacklisted
+    /// when abandoned; a viewing position is simply given up.
+    fn goal_failed(&mut self, nav: &Navigation, outcome: GoalOutcome) {
+        match nav.purpose {
+            Purpose::Explore(index) => {
+                let goal = &mut self.goals[index];
+                goal.outcome = outcome;
+                if outcome == GoalOutcome::Abandoned {
+                    let at = goal.candidate.pose.position();
+                    self.blacklist.add(at, self.config.blacklist_radius_m);
+                    self.stats.goals_abandoned += 1;
+                    self.consecutive_failures += 1;
+                }
+            }
+            Purpose::Improve(index) => {
+                self.visits[index].outcome = VisitOutcome::Unreachable;
+            }
+        }
+    }
+
+    /// The next goal of the current phase.
+    pub(super) fn next_goal(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        if self.exploration_end.is_some() {
+            self.improve_next(pose)
+        } else {
+            self.decide_and_go(pose)
+        }
     }
 
     fn check_path(&self, nav: &Navigation, pose: &Pose2) -> PathCheck {

@@ -1,0 +1,227 @@
+//! Where to look from to make an object's estimate more certain (paper, section 4, last
+//! paragraph): viewing positions along the small axis of its uncertainty ellipse.
+//!
+//! Why the small axis: a range-bearing measurement is precise across the line of sight
+//! (bearing) and imprecise along it (range, from the image scale). Looking along the ellipse's
+//! small axis puts the precise direction on its long axis, which is the one to shrink.
+
+use drivers::{CameraSpec, Pose2};
+use nalgebra::{Point2, Rotation2, Vector2};
+use serde::{Deserialize, Serialize};
+
+use super::costmap::{Costmap, Traversal};
+use super::grid::OccupancyGrid;
+use super::objects::sight::line_of_sight_free;
+use super::objects::Track;
+use super::travel::TravelMap;
+
+/// Tuning of the uncertainty-reduction phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImprovementParams {
+    /// Run the phase after exploration.
+    pub enabled: bool,
+    /// An object whose 95 % ellipse has a semi-major axis above this is uncertain.
+    pub max_semi_major_m: f64,
+    /// An object with fewer detections than this is uncertain whatever its ellipse: a single
+    /// detection may be a false one.
+    pub min_hits: u32,
+    /// Visits per object at most.
+    pub max_visits: u32,
+    /// Distances from the object at which viewing positions are tried (clipped to the
+    /// camera's perception band).
+    pub view_distances_m: [f64; 3],
+    /// Directions tried around each end of the small axis.
+    pub view_offsets_rad: [f64; 5],
+    /// Images to wait for, once the head is on the object, before deciding.
+    pub look_images: u32,
+    /// Longest look, whatever arrives.
+    pub look_timeout_s: f64,
+}
+
+impl Default for ImprovementParams {
+    fn default() -> Self {
+        let deg = std::f64::consts::PI / 180.0;
+        Self {
+            enabled: true,
+            max_semi_major_m: 0.10,
+            min_hits: 3,
+            max_visits: 2,
+            view_distances_m: [1.2, 1.8, 2.4],
+            view_offsets_rad: [0.0, 20.0 * deg, -20.0 * deg, 40.0 * deg, -40.0 * deg],
+            look_images: 4,
+            look_timeout_s: 8.0,
+        }
+    }
+}
+
+impl ImprovementParams {
+    pub fn validate(&self) -> Result<(), String> {
+        let finite_pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("improvement.{name} must be positive and finite, got {v}"))
+            }
+        };
+        finite_pos("max_semi_major_m", self.max_semi_major_m)?;
+        finite_pos("look_timeout_s", self.look_timeout_s)?;
+        for d in self.view_distances_m {
+            finite_pos("view_distances_m", d)?;
+        }
+        if let Some(o) = self.view_offsets_rad.iter().find(|o| !o.is_finite()) {
+            return Err(format!("improvement.view_offsets_rad must be finite, got {o}"));
+        }
+        if self.look_images == 0 {
+            return Err("improvement.look_images must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// Whether a track needs another look.
+    pub fn is_uncertain(&self, track: &Track) -> bool {
+        track.visits < self.max_visits
+            && (track.hits < self.min_hits || track.ellipse().semi_major_m > self.max_semi_major_m)
+    }
+}
+
+/// A reachable pose that looks at an object, and the travel to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewingPose {
+    pub pose: Pose2,
+    pub travel_m: f64,
+}
+
+/// The reachable viewing pose closest by travel: along either end of the ellipse's small axis
+/// (and a few directions around it), at the configured distances within the perception band,
+/// standing on clear cells, with a free line of sight to the object on the map, facing it.
+pub fn closest_viewing_pose(
+    track: &Track,
+    params: &ImprovementParams,
+    camera: &CameraSpec,
+    grid: &OccupancyGrid,
+    costmap: &Costmap,
+    travel: &TravelMap,
+) -> Option<ViewingPose> {
+    let center = track.mean();
+    let minor = track.ellipse().minor_axis();
+    let minor = Vector2::new(minor[0], minor[1]);
+    let (lo, hi) = (camera.perception_min_m + 0.15, camera.perception_max_m - 0.25);
+    let g = *costmap.geometry();
+    let mut best: Option<ViewingPose> = None;
+    for end in [1.0, -1.0] {
+        for &offset in &params.view_offsets_rad {
+            let direction = Rotation2::new(offset) * (minor * end);
+            for &d in &params.view_distances_m {
+                if !(lo..=hi).contains(&d) {
+                    continue;
+                }
+                let at: Point2<f64> = center + direction * d;
+                let Some(index) = g.index(g.cell_of(at)) else {
+                    continue;
+                };
+                if costmap.traversal(index) != Traversal::Clear {
+                    continue;
+                }
+                let Some(travel_m) = travel.cost_to(at) else {
+                    continue;
+                };
+                if best.is_some_and(|b| b.travel_m <= travel_m) {
+                    continue;
+                }
+                if !line_of_sight_free(grid, at, center, 0.4) {
+                    continue;
+                }
+                let theta = (center.y - at.y).atan2(center.x - at.x);
+                best = Some(ViewingPose {
+                    pose: Pose2::new(at.x, at.y, theta),
+                    travel_m,
+                });
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::costmap::CostmapParams;
+    use crate::engine::objects::kalman::{measurement_in_world, PositionFilter};
+    use crate::engine::testgrid::TestGrid;
+
+    fn open_room() -> OccupancyGrid {
+        // 8 x 8 m at 0.1 m, walls around.
+        let rows: Vec<String> = (0..80)
+            .map(|r| {
+                (0..80)
+                    .map(|c| if r == 0 || c == 0 || r == 79 || c == 79 { '#' } else { '.' })
+                    .collect()
+            })
+            .collect();
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        TestGrid::from_ascii(0.1, &rows).to_occupancy()
+    }
+
+    fn track_seen_from_west() -> Track {
+        let m = measurement_in_world(Point2::new(2.0, 4.0), 0.0, 2.0, 0.1, 0.01);
+        Track {
+            id: 1,
+            label: "chair".into(),
+            filter: PositionFilter::from_measurement(&m),
+            hits: 1,
+            misses: 0,
+            first_seen_s: 0.0,
+            last_seen_s: 0.0,
+            best_confidence: 0.8,
+            image: None,
+            visits: 0,
+        }
+    }
+
+    #[test]
+    fn viewing_poses_lie_on_the_small_axis_and_face_the_object() {
+        let grid = open_room();
+        let costmap = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let robot = Point2::new(4.0, 1.5);
+        let travel = TravelMap::compute(&costmap, robot);
+        let track = track_seen_from_west();
+        let params = ImprovementParams::default();
+        let camera = drivers::RobotSpec::default().camera;
+        let v = closest_viewing_pose(&track, &params, &camera, &grid, &costmap, &travel)
+            .expect("a viewing pose");
+        // Long axis along x (seen from the west), so the view comes from the south, the end
+        // nearer the robot, and looks north.
+        let from_object = v.pose.position() - track.mean();
+        assert!(from_object.y < 0.0, "{v:?}");
+        assert!(from_object.x.abs() < from_object.y.abs(), "{v:?}");
+        assert!((v.pose.theta - std::f64::consts::FRAC_PI_2).abs() < 0.8);
+        let d = from_object.norm();
+        assert!(d >= camera.perception_min_m && d <= camera.perception_max_m);
+        assert!(v.travel_m > 0.0);
+    }
+
+    #[test]
+    fn uncertain_means_a_wide_ellipse_or_few_hits_and_not_visited_too_often() {
+        let params = ImprovementParams::default();
+        let mut t = track_seen_from_west();
+        assert!(params.is_uncertain(&t));
+        t.hits = 10;
+        assert!(params.is_uncertain(&t), "0.1 m range sigma: semi-major 0.24 m");
+        t.filter.covariance = nalgebra::Matrix2::identity() * 1e-4;
+        assert!(!params.is_uncertain(&t));
+        t.hits = 1;
+        t.visits = params.max_visits;
+        assert!(!params.is_uncertain(&t));
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let bad = ImprovementParams {
+            max_semi_major_m: f64::NAN,
+            ..ImprovementParams::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("improvement.max_semi_major_m"));
+        assert!(ImprovementParams::default().validate().is_ok());
+    }
+}
