@@ -18,7 +18,7 @@ pub mod world;
 
 pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
-pub use sim::{SimConfig, SimError, Simulator};
+pub use sim::{DetectorModel, SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};
 pub use types::{
     wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::detector::DetectorModel;
 use crate::spec::RobotSpec;
 
 /// How the simulator runs. Every field has a documented default ([`SimConfig::default`]).
@@ -14,7 +15,13 @@ pub struct SimConfig {
     pub dt_s: f64,
     /// Time between laser scans; must be at least `dt_s`. Default 0.1 s (10 Hz).
     pub laser_period_s: f64,
-    /// Seed of the one random generator behind every noise source. Default 0.
+    /// Time between object detector frames (camera images), from t = 0; must be at least
+    /// `dt_s`. Default 0.5 s (2 Hz, what the paper's recogniser managed per image).
+    pub detection_period_s: f64,
+    /// The object detector's error model. Default: [`DetectorModel::default`].
+    pub detector: DetectorModel,
+    /// Seed of every noise source: the laser draws from stream 0 of a ChaCha8 generator with
+    /// this seed, the detector from a stream of its own. Default 0.
     pub seed: u64,
     /// How fast the base's linear speed may change. Default 1.0 m/s².
     pub max_linear_accel_m_s2: f64,
@@ -28,6 +35,8 @@ impl Default for SimConfig {
             robot: RobotSpec::default(),
             dt_s: 0.05,
             laser_period_s: 0.1,
+            detection_period_s: 0.5,
+            detector: DetectorModel::default(),
             seed: 0,
             max_linear_accel_m_s2: 1.0,
             max_angular_accel_rad_s2: 3.0,
@@ -51,7 +60,12 @@ pub enum SimError {
     World { world: String, reason: String },
 }
 
-fn require(field: &'static str, value: f64, rule: &'static str, ok: bool) -> Result<(), SimError> {
+pub(super) fn require(
+    field: &'static str,
+    value: f64,
+    rule: &'static str,
+    ok: bool,
+) -> Result<(), SimError> {
     if ok && value.is_finite() {
         Ok(())
     } else {
@@ -72,6 +86,12 @@ impl SimConfig {
             self.laser_period_s,
             "finite and at least dt_s",
             self.laser_period_s >= self.dt_s,
+        )?;
+        require(
+            "detection_period_s",
+            self.detection_period_s,
+            "finite and at least dt_s",
+            self.detection_period_s >= self.dt_s,
         )?;
         for (field, v) in [
             ("max_linear_accel_m_s2", self.max_linear_accel_m_s2),
@@ -125,6 +145,25 @@ impl SimConfig {
             "finite and at least pan_min_rad",
             c.pan_max_rad >= c.pan_min_rad,
         )?;
-        Ok(())
+        // The detector's focal length needs tan(hfov / 2) finite and positive.
+        require(
+            "robot.camera.hfov_rad",
+            c.hfov_rad,
+            "positive and below pi",
+            c.hfov_rad > 0.0 && c.hfov_rad < std::f64::consts::PI,
+        )?;
+        require(
+            "robot.camera.perception_max_m",
+            c.perception_max_m,
+            positive,
+            c.perception_max_m > 0.0,
+        )?;
+        require(
+            "robot.camera.perception_min_m",
+            c.perception_min_m,
+            "non-negative and below perception_max_m",
+            c.perception_min_m >= 0.0 && c.perception_min_m < c.perception_max_m,
+        )?;
+        self.detector.validate()
     }
 }

@@ -13,14 +13,24 @@
 //! - Laser: every `laser_period_s`, from t = 0; ray cast against walls and objects, Gaussian
 //!   range noise of `range_noise_m`, clamped below at `range_min_m`; no return (infinity)
 //!   beyond `range_max_m`.
-//! - Randomness: one ChaCha8 generator seeded with `seed`, so the same seed, world and
-//!   commands give bit-identical frames.
+//! - Object detector (`detector.rs`, settings in [`DetectorModel`]): every
+//!   `detection_period_s`, from t = 0, a `Detections` frame, empty when nothing was
+//!   recognised. Objects whose centre is in the camera's field of view and perception band and
+//!   not hidden behind a wall or another object are recognised with a probability below 1
+//!   that falls with distance and motion blur (from the base's speed and the camera's turn
+//!   rate, base plus head); the range comes from the apparent size (error growing with the
+//!   square of the distance), the bearing is off by about a degree, both worse when blurred;
+//!   labels are sometimes confused, and an image now and then holds a false detection.
+//! - Randomness: ChaCha8 seeded with `seed`; the laser draws from stream 0 and the detector
+//!   from a stream of its own, so enabling, disabling or retuning the detector never changes
+//!   the laser noise. The same seed, world and commands give bit-identical frames.
 //!
 //! Frames queue until [`poll`](crate::RobotDriver::poll) drains them; callers that step without
 //! polling should poll regularly.
 
 mod commands;
 mod config;
+mod detector;
 mod kinematics;
 mod laser;
 mod scene;
@@ -32,17 +42,25 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Normal;
 
+use crate::detection::Detections;
 use crate::types::{CameraState, Odometry, Pose2, SensorFrame, VelocityCommand};
 use crate::world::World;
 
 pub use config::{SimConfig, SimError};
+pub use detector::DetectorModel;
 
+use detector::{Detector, Shot};
 use kinematics::{approach, integrate_arc};
 use scene::Scene;
 
 /// Contact ends once the robot is this far clear of everything (or twice a full-speed step,
 /// if larger), so creeping against a wall is one collision, not one per step.
 const CONTACT_RELEASE_M: f64 = 0.05;
+
+/// ChaCha stream of the detector's generator (stream 0, the laser's, keeps the sequence it
+/// had before the detector existed). Any constant other than 0 would do; this one spells
+/// "detector" loosely.
+const DETECTOR_STREAM: u64 = 0xde7e_c702;
 
 /// A simulated robot in a world.
 pub struct Simulator {
@@ -51,13 +69,17 @@ pub struct Simulator {
     scene: Scene,
     rng: ChaCha8Rng,
     noise: Normal<f64>,
+    detector: Detector,
     steps: u64,
     scans: u64,
+    detection_frames: u64,
     pose: Pose2,
     command: VelocityCommand,
     velocity: VelocityCommand,
     pan_rad: f64,
     pan_target_rad: f64,
+    /// How fast the head turned over the last step; with the base's turn rate it blurs images.
+    pan_rate_rad_s: f64,
     in_contact: bool,
     collisions: u64,
     distance_m: f64,
@@ -100,11 +122,15 @@ impl Simulator {
                 rule: "non-negative and finite",
                 value: config.robot.laser.range_noise_m,
             })?;
+        let mut detector_rng = ChaCha8Rng::seed_from_u64(config.seed);
+        detector_rng.set_stream(DETECTOR_STREAM);
         let mut sim = Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             noise,
+            detector: Detector::new(&world.objects, detector_rng),
             steps: 0,
             scans: 0,
+            detection_frames: 0,
             pose: start,
             command: VelocityCommand::STOP,
             velocity: VelocityCommand::STOP,
@@ -113,6 +139,7 @@ impl Simulator {
                 config.robot.camera.pan_min_rad,
                 config.robot.camera.pan_max_rad,
             ),
+            pan_rate_rad_s: 0.0,
             in_contact: false,
             collisions: 0,
             distance_m: 0.0,
@@ -162,7 +189,9 @@ impl Simulator {
             }
         }
         let cam = &self.config.robot.camera;
+        let pan_before_rad = self.pan_rad;
         self.pan_rad = approach(self.pan_rad, self.pan_target_rad, cam.pan_rate_rad_s * dt);
+        self.pan_rate_rad_s = (self.pan_rad - pan_before_rad) / dt;
         self.steps += 1;
         self.emit_frames();
     }
@@ -211,6 +240,30 @@ impl Simulator {
             );
             self.queue.push(SensorFrame::Laser(scan));
             self.scans += 1;
+        }
+        // Detection frame n is due at n * period, as for scans; empty frames are sent too.
+        let due_s = self.detection_frames as f64 * self.config.detection_period_s;
+        if self.config.detector.enabled && stamp_s + self.config.dt_s / 2.0 >= due_s {
+            let shot = Shot {
+                pose: self.pose,
+                pan_rad: self.pan_rad,
+                camera_rate_rad_s: self.velocity.angular_rad_s + self.pan_rate_rad_s,
+                linear_m_s: self.velocity.linear_m_s,
+            };
+            let detections = self.detector.detect(
+                &self.config.detector,
+                &self.config.robot.camera,
+                &self.scene,
+                &self.world.objects,
+                shot,
+            );
+            self.queue.push(SensorFrame::Detections(Detections {
+                stamp_s,
+                odom_pose,
+                pan_rad: self.pan_rad,
+                detections,
+            }));
+            self.detection_frames += 1;
         }
     }
 

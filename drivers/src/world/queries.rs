@@ -6,7 +6,14 @@ use super::{World, WorldRoom};
 impl World {
     /// The first room whose polygon contains `p`.
     pub fn room_at(&self, p: [f64; 2]) -> Option<&WorldRoom> {
-        self.rooms.iter().find(|r| point_in_polygon(p, &r.polygon))
+        self.room_index_at(p).map(|i| &self.rooms[i])
+    }
+
+    /// Index in `rooms` of the first room whose polygon contains `p`.
+    pub fn room_index_at(&self, p: [f64; 2]) -> Option<usize> {
+        self.rooms
+            .iter()
+            .position(|r| point_in_polygon(p, &r.polygon))
     }
 
     /// Whether the straight segment `a`-`b` crosses or touches no wall (objects are ignored).

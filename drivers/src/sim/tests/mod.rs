@@ -1,5 +1,6 @@
 //! Simulator tests: sensor models, motion limits, collisions, determinism, real maps.
 
+mod detector;
 mod driving;
 mod sensors;
 

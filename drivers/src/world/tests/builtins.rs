@@ -50,7 +50,7 @@ fn every_builtin_loads_and_is_closed() {
 fn sizes_objects_and_rooms() {
     // (name, free area range m2, object count range, room count)
     let expect = [
-        ("pacom", 55.0..70.0, 8..=12, 5),
+        ("pacom", 55.0..70.0, 8..=12, 4),
         ("office", 150.0..250.0, 12..=16, 7),
         ("house", 90.0..140.0, 10..=14, 6),
     ];
@@ -171,9 +171,9 @@ fn pacom_layout() {
     ));
     assert!((8.0..=10.0).contains(&polygon_area(&start_room.polygon)));
     assert!((12.0..=18.0).contains(&polygon_area(&room(&w, "hidden room").polygon)));
-    for corridor in ["south corridor", "east corridor"] {
-        room(&w, corridor);
-    }
+    // The corridor is one L: no door between its south and east arms.
+    assert!((32.0..=36.0).contains(&polygon_area(&room(&w, "main corridor").polygon)));
+    room(&w, "dog-leg passage");
 }
 
 /// The hidden room's door: where the dog-leg passage enters it.
@@ -182,10 +182,7 @@ const HIDDEN_DOOR: [[f64; 2]; 2] = [[9.0, 5.5], [10.1, 5.5]];
 #[test]
 fn pacom_hidden_room_is_out_of_sight_of_the_corridors() {
     let w = load("pacom");
-    let corridors: Vec<&WorldRoom> = ["south corridor", "east corridor"]
-        .iter()
-        .map(|n| room(&w, n))
-        .collect();
+    let corridors: Vec<&WorldRoom> = vec![room(&w, "main corridor")];
     let hidden = room(&w, "hidden room");
     let coarse = w.truth_grid(0.2);
     let viewpoints: Vec<[f64; 2]> = coarse
