@@ -56,9 +56,15 @@ pub struct RunArgs {
     /// Start pose `x,y,theta` (metres, radians), for worlds without one.
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
     pub start: Option<Pose2>,
+    /// Skip the uncertainty-reduction phase after exploration.
+    #[arg(long)]
+    pub no_improvement: bool,
     /// Write the result JSON here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the final semantic map here (JSON, see docs/map-export.md).
+    #[arg(long)]
+    pub map_out: Option<PathBuf>,
 }
 
 impl Default for RunArgs {
@@ -73,7 +79,9 @@ impl Default for RunArgs {
             max_sim_time: 3600.0,
             sweep: "when-looking".into(),
             start: None,
+            no_improvement: false,
             out: None,
+            map_out: None,
         }
     }
 }
@@ -136,6 +144,7 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     }
     spec.max_sim_time_s = args.max_sim_time;
     spec.engine.sweep = sweep;
+    spec.engine.improvement.enabled = !args.no_improvement;
     Ok(spec)
 }
 
@@ -143,10 +152,19 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     use anyhow::Context;
     let spec = mission_spec(args)?;
-    let result = mission::run(&spec).context("mission failed")?;
+    let (result, map) = if args.map_out.is_some() {
+        let (result, map) = mission::run_with_map(&spec).context("mission failed")?;
+        (result, Some(map))
+    } else {
+        (mission::run(&spec).context("mission failed")?, None)
+    };
     println!("{}", result.summary_line());
     if let Some(path) = &args.out {
         let json = serde_json::to_string_pretty(&result).context("serialising the result")?;
+        std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(path), Some(map)) = (&args.map_out, map) {
+        let json = serde_json::to_string(&map).context("serialising the semantic map")?;
         std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())

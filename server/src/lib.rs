@@ -3,8 +3,10 @@
 //! - [`engine`]: the sans-IO exploration engine.
 //! - [`mission`]: a headless mission (simulator + engine) run as fast as the machine allows,
 //!   and its figures against ground truth.
+//! - [`export`]: the semantic map export (JSON).
 //! - [`cli`]: the `mission-control` command line.
 
 pub mod cli;
 pub mod engine;
+pub mod export;
 pub mod mission;

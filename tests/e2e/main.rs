@@ -5,4 +5,5 @@
 
 mod cli;
 mod missions;
+mod semantic;
 mod support;

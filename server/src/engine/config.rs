@@ -7,6 +7,7 @@ use super::costmap::CostmapParams;
 use super::grid::OccupancyParams;
 use super::improve::ImprovementParams;
 use super::objects::ObjectParams;
+use super::rooms::RoomParams;
 
 /// The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -162,6 +163,8 @@ pub struct EngineConfig {
     pub objects: ObjectParams,
     /// The uncertainty-reduction phase after exploration.
     pub improvement: ImprovementParams,
+    /// Room segmentation of the map.
+    pub rooms: RoomParams,
 }
 
 impl Default for EngineConfig {
@@ -189,6 +192,7 @@ impl Default for EngineConfig {
             initial_spin: true,
             objects: ObjectParams::default(),
             improvement: ImprovementParams::default(),
+            rooms: RoomParams::default(),
         }
     }
 }

@@ -30,13 +30,23 @@ pub struct ImprovementParams {
     pub max_visits: u32,
     /// Distances from the object at which viewing positions are tried (clipped to the
     /// camera's perception band).
-    pub view_distances_m: [f64; 3],
-    /// Directions tried around each end of the small axis.
-    pub view_offsets_rad: [f64; 5],
+    pub view_distances_m: [f64; 4],
+    /// Directions tried around each end of the small axis, in tiers: the closest pose of the
+    /// first tier that has any wins, so the small axis is preferred and the other directions
+    /// are a fallback (an object seen along a narrow corridor has its small axis across it).
+    pub view_offsets_rad: [[f64; 2]; 5],
     /// Images to wait for, once the head is on the object, before deciding.
     pub look_images: u32,
     /// Longest look, whatever arrives.
     pub look_timeout_s: f64,
+    /// A track with at least this many misses, and more than `prune_miss_ratio` times as many
+    /// misses as hits, is removed when the phase starts and after each look: the camera has
+    /// already looked where it should be, often, and not seen it.
+    pub prune_min_misses: u32,
+    pub prune_miss_ratio: f64,
+    /// At the end of the phase, remove tracks that still have fewer than `min_hits`
+    /// detections: a sighting that could not be confirmed is not put on the map.
+    pub drop_unconfirmed: bool,
 }
 
 impl Default for ImprovementParams {
@@ -44,13 +54,22 @@ impl Default for ImprovementParams {
         let deg = std::f64::consts::PI / 180.0;
         Self {
             enabled: true,
-            max_semi_major_m: 0.10,
+            max_semi_major_m: 0.05,
             min_hits: 3,
             max_visits: 2,
-            view_distances_m: [1.2, 1.8, 2.4],
-            view_offsets_rad: [0.0, 20.0 * deg, -20.0 * deg, 40.0 * deg, -40.0 * deg],
+            view_distances_m: [0.9, 1.4, 2.0, 2.6],
+            view_offsets_rad: [
+                [0.0, 0.0],
+                [20.0 * deg, -20.0 * deg],
+                [40.0 * deg, -40.0 * deg],
+                [60.0 * deg, -60.0 * deg],
+                [80.0 * deg, -80.0 * deg],
+            ],
             look_images: 4,
             look_timeout_s: 8.0,
+            prune_min_misses: 10,
+            prune_miss_ratio: 4.0,
+            drop_unconfirmed: true,
         }
     }
 }
@@ -61,21 +80,37 @@ impl ImprovementParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("improvement.{name} must be positive and finite, got {v}"))
+                Err(format!(
+                    "improvement.{name} must be positive and finite, got {v}"
+                ))
             }
         };
         finite_pos("max_semi_major_m", self.max_semi_major_m)?;
         finite_pos("look_timeout_s", self.look_timeout_s)?;
+        finite_pos("prune_miss_ratio", self.prune_miss_ratio)?;
         for d in self.view_distances_m {
             finite_pos("view_distances_m", d)?;
         }
-        if let Some(o) = self.view_offsets_rad.iter().find(|o| !o.is_finite()) {
-            return Err(format!("improvement.view_offsets_rad must be finite, got {o}"));
+        if let Some(o) = self
+            .view_offsets_rad
+            .iter()
+            .flatten()
+            .find(|o| !o.is_finite())
+        {
+            return Err(format!(
+                "improvement.view_offsets_rad must be finite, got {o}"
+            ));
         }
         if self.look_images == 0 {
             return Err("improvement.look_images must be at least 1".into());
         }
         Ok(())
+    }
+
+    /// Whether the images already disprove a track.
+    pub fn is_disproved(&self, track: &Track) -> bool {
+        track.misses >= self.prune_min_misses
+            && f64::from(track.misses) > self.prune_miss_ratio * f64::from(track.hits)
     }
 
     /// Whether a track needs another look.
@@ -93,8 +128,9 @@ pub struct ViewingPose {
 }
 
 /// The reachable viewing pose closest by travel: along either end of the ellipse's small axis
-/// (and a few directions around it), at the configured distances within the perception band,
-/// standing on clear cells, with a free line of sight to the object on the map, facing it.
+/// (or, failing that, tier by tier, directions farther from it), at the configured distances
+/// within the perception band, standing on clear cells, with a free line of sight to the
+/// object on the map, facing it.
 pub fn closest_viewing_pose(
     track: &Track,
     params: &ImprovementParams,
@@ -103,14 +139,37 @@ pub fn closest_viewing_pose(
     costmap: &Costmap,
     travel: &TravelMap,
 ) -> Option<ViewingPose> {
-    let center = track.mean();
     let minor = track.ellipse().minor_axis();
     let minor = Vector2::new(minor[0], minor[1]);
-    let (lo, hi) = (camera.perception_min_m + 0.15, camera.perception_max_m - 0.25);
+    let (lo, hi) = (
+        camera.perception_min_m + 0.15,
+        camera.perception_max_m - 0.25,
+    );
+    for tier in &params.view_offsets_rad {
+        let best = closest_in_tier(track, tier, params, grid, costmap, travel, (lo, hi), minor);
+        if best.is_some() {
+            return best;
+        }
+    }
+    None
+}
+
+#[allow(clippy::too_many_arguments)]
+fn closest_in_tier(
+    track: &Track,
+    offsets_rad: &[f64; 2],
+    params: &ImprovementParams,
+    grid: &OccupancyGrid,
+    costmap: &Costmap,
+    travel: &TravelMap,
+    (lo, hi): (f64, f64),
+    minor: Vector2<f64>,
+) -> Option<ViewingPose> {
+    let center = track.mean();
     let g = *costmap.geometry();
     let mut best: Option<ViewingPose> = None;
     for end in [1.0, -1.0] {
-        for &offset in &params.view_offsets_rad {
+        for &offset in offsets_rad {
             let direction = Rotation2::new(offset) * (minor * end);
             for &d in &params.view_distances_m {
                 if !(lo..=hi).contains(&d) {
@@ -155,7 +214,13 @@ mod tests {
         let rows: Vec<String> = (0..80)
             .map(|r| {
                 (0..80)
-                    .map(|c| if r == 0 || c == 0 || r == 79 || c == 79 { '#' } else { '.' })
+                    .map(|c| {
+                        if r == 0 || c == 0 || r == 79 || c == 79 {
+                            '#'
+                        } else {
+                            '.'
+                        }
+                    })
                     .collect()
             })
             .collect();
@@ -207,7 +272,10 @@ mod tests {
         let mut t = track_seen_from_west();
         assert!(params.is_uncertain(&t));
         t.hits = 10;
-        assert!(params.is_uncertain(&t), "0.1 m range sigma: semi-major 0.24 m");
+        assert!(
+            params.is_uncertain(&t),
+            "0.1 m range sigma: semi-major 0.24 m"
+        );
         t.filter.covariance = nalgebra::Matrix2::identity() * 1e-4;
         assert!(!params.is_uncertain(&t));
         t.hits = 1;
@@ -221,7 +289,10 @@ mod tests {
             max_semi_major_m: f64::NAN,
             ..ImprovementParams::default()
         };
-        assert!(bad.validate().unwrap_err().contains("improvement.max_semi_major_m"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .contains("improvement.max_semi_major_m"));
         assert!(ImprovementParams::default().validate().is_ok());
     }
 }

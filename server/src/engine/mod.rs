@@ -18,9 +18,9 @@ pub mod explorer;
 pub mod follower;
 pub mod frontier;
 pub mod gain;
-pub mod improve;
 pub mod geometry;
 pub mod grid;
+pub mod improve;
 pub mod integral;
 pub mod objects;
 pub mod path;
@@ -36,7 +36,8 @@ pub mod visibility;
 
 pub use config::{EngineConfig, Strategy, SweepPolicy, Weights};
 pub use explorer::{
-    Engine, EngineError, EngineStats, GoalOutcome, GoalRecord, MissionPhase, Outcome,
+    Engine, EngineError, EngineStats, ExplorationEnd, GoalOutcome, GoalRecord, ImprovementVisit,
+    MissionPhase, Outcome, TrajectoryPoint, VisitOutcome,
 };
 pub use grid::{Occupancy, OccupancyGrid};
 pub use scoring::{Candidate, CandidateSource, Dominant};

@@ -2,15 +2,21 @@
 //! allows, measured against the world's ground truth.
 
 pub mod coverage;
+pub mod objects_score;
 pub mod result;
+pub mod rooms_score;
 pub mod seed;
 
 use std::time::Instant;
 
 use drivers::{RobotDriver, SimConfig, Simulator, World};
 
-use crate::engine::{Engine, EngineConfig, Outcome, Strategy, Weights};
-pub use result::{DecisionTimes, GoalSummary, MissionOutcome, MissionResult, SeriesSample};
+use crate::engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
+use crate::export::SemanticMap;
+pub use result::{
+    DecisionTimes, GoalSummary, ImprovementSummary, MissionOutcome, MissionResult, ObjectsReport,
+    SeriesSample,
+};
 
 /// Everything that defines a mission; with the same spec, the same result (timings aside).
 #[derive(Debug, Clone)]
@@ -52,6 +58,8 @@ pub enum MissionError {
     Driver(#[from] drivers::DriverError),
     #[error("--max-sim-time must be a positive number of seconds, got {0}")]
     MaxSimTime(f64),
+    #[error("internal error: the semantic map was not exported")]
+    NoMap,
 }
 
 /// Coverage is sampled at every decision and at least this often.
@@ -62,12 +70,27 @@ pub fn run(spec: &MissionSpec) -> Result<MissionResult, MissionError> {
     run_observed(spec, |_, _| {})
 }
 
-/// Runs a whole mission, calling `observe` after every simulator step (and once at the end)
-/// with the simulator and the engine, for tools that record more than the result.
+/// Runs a whole mission and exports its final semantic map.
+pub fn run_with_map(spec: &MissionSpec) -> Result<(MissionResult, SemanticMap), MissionError> {
+    let (result, map) = run_full(spec, |_, _| {}, true)?;
+    // `run_full` exports the map when asked to; a missing one would be a bug there.
+    map.map(|m| (result, m)).ok_or(MissionError::NoMap)
+}
+
+/// Runs a whole mission, calling `observe` after every simulator step with the simulator and
+/// the engine, for tools that record more than the result.
 pub fn run_observed(
     spec: &MissionSpec,
-    mut observe: impl FnMut(&Simulator, &Engine),
+    observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
+    run_full(spec, observe, false).map(|(result, _)| result)
+}
+
+fn run_full(
+    spec: &MissionSpec,
+    mut observe: impl FnMut(&Simulator, &Engine),
+    export_map: bool,
+) -> Result<(MissionResult, Option<SemanticMap>), MissionError> {
     if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
         return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
     }
@@ -90,6 +113,7 @@ pub fn run_observed(
     let mut decision_ms = Vec::new();
     let mut series = Vec::new();
     let mut last_sample_s = f64::NEG_INFINITY;
+    let mut before_improvement = None;
     let outcome = loop {
         sim.step();
         frames.clear();
@@ -107,6 +131,9 @@ pub fn run_observed(
             }
         }
         observe(&sim, &engine);
+        if before_improvement.is_none() && engine.exploration_end().is_some() {
+            before_improvement = Some((sim.time_s(), sim.distance_travelled_m()));
+        }
         if sim.time_s() - last_sample_s >= SERIES_PERIOD_S
             && series.last().map(|s: &SeriesSample| s.t) != Some(sim.time_s())
         {
@@ -130,6 +157,34 @@ pub fn run_observed(
         series.push(last);
     }
     let (seen, free) = engine.camera_coverage_counts();
+    let (end_t_s, end_m) = (sim.time_s(), sim.distance_travelled_m());
+    let (before_t_s, before_m) = before_improvement.unwrap_or((end_t_s, end_m));
+    let truth_objects = &spec.world.objects;
+    let before_tracks = if engine.exploration_end().is_some() {
+        engine.tracks_at_exploration_end()
+    } else {
+        engine.objects().tracks()
+    };
+    let objects = ObjectsReport {
+        after: objects_score::score(truth_objects, engine.objects().tracks()),
+        before_improvement: objects_score::score(truth_objects, before_tracks),
+        stats: engine.objects().stats(),
+    };
+    let visits = engine.improvement_visits();
+    let count = |o: VisitOutcome| visits.iter().filter(|v| v.outcome == o).count();
+    let improvement = ImprovementSummary {
+        started_at_s: engine.exploration_end().map(|e| e.t_s),
+        exploration_outcome: engine.exploration_end().map(|e| e.outcome),
+        path_length_m: end_m - before_m,
+        sim_time_s: end_t_s - before_t_s,
+        visits: visits.len(),
+        confirmed: count(VisitOutcome::Confirmed),
+        removed: count(VisitOutcome::Removed),
+        not_visible: count(VisitOutcome::NotVisible),
+        unreachable: count(VisitOutcome::Unreachable),
+        pruned: engine.improvement_counts().pruned,
+        unconfirmed_dropped: engine.improvement_counts().unconfirmed,
+    };
     let goals = engine
         .goals()
         .iter()
@@ -148,7 +203,11 @@ pub fn run_observed(
             outcome: g.outcome,
         })
         .collect();
-    Ok(MissionResult {
+    let rooms = engine.rooms()?;
+    let rooms_report = rooms_score::score(&spec.world, &rooms);
+    let map = export_map
+        .then(|| SemanticMap::from_engine(&spec.world.name, sim.time_s(), &engine, &rooms));
+    let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
         lambdas: spec.weights,
@@ -172,7 +231,11 @@ pub fn run_observed(
         engine: engine.stats(),
         series,
         goals,
-    })
+        objects,
+        improvement,
+        rooms: rooms_report,
+    };
+    Ok((result, map))
 }
 
 fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {

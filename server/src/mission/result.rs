@@ -5,7 +5,11 @@
 use drivers::Pose2;
 use serde::Serialize;
 
-use crate::engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, SweepPolicy, Weights};
+use super::objects_score::ObjectScores;
+use crate::engine::objects::ObjectStats;
+use crate::engine::{
+    CandidateSource, Dominant, EngineStats, GoalOutcome, Outcome, SweepPolicy, Weights,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -100,6 +104,38 @@ pub struct MissionResult {
     pub engine: EngineStats,
     pub series: Vec<SeriesSample>,
     pub goals: Vec<GoalSummary>,
+    pub objects: ObjectsReport,
+    pub improvement: ImprovementSummary,
+    pub rooms: super::rooms_score::RoomScores,
+}
+
+/// The objects of the final map against the ground truth, and the same before the
+/// improvement phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectsReport {
+    #[serde(flatten)]
+    pub after: ObjectScores,
+    pub before_improvement: ObjectScores,
+    pub stats: ObjectStats,
+}
+
+/// What the uncertainty-reduction phase did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImprovementSummary {
+    /// Simulated time at which exploration ended (`null` if it never did).
+    pub started_at_s: Option<f64>,
+    pub exploration_outcome: Option<Outcome>,
+    pub path_length_m: f64,
+    pub sim_time_s: f64,
+    pub visits: usize,
+    pub confirmed: usize,
+    pub removed: usize,
+    pub not_visible: usize,
+    pub unreachable: usize,
+    /// Removed unvisited: the exploration's images had already disproved them.
+    pub pruned: u32,
+    /// Removed at the end: still fewer detections than `improvement.min_hits`.
+    pub unconfirmed_dropped: u32,
 }
 
 impl MissionResult {
@@ -126,6 +162,21 @@ impl MissionResult {
             100.0 * self.camera_coverage,
             self.collisions,
             self.decision_ms.median,
+        ) + &format!(
+            ", objects {}/{} found, {} false (recall {:.2}, precision {:.2}, mean error {}), rooms {}{}",
+            self.objects.after.true_positives,
+            self.objects.after.truth_count,
+            self.objects.after.false_positives,
+            self.objects.after.recall,
+            self.objects.after.precision,
+            self.objects
+                .after
+                .mean_error_m
+                .map_or("-".to_string(), |e| format!("{:.3} m", e)),
+            self.rooms.detected,
+            self.rooms
+                .truth_count
+                .map_or(String::new(), |n| format!(" of {n}")),
         )
     }
 }

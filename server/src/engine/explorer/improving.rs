@@ -26,6 +26,15 @@ pub enum VisitOutcome {
     Unreachable,
 }
 
+/// Tracks the improvement phase removed without a visit of their own.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ImprovementCounts {
+    /// Disproved by earlier images (see `ImprovementParams::is_disproved`).
+    pub pruned: u32,
+    /// Still unconfirmed at the end of the phase.
+    pub unconfirmed: u32,
+}
+
 /// One trip of the improvement phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ImprovementVisit {
@@ -90,9 +99,10 @@ impl Engine {
             outcome,
             t_s: self.now_s,
         });
+        self.tracks_at_exploration_end = self.objects.tracks().to_vec();
         self.last_candidates.clear();
         if !self.config.improvement.enabled {
-            return self.finish(outcome);
+            return self.finish_improvement(outcome);
         }
         let (state, mut commands) = self.improve_next(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
@@ -106,6 +116,17 @@ impl Engine {
             .exploration_end
             .map_or(Outcome::Complete, |e| e.outcome);
         let params = self.config.improvement;
+        let disproved: Vec<TrackId> = self
+            .objects
+            .tracks()
+            .iter()
+            .filter(|t| params.is_disproved(t))
+            .map(|t| t.id)
+            .collect();
+        for id in disproved {
+            self.objects.remove(id);
+            self.improvement_counts.pruned += 1;
+        }
         let uncertain: Vec<TrackId> = self
             .objects
             .tracks()
@@ -114,7 +135,7 @@ impl Engine {
             .map(|t| t.id)
             .collect();
         if uncertain.is_empty() {
-            return self.finish(outcome);
+            return self.finish_improvement(outcome);
         }
         self.costmap.rebuild(&self.grid);
         self.costmap.open_escape(
@@ -161,13 +182,13 @@ impl Engine {
             }
         }
         let Some((id, view)) = best else {
-            return self.finish(outcome);
+            return self.finish_improvement(outcome);
         };
         let Some(cells) = self.travel.path_to(view.pose.position()) else {
-            return self.finish(outcome);
+            return self.finish_improvement(outcome);
         };
         let Some(track) = self.objects.get_mut(id) else {
-            return self.finish(outcome);
+            return self.finish_improvement(outcome);
         };
         track.visits += 1;
         self.visits.push(ImprovementVisit {
@@ -194,8 +215,30 @@ impl Engine {
         self.navigate(nav, pose)
     }
 
+    fn finish_improvement(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {
+        if self.config.improvement.drop_unconfirmed {
+            let min_hits = self.config.improvement.min_hits;
+            let unconfirmed: Vec<TrackId> = self
+                .objects
+                .tracks()
+                .iter()
+                .filter(|t| t.hits < min_hits)
+                .map(|t| t.id)
+                .collect();
+            for id in unconfirmed {
+                self.objects.remove(id);
+                self.improvement_counts.unconfirmed += 1;
+            }
+        }
+        self.finish(outcome)
+    }
+
     /// At the viewing position: stop and turn the head onto the object.
-    pub(super) fn start_look(&mut self, visit: usize, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+    pub(super) fn start_look(
+        &mut self,
+        visit: usize,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
         let target = self.visits[visit].track;
         let Some(track) = self.objects.get(target) else {
             // Merged away or removed meanwhile.

@@ -179,6 +179,9 @@ pub struct Engine {
     /// When and how exploration ended, once it has.
     exploration_end: Option<ExplorationEnd>,
     visits: Vec<ImprovementVisit>,
+    improvement_counts: ImprovementCounts,
+    /// The object tracks as exploration ended, before the improvement phase touched them.
+    tracks_at_exploration_end: Vec<super::objects::Track>,
     trajectory: Vec<TrajectoryPoint>,
 }
 
@@ -207,6 +210,7 @@ impl Engine {
         config.weights.validate().map_err(EngineError::Weights)?;
         config.objects.validate().map_err(EngineError::Config)?;
         config.improvement.validate().map_err(EngineError::Config)?;
+        config.rooms.validate().map_err(EngineError::Config)?;
         if config.candidates == 0 {
             return Err(EngineError::Config("candidates must be at least 1".into()));
         }
@@ -258,6 +262,8 @@ impl Engine {
             objects,
             exploration_end: None,
             visits: Vec::new(),
+            improvement_counts: ImprovementCounts::default(),
+            tracks_at_exploration_end: Vec::new(),
             trajectory: Vec::new(),
         })
     }
@@ -322,9 +328,24 @@ impl Engine {
         self.exploration_end
     }
 
+    /// The object tracks as they were when exploration ended (empty before then).
+    pub fn tracks_at_exploration_end(&self) -> &[super::objects::Track] {
+        &self.tracks_at_exploration_end
+    }
+
+    /// Tracks the improvement phase removed without visiting them.
+    pub fn improvement_counts(&self) -> ImprovementCounts {
+        self.improvement_counts
+    }
+
     /// The improvement phase's visits so far.
     pub fn improvement_visits(&self) -> &[ImprovementVisit] {
         &self.visits
+    }
+
+    /// The free space of the current map split into rooms and doors.
+    pub fn rooms(&self) -> Result<super::rooms::RoomMap, EngineError> {
+        super::rooms::segment_rooms(&self.grid, &self.config.rooms).map_err(EngineError::Config)
     }
 
     /// The robot's path so far, every [`TRAJECTORY_STEP_M`].
@@ -735,8 +756,8 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
 
 mod improving;
 mod navigation;
-pub use improving::{ImprovementVisit, VisitOutcome};
 use improving::Look;
+pub use improving::{ImprovementCounts, ImprovementVisit, VisitOutcome};
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]
 mod tests;

@@ -53,7 +53,12 @@ fn eigen(m: &Matrix2<f64>) -> (f64, f64, f64) {
 
 /// Whether `point` lies inside the ellipse of `covariance` around `center` at chi-square
 /// threshold `chi2`; false if the covariance is singular.
-pub fn contains(center: Point2<f64>, covariance: &Matrix2<f64>, chi2: f64, point: Point2<f64>) -> bool {
+pub fn contains(
+    center: Point2<f64>,
+    covariance: &Matrix2<f64>,
+    chi2: f64,
+    point: Point2<f64>,
+) -> bool {
     let d = point - center;
     covariance
         .try_inverse()
@@ -98,6 +103,11 @@ mod tests {
         let outside = Point2::new(0.0, 1.01 * e.semi_minor_m);
         assert!(contains(Point2::origin(), &cov, CHI2_2DOF_95, inside));
         assert!(!contains(Point2::origin(), &cov, CHI2_2DOF_95, outside));
-        assert!(!contains(Point2::origin(), &Matrix2::zeros(), CHI2_2DOF_95, inside));
+        assert!(!contains(
+            Point2::origin(),
+            &Matrix2::zeros(),
+            CHI2_2DOF_95,
+            inside
+        ));
     }
 }

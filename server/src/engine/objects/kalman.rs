@@ -80,8 +80,7 @@ impl PositionFilter {
             i_minus_k * self.covariance * i_minus_k.transpose()
                 + gain * m.covariance * gain.transpose(),
         );
-        if !(mean.coords.iter().all(|v| v.is_finite())
-            && covariance.iter().all(|v| v.is_finite()))
+        if !(mean.coords.iter().all(|v| v.is_finite()) && covariance.iter().all(|v| v.is_finite()))
         {
             return false;
         }
@@ -132,7 +131,13 @@ mod tests {
         assert!((m.covariance[(0, 0)] - 0.01).abs() < 1e-12);
         assert!((m.covariance[(1, 1)] - 0.0004).abs() < 1e-12);
         assert!(m.covariance[(0, 1)].abs() < 1e-12);
-        let m = measurement_in_world(Point2::origin(), std::f64::consts::FRAC_PI_2, 2.0, 0.1, 0.01);
+        let m = measurement_in_world(
+            Point2::origin(),
+            std::f64::consts::FRAC_PI_2,
+            2.0,
+            0.1,
+            0.01,
+        );
         assert!((m.covariance[(1, 1)] - 0.01).abs() < 1e-12);
         assert!((m.covariance[(0, 0)] - 0.0004).abs() < 1e-12);
     }
@@ -152,7 +157,10 @@ mod tests {
             last_trace = trace;
         }
         // 201 measurements: the variance is about 1/201 of one measurement's.
-        assert!(last_trace < first_trace / 150.0, "{last_trace} vs {first_trace}");
+        assert!(
+            last_trace < first_trace / 150.0,
+            "{last_trace} vs {first_trace}"
+        );
         assert!((f.mean - truth).norm() < 0.02, "{:?}", f.mean);
     }
 

@@ -33,6 +33,9 @@ pub struct ObjectParams {
     /// Two tracks of the same label closer than this (squared Mahalanobis under the sum of
     /// their covariances) are one object.
     pub merge_chi2: f64,
+    /// Two tracks of the same label whose centres are closer than this are one object
+    /// whatever their covariances: two objects cannot stand inside each other.
+    pub merge_distance_m: f64,
     /// Detections below this confidence are ignored.
     pub min_confidence: f64,
     /// A detection whose line of sight crosses an occupied cell this far short of its point
@@ -49,6 +52,7 @@ impl Default for ObjectParams {
         Self {
             gate_chi2: 9.21,
             merge_chi2: CHI2_2DOF_95,
+            merge_distance_m: 0.2,
             min_confidence: 0.0,
             wall_check_short_m: 0.35,
             miss_fov_margin_rad: 5.0_f64.to_radians(),
@@ -63,6 +67,7 @@ impl ObjectParams {
         for (name, v) in [
             ("gate_chi2", self.gate_chi2),
             ("merge_chi2", self.merge_chi2),
+            ("merge_distance_m", self.merge_distance_m),
             ("wall_check_short_m", self.wall_check_short_m),
             ("miss_fov_margin_rad", self.miss_fov_margin_rad),
             ("miss_range_margin_m", self.miss_range_margin_m),
@@ -305,8 +310,11 @@ impl ObjectMap {
             let mut b = a + 1;
             while b < self.tracks.len() {
                 let (ta, tb) = (&self.tracks[a], &self.tracks[b]);
+                let overlap = (ta.mean() - tb.mean()).norm() < self.params.merge_distance_m;
                 let agree = ta.label == tb.label
-                    && agree_sq(&ta.filter, &tb.filter).is_some_and(|d2| d2 <= self.params.merge_chi2);
+                    && (overlap
+                        || agree_sq(&ta.filter, &tb.filter)
+                            .is_some_and(|d2| d2 <= self.params.merge_chi2));
                 let fused = agree.then(|| ta.filter.fuse(&tb.filter)).flatten();
                 if let Some(filter) = fused {
                     let gone = self.tracks.remove(b);

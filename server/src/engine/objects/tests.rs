@@ -56,7 +56,11 @@ fn repeated_detections_make_one_track_with_hits() {
     let pose = Pose2::new(1.0, 3.0, 0.0);
     for k in 0..10 {
         let jitter = if k % 2 == 0 { 0.01 } else { -0.01 };
-        map.integrate(&frame(k as f64, pose, vec![detection("chair", jitter, 2.0)]), &g, &camera());
+        map.integrate(
+            &frame(k as f64, pose, vec![detection("chair", jitter, 2.0)]),
+            &g,
+            &camera(),
+        );
     }
     assert_eq!(map.tracks().len(), 1);
     let t = &map.tracks()[0];
@@ -70,12 +74,28 @@ fn the_gate_rejects_far_detections_and_labels_never_mix() {
     let g = grid();
     let mut map = ObjectMap::new(ObjectParams::default());
     let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(&frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]), &g, &camera());
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
     // 0.6 m farther along the ray: ten range sigmas away.
-    map.integrate(&frame(1.0, pose, vec![detection("chair", 0.0, 2.6)]), &g, &camera());
-    assert_eq!(map.tracks().len(), 2, "a far detection starts its own track");
+    map.integrate(
+        &frame(1.0, pose, vec![detection("chair", 0.0, 2.6)]),
+        &g,
+        &camera(),
+    );
+    assert_eq!(
+        map.tracks().len(),
+        2,
+        "a far detection starts its own track"
+    );
     // Same place, other label: a new track, not an update.
-    map.integrate(&frame(2.0, pose, vec![detection("plant", 0.0, 2.0)]), &g, &camera());
+    map.integrate(
+        &frame(2.0, pose, vec![detection("plant", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
     assert_eq!(map.tracks().len(), 3);
     assert_eq!(map.tracks()[0].hits, 1);
 }
@@ -85,7 +105,11 @@ fn a_track_in_view_that_is_not_detected_gets_a_miss() {
     let g = grid();
     let mut map = ObjectMap::new(ObjectParams::default());
     let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(&frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]), &g, &camera());
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
     let out = map.integrate(&frame(1.0, pose, vec![]), &g, &camera());
     assert_eq!(out.missed, vec![map.tracks()[0].id]);
     // Looking the other way: no miss.
@@ -100,7 +124,11 @@ fn nan_detections_are_rejected_counted_and_never_touch_a_filter() {
     let g = grid();
     let mut map = ObjectMap::new(ObjectParams::default());
     let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(&frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]), &g, &camera());
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
     let before = map.tracks()[0].clone();
     let mut bad = vec![
         detection("chair", f64::NAN, 2.0),
@@ -133,7 +161,11 @@ fn detections_behind_a_mapped_wall_are_dropped() {
     let mut map = ObjectMap::new(ObjectParams::default());
     // From (1, 1) looking east, the wall at x = 3 m is in the way of a point at 4 m.
     let pose = Pose2::new(1.0, 1.0, 0.0);
-    map.integrate(&frame(0.0, pose, vec![detection("chair", 0.0, 3.0)]), &g, &camera());
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 3.0)]),
+        &g,
+        &camera(),
+    );
     assert!(map.tracks().is_empty());
     assert_eq!(map.stats().rejected_behind_wall, 1);
 }
@@ -149,7 +181,10 @@ fn two_tracks_that_converge_are_merged() {
         &frame(
             0.0,
             pose,
-            vec![detection("chair", 0.0, 2.0), detection("chair", 0.005, 2.02)],
+            vec![
+                detection("chair", 0.0, 2.0),
+                detection("chair", 0.005, 2.02),
+            ],
         ),
         &g,
         &camera(),
@@ -168,7 +203,11 @@ fn low_confidence_detections_are_ignored_when_asked() {
     };
     let mut map = ObjectMap::new(params);
     map.integrate(
-        &frame(0.0, Pose2::new(1.0, 3.0, 0.0), vec![detection("chair", 0.0, 2.0)]),
+        &frame(
+            0.0,
+            Pose2::new(1.0, 3.0, 0.0),
+            vec![detection("chair", 0.0, 2.0)],
+        ),
         &g,
         &camera(),
     );

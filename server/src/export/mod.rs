@@ -1,0 +1,6 @@
+//! What leaves the engine as files: the semantic map export (`--map-out`, documented in
+//! docs/map-export.md). Only this side of the engine knows JSON.
+
+pub mod semantic_map;
+
+pub use semantic_map::{SemanticMap, FORMAT, VERSION};

@@ -1,0 +1,187 @@
+//! The semantic map export: occupancy grid, view-map, objects with their uncertainty,
+//! rooms and doors, trajectory and goals, in one JSON document (docs/map-export.md).
+
+use base64::Engine as _;
+use serde::Serialize;
+
+use crate::engine::objects::ellipse::Ellipse;
+use crate::engine::rooms::RoomMap;
+use crate::engine::{
+    Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint,
+};
+
+pub const FORMAT: &str = "mission-control/semantic-map";
+pub const VERSION: u32 = 1;
+
+/// Cell values of the `occupancy` layer (those of ROS's `nav_msgs/OccupancyGrid`, in a byte).
+pub const CELL_FREE: u8 = 0;
+pub const CELL_OCCUPIED: u8 = 100;
+pub const CELL_UNKNOWN: u8 = 255;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SemanticMap {
+    pub format: &'static str,
+    pub version: u32,
+    pub world: String,
+    pub stamp_s: f64,
+    pub phase: MissionPhase,
+    pub grid: GridExport,
+    pub objects: Vec<ObjectExport>,
+    pub rooms: RoomsExport,
+    pub trajectory: Vec<TrajectoryPoint>,
+    pub goals: Vec<GoalExport>,
+    pub improvement_visits: Vec<ImprovementVisit>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct GridExport {
+    pub resolution_m: f64,
+    /// World position of the lower-left corner of cell (0, 0).
+    pub origin_m: [f64; 2],
+    pub width: usize,
+    pub height: usize,
+    /// How the layers are encoded.
+    pub encoding: &'static str,
+    /// One byte per cell: 0 free, 100 occupied, 255 unknown.
+    pub occupancy: String,
+    /// One byte per cell: 1 where the camera has seen the floor, else 0.
+    pub viewed: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectExport {
+    pub id: u64,
+    pub label: String,
+    pub mean: [f64; 2],
+    /// `[xx, xy, yy]`, m².
+    pub covariance: [f64; 3],
+    pub ellipse: Ellipse,
+    pub hits: u32,
+    pub misses: u32,
+    pub confidence: f64,
+    pub first_seen_s: f64,
+    pub last_seen_s: f64,
+    /// The best detection's crop: `{width_px, height_px, rgb}` with `rgb` base64, 3 bytes per
+    /// pixel, row-major from the top; `null` when the detector gave none.
+    pub image: Option<ImageExport>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageExport {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub rgb: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RoomsExport {
+    /// Two bytes per cell, little-endian: the room id, 0 where the cell is in no room.
+    pub labels: String,
+    pub rooms: Vec<crate::engine::rooms::Room>,
+    pub doors: Vec<crate::engine::rooms::Door>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct GoalExport {
+    pub t: f64,
+    pub pose: drivers::Pose2,
+    pub score: f64,
+    pub s_obj: f64,
+    pub s_map: f64,
+    pub s_dist: f64,
+    pub dominant: Dominant,
+    pub outcome: GoalOutcome,
+}
+
+fn b64(bytes: &[u8]) -> String {
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+impl SemanticMap {
+    /// The engine's map now, with `rooms` segmented from it.
+    pub fn from_engine(world: &str, stamp_s: f64, engine: &Engine, rooms: &RoomMap) -> Self {
+        let grid = engine.grid();
+        let g = *grid.geometry();
+        let occupancy: Vec<u8> = (0..g.len())
+            .map(|i| match grid.state_at_index(i) {
+                Occupancy::Free => CELL_FREE,
+                Occupancy::Occupied => CELL_OCCUPIED,
+                Occupancy::Unknown => CELL_UNKNOWN,
+            })
+            .collect();
+        let view = engine.view_map();
+        let viewed: Vec<u8> = (0..g.len())
+            .map(|i| u8::from(view.layer().get(g.cell_at(i)).unwrap_or(false)))
+            .collect();
+        let labels: Vec<u8> = (0..g.len())
+            .flat_map(|i| rooms.label_at(g.cell_at(i)).to_le_bytes())
+            .collect();
+        let objects = engine
+            .objects()
+            .tracks()
+            .iter()
+            .map(|t| {
+                let s = t.summary();
+                ObjectExport {
+                    id: s.id,
+                    label: s.label,
+                    mean: s.mean,
+                    covariance: s.covariance,
+                    ellipse: s.ellipse,
+                    hits: s.hits,
+                    misses: s.misses,
+                    confidence: s.best_confidence,
+                    first_seen_s: s.first_seen_s,
+                    last_seen_s: s.last_seen_s,
+                    image: t.image.as_ref().map(|i| ImageExport {
+                        width_px: i.width_px,
+                        height_px: i.height_px,
+                        rgb: b64(&i.rgb),
+                    }),
+                }
+            })
+            .collect();
+        let goals = engine
+            .goals()
+            .iter()
+            .map(|g| GoalExport {
+                t: g.decided_at_s,
+                pose: g.candidate.pose,
+                score: g.candidate.score,
+                s_obj: g.candidate.s_obj,
+                s_map: g.candidate.s_map,
+                s_dist: g.candidate.s_dist,
+                dominant: g.dominant,
+                outcome: g.outcome,
+            })
+            .collect();
+        Self {
+            format: FORMAT,
+            version: VERSION,
+            world: world.to_string(),
+            stamp_s,
+            phase: engine.phase(),
+            grid: GridExport {
+                resolution_m: g.resolution_m,
+                origin_m: [
+                    g.origin[0] as f64 * g.resolution_m,
+                    g.origin[1] as f64 * g.resolution_m,
+                ],
+                width: g.width,
+                height: g.height,
+                encoding: "base64, row-major from the bottom row (y up)",
+                occupancy: b64(&occupancy),
+                viewed: b64(&viewed),
+            },
+            objects,
+            rooms: RoomsExport {
+                labels: b64(&labels),
+                rooms: rooms.rooms.clone(),
+                doors: rooms.doors.clone(),
+            },
+            trajectory: engine.trajectory().to_vec(),
+            goals,
+            improvement_visits: engine.improvement_visits().to_vec(),
+        }
+    }
+}
