@@ -47,7 +47,20 @@ pub(crate) fn from_json_str(
     label: &str,
     start_override: Option<Pose2>,
 ) -> Result<World, WorldError> {
-    let file: WorldFile = serde_json::from_str(text)
+    // The path (`objects[3].radius`) names the object or field a type error is in.
+    let mut de = serde_json::Deserializer::from_str(text);
+    let file: WorldFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let located = !matches!(path.as_str(), "" | "." | "?");
+        let reason = if located && inner.classify() == serde_json::error::Category::Data {
+            format!("{path}: {inner}")
+        } else {
+            format!("bad JSON: {inner}")
+        };
+        WorldError::world(label, reason)
+    })?;
+    de.end()
         .map_err(|e| WorldError::world(label, format!("bad JSON: {e}")))?;
     let err = |reason: String| WorldError::world(label, reason);
     validate::check_fields(

@@ -100,6 +100,21 @@ fn polylines_objects_rooms() {
         obj(r#"{"label": "", "x": 1, "y": 1, "radius": 0.2}"#),
         &["objects[0].label"],
     );
+    // Wrong types and unknown fields name the object and the field.
+    assert_error(
+        obj(
+            r#"{"label": "a", "x": 1, "y": 1, "radius": 0.2}, {"label": "b", "x": "one", "y": 1, "radius": 0.2}"#,
+        ),
+        &["world file foo.json: objects[1].x: invalid type: string \"one\", expected f64"],
+    );
+    assert_error(
+        obj(r#"{"label": 7, "x": 1, "y": 1, "radius": 0.2}"#),
+        &["objects[0].label: invalid type: integer `7`"],
+    );
+    assert_error(
+        obj(r#"{"label": "a", "x": 1, "y": 1, "radius": 0.2, "height": 1}"#),
+        &["objects[0].height: unknown field `height`"],
+    );
     assert_error(
         obj(r#"{"label": "box", "x": 0.1, "y": 1, "radius": 0.2}"#),
         &["objects[0] (box)", "overlaps a wall"],
