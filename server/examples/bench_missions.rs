@@ -1,6 +1,8 @@
 //! Speed and quality figures for the README: whole missions, timed by the runner itself.
 //! `cargo run --release -p server --example bench_missions [-- SEEDS [WILLOW_MAX_SIM_S]]`
-//! Prints a markdown table: one row per world and strategy, means over the seeds.
+//! Prints two markdown tables, one row per world and strategy, means over the seeds: the
+//! exploration figures, then the semantic map's (objects before and after the improvement
+//! phase, rooms).
 
 use drivers::World;
 use server::engine::Strategy;
@@ -20,8 +22,10 @@ fn main() -> anyhow::Result<()> {
     runs.push((willow, Strategy::Combined, 1, willow_max_s));
     println!("| world | strategy | runs | outcomes | sim time s | wall time s | x real time | decision ms median | p95 | laser cov. | camera cov. | path m | collisions |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut semantic = Vec::new();
     for (world, strategy, n, max_s) in runs {
         let w = World::resolve(world, None)?;
+        let rooms_truth = w.rooms.len();
         let mut results: Vec<MissionResult> = Vec::new();
         for seed in 1..=n {
             let mut spec = MissionSpec::new(w.clone(), strategy, seed);
@@ -61,6 +65,30 @@ fn main() -> anyhow::Result<()> {
             mean(&|r| r.path_length_m),
             results.iter().map(|r| r.collisions).sum::<u64>(),
         );
+        semantic.push(format!(
+            "| {} | {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.2} | {:.0} / {:.0} | {:.1} of {} | {:.2} |",
+            w.name,
+            strategy.name(),
+            results.len(),
+            mean(&|r| r.objects.before_improvement.recall),
+            mean(&|r| r.objects.after.recall),
+            mean(&|r| r.objects.before_improvement.precision),
+            mean(&|r| r.objects.after.precision),
+            1000.0 * mean(&|r| r.objects.before_improvement.mean_error_m.unwrap_or(0.0)),
+            1000.0 * mean(&|r| r.objects.after.mean_error_m.unwrap_or(0.0)),
+            mean(&|r| r.objects.after.consistency.unwrap_or(0.0)),
+            mean(&|r| r.improvement.sim_time_s),
+            mean(&|r| r.improvement.path_length_m),
+            mean(&|r| r.rooms.detected as f64),
+            rooms_truth,
+            mean(&|r| r.rooms.match_fraction.unwrap_or(0.0)),
+        ));
+    }
+    println!();
+    println!("| world | strategy | runs | recall before / after | precision before / after | mean error mm before / after | in 95 % ellipse | improvement s / m | rooms | room match |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for row in semantic {
+        println!("{row}");
     }
     Ok(())
 }
