@@ -148,3 +148,126 @@ fn unreachable_frontier_seen_through_a_slot_does_not_hold_the_mission() {
         "the robot got through a 0.4 m slot"
     );
 }
+
+/// A room with one real object, a clean detector, and a ghost detection injected once: the
+/// ghost is seen once and never again, so the improvement phase removes it; the real object
+/// stays, near its true position, and the phases go exploring, improving, finished.
+#[test]
+fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
+    let w = world(
+        r#"{"walls": [[[0,0],[5,0],[5,4],[0,4],[0,0]]],
+              "objects": [{"label": "box", "x": 4.0, "y": 1.0, "radius": 0.2}],
+              "start": {"x": 1, "y": 2, "theta": 0}}"#,
+    );
+    let mut sim_config = SimConfig::default();
+    sim_config.detector.p_confusion = 0.0;
+    sim_config.detector.p_false_per_image = 0.0;
+    let mut sim = Simulator::new(w, sim_config).expect("simulator");
+    let mut engine = Engine::new(EngineConfig::default(), sim.spec().clone()).expect("engine");
+    let mut frames = Vec::new();
+    let mut phases = vec![engine.phase()];
+    let mut injected = false;
+    while engine.outcome().is_none() && sim.time_s() < 900.0 {
+        frames.clear();
+        sim.poll(&mut frames).expect("poll");
+        if !injected && sim.time_s() > 5.0 {
+            // A "plant" 2 m ahead of the robot, wherever it is looking now.
+            let pose = engine.pose().expect("pose");
+            frames.push(SensorFrame::Detections(drivers::Detections {
+                stamp_s: sim.time_s(),
+                odom_pose: pose,
+                pan_rad: sim.pan_rad(),
+                detections: vec![drivers::Detection {
+                    label: "plant".into(),
+                    bearing_rad: 0.0,
+                    range_m: 1.5,
+                    bearing_sigma_rad: 0.02,
+                    range_sigma_m: 0.05,
+                    confidence: 0.6,
+                    image: None,
+                }],
+            }));
+            injected = true;
+        }
+        for f in &frames {
+            for c in engine.handle(f) {
+                sim.send(&c).expect("send");
+            }
+        }
+        if phases.last() != Some(&engine.phase()) {
+            phases.push(engine.phase());
+        }
+        sim.step();
+    }
+    assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    assert_eq!(
+        phases,
+        vec![
+            MissionPhase::Starting,
+            MissionPhase::Exploring,
+            MissionPhase::Improving,
+            MissionPhase::Finished
+        ]
+    );
+    let at_end_of_exploration = engine.tracks_at_exploration_end();
+    assert!(at_end_of_exploration.iter().any(|t| t.label == "plant"));
+    let tracks = engine.objects().tracks();
+    assert_eq!(tracks.len(), 1, "{tracks:?}");
+    assert_eq!(tracks[0].label, "box");
+    assert!((tracks[0].mean() - nalgebra::Point2::new(4.0, 1.0)).norm() < 0.05);
+    let removed_by_visit = engine
+        .improvement_visits()
+        .iter()
+        .any(|v| v.label == "plant" && v.outcome == VisitOutcome::Removed);
+    assert!(
+        removed_by_visit || engine.improvement_counts().pruned == 1,
+        "{:?} {:?}",
+        engine.improvement_visits(),
+        engine.improvement_counts()
+    );
+    assert_eq!(sim.collisions(), 0);
+}
+
+#[test]
+fn bad_object_settings_are_refused_naming_the_field() {
+    let mut config = EngineConfig::default();
+    config.objects.gate_chi2 = f64::NAN;
+    let err = Engine::new(config, RobotSpec::default()).expect_err("NaN gate");
+    assert!(err.to_string().contains("objects.gate_chi2"), "{err}");
+    let mut config = EngineConfig::default();
+    config.improvement.look_images = 0;
+    let err = Engine::new(config, RobotSpec::default()).expect_err("no look");
+    assert!(err.to_string().contains("improvement.look_images"), "{err}");
+}
+
+/// A detection frame full of NaNs is counted and changes no track.
+#[test]
+fn nan_detections_never_reach_a_filter() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    engine.handle(&odometry(0.0, Pose2::new(1.0, 1.0, 0.0)));
+    let frame = SensorFrame::Detections(drivers::Detections {
+        stamp_s: 0.1,
+        odom_pose: Pose2::new(1.0, 1.0, 0.0),
+        pan_rad: 0.0,
+        detections: vec![drivers::Detection {
+            label: "box".into(),
+            bearing_rad: f64::NAN,
+            range_m: 1.0,
+            bearing_sigma_rad: 0.02,
+            range_sigma_m: 0.05,
+            confidence: 0.8,
+            image: None,
+        }],
+    });
+    engine.handle(&frame);
+    assert!(engine.objects().tracks().is_empty());
+    assert_eq!(engine.objects().stats().rejected_invalid, 1);
+    let bad_pose = SensorFrame::Detections(drivers::Detections {
+        stamp_s: 0.2,
+        odom_pose: Pose2::new(f64::NAN, 1.0, 0.0),
+        pan_rad: 0.0,
+        detections: vec![],
+    });
+    engine.handle(&bad_pose);
+    assert_eq!(engine.stats().rejected_frames, 1);
+}
