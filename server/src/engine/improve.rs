@@ -127,6 +127,15 @@ pub struct ViewingPose {
     pub travel_m: f64,
 }
 
+/// The map a viewing pose must fit: where the robot can stand, how far it travels there, and
+/// what blocks the camera.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewingMap<'a> {
+    pub grid: &'a OccupancyGrid,
+    pub costmap: &'a Costmap,
+    pub travel: &'a TravelMap,
+}
+
 /// The reachable viewing pose closest by travel: along either end of the ellipse's small axis
 /// (or, failing that, tier by tier, directions farther from it), at the configured distances
 /// within the perception band, standing on clear cells, with a free line of sight to the
@@ -135,68 +144,64 @@ pub fn closest_viewing_pose(
     track: &Track,
     params: &ImprovementParams,
     camera: &CameraSpec,
-    grid: &OccupancyGrid,
-    costmap: &Costmap,
-    travel: &TravelMap,
+    map: ViewingMap<'_>,
 ) -> Option<ViewingPose> {
     let minor = track.ellipse().minor_axis();
     let minor = Vector2::new(minor[0], minor[1]);
-    let (lo, hi) = (
+    let band_m = (
         camera.perception_min_m + 0.15,
         camera.perception_max_m - 0.25,
     );
-    for tier in &params.view_offsets_rad {
-        let best = closest_in_tier(track, tier, params, grid, costmap, travel, (lo, hi), minor);
-        if best.is_some() {
-            return best;
-        }
-    }
-    None
+    params.view_offsets_rad.iter().find_map(|tier| {
+        let directions = [1.0, -1.0]
+            .into_iter()
+            .flat_map(|end| tier.map(|offset| Rotation2::new(offset) * (minor * end)));
+        closest_along(
+            track.mean(),
+            directions,
+            &params.view_distances_m,
+            band_m,
+            map,
+        )
+    })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn closest_in_tier(
-    track: &Track,
-    offsets_rad: &[f64; 2],
-    params: &ImprovementParams,
-    grid: &OccupancyGrid,
-    costmap: &Costmap,
-    travel: &TravelMap,
+/// The closest by travel of the poses at `distances_m` (within `band_m`) from `center` along
+/// `directions`, facing `center`.
+fn closest_along(
+    center: Point2<f64>,
+    directions: impl Iterator<Item = Vector2<f64>>,
+    distances_m: &[f64],
     (lo, hi): (f64, f64),
-    minor: Vector2<f64>,
+    map: ViewingMap<'_>,
 ) -> Option<ViewingPose> {
-    let center = track.mean();
-    let g = *costmap.geometry();
+    let g = *map.costmap.geometry();
     let mut best: Option<ViewingPose> = None;
-    for end in [1.0, -1.0] {
-        for &offset in offsets_rad {
-            let direction = Rotation2::new(offset) * (minor * end);
-            for &d in &params.view_distances_m {
-                if !(lo..=hi).contains(&d) {
-                    continue;
-                }
-                let at: Point2<f64> = center + direction * d;
-                let Some(index) = g.index(g.cell_of(at)) else {
-                    continue;
-                };
-                if costmap.traversal(index) != Traversal::Clear {
-                    continue;
-                }
-                let Some(travel_m) = travel.cost_to(at) else {
-                    continue;
-                };
-                if best.is_some_and(|b| b.travel_m <= travel_m) {
-                    continue;
-                }
-                if !line_of_sight_free(grid, at, center, 0.4) {
-                    continue;
-                }
-                let theta = (center.y - at.y).atan2(center.x - at.x);
-                best = Some(ViewingPose {
-                    pose: Pose2::new(at.x, at.y, theta),
-                    travel_m,
-                });
+    for direction in directions {
+        for &d in distances_m {
+            if !(lo..=hi).contains(&d) {
+                continue;
             }
+            let at: Point2<f64> = center + direction * d;
+            let Some(index) = g.index(g.cell_of(at)) else {
+                continue;
+            };
+            if map.costmap.traversal(index) != Traversal::Clear {
+                continue;
+            }
+            let Some(travel_m) = map.travel.cost_to(at) else {
+                continue;
+            };
+            if best.is_some_and(|b| b.travel_m <= travel_m)
+                || !line_of_sight_free(map.grid, at, center, 0.4)
+            {
+                continue;
+            }
+            let theta = (center.y - at.y).atan2(center.x - at.x);
+            best = Some(ViewingPose {
+                pose: Pose2::new(at.x, at.y, theta),
+                travel_m,
+            });
         }
     }
     best
@@ -253,8 +258,12 @@ mod tests {
         let track = track_seen_from_west();
         let params = ImprovementParams::default();
         let camera = drivers::RobotSpec::default().camera;
-        let v = closest_viewing_pose(&track, &params, &camera, &grid, &costmap, &travel)
-            .expect("a viewing pose");
+        let map = ViewingMap {
+            grid: &grid,
+            costmap: &costmap,
+            travel: &travel,
+        };
+        let v = closest_viewing_pose(&track, &params, &camera, map).expect("a viewing pose");
         // Long axis along x (seen from the west), so the view comes from the south, the end
         // nearer the robot, and looks north.
         let from_object = v.pose.position() - track.mean();

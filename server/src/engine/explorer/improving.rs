@@ -7,7 +7,7 @@ use drivers::{ActuatorCommand, Detections, Pose2, VelocityCommand};
 use serde::Serialize;
 
 use super::*;
-use crate::engine::improve::closest_viewing_pose;
+use crate::engine::improve::{closest_viewing_pose, ViewingMap};
 use crate::engine::objects::sight::bearing_and_range;
 use crate::engine::objects::TrackId;
 
@@ -150,14 +150,12 @@ impl Engine {
             let Some(track) = self.objects.get(id) else {
                 continue;
             };
-            let view = closest_viewing_pose(
-                track,
-                &params,
-                &self.spec.camera,
-                &self.grid,
-                &self.costmap,
-                &self.travel,
-            );
+            let map = ViewingMap {
+                grid: &self.grid,
+                costmap: &self.costmap,
+                travel: &self.travel,
+            };
+            let view = closest_viewing_pose(track, &params, &self.spec.camera, map);
             match view {
                 Some(v) if best.is_none_or(|(_, b)| v.travel_m < b.travel_m) => {
                     best = Some((id, v));
