@@ -22,7 +22,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run one whole mission headless, as fast as the machine allows.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// List the built-in worlds.
     Worlds,
 }

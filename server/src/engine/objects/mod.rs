@@ -270,11 +270,12 @@ impl ObjectMap {
             }
         }
         // Misses, before new tracks exist (a new track was seen by definition).
-        for t in 0..self.tracks.len() {
-            if !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t]) {
-                self.tracks[t].misses += 1;
-                outcome.missed.push(self.tracks[t].id);
-            }
+        let missed: Vec<usize> = (0..self.tracks.len())
+            .filter(|&t| !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t]))
+            .collect();
+        for t in missed {
+            self.tracks[t].misses += 1;
+            outcome.missed.push(self.tracks[t].id);
         }
         for (k, (i, m)) in measurements.iter().enumerate() {
             if measurement_used[k] {
