@@ -66,7 +66,7 @@ fn main() -> anyhow::Result<()> {
             results.iter().map(|r| r.collisions).sum::<u64>(),
         );
         semantic.push(format!(
-            "| {} | {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.2} | {:.0} / {:.0} | {:.1} of {} | {:.2} |",
+            "| {} | {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.2} | {:.0} / {:.0} | {:.1} of {} | {} |",
             w.name,
             strategy.name(),
             results.len(),
@@ -81,7 +81,11 @@ fn main() -> anyhow::Result<()> {
             mean(&|r| r.improvement.path_length_m),
             mean(&|r| r.rooms.detected as f64),
             rooms_truth,
-            mean(&|r| r.rooms.match_fraction.unwrap_or(0.0)),
+            if rooms_truth == 0 {
+                "-".to_string()
+            } else {
+                format!("{:.2}", mean(&|r| r.rooms.match_fraction.unwrap_or(0.0)))
+            },
         ));
     }
     println!();
