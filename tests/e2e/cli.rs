@@ -205,3 +205,81 @@ fn a_map_server_yaml_is_a_world() {
     ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
 }
+
+/// `--map-out` writes the semantic map: a grid whose layers decode to its size, the objects
+/// with their ellipses, rooms whose labels decode and name existing rooms, a trajectory.
+#[test]
+fn map_out_writes_the_semantic_map() {
+    use base64::Engine as _;
+    let dir = temp_dir("cli-map");
+    let map_path = dir.join("map.json");
+    let o = mission_control(&[
+        "run",
+        "--world",
+        "house",
+        "--seed",
+        "2",
+        "--map-out",
+        map_path.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let text = std::fs::read_to_string(&map_path).expect("map written");
+    let m: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    assert_eq!(m["format"], "mission-control/semantic-map");
+    assert_eq!(m["version"], 1);
+    assert_eq!(m["phase"], "finished");
+    let g = &m["grid"];
+    let cells = (g["width"].as_u64().unwrap() * g["height"].as_u64().unwrap()) as usize;
+    let b64 = |v: &serde_json::Value| {
+        base64::engine::general_purpose::STANDARD
+            .decode(v.as_str().expect("base64 string"))
+            .expect("valid base64")
+    };
+    let occupancy = b64(&g["occupancy"]);
+    assert_eq!(occupancy.len(), cells);
+    assert!(occupancy.iter().all(|v| [0, 100, 255].contains(v)));
+    assert!(occupancy.iter().filter(|&&v| v == 0).count() > cells / 4);
+    assert_eq!(b64(&g["viewed"]).len(), cells);
+    let objects = m["objects"].as_array().expect("objects");
+    assert!(objects.len() >= 9, "{} objects", objects.len());
+    for o in objects {
+        let e = &o["ellipse"];
+        assert!(e["semi_major_m"].as_f64().unwrap() >= e["semi_minor_m"].as_f64().unwrap());
+        assert_eq!(e["confidence"], 0.95);
+        assert!(o["hits"].as_u64().unwrap() >= 3);
+    }
+    let rooms = m["rooms"]["rooms"].as_array().expect("rooms");
+    assert!(rooms.len() >= 4, "{} rooms", rooms.len());
+    let labels = b64(&m["rooms"]["labels"]);
+    assert_eq!(labels.len(), 2 * cells);
+    let max_label = labels
+        .chunks(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]))
+        .max()
+        .unwrap();
+    assert_eq!(max_label as usize, rooms.len());
+    assert!(!m["rooms"]["doors"].as_array().unwrap().is_empty());
+    assert!(m["trajectory"].as_array().unwrap().len() > 100);
+    assert!(!m["improvement_visits"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn no_improvement_skips_the_phase() {
+    let dir = temp_dir("cli-noimp");
+    let out = dir.join("result.json");
+    let o = mission_control(&[
+        "run",
+        "--no-improvement",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(r["improvement"]["visits"], 0);
+    assert_eq!(r["improvement"]["sim_time_s"], 0.0);
+    assert_eq!(
+        r["objects"]["tracks"],
+        r["objects"]["before_improvement"]["tracks"]
+    );
+}

@@ -102,7 +102,7 @@ impl Engine {
         self.tracks_at_exploration_end = self.objects.tracks().to_vec();
         self.last_candidates.clear();
         if !self.config.improvement.enabled {
-            return self.finish_improvement(outcome);
+            return self.finish(outcome);
         }
         let (state, mut commands) = self.improve_next(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
