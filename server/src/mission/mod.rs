@@ -6,10 +6,12 @@ pub mod objects_score;
 pub mod result;
 pub mod rooms_score;
 pub mod seed;
+pub mod stepper;
 
 use std::time::Instant;
 
-use drivers::{RobotDriver, SimConfig, Simulator, World};
+use drivers::{SimConfig, Simulator, World};
+pub use stepper::{StepReport, Stepper};
 
 use crate::engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
 use crate::export::SemanticMap;
@@ -95,49 +97,28 @@ fn run_full(
         return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
     }
     let wall_start = Instant::now();
-    let sim_config = SimConfig {
-        seed: seed::derive(spec.seed, seed::SIMULATOR),
-        ..spec.sim.clone()
-    };
-    let mut sim = Simulator::new(spec.world.clone(), sim_config)?;
-    let engine_config = EngineConfig {
-        weights: spec.weights,
-        seed: seed::derive(spec.seed, seed::ENGINE),
-        ..spec.engine.clone()
-    };
-    let mut engine = Engine::new(engine_config, sim.spec().clone())?;
-    let resolution_m = engine.grid().params().resolution_m;
+    let mut stepper = Stepper::new(spec)?;
+    let resolution_m = stepper.engine.grid().params().resolution_m;
     let truth = spec.world.truth_grid(resolution_m);
 
-    let mut frames = Vec::new();
     let mut decision_ms = Vec::new();
     let mut series = Vec::new();
     let mut last_sample_s = f64::NEG_INFINITY;
     let mut before_improvement = None;
     let outcome = loop {
-        sim.step();
-        frames.clear();
-        sim.poll(&mut frames)?;
-        for frame in &frames {
-            let before = engine.stats().decisions;
-            let t0 = Instant::now();
-            let commands = engine.handle(frame);
-            if engine.stats().decisions > before {
-                decision_ms.push(t0.elapsed().as_secs_f64() * 1e3);
-                last_sample_s = f64::NEG_INFINITY;
-            }
-            for command in &commands {
-                sim.send(command)?;
-            }
+        if let Some(ms) = stepper.step()?.decision_ms {
+            decision_ms.push(ms);
+            last_sample_s = f64::NEG_INFINITY;
         }
-        observe(&sim, &engine);
+        let (sim, engine) = (&stepper.sim, &stepper.engine);
+        observe(sim, engine);
         if before_improvement.is_none() && engine.exploration_end().is_some() {
             before_improvement = Some((sim.time_s(), sim.distance_travelled_m()));
         }
         if sim.time_s() - last_sample_s >= SERIES_PERIOD_S
             && series.last().map(|s: &SeriesSample| s.t) != Some(sim.time_s())
         {
-            series.push(sample(&sim, &engine, &truth));
+            series.push(sample(sim, engine, &truth));
             last_sample_s = sim.time_s();
         }
         if let Some(o) = engine.outcome() {
@@ -148,11 +129,12 @@ fn run_full(
             };
         }
         if sim.time_s() >= spec.max_sim_time_s {
-            sim.send(&drivers::ActuatorCommand::Stop)?;
+            stepper.stop_robot()?;
             break MissionOutcome::Timeout;
         }
     };
-    let last = sample(&sim, &engine, &truth);
+    let (sim, engine) = (&stepper.sim, &stepper.engine);
+    let last = sample(sim, engine, &truth);
     if series.last().map(|s: &SeriesSample| s.t) != Some(last.t) {
         series.push(last);
     }

@@ -272,6 +272,13 @@ impl Engine {
         &self.config
     }
 
+    /// Changes the score's weights from the next decision on (an operator retuning a mission).
+    pub fn set_weights(&mut self, weights: Weights) -> Result<(), EngineError> {
+        weights.validate().map_err(EngineError::Weights)?;
+        self.config.weights = weights;
+        Ok(())
+    }
+
     pub fn grid(&self) -> &OccupancyGrid {
         &self.grid
     }
