@@ -21,6 +21,9 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Serve the operator's page, the REST API and the live stream, with a simulated robot
+    /// (the default when no subcommand is given).
+    Serve(Box<crate::serve_cli::ServeArgs>),
     /// Run one whole mission headless, as fast as the machine allows.
     Run(Box<RunArgs>),
     /// List the built-in worlds.

@@ -10,3 +10,5 @@ pub mod cli;
 pub mod engine;
 pub mod export;
 pub mod mission;
+pub mod serve;
+pub mod serve_cli;

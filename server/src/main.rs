@@ -1,4 +1,5 @@
-//! `mission-control`: runs missions headless, lists worlds.
+//! `mission-control`: serves the operator's page and API (default), runs missions headless,
+//! lists worlds.
 
 use std::process::ExitCode;
 
@@ -21,7 +22,8 @@ fn main() -> ExitCode {
         }
     };
     let outcome = match &cli.command {
-        None => cli::run(&cli::RunArgs::default()),
+        None => server::serve_cli::serve(&server::serve_cli::ServeArgs::default()),
+        Some(Command::Serve(args)) => server::serve_cli::serve(args),
         Some(Command::Run(args)) => cli::run(args),
         Some(Command::Worlds) => cli::list_worlds(),
     };

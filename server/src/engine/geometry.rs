@@ -18,6 +18,12 @@ pub struct GridGeometry {
     pub height: usize,
 }
 
+impl Default for GridGeometry {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
 impl GridGeometry {
     /// No cells: what a layer has before its first data.
     pub const EMPTY: GridGeometry = GridGeometry {

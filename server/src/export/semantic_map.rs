@@ -5,6 +5,7 @@ use base64::Engine as _;
 use serde::Serialize;
 
 use crate::engine::objects::ellipse::Ellipse;
+use crate::engine::objects::Track;
 use crate::engine::rooms::RoomMap;
 use crate::engine::{
     Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint,
@@ -48,7 +49,7 @@ pub struct GridExport {
     pub viewed: String,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectExport {
     pub id: u64,
     pub label: String,
@@ -66,7 +67,7 @@ pub struct ObjectExport {
     pub image: Option<ImageExport>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ImageExport {
     pub width_px: u32,
     pub height_px: u32,
@@ -97,50 +98,61 @@ fn b64(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
+/// The occupancy and view-map layers as one byte per cell over the grid's geometry
+/// (occupancy: [`CELL_FREE`], [`CELL_OCCUPIED`], [`CELL_UNKNOWN`]; view: 1 seen, 0 not).
+pub fn grid_layers(engine: &Engine) -> (Vec<u8>, Vec<u8>) {
+    let grid = engine.grid();
+    let g = *grid.geometry();
+    let occupancy = (0..g.len())
+        .map(|i| match grid.state_at_index(i) {
+            Occupancy::Free => CELL_FREE,
+            Occupancy::Occupied => CELL_OCCUPIED,
+            Occupancy::Unknown => CELL_UNKNOWN,
+        })
+        .collect();
+    let view = engine.view_map();
+    let viewed = (0..g.len())
+        .map(|i| u8::from(view.layer().get(g.cell_at(i)).unwrap_or(false)))
+        .collect();
+    (occupancy, viewed)
+}
+
+/// The objects as exported (and streamed).
+pub fn export_objects(tracks: &[Track]) -> Vec<ObjectExport> {
+    tracks
+        .iter()
+        .map(|t| {
+            let s = t.summary();
+            ObjectExport {
+                id: s.id,
+                label: s.label,
+                mean: s.mean,
+                covariance: s.covariance,
+                ellipse: s.ellipse,
+                hits: s.hits,
+                misses: s.misses,
+                confidence: s.best_confidence,
+                first_seen_s: s.first_seen_s,
+                last_seen_s: s.last_seen_s,
+                image: t.image.as_ref().map(|i| ImageExport {
+                    width_px: i.width_px,
+                    height_px: i.height_px,
+                    rgb: b64(&i.rgb),
+                }),
+            }
+        })
+        .collect()
+}
+
 impl SemanticMap {
     /// The engine's map now, with `rooms` segmented from it.
     pub fn from_engine(world: &str, stamp_s: f64, engine: &Engine, rooms: &RoomMap) -> Self {
-        let grid = engine.grid();
-        let g = *grid.geometry();
-        let occupancy: Vec<u8> = (0..g.len())
-            .map(|i| match grid.state_at_index(i) {
-                Occupancy::Free => CELL_FREE,
-                Occupancy::Occupied => CELL_OCCUPIED,
-                Occupancy::Unknown => CELL_UNKNOWN,
-            })
-            .collect();
-        let view = engine.view_map();
-        let viewed: Vec<u8> = (0..g.len())
-            .map(|i| u8::from(view.layer().get(g.cell_at(i)).unwrap_or(false)))
-            .collect();
+        let g = *engine.grid().geometry();
+        let (occupancy, viewed) = grid_layers(engine);
         let labels: Vec<u8> = (0..g.len())
             .flat_map(|i| rooms.label_at(g.cell_at(i)).to_le_bytes())
             .collect();
-        let objects = engine
-            .objects()
-            .tracks()
-            .iter()
-            .map(|t| {
-                let s = t.summary();
-                ObjectExport {
-                    id: s.id,
-                    label: s.label,
-                    mean: s.mean,
-                    covariance: s.covariance,
-                    ellipse: s.ellipse,
-                    hits: s.hits,
-                    misses: s.misses,
-                    confidence: s.best_confidence,
-                    first_seen_s: s.first_seen_s,
-                    last_seen_s: s.last_seen_s,
-                    image: t.image.as_ref().map(|i| ImageExport {
-                        width_px: i.width_px,
-                        height_px: i.height_px,
-                        rgb: b64(&i.rgb),
-                    }),
-                }
-            })
-            .collect();
+        let objects = export_objects(engine.objects().tracks());
         let goals = engine
             .goals()
             .iter()

@@ -1,0 +1,173 @@
+//! The REST endpoints (documented by `/api/openapi.json`).
+
+use std::sync::Arc;
+
+use axum::body::Bytes;
+use axum::extract::{State, WebSocketUpgrade};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use drivers::World;
+use serde_json::json;
+use tokio::sync::oneshot;
+
+use super::error::ApiError;
+use super::mission_thread::{Control, Reply};
+use super::setup::{PatchRequest, StartRequest};
+use super::status::MissionStatus;
+use super::AppState;
+
+pub async fn health() -> Json<serde_json::Value> {
+    Json(json!({ "status": "ok", "version": env!("CARGO_PKG_VERSION") }))
+}
+
+pub async fn worlds() -> Json<serde_json::Value> {
+    let list: Vec<_> = World::builtin_names()
+        .iter()
+        .filter_map(|name| match World::builtin(name) {
+            Some(Ok(w)) => Some(json!({
+                "name": name,
+                "free_area_m2": w.free_area_m2(0.05),
+                "objects": w.objects.len(),
+                "rooms": w.rooms.len(),
+            })),
+            _ => None,
+        })
+        .collect();
+    Json(json!(list))
+}
+
+pub async fn mission(State(state): State<Arc<AppState>>) -> Json<MissionStatus> {
+    let live = state.live.borrow().clone();
+    Json((*live.status).clone())
+}
+
+/// Sends a command to the mission thread and waits for its answer.
+async fn ask<T>(state: &AppState, make: impl FnOnce(Reply<T>) -> Control) -> Result<T, ApiError> {
+    let (tx, rx) = oneshot::channel();
+    state
+        .controls
+        .try_send(make(tx))
+        .map_err(|_| ApiError::unavailable("the mission is busy: try again"))?;
+    rx.await
+        .map_err(|_| ApiError::unavailable("the mission thread has stopped"))?
+}
+
+/// Parses a JSON body; an empty one is the default request. Errors name the field.
+fn body<T: serde::de::DeserializeOwned + Default>(bytes: &Bytes) -> Result<T, ApiError> {
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        return Ok(T::default());
+    }
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if matches!(path.as_str(), "" | "." | "?") {
+            ApiError::bad_request(format!("request body: {inner}"))
+        } else {
+            ApiError::bad_request(format!("request body: {path}: {inner}"))
+        }
+    })?;
+    de.end()
+        .map_err(|e| ApiError::bad_request(format!("request body: {e}")))?;
+    Ok(value)
+}
+
+pub async fn start(
+    State(state): State<Arc<AppState>>,
+    bytes: Bytes,
+) -> Result<Json<MissionStatus>, ApiError> {
+    let request: StartRequest = body(&bytes)?;
+    let setup = request.to_setup(&state.defaults)?;
+    ask(&state, |r| Control::Start(Box::new(setup), r))
+        .await
+        .map(Json)
+}
+
+pub async fn stop(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
+    ask(&state, Control::Stop).await.map(Json)
+}
+
+pub async fn pause(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
+    ask(&state, Control::Pause).await.map(Json)
+}
+
+pub async fn resume(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
+    ask(&state, Control::Resume).await.map(Json)
+}
+
+pub async fn patch(
+    State(state): State<Arc<AppState>>,
+    bytes: Bytes,
+) -> Result<Json<MissionStatus>, ApiError> {
+    let request: PatchRequest = body(&bytes)?;
+    let current = state.live.borrow().status.weights;
+    let weights = request.weights(current)?;
+    let speed = request.speed()?;
+    if weights.is_none() && speed.is_none() {
+        return Err(ApiError::bad_request(
+            "request body: nothing to change (expected lambda_obj, lambda_map, lambda_dist or speed)",
+        ));
+    }
+    ask(&state, |reply| Control::Patch {
+        weights,
+        speed,
+        reply,
+    })
+    .await
+    .map(Json)
+}
+
+pub async fn map(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
+    let map = ask(&state, |r| Control::Map(wrap(r))).await?;
+    let map = map.ok_or_else(|| ApiError::conflict("no map yet: start a mission first"))?;
+    Ok(Json(*map).into_response())
+}
+
+pub async fn map_pgm(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
+    let (pgm, _) = map_server(&state).await?;
+    Ok(([(header::CONTENT_TYPE, "image/x-portable-graymap")], pgm).into_response())
+}
+
+pub async fn map_yaml(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
+    let (_, yaml) = map_server(&state).await?;
+    Ok(([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response())
+}
+
+async fn map_server(state: &AppState) -> Result<(Vec<u8>, String), ApiError> {
+    ask(state, |r| Control::MapServer(wrap(r)))
+        .await?
+        .ok_or_else(|| ApiError::conflict("no map yet: start a mission first"))
+}
+
+/// Adapts a plain one-shot answer to the `Reply` shape `ask` waits on.
+fn wrap<T: Send + 'static>(reply: Reply<T>) -> oneshot::Sender<T> {
+    let (tx, rx) = oneshot::channel();
+    tokio::spawn(async move {
+        if let Ok(v) = rx.await {
+            let _ = reply.send(Ok(v));
+        }
+    });
+    tx
+}
+
+pub async fn ws(State(state): State<Arc<AppState>>, upgrade: WebSocketUpgrade) -> Response {
+    upgrade
+        .max_message_size(64 * 1024)
+        .on_upgrade(move |socket| super::ws::serve_client(socket, state))
+}
+
+pub async fn openapi() -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/json")],
+        super::openapi::DOCUMENT,
+    )
+        .into_response()
+}
+
+pub async fn not_found() -> ApiError {
+    ApiError {
+        status: axum::http::StatusCode::NOT_FOUND,
+        message: "no such endpoint (see /api/openapi.json)".into(),
+    }
+}

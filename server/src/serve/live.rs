@@ -1,0 +1,164 @@
+//! The mission as last published by the mission thread: what a stream client diffs against.
+//! Every part carries a sequence number (or per-tile versions) so that a client can send just
+//! what changed since it last looked, however many publications it slept through.
+
+use std::sync::Arc;
+
+use super::messages::{DecisionMsg, GridMsg, PoseMsg, RoomsMsg};
+use super::status::MissionStatus;
+use crate::engine::geometry::GridGeometry;
+use crate::export::semantic_map::ObjectExport;
+use crate::mission::SeriesSample;
+
+/// Tiles are this many cells on a side.
+pub const TILE_SIZE: usize = 64;
+
+#[derive(Debug, Clone, Default)]
+pub struct GridLayers {
+    pub geometry: GridGeometry,
+    /// Increments whenever the geometry changes (all tiles are then new).
+    pub geometry_seq: u64,
+    pub occupancy: Vec<u8>,
+    pub view: Vec<u8>,
+    /// Per layer, per tile (row-major over tiles): a version that changes with the content.
+    pub versions: [Vec<u64>; 2],
+}
+
+impl GridLayers {
+    pub fn tiles_x(&self) -> usize {
+        self.geometry.width.div_ceil(TILE_SIZE)
+    }
+
+    pub fn tiles_y(&self) -> usize {
+        self.geometry.height.div_ceil(TILE_SIZE)
+    }
+
+    pub fn msg(&self) -> GridMsg {
+        let g = &self.geometry;
+        GridMsg {
+            resolution_m: g.resolution_m,
+            origin_m: [
+                g.origin[0] as f64 * g.resolution_m,
+                g.origin[1] as f64 * g.resolution_m,
+            ],
+            width: g.width,
+            height: g.height,
+            tile_size: TILE_SIZE,
+        }
+    }
+
+    /// The next layers from new cell bytes: versions bump where a tile's bytes differ (all of
+    /// them when the geometry changed).
+    pub fn next(
+        &self,
+        geometry: GridGeometry,
+        occupancy: Vec<u8>,
+        view: Vec<u8>,
+        version: u64,
+    ) -> GridLayers {
+        let mut next = GridLayers {
+            geometry,
+            geometry_seq: self.geometry_seq,
+            occupancy,
+            view,
+            versions: [Vec::new(), Vec::new()],
+        };
+        let same_geometry = geometry == self.geometry;
+        if !same_geometry {
+            next.geometry_seq += 1;
+        }
+        let (tx, ty) = (next.tiles_x(), next.tiles_y());
+        for layer in 0..2 {
+            let mut versions = Vec::with_capacity(tx * ty);
+            for j in 0..ty {
+                for i in 0..tx {
+                    let k = j * tx + i;
+                    let old = same_geometry
+                        .then(|| self.versions[layer].get(k).copied())
+                        .flatten();
+                    let changed = match old {
+                        Some(_) => next.tile_differs(self, layer, i, j),
+                        None => true,
+                    };
+                    versions.push(if changed {
+                        version
+                    } else {
+                        old.unwrap_or(version)
+                    });
+                }
+            }
+            next.versions[layer] = versions;
+        }
+        next
+    }
+
+    fn layer(&self, layer: usize) -> &[u8] {
+        if layer == 0 {
+            &self.occupancy
+        } else {
+            &self.view
+        }
+    }
+
+    fn tile_differs(&self, other: &GridLayers, layer: usize, tx: usize, ty: usize) -> bool {
+        let w = self.geometry.width;
+        let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
+        let x1 = (x0 + TILE_SIZE).min(w);
+        let y1 = (y0 + TILE_SIZE).min(self.geometry.height);
+        let (a, b) = (self.layer(layer), other.layer(layer));
+        (y0..y1).any(|row| a.get(row * w + x0..row * w + x1) != b.get(row * w + x0..row * w + x1))
+    }
+}
+
+/// One publication.
+#[derive(Debug, Clone, Default)]
+pub struct Live {
+    pub status: Arc<MissionStatus>,
+    /// Increments when the state changes or a new mission starts (not on every figure).
+    pub status_seq: u64,
+    /// A client holding another mission id resyncs.
+    pub mission_id: u64,
+    pub pose: Option<PoseMsg>,
+    pub grid: Arc<GridLayers>,
+    pub trail: Arc<Vec<[f64; 2]>>,
+    pub decision: Option<Arc<DecisionMsg>>,
+    pub path: Arc<Vec<[f64; 2]>>,
+    pub path_seq: u64,
+    pub objects: Arc<Vec<ObjectExport>>,
+    pub objects_seq: u64,
+    pub rooms: Arc<RoomsMsg>,
+    pub rooms_seq: u64,
+    pub series: Arc<Vec<SeriesSample>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry(width: usize, height: usize) -> GridGeometry {
+        GridGeometry {
+            resolution_m: 0.05,
+            origin: [0, 0],
+            width,
+            height,
+        }
+    }
+
+    #[test]
+    fn only_changed_tiles_get_new_versions() {
+        let g = geometry(100, 70); // 2 x 2 tiles
+        let empty = GridLayers::default();
+        let first = empty.next(g, vec![255; 7000], vec![0; 7000], 1);
+        assert_eq!(first.versions[0], vec![1, 1, 1, 1]);
+        let mut occupancy = first.occupancy.clone();
+        occupancy[65 * 100 + 80] = 0; // tile (1, 1)
+        let second = first.next(g, occupancy, first.view.clone(), 2);
+        assert_eq!(second.versions[0], vec![1, 1, 1, 2]);
+        assert_eq!(second.versions[1], vec![1, 1, 1, 1]);
+        assert_eq!(second.geometry_seq, first.geometry_seq);
+        let grown = second.next(geometry(130, 70), vec![255; 9100], vec![0; 9100], 3);
+        assert_eq!(grown.geometry_seq, second.geometry_seq + 1);
+        assert!(grown.versions[0].iter().all(|&v| v == 3));
+        assert_eq!(grown.tiles_x(), 3);
+    }
+}

@@ -1,0 +1,649 @@
+//! The thread that owns the robot: the simulator and the engine, stepped against wall time at
+//! the mission's speed. Clients never touch it directly: commands arrive on a bounded channel
+//! and are answered on one-shot channels; what it does is published (a `watch` of the latest
+//! [`Live`] and a bounded broadcast of events). Nothing a client does can block it.
+
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use tokio::sync::{broadcast, oneshot, watch};
+
+use super::error::ApiError;
+use super::live::Live;
+use super::messages::{CandidateMsg, DecisionMsg, EventKind, EventMsg, PoseMsg, PoseXy, RoomsMsg};
+use super::setup::MissionSetup;
+use super::speed::Speed;
+use super::status::{Figures, MissionState, MissionStatus};
+use crate::engine::{GoalOutcome, MissionPhase, Outcome, Weights};
+use crate::export::semantic_map::{export_objects, grid_layers};
+use crate::export::SemanticMap;
+use crate::mission::{coverage, SeriesSample, Stepper};
+
+pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
+
+/// What a client can ask of the mission thread.
+#[derive(Debug)]
+pub enum Control {
+    Start(Box<MissionSetup>, Reply<MissionStatus>),
+    Stop(Reply<MissionStatus>),
+    Pause(Reply<MissionStatus>),
+    Resume(Reply<MissionStatus>),
+    Patch {
+        weights: Option<Weights>,
+        speed: Option<Speed>,
+        reply: Reply<MissionStatus>,
+    },
+    /// The semantic map (JSON export) or the occupancy grid's map_server files.
+    Map(oneshot::Sender<Option<Box<SemanticMap>>>),
+    MapServer(oneshot::Sender<Option<(Vec<u8>, String)>>),
+    Shutdown,
+}
+
+/// Publications per wall second.
+const PUBLISH_PERIOD: Duration = Duration::from_millis(100);
+/// Longest stretch of stepping before the thread looks at its commands again.
+const STEP_BUDGET: Duration = Duration::from_millis(40);
+/// Wall time that can be caught up at once (after a slow step), so a stall does not turn
+/// into a burst.
+const MAX_CATCH_UP_S: f64 = 0.5;
+const ROOMS_PERIOD: Duration = Duration::from_secs(2);
+const COVERAGE_PERIOD: Duration = Duration::from_secs(1);
+const SERIES_PERIOD_S: f64 = 10.0;
+
+#[derive(Debug)]
+struct Mission {
+    setup: MissionSetup,
+    stepper: Stepper,
+    truth: drivers::TruthGrid,
+    id: u64,
+    paused: bool,
+    stopped: bool,
+    failed: Option<String>,
+    speed: Speed,
+    sim_target_s: f64,
+    last_advance: Instant,
+    goal_outcomes: Vec<GoalOutcome>,
+    track_ids: Vec<u64>,
+    phase: MissionPhase,
+    coverage: (Option<f64>, Option<f64>),
+    last_coverage: Option<Instant>,
+    last_rooms: Option<Instant>,
+    last_series_s: f64,
+    decisions_published: u64,
+}
+
+#[derive(Debug)]
+pub struct MissionThread {
+    controls: Receiver<Control>,
+    live: watch::Sender<Arc<Live>>,
+    events: broadcast::Sender<Arc<EventMsg>>,
+    mission: Option<Mission>,
+    missions_started: u64,
+    publication: Live,
+    version: u64,
+    idle_speed: Speed,
+}
+
+impl MissionThread {
+    pub fn new(
+        controls: Receiver<Control>,
+        live: watch::Sender<Arc<Live>>,
+        events: broadcast::Sender<Arc<EventMsg>>,
+        idle_speed: Speed,
+    ) -> Self {
+        Self {
+            controls,
+            live,
+            events,
+            mission: None,
+            missions_started: 0,
+            publication: Live::default(),
+            version: 0,
+            idle_speed,
+        }
+    }
+
+    /// Runs until `Shutdown` or until every sender is gone; stops the robot on the way out.
+    pub fn run(mut self) {
+        self.publish(true);
+        let mut last_publish = Instant::now();
+        loop {
+            let running = self.mission.as_ref().is_some_and(Mission::is_running);
+            let wait = if running {
+                Duration::ZERO
+            } else {
+                PUBLISH_PERIOD
+            };
+            match self.controls.recv_timeout(wait) {
+                Ok(Control::Shutdown) => break,
+                Ok(control) => self.handle(control),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            while let Ok(control) = self.controls.try_recv() {
+                if matches!(control, Control::Shutdown) {
+                    self.shut_down();
+                    return;
+                }
+                self.handle(control);
+            }
+            if let Some(m) = &mut self.mission {
+                if m.is_running() {
+                    if let Some(event) = m.advance() {
+                        let _ = self.events.send(Arc::new(event));
+                    }
+                }
+            }
+            if last_publish.elapsed() >= PUBLISH_PERIOD {
+                self.publish(false);
+                last_publish = Instant::now();
+            }
+            // At a real-time factor, sleep off the rest of the period instead of spinning.
+            if let Some(m) = &self.mission {
+                if m.is_running() && m.speed != Speed::Max {
+                    let spare = PUBLISH_PERIOD.saturating_sub(last_publish.elapsed());
+                    std::thread::sleep(spare.min(Duration::from_millis(20)));
+                }
+            }
+        }
+        self.shut_down();
+    }
+
+    fn shut_down(&mut self) {
+        if let Some(m) = &mut self.mission {
+            // Best effort: the simulator accepts a stop in any state.
+            let _ = m.stepper.stop_robot();
+            m.stopped = m.stopped || m.is_running();
+            m.paused = false;
+        }
+        self.publish(true);
+    }
+
+    fn event(&self, kind: EventKind, message: String) {
+        let t = self
+            .mission
+            .as_ref()
+            .map_or(0.0, |m| m.stepper.sim.time_s());
+        // No receiver is not an error: nobody is watching.
+        let _ = self.events.send(Arc::new(EventMsg { t, kind, message }));
+    }
+
+    fn handle(&mut self, control: Control) {
+        match control {
+            Control::Start(setup, reply) => {
+                let result = self.start(*setup);
+                let _ = reply.send(result);
+            }
+            Control::Stop(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() => {
+                        let r = m.stepper.stop_robot();
+                        m.stopped = true;
+                        m.paused = false;
+                        match r {
+                            Ok(()) => Ok(()),
+                            Err(e) => Err(ApiError::internal(format!("stopping the robot: {e}"))),
+                        }
+                    }
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                let result = result.map(|()| {
+                    self.event(EventKind::MissionStopped, "stopped by the operator".into());
+                    self.publish(true);
+                    self.status()
+                });
+                let _ = reply.send(result);
+            }
+            Control::Pause(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_running() => {
+                        m.paused = true;
+                        let _ = m.stepper.stop_robot();
+                        Ok(())
+                    }
+                    Some(m) if m.paused => Err(ApiError::conflict("the mission is already paused")),
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                let result = result.map(|()| {
+                    self.event(EventKind::MissionPaused, "paused".into());
+                    self.publish(true);
+                    self.status()
+                });
+                let _ = reply.send(result);
+            }
+            Control::Resume(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.paused && !m.stopped => {
+                        m.paused = false;
+                        m.last_advance = Instant::now();
+                        m.sim_target_s = m.stepper.sim.time_s();
+                        Ok(())
+                    }
+                    _ => Err(ApiError::conflict("no mission is paused")),
+                };
+                let result = result.map(|()| {
+                    self.event(EventKind::MissionResumed, "resumed".into());
+                    self.publish(true);
+                    self.status()
+                });
+                let _ = reply.send(result);
+            }
+            Control::Patch {
+                weights,
+                speed,
+                reply,
+            } => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() => {
+                        let mut r = Ok(());
+                        if let Some(w) = weights {
+                            r = m
+                                .stepper
+                                .engine
+                                .set_weights(w)
+                                .map(|()| m.setup.spec.weights = w)
+                                .map_err(|e| ApiError::bad_request(e.to_string()));
+                        }
+                        if let (Ok(()), Some(s)) = (&r, speed) {
+                            m.speed = s;
+                            m.sim_target_s = m.stepper.sim.time_s();
+                            m.last_advance = Instant::now();
+                        }
+                        r
+                    }
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                let result = result.map(|()| {
+                    self.publish(true);
+                    self.status()
+                });
+                let _ = reply.send(result);
+            }
+            Control::Map(reply) => {
+                let map = self.mission.as_ref().and_then(|m| {
+                    let rooms = m.stepper.engine.rooms().ok()?;
+                    let world = &m.setup.spec.world.name;
+                    Some(Box::new(SemanticMap::from_engine(
+                        world,
+                        m.stepper.sim.time_s(),
+                        &m.stepper.engine,
+                        &rooms,
+                    )))
+                });
+                let _ = reply.send(map);
+            }
+            Control::MapServer(reply) => {
+                let files = self.mission.as_ref().map(|m| {
+                    let grid = m.stepper.engine.grid();
+                    (
+                        crate::export::map_server::pgm(grid),
+                        crate::export::map_server::yaml(grid, "map.pgm"),
+                    )
+                });
+                let _ = reply.send(files);
+            }
+            Control::Shutdown => {}
+        }
+    }
+
+    fn start(&mut self, setup: MissionSetup) -> Result<MissionStatus, ApiError> {
+        if self.mission.as_ref().is_some_and(Mission::is_active) {
+            return Err(ApiError::conflict(
+                "a mission is already running: stop it first",
+            ));
+        }
+        let stepper =
+            Stepper::new(&setup.spec).map_err(|e| ApiError::bad_request(e.to_string()))?;
+        let resolution_m = stepper.engine.grid().params().resolution_m;
+        let truth = setup.spec.world.truth_grid(resolution_m);
+        self.missions_started += 1;
+        let speed = setup.speed;
+        let world = setup.spec.world.name.clone();
+        self.mission = Some(Mission {
+            setup,
+            stepper,
+            truth,
+            id: self.missions_started,
+            paused: false,
+            stopped: false,
+            failed: None,
+            speed,
+            sim_target_s: 0.0,
+            last_advance: Instant::now(),
+            goal_outcomes: Vec::new(),
+            track_ids: Vec::new(),
+            phase: MissionPhase::Starting,
+            coverage: (Some(0.0), Some(0.0)),
+            last_coverage: None,
+            last_rooms: None,
+            last_series_s: f64::NEG_INFINITY,
+            decisions_published: 0,
+        });
+        // A new mission: every client starts over from a snapshot.
+        self.publication = Live::default();
+        self.event(
+            EventKind::MissionStarted,
+            format!("mission {} on {world}", self.missions_started),
+        );
+        self.publish(true);
+        Ok(self.status())
+    }
+
+    fn status(&self) -> MissionStatus {
+        (*self.publication.status).clone()
+    }
+
+    /// Builds and sends the next publication; `force` counts as a change of state.
+    fn publish(&mut self, force: bool) {
+        self.version += 1;
+        let version = self.version;
+        let mut events = Vec::new();
+        let previous = std::mem::take(&mut self.publication);
+        let mut next = previous.clone();
+        let status = match &mut self.mission {
+            None => MissionStatus {
+                speed: self.idle_speed,
+                ..MissionStatus::default()
+            },
+            Some(m) => {
+                m.publish_into(&mut next, version, &mut events);
+                m.status()
+            }
+        };
+        if force
+            || status.state != previous.status.state
+            || status.mission_id != previous.mission_id
+        {
+            next.status_seq = previous.status_seq + 1;
+        }
+        next.mission_id = status.mission_id;
+        next.status = Arc::new(status);
+        self.publication = next;
+        for (kind, message) in events {
+            self.event(kind, message);
+        }
+        // No receiver left only happens at shutdown.
+        let _ = self.live.send(Arc::new(self.publication.clone()));
+    }
+}
+
+impl Mission {
+    fn is_finished(&self) -> bool {
+        self.stepper.engine.outcome().is_some()
+    }
+
+    fn is_active(&self) -> bool {
+        !self.stopped && self.failed.is_none() && !self.is_finished()
+    }
+
+    fn is_running(&self) -> bool {
+        self.is_active() && !self.paused
+    }
+
+    fn state(&self) -> MissionState {
+        if self.failed.is_some() {
+            return MissionState::Failed;
+        }
+        if self.stopped {
+            return MissionState::Stopped;
+        }
+        match self.stepper.engine.outcome() {
+            Some(Outcome::Stalled) => return MissionState::Stalled,
+            Some(_) => return MissionState::Complete,
+            None => {}
+        }
+        if self.paused {
+            return MissionState::Paused;
+        }
+        match self.stepper.engine.phase() {
+            MissionPhase::Improving => MissionState::Improving,
+            _ => MissionState::Exploring,
+        }
+    }
+
+    /// Steps toward the wall-clock target; returns an event when the mission fails.
+    fn advance(&mut self) -> Option<EventMsg> {
+        let now = Instant::now();
+        let elapsed_s = now
+            .duration_since(self.last_advance)
+            .as_secs_f64()
+            .min(MAX_CATCH_UP_S);
+        self.last_advance = now;
+        let sim_now = self.stepper.sim.time_s();
+        self.sim_target_s = match self.speed {
+            Speed::Factor(f) => self.sim_target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s,
+            Speed::Max => f64::INFINITY,
+        };
+        let started = Instant::now();
+        while self.stepper.sim.time_s() < self.sim_target_s
+            && started.elapsed() < STEP_BUDGET
+            && !self.is_finished()
+        {
+            if let Err(e) = self.stepper.step() {
+                let message = format!("mission failed: {e}");
+                self.failed = Some(message.clone());
+                let _ = self.stepper.stop_robot();
+                return Some(EventMsg {
+                    t: self.stepper.sim.time_s(),
+                    kind: EventKind::MissionFinished,
+                    message,
+                });
+            }
+        }
+        None
+    }
+
+    fn status(&self) -> MissionStatus {
+        let engine = &self.stepper.engine;
+        let sim = &self.stepper.sim;
+        let (seen, free) = engine.camera_coverage_counts();
+        MissionStatus {
+            state: self.state(),
+            mission_id: self.id,
+            world: self.setup.spec.world.name.clone(),
+            strategy: self.setup.spec.strategy_name.clone(),
+            weights: self.setup.spec.weights,
+            seed: self.setup.spec.seed,
+            speed: self.speed,
+            figures: Figures {
+                sim_time_s: sim.time_s(),
+                path_length_m: sim.distance_travelled_m(),
+                decisions: engine.stats().decisions,
+                laser_coverage: self.coverage.0,
+                camera_coverage: self.coverage.1,
+                camera_coverage_of_known: if free > 0 {
+                    seen as f64 / free as f64
+                } else {
+                    0.0
+                },
+                objects: engine.objects().tracks().len(),
+                collisions: sim.collisions(),
+            },
+            sample: None,
+            error: self.failed.clone(),
+        }
+    }
+
+    /// Fills the parts of `next` that changed, and the events of what happened since.
+    fn publish_into(
+        &mut self,
+        next: &mut Live,
+        version: u64,
+        events: &mut Vec<(EventKind, String)>,
+    ) {
+        let engine = &self.stepper.engine;
+        let sim = &self.stepper.sim;
+        let t = sim.time_s();
+        if let Some(p) = engine.pose() {
+            next.pose = Some(PoseMsg {
+                t,
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+                pan_rad: sim.pan_rad(),
+            });
+        }
+        let (occupancy, view) = grid_layers(engine);
+        next.grid = Arc::new(
+            next.grid
+                .next(*engine.grid().geometry(), occupancy, view, version),
+        );
+        let trajectory = engine.trajectory();
+        if trajectory.len() != next.trail.len() {
+            next.trail = Arc::new(trajectory.iter().map(|p| [p.x, p.y]).collect());
+        }
+        let decisions = engine.stats().decisions;
+        if decisions != self.decisions_published {
+            self.decisions_published = decisions;
+            next.decision = Some(Arc::new(decision_msg(engine, t, decisions)));
+        }
+        let path: Vec<[f64; 2]> = engine
+            .current_path()
+            .map(|p| p.points().iter().map(|q| [q.x, q.y]).collect())
+            .unwrap_or_default();
+        if path != *next.path {
+            next.path = Arc::new(path);
+            next.path_seq += 1;
+        }
+        // Goals and objects that changed since the last publication become events.
+        for (i, goal) in engine.goals().iter().enumerate() {
+            let before = self.goal_outcomes.get(i).copied();
+            if before != Some(goal.outcome) {
+                match goal.outcome {
+                    GoalOutcome::Reached => {
+                        events.push((EventKind::GoalReached, format!("goal {} reached", i + 1)))
+                    }
+                    GoalOutcome::Abandoned => events.push((
+                        EventKind::GoalAbandoned,
+                        format!("goal {} abandoned", i + 1),
+                    )),
+                    _ => {}
+                }
+            }
+        }
+        self.goal_outcomes = engine.goals().iter().map(|g| g.outcome).collect();
+        let tracks = engine.objects().tracks();
+        let ids: Vec<u64> = tracks.iter().map(|t| t.id).collect();
+        for t in tracks.iter().filter(|t| !self.track_ids.contains(&t.id)) {
+            events.push((
+                EventKind::ObjectFound,
+                format!("{} (object {}) found", t.label, t.id),
+            ));
+        }
+        for id in self.track_ids.iter().filter(|id| !ids.contains(id)) {
+            events.push((EventKind::ObjectRemoved, format!("object {id} removed")));
+        }
+        self.track_ids = ids;
+        let objects = export_objects(tracks);
+        if objects != *next.objects {
+            next.objects = Arc::new(objects);
+            next.objects_seq += 1;
+        }
+        let phase = engine.phase();
+        if phase != self.phase {
+            self.phase = phase;
+            events.push((
+                EventKind::PhaseChanged,
+                format!("phase: {phase:?}").to_lowercase(),
+            ));
+            if phase == MissionPhase::Finished {
+                events.push((
+                    EventKind::MissionFinished,
+                    format!("mission finished: {:?}", engine.outcome()).to_lowercase(),
+                ));
+            }
+        }
+        let rooms_due = self
+            .last_rooms
+            .is_none_or(|at| at.elapsed() >= ROOMS_PERIOD)
+            || phase == MissionPhase::Finished && next.rooms_seq == 0;
+        if rooms_due {
+            if let Ok(rooms) = engine.rooms() {
+                let msg = RoomsMsg {
+                    rooms: rooms.rooms,
+                    doors: rooms.doors,
+                };
+                if msg != *next.rooms {
+                    next.rooms = Arc::new(msg);
+                    next.rooms_seq += 1;
+                }
+            }
+            self.last_rooms = Some(Instant::now());
+        }
+        if self
+            .last_coverage
+            .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
+        {
+            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
+            self.coverage = (Some(c.laser), Some(c.camera));
+            self.last_coverage = Some(Instant::now());
+        }
+        if t - self.last_series_s >= SERIES_PERIOD_S
+            || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t)
+        {
+            self.last_series_s = t;
+            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
+            self.coverage = (Some(c.laser), Some(c.camera));
+            let mut series = (*next.series).clone();
+            series.push(SeriesSample {
+                t,
+                distance_m: sim.distance_travelled_m(),
+                laser_coverage: c.laser,
+                camera_coverage: c.camera,
+            });
+            next.series = Arc::new(series);
+        }
+    }
+}
+
+fn decision_msg(engine: &crate::engine::Engine, t: f64, seq: u64) -> DecisionMsg {
+    let candidates = engine.last_candidates();
+    let goal = engine
+        .goals()
+        .last()
+        .filter(|g| g.decided_at_s >= t - 1e-9 || engine.current_path().is_some());
+    let chosen = goal.and_then(|g| candidates.iter().position(|c| c.pose == g.candidate.pose));
+    let weights = engine.config().weights;
+    let grid = engine.grid();
+    let g = *grid.geometry();
+    let frontiers =
+        crate::engine::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
+            .regions
+            .iter()
+            .map(|r| {
+                r.cells
+                    .iter()
+                    .map(|&i| {
+                        let c = g.center_of(g.cell_at(i));
+                        [c.x, c.y]
+                    })
+                    .collect()
+            })
+            .collect();
+    DecisionMsg {
+        t,
+        seq,
+        candidates: candidates
+            .iter()
+            .map(|c| CandidateMsg {
+                x: c.pose.x,
+                y: c.pose.y,
+                theta: c.pose.theta,
+                s_obj: c.s_obj,
+                s_map: c.s_map,
+                s_dist: c.s_dist,
+                score: c.score,
+                dominant: c.dominant(&weights),
+                source: c.source,
+            })
+            .collect(),
+        chosen,
+        goal: goal.map(|g| PoseXy {
+            x: g.candidate.pose.x,
+            y: g.candidate.pose.y,
+            theta: g.candidate.pose.theta,
+        }),
+        frontiers,
+    }
+}

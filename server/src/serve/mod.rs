@@ -1,0 +1,204 @@
+//! The mission-control server: an axum app hosting the mission thread (simulator + engine),
+//! its REST API, the live WebSocket stream and the operator's page. Only this module (and
+//! `export`) knows JSON and WebSocket; the engine stays sans-IO.
+//!
+//! - [`mission_thread`]: the thread that owns the robot, stepped against wall time.
+//! - [`live`]: what it publishes; [`ws`]: the stream diffing it per client.
+//! - [`api`]: REST handlers; [`setup`]: request validation; [`auth`]: token and Origin.
+
+pub mod api;
+pub mod auth;
+pub mod error;
+pub mod live;
+pub mod messages;
+pub mod mission_thread;
+pub mod openapi;
+pub mod run;
+pub mod setup;
+pub mod speed;
+pub mod status;
+pub mod web;
+pub mod ws;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use axum::extract::DefaultBodyLimit;
+use axum::routing::{get, post};
+use axum::Router;
+use tokio::sync::{broadcast, watch};
+
+use live::Live;
+use messages::EventMsg;
+use mission_thread::{Control, MissionThread};
+use setup::{Defaults, MissionSetup};
+use speed::Speed;
+
+/// Every route, for the OpenAPI test.
+pub const ROUTES: &[&str] = &[
+    "/api/health",
+    "/api/worlds",
+    "/api/mission",
+    "/api/mission/start",
+    "/api/mission/stop",
+    "/api/mission/pause",
+    "/api/mission/resume",
+    "/api/map",
+    "/api/map.pgm",
+    "/api/map.yaml",
+    "/api/openapi.json",
+    "/ws",
+];
+
+/// Request bodies are small JSON objects; anything larger is refused (413).
+pub const BODY_LIMIT_BYTES: usize = 16 * 1024;
+
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    pub token: Option<String>,
+    /// Origins allowed besides the server's own.
+    pub allowed_origins: Vec<String>,
+    /// Messages queued per stream client before it counts as behind.
+    pub client_queue: usize,
+    pub defaults: Defaults,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        Self {
+            token: None,
+            allowed_origins: Vec::new(),
+            client_queue: 512,
+            defaults: Defaults {
+                world: "pacom".into(),
+                speed: Speed::Factor(1.0),
+            },
+        }
+    }
+}
+
+#[derive(Debug)]
+pub struct AppState {
+    pub config: ServeConfig,
+    pub defaults: Defaults,
+    pub controls: std::sync::mpsc::SyncSender<Control>,
+    pub live: watch::Receiver<Arc<Live>>,
+    pub events: broadcast::Sender<Arc<EventMsg>>,
+    /// Flips to true when the server shuts down; stream clients then close.
+    pub shutdown: watch::Receiver<bool>,
+}
+
+/// The running mission thread and the state the router needs.
+#[derive(Debug)]
+pub struct Server {
+    pub state: Arc<AppState>,
+    shutdown: watch::Sender<bool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Server {
+    /// Starts the mission thread, and a first mission when `initial` is given.
+    pub fn start(config: ServeConfig, initial: Option<MissionSetup>) -> std::io::Result<Server> {
+        let (controls, controls_rx) = std::sync::mpsc::sync_channel(64);
+        let (live_tx, live_rx) = watch::channel(Arc::new(Live::default()));
+        let (events, _) = broadcast::channel(256);
+        let (shutdown, shutdown_rx) = watch::channel(false);
+        let thread =
+            MissionThread::new(controls_rx, live_tx, events.clone(), config.defaults.speed);
+        let thread = std::thread::Builder::new()
+            .name("mission".into())
+            .spawn(move || thread.run())?;
+        if let Some(setup) = initial {
+            let (tx, _rx) = tokio::sync::oneshot::channel();
+            // The queue is empty: this cannot be full.
+            let _ = controls.try_send(Control::Start(Box::new(setup), tx));
+        }
+        let state = Arc::new(AppState {
+            defaults: config.defaults.clone(),
+            config,
+            controls,
+            live: live_rx,
+            events,
+            shutdown: shutdown_rx,
+        });
+        Ok(Server {
+            state,
+            shutdown,
+            thread: Some(thread),
+        })
+    }
+
+    /// Without waiting: the mission thread stops the robot and ends, stream clients close.
+    pub fn begin_shutdown(&self) {
+        let _ = self.shutdown.send(true);
+        // A full queue means the thread is busy; `stop` then waits for it to drain.
+        let _ = self.state.controls.try_send(Control::Shutdown);
+    }
+
+    /// Stops the robot, ends the stream clients and the mission thread, and waits for it.
+    pub fn stop(&mut self) {
+        let _ = self.shutdown.send(true);
+        let _ = self.state.controls.send(Control::Shutdown);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+
+    /// A handle that can begin the shutdown from a signal handler.
+    pub fn shutdown_handle(&self) -> ShutdownHandle {
+        ShutdownHandle {
+            shutdown: self.shutdown.clone(),
+            controls: self.state.controls.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ShutdownHandle {
+    shutdown: watch::Sender<bool>,
+    controls: std::sync::mpsc::SyncSender<Control>,
+}
+
+impl ShutdownHandle {
+    pub fn begin(&self) {
+        let _ = self.shutdown.send(true);
+        let _ = self.controls.try_send(Control::Shutdown);
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// The router: REST under `/api`, the stream at `/ws`, the page at `/`.
+pub fn app(state: Arc<AppState>) -> Router {
+    Router::new()
+        .route("/api/health", get(api::health))
+        .route("/api/worlds", get(api::worlds))
+        .route("/api/mission", get(api::mission).patch(api::patch))
+        .route("/api/mission/start", post(api::start))
+        .route("/api/mission/stop", post(api::stop))
+        .route("/api/mission/pause", post(api::pause))
+        .route("/api/mission/resume", post(api::resume))
+        .route("/api/map", get(api::map))
+        .route("/api/map.pgm", get(api::map_pgm))
+        .route("/api/map.yaml", get(api::map_yaml))
+        .route("/api/openapi.json", get(api::openapi))
+        .route("/api/{*rest}", get(api::not_found).post(api::not_found))
+        .route("/ws", get(api::ws))
+        .route("/", get(web::index))
+        .route("/{file}", get(web::asset))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::guard,
+        ))
+        .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
+        .with_state(state)
+}
+
+/// Whether an address is loopback: only then may the server run without a token.
+pub fn is_loopback(addr: &SocketAddr) -> bool {
+    addr.ip().is_loopback()
+}

@@ -1,0 +1,121 @@
+//! `mission-control serve`: the server, on loopback by default.
+
+use std::net::SocketAddr;
+
+use anyhow::Context;
+use clap::Args;
+use drivers::World;
+
+use crate::cli::UsageError;
+use crate::engine::Strategy;
+use crate::mission::MissionSpec;
+use crate::serve::setup::{Defaults, MissionSetup};
+use crate::serve::speed::Speed;
+use crate::serve::{is_loopback, ServeConfig, Server};
+
+#[derive(Debug, Args, Clone)]
+pub struct ServeArgs {
+    /// Address to listen on. Anything but loopback needs --token.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub addr: String,
+    /// World of the first mission: a built-in name, a world JSON or a map_server YAML.
+    #[arg(long, default_value = "pacom")]
+    pub world: String,
+    /// Simulated time against wall time: 1x, 10x, 2.5, or max (as fast as possible).
+    #[arg(long, default_value = "1x")]
+    pub speed: String,
+    /// Require this token on every request (`Authorization: Bearer TOKEN` or `?token=TOKEN`).
+    #[arg(long, env = "MISSION_CONTROL_TOKEN")]
+    pub token: Option<String>,
+    /// Also accept browser requests from this origin (e.g. http://dashboard:3000); repeatable.
+    #[arg(long)]
+    pub allow_origin: Vec<String>,
+    /// Do not start a mission at launch; wait for one from the page or the API.
+    #[arg(long)]
+    pub idle: bool,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl Default for ServeArgs {
+    fn default() -> Self {
+        Self {
+            addr: "127.0.0.1:8080".into(),
+            world: "pacom".into(),
+            speed: "1x".into(),
+            token: None,
+            allow_origin: Vec::new(),
+            idle: false,
+            seed: 1,
+        }
+    }
+}
+
+/// Checks the arguments: the address, the token rule, the speed, the world.
+pub fn config(
+    args: &ServeArgs,
+) -> Result<(SocketAddr, ServeConfig, Option<MissionSetup>), UsageError> {
+    let addr: SocketAddr = args.addr.parse().map_err(|_| {
+        UsageError(format!(
+            "--addr: {:?} is not an address such as 127.0.0.1:8080",
+            args.addr
+        ))
+    })?;
+    let token = args.token.clone().filter(|t| !t.is_empty());
+    if !is_loopback(&addr) && token.is_none() {
+        return Err(UsageError(format!(
+            "--addr {addr} is reachable from other machines: this server commands a robot, so give it a --token"
+        )));
+    }
+    let speed = Speed::parse(&args.speed).map_err(|e| UsageError(format!("--speed: {e}")))?;
+    let world = World::resolve(&args.world, None).map_err(|e| UsageError(e.to_string()))?;
+    let mut config = ServeConfig {
+        token,
+        allowed_origins: args.allow_origin.clone(),
+        ..ServeConfig::default()
+    };
+    config.defaults = Defaults {
+        world: if World::builtin(&args.world).is_some() {
+            args.world.clone()
+        } else {
+            "pacom".into()
+        },
+        speed,
+    };
+    let initial = (!args.idle).then(|| {
+        let mut spec = MissionSpec::new(world, Strategy::Combined, args.seed);
+        spec.max_sim_time_s = f64::MAX;
+        MissionSetup { spec, speed }
+    });
+    Ok((addr, config, initial))
+}
+
+/// Runs the server until Ctrl-C or SIGTERM.
+pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    let (addr, config, initial) = config(args)?;
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(addr)
+            .await
+            .with_context(|| format!("listening on {addr}"))?;
+        let local = listener.local_addr().context("reading the bound address")?;
+        // The first line of stdout, for people and for scripts (tests read the port here).
+        println!("listening on http://{local}");
+        tracing::info!("open http://{local} in a browser to watch the mission");
+        let server = Server::start(config, initial).context("starting the mission thread")?;
+        crate::serve::run::run_until_signal(listener, server)
+            .await
+            .context("serving")
+    })
+}

@@ -1,0 +1,555 @@
+// The operator's page: wires the live stream (stream.js) to the map (map.js), the chart
+// (chart.js), the figures, the objects list and the events log, and the controls to the
+// REST API. Everything is served by the mission-control binary itself: no other host.
+
+import { Stream } from "./stream.js";
+import { MapView, LAYERS, scaleBar } from "./map.js";
+import { CoverageChart } from "./chart.js";
+import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
+
+const $ = (id) => document.getElementById(id);
+const token = new URLSearchParams(location.search).get("token");
+
+const ACTIVE = new Set(["exploring", "improving", "paused"]);
+const RUNNING = new Set(["exploring", "improving"]);
+const PRESETS = {
+  vision: { lambda_obj: 1, lambda_map: 0, lambda_dist: 0.6 },
+  frontier: { lambda_obj: 0, lambda_map: 1, lambda_dist: 0.6 },
+  combined: { lambda_obj: 1, lambda_map: 1, lambda_dist: 0.6 },
+};
+const WEIGHTS = [
+  ["lambda_obj", "lambda-obj"],
+  ["lambda_map", "lambda-map"],
+  ["lambda_dist", "lambda-dist"],
+];
+const MAX_EVENTS = 50;
+// After the operator changes a weight or the speed, the mission messages already on their
+// way still carry the old value: do not let them move the control back for this long.
+const USER_HOLD_MS = 1500;
+
+const app = {
+  state: null,
+  busy: false,
+  awaitingState: null,
+  worldTouched: false,
+  speedTouched: false,
+  weightsHeldUntil: 0,
+  speedHeldUntil: 0,
+  worldsLoaded: false,
+  world: null,
+  resync: false,
+  selected: null,
+};
+
+// ---- errors ------------------------------------------------------------------------------
+
+function toast(message, kind = "error") {
+  const box = $("toasts");
+  const el = document.createElement("div");
+  el.className = `toast ${kind}`;
+  const text = document.createElement("span");
+  text.textContent = message;
+  const close = document.createElement("button");
+  close.type = "button";
+  close.className = "toast-close";
+  close.setAttribute("aria-label", "Dismiss");
+  close.textContent = "\u00d7";
+  close.addEventListener("click", () => el.remove());
+  el.append(text, close);
+  box.append(el);
+  while (box.children.length > 4) box.firstElementChild.remove();
+  setTimeout(() => el.remove(), 8000);
+}
+
+// ---- REST --------------------------------------------------------------------------------
+
+function authHeaders() {
+  return token ? { Authorization: `Bearer ${token}` } : {};
+}
+
+/** One API call; resolves to the JSON body (or null), rejects with the server's message. */
+async function api(method, path, body) {
+  const headers = authHeaders();
+  if (body !== undefined) headers["Content-Type"] = "application/json";
+  let res;
+  try {
+    res = await fetch(path, {
+      method,
+      headers,
+      body: body === undefined ? undefined : JSON.stringify(body),
+      cache: "no-store",
+    });
+  } catch (e) {
+    throw new Error(`server unreachable (${method} ${path})`);
+  }
+  const text = await res.text();
+  let data = null;
+  try {
+    data = text ? JSON.parse(text) : null;
+  } catch {
+    data = null;
+  }
+  if (!res.ok) {
+    const msg = data && typeof data.error === "string" ? data.error : `${res.status} ${res.statusText}`;
+    throw new Error(`${method} ${path}: ${msg}`);
+  }
+  return data;
+}
+
+async function loadWorlds() {
+  let worlds;
+  try {
+    worlds = await api("GET", "/api/worlds");
+  } catch (e) {
+    toast(`Cannot list the worlds: ${e.message}`);
+    return;
+  }
+  if (!Array.isArray(worlds)) {
+    console.warn("GET /api/worlds: not a list", worlds);
+    return;
+  }
+  const sel = $("world");
+  const current = sel.value;
+  sel.replaceChildren();
+  for (const w of worlds) {
+    if (!w || typeof w.name !== "string") continue;
+    const o = document.createElement("option");
+    o.value = w.name;
+    const bits = [];
+    if (finite(w.free_area_m2)) bits.push(`${Math.round(w.free_area_m2)} m² of floor`);
+    if (finite(w.objects)) bits.push(`${w.objects} objects`);
+    if (finite(w.rooms)) bits.push(`${w.rooms} rooms`);
+    o.textContent = finite(w.free_area_m2) ? `${w.name} · ${Math.round(w.free_area_m2)} m²` : w.name;
+    o.title = bits.join(", ");
+    sel.append(o);
+  }
+  const want = app.worldTouched ? current : app.world || current;
+  if ([...sel.options].some((o) => o.value === want)) sel.value = want;
+  app.worldsLoaded = sel.options.length > 0;
+}
+
+// ---- controls ----------------------------------------------------------------------------
+
+function weightsFromSliders() {
+  const w = {};
+  for (const [key, id] of WEIGHTS) w[key] = Number($(id).value);
+  return w;
+}
+
+function setSliders(w) {
+  for (const [key, id] of WEIGHTS) {
+    if (w && finite(w[key])) $(id).value = String(w[key]);
+    $(`${id}-value`).textContent = Number($(id).value).toFixed(2);
+  }
+}
+
+function speedValue() {
+  const v = $("speed").value;
+  return v === "max" ? "max" : Number(v);
+}
+
+/** Shows a mission's speed in the select, adding an option for a value it lacks. */
+function setSpeedSelect(speed) {
+  const sel = $("speed");
+  const value = finite(speed) ? String(speed) : "max";
+  if (![...sel.options].some((o) => o.value === value)) {
+    const o = document.createElement("option");
+    o.value = value;
+    o.textContent = `${value}x`;
+    sel.append(o);
+  }
+  sel.value = value;
+}
+
+function updateButtons() {
+  const s = app.state;
+  const busy = app.busy || app.awaitingState !== null;
+  $("start").disabled = busy || ACTIVE.has(s);
+  $("pause").disabled = busy || !RUNNING.has(s);
+  $("resume").disabled = busy || s !== "paused";
+  $("stop").disabled = busy || !ACTIVE.has(s);
+  // World, strategy and seed apply at Start; weights and speed can change on the way.
+  for (const id of ["world", "strategy", "seed"]) $(id).disabled = ACTIVE.has(s);
+}
+
+async function action(path, body) {
+  app.busy = true;
+  updateButtons();
+  try {
+    await api("POST", path, body);
+    // Keep the buttons off until the stream reports the new state (or a short while).
+    const before = app.state;
+    app.awaitingState = before;
+    setTimeout(() => {
+      if (app.awaitingState === before) {
+        app.awaitingState = null;
+        updateButtons();
+      }
+    }, 2000);
+  } catch (e) {
+    toast(e.message);
+  } finally {
+    app.busy = false;
+    updateButtons();
+  }
+}
+
+function startMission() {
+  const seed = Number($("seed").value);
+  if (!Number.isSafeInteger(seed) || seed < 0) {
+    toast("The seed must be a whole number, 0 or more.");
+    return;
+  }
+  const world = $("world").value;
+  if (!world) {
+    toast("No world to start in: the world list has not loaded.");
+    return;
+  }
+  action("/api/mission/start", {
+    world,
+    strategy: $("strategy").value,
+    ...weightsFromSliders(),
+    seed,
+    speed: speedValue(),
+  });
+}
+
+let weightsTimer = null;
+function weightsChanged(immediate) {
+  setSliders(null);
+  app.weightsHeldUntil = Date.now() + USER_HOLD_MS;
+  if (!ACTIVE.has(app.state)) return;
+  clearTimeout(weightsTimer);
+  // Dragging fires many input events; send the last one.
+  const send = () => {
+    app.weightsHeldUntil = Date.now() + USER_HOLD_MS;
+    api("PATCH", "/api/mission", weightsFromSliders()).catch((e) => toast(e.message));
+  };
+  if (immediate) send();
+  else weightsTimer = setTimeout(send, 200);
+}
+
+function installControls() {
+  $("start").addEventListener("click", startMission);
+  $("pause").addEventListener("click", () => action("/api/mission/pause"));
+  $("resume").addEventListener("click", () => action("/api/mission/resume"));
+  $("stop").addEventListener("click", () => action("/api/mission/stop"));
+  $("mission-form").addEventListener("submit", (e) => e.preventDefault());
+  $("world").addEventListener("change", () => {
+    app.worldTouched = true;
+  });
+  $("strategy").addEventListener("change", () => {
+    const preset = PRESETS[$("strategy").value];
+    if (preset) setSliders(preset);
+  });
+  for (const [, id] of WEIGHTS) {
+    $(id).addEventListener("input", () => weightsChanged(false));
+    $(id).addEventListener("change", () => {
+      clearTimeout(weightsTimer);
+      weightsChanged(true);
+    });
+  }
+  $("speed").addEventListener("change", () => {
+    app.speedTouched = true;
+    app.speedHeldUntil = Date.now() + USER_HOLD_MS;
+    if (ACTIVE.has(app.state)) {
+      api("PATCH", "/api/mission", { speed: speedValue() }).catch((e) => toast(e.message));
+    }
+  });
+  setSliders(null);
+
+  for (const box of document.querySelectorAll("#layers input[data-layer]")) {
+    box.addEventListener("change", () => map.setLayer(box.dataset.layer, box.checked));
+  }
+  $("fit").addEventListener("click", () => {
+    map.userMoved = false;
+    map.fit();
+  });
+
+  // A link cannot send the Authorization header: with a token, fetch the file and save it.
+  for (const id of ["download-json", "download-pgm", "download-yaml"]) {
+    const a = $(id);
+    const path = a.getAttribute("href");
+    if (!token) continue;
+    a.href = `${path}?token=${encodeURIComponent(token)}`;
+    a.addEventListener("click", async (e) => {
+      e.preventDefault();
+      try {
+        const res = await fetch(path, { headers: authHeaders(), cache: "no-store" });
+        if (!res.ok) {
+          let msg = `${res.status} ${res.statusText}`;
+          try {
+            const j = await res.json();
+            if (j && typeof j.error === "string") msg = j.error;
+          } catch {
+            // not JSON: keep the status line
+          }
+          throw new Error(`GET ${path}: ${msg}`);
+        }
+        const url = URL.createObjectURL(await res.blob());
+        const tmp = document.createElement("a");
+        tmp.href = url;
+        tmp.download = a.getAttribute("download") || "map";
+        document.body.append(tmp);
+        tmp.click();
+        tmp.remove();
+        setTimeout(() => URL.revokeObjectURL(url), 10000);
+      } catch (err) {
+        toast(err.message.startsWith("GET") ? err.message : `Download failed: ${err.message}`);
+      }
+    });
+  }
+}
+
+// ---- figures -----------------------------------------------------------------------------
+
+function setState(state) {
+  const changed = state !== app.state;
+  app.state = state;
+  const el = $("state");
+  el.textContent = state;
+  el.dataset.state = state;
+  document.body.dataset.missionState = state;
+  if (changed || app.awaitingState !== null) {
+    if (app.awaitingState !== null && app.awaitingState !== state) app.awaitingState = null;
+    updateButtons();
+  }
+}
+
+function onMission(m) {
+  if (!m || typeof m !== "object") return;
+  setState(typeof m.state === "string" ? m.state : "idle");
+  const f = m.figures && typeof m.figures === "object" ? m.figures : {};
+  $("sim-time").textContent = duration(f.sim_time_s);
+  $("path-length").textContent = fmt(f.path_length_m, 1, " m");
+  $("decisions").textContent = finite(f.decisions) ? String(f.decisions) : "\u2014";
+  $("objects-count").textContent = finite(f.objects) ? String(f.objects) : "\u2014";
+  $("laser-coverage").textContent = pct(f.laser_coverage);
+  $("camera-coverage").textContent = pct(f.camera_coverage);
+  $("camera-known").textContent = pct(f.camera_coverage_of_known);
+  $("collisions").textContent = finite(f.collisions) ? String(f.collisions) : "\u2014";
+
+  const w = m.weights && typeof m.weights === "object" ? m.weights : null;
+  const bits = [];
+  if (typeof m.world === "string") bits.push(m.world);
+  if (typeof m.strategy === "string") bits.push(m.strategy);
+  if (finite(m.seed)) bits.push(`seed ${m.seed}`);
+  if (w) bits.push(`λ ${fmt(w.lambda_obj, 2)} / ${fmt(w.lambda_map, 2)} / ${fmt(w.lambda_dist, 2)}`);
+  bits.push(finite(m.speed) ? `${m.speed}x` : "max speed");
+  $("mission-info").textContent = bits.join(" · ");
+
+  const now = Date.now();
+  if (typeof m.world === "string") {
+    app.world = m.world;
+    const sel = $("world");
+    if ((ACTIVE.has(app.state) || !app.worldTouched) && [...sel.options].some((o) => o.value === m.world)) {
+      sel.value = m.world;
+    }
+  }
+  if (ACTIVE.has(app.state)) {
+    if (typeof m.strategy === "string" && PRESETS[m.strategy]) $("strategy").value = m.strategy;
+    if (finite(m.seed)) $("seed").value = String(m.seed);
+    if (w && now > app.weightsHeldUntil) setSliders(w);
+  }
+  // The idle mission carries the server's default speed (--speed): adopt it until the
+  // operator picks one; during a mission show the mission's own.
+  if ("speed" in m && now > app.speedHeldUntil && (ACTIVE.has(app.state) || !app.speedTouched)) {
+    setSpeedSelect(m.speed);
+  }
+  if (m.sample) chart.add(m.sample);
+}
+
+// ---- objects -----------------------------------------------------------------------------
+
+function renderObjects(list) {
+  const ul = $("objects-list");
+  const objects = (Array.isArray(list) ? list : []).filter(
+    (o) => o && Array.isArray(o.mean) && finite(o.mean[0]) && finite(o.mean[1]),
+  );
+  $("objects-total").textContent = objects.length ? `${objects.length}` : "";
+  const items = [];
+  for (const o of objects) {
+    const li = document.createElement("li");
+    li.className = "object";
+    li.tabIndex = 0;
+    li.dataset.id = String(o.id);
+    if (o.id === app.selected) li.classList.add("selected");
+    const thumb = rgbCanvas(o.image);
+    if (thumb) {
+      thumb.className = "thumb";
+      li.append(thumb);
+    } else {
+      const ph = document.createElement("span");
+      ph.className = "thumb none";
+      li.append(ph);
+    }
+    const semi = o.ellipse && finite(o.ellipse.semi_major_m) ? o.ellipse.semi_major_m : null;
+    const cells = [
+      [`${typeof o.label === "string" ? o.label : "?"}`, "label", `track ${o.id}`],
+      [`${o.mean[0].toFixed(2)}, ${o.mean[1].toFixed(2)}`, "num", "position x, y (m)"],
+      [semi === null ? "\u2014" : (1000 * semi).toFixed(0), "num", "95 % semi-major axis (mm)"],
+      [finite(o.hits) ? String(o.hits) : "\u2014", "num", "detections associated"],
+    ];
+    for (const [text, cls, title] of cells) {
+      const span = document.createElement("span");
+      span.className = cls;
+      span.textContent = text;
+      span.title = title;
+      li.append(span);
+    }
+    const pick = () => {
+      app.selected = o.id;
+      map.select(o.id);
+      map.centerOn(o.mean[0], o.mean[1]);
+      for (const other of ul.children) other.classList.toggle("selected", other === li);
+    };
+    li.addEventListener("click", pick);
+    li.addEventListener("keydown", (e) => {
+      if (e.key === "Enter" || e.key === " ") {
+        e.preventDefault();
+        pick();
+      }
+    });
+    items.push(li);
+  }
+  if (!items.length) {
+    const li = document.createElement("li");
+    li.className = "empty muted";
+    li.textContent = "No object on the map yet.";
+    items.push(li);
+  }
+  ul.replaceChildren(...items);
+}
+
+// ---- events ------------------------------------------------------------------------------
+
+function addEvent(m) {
+  const ol = $("events-list");
+  const li = document.createElement("li");
+  const kind = typeof m.kind === "string" ? m.kind : "event";
+  li.className = `ev ev-${kind.replace(/[^a-z_]/g, "")}`;
+  const t = document.createElement("span");
+  t.className = "ev-t";
+  t.textContent = finite(m.t) ? `${m.t.toFixed(1)} s` : "";
+  const k = document.createElement("span");
+  k.className = "ev-kind";
+  k.textContent = kind.replace(/_/g, " ");
+  const msg = document.createElement("span");
+  msg.className = "ev-msg";
+  msg.textContent = typeof m.message === "string" ? m.message : "";
+  li.append(t, k, msg);
+  ol.prepend(li);
+  while (ol.children.length > MAX_EVENTS) ol.lastElementChild.remove();
+  if (kind === "resync") app.resync = true;
+}
+
+// ---- the stream --------------------------------------------------------------------------
+
+const handlers = {
+  snapshot(m) {
+    // A snapshot replaces everything. After a resync keep the operator's view; a new
+    // mission (or a first connection) frames the new map.
+    const keepView = app.resync && map.userMoved;
+    app.resync = false;
+    map.reset();
+    map.userMoved = keepView;
+    map.setGrid(m.grid);
+    map.setPose(m.pose);
+    map.setTrail(m.trail);
+    map.setDecision(m.decision);
+    map.setPath(m.path);
+    map.setObjects(m.objects);
+    map.setRooms(m.rooms);
+    renderObjects(m.objects);
+    chart.reset(m.series);
+    onMission(m.mission);
+    if (!map.userMoved) map.fit();
+  },
+  snapshot_done() {
+    map.dirty = true;
+  },
+  grid(m) {
+    map.setGrid(m);
+  },
+  pose(m) {
+    map.setPose(m);
+  },
+  trail(m) {
+    map.appendTrail(m.points);
+  },
+  decision(m) {
+    map.setDecision(m);
+  },
+  path(m) {
+    map.setPath(m.points);
+  },
+  objects(m) {
+    map.setObjects(m.objects);
+    renderObjects(m.objects);
+  },
+  rooms(m) {
+    map.setRooms(m);
+  },
+  mission(m) {
+    onMission(m);
+  },
+  event(m) {
+    addEvent(m);
+  },
+};
+
+const CONNECTION_TEXT = {
+  connecting: () => "connecting",
+  live: () => "live",
+  reconnecting: (d) => `reconnecting in ${Math.ceil(d.retryIn || 0)} s`,
+  offline: (d) => (d.retryIn > 0 ? `offline · retry in ${Math.ceil(d.retryIn)} s` : "offline · retrying"),
+};
+
+function onConnection(state, detail) {
+  document.body.dataset.connection = state;
+  $("connection").dataset.state = state;
+  const text = (CONNECTION_TEXT[state] || (() => state))(detail || {});
+  $("connection-text").textContent = text;
+  $("connection").title = detail && detail.server ? `Live stream from ${detail.server}` : "Live stream";
+  if (state === "live" && !app.worldsLoaded) loadWorlds();
+}
+
+// ---- start -------------------------------------------------------------------------------
+
+const map = new MapView($("map"), {
+  onRender(view) {
+    const bar = scaleBar(view.view.scale);
+    $("scalebar-bar").style.width = `${bar.px.toFixed(0)}px`;
+    $("scalebar-text").textContent = bar.metres >= 1 ? `${bar.metres} m` : `${Math.round(bar.metres * 100)} cm`;
+    $("map-empty").hidden = view.hasMap;
+    if (view.hasMap && document.body.dataset.mapDrawn !== "1") document.body.dataset.mapDrawn = "1";
+  },
+  onCursor(x, y) {
+    $("cursor-pos").textContent = finite(x) ? `x ${x.toFixed(2)}  y ${y.toFixed(2)} m` : "";
+  },
+});
+const chart = new CoverageChart($("chart"));
+document.querySelector(".legend .ramp").style.background = RAMP_CSS;
+for (const l of LAYERS) {
+  if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);
+}
+
+installControls();
+renderObjects([]);
+chart.reset([]);
+updateButtons();
+loadWorlds();
+
+const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${
+  token ? `?token=${encodeURIComponent(token)}` : ""
+}`;
+new Stream(wsUrl, {
+  onState: onConnection,
+  onMessage(msg) {
+    const h = handlers[msg.type];
+    if (h) h(msg); // unknown types (newer servers) are ignored
+  },
+  onTile(tile) {
+    map.applyTile(tile);
+  },
+}).start();
