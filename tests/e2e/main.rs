@@ -3,7 +3,10 @@
 // A test binary: a failed expectation is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod browser;
+mod cdp;
 mod cli;
 mod missions;
 mod semantic;
+mod server;
 mod support;

@@ -188,7 +188,7 @@ fn run_full(
     let rooms = engine.rooms()?;
     let rooms_report = rooms_score::score(&spec.world, &rooms);
     let map = export_map
-        .then(|| SemanticMap::from_engine(&spec.world.name, sim.time_s(), &engine, &rooms));
+        .then(|| SemanticMap::from_engine(&spec.world.name, sim.time_s(), engine, &rooms));
     let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
