@@ -11,7 +11,7 @@ use crate::export::semantic_map::ObjectExport;
 use crate::mission::SeriesSample;
 
 /// Tiles are this many cells on a side.
-pub const TILE_SIZE: usize = 64;
+pub const TILE_SIZE: usize = 32;
 
 #[derive(Debug, Clone, Default)]
 pub struct GridLayers {
