@@ -4,7 +4,10 @@
 # library; later parts add theirs here (OpenCV, Mesa's CPU graphics drivers, Chromium).
 set -euo pipefail
 
-APT_PACKAGES=()
+APT_PACKAGES=(
+    # The browser test of the operator's page (tests/e2e/browser.rs) drives headless Chromium.
+    chromium
+)
 
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do

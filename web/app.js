@@ -38,6 +38,7 @@ const app = {
   worldsLoaded: false,
   world: null,
   resync: false,
+  missionId: null,
   selected: null,
 };
 
@@ -330,16 +331,25 @@ function onMission(m) {
   $("collisions").textContent = finite(f.collisions) ? String(f.collisions) : "\u2014";
 
   const w = m.weights && typeof m.weights === "object" ? m.weights : null;
+  const speedText = finite(m.speed) ? `${m.speed}x` : "max speed";
   const bits = [];
-  if (typeof m.world === "string") bits.push(m.world);
-  if (typeof m.strategy === "string") bits.push(m.strategy);
-  if (finite(m.seed)) bits.push(`seed ${m.seed}`);
-  if (w) bits.push(`λ ${fmt(w.lambda_obj, 2)} / ${fmt(w.lambda_map, 2)} / ${fmt(w.lambda_dist, 2)}`);
-  bits.push(finite(m.speed) ? `${m.speed}x` : "max speed");
+  if (app.state === "idle") {
+    bits.push("no mission yet", `default speed ${speedText}`);
+  } else {
+    for (const s of [m.world, m.strategy]) if (typeof s === "string" && s) bits.push(s);
+    if (finite(m.seed)) bits.push(`seed ${m.seed}`);
+    if (w) bits.push(`λ ${fmt(w.lambda_obj, 2)} / ${fmt(w.lambda_map, 2)} / ${fmt(w.lambda_dist, 2)}`);
+    bits.push(speedText);
+  }
   $("mission-info").textContent = bits.join(" · ");
+  // Why a mission failed (stalled, a driver error), when the server says.
+  const err = typeof m.error === "string" && m.error ? m.error : "";
+  $("mission-error").textContent = err;
+  $("mission-error").hidden = !err;
+  if (Number.isInteger(m.mission_id)) app.missionId = m.mission_id;
 
   const now = Date.now();
-  if (typeof m.world === "string") {
+  if (typeof m.world === "string" && m.world) {
     app.world = m.world;
     const sel = $("world");
     if ((ACTIVE.has(app.state) || !app.worldTouched) && [...sel.options].some((o) => o.value === m.world)) {
@@ -447,9 +457,11 @@ function addEvent(m) {
 
 const handlers = {
   snapshot(m) {
-    // A snapshot replaces everything. After a resync keep the operator's view; a new
-    // mission (or a first connection) frames the new map.
-    const keepView = app.resync && map.userMoved;
+    // A snapshot replaces everything. The same mission again (a resync, a reconnection)
+    // keeps the operator's view; a new mission, or a first connection, frames the new map.
+    const id = m.mission && Number.isInteger(m.mission.mission_id) ? m.mission.mission_id : null;
+    const sameMission = id !== null ? id === app.missionId : app.resync;
+    const keepView = sameMission && map.userMoved;
     app.resync = false;
     map.reset();
     map.userMoved = keepView;

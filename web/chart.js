@@ -5,6 +5,7 @@ import { finite } from "./util.js";
 
 export const LASER = "#ff9f43";
 export const CAMERA = "#54a0ff";
+const MAX_POINTS = 4000;
 
 export class CoverageChart {
   constructor(canvas) {
@@ -44,6 +45,11 @@ export class CoverageChart {
       return;
     }
     this.samples.push(p);
+    // The server sends figures several times a second: bound the series for long missions
+    // by thinning it to every other point (the newest always kept).
+    if (this.samples.length > MAX_POINTS) {
+      this.samples = this.samples.filter((_, i, all) => i % 2 === 0 || i === all.length - 1);
+    }
   }
 
   schedule() {
@@ -76,7 +82,9 @@ export class CoverageChart {
     const ph = Math.max(1, h - pad.t - pad.b);
     // Samples come in order of distance, so the last is the farthest.
     const last = this.samples[this.samples.length - 1];
-    const maxD = niceCeil(Math.max(1, last ? last.d : 0));
+    const far = Math.max(1, last ? last.d : 0);
+    const step = niceStep(far / 4);
+    const maxD = step * Math.ceil(far / step - 1e-9);
     const X = (d) => pad.l + (d / maxD) * pw;
     const Y = (v) => pad.t + (1 - v) * ph;
 
@@ -96,12 +104,12 @@ export class CoverageChart {
     }
     ctx.textAlign = "center";
     ctx.textBaseline = "top";
-    const step = maxD / 4;
-    for (let k = 0; k <= 4; k++) {
+    const ticks = Math.round(maxD / step);
+    for (let k = 0; k <= ticks; k++) {
       const d = k * step;
       // The last label ends at the plot's edge rather than spilling past it.
-      ctx.textAlign = k === 4 ? "right" : k === 0 ? "left" : "center";
-      ctx.fillText(k === 4 ? `${fmtTick(d)} m` : fmtTick(d), X(d) + (k === 4 ? 4 : 0), pad.t + ph + 5);
+      ctx.textAlign = k === ticks ? "right" : k === 0 ? "left" : "center";
+      ctx.fillText(k === ticks ? `${fmtTick(d)} m` : fmtTick(d), X(d) + (k === ticks ? 4 : 0), pad.t + ph + 5);
     }
 
     this.line(ctx, X, Y, "laser", LASER);
@@ -135,12 +143,13 @@ export class CoverageChart {
   }
 }
 
-function niceCeil(v) {
+/** The smallest of 1, 2, 2.5, 5 times a power of ten that is at least `v`. */
+function niceStep(v) {
   const p = 10 ** Math.floor(Math.log10(v));
-  for (const k of [1, 2, 2.5, 5, 10]) if (k * p >= v) return k * p;
+  for (const k of [1, 2, 2.5, 5, 10]) if (k * p >= v - 1e-12) return k * p;
   return 10 * p;
 }
 
 function fmtTick(d) {
-  return Number.isInteger(d) ? String(d) : d.toFixed(1);
+  return String(Number(d.toFixed(2)));
 }

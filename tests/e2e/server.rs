@@ -286,8 +286,14 @@ async fn token_and_origin_are_enforced() {
         StatusCode::UNAUTHORIZED,
         "token",
     );
+    // The page's files hold no data: served without the token (the page then sends it).
+    assert_eq!(call(&server, "GET", "/", None).await.0, StatusCode::OK);
+    assert_eq!(
+        call(&server, "GET", "/app.js", None).await.0,
+        StatusCode::OK
+    );
     assert_error(
-        &call(&server, "GET", "/", None).await,
+        &call(&server, "GET", "/api/map", None).await,
         StatusCode::UNAUTHORIZED,
         "token",
     );

@@ -14,7 +14,11 @@ use super::AppState;
 
 /// Rejects requests without the token (401) and cross-origin commands and WebSockets (403).
 pub async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next) -> Response {
-    if let Some(token) = &state.config.token {
+    // The page's own files hold no data, and a browser cannot add the token to a stylesheet
+    // or a module import: they are served to anyone who can reach the server.
+    let path = request.uri().path();
+    let page_file = !(path.starts_with("/api") || path.starts_with("/ws"));
+    if let Some(token) = state.config.token.as_ref().filter(|_| !page_file) {
         if !has_token(request.headers(), request.uri().query(), token) {
             return ApiError {
                 status: StatusCode::UNAUTHORIZED,

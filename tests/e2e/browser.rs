@@ -1,0 +1,392 @@
+//! The operator's page in a real browser: the server binary serves it, headless Chromium
+//! loads it over the DevTools protocol, the test presses Start and watches the mission come
+//! in through the page (connection live, camera coverage rising, the map drawn), then keeps
+//! a screenshot in target/e2e-artifacts/browser.png for people to look at.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use base64::Engine as _;
+use serde_json::{json, Value};
+
+use crate::cdp::Cdp;
+use crate::support::temp_dir;
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+/// Kills its child on drop, so that a failed expectation leaves no server or browser behind.
+struct KillOnDrop {
+    name: &'static str,
+    child: Child,
+    /// What the child wrote on stderr, for failure messages.
+    stderr: Arc<Mutex<String>>,
+}
+
+impl KillOnDrop {
+    fn stderr_tail(&self) -> String {
+        let s = self.stderr.lock().map(|s| s.clone()).unwrap_or_default();
+        let start = s.len().saturating_sub(3000);
+        let start = (start..s.len())
+            .find(|&i| s.is_char_boundary(i))
+            .unwrap_or(s.len());
+        format!("{} stderr (tail):\n{}", self.name, &s[start..])
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Collects a pipe into `sink` on a thread, sending each line to `lines` as well.
+fn drain<R: Read + Send + 'static>(
+    pipe: R,
+    sink: Arc<Mutex<String>>,
+    lines: Option<mpsc::Sender<String>>,
+) {
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines() {
+            let Ok(line) = line else { break };
+            if let Ok(mut s) = sink.lock() {
+                s.push_str(&line);
+                s.push('\n');
+            }
+            if let Some(tx) = &lines {
+                let _ = tx.send(line);
+            }
+        }
+    });
+}
+
+/// Waits for the first line that starts with `prefix` (after trimming) and returns the rest.
+fn wait_line(rx: &mpsc::Receiver<String>, prefix: &str, timeout: Duration) -> Option<String> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let left = deadline.checked_duration_since(Instant::now())?;
+        let line = rx.recv_timeout(left).ok()?;
+        if let Some(rest) = line.trim().strip_prefix(prefix) {
+            return Some(rest.trim().to_string());
+        }
+    }
+}
+
+/// `mission-control serve` on a free loopback port; returns the guard and the base URL.
+fn start_server() -> (KillOnDrop, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        // --idle: no mission at launch, so the page starts from `idle` and Start is the
+        // test's own mission; max speed keeps it short.
+        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "max", "--idle"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start mission-control serve");
+    let (tx, rx) = mpsc::channel();
+    let out = Arc::new(Mutex::new(String::new()));
+    let err = Arc::new(Mutex::new(String::new()));
+    drain(child.stdout.take().expect("server stdout"), out, Some(tx));
+    drain(
+        child.stderr.take().expect("server stderr"),
+        err.clone(),
+        None,
+    );
+    let guard = KillOnDrop {
+        name: "server",
+        child,
+        stderr: err,
+    };
+    let url = wait_line(&rx, "listening on ", Duration::from_secs(30)).unwrap_or_else(|| {
+        panic!(
+            "the server printed no `listening on` line\n{}",
+            guard.stderr_tail()
+        )
+    });
+    assert!(
+        url.starts_with("http://127.0.0.1:"),
+        "unexpected address line: {url}"
+    );
+    (guard, url)
+}
+
+/// Headless Chromium with its own profile; returns the guard and the DevTools WebSocket URL.
+fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
+    let mut child = Command::new(CHROMIUM)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            &format!("--user-data-dir={}", profile.display()),
+            "--remote-debugging-port=0",
+            "--window-size=1280,800",
+            "about:blank",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start chromium");
+    let (tx, rx) = mpsc::channel();
+    let err = Arc::new(Mutex::new(String::new()));
+    drain(
+        child.stderr.take().expect("chromium stderr"),
+        err.clone(),
+        Some(tx),
+    );
+    let guard = KillOnDrop {
+        name: "chromium",
+        child,
+        stderr: err,
+    };
+    // Chromium prints the line once its DevTools server listens on the port it picked.
+    let ws = wait_line(&rx, "DevTools listening on ", Duration::from_secs(30))
+        .unwrap_or_else(|| panic!("chromium printed no DevTools URL\n{}", guard.stderr_tail()));
+    (guard, ws)
+}
+
+/// Polls `expression` until `done` accepts its value; the last value is in the panic message.
+async fn wait_for(
+    cdp: &mut Cdp,
+    session: &str,
+    what: &str,
+    expression: &str,
+    timeout: Duration,
+    mut done: impl FnMut(&Value) -> bool,
+    server: &KillOnDrop,
+) -> Value {
+    let deadline = Instant::now() + timeout;
+    let mut last = Value::Null;
+    while Instant::now() < deadline {
+        last = cdp
+            .evaluate(session, expression)
+            .await
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        if done(&last) {
+            return last;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    panic!(
+        "{what}: not within {timeout:?}; last seen {last}\n{}",
+        server.stderr_tail()
+    );
+}
+
+/// "42.3 %" as 42.3; "—" (no figure yet) as None.
+fn percent(text: &Value) -> Option<f64> {
+    text.as_str()?
+        .trim()
+        .trim_end_matches('%')
+        .trim()
+        .parse()
+        .ok()
+}
+
+// What the page records of its own failures: uncaught errors, rejected promises and
+// console.error (where the page reports the messages it had to skip). Installed before the
+// page's scripts run.
+const ERROR_HOOK: &str = r#"
+window.__pageErrors = [];
+addEventListener("error", (e) => window.__pageErrors.push("error: " + e.message));
+addEventListener("unhandledrejection", (e) => window.__pageErrors.push("rejection: " + e.reason));
+{
+  const orig = console.error.bind(console);
+  console.error = (...args) => { window.__pageErrors.push("console.error: " + args.map(String).join(" ")); orig(...args); };
+}
+"#;
+
+const STATUS: &str = r##"JSON.stringify({
+  connection: document.body ? document.body.dataset.connection : null,
+  mapDrawn: document.body ? document.body.dataset.mapDrawn : null,
+  state: (document.querySelector("#state") || {}).textContent,
+  camera: (document.querySelector("#camera-coverage") || {}).textContent,
+})"##;
+
+fn status(v: &Value) -> Value {
+    v.as_str()
+        .and_then(|s| serde_json::from_str(s).ok())
+        .unwrap_or(Value::Null)
+}
+
+#[tokio::test]
+async fn the_page_shows_a_mission_started_from_it() {
+    if !Path::new(CHROMIUM).exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{CHROMIUM} is missing: run scripts/setup.sh (it installs Debian's chromium)"
+        );
+        eprintln!("SKIPPED the_page_shows_a_mission_started_from_it: no {CHROMIUM} (scripts/setup.sh installs it)");
+        return;
+    }
+    let (server, base) = start_server();
+    let profile = temp_dir("chromium-profile");
+    let (mut chromium, devtools) = start_chromium(&profile);
+
+    let mut cdp = Cdp::connect(&devtools).await.expect("connect to DevTools");
+    let targets = cdp
+        .call(None, "Target.getTargets", json!({}))
+        .await
+        .expect("Target.getTargets");
+    let page = targets["targetInfos"]
+        .as_array()
+        .and_then(|t| t.iter().find(|t| t["type"] == "page"))
+        .and_then(|t| t["targetId"].as_str())
+        .map(str::to_string);
+    let target_id = match page {
+        Some(id) => id,
+        None => cdp
+            .call(None, "Target.createTarget", json!({ "url": "about:blank" }))
+            .await
+            .expect("Target.createTarget")["targetId"]
+            .as_str()
+            .expect("createTarget gives a targetId")
+            .to_string(),
+    };
+    let attached = cdp
+        .call(
+            None,
+            "Target.attachToTarget",
+            json!({ "targetId": target_id, "flatten": true }),
+        )
+        .await
+        .expect("Target.attachToTarget");
+    let session = attached["sessionId"]
+        .as_str()
+        .expect("attachToTarget gives a sessionId")
+        .to_string();
+    let s = session.as_str();
+
+    cdp.call(Some(s), "Page.enable", json!({}))
+        .await
+        .expect("Page.enable");
+    cdp.call(
+        Some(s),
+        "Page.addScriptToEvaluateOnNewDocument",
+        json!({ "source": ERROR_HOOK }),
+    )
+    .await
+    .expect("install the error hook");
+    let nav = cdp
+        .call(
+            Some(s),
+            "Page.navigate",
+            json!({ "url": format!("{base}/") }),
+        )
+        .await
+        .expect("Page.navigate");
+    assert!(
+        nav.get("errorText").is_none(),
+        "navigating to {base}/: {nav}"
+    );
+
+    wait_for(
+        &mut cdp,
+        s,
+        "the page's stream going live",
+        STATUS,
+        Duration::from_secs(20),
+        |v| status(v)["connection"] == "live",
+        &server,
+    )
+    .await;
+
+    // Start is enabled once the page knows the mission is idle.
+    wait_for(
+        &mut cdp,
+        s,
+        "clicking Start",
+        r##"(() => { const b = document.querySelector("#start");
+                    if (!b || b.disabled) return false; b.click(); return true; })()"##,
+        Duration::from_secs(20),
+        |v| v == &Value::Bool(true),
+        &server,
+    )
+    .await;
+
+    // The camera coverage must be above 5 % and have risen since an earlier read: a figure
+    // that moves, not a stale one. Reads are 100 ms apart; even at max speed a mission
+    // sends several figures on its way.
+    let mut lowest: Option<f64> = None;
+    let last = wait_for(
+        &mut cdp,
+        s,
+        "camera coverage rising above 5 % with the map drawn",
+        STATUS,
+        Duration::from_secs(60),
+        |v| {
+            let st = status(v);
+            let Some(c) = percent(&st["camera"]) else {
+                return false;
+            };
+            let rose = lowest.is_some_and(|low| c > low);
+            lowest = Some(lowest.map_or(c, |low| low.min(c)));
+            rose && c > 5.0 && st["mapDrawn"] == "1"
+        },
+        &server,
+    )
+    .await;
+    eprintln!("page status when done: {}", status(&last));
+
+    let shot = cdp
+        .call(
+            Some(s),
+            "Page.captureScreenshot",
+            json!({ "format": "png" }),
+        )
+        .await
+        .expect("Page.captureScreenshot");
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(shot["data"].as_str().expect("screenshot data"))
+        .expect("screenshot is base64");
+    let dir = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../target/e2e-artifacts"
+    ));
+    std::fs::create_dir_all(&dir).expect("create target/e2e-artifacts");
+    let path = dir.join("browser.png");
+    std::fs::write(&path, &png).expect("write the screenshot");
+    assert!(
+        png.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "the screenshot is not a PNG"
+    );
+    // A blank or failed page compresses to almost nothing; the map and panels do not.
+    assert!(
+        png.len() > 8 * 1024,
+        "screenshot {} is only {} bytes",
+        path.display(),
+        png.len()
+    );
+
+    let errors = cdp
+        .evaluate(s, "window.__pageErrors")
+        .await
+        .expect("read the page's errors");
+    assert_eq!(
+        errors,
+        json!([]),
+        "the page reported errors (screenshot: {})",
+        path.display()
+    );
+
+    // The browser may close the socket before it answers: the guard kills it either way.
+    let _ = cdp.call(None, "Browser.close", json!({})).await;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < deadline {
+        if matches!(chromium.child.try_wait(), Ok(Some(_))) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    drop(chromium);
+    drop(server);
+    let _ = std::fs::remove_dir_all(&profile);
+}
