@@ -4,5 +4,5 @@
 # the printed address in a browser). Arguments go to mission-control.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh run
 exec cargo run --quiet --release --locked -p server --bin mission-control -- "$@"

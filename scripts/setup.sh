@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
-# Installs what building and testing mission control needs on a fresh Debian machine.
-# Idempotent: installs only what is missing. The engine and simulator need no system
-# library; later parts add theirs here (OpenCV, Mesa's CPU graphics drivers, Chromium).
+# Installs what mission control needs on a fresh Debian machine: `setup.sh run` what running
+# it needs, `setup.sh test` (the default) that plus what the tests need. Idempotent: installs
+# only what is missing. Later parts add theirs here (OpenCV, Mesa's CPU graphics drivers).
 set -euo pipefail
 
-APT_PACKAGES=(
+MODE="${1:-test}"
+case "$MODE" in
+    run | test) ;;
+    *) echo "setup: unknown mode '$MODE' (expected run or test)" >&2; exit 2 ;;
+esac
+
+# Running: the engine, simulator and server need no system library.
+APT_PACKAGES=()
+if [ "$MODE" = test ]; then
     # The browser test of the operator's page (tests/e2e/browser.rs) drives headless Chromium.
-    chromium
-)
+    APT_PACKAGES+=(chromium)
+fi
 
 missing=()
-for pkg in "${APT_PACKAGES[@]}"; do
+for pkg in ${APT_PACKAGES[@]+"${APT_PACKAGES[@]}"}; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ "${#missing[@]}" -gt 0 ]; then

@@ -3,5 +3,5 @@
 # directory) and runs every test. `.ci/run` calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh test
 cargo test --release --workspace --locked
