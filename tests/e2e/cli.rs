@@ -283,3 +283,58 @@ fn no_improvement_skips_the_phase() {
         r["objects"]["before_improvement"]["tracks"]
     );
 }
+
+#[test]
+fn serve_refuses_unsafe_or_bad_settings() {
+    assert_usage_error(
+        &["serve", "--addr", "0.0.0.0:0"],
+        &["--addr 0.0.0.0:0", "--token"],
+    );
+    assert_usage_error(&["serve", "--addr", "localhost"], &["--addr", "localhost"]);
+    assert_usage_error(&["serve", "--speed", "warp"], &["--speed", "warp"]);
+    assert_usage_error(&["serve", "--world", "atlantis"], &["atlantis"]);
+}
+
+/// SIGTERM: the robot is stopped first, then the server exits cleanly.
+#[test]
+fn serve_shuts_down_cleanly_on_sigterm() {
+    use std::io::{BufRead, BufReader};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "10x"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start the server");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut first = String::new();
+    BufReader::new(stdout)
+        .read_line(&mut first)
+        .expect("read the first line");
+    assert!(
+        first.starts_with("listening on http://127.0.0.1:"),
+        "{first:?}"
+    );
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(10),
+            "the server did not exit within 10 s of SIGTERM"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().expect("stderr"), &mut err)
+        .expect("stderr");
+    assert!(status.success(), "exit {status:?}: {err}");
+    assert!(err.contains("stopping the robot"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
