@@ -146,17 +146,21 @@ mod tests {
 
     #[test]
     fn only_changed_tiles_get_new_versions() {
-        let g = geometry(100, 70); // 2 x 2 tiles
+        let t = TILE_SIZE;
+        // 2 x 2 tiles, the right and top ones partial.
+        let (w, h) = (t + t / 2, t + t / 4);
+        let g = geometry(w, h);
         let empty = GridLayers::default();
-        let first = empty.next(g, vec![255; 7000], vec![0; 7000], 1);
+        let first = empty.next(g, vec![255; w * h], vec![0; w * h], 1);
         assert_eq!(first.versions[0], vec![1, 1, 1, 1]);
         let mut occupancy = first.occupancy.clone();
-        occupancy[65 * 100 + 80] = 0; // tile (1, 1)
+        occupancy[(t + 1) * w + t + 2] = 0; // in tile (1, 1)
         let second = first.next(g, occupancy, first.view.clone(), 2);
         assert_eq!(second.versions[0], vec![1, 1, 1, 2]);
         assert_eq!(second.versions[1], vec![1, 1, 1, 1]);
         assert_eq!(second.geometry_seq, first.geometry_seq);
-        let grown = second.next(geometry(130, 70), vec![255; 9100], vec![0; 9100], 3);
+        let w2 = 2 * t + 1;
+        let grown = second.next(geometry(w2, h), vec![255; w2 * h], vec![0; w2 * h], 3);
         assert_eq!(grown.geometry_seq, second.geometry_seq + 1);
         assert!(grown.versions[0].iter().all(|&v| v == 3));
         assert_eq!(grown.tiles_x(), 3);
