@@ -11,14 +11,13 @@ use tokio::sync::{broadcast, oneshot, watch};
 
 use super::error::ApiError;
 use super::live::Live;
-use super::messages::{CandidateMsg, DecisionMsg, EventKind, EventMsg, PoseMsg, PoseXy, RoomsMsg};
+use super::messages::{EventKind, EventMsg};
 use super::setup::MissionSetup;
 use super::speed::Speed;
 use super::status::{Figures, MissionState, MissionStatus};
 use crate::engine::{GoalOutcome, MissionPhase, Outcome, Weights};
-use crate::export::semantic_map::{export_objects, grid_layers};
 use crate::export::SemanticMap;
-use crate::mission::{coverage, SeriesSample, Stepper};
+use crate::mission::Stepper;
 
 pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
 
@@ -47,30 +46,30 @@ const STEP_BUDGET: Duration = Duration::from_millis(40);
 /// Wall time that can be caught up at once (after a slow step), so a stall does not turn
 /// into a burst.
 const MAX_CATCH_UP_S: f64 = 0.5;
-const ROOMS_PERIOD: Duration = Duration::from_secs(2);
-const COVERAGE_PERIOD: Duration = Duration::from_secs(1);
-const SERIES_PERIOD_S: f64 = 10.0;
+pub(super) const ROOMS_PERIOD: Duration = Duration::from_secs(2);
+pub(super) const COVERAGE_PERIOD: Duration = Duration::from_secs(1);
+pub(super) const SERIES_PERIOD_S: f64 = 10.0;
 
 #[derive(Debug)]
-struct Mission {
-    setup: MissionSetup,
-    stepper: Stepper,
-    truth: drivers::TruthGrid,
-    id: u64,
-    paused: bool,
-    stopped: bool,
-    failed: Option<String>,
-    speed: Speed,
-    sim_target_s: f64,
-    last_advance: Instant,
-    goal_outcomes: Vec<GoalOutcome>,
-    track_ids: Vec<u64>,
-    phase: MissionPhase,
-    coverage: (Option<f64>, Option<f64>),
-    last_coverage: Option<Instant>,
-    last_rooms: Option<Instant>,
-    last_series_s: f64,
-    decisions_published: u64,
+pub(super) struct Mission {
+    pub(super) setup: MissionSetup,
+    pub(super) stepper: Stepper,
+    pub(super) truth: drivers::TruthGrid,
+    pub(super) id: u64,
+    pub(super) paused: bool,
+    pub(super) stopped: bool,
+    pub(super) failed: Option<String>,
+    pub(super) speed: Speed,
+    pub(super) sim_target_s: f64,
+    pub(super) last_advance: Instant,
+    pub(super) goal_outcomes: Vec<GoalOutcome>,
+    pub(super) track_ids: Vec<u64>,
+    pub(super) phase: MissionPhase,
+    pub(super) coverage: (Option<f64>, Option<f64>),
+    pub(super) last_coverage: Option<Instant>,
+    pub(super) last_rooms: Option<Instant>,
+    pub(super) last_series_s: f64,
+    pub(super) decisions_published: u64,
 }
 
 #[derive(Debug)]
@@ -463,187 +462,5 @@ impl Mission {
             sample: None,
             error: self.failed.clone(),
         }
-    }
-
-    /// Fills the parts of `next` that changed, and the events of what happened since.
-    fn publish_into(
-        &mut self,
-        next: &mut Live,
-        version: u64,
-        events: &mut Vec<(EventKind, String)>,
-    ) {
-        let engine = &self.stepper.engine;
-        let sim = &self.stepper.sim;
-        let t = sim.time_s();
-        if let Some(p) = engine.pose() {
-            next.pose = Some(PoseMsg {
-                t,
-                x: p.x,
-                y: p.y,
-                theta: p.theta,
-                pan_rad: sim.pan_rad(),
-            });
-        }
-        let (occupancy, view) = grid_layers(engine);
-        next.grid = Arc::new(
-            next.grid
-                .next(*engine.grid().geometry(), occupancy, view, version),
-        );
-        let trajectory = engine.trajectory();
-        if trajectory.len() != next.trail.len() {
-            next.trail = Arc::new(trajectory.iter().map(|p| [p.x, p.y]).collect());
-        }
-        let decisions = engine.stats().decisions;
-        if decisions != self.decisions_published {
-            self.decisions_published = decisions;
-            next.decision = Some(Arc::new(decision_msg(engine, t, decisions)));
-        }
-        let path: Vec<[f64; 2]> = engine
-            .current_path()
-            .map(|p| p.points().iter().map(|q| [q.x, q.y]).collect())
-            .unwrap_or_default();
-        if path != *next.path {
-            next.path = Arc::new(path);
-            next.path_seq += 1;
-        }
-        // Goals and objects that changed since the last publication become events.
-        for (i, goal) in engine.goals().iter().enumerate() {
-            let before = self.goal_outcomes.get(i).copied();
-            if before != Some(goal.outcome) {
-                match goal.outcome {
-                    GoalOutcome::Reached => {
-                        events.push((EventKind::GoalReached, format!("goal {} reached", i + 1)))
-                    }
-                    GoalOutcome::Abandoned => events.push((
-                        EventKind::GoalAbandoned,
-                        format!("goal {} abandoned", i + 1),
-                    )),
-                    _ => {}
-                }
-            }
-        }
-        self.goal_outcomes = engine.goals().iter().map(|g| g.outcome).collect();
-        let tracks = engine.objects().tracks();
-        let ids: Vec<u64> = tracks.iter().map(|t| t.id).collect();
-        for t in tracks.iter().filter(|t| !self.track_ids.contains(&t.id)) {
-            events.push((
-                EventKind::ObjectFound,
-                format!("{} (object {}) found", t.label, t.id),
-            ));
-        }
-        for id in self.track_ids.iter().filter(|id| !ids.contains(id)) {
-            events.push((EventKind::ObjectRemoved, format!("object {id} removed")));
-        }
-        self.track_ids = ids;
-        let objects = export_objects(tracks);
-        if objects != *next.objects {
-            next.objects = Arc::new(objects);
-            next.objects_seq += 1;
-        }
-        let phase = engine.phase();
-        if phase != self.phase {
-            self.phase = phase;
-            events.push((
-                EventKind::PhaseChanged,
-                format!("phase: {phase:?}").to_lowercase(),
-            ));
-            if phase == MissionPhase::Finished {
-                events.push((
-                    EventKind::MissionFinished,
-                    format!("mission finished: {:?}", engine.outcome()).to_lowercase(),
-                ));
-            }
-        }
-        let rooms_due = self
-            .last_rooms
-            .is_none_or(|at| at.elapsed() >= ROOMS_PERIOD)
-            || phase == MissionPhase::Finished && next.rooms_seq == 0;
-        if rooms_due {
-            if let Ok(rooms) = engine.rooms() {
-                let msg = RoomsMsg {
-                    rooms: rooms.rooms,
-                    doors: rooms.doors,
-                };
-                if msg != *next.rooms {
-                    next.rooms = Arc::new(msg);
-                    next.rooms_seq += 1;
-                }
-            }
-            self.last_rooms = Some(Instant::now());
-        }
-        if self
-            .last_coverage
-            .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
-        {
-            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
-            self.coverage = (Some(c.laser), Some(c.camera));
-            self.last_coverage = Some(Instant::now());
-        }
-        if t - self.last_series_s >= SERIES_PERIOD_S
-            || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t)
-        {
-            self.last_series_s = t;
-            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
-            self.coverage = (Some(c.laser), Some(c.camera));
-            let mut series = (*next.series).clone();
-            series.push(SeriesSample {
-                t,
-                distance_m: sim.distance_travelled_m(),
-                laser_coverage: c.laser,
-                camera_coverage: c.camera,
-            });
-            next.series = Arc::new(series);
-        }
-    }
-}
-
-fn decision_msg(engine: &crate::engine::Engine, t: f64, seq: u64) -> DecisionMsg {
-    let candidates = engine.last_candidates();
-    let goal = engine
-        .goals()
-        .last()
-        .filter(|g| g.decided_at_s >= t - 1e-9 || engine.current_path().is_some());
-    let chosen = goal.and_then(|g| candidates.iter().position(|c| c.pose == g.candidate.pose));
-    let weights = engine.config().weights;
-    let grid = engine.grid();
-    let g = *grid.geometry();
-    let frontiers =
-        crate::engine::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
-            .regions
-            .iter()
-            .map(|r| {
-                r.cells
-                    .iter()
-                    .map(|&i| {
-                        let c = g.center_of(g.cell_at(i));
-                        [c.x, c.y]
-                    })
-                    .collect()
-            })
-            .collect();
-    DecisionMsg {
-        t,
-        seq,
-        candidates: candidates
-            .iter()
-            .map(|c| CandidateMsg {
-                x: c.pose.x,
-                y: c.pose.y,
-                theta: c.pose.theta,
-                s_obj: c.s_obj,
-                s_map: c.s_map,
-                s_dist: c.s_dist,
-                score: c.score,
-                dominant: c.dominant(&weights),
-                source: c.source,
-            })
-            .collect(),
-        chosen,
-        goal: goal.map(|g| PoseXy {
-            x: g.candidate.pose.x,
-            y: g.candidate.pose.y,
-            theta: g.candidate.pose.theta,
-        }),
-        frontiers,
     }
 }

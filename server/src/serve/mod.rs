@@ -13,6 +13,7 @@ pub mod live;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
+mod publish;
 pub mod run;
 pub mod setup;
 pub mod speed;
