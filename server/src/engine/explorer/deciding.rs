@@ -1,0 +1,165 @@
+//! The decision step (paper, section 4): check the stop rules, then sample candidate poses in
+//! the half-disc ahead (or, failing that, around unseen areas and frontier regions anywhere),
+//! score them and set off for the best.
+
+use drivers::{ActuatorCommand, Pose2};
+
+use super::*;
+
+impl Engine {
+    /// The mission is complete when every objective with a weight is met: the camera's when it
+    /// has seen `camera_coverage_goal` of the known free area (paper, section 4), the laser's
+    /// when no frontier is left to gain. Once the camera's is met, the score keeps its weights
+    /// (the paper's function does not change) but only candidates that still gain frontier are
+    /// eligible, so the robot finishes the laser map instead of polishing the view-map; new
+    /// space lowering the coverage brings the camera objective back.
+    pub(super) fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        self.cells
+            .rebuild(&self.grid, Some(&self.view), &self.blacklist);
+        let (seen, free) = self.cells.coverage();
+        let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
+        let configured = self.config.weights;
+        if camera_done && configured.lambda_map == 0.0 {
+            return self.end_exploration(Outcome::Complete, pose);
+        }
+        if self.consecutive_failures >= self.config.max_consecutive_failures {
+            return self.finish(Outcome::Stalled);
+        }
+        let w = configured;
+        self.stats.decisions += 1;
+        let plan = self.decide(pose, &w, camera_done);
+        let Some((candidate, path, evaluated)) = plan else {
+            let outcome = if camera_done {
+                Outcome::Complete
+            } else {
+                Outcome::Exhausted
+            };
+            return self.end_exploration(outcome, pose);
+        };
+        self.goals.push(GoalRecord {
+            decided_at_s: self.now_s,
+            dominant: candidate.dominant(&w),
+            weights: w,
+            candidate: candidate.clone(),
+            candidates_evaluated: evaluated,
+            outcome: GoalOutcome::Pending,
+        });
+        let nav = Navigation {
+            best_remaining_m: path.length_m(),
+            follower: Follower::new(self.follower_params, path, candidate.pose.theta),
+            purpose: Purpose::Explore(self.goals.len() - 1),
+            heading_rad: candidate.pose.theta,
+            last_progress_s: self.now_s,
+            blocked_since_s: None,
+            backing_until_s: None,
+            precise_until_s: f64::NEG_INFINITY,
+        };
+        self.navigate(nav, pose)
+    }
+
+    /// One decision: the best candidate, its path and how many candidates were scored.
+    fn decide(
+        &mut self,
+        pose: &Pose2,
+        weights: &Weights,
+        laser_only: bool,
+    ) -> Option<(Candidate, Path, usize)> {
+        self.costmap.rebuild(&self.grid);
+        self.costmap.open_escape(
+            &self.grid,
+            pose.position(),
+            self.spec.radius_m,
+            ESCAPE_RADIUS_M,
+        );
+        self.travel.recompute(&self.costmap, pose.position());
+        let (costmap, travel) = (&self.costmap, &self.travel);
+        let frontier_regions = self.cells.frontier_regions(self.config.min_frontier_cells);
+        let w = *weights;
+        let sampler = Sampler {
+            costmap,
+            travel,
+            blacklist: &self.blacklist,
+        };
+        let n = self.config.candidates;
+        let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
+        let mut candidates = evaluate(
+            &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+            &local,
+            CandidateSource::Local,
+            &w,
+        );
+        score_all(&mut candidates, &w);
+        let mut chosen = best(
+            &candidates,
+            &w,
+            self.config.local_min_gain_cells,
+            laser_only,
+        );
+        if chosen.is_none() {
+            let unseen = if w.lambda_obj > 0.0 && !laser_only {
+                self.cells.unseen_areas(self.config.min_region_cells)
+            } else {
+                Vec::new()
+            };
+            let camera = &self.spec.camera;
+            let mut targets: Vec<Target<'_>> = unseen
+                .iter()
+                .map(|region| Target {
+                    region,
+                    distance_min_m: camera.perception_min_m + 0.1,
+                    distance_max_m: (camera.perception_max_m - 0.3)
+                        .max(camera.perception_min_m + 0.2),
+                })
+                .collect();
+            if w.lambda_map > 0.0 {
+                targets.extend(frontier_regions.iter().map(|region| Target {
+                    region,
+                    distance_min_m: 0.4,
+                    distance_max_m: 2.5_f64.min(self.spec.laser.range_max_m),
+                }));
+            }
+            let global = sampler.global(&targets, n, &mut self.rng);
+            candidates.extend(evaluate(
+                &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+                &global,
+                CandidateSource::Global,
+                &w,
+            ));
+            score_all(&mut candidates, &w);
+            chosen = best(&candidates, &w, self.config.min_gain_cells, laser_only);
+        }
+        let evaluated = candidates.len();
+        let result = chosen.and_then(|i| {
+            let c = candidates[i].clone();
+            let cells = travel.path_to(c.pose.position())?;
+            let path = Path::from_cells(self.grid.geometry(), &cells, c.pose.position());
+            Some((c, path, evaluated))
+        });
+        self.last_candidates = candidates;
+        result
+    }
+}
+
+fn evaluate(
+    gains: &mut GainEvaluator<'_>,
+    poses: &[SampledPose],
+    source: CandidateSource,
+    w: &Weights,
+) -> Vec<Candidate> {
+    poses
+        .iter()
+        .map(|s| {
+            let obj = if w.lambda_obj > 0.0 {
+                gains.camera_gain(&s.pose)
+            } else {
+                0
+            };
+            let map = if w.lambda_map > 0.0 {
+                gains.laser_gain(&s.pose)
+            } else {
+                0
+            };
+            Candidate::new(s.pose, source, obj, map, s.travel_m)
+        })
+        .collect()
+}
