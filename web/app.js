@@ -176,10 +176,12 @@ function updateButtons() {
 async function action(path, body) {
   app.busy = true;
   updateButtons();
+  const before = app.state;
   try {
     await api("POST", path, body);
-    // Keep the buttons off until the stream reports the new state (or a short while).
-    const before = app.state;
+    // Keep the buttons off until the stream reports the new state (or a short while); the
+    // stream may already have reported it before the reply came.
+    if (app.state !== before) return;
     app.awaitingState = before;
     setTimeout(() => {
       if (app.awaitingState === before) {
