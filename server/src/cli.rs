@@ -35,7 +35,8 @@ pub struct RunArgs {
     /// A built-in world name (see `worlds`) or a path to a world JSON or map_server YAML.
     #[arg(long, default_value = "pacom")]
     pub world: String,
-    /// vision, frontier, combined (paper, section 5) or custom.
+    /// vision, frontier, combined (paper, section 5), custom, or the baselines nearest-frontier
+    /// and explore-lite.
     #[arg(long, default_value = "combined")]
     pub strategy: String,
     #[arg(long, default_value_t = 1)]
@@ -114,11 +115,19 @@ pub struct UsageError(pub String);
 pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     let strategy = Strategy::parse(&args.strategy).ok_or_else(|| {
         UsageError(format!(
-            "--strategy: unknown strategy {:?} (expected vision, frontier, combined or custom)",
+            "--strategy: unknown strategy {:?} (expected vision, frontier, combined, custom, nearest-frontier or explore-lite)",
             args.strategy
         ))
     })?;
     let preset = strategy.weights();
+    let overridden =
+        args.lambda_obj.is_some() || args.lambda_map.is_some() || args.lambda_dist.is_some();
+    if strategy.selection().is_baseline() && overridden {
+        return Err(UsageError(format!(
+            "--lambda-*: {} does not use the score's weights (it picks frontiers by its own cost)",
+            strategy.name()
+        )));
+    }
     let weights = Weights {
         lambda_obj: args.lambda_obj.unwrap_or(preset.lambda_obj),
         lambda_map: args.lambda_map.unwrap_or(preset.lambda_map),

@@ -285,6 +285,14 @@ fn no_improvement_skips_the_phase() {
 }
 
 #[test]
+fn baselines_refuse_score_weights() {
+    assert_usage_error(
+        &["run", "--strategy", "explore-lite", "--lambda-dist", "0.3"],
+        &["--lambda-*", "explore-lite"],
+    );
+}
+
+#[test]
 fn serve_refuses_unsafe_or_bad_settings() {
     assert_usage_error(
         &["serve", "--addr", "0.0.0.0:0"],

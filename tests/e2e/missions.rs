@@ -107,3 +107,19 @@ fn office_and_house_are_explored_too() {
         assert!(r.camera_coverage >= 0.93, "{world}: {}", r.summary_line());
     }
 }
+
+/// The classical baselines complete the laser map of every built-in world without collision
+/// (seed 1), with the same robot, sensors and sweeps as the paper's method.
+#[test]
+fn the_baselines_map_the_built_in_worlds() {
+    for world in ["pacom", "office", "house"] {
+        for strategy in [Strategy::NearestFrontier, Strategy::ExploreLite] {
+            let r = run_builtin(world, strategy, 1);
+            println!("{}", r.summary_line());
+            assert_eq!(r.outcome.name(), "complete", "{}", r.summary_line());
+            assert!(r.laser_coverage >= 0.98, "{}", r.summary_line());
+            assert_eq!(r.collisions, 0, "{}", r.summary_line());
+            assert!(r.engine.sweeps > 0);
+        }
+    }
+}

@@ -29,10 +29,51 @@ pub enum Strategy {
     Combined,
     /// Weights given by the user.
     Custom,
+    /// Baseline: the nearest reachable frontier region by travel distance (Yamauchi 1997).
+    NearestFrontier,
+    /// Baseline: ROS explore_lite's frontier cost, with its default scales.
+    ExploreLite,
+}
+
+/// How the next goal is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum GoalSelection {
+    /// The paper's: sample candidate poses, score S = l_obj S_obj + l_map S_map + l_dist S_dist.
+    Sampling,
+    /// The frontier region whose goal is cheapest to reach.
+    NearestFrontier,
+    /// explore_lite's `potential_scale * distance * resolution - gain_scale * size * resolution`,
+    /// distance being straight-line from the robot to the region's nearest cell (metres) and
+    /// size its cell count; the lowest cost wins.
+    ExploreLite {
+        potential_scale: f64,
+        gain_scale: f64,
+    },
+}
+
+impl GoalSelection {
+    /// explore_lite's defaults (`potential_scale` 1e-3, `gain_scale` 1.0).
+    pub const EXPLORE_LITE: GoalSelection = GoalSelection::ExploreLite {
+        potential_scale: 1e-3,
+        gain_scale: 1.0,
+    };
+
+    pub fn is_baseline(self) -> bool {
+        !matches!(self, GoalSelection::Sampling)
+    }
 }
 
 impl Strategy {
     pub const PRESETS: [Strategy; 3] = [Strategy::Vision, Strategy::Frontier, Strategy::Combined];
+    /// The paper's presets and the classical baselines.
+    pub const ALL: [Strategy; 5] = [
+        Strategy::Vision,
+        Strategy::Frontier,
+        Strategy::Combined,
+        Strategy::NearestFrontier,
+        Strategy::ExploreLite,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -40,6 +81,17 @@ impl Strategy {
             Self::Frontier => "frontier",
             Self::Combined => "combined",
             Self::Custom => "custom",
+            Self::NearestFrontier => "nearest-frontier",
+            Self::ExploreLite => "explore-lite",
+        }
+    }
+
+    /// How this strategy chooses goals.
+    pub fn selection(self) -> GoalSelection {
+        match self {
+            Self::NearestFrontier => GoalSelection::NearestFrontier,
+            Self::ExploreLite => GoalSelection::EXPLORE_LITE,
+            _ => GoalSelection::Sampling,
         }
     }
 
@@ -49,6 +101,8 @@ impl Strategy {
             "frontier" => Some(Self::Frontier),
             "combined" => Some(Self::Combined),
             "custom" => Some(Self::Custom),
+            "nearest-frontier" => Some(Self::NearestFrontier),
+            "explore-lite" => Some(Self::ExploreLite),
             _ => None,
         }
     }
@@ -57,7 +111,9 @@ impl Strategy {
     pub fn weights(self) -> Weights {
         let (lambda_obj, lambda_map) = match self {
             Self::Vision => (1.0, 0.0),
-            Self::Frontier => (0.0, 1.0),
+            // The baselines map with the laser only; their weights say so (they sweep the
+            // camera at every goal all the same, see `SweepPolicy`).
+            Self::Frontier | Self::NearestFrontier | Self::ExploreLite => (0.0, 1.0),
             Self::Combined | Self::Custom => (1.0, 1.0),
         };
         Weights {
@@ -159,6 +215,8 @@ pub struct EngineConfig {
     pub sweep: SweepPolicy,
     /// Turn once on the spot before the first decision: the laser sees only the front half.
     pub initial_spin: bool,
+    /// The paper's sampling, or a classical baseline.
+    pub selection: GoalSelection,
     /// Object tracks: association, merging, misses.
     pub objects: ObjectParams,
     /// The uncertainty-reduction phase after exploration.
@@ -190,6 +248,7 @@ impl Default for EngineConfig {
             lookahead_m: 0.45,
             sweep: SweepPolicy::WhenLooking,
             initial_spin: true,
+            selection: GoalSelection::Sampling,
             objects: ObjectParams::default(),
             improvement: ImprovementParams::default(),
             rooms: RoomParams::default(),
@@ -227,15 +286,22 @@ mod tests {
                 lambda_dist: 0.6
             }
         );
-        for s in [
-            Strategy::Vision,
-            Strategy::Frontier,
-            Strategy::Combined,
-            Strategy::Custom,
-        ] {
+        for s in Strategy::ALL.into_iter().chain([Strategy::Custom]) {
             assert_eq!(Strategy::parse(s.name()), Some(s));
         }
         assert_eq!(Strategy::parse("greedy"), None);
+        assert_eq!(
+            Strategy::ExploreLite.selection(),
+            GoalSelection::ExploreLite {
+                potential_scale: 1e-3,
+                gain_scale: 1.0
+            }
+        );
+        assert_eq!(
+            Strategy::NearestFrontier.selection(),
+            GoalSelection::NearestFrontier
+        );
+        assert!(!Strategy::Combined.selection().is_baseline());
     }
 
     #[test]

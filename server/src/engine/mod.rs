@@ -34,7 +34,7 @@ pub mod travel;
 pub mod viewmap;
 pub mod visibility;
 
-pub use config::{EngineConfig, Strategy, SweepPolicy, Weights};
+pub use config::{EngineConfig, GoalSelection, Strategy, SweepPolicy, Weights};
 pub use explorer::{
     Engine, EngineError, EngineStats, ExplorationEnd, GoalOutcome, GoalRecord, ImprovementVisit,
     MissionPhase, Outcome, TrajectoryPoint, VisitOutcome,

@@ -44,7 +44,10 @@ impl MissionSpec {
             weights: strategy.weights(),
             seed,
             max_sim_time_s: 3600.0,
-            engine: EngineConfig::default(),
+            engine: EngineConfig {
+                selection: strategy.selection(),
+                ..EngineConfig::default()
+            },
             sim: SimConfig::default(),
         }
     }

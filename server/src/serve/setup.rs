@@ -67,10 +67,18 @@ impl StartRequest {
         let strategy_name = self.strategy.as_deref().unwrap_or("combined");
         let strategy = Strategy::parse(strategy_name).ok_or_else(|| {
             ApiError::bad_request(format!(
-                "strategy: unknown strategy {strategy_name:?} (expected vision, frontier, combined or custom)"
+                "strategy: unknown strategy {strategy_name:?} (expected vision, frontier, combined, custom, nearest-frontier or explore-lite)"
             ))
         })?;
         let preset = strategy.weights();
+        let overridden =
+            self.lambda_obj.is_some() || self.lambda_map.is_some() || self.lambda_dist.is_some();
+        if strategy.selection().is_baseline() && overridden {
+            return Err(ApiError::bad_request(format!(
+                "lambda_*: {} does not use the score's weights",
+                strategy.name()
+            )));
+        }
         let weights = Weights {
             lambda_obj: self.lambda_obj.unwrap_or(preset.lambda_obj),
             lambda_map: self.lambda_map.unwrap_or(preset.lambda_map),

@@ -27,9 +27,14 @@ impl Engine {
         }
         let w = configured;
         self.stats.decisions += 1;
-        let plan = self.decide(pose, &w, camera_done);
+        let plan = if self.config.selection.is_baseline() {
+            self.decide_frontier(pose)
+        } else {
+            self.decide(pose, &w, camera_done)
+        };
         let Some((candidate, path, evaluated)) = plan else {
-            let outcome = if camera_done {
+            // A baseline is done when no frontier is left to reach: that is its definition.
+            let outcome = if camera_done || self.config.selection.is_baseline() {
                 Outcome::Complete
             } else {
                 Outcome::Exhausted

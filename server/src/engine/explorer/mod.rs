@@ -512,7 +512,10 @@ impl Engine {
     }
 
     fn start_sweep(&mut self, goal_index: usize) -> (State, Vec<ActuatorCommand>) {
-        let looking = self.goals[goal_index].weights.lambda_obj > 0.0;
+        // The baselines differ from the paper's method in goal selection only: they sweep at
+        // every goal as it does.
+        let looking =
+            self.goals[goal_index].weights.lambda_obj > 0.0 || self.config.selection.is_baseline();
         let sweep = match self.config.sweep {
             SweepPolicy::Always => true,
             SweepPolicy::WhenLooking => looking,
@@ -605,6 +608,7 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
     }
 }
 
+mod baseline;
 mod deciding;
 mod improving;
 mod navigation;

@@ -271,3 +271,47 @@ fn nan_detections_never_reach_a_filter() {
     engine.handle(&bad_pose);
     assert_eq!(engine.stats().rejected_frames, 1);
 }
+
+/// Both baselines map a two-room world completely, sweeping at each goal, and stop when no
+/// frontier is left.
+#[test]
+fn the_baselines_explore_two_rooms_to_completion() {
+    for selection in [
+        crate::engine::GoalSelection::NearestFrontier,
+        crate::engine::GoalSelection::EXPLORE_LITE,
+    ] {
+        let w = world(
+            r#"{"walls": [[[0,0],[8,0],[8,4],[0,4],[0,0]], [[4,0],[4,1.5]], [[4,2.7],[4,4]]],
+                  "start": {"x": 1, "y": 2, "theta": 0}}"#,
+        );
+        let mut sim = Simulator::new(w, SimConfig::default()).expect("simulator");
+        let config = EngineConfig {
+            weights: Strategy::NearestFrontier.weights(),
+            selection,
+            ..EngineConfig::default()
+        };
+        let mut engine = Engine::new(config, sim.spec().clone()).expect("engine");
+        let mut frames = Vec::new();
+        while engine.outcome().is_none() && sim.time_s() < 900.0 {
+            frames.clear();
+            sim.poll(&mut frames).expect("poll");
+            for f in &frames {
+                for c in engine.handle(f) {
+                    sim.send(&c).expect("send");
+                }
+            }
+            sim.step();
+        }
+        assert_eq!(engine.outcome(), Some(Outcome::Complete), "{selection:?}");
+        assert_eq!(sim.collisions(), 0);
+        assert!(engine.stats().sweeps >= engine.stats().goals_reached.min(1));
+        // The far room was entered: its floor is mapped.
+        let far = engine
+            .grid()
+            .geometry()
+            .cell_of(nalgebra::Point2::new(6.5, 2.0));
+        assert_eq!(engine.grid().state(far), Occupancy::Free, "{selection:?}");
+        // Every goal came from a frontier region, scored by its own cost.
+        assert!(engine.goals().iter().all(|g| g.candidate.map_cells > 0));
+    }
+}
