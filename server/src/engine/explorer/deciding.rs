@@ -62,6 +62,24 @@ impl Engine {
         self.navigate(nav, pose)
     }
 
+    /// One decision as the engine makes it (cells rebuilt, costmap, travel, sampling,
+    /// scoring, or a baseline's selection), returning the chosen candidate without setting off
+    /// for it. For benchmarks and tools; the mission itself decides through `handle`.
+    pub fn decide_once(&mut self) -> Option<Candidate> {
+        let pose = self.pose?;
+        self.cells
+            .rebuild(&self.grid, Some(&self.view), &self.blacklist);
+        let (seen, free) = self.cells.coverage();
+        let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
+        let w = self.config.weights;
+        let plan = if self.config.selection.is_baseline() {
+            self.decide_frontier(&pose)
+        } else {
+            self.decide(&pose, &w, camera_done)
+        };
+        plan.map(|(candidate, _, _)| candidate)
+    }
+
     /// One decision: the best candidate, its path and how many candidates were scored.
     fn decide(
         &mut self,

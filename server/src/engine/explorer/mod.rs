@@ -147,7 +147,7 @@ const ESCAPE_RADIUS_M: f64 = 0.6;
 const VIEW_UPDATE_MOVE_M: f64 = 0.03;
 const VIEW_UPDATE_TURN_RAD: f64 = 0.02;
 
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Engine {
     config: EngineConfig,
     spec: RobotSpec,
