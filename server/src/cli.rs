@@ -26,6 +26,9 @@ pub enum Command {
     Serve(Box<crate::serve_cli::ServeArgs>),
     /// Run one whole mission headless, as fast as the machine allows.
     Run(Box<RunArgs>),
+    /// Run every (world, strategy, seed) of an experiment headless, in parallel, and write
+    /// their results, a CSV, a summary and plots (docs/experiments.md).
+    Experiment(Box<crate::experiment::ExperimentArgs>),
     /// List the built-in worlds.
     Worlds,
 }

@@ -3,11 +3,13 @@
 //! - [`engine`]: the sans-IO exploration engine.
 //! - [`mission`]: a headless mission (simulator + engine) run as fast as the machine allows,
 //!   and its figures against ground truth.
+//! - [`experiment`]: many missions in parallel, their results as CSV, summary and plots.
 //! - [`export`]: the semantic map export (JSON).
 //! - [`cli`]: the `mission-control` command line.
 
 pub mod cli;
 pub mod engine;
+pub mod experiment;
 pub mod export;
 pub mod mission;
 pub mod serve;

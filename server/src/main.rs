@@ -1,5 +1,5 @@
-//! `mission-control`: serves the operator's page and API (default), runs missions headless,
-//! lists worlds.
+//! `mission-control`: serves the operator's page and API (default), runs missions and
+//! experiments headless, lists worlds.
 
 use std::process::ExitCode;
 
@@ -10,9 +10,19 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            // One line, like every other usage error; `--help` has the rest.
+            // One line, like every other usage error: clap's first paragraph (a missing
+            // argument is named on the lines after the first); `--help` has the rest.
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or("error: invalid arguments");
+            let first: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.is_empty())
+                .collect();
+            let first = if first.is_empty() {
+                "error: invalid arguments".to_string()
+            } else {
+                first.join(" ")
+            };
             eprintln!("{first} (see --help)");
             return ExitCode::from(2);
         }
@@ -25,6 +35,7 @@ fn main() -> ExitCode {
         None => server::serve_cli::serve(&server::serve_cli::ServeArgs::default()),
         Some(Command::Serve(args)) => server::serve_cli::serve(args),
         Some(Command::Run(args)) => cli::run(args),
+        Some(Command::Experiment(args)) => server::experiment::run(args),
         Some(Command::Worlds) => cli::list_worlds(),
     };
     match outcome {

@@ -6,19 +6,19 @@ use std::process::{Command, Output};
 
 use crate::support::{shared_map, temp_dir};
 
-fn mission_control(args: &[&str]) -> Output {
+pub(crate) fn mission_control(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mission-control"))
         .args(args)
         .output()
         .expect("run mission-control")
 }
 
-fn stderr_of(o: &Output) -> String {
+pub(crate) fn stderr_of(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Exit status 2, one line of error that contains each of `needles`, and no panic.
-fn assert_usage_error(args: &[&str], needles: &[&str]) {
+pub(crate) fn assert_usage_error(args: &[&str], needles: &[&str]) {
     let o = mission_control(args);
     let err = stderr_of(&o);
     assert_eq!(o.status.code(), Some(2), "args {args:?}: stderr {err}");

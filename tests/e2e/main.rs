@@ -6,6 +6,7 @@
 mod browser;
 mod cdp;
 mod cli;
+mod experiment;
 mod missions;
 mod semantic;
 mod server;

@@ -68,6 +68,8 @@ impl Engine {
                 travel_m,
             );
             c.score = -cost;
+            // Frontier gain is all a baseline scores (so its goals count as frontier-dominated).
+            c.s_map = 1.0;
             candidates.push(c);
         }
         let evaluated = candidates.len();
