@@ -11,6 +11,10 @@ use crate::engine::config::GoalSelection;
 
 /// How far from a region's centroid its goal may lie.
 const GOAL_SEARCH_RADIUS_M: f64 = 2.0;
+/// Failing the centroid (a long or curved region's centroid may lie in unknown space or
+/// behind a wall), this close to one of its cells, probed at most this many times.
+const CELL_SEARCH_RADIUS_M: f64 = 1.0;
+const CELL_PROBES: usize = 24;
 /// A goal this close to the robot is where it already stands: going there gains nothing.
 const ALREADY_THERE_M: f64 = 0.3;
 
@@ -30,7 +34,21 @@ impl Engine {
         let g = *self.grid.geometry();
         let mut candidates = Vec::new();
         for region in &regions {
-            let Some((goal, travel_m)) = self.reachable_near(region.centroid) else {
+            let step = region.cells.len().div_ceil(CELL_PROBES).max(1);
+            let near_a_cell = || {
+                region
+                    .cells
+                    .iter()
+                    .step_by(step)
+                    .filter_map(|&i| {
+                        self.reachable_near(g.center_of(g.cell_at(i)), CELL_SEARCH_RADIUS_M)
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+            };
+            let Some((goal, travel_m)) = self
+                .reachable_near(region.centroid, GOAL_SEARCH_RADIUS_M)
+                .or_else(near_a_cell)
+            else {
                 continue;
             };
             if (goal - pose.position()).norm() < ALREADY_THERE_M {
@@ -91,10 +109,10 @@ impl Engine {
     }
 
     /// The reachable cell (clear on the costmap, finite travel, not blacklisted) nearest to
-    /// `point` within [`GOAL_SEARCH_RADIUS_M`], with its travel cost.
-    fn reachable_near(&self, point: Point2<f64>) -> Option<(Point2<f64>, f64)> {
+    /// `point` within `radius_m`, with its travel cost.
+    fn reachable_near(&self, point: Point2<f64>, radius_m: f64) -> Option<(Point2<f64>, f64)> {
         let g = *self.costmap.geometry();
-        let r = nalgebra::Vector2::new(GOAL_SEARCH_RADIUS_M, GOAL_SEARCH_RADIUS_M);
+        let r = nalgebra::Vector2::new(radius_m, radius_m);
         let (lo, hi) = (g.cell_of(point - r), g.cell_of(point + r));
         let mut best: Option<(f64, Point2<f64>, f64)> = None;
         for cy in lo[1]..=hi[1] {
@@ -111,7 +129,7 @@ impl Engine {
                 }
                 let at = g.center_of([cx, cy]);
                 let d = (at - point).norm();
-                if d > GOAL_SEARCH_RADIUS_M || self.blacklist.contains(at) {
+                if d > radius_m || self.blacklist.contains(at) {
                     continue;
                 }
                 if best.is_none_or(|(bd, _, _)| d < bd) {

@@ -33,8 +33,14 @@ impl Engine {
             self.decide(pose, &w, camera_done)
         };
         let Some((candidate, path, evaluated)) = plan else {
-            // A baseline is done when no frontier is left to reach: that is its definition.
-            let outcome = if camera_done || self.config.selection.is_baseline() {
+            // A baseline is done when no frontier is left: that is its definition. Frontiers
+            // left that it cannot reach leave it exhausted, like the paper's method.
+            let baseline_done = self.config.selection.is_baseline()
+                && self
+                    .cells
+                    .frontier_regions(self.config.min_frontier_cells)
+                    .is_empty();
+            let outcome = if camera_done || baseline_done {
                 Outcome::Complete
             } else {
                 Outcome::Exhausted

@@ -314,6 +314,9 @@ fn the_baselines_explore_two_rooms_to_completion() {
         // Every goal came from a frontier region, scored by its own cost.
         assert!(engine.goals().iter().all(|g| g.candidate.map_cells > 0));
         // Regression: baseline goals counted as vision-dominated (0 >= 0) in plots.
-        assert!(engine.goals().iter().all(|g| g.dominant == Dominant::Frontier));
+        assert!(engine
+            .goals()
+            .iter()
+            .all(|g| g.dominant == Dominant::Frontier));
     }
 }
