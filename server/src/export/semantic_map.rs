@@ -122,18 +122,18 @@ pub fn export_objects(tracks: &[Track]) -> Vec<ObjectExport> {
     tracks
         .iter()
         .map(|t| {
-            let s = t.summary();
+            let c = t.filter.covariance;
             ObjectExport {
-                id: s.id,
-                label: s.label,
-                mean: s.mean,
-                covariance: s.covariance,
-                ellipse: s.ellipse,
-                hits: s.hits,
-                misses: s.misses,
-                confidence: s.best_confidence,
-                first_seen_s: s.first_seen_s,
-                last_seen_s: s.last_seen_s,
+                id: t.id,
+                label: t.label.clone(),
+                mean: [t.filter.mean.x, t.filter.mean.y],
+                covariance: [c[(0, 0)], c[(0, 1)], c[(1, 1)]],
+                ellipse: t.ellipse(),
+                hits: t.hits,
+                misses: t.misses,
+                confidence: t.best_confidence,
+                first_seen_s: t.first_seen_s,
+                last_seen_s: t.last_seen_s,
                 image: t.image.as_ref().map(|i| ImageExport {
                     width_px: i.width_px,
                     height_px: i.height_px,

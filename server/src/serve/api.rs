@@ -119,8 +119,7 @@ pub async fn patch(
 }
 
 pub async fn map(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
-    let map = ask(&state, |r| Control::Map(wrap(r))).await?;
-    let map = map.ok_or_else(|| ApiError::conflict("no map yet: start a mission first"))?;
+    let map = ask(&state, Control::Map).await?;
     Ok(Json(*map).into_response())
 }
 
@@ -135,20 +134,7 @@ pub async fn map_yaml(State(state): State<Arc<AppState>>) -> Result<Response, Ap
 }
 
 async fn map_server(state: &AppState) -> Result<(Vec<u8>, String), ApiError> {
-    ask(state, |r| Control::MapServer(wrap(r)))
-        .await?
-        .ok_or_else(|| ApiError::conflict("no map yet: start a mission first"))
-}
-
-/// Adapts a plain one-shot answer to the `Reply` shape `ask` waits on.
-fn wrap<T: Send + 'static>(reply: Reply<T>) -> oneshot::Sender<T> {
-    let (tx, rx) = oneshot::channel();
-    tokio::spawn(async move {
-        if let Ok(v) = rx.await {
-            let _ = reply.send(Ok(v));
-        }
-    });
-    tx
+    ask(state, Control::MapServer).await
 }
 
 pub async fn ws(State(state): State<Arc<AppState>>, upgrade: WebSocketUpgrade) -> Response {

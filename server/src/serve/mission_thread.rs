@@ -34,8 +34,8 @@ pub enum Control {
         reply: Reply<MissionStatus>,
     },
     /// The semantic map (JSON export) or the occupancy grid's map_server files.
-    Map(oneshot::Sender<Option<Box<SemanticMap>>>),
-    MapServer(oneshot::Sender<Option<(Vec<u8>, String)>>),
+    Map(Reply<Box<SemanticMap>>),
+    MapServer(Reply<(Vec<u8>, String)>),
     Shutdown,
 }
 
@@ -260,10 +260,14 @@ impl MissionThread {
                 let _ = reply.send(result);
             }
             Control::Map(reply) => {
-                let map = self.mission.as_ref().and_then(|m| {
-                    let rooms = m.stepper.engine.rooms().ok()?;
+                let map = self.mission.as_ref().ok_or_else(no_map).and_then(|m| {
+                    let rooms = m
+                        .stepper
+                        .engine
+                        .rooms()
+                        .map_err(|e| ApiError::internal(format!("rooms: {e}")))?;
                     let world = &m.setup.spec.world.name;
-                    Some(Box::new(SemanticMap::from_engine(
+                    Ok(Box::new(SemanticMap::from_engine(
                         world,
                         m.stepper.sim.time_s(),
                         &m.stepper.engine,
@@ -273,7 +277,7 @@ impl MissionThread {
                 let _ = reply.send(map);
             }
             Control::MapServer(reply) => {
-                let files = self.mission.as_ref().map(|m| {
+                let files = self.mission.as_ref().ok_or_else(no_map).map(|m| {
                     let grid = m.stepper.engine.grid();
                     (
                         crate::export::map_server::pgm(grid),
@@ -463,4 +467,8 @@ impl Mission {
             error: self.failed.clone(),
         }
     }
+}
+
+fn no_map() -> ApiError {
+    ApiError::conflict("no map yet: start a mission first")
 }

@@ -118,26 +118,26 @@ impl Mission {
             }
             self.last_rooms = Some(Instant::now());
         }
-        if self
-            .last_coverage
-            .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
+        let series_due = t - self.last_series_s >= SERIES_PERIOD_S
+            || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t);
+        // One measurement serves both the figures and the series sample.
+        if series_due
+            || self
+                .last_coverage
+                .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
         {
             let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
             self.coverage = (Some(c.laser), Some(c.camera));
             self.last_coverage = Some(Instant::now());
         }
-        if t - self.last_series_s >= SERIES_PERIOD_S
-            || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t)
-        {
+        if series_due {
             self.last_series_s = t;
-            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
-            self.coverage = (Some(c.laser), Some(c.camera));
             let mut series = (*next.series).clone();
             series.push(SeriesSample {
                 t,
                 distance_m: sim.distance_travelled_m(),
-                laser_coverage: c.laser,
-                camera_coverage: c.camera,
+                laser_coverage: self.coverage.0.unwrap_or(0.0),
+                camera_coverage: self.coverage.1.unwrap_or(0.0),
             });
             next.series = Arc::new(series);
         }

@@ -22,14 +22,7 @@ impl Engine {
     /// The cheapest frontier goal, its path and how many regions were considered; `None`
     /// when no frontier region has a reachable goal.
     pub(super) fn decide_frontier(&mut self, pose: &Pose2) -> Option<(Candidate, Path, usize)> {
-        self.costmap.rebuild(&self.grid);
-        self.costmap.open_escape(
-            &self.grid,
-            pose.position(),
-            self.spec.radius_m,
-            ESCAPE_RADIUS_M,
-        );
-        self.travel.recompute(&self.costmap, pose.position());
+        self.prepare_travel(pose);
         let regions = self.cells.frontier_regions(self.config.min_frontier_cells);
         let g = *self.grid.geometry();
         let mut candidates = Vec::new();

@@ -16,8 +16,7 @@ impl Engine {
     pub(super) fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
         self.cells
             .rebuild(&self.grid, Some(&self.view), &self.blacklist);
-        let (seen, free) = self.cells.coverage();
-        let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
+        let camera_done = self.camera_done();
         let configured = self.config.weights;
         if camera_done && configured.lambda_map == 0.0 {
             return self.end_exploration(Outcome::Complete, pose);
@@ -75,8 +74,7 @@ impl Engine {
         let pose = self.pose?;
         self.cells
             .rebuild(&self.grid, Some(&self.view), &self.blacklist);
-        let (seen, free) = self.cells.coverage();
-        let camera_done = free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64;
+        let camera_done = self.camera_done();
         let w = self.config.weights;
         let plan = if self.config.selection.is_baseline() {
             self.decide_frontier(&pose)
@@ -86,13 +84,9 @@ impl Engine {
         plan.map(|(candidate, _, _)| candidate)
     }
 
-    /// One decision: the best candidate, its path and how many candidates were scored.
-    fn decide(
-        &mut self,
-        pose: &Pose2,
-        weights: &Weights,
-        laser_only: bool,
-    ) -> Option<(Candidate, Path, usize)> {
+    /// The costmap of the current grid (opened around the robot, see `ESCAPE_RADIUS_M`) and
+    /// travel distances from the robot over it: what every goal choice starts from.
+    pub(super) fn prepare_travel(&mut self, pose: &Pose2) {
         self.costmap.rebuild(&self.grid);
         self.costmap.open_escape(
             &self.grid,
@@ -101,6 +95,23 @@ impl Engine {
             ESCAPE_RADIUS_M,
         );
         self.travel.recompute(&self.costmap, pose.position());
+    }
+
+    /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells
+    /// as last rebuilt.
+    fn camera_done(&self) -> bool {
+        let (seen, free) = self.cells.coverage();
+        free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64
+    }
+
+    /// One decision: the best candidate, its path and how many candidates were scored.
+    fn decide(
+        &mut self,
+        pose: &Pose2,
+        weights: &Weights,
+        laser_only: bool,
+    ) -> Option<(Candidate, Path, usize)> {
+        self.prepare_travel(pose);
         let (costmap, travel) = (&self.costmap, &self.travel);
         let frontier_regions = self.cells.frontier_regions(self.config.min_frontier_cells);
         let w = *weights;

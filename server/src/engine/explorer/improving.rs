@@ -137,14 +137,7 @@ impl Engine {
         if uncertain.is_empty() {
             return self.finish_improvement(outcome);
         }
-        self.costmap.rebuild(&self.grid);
-        self.costmap.open_escape(
-            &self.grid,
-            pose.position(),
-            self.spec.radius_m,
-            ESCAPE_RADIUS_M,
-        );
-        self.travel.recompute(&self.costmap, pose.position());
+        self.prepare_travel(pose);
         let mut best: Option<(TrackId, crate::engine::improve::ViewingPose)> = None;
         for id in uncertain {
             let Some(track) = self.objects.get(id) else {

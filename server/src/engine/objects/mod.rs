@@ -22,7 +22,7 @@ use super::grid::OccupancyGrid;
 use ellipse::CHI2_2DOF_95;
 use kalman::{measurement_in_world, PositionFilter, WorldMeasurement};
 use sight::{blocked_by_wall, should_see, SightMargins};
-pub use track::{Track, TrackId, TrackSummary};
+pub use track::{Track, TrackId};
 
 /// Tuning of the object layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -26,6 +26,13 @@ pub fn bearing_and_range(pose: &Pose2, pan_rad: f64, point: Point2<f64>) -> (f64
     (bearing, d.norm())
 }
 
+/// The point `stop_short_m` before `to` on the way from `from`; `None` when `to` is closer.
+fn stop_short(from: Point2<f64>, to: Point2<f64>, stop_short_m: f64) -> Option<Point2<f64>> {
+    let d = to - from;
+    let length = d.norm();
+    (length > stop_short_m).then(|| from + d * ((length - stop_short_m) / length))
+}
+
 /// Whether every cell on the way from `from` to `stop_short_m` before `to` is known free.
 pub fn line_of_sight_free(
     grid: &OccupancyGrid,
@@ -33,12 +40,9 @@ pub fn line_of_sight_free(
     to: Point2<f64>,
     stop_short_m: f64,
 ) -> bool {
-    let d = to - from;
-    let length = d.norm();
-    if length <= stop_short_m {
+    let Some(end) = stop_short(from, to, stop_short_m) else {
         return true;
-    }
-    let end = from + d * ((length - stop_short_m) / length);
+    };
     let geometry = grid.geometry();
     let mut free = true;
     let mut reached = false;
@@ -61,12 +65,9 @@ pub fn blocked_by_wall(
     to: Point2<f64>,
     stop_short_m: f64,
 ) -> bool {
-    let d = to - from;
-    let length = d.norm();
-    if length <= stop_short_m {
+    let Some(end) = stop_short(from, to, stop_short_m) else {
         return false;
-    }
-    let end = from + d * ((length - stop_short_m) / length);
+    };
     let mut blocked = false;
     walk(grid.geometry(), from, end, |index, _, _| {
         blocked = grid.state_at_index(index) == Occupancy::Occupied;
