@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what mission control needs on a fresh Debian machine: `setup.sh run` what running
 # it needs, `setup.sh test` (the default) that plus what the tests need. Idempotent: installs
-# only what is missing. Later parts add theirs here (OpenCV, Mesa's CPU graphics drivers).
+# only what is missing. Later parts add theirs here (OpenCV).
 set -euo pipefail
 
 MODE="${1:-test}"
@@ -10,8 +10,10 @@ case "$MODE" in
     *) echo "setup: unknown mode '$MODE' (expected run or test)" >&2; exit 2 ;;
 esac
 
-# Running: the engine, simulator and server need no system library.
-APT_PACKAGES=()
+# Running: PNG snapshots (renderer/) need a wgpu adapter. On a machine without a GPU that is
+# Mesa's CPU drivers: lavapipe over Vulkan, and llvmpipe over EGL/GL as the fallback.
+# A GPU's own driver, when there is one, is preferred by the renderer.
+APT_PACKAGES=(mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri)
 if [ "$MODE" = test ]; then
     # The browser test of the operator's page (tests/e2e/browser.rs) drives headless Chromium.
     APT_PACKAGES+=(chromium)

@@ -1,0 +1,93 @@
+//! The font and its atlases, built on first use and kept for the renderer's life.
+
+use std::collections::HashMap;
+
+use ab_glyph::FontRef;
+
+use crate::color::Rgba;
+use crate::draw_list::DrawList;
+use crate::error::RenderError;
+use crate::scene::Anchor;
+use crate::text::{atlas_size, Atlas};
+
+/// Atlases kept at once; a scene asking for more sizes than this rebuilds some.
+const MAX_ATLASES: usize = 16;
+
+#[derive(Debug)]
+pub struct Fonts {
+    font: FontRef<'static>,
+    atlases: HashMap<u32, Atlas>,
+}
+
+impl Fonts {
+    pub fn new() -> Result<Self, RenderError> {
+        Ok(Self {
+            font: crate::text::font()?,
+            atlases: HashMap::new(),
+        })
+    }
+
+    pub fn atlas(&mut self, size_px: u32) -> &Atlas {
+        if !self.atlases.contains_key(&size_px) && self.atlases.len() >= MAX_ATLASES {
+            self.atlases.clear();
+        }
+        let font = &self.font;
+        self.atlases
+            .entry(size_px)
+            .or_insert_with(|| Atlas::build(font, size_px))
+    }
+
+    /// Width and height of `text` at `size_px`, pixels.
+    pub fn measure(&mut self, text: &str, size_px: f32) -> [f32; 2] {
+        let size = atlas_size(size_px);
+        let font = self.font.clone();
+        let line = self.atlas(size).layout(&font, text);
+        [line.width_px, line.height_px]
+    }
+
+    /// Draws one line of text with `anchor` at `at_px`; `halo` is a box behind it.
+    #[allow(clippy::too_many_arguments)] // one call site per kind of text; a struct would only rename them
+    pub fn draw(
+        &mut self,
+        list: &mut DrawList,
+        text: &str,
+        at_px: [f32; 2],
+        size_px: f32,
+        anchor: Anchor,
+        colour: Rgba,
+        halo: Option<Rgba>,
+    ) {
+        let size = atlas_size(size_px);
+        let font = self.font.clone();
+        let line = self.atlas(size).layout(&font, text);
+        let top_left = match anchor {
+            Anchor::Left => [at_px[0], at_px[1] - line.height_px / 2.0],
+            Anchor::Centre => [
+                at_px[0] - line.width_px / 2.0,
+                at_px[1] - line.height_px / 2.0,
+            ],
+            Anchor::Above => [at_px[0] - line.width_px / 2.0, at_px[1] - line.height_px],
+        };
+        // Whole pixels keep glyph bitmaps sharp (the atlas is sampled 1:1).
+        let top_left = [top_left[0].round(), top_left[1].round()];
+        if let Some(h) = halo {
+            let pad = (size as f32 * 0.2).max(1.0);
+            list.rect(
+                [top_left[0] - pad, top_left[1]],
+                [
+                    top_left[0] + line.width_px + pad,
+                    top_left[1] + line.height_px,
+                ],
+                h,
+            );
+        }
+        for g in &line.glyphs {
+            let min = [
+                top_left[0] + g.min_px[0].round(),
+                top_left[1] + g.min_px[1].round(),
+            ];
+            let max = [min[0] + g.glyph.size_px[0], min[1] + g.glyph.size_px[1]];
+            list.glyph(size, min, max, g.glyph.uv_min, g.glyph.uv_max, colour);
+        }
+    }
+}
