@@ -27,16 +27,7 @@ impl Gpu {
     /// A device on the best adapter there is: a GPU, else Mesa's CPU drivers. Honours
     /// `WGPU_BACKEND` (`vulkan`, `gl`) when set.
     pub fn new() -> Result<Self, RenderError> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends =
-            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN | wgpu::Backends::GL);
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let adapter = request_adapter()?;
         let adapter_info = adapter.get_info();
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -187,6 +178,30 @@ impl Gpu {
         let sampler = if linear { &self.linear } else { &self.nearest };
         make_group(&self.device, &self.texture_layout, sampler, texture)
     }
+}
+
+/// The native backends first (Vulkan, Metal, DX12), GL only if they have no adapter: probing
+/// GL starts EGL, which prints warnings on headless machines even when Vulkan would do.
+fn request_adapter() -> Result<wgpu::Adapter, RenderError> {
+    let tries = match wgpu::Backends::from_env() {
+        Some(b) => vec![b],
+        None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
+    };
+    let mut errors = Vec::new();
+    for backends in tries {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc);
+        let options = wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        };
+        match pollster::block_on(instance.request_adapter(&options)) {
+            Ok(adapter) => return Ok(adapter),
+            Err(e) => errors.push(format!("{backends:?}: {e}")),
+        }
+    }
+    Err(RenderError::NoAdapter(errors.join("; ")))
 }
 
 fn upload_texture(

@@ -96,6 +96,8 @@ pub struct Label {
     pub size_px: Option<f32>,
     /// Where the point is on the text's box.
     pub anchor: Anchor,
+    /// Shift from the point on screen, pixels (x right, y down).
+    pub offset_px: [f32; 2],
     /// A translucent box behind the text, for reading over a busy map.
     pub halo: Option<Rgba>,
 }
@@ -135,6 +137,12 @@ impl Default for View {
 }
 
 impl Scene {
+    /// The bounding box of what [`View::FitContent`] fits, in metres; `None` when there is
+    /// nothing to fit.
+    pub fn content_bounds(&self) -> Option<([f64; 2], [f64; 2])> {
+        crate::view::content_bounds(self)
+    }
+
     /// Checks what the renderer relies on; names the first offending field.
     pub fn validate(&self) -> Result<(), RenderError> {
         let bad =

@@ -58,10 +58,11 @@ pub fn tessellate(
     }
     for l in &scene.labels {
         let size = l.size_px.unwrap_or(text_px);
+        let p = view.to_px(l.position_m);
         fonts.draw(
             &mut list,
             &l.text,
-            view.to_px(l.position_m),
+            [p[0] + l.offset_px[0], p[1] + l.offset_px[1]],
             size,
             l.anchor,
             l.colour,

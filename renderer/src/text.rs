@@ -11,7 +11,7 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Characters in every atlas; anything else is drawn as `?`.
 const CHARSET: &str = " !\"#$%&'()*+,-./0123456789:;<=>?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_`\
-abcdefghijklmnopqrstuvwxyz{|}~°±²³µ×–—…→σλ";
+abcdefghijklmnopqrstuvwxyz{|}~°±²³µ·×–—…→σλ";
 
 const ATLAS_WIDTH: u32 = 1024;
 

@@ -6,7 +6,11 @@ use clap::{Args, Parser, Subcommand};
 use drivers::{Pose2, World};
 
 use crate::engine::{Strategy, SweepPolicy, Weights};
+use crate::export::SemanticMap;
 use crate::mission::{self, MissionSpec};
+use crate::snapshot::layers::Layers;
+use crate::snapshot::request::{self, SnapshotRequest};
+use crate::snapshot::MapSnapshot;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -72,6 +76,21 @@ pub struct RunArgs {
     /// Write the final semantic map here (JSON, see docs/map-export.md).
     #[arg(long)]
     pub map_out: Option<PathBuf>,
+    /// Write a PNG snapshot of the final map here (rendered off-screen with wgpu).
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Width of the PNG snapshot, pixels (1 to 8192).
+    #[arg(long, default_value_t = crate::snapshot::request::DEFAULT_WIDTH_PX)]
+    pub png_width: u32,
+    /// Height of the PNG snapshot, pixels; default: the explored area's shape at that width.
+    #[arg(long)]
+    pub png_height: Option<u32>,
+    /// Layers of the PNG snapshot, comma-separated (see docs/snapshots.md), or default, all.
+    #[arg(long, default_value = "default")]
+    pub png_layers: String,
+    /// Area of the PNG snapshot, `x_min,y_min,x_max,y_max` in metres; default: fit the map.
+    #[arg(long, allow_hyphen_values = true)]
+    pub png_view: Option<String>,
 }
 
 impl Default for RunArgs {
@@ -89,6 +108,11 @@ impl Default for RunArgs {
             no_improvement: false,
             out: None,
             map_out: None,
+            png: None,
+            png_width: crate::snapshot::request::DEFAULT_WIDTH_PX,
+            png_height: None,
+            png_layers: "default".into(),
+            png_view: None,
         }
     }
 }
@@ -163,16 +187,55 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     Ok(spec)
 }
 
-/// Runs a mission, prints its summary, writes its result JSON.
+/// The snapshot a `run` asks for, checked before the mission starts.
+pub fn snapshot_request(args: &RunArgs) -> Result<Option<SnapshotRequest>, UsageError> {
+    if args.png.is_none() {
+        return Ok(None);
+    }
+    let side = |flag: &str, v: u32| request::parse_side(flag, &v.to_string()).map_err(UsageError);
+    Ok(Some(SnapshotRequest {
+        width_px: side("--png-width", args.png_width)?,
+        height_px: args
+            .png_height
+            .map(|h| side("--png-height", h))
+            .transpose()?,
+        layers: Layers::parse(&args.png_layers)
+            .map_err(|e| UsageError(format!("--png-layers: {e}")))?,
+        view_m: args
+            .png_view
+            .as_deref()
+            .map(|v| request::parse_view(v).map_err(|e| UsageError(format!("--png-{e}"))))
+            .transpose()?,
+    }))
+}
+
+/// Runs a mission, prints its summary, writes its result JSON and the exports asked for.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     use anyhow::Context;
     let spec = mission_spec(args)?;
-    let (result, map) = if args.map_out.is_some() {
-        let (result, map) = mission::run_with_map(&spec).context("mission failed")?;
-        (result, Some(map))
-    } else {
-        (mission::run(&spec).context("mission failed")?, None)
+    let png_request = snapshot_request(args)?;
+    // The device is made before the mission, so a machine without a graphics driver fails
+    // at once rather than after the mission.
+    let mut renderer = match png_request {
+        Some(_) => Some(renderer::Renderer::new().context("--png")?),
+        None => None,
     };
+    let mut map = None;
+    let mut snapshot = None;
+    let result = mission::run_with_end(&spec, |sim, engine, rooms| {
+        if args.map_out.is_some() {
+            map = Some(SemanticMap::from_engine(
+                &spec.world.name,
+                sim.time_s(),
+                engine,
+                rooms,
+            ));
+        }
+        if png_request.is_some() {
+            snapshot = Some(MapSnapshot::from_engine(engine, rooms));
+        }
+    })
+    .context("mission failed")?;
     println!("{}", result.summary_line());
     if let Some(path) = &args.out {
         let json = serde_json::to_string_pretty(&result).context("serialising the result")?;
@@ -181,6 +244,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if let (Some(path), Some(map)) = (&args.map_out, map) {
         let json = serde_json::to_string(&map).context("serialising the semantic map")?;
         std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(path), Some(req), Some(snapshot), Some(r)) =
+        (&args.png, &png_request, &snapshot, renderer.as_mut())
+    {
+        let prepared = crate::snapshot::prepare(snapshot, req).map_err(anyhow::Error::msg)?;
+        let png = r
+            .render_png(&prepared.scene, prepared.width_px, prepared.height_px)
+            .context("rendering the snapshot")?;
+        std::fs::write(path, png).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

@@ -14,3 +14,4 @@ pub mod export;
 pub mod mission;
 pub mod serve;
 pub mod serve_cli;
+pub mod snapshot;

@@ -162,6 +162,7 @@ fn map_scene() -> Scene {
             colour: Rgba::BLACK,
             size_px: None,
             anchor: Anchor::Above,
+            offset_px: [0.0, 0.0],
             halo: Some(Rgba::new(255, 255, 255, 180)),
         }],
         scale_bar: true,

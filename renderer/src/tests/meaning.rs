@@ -209,6 +209,7 @@ fn labels_legend_and_scale_bar_put_ink_where_they_are() {
             colour: Rgba::BLACK,
             size_px: Some(24.0),
             anchor: Anchor::Centre,
+            offset_px: [0.0, 0.0],
             halo: None,
         }],
         legend: vec![LegendEntry {

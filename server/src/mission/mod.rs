@@ -13,6 +13,7 @@ use std::time::Instant;
 use drivers::{SimConfig, Simulator, World};
 pub use stepper::{StepReport, Stepper};
 
+use crate::engine::rooms::RoomMap;
 use crate::engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
 use crate::export::SemanticMap;
 pub use result::{
@@ -77,9 +78,26 @@ pub fn run(spec: &MissionSpec) -> Result<MissionResult, MissionError> {
 
 /// Runs a whole mission and exports its final semantic map.
 pub fn run_with_map(spec: &MissionSpec) -> Result<(MissionResult, SemanticMap), MissionError> {
-    let (result, map) = run_full(spec, |_, _| {}, true)?;
-    // `run_full` exports the map when asked to; a missing one would be a bug there.
+    let mut map = None;
+    let result = run_with_end(spec, |sim, engine, rooms| {
+        map = Some(SemanticMap::from_engine(
+            &spec.world.name,
+            sim.time_s(),
+            engine,
+            rooms,
+        ));
+    })?;
+    // `run_full` calls `at_end` once before it returns a result; a missing map would be a bug.
     map.map(|m| (result, m)).ok_or(MissionError::NoMap)
+}
+
+/// Runs a whole mission, calling `at_end` once with the simulator, the engine and the rooms
+/// at the end (for exports of the final map).
+pub fn run_with_end(
+    spec: &MissionSpec,
+    at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
+) -> Result<MissionResult, MissionError> {
+    run_full(spec, |_, _| {}, at_end)
 }
 
 /// Runs a whole mission, calling `observe` after every simulator step with the simulator and
@@ -88,14 +106,14 @@ pub fn run_observed(
     spec: &MissionSpec,
     observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, observe, false).map(|(result, _)| result)
+    run_full(spec, observe, |_, _, _| {})
 }
 
 fn run_full(
     spec: &MissionSpec,
     mut observe: impl FnMut(&Simulator, &Engine),
-    export_map: bool,
-) -> Result<(MissionResult, Option<SemanticMap>), MissionError> {
+    at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
+) -> Result<MissionResult, MissionError> {
     if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
         return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
     }
@@ -190,8 +208,7 @@ fn run_full(
         .collect();
     let rooms = engine.rooms()?;
     let rooms_report = rooms_score::score(&spec.world, &rooms);
-    let map = export_map
-        .then(|| SemanticMap::from_engine(&spec.world.name, sim.time_s(), engine, &rooms));
+    at_end(sim, engine, &rooms);
     let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
@@ -220,7 +237,7 @@ fn run_full(
         improvement,
         rooms: rooms_report,
     };
-    Ok((result, map))
+    Ok(result)
 }
 
 fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {
