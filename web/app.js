@@ -270,11 +270,11 @@ function installControls() {
   });
 
   // A link cannot send the Authorization header: with a token, fetch the file and save it.
-  for (const id of ["download-json", "download-pgm", "download-yaml"]) {
+  for (const id of ["download-json", "download-pgm", "download-yaml", "download-png"]) {
     const a = $(id);
     const path = a.getAttribute("href");
     if (!token) continue;
-    a.href = `${path}?token=${encodeURIComponent(token)}`;
+    a.href = `${path}${path.includes("?") ? "&" : "?"}token=${encodeURIComponent(token)}`;
     a.addEventListener("click", async (e) => {
       e.preventDefault();
       try {

@@ -7,6 +7,12 @@ use clap::Parser;
 use server::cli::{self, Cli, Command, UsageError};
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan device-select layer connects to a display server to rank GPUs, and
+    // prints an error on headless machines. Off-screen rendering needs no display, and the
+    // renderer picks its adapter itself. Set before any thread starts; a user's own value wins.
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {

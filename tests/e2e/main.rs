@@ -10,4 +10,5 @@ mod experiment;
 mod missions;
 mod semantic;
 mod server;
+mod snapshot;
 mod support;

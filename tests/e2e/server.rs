@@ -16,7 +16,7 @@ use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message as WsMessage;
 use tower::ServiceExt;
 
-fn config(speed: Speed) -> ServeConfig {
+pub(crate) fn config(speed: Speed) -> ServeConfig {
     ServeConfig {
         defaults: Defaults {
             world: "pacom".into(),
@@ -27,7 +27,7 @@ fn config(speed: Speed) -> ServeConfig {
 }
 
 /// One request through the router, no socket.
-async fn call(
+pub(crate) async fn call(
     server: &Server,
     method: &str,
     uri: &str,
@@ -36,7 +36,7 @@ async fn call(
     call_with(server, method, uri, body, &[]).await
 }
 
-async fn call_with(
+pub(crate) async fn call_with(
     server: &Server,
     method: &str,
     uri: &str,
@@ -63,7 +63,7 @@ async fn call_with(
     (status, json, bytes)
 }
 
-fn assert_error(got: &(StatusCode, Value, Vec<u8>), status: StatusCode, needle: &str) {
+pub(crate) fn assert_error(got: &(StatusCode, Value, Vec<u8>), status: StatusCode, needle: &str) {
     assert_eq!(got.0, status, "{:?}", got.1);
     let message = got.1["error"]
         .as_str()

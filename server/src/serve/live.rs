@@ -9,6 +9,7 @@ use super::status::MissionStatus;
 use crate::engine::geometry::GridGeometry;
 use crate::export::semantic_map::ObjectExport;
 use crate::mission::SeriesSample;
+use crate::snapshot::GoalKind;
 
 /// Tiles are this many cells on a side.
 pub const TILE_SIZE: usize = 32;
@@ -129,6 +130,9 @@ pub struct Live {
     pub rooms: Arc<RoomsMsg>,
     pub rooms_seq: u64,
     pub series: Arc<Vec<SeriesSample>>,
+    /// Goals and improvement visits so far, for snapshots (not streamed: the stream sends
+    /// each decision as it is made).
+    pub goals: Arc<Vec<(drivers::Pose2, GoalKind)>>,
 }
 
 #[cfg(test)]

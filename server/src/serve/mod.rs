@@ -16,6 +16,7 @@ pub mod openapi;
 mod publish;
 pub mod run;
 pub mod setup;
+pub mod snapshot;
 pub mod speed;
 pub mod status;
 pub mod web;
@@ -35,6 +36,8 @@ use mission_thread::{Control, MissionThread};
 use setup::{Defaults, MissionSetup};
 use speed::Speed;
 
+use crate::snapshot::service::RenderService;
+
 /// Every route, for the OpenAPI test.
 pub const ROUTES: &[&str] = &[
     "/api/health",
@@ -47,6 +50,7 @@ pub const ROUTES: &[&str] = &[
     "/api/map",
     "/api/map.pgm",
     "/api/map.yaml",
+    "/api/map.png",
     "/api/openapi.json",
     "/ws",
 ];
@@ -87,6 +91,8 @@ pub struct AppState {
     pub events: broadcast::Sender<Arc<EventMsg>>,
     /// Flips to true when the server shuts down; stream clients then close.
     pub shutdown: watch::Receiver<bool>,
+    /// PNG snapshots, rendered on their own thread.
+    pub render: RenderService,
 }
 
 /// The running mission thread and the state the router needs.
@@ -95,6 +101,7 @@ pub struct Server {
     pub state: Arc<AppState>,
     shutdown: watch::Sender<bool>,
     thread: Option<std::thread::JoinHandle<()>>,
+    render_thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Server {
@@ -114,6 +121,7 @@ impl Server {
             // The queue is empty: this cannot be full.
             let _ = controls.try_send(Control::Start(Box::new(setup), tx));
         }
+        let (render, render_thread) = RenderService::spawn()?;
         let state = Arc::new(AppState {
             defaults: config.defaults.clone(),
             config,
@@ -121,11 +129,13 @@ impl Server {
             live: live_rx,
             events,
             shutdown: shutdown_rx,
+            render,
         });
         Ok(Server {
             state,
             shutdown,
             thread: Some(thread),
+            render_thread: Some(render_thread),
         })
     }
 
@@ -141,6 +151,10 @@ impl Server {
         let _ = self.shutdown.send(true);
         let _ = self.state.controls.send(Control::Shutdown);
         if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        if let Some(t) = self.render_thread.take() {
+            self.state.render.shutdown();
             let _ = t.join();
         }
     }
@@ -186,6 +200,7 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/map", get(api::map))
         .route("/api/map.pgm", get(api::map_pgm))
         .route("/api/map.yaml", get(api::map_yaml))
+        .route("/api/map.png", get(snapshot::map_png))
         .route("/api/openapi.json", get(api::openapi))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
         .route("/ws", get(api::ws))

@@ -70,6 +70,10 @@ impl Mission {
             }
         }
         self.goal_outcomes = engine.goals().iter().map(|g| g.outcome).collect();
+        let goals = engine.goals().len() + engine.improvement_visits().len();
+        if goals != next.goals.len() {
+            next.goals = Arc::new(crate::snapshot::goal_marks(engine));
+        }
         let tracks = engine.objects().tracks();
         let ids: Vec<u64> = tracks.iter().map(|t| t.id).collect();
         for t in tracks.iter().filter(|t| !self.track_ids.contains(&t.id)) {

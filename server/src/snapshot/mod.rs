@@ -57,17 +57,6 @@ impl MapSnapshot {
     pub fn from_engine(engine: &Engine, rooms: &RoomMap) -> Self {
         let (occupancy, viewed) = grid_layers(engine);
         let weights = engine.config().weights;
-        let goals = engine
-            .goals()
-            .iter()
-            .map(|g| (g.candidate.pose, GoalKind::from(g.dominant)))
-            .chain(
-                engine
-                    .improvement_visits()
-                    .iter()
-                    .map(|v| (v.pose, GoalKind::Improvement)),
-            )
-            .collect();
         Self {
             geometry: *engine.grid().geometry(),
             occupancy,
@@ -84,11 +73,21 @@ impl MapSnapshot {
                 .iter()
                 .map(|c| (c.pose, c.dominant(&weights).into()))
                 .collect(),
-            goals,
+            goals: goal_marks(engine),
             robot: engine.pose(),
             objects: export_objects(engine.objects().tracks()),
         }
     }
+}
+
+/// Where the robot was sent, and why: the goals, then the improvement visits.
+pub fn goal_marks(engine: &Engine) -> Vec<(Pose2, GoalKind)> {
+    let goals = engine.goals().iter();
+    let visits = engine.improvement_visits().iter();
+    goals
+        .map(|g| (g.candidate.pose, GoalKind::from(g.dominant)))
+        .chain(visits.map(|v| (v.pose, GoalKind::Improvement)))
+        .collect()
 }
 
 /// A scene ready to render at its size.
