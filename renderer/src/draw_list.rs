@@ -28,7 +28,7 @@ const KIND_IMAGE: f32 = 4.0;
 pub enum Source {
     /// No texture (shapes).
     Plain,
-    /// The scene's grid layer of that index.
+    /// The composited grid raster of that index (see `raster.rs`).
     Grid(usize),
     /// The glyph atlas of that text size.
     Atlas(u32),
@@ -55,6 +55,14 @@ fn add(a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
 }
 
 impl DrawList {
+    /// Appends another list after this one's triangles.
+    pub fn append(&mut self, other: DrawList) {
+        for b in other.batches {
+            let v = &other.vertices[b.vertices.start as usize..b.vertices.end as usize];
+            self.push(b.source, v);
+        }
+    }
+
     fn push(&mut self, source: Source, vertices: &[Vertex]) {
         let start = self.vertices.len() as u32;
         self.vertices.extend_from_slice(vertices);
@@ -191,7 +199,7 @@ impl DrawList {
         );
     }
 
-    /// A grid layer's texture over its rectangle; `top_left`/`bottom_right` in pixels (the
+    /// A raster's texture over its rectangle; `top_left`/`bottom_right` in pixels (the
     /// texture's first row is the grid's top row).
     pub fn image(&mut self, grid: usize, top_left: [f32; 2], bottom_right: [f32; 2]) {
         let params = [KIND_IMAGE, 0.0, 0.0, 0.0];

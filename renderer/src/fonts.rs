@@ -45,6 +45,24 @@ impl Fonts {
         [line.width_px, line.height_px]
     }
 
+    /// The box a text's halo covers, pixels (top-left, bottom-right).
+    pub fn text_box(
+        &mut self,
+        text: &str,
+        at_px: [f32; 2],
+        size_px: f32,
+        anchor: Anchor,
+    ) -> ([f32; 2], [f32; 2]) {
+        let size = atlas_size(size_px);
+        let [w, h] = self.measure(text, size as f32);
+        let top_left = top_left(at_px, [w, h], anchor);
+        let pad = (size as f32 * 0.2).max(1.0);
+        (
+            [top_left[0] - pad, top_left[1]],
+            [top_left[0] + w + pad, top_left[1] + h],
+        )
+    }
+
     /// Draws one line of text with `anchor` at `at_px`; `halo` is a box behind it.
     #[allow(clippy::too_many_arguments)] // one call site per kind of text; a struct would only rename them
     pub fn draw(
@@ -90,4 +108,15 @@ impl Fonts {
             list.glyph(size, min, max, g.glyph.uv_min, g.glyph.uv_max, colour);
         }
     }
+}
+
+/// The top-left corner of a text box of `size` placed with `anchor` at `at_px`, on whole
+/// pixels so glyph bitmaps stay sharp (the atlas is sampled 1:1).
+fn top_left(at_px: [f32; 2], [w, h]: [f32; 2], anchor: Anchor) -> [f32; 2] {
+    let p = match anchor {
+        Anchor::Left => [at_px[0], at_px[1] - h / 2.0],
+        Anchor::Centre => [at_px[0] - w / 2.0, at_px[1] - h / 2.0],
+        Anchor::Above => [at_px[0] - w / 2.0, at_px[1] - h],
+    };
+    [p[0].round(), p[1].round()]
 }

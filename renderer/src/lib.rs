@@ -30,6 +30,7 @@ mod fonts;
 mod gpu;
 mod image;
 mod overlay;
+mod raster;
 mod render;
 mod scene;
 mod tessellate;

@@ -11,7 +11,8 @@ use crate::error::RenderError;
 use crate::fonts::Fonts;
 use crate::gpu::{Gpu, TARGET_FORMAT};
 use crate::image::Image;
-use crate::scene::{GridLayer, Scene};
+use crate::raster::{self, Raster};
+use crate::scene::Scene;
 use crate::tessellate::tessellate;
 use crate::view::ViewTransform;
 
@@ -71,8 +72,9 @@ impl Renderer {
         }
         scene.validate()?;
         let view = ViewTransform::for_scene(scene, width, height)?;
-        let list = tessellate(scene, &view, width, height, &mut self.fonts);
-        let grids = self.grid_groups(&scene.grids)?;
+        let rasters = raster::composite(&scene.grids);
+        let grids = self.grid_groups(&rasters)?;
+        let list = tessellate(scene, &rasters, &view, width, height, &mut self.fonts);
         self.upload_atlases(&list);
         let vertices = (!list.vertices.is_empty()).then(|| {
             self.gpu
@@ -109,24 +111,23 @@ impl Renderer {
         self.render(scene, width, height)?.encode_png()
     }
 
-    fn grid_groups(&self, grids: &[GridLayer]) -> Result<Vec<wgpu::BindGroup>, RenderError> {
-        grids
+    fn grid_groups(&self, rasters: &[Raster]) -> Result<Vec<wgpu::BindGroup>, RenderError> {
+        rasters
             .iter()
-            .enumerate()
-            .map(|(i, g)| {
+            .map(|g| {
                 let max = self.gpu.max_texture_px as usize;
                 if g.width > max || g.height > max {
                     return Err(RenderError::InvalidScene(format!(
-                        "grids[{i}]: {}x{} cells is more than the device's {max} per side",
+                        "grids: {}x{} cells is more than the device's {max} per side",
                         g.width, g.height
                     )));
                 }
-                let (w, h) = (g.width.max(1), g.height.max(1));
+                let (w, h) = (g.width, g.height);
                 let texture = self.gpu.upload_texture(
                     w as u32,
                     h as u32,
                     wgpu::TextureFormat::Rgba8Unorm,
-                    &grid_rgba(g),
+                    &g.rgba,
                 );
                 Ok(self.gpu.texture_group(&texture, false))
             })
@@ -232,17 +233,17 @@ impl Renderer {
                 ..Default::default()
             });
             if let Some(vertices) = pass.vertices {
-                rp.set_pipeline(&gpu.pipeline);
                 rp.set_bind_group(0, &globals_group, &[]);
                 rp.set_vertex_buffer(0, vertices.slice(..));
                 for batch in &pass.list.batches {
-                    let group = match batch.source {
-                        Source::Plain => Some(&gpu.plain_group),
-                        Source::Grid(i) => pass.grids.get(i),
-                        Source::Atlas(size) => self.atlases.get(&size),
+                    let (pipeline, group) = match batch.source {
+                        Source::Plain => (&gpu.pipeline, Some(&gpu.plain_group)),
+                        Source::Grid(i) => (&gpu.image_pipeline, pass.grids.get(i)),
+                        Source::Atlas(size) => (&gpu.pipeline, self.atlases.get(&size)),
                     };
                     // Every source was uploaded above; a missing one would only skip a batch.
                     if let Some(group) = group {
+                        rp.set_pipeline(pipeline);
                         rp.set_bind_group(1, group, &[]);
                         rp.draw(batch.vertices.clone(), 0..1);
                     }
@@ -296,26 +297,4 @@ struct TilePass<'a> {
     list: &'a DrawList,
     vertices: Option<&'a wgpu::Buffer>,
     grids: &'a [wgpu::BindGroup],
-}
-
-/// A grid layer's cells as RGBA, top row first (the texture's orientation).
-fn grid_rgba(g: &GridLayer) -> Vec<u8> {
-    let (w, h) = (g.width.max(1), g.height.max(1));
-    let mut out = vec![0u8; w * h * 4];
-    if g.width == 0 || g.height == 0 {
-        return out;
-    }
-    for row in 0..h {
-        let src = &g.cells[(h - 1 - row) * w..][..w];
-        let dst = &mut out[row * w * 4..][..w * 4];
-        for (px, &v) in dst.chunks_exact_mut(4).zip(src) {
-            let c = g
-                .palette
-                .get(usize::from(v))
-                .copied()
-                .unwrap_or(crate::Rgba::TRANSPARENT);
-            px.copy_from_slice(&c.0);
-        }
-    }
-    out
 }

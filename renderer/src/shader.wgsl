@@ -77,6 +77,12 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
         let coverage = textureSampleLevel(tex, samp, v.local, 0.0).r;
         return vec4<f32>(v.fill.rgb, v.fill.a * coverage);
     }
-    // A raster layer: its texture holds the colours.
+    return vec4<f32>(0.0);
+}
+
+// Raster layers have a pipeline of their own: they cover the whole image, and on a CPU
+// driver every branch above costs on every pixel.
+@fragment
+fn fs_image(v: VertexOut) -> @location(0) vec4<f32> {
     return textureSampleLevel(tex, samp, v.local, 0.0);
 }

@@ -3,6 +3,7 @@
 use crate::draw_list::DrawList;
 use crate::fonts::Fonts;
 use crate::overlay;
+use crate::raster::Raster;
 use crate::scene::{Marker, Scene, MIN_ELLIPSE_AXIS_PX};
 use crate::view::ViewTransform;
 
@@ -13,6 +14,7 @@ pub fn default_text_px(width: u32, height: u32) -> f32 {
 
 pub fn tessellate(
     scene: &Scene,
+    rasters: &[Raster],
     view: &ViewTransform,
     width: u32,
     height: u32,
@@ -22,14 +24,12 @@ pub fn tessellate(
     let text_px = scene
         .text_px
         .unwrap_or_else(|| default_text_px(width, height));
-    for (i, g) in scene.grids.iter().enumerate() {
+    for (i, g) in rasters.iter().enumerate() {
         let w_m = g.width as f64 * g.resolution_m;
         let h_m = g.height as f64 * g.resolution_m;
         let top_left = view.to_px([g.origin_m[0], g.origin_m[1] + h_m]);
         let bottom_right = view.to_px([g.origin_m[0] + w_m, g.origin_m[1]]);
-        if g.width > 0 && g.height > 0 {
-            list.image(i, top_left, bottom_right);
-        }
+        list.image(i, top_left, bottom_right);
     }
     for l in &scene.polylines {
         let pts: Vec<[f32; 2]> = l.points_m.iter().map(|p| view.to_px(*p)).collect();
@@ -56,19 +56,20 @@ pub fn tessellate(
     for m in &scene.markers {
         marker(&mut list, view, m);
     }
+    // Every halo, then every text: two batches whatever the number of labels (a batch per
+    // label costs a draw call each).
+    let mut texts = DrawList::default();
     for l in &scene.labels {
         let size = l.size_px.unwrap_or(text_px);
         let p = view.to_px(l.position_m);
-        fonts.draw(
-            &mut list,
-            &l.text,
-            [p[0] + l.offset_px[0], p[1] + l.offset_px[1]],
-            size,
-            l.anchor,
-            l.colour,
-            l.halo,
-        );
+        let at = [p[0] + l.offset_px[0], p[1] + l.offset_px[1]];
+        if let Some(halo) = l.halo {
+            let (min, max) = fonts.text_box(&l.text, at, size, l.anchor);
+            list.rect(min, max, halo);
+        }
+        fonts.draw(&mut texts, &l.text, at, size, l.anchor, l.colour, None);
     }
+    list.append(texts);
     let size = [width as f32, height as f32];
     if scene.scale_bar {
         overlay::scale_bar(&mut list, fonts, size, view.px_per_m, text_px);
