@@ -4,4 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh test
+# Mesa's Vulkan device-select layer looks for a display and prints errors without one; the
+# renderer's tests draw off-screen (mission-control sets the same for itself).
+export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
 cargo test --release --workspace --locked

@@ -24,6 +24,7 @@ pub const IMPROVEMENT: Rgba = Rgba::rgb(0, 175, 190);
 pub const ROBOT: Rgba = Rgba::rgb(255, 200, 0);
 pub const OBJECT_FILL: Rgba = Rgba::new(230, 50, 120, 130);
 pub const OBJECT_OUTLINE: Rgba = Rgba::rgb(160, 0, 70);
+pub const DOOR: Rgba = Rgba::rgb(120, 60, 0);
 const ROOM_COLOURS: [Rgba; 6] = [
     Rgba::rgb(31, 119, 180),
     Rgba::rgb(44, 160, 44),
@@ -72,6 +73,9 @@ pub fn to_scene(
     grids(&mut s, map, layers, &mut legend);
     if layers.has(Layer::Rooms) {
         rooms(&mut s, map, unit);
+        if !map.doors.is_empty() {
+            legend.push(entry(DOOR, "door"));
+        }
     }
     if layers.has(Layer::Trajectory) && map.trajectory.len() > 1 {
         s.polylines.push(Polyline {
@@ -310,7 +314,7 @@ fn rooms(s: &mut Scene, map: &MapSnapshot, unit: f32) {
     }
     s.points.extend(map.doors.iter().map(|d| PointMarker {
         position_m: d.center_m,
-        colour: Rgba::rgb(120, 60, 0),
+        colour: DOOR,
         radius_px: (unit / 3.0).max(2.0),
     }));
 }
