@@ -336,6 +336,21 @@ async fn the_page_shows_a_mission_started_from_it() {
     .await;
     eprintln!("page status when done: {}", status(&last));
 
+    // The page's PNG download is a real snapshot of the live map: a PNG of the width asked for.
+    let png_link = cdp
+        .evaluate(
+            s,
+            r##"(async () => { const a = document.querySelector("#download-png");
+                 const r = await fetch(a.href); const img = await createImageBitmap(await r.blob());
+                 return [r.status, r.headers.get("content-type"), img.width, img.height]; })()"##,
+        )
+        .await
+        .expect("fetch the page's PNG link");
+    assert_eq!(png_link[0], 200, "{png_link}");
+    assert_eq!(png_link[1], "image/png", "{png_link}");
+    assert_eq!(png_link[2], 2048, "{png_link}");
+    assert!(png_link[3].as_u64().is_some_and(|h| h > 100), "{png_link}");
+
     let shot = cdp
         .call(
             Some(s),
