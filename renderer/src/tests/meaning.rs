@@ -330,3 +330,38 @@ fn fit_content_ignores_unknown_cells() {
     assert_eq!(img.pixel(2, 2).unwrap(), FREE.0);
     assert_eq!(img.pixel(97, 97).unwrap(), FREE.0);
 }
+
+#[test]
+fn the_largest_server_size_renders_in_tiles() {
+    // 8192 x 8192: four 4096-pixel tiles; the ellipse straddles all four seams.
+    let scene = Scene {
+        background: Rgba::WHITE,
+        ellipses: vec![EllipseShape {
+            centre_m: [0.0, 0.0],
+            semi_major_m: 1.0,
+            semi_minor_m: 1.0,
+            angle_rad: 0.0,
+            fill: ELLIPSE,
+            outline: ELLIPSE,
+            outline_px: 0.0,
+        }],
+        view: View::Rect {
+            min_m: [-4.0, -4.0],
+            max_m: [4.0, 4.0],
+        },
+        ..Scene::default()
+    };
+    let img = render(&scene, 8192, 8192);
+    assert_eq!(img.rgba.len(), 8192 * 8192 * 4);
+    for (x, y) in [
+        (4095, 4095),
+        (4096, 4096),
+        (4095, 4096),
+        (4096, 4095),
+        (4096 + 900, 4096),
+    ] {
+        assert_eq!(img.pixel(x, y).unwrap(), ELLIPSE.0, "({x}, {y})");
+    }
+    assert_eq!(img.pixel(8191, 8191).unwrap(), Rgba::WHITE.0);
+    assert_eq!(img.pixel(4096 + 1100, 4096).unwrap(), Rgba::WHITE.0);
+}
