@@ -13,24 +13,23 @@ pub struct Vertex {
     pub local: [f32; 2],
     pub fill: [f32; 4],
     pub stroke: [f32; 4],
-    /// kind, a, b, stroke width (see shader.wgsl).
+    /// Unused, a, b, stroke width: what each kind's fragment shader needs (shader.wgsl).
     pub params: [f32; 4],
 }
 
-const KIND_SOLID: f32 = 0.0;
-const KIND_ELLIPSE: f32 = 1.0;
-const KIND_LINE: f32 = 2.0;
-const KIND_TEXT: f32 = 3.0;
-const KIND_IMAGE: f32 = 4.0;
-
-/// The texture a batch samples.
+/// What a batch draws, which picks its pipeline (one fragment shader per kind, see
+/// shader.wgsl) and the texture it samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
-    /// No texture (shapes).
-    Plain,
+    /// Flat triangles.
+    Solid,
+    /// Ellipses and discs, antialiased.
+    Ellipse,
+    /// Line segments, antialiased across.
+    Line,
     /// The composited grid raster of that index (see `raster.rs`).
     Grid(usize),
-    /// The glyph atlas of that text size.
+    /// Glyphs from the atlas of that text size.
     Atlas(u32),
 }
 
@@ -98,14 +97,14 @@ impl DrawList {
     }
 
     pub fn triangle(&mut self, p: [[f32; 2]; 3], colour: Rgba) {
-        let v = |q| Self::vertex(q, [0.0; 2], colour, colour, [KIND_SOLID, 0.0, 0.0, 0.0]);
-        self.push(Source::Plain, &[v(p[0]), v(p[1]), v(p[2])]);
+        let v = |q| Self::vertex(q, [0.0; 2], colour, colour, [0.0, 0.0, 0.0, 0.0]);
+        self.push(Source::Solid, &[v(p[0]), v(p[1]), v(p[2])]);
     }
 
     pub fn rect(&mut self, min: [f32; 2], max: [f32; 2], colour: Rgba) {
-        let v = |q| Self::vertex(q, [0.0; 2], colour, colour, [KIND_SOLID, 0.0, 0.0, 0.0]);
+        let v = |q| Self::vertex(q, [0.0; 2], colour, colour, [0.0, 0.0, 0.0, 0.0]);
         self.quad(
-            Source::Plain,
+            Source::Solid,
             [v(min), v([max[0], min[1]]), v(max), v([min[0], max[1]])],
         );
     }
@@ -124,11 +123,11 @@ impl DrawList {
         let (sin, cos) = angle_rad.sin_cos();
         // One pixel of slack around the edge for the antialiasing ramp.
         let (ea, eb) = (a_px + 1.0, b_px + 1.0);
-        let params = [KIND_ELLIPSE, a_px, b_px, stroke_px];
+        let params = [0.0, a_px, b_px, stroke_px];
         let v =
             |l: [f32; 2]| Self::vertex(add(centre, rotate(l, cos, sin)), l, fill, stroke, params);
         self.quad(
-            Source::Plain,
+            Source::Ellipse,
             [v([-ea, -eb]), v([ea, -eb]), v([ea, eb]), v([-ea, eb])],
         );
     }
@@ -147,7 +146,7 @@ impl DrawList {
         let half = width_px / 2.0;
         let e = half + 1.0;
         let n = [-d[1] / len * e, d[0] / len * e];
-        let params = [KIND_LINE, half, 0.0, 0.0];
+        let params = [0.0, half, 0.0, 0.0];
         let v = |p: [f32; 2], side: f32| {
             Self::vertex(
                 [p[0] + n[0] * side, p[1] + n[1] * side],
@@ -158,7 +157,7 @@ impl DrawList {
             )
         };
         self.quad(
-            Source::Plain,
+            Source::Line,
             [v(p0, -1.0), v(p1, -1.0), v(p1, 1.0), v(p0, 1.0)],
         );
     }
@@ -186,7 +185,7 @@ impl DrawList {
         uv_max: [f32; 2],
         colour: Rgba,
     ) {
-        let params = [KIND_TEXT, 0.0, 0.0, 0.0];
+        let params = [0.0, 0.0, 0.0, 0.0];
         let v = |p, uv| Self::vertex(p, uv, colour, colour, params);
         self.quad(
             Source::Atlas(atlas_px),
@@ -202,7 +201,7 @@ impl DrawList {
     /// A raster's texture over its rectangle; `top_left`/`bottom_right` in pixels (the
     /// texture's first row is the grid's top row).
     pub fn image(&mut self, grid: usize, top_left: [f32; 2], bottom_right: [f32; 2]) {
-        let params = [KIND_IMAGE, 0.0, 0.0, 0.0];
+        let params = [0.0, 0.0, 0.0, 0.0];
         let v = |p, uv| Self::vertex(p, uv, Rgba::WHITE, Rgba::WHITE, params);
         self.quad(
             Source::Grid(grid),
@@ -228,8 +227,16 @@ mod tests {
         d.glyph(12, [0.0; 2], [1.0; 2], [0.0; 2], [1.0; 2], Rgba::BLACK);
         d.rect([0.0, 0.0], [1.0, 1.0], Rgba::BLACK);
         let sources: Vec<_> = d.batches.iter().map(|b| b.source).collect();
-        assert_eq!(sources, [Source::Plain, Source::Atlas(12), Source::Plain]);
-        assert_eq!(d.batches[0].vertices, 0..12);
+        assert_eq!(
+            sources,
+            [
+                Source::Solid,
+                Source::Ellipse,
+                Source::Atlas(12),
+                Source::Solid
+            ]
+        );
+        assert_eq!(d.batches[0].vertices, 0..6);
         assert_eq!(d.vertices.len(), 24);
     }
 

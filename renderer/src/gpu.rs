@@ -10,17 +10,19 @@ pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
-    /// Shapes and text.
-    pub pipeline: wgpu::RenderPipeline,
-    /// Raster layers.
-    pub image_pipeline: wgpu::RenderPipeline,
+    /// One per kind of primitive: solid, ellipse, line, text, raster.
+    pub solid: wgpu::RenderPipeline,
+    pub ellipse: wgpu::RenderPipeline,
+    pub line: wgpu::RenderPipeline,
+    pub text: wgpu::RenderPipeline,
+    pub image: wgpu::RenderPipeline,
     pub globals_layout: wgpu::BindGroupLayout,
     pub texture_layout: wgpu::BindGroupLayout,
     /// Grid cells stay crisp squares.
     pub nearest: wgpu::Sampler,
     /// Glyphs are drawn 1:1; linear only smooths sub-pixel placement.
     pub linear: wgpu::Sampler,
-    /// Bound for batches that read no texture.
+    /// Bound for the pipelines that read no texture.
     pub plain_group: wgpu::BindGroup,
     pub adapter_info: wgpu::AdapterInfo,
     pub max_texture_px: u32,
@@ -135,8 +137,12 @@ impl Gpu {
                 cache: None,
             })
         };
-        let pipeline = pipeline_for("fs_main");
-        let image_pipeline = pipeline_for("fs_image");
+        let (solid, ellipse, line) = (
+            pipeline_for("fs_solid"),
+            pipeline_for("fs_ellipse"),
+            pipeline_for("fs_line"),
+        );
+        let (text, image) = (pipeline_for("fs_text"), pipeline_for("fs_image"));
         let sampler = |filter, name| {
             device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some(name),
@@ -159,8 +165,11 @@ impl Gpu {
         Ok(Self {
             device,
             queue,
-            pipeline,
-            image_pipeline,
+            solid,
+            ellipse,
+            line,
+            text,
+            image,
             globals_layout,
             texture_layout,
             nearest,

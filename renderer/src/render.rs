@@ -237,9 +237,11 @@ impl Renderer {
                 rp.set_vertex_buffer(0, vertices.slice(..));
                 for batch in &pass.list.batches {
                     let (pipeline, group) = match batch.source {
-                        Source::Plain => (&gpu.pipeline, Some(&gpu.plain_group)),
-                        Source::Grid(i) => (&gpu.image_pipeline, pass.grids.get(i)),
-                        Source::Atlas(size) => (&gpu.pipeline, self.atlases.get(&size)),
+                        Source::Solid => (&gpu.solid, Some(&gpu.plain_group)),
+                        Source::Ellipse => (&gpu.ellipse, Some(&gpu.plain_group)),
+                        Source::Line => (&gpu.line, Some(&gpu.plain_group)),
+                        Source::Grid(i) => (&gpu.image, pass.grids.get(i)),
+                        Source::Atlas(size) => (&gpu.text, self.atlases.get(&size)),
                     };
                     // Every source was uploaded above; a missing one would only skip a batch.
                     if let Some(group) = group {

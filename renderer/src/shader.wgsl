@@ -1,5 +1,4 @@
-// One pipeline for everything: each vertex says what it is (params.x) and the fragment
-// shader computes its coverage analytically in pixels, so edges are antialiased without
+// Coverage is computed analytically in pixels, so edges are antialiased without
 // multisampling and ellipses are exact at any zoom.
 
 struct Globals {
@@ -17,7 +16,7 @@ struct VertexIn {
     @location(1) local: vec2<f32>,
     @location(2) fill: vec4<f32>,
     @location(3) stroke: vec4<f32>,
-    // kind, a, b, stroke width (px)
+    // unused, a, b, stroke width (px): what each fragment shader needs
     @location(4) params: vec4<f32>,
 };
 
@@ -41,47 +40,50 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
-const KIND_SOLID: f32 = 0.0;
-const KIND_ELLIPSE: f32 = 1.0;
-const KIND_LINE: f32 = 2.0;
-const KIND_TEXT: f32 = 3.0;
+// One fragment shader per kind of primitive, each its own pipeline: on a CPU driver a shared
+// shader's branches would cost on every pixel.
 
 @fragment
-fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
-    let kind = v.params.x;
-    if (kind < KIND_SOLID + 0.5) {
-        return v.fill;
-    }
-    if (kind < KIND_ELLIPSE + 0.5) {
-        let a = v.params.y;
-        let b = v.params.z;
-        let w = v.params.w;
-        let q = v.local;
-        // Signed distance to the ellipse, first order: f / |grad f|, in pixels.
-        let f = (q.x * q.x) / (a * a) + (q.y * q.y) / (b * b) - 1.0;
-        let grad = vec2<f32>(2.0 * q.x / (a * a), 2.0 * q.y / (b * b));
-        let d = f / max(length(grad), 1e-6);
-        let outer = clamp(0.5 - d, 0.0, 1.0);
-        var colour = v.fill;
-        if (w > 0.0) {
-            let inner = clamp(0.5 - (d + w), 0.0, 1.0);
-            colour = mix(v.stroke, v.fill, inner);
-        }
-        return vec4<f32>(colour.rgb, colour.a * outer);
-    }
-    if (kind < KIND_LINE + 0.5) {
-        let d = abs(v.local.y) - v.params.y;
-        return vec4<f32>(v.fill.rgb, v.fill.a * clamp(0.5 - d, 0.0, 1.0));
-    }
-    if (kind < KIND_TEXT + 0.5) {
-        let coverage = textureSampleLevel(tex, samp, v.local, 0.0).r;
-        return vec4<f32>(v.fill.rgb, v.fill.a * coverage);
-    }
-    return vec4<f32>(0.0);
+fn fs_solid(v: VertexOut) -> @location(0) vec4<f32> {
+    return v.fill;
 }
 
-// Raster layers have a pipeline of their own: they cover the whole image, and on a CPU
-// driver every branch above costs on every pixel.
+// params: a, b (semi-axes, px) in y and z, the outline's width (px) in w; `local` is the
+// pixel's position in the ellipse's frame.
+@fragment
+fn fs_ellipse(v: VertexOut) -> @location(0) vec4<f32> {
+    let a = v.params.y;
+    let b = v.params.z;
+    let w = v.params.w;
+    let q = v.local;
+    // Signed distance to the ellipse, first order: f / |grad f|, in pixels.
+    let f = (q.x * q.x) / (a * a) + (q.y * q.y) / (b * b) - 1.0;
+    let grad = vec2<f32>(2.0 * q.x / (a * a), 2.0 * q.y / (b * b));
+    let d = f / max(length(grad), 1e-6);
+    let outer = clamp(0.5 - d, 0.0, 1.0);
+    var colour = v.fill;
+    if (w > 0.0) {
+        let inner = clamp(0.5 - (d + w), 0.0, 1.0);
+        colour = mix(v.stroke, v.fill, inner);
+    }
+    return vec4<f32>(colour.rgb, colour.a * outer);
+}
+
+// params.y: half the line's width (px); local.y: the pixel's distance across the line.
+@fragment
+fn fs_line(v: VertexOut) -> @location(0) vec4<f32> {
+    let d = abs(v.local.y) - v.params.y;
+    return vec4<f32>(v.fill.rgb, v.fill.a * clamp(0.5 - d, 0.0, 1.0));
+}
+
+// local: the glyph's position in the atlas, whose red channel is coverage.
+@fragment
+fn fs_text(v: VertexOut) -> @location(0) vec4<f32> {
+    let coverage = textureSampleLevel(tex, samp, v.local, 0.0).r;
+    return vec4<f32>(v.fill.rgb, v.fill.a * coverage);
+}
+
+// A raster layer: its texture holds the colours.
 @fragment
 fn fs_image(v: VertexOut) -> @location(0) vec4<f32> {
     return textureSampleLevel(tex, samp, v.local, 0.0);

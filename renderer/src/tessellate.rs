@@ -53,9 +53,12 @@ pub fn tessellate(
             e.outline_px,
         );
     }
+    // Fills, then outlines: a few batches whatever the number of markers.
+    let mut outlines = DrawList::default();
     for m in &scene.markers {
-        marker(&mut list, view, m);
+        marker(&mut list, &mut outlines, view, m);
     }
+    list.append(outlines);
     // Every halo, then every text: two batches whatever the number of labels (a batch per
     // label costs a draw call each).
     let mut texts = DrawList::default();
@@ -79,7 +82,7 @@ pub fn tessellate(
 }
 
 /// An arrowhead: tip ahead of the position, two barbs behind, outlined.
-fn marker(list: &mut DrawList, view: &ViewTransform, m: &Marker) {
+fn marker(fills: &mut DrawList, outlines: &mut DrawList, view: &ViewTransform, m: &Marker) {
     let c = view.to_px(m.position_m);
     let (s, co) = (-(m.heading_rad as f32)).sin_cos();
     let at = |fwd: f32, side: f32| {
@@ -90,8 +93,8 @@ fn marker(list: &mut DrawList, view: &ViewTransform, m: &Marker) {
     let left = at(-0.4, -0.38);
     let notch = at(-0.2, 0.0);
     let right = at(-0.4, 0.38);
-    list.triangle([tip, left, notch], m.fill);
-    list.triangle([tip, notch, right], m.fill);
+    fills.triangle([tip, left, notch], m.fill);
+    fills.triangle([tip, notch, right], m.fill);
     let w = (m.size_px / 10.0).clamp(1.0, 3.0);
-    list.polyline(&[tip, left, notch, right, tip], w, m.outline);
+    outlines.polyline(&[tip, left, notch, right, tip], w, m.outline);
 }
