@@ -111,6 +111,29 @@ fn run_png_rejects_bad_snapshot_flags_before_the_mission() {
     }
 }
 
+#[test]
+fn run_png_without_a_graphics_adapter_says_what_to_install_before_the_mission() {
+    // No compiled-in Metal on Linux: the same as a machine with no driver at all.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        .args(["run", "--png", "/tmp/never.png"])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let err = stderr_of(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("no graphics adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    // It failed before running the mission: no summary line.
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
 /// Waits until the live map has some floor in it.
 async fn wait_for_map(server: &Server) {
     let deadline = Instant::now() + Duration::from_secs(20);
