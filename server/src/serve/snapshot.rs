@@ -29,11 +29,16 @@ pub async fn map_png(
         return Err(ApiError::conflict("no map yet: start a mission first"));
     }
     let map = snapshot_of(&live);
-    let prepared = crate::snapshot::prepare(&map, &request).map_err(ApiError::conflict)?;
-    let png = state.render.render(prepared).await.map_err(|e| match e {
-        ServiceError::Busy | ServiceError::Stopped => ApiError::unavailable(e.to_string()),
-        ServiceError::Render(msg) => ApiError::unavailable(format!("rendering: {msg}")),
-    })?;
+    let png = state
+        .render
+        .render(map, request)
+        .await
+        .map_err(|e| match e {
+            ServiceError::NothingToDraw(msg) => ApiError::conflict(msg),
+            ServiceError::Busy | ServiceError::Stopped | ServiceError::Render(_) => {
+                ApiError::unavailable(e.to_string())
+            }
+        })?;
     Ok((
         [
             (header::CONTENT_TYPE, "image/png"),

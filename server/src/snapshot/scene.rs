@@ -318,3 +318,82 @@ fn rooms(s: &mut Scene, map: &MapSnapshot, unit: f32) {
         radius_px: (unit / 3.0).max(2.0),
     }));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::geometry::GridGeometry;
+    use crate::export::semantic_map::CELL_UNKNOWN;
+    use crate::snapshot::request::SnapshotRequest;
+    use crate::snapshot::{prepare, MapSnapshot};
+    use drivers::Pose2;
+
+    /// 4 x 3 cells: a free 2 x 1 strip with a wall right of it, unknown around.
+    fn map() -> MapSnapshot {
+        let (w, h) = (4, 3);
+        let mut occupancy = vec![CELL_UNKNOWN; w * h];
+        occupancy[w + 1] = CELL_FREE;
+        occupancy[w + 2] = CELL_FREE;
+        occupancy[w + 3] = CELL_OCCUPIED;
+        let mut viewed = vec![0; w * h];
+        viewed[w + 1] = 1;
+        viewed[w + 3] = 1; // seen, but a wall: not tinted
+        MapSnapshot {
+            geometry: GridGeometry {
+                resolution_m: 0.5,
+                origin: [-2, 0],
+                width: w,
+                height: h,
+            },
+            occupancy,
+            viewed,
+            goals: vec![(Pose2::new(0.0, 0.7, 0.0), GoalKind::Vision)],
+            ..MapSnapshot::default()
+        }
+    }
+
+    #[test]
+    fn cells_become_palette_indices_with_frontiers_and_floor_only_tint() {
+        let s = to_scene(&map(), Layers::all(), None, [100, 100]);
+        assert_eq!(s.grids.len(), 2);
+        let occ = &s.grids[0];
+        assert_eq!(occ.origin_m, [-1.0, 0.0]);
+        // Both free cells touch unknown ones: both are frontier.
+        assert_eq!(
+            &occ.cells[4..8],
+            &[I_UNKNOWN, I_FRONTIER, I_FRONTIER, I_OCCUPIED]
+        );
+        assert_eq!(&s.grids[1].cells[4..8], &[0, 1, 0, 0]);
+        let legend: Vec<&str> = s.legend.iter().map(|e| e.text.as_str()).collect();
+        assert!(legend.contains(&"frontier") && legend.contains(&"vision-led goal"));
+        assert!(!legend.contains(&"frontier-led goal"), "{legend:?}");
+        assert_eq!(s.markers.len(), 1);
+    }
+
+    #[test]
+    fn a_layer_not_asked_for_is_not_drawn() {
+        let only = Layers::parse("occupancy").unwrap();
+        let s = to_scene(&map(), only, None, [100, 100]);
+        assert_eq!(s.grids.len(), 1);
+        assert!(s.markers.is_empty() && s.legend.is_empty() && !s.scale_bar);
+        // Without frontiers, free cells stay free.
+        assert_eq!(
+            &s.grids[0].cells[4..8],
+            &[I_UNKNOWN, I_FREE, I_FREE, I_OCCUPIED]
+        );
+    }
+
+    #[test]
+    fn an_empty_map_is_an_error_unless_a_view_is_given() {
+        let empty = MapSnapshot::default();
+        let err = prepare(&empty, &SnapshotRequest::default()).unwrap_err();
+        assert!(err.contains("empty"), "{err}");
+        let framed = SnapshotRequest {
+            view_m: Some(([0.0, 0.0], [4.0, 2.0])),
+            ..SnapshotRequest::default()
+        };
+        let p = prepare(&empty, &framed).unwrap();
+        // The height follows the rectangle's shape.
+        assert_eq!((p.width_px, p.height_px), (1024, 512));
+    }
+}

@@ -8,14 +8,18 @@ use std::sync::mpsc;
 use renderer::Renderer;
 use tokio::sync::oneshot;
 
-use super::Prepared;
+use super::request::SnapshotRequest;
+use super::MapSnapshot;
 
 /// Snapshots waiting at most; one more is refused as busy.
 pub const QUEUE_LEN: usize = 8;
 
 #[derive(Debug)]
 enum Job {
-    Render(Box<Prepared>, oneshot::Sender<Result<Vec<u8>, String>>),
+    Render(
+        Box<(MapSnapshot, SnapshotRequest)>,
+        oneshot::Sender<Result<Vec<u8>, ServiceError>>,
+    ),
     Shutdown,
 }
 
@@ -26,7 +30,10 @@ pub enum ServiceError {
     Busy,
     #[error("the renderer has stopped")]
     Stopped,
+    /// The map has nothing to draw (see [`super::prepare`]).
     #[error("{0}")]
+    NothingToDraw(String),
+    #[error("rendering: {0}")]
     Render(String),
 }
 
@@ -44,18 +51,22 @@ impl RenderService {
         Ok((Self { jobs }, thread))
     }
 
-    /// Renders and encodes a PNG, waiting behind the snapshots already queued.
-    pub async fn render(&self, prepared: Prepared) -> Result<Vec<u8>, ServiceError> {
+    /// Draws the map as asked and encodes a PNG, waiting behind the snapshots already
+    /// queued. The scene is built on the render thread too: nothing of it runs on the
+    /// caller's (an async worker's) thread.
+    pub async fn render(
+        &self,
+        map: MapSnapshot,
+        request: SnapshotRequest,
+    ) -> Result<Vec<u8>, ServiceError> {
         let (tx, rx) = oneshot::channel();
         self.jobs
-            .try_send(Job::Render(Box::new(prepared), tx))
+            .try_send(Job::Render(Box::new((map, request)), tx))
             .map_err(|e| match e {
                 mpsc::TrySendError::Full(_) => ServiceError::Busy,
                 mpsc::TrySendError::Disconnected(_) => ServiceError::Stopped,
             })?;
-        rx.await
-            .map_err(|_| ServiceError::Stopped)?
-            .map_err(ServiceError::Render)
+        rx.await.map_err(|_| ServiceError::Stopped)?
     }
 
     /// Asks the thread to finish after the queued snapshots.
@@ -69,13 +80,21 @@ impl RenderService {
 fn run(jobs: mpsc::Receiver<Job>) {
     let mut renderer: Option<Renderer> = None;
     while let Ok(job) = jobs.recv() {
-        let (prepared, reply) = match job {
-            Job::Render(p, reply) => (p, reply),
+        let (job, reply) = match job {
+            Job::Render(job, reply) => (job, reply),
             Job::Shutdown => break,
         };
         if reply.is_closed() {
             continue; // the client went away while it waited
         }
+        let (map, request) = *job;
+        let prepared = match super::prepare(&map, &request) {
+            Ok(p) => p,
+            Err(e) => {
+                let _ = reply.send(Err(ServiceError::NothingToDraw(e)));
+                continue;
+            }
+        };
         let r = match renderer.as_mut() {
             Some(r) => Ok(r),
             None => match Renderer::new() {
@@ -90,6 +109,6 @@ fn run(jobs: mpsc::Receiver<Job>) {
             r.render_png(&prepared.scene, prepared.width_px, prepared.height_px)
                 .map_err(|e| e.to_string())
         });
-        let _ = reply.send(png);
+        let _ = reply.send(png.map_err(ServiceError::Render));
     }
 }
