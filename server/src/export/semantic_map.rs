@@ -4,6 +4,7 @@
 use base64::Engine as _;
 use serde::Serialize;
 
+use crate::engine::grid::OccupancyGrid;
 use crate::engine::objects::ellipse::Ellipse;
 use crate::engine::objects::Track;
 use crate::engine::rooms::RoomMap;
@@ -103,18 +104,24 @@ fn b64(bytes: &[u8]) -> String {
 pub fn grid_layers(engine: &Engine) -> (Vec<u8>, Vec<u8>) {
     let grid = engine.grid();
     let g = *grid.geometry();
-    let occupancy = (0..g.len())
-        .map(|i| match grid.state_at_index(i) {
-            Occupancy::Free => CELL_FREE,
-            Occupancy::Occupied => CELL_OCCUPIED,
-            Occupancy::Unknown => CELL_UNKNOWN,
-        })
-        .collect();
+    let occupancy = occupancy_bytes(grid);
     let view = engine.view_map();
     let viewed = (0..g.len())
         .map(|i| u8::from(view.layer().get(g.cell_at(i)).unwrap_or(false)))
         .collect();
     (occupancy, viewed)
+}
+
+/// The occupancy layer alone, one byte per cell ([`CELL_FREE`], [`CELL_OCCUPIED`],
+/// [`CELL_UNKNOWN`]).
+pub fn occupancy_bytes(grid: &OccupancyGrid) -> Vec<u8> {
+    (0..grid.geometry().len())
+        .map(|i| match grid.state_at_index(i) {
+            Occupancy::Free => CELL_FREE,
+            Occupancy::Occupied => CELL_OCCUPIED,
+            Occupancy::Unknown => CELL_UNKNOWN,
+        })
+        .collect()
 }
 
 /// The objects as exported (and streamed).

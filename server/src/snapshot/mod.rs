@@ -11,9 +11,10 @@ pub mod service;
 use drivers::Pose2;
 
 use crate::engine::geometry::GridGeometry;
+use crate::engine::grid::OccupancyGrid;
 use crate::engine::rooms::{Door, Room, RoomMap};
 use crate::engine::{Dominant, Engine};
-use crate::export::semantic_map::{export_objects, grid_layers, ObjectExport};
+use crate::export::semantic_map::{export_objects, grid_layers, occupancy_bytes, ObjectExport};
 
 /// Why the robot went to a goal, which is its colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,6 +77,20 @@ impl MapSnapshot {
             goals: goal_marks(engine),
             robot: engine.pose(),
             objects: export_objects(engine.objects().tracks()),
+        }
+    }
+}
+
+impl MapSnapshot {
+    /// An occupancy grid and a trajectory alone (a replayed laser log, for instance).
+    pub fn of_grid(grid: &OccupancyGrid, trajectory: Vec<[f64; 2]>) -> Self {
+        let occupancy = occupancy_bytes(grid);
+        Self {
+            geometry: *grid.geometry(),
+            viewed: vec![0; occupancy.len()],
+            occupancy,
+            trajectory,
+            ..Self::default()
         }
     }
 }
