@@ -201,6 +201,7 @@ async fn map_png_renders_the_live_map_and_answers_bad_requests_with_400() {
         ("layers=", "unknown layer ''"),
         ("view=1,2,3", "view: "),
         ("zoom=2", "unknown parameter 'zoom'"),
+        ("width=%ZZ", "got '%ZZ'"),
     ] {
         assert_error(
             &call(&server, "GET", &format!("/api/map.png?{query}"), None).await,

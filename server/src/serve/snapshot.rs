@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
@@ -16,8 +17,11 @@ use crate::snapshot::{GoalKind, MapSnapshot};
 
 pub async fn map_png(
     State(state): State<Arc<AppState>>,
-    Query(query): Query<Vec<(String, String)>>,
+    query: Result<Query<Vec<(String, String)>>, QueryRejection>,
 ) -> Result<Response, ApiError> {
+    // A malformed query string gets our JSON error, like every other bad request.
+    let Query(query) =
+        query.map_err(|e| ApiError::bad_request(format!("query: {}", e.body_text())))?;
     // The token may come in the query (see auth.rs): it is not a snapshot parameter.
     let pairs = query
         .iter()
