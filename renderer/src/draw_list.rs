@@ -162,13 +162,22 @@ impl DrawList {
         );
     }
 
-    /// A polyline with round joins and caps.
+    /// A polyline with round joins and caps. Points closer than half a pixel to the last
+    /// one kept are dropped: a long trajectory then costs what its picture shows.
     pub fn polyline(&mut self, points: &[[f32; 2]], width_px: f32, colour: Rgba) {
-        for w in points.windows(2) {
+        let mut kept: Vec<[f32; 2]> = Vec::with_capacity(points.len().min(4096));
+        for (i, &p) in points.iter().enumerate() {
+            let last = i + 1 == points.len();
+            match kept.last() {
+                Some(q) if !last && (p[0] - q[0]).hypot(p[1] - q[1]) < 0.5 => {}
+                _ => kept.push(p),
+            }
+        }
+        for w in kept.windows(2) {
             self.segment(w[0], w[1], width_px, colour);
         }
         if width_px > 1.5 {
-            for &p in points {
+            for &p in &kept {
                 self.disc(p, width_px / 2.0, colour);
             }
         }
@@ -238,6 +247,19 @@ mod tests {
         );
         assert_eq!(d.batches[0].vertices, 0..6);
         assert_eq!(d.vertices.len(), 24);
+    }
+
+    #[test]
+    fn polyline_points_under_half_a_pixel_apart_are_dropped() {
+        let mut d = DrawList::default();
+        // 1000 points over 10 px: 21 kept (every 0.5 px) and the last one.
+        let points: Vec<[f32; 2]> = (0..1000).map(|i| [i as f32 * 0.01, 0.0]).collect();
+        d.polyline(&points, 1.0, Rgba::BLACK);
+        let segments = d.vertices.len() / 6;
+        assert!((19..=22).contains(&segments), "{segments} segments");
+        // The last point is kept: the line reaches the end.
+        let end = d.vertices.iter().map(|v| v.pos_px[0]).fold(0.0, f32::max);
+        assert!(end > 9.9, "{end}");
     }
 
     #[test]

@@ -73,9 +73,47 @@ impl Renderer {
         scene.validate()?;
         let view = ViewTransform::for_scene(scene, width, height)?;
         let rasters = raster::composite(&scene.grids);
-        let grids = self.grid_groups(&rasters)?;
         let list = tessellate(scene, &rasters, &view, width, height, &mut self.fonts);
-        self.upload_atlases(&list);
+        let bytes = std::mem::size_of_val(list.vertices.as_slice()) as u64;
+        let max = self.gpu.device.limits().max_buffer_size;
+        if bytes > max {
+            return Err(RenderError::InvalidScene(format!(
+                "{} vertices ({bytes} bytes) is more than the device's {max}-byte buffers: \
+                 fewer shapes or labels",
+                list.vertices.len()
+            )));
+        }
+        // wgpu reports a device error by panicking unless it is caught: these scopes turn
+        // any (out of memory, a limit we did not foresee) into an error for this snapshot.
+        let oom = self
+            .gpu
+            .device
+            .push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self
+            .gpu
+            .device
+            .push_error_scope(wgpu::ErrorFilter::Validation);
+        let image = self.draw(scene, &rasters, &list, width, height);
+        let errors = [
+            pollster::block_on(validation.pop()),
+            pollster::block_on(oom.pop()),
+        ];
+        match errors.into_iter().flatten().next() {
+            Some(e) => Err(RenderError::Device(e.to_string())),
+            None => image,
+        }
+    }
+
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        rasters: &[Raster],
+        list: &DrawList,
+        width: u32,
+        height: u32,
+    ) -> Result<Image, RenderError> {
+        let grids = self.grid_groups(rasters)?;
+        self.upload_atlases(list);
         let vertices = (!list.vertices.is_empty()).then(|| {
             self.gpu
                 .device
@@ -91,7 +129,7 @@ impl Renderer {
             for x0 in (0..width).step_by(tile as usize) {
                 let size = [tile.min(width - x0), tile.min(height - y0)];
                 let pass = TilePass {
-                    list: &list,
+                    list,
                     vertices: vertices.as_ref(),
                     grids: &grids,
                 };
