@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what mission control needs on a fresh Debian machine: `setup.sh run` what running
 # it needs, `setup.sh test` (the default) that plus what the tests need. Idempotent: installs
-# only what is missing. Later parts add theirs here (OpenCV).
+# only what is missing.
 set -euo pipefail
 
 MODE="${1:-test}"
@@ -14,6 +14,9 @@ esac
 # Mesa's CPU drivers: lavapipe over Vulkan, and llvmpipe over EGL/GL as the fallback.
 # A GPU's own driver, when there is one, is preferred by the renderer.
 APT_PACKAGES=(mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri)
+# The default build's object recogniser (drivers/src/vision/) links OpenCV 4 (contrib pulls in
+# the saliency module); the `opencv` crate generates its bindings with clang at build time.
+APT_PACKAGES+=(libopencv-dev clang libclang-dev pkg-config)
 if [ "$MODE" = test ]; then
     # The browser test of the operator's page (tests/e2e/browser.rs) drives headless Chromium.
     APT_PACKAGES+=(chromium)

@@ -6,6 +6,8 @@
 //! - [`driver`]: the [`RobotDriver`] trait, the only way to a robot.
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
+//! - [`vision`] (feature `vision`, on by default): object recognition on camera images with
+//!   OpenCV, the synthetic camera, real camera sources.
 
 // Tests may unwrap: a panic there is a failed test, which is what we want.
 
@@ -14,11 +16,13 @@ pub mod driver;
 pub mod sim;
 pub mod spec;
 pub mod types;
+#[cfg(feature = "vision")]
+pub mod vision;
 pub mod world;
 
 pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
-pub use sim::{DetectorModel, SimConfig, SimError, Simulator};
+pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};
 pub use types::{
     wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,

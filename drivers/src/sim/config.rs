@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::camera_image::CameraImageConfig;
 use super::detector::DetectorModel;
 use crate::spec::RobotSpec;
 
@@ -20,6 +21,10 @@ pub struct SimConfig {
     pub detection_period_s: f64,
     /// The object detector's error model. Default: [`DetectorModel::default`].
     pub detector: DetectorModel,
+    /// Where detections come from. Default `None`: the error model `detector`, fast. `Some`:
+    /// the synthetic camera composes each image and the OpenCV recogniser (feature `vision`)
+    /// reads it; `detector.enabled` and `detection_period_s` still apply.
+    pub camera: Option<CameraImageConfig>,
     /// Seed of every noise source: the laser draws from stream 0 of a ChaCha8 generator with
     /// this seed, the detector from a stream of its own. Default 0.
     pub seed: u64,
@@ -37,6 +42,7 @@ impl Default for SimConfig {
             laser_period_s: 0.1,
             detection_period_s: 0.5,
             detector: DetectorModel::default(),
+            camera: None,
             seed: 0,
             max_linear_accel_m_s2: 1.0,
             max_angular_accel_rad_s2: 3.0,
@@ -58,6 +64,9 @@ pub enum SimError {
     },
     #[error("simulator world {world}: {reason}")]
     World { world: String, reason: String },
+    /// The synthetic camera or its recogniser could not be set up (message of the cause).
+    #[error("simulator camera: {0}")]
+    Camera(String),
 }
 
 pub(super) fn require(
@@ -164,6 +173,9 @@ impl SimConfig {
             "non-negative and below perception_max_m",
             c.perception_min_m >= 0.0 && c.perception_min_m < c.perception_max_m,
         )?;
+        if let Some(camera) = &self.camera {
+            camera.validate()?;
+        }
         self.detector.validate()
     }
 }

@@ -28,6 +28,7 @@
 //! Frames queue until [`poll`](crate::RobotDriver::poll) drains them; callers that step without
 //! polling should poll regularly.
 
+mod camera_image;
 mod commands;
 mod config;
 mod detector;
@@ -46,6 +47,7 @@ use crate::detection::Detections;
 use crate::types::{CameraState, Odometry, Pose2, SensorFrame, VelocityCommand};
 use crate::world::World;
 
+pub use camera_image::CameraImageConfig;
 pub use config::{SimConfig, SimError};
 pub use detector::DetectorModel;
 
@@ -61,6 +63,9 @@ const CONTACT_RELEASE_M: f64 = 0.05;
 /// had before the detector existed). Any constant other than 0 would do; this one spells
 /// "detector" loosely.
 const DETECTOR_STREAM: u64 = 0xde7e_c702;
+/// ChaCha stream of the synthetic camera (lighting and noise), apart from the others.
+#[cfg(feature = "vision")]
+const CAMERA_STREAM: u64 = 0xca3e_7a00;
 
 /// A simulated robot in a world.
 pub struct Simulator {
@@ -70,6 +75,9 @@ pub struct Simulator {
     rng: ChaCha8Rng,
     noise: Normal<f64>,
     detector: Detector,
+    /// The synthetic camera and OpenCV recogniser, when `config.camera` asks for them.
+    #[cfg(feature = "vision")]
+    camera: Option<camera_image::SimCamera>,
     steps: u64,
     scans: u64,
     detection_frames: u64,
@@ -124,7 +132,30 @@ impl Simulator {
             })?;
         let mut detector_rng = ChaCha8Rng::seed_from_u64(config.seed);
         detector_rng.set_stream(DETECTOR_STREAM);
+        #[cfg(feature = "vision")]
+        let camera = match &config.camera {
+            Some(c) => {
+                let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+                rng.set_stream(CAMERA_STREAM);
+                Some(camera_image::SimCamera::new(
+                    c,
+                    &config.robot.camera,
+                    &world.objects,
+                    rng,
+                )?)
+            }
+            None => None,
+        };
+        #[cfg(not(feature = "vision"))]
+        if config.camera.is_some() {
+            return Err(SimError::Camera(
+                "this build has no OpenCV recogniser (built without the drivers feature `vision`)"
+                    .into(),
+            ));
+        }
         let mut sim = Self {
+            #[cfg(feature = "vision")]
+            camera,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             noise,
             detector: Detector::new(&world.objects, detector_rng),
@@ -250,21 +281,66 @@ impl Simulator {
                 camera_rate_rad_s: self.velocity.angular_rad_s + self.pan_rate_rad_s,
                 linear_m_s: self.velocity.linear_m_s,
             };
-            let detections = self.detector.detect(
-                &self.config.detector,
-                &self.config.robot.camera,
-                &self.scene,
-                &self.world.objects,
-                shot,
-            );
-            self.queue.push(SensorFrame::Detections(Detections {
-                stamp_s,
-                odom_pose,
-                pan_rad: self.pan_rad,
-                detections,
-            }));
+            if let Some(detections) = self.detect(shot) {
+                self.queue.push(SensorFrame::Detections(Detections {
+                    stamp_s,
+                    odom_pose,
+                    pan_rad: self.pan_rad,
+                    detections,
+                }));
+            }
             self.detection_frames += 1;
         }
+    }
+
+    /// The detections of one image: from the synthetic camera and the recogniser when there
+    /// is one (`None` when it skipped the frame: no frame goes out), else from the model.
+    fn detect(&mut self, shot: Shot) -> Option<Vec<crate::detection::Detection>> {
+        #[cfg(feature = "vision")]
+        if let Some(camera) = &mut self.camera {
+            let before = camera.skipped_frames();
+            let found = camera.detect(&self.scene, shot);
+            if camera.skipped_frames() > before {
+                tracing::warn!(
+                    skipped = camera.skipped_frames(),
+                    stamp_s = self.time_s(),
+                    "synthetic camera: frame skipped"
+                );
+            }
+            return found;
+        }
+        Some(self.detector.detect(
+            &self.config.detector,
+            &self.config.robot.camera,
+            &self.scene,
+            &self.world.objects,
+            shot,
+        ))
+    }
+
+    /// Camera frames the recogniser could not use (always 0 with the error model).
+    pub fn camera_skipped_frames(&self) -> u64 {
+        #[cfg(feature = "vision")]
+        if let Some(camera) = &self.camera {
+            return camera.skipped_frames();
+        }
+        0
+    }
+
+    /// The image the synthetic camera would take now (for tests and tools); `None` without
+    /// a synthetic camera.
+    #[cfg(feature = "vision")]
+    pub fn camera_frame(
+        &mut self,
+    ) -> Option<Result<crate::vision::opencv::core::Mat, crate::vision::VisionError>> {
+        let shot = Shot {
+            pose: self.pose,
+            pan_rad: self.pan_rad,
+            camera_rate_rad_s: self.velocity.angular_rad_s + self.pan_rate_rad_s,
+            linear_m_s: self.velocity.linear_m_s,
+        };
+        let camera = self.camera.as_mut()?;
+        Some(camera.frame(&self.scene, shot))
     }
 
     pub fn time_s(&self) -> f64 {
