@@ -1,6 +1,6 @@
 //! SIFT keypoints and descriptors of a grey image.
 
-use opencv::core::{no_array, KeyPoint, Mat, Point2f, Ptr, Vector};
+use opencv::core::{no_array, KeyPoint, Mat, Point2f, Ptr, Rect, Vector};
 use opencv::features2d::{KeyPointsFilter, SIFT};
 use opencv::prelude::*;
 
@@ -20,6 +20,28 @@ impl Features {
 
     pub fn is_empty(&self) -> bool {
         self.points_px.is_empty()
+    }
+
+    /// The features outside `r` (frame pixels).
+    pub fn outside(&self, r: Rect) -> Result<Self, VisionError> {
+        let mut points_px = Vec::new();
+        let mut descriptors = Mat::default();
+        for (i, p) in self.points_px.iter().enumerate() {
+            let inside = p.x >= r.x as f32
+                && p.y >= r.y as f32
+                && p.x < (r.x + r.width) as f32
+                && p.y < (r.y + r.height) as f32;
+            if !inside {
+                let row = i32::try_from(i)
+                    .map_err(|_| VisionError::BadFrame("too many features".into()))?;
+                descriptors.push_back(&self.descriptors.row(row)?)?;
+                points_px.push(*p);
+            }
+        }
+        Ok(Self {
+            points_px,
+            descriptors,
+        })
     }
 
     /// Descriptor `i` as a slice of 128 floats.

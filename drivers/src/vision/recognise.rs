@@ -30,6 +30,8 @@ pub const MIN_INLIERS: usize = 12;
 const MIN_INLIER_FRACTION: f64 = 0.3;
 /// Objects stand upright: a fit turned by more than this is a coincidence.
 const MAX_ROTATION_RAD: f64 = 0.35;
+/// Objects looked for in one salient region.
+const MAX_OBJECTS_PER_REGION: usize = 3;
 /// Most SIFT features per region.
 const MAX_REGION_FEATURES: usize = 1500;
 /// Vocabulary size and k-means settings.
@@ -249,12 +251,35 @@ impl Recogniser {
         Ok(grey)
     }
 
-    /// Ranks the labels by bag-of-words similarity to the region and verifies the best.
+    /// The objects in one region: rank the labels by bag-of-words similarity, verify the
+    /// best few, keep the fit with most inliers, drop the features inside that object and
+    /// look again (a region may hold several objects, one partly hiding another).
     fn recognise_region(
         &self,
         frame: &Mat,
         features: &Features,
     ) -> Result<Vec<Recognition>, VisionError> {
+        let mut remaining = features.clone();
+        let mut out = Vec::new();
+        for _ in 0..MAX_OBJECTS_PER_REGION {
+            if remaining.len() < MIN_INLIERS {
+                break;
+            }
+            let Some(found) = self.best_candidate(frame, &remaining)? else {
+                break;
+            };
+            remaining = remaining.outside(found.box_px)?;
+            out.push(found);
+        }
+        Ok(out)
+    }
+
+    /// The verified candidate with most inliers among the `CANDIDATES` best-ranked labels.
+    fn best_candidate(
+        &self,
+        frame: &Mat,
+        features: &Features,
+    ) -> Result<Option<Recognition>, VisionError> {
         let histogram = self.vocabulary.histogram(descriptors(features)?);
         let mut ranked: Vec<(usize, f32)> = self
             .label_histograms
@@ -263,40 +288,45 @@ impl Recogniser {
             .enumerate()
             .collect();
         ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        let mut out = Vec::new();
+        let mut best: Option<(Fit, usize, usize, f32)> = None;
         for &(index, score) in ranked.iter().take(CANDIDATES) {
             let Some(object) = self.library.objects().get(index) else {
                 continue;
             };
-            let mut best: Option<(Fit, usize)> = None;
             for (k, reference) in object.references.iter().enumerate() {
-                if let Some(fit) = self
+                let Some(fit) = self
                     .verifier
                     .fit(features, &reference.features, MIN_INLIERS)?
-                {
-                    if best.is_none_or(|(b, _)| fit.inliers > b.inliers) {
-                        best = Some((fit, k));
-                    }
+                else {
+                    continue;
+                };
+                let plausible = fit.rotation_rad.abs() <= MAX_ROTATION_RAD
+                    && (fit.inliers as f64) >= MIN_INLIER_FRACTION * fit.matches as f64
+                    && fit.scale.is_finite()
+                    && fit.scale > 1e-3;
+                if plausible && best.is_none_or(|(b, ..)| fit.inliers > b.inliers) {
+                    best = Some((fit, index, k, score));
                 }
             }
-            let Some((fit, k)) = best else { continue };
-            if fit.rotation_rad.abs() > MAX_ROTATION_RAD
-                || (fit.inliers as f64) < MIN_INLIER_FRACTION * fit.matches as f64
-                || !(fit.scale.is_finite() && fit.scale > 1e-3)
-            {
-                continue;
-            }
-            let reference = &object.references[k];
-            out.push(self.measure(
-                frame,
-                &object.label,
-                object.width_m,
-                reference.image.size()?,
-                fit,
-                score,
-            )?);
         }
-        Ok(out)
+        let Some((fit, index, k, score)) = best else {
+            return Ok(None);
+        };
+        let Some(object) = self.library.objects().get(index) else {
+            return Ok(None);
+        };
+        let Some(reference) = object.references.get(k) else {
+            return Ok(None);
+        };
+        self.measure(
+            frame,
+            &object.label,
+            object.width_m,
+            reference.image.size()?,
+            fit,
+            score,
+        )
+        .map(Some)
     }
 
     fn measure(
