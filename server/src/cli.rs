@@ -91,6 +91,14 @@ pub struct RunArgs {
     /// Area of the PNG snapshot, `x_min,y_min,x_max,y_max` in metres; default: fit the map.
     #[arg(long, allow_hyphen_values = true)]
     pub png_view: Option<String>,
+    /// Where detections come from: `model`, the simulator's fast error model, or `opencv`,
+    /// the synthetic camera's images read by the OpenCV recogniser (docs/worlds.md).
+    #[arg(long, default_value = "model")]
+    pub detector: String,
+    /// Object library folder for `--detector opencv` (docs/object-library.md); default: the
+    /// built-in library (the pictures of assets/objects).
+    #[arg(long)]
+    pub object_library: Option<PathBuf>,
 }
 
 impl Default for RunArgs {
@@ -113,6 +121,8 @@ impl Default for RunArgs {
             png_height: None,
             png_layers: "default".into(),
             png_view: None,
+            detector: "model".into(),
+            object_library: None,
         }
     }
 }
@@ -184,6 +194,25 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     spec.max_sim_time_s = args.max_sim_time;
     spec.engine.sweep = sweep;
     spec.engine.improvement.enabled = !args.no_improvement;
+    match args.detector.as_str() {
+        "model" if args.object_library.is_some() => {
+            return Err(UsageError(
+                "--object-library: only used with --detector opencv".into(),
+            ))
+        }
+        "model" => {}
+        "opencv" => {
+            spec.sim.camera = Some(drivers::CameraImageConfig {
+                library_dir: args.object_library.clone(),
+                ..drivers::CameraImageConfig::default()
+            });
+        }
+        other => {
+            return Err(UsageError(format!(
+                "--detector: unknown detector {other:?} (expected model or opencv)"
+            )))
+        }
+    }
     Ok(spec)
 }
 
