@@ -12,3 +12,4 @@ mod semantic;
 mod server;
 mod snapshot;
 mod support;
+mod vision;
