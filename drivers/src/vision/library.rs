@@ -20,7 +20,7 @@ use super::texture;
 /// verification needs a dozen inliers out of ratio-tested matches).
 pub const MIN_REFERENCE_FEATURES: usize = 40;
 /// Strongest features kept per reference picture: bounds the matching time.
-pub const MAX_REFERENCE_FEATURES: usize = 800;
+pub const MAX_REFERENCE_FEATURES: usize = 500;
 /// Widest object the library accepts, metres: far beyond indoor objects, catches unit slips.
 const MAX_WIDTH_M: f64 = 20.0;
 

@@ -26,14 +26,20 @@ const CANDIDATES: usize = 3;
 /// agree on one similarity; a dozen that do are an object (frames without objects stay
 /// empty in well over 99 % of cases, see the tests).
 pub const MIN_INLIERS: usize = 12;
+/// A fit with this many inliers, making up this fraction of the matches, ends the search
+/// for a region's object (the labels ranked below it are not verified).
+const STRONG_INLIERS: usize = 40;
+const STRONG_FRACTION: f64 = 0.6;
 /// The fraction of ratio-tested matches that must be inliers.
 const MIN_INLIER_FRACTION: f64 = 0.3;
 /// Objects stand upright: a fit turned by more than this is a coincidence.
 const MAX_ROTATION_RAD: f64 = 0.35;
 /// Objects looked for in one salient region.
 const MAX_OBJECTS_PER_REGION: usize = 3;
+/// Regions are shrunk to at most this many pixels on their longer side before SIFT.
+const MAX_SIFT_SIDE_PX: f64 = 320.0;
 /// Most SIFT features per region.
-const MAX_REGION_FEATURES: usize = 1500;
+const MAX_REGION_FEATURES: usize = 1000;
 /// Vocabulary size and k-means settings.
 const WORDS: usize = 128;
 const KMEANS_ITERATIONS: usize = 8;
@@ -206,14 +212,32 @@ impl Recogniser {
         };
         let mut found: Vec<Recognition> = Vec::new();
         for region in self.saliency.propose(&grey)? {
-            let crop = Mat::roi(&grey, region)?.try_clone()?;
+            // SIFT's cost grows with the area (it doubles the image first): a large region is
+            // shrunk, and its objects, being large, keep plenty of features.
+            let longer = f64::from(region.width.max(region.height));
+            let shrink = (MAX_SIFT_SIDE_PX / longer).min(1.0);
+            let roi = Mat::roi(&grey, region)?;
+            let mut crop = Mat::default();
+            if shrink < 1.0 {
+                imgproc::resize(
+                    &roi,
+                    &mut crop,
+                    Size::default(),
+                    shrink,
+                    shrink,
+                    imgproc::INTER_AREA,
+                )?;
+            } else {
+                crop = roi.try_clone()?;
+            }
             let mut features = self.sift.extract(&crop, MAX_REGION_FEATURES)?;
             if features.len() < MIN_INLIERS {
                 continue;
             }
+            let back = (1.0 / shrink) as f32;
             for p in &mut features.points_px {
-                p.x += region.x as f32;
-                p.y += region.y as f32;
+                p.x = p.x * back + region.x as f32;
+                p.y = p.y * back + region.y as f32;
             }
             for recognition in self.recognise_region(frame, &features)? {
                 merge(&mut found, recognition);
@@ -307,6 +331,13 @@ impl Recogniser {
                 if plausible && best.is_none_or(|(b, ..)| fit.inliers > b.inliers) {
                     best = Some((fit, index, k, score));
                 }
+            }
+            // A fit this strong is not beaten by a lower-ranked label: skip their matching.
+            if best.is_some_and(|(b, ..)| {
+                b.inliers >= STRONG_INLIERS
+                    && b.inliers as f64 >= STRONG_FRACTION * b.matches as f64
+            }) {
+                break;
             }
         }
         let Some((fit, index, k, score)) = best else {
