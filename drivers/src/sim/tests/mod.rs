@@ -1,5 +1,7 @@
 //! Simulator tests: sensor models, motion limits, collisions, determinism, real maps.
 
+#[cfg(feature = "vision")]
+mod camera;
 mod detector;
 mod driving;
 mod sensors;
