@@ -28,7 +28,11 @@ fn scene() -> crate::World {
         6.0,
         r#"{"label": "chair", "x": 3.0, "y": 3.0, "radius": 0.2},
            {"label": "lamp", "x": 3.5, "y": 3.9, "radius": 0.2}"#,
-        Pose2 { x: 1.0, y: 3.0, theta: 0.0 },
+        Pose2 {
+            x: 1.0,
+            y: 3.0,
+            theta: 0.0,
+        },
     );
     world.walls.push([[2.0, 3.25], [2.0, 4.5]]);
     world
@@ -41,7 +45,11 @@ fn the_camera_sees_the_chair_at_its_place_and_not_the_hidden_lamp() {
     open.walls.pop();
     let mut sim = Simulator::new(open, camera_config()).unwrap();
     let first = detections(&drain(&mut sim));
-    let labels: Vec<&str> = first[0].detections.iter().map(|d| d.label.as_str()).collect();
+    let labels: Vec<&str> = first[0]
+        .detections
+        .iter()
+        .map(|d| d.label.as_str())
+        .collect();
     assert_eq!(labels, ["chair", "lamp"]);
 
     let mut sim = Simulator::new(scene(), camera_config()).unwrap();
@@ -71,7 +79,12 @@ fn the_same_seed_gives_the_same_frames_and_turning_fast_blurs_them_away() {
     assert_eq!(a, b);
     // Once turning at 1 rad/s (a 23 px smear with a 1/30 s exposure) nothing is recognised.
     for f in a.iter().filter(|f| f.stamp_s >= 0.5) {
-        assert!(f.detections.is_empty(), "at {}: {:?}", f.stamp_s, f.detections);
+        assert!(
+            f.detections.is_empty(),
+            "at {}: {:?}",
+            f.stamp_s,
+            f.detections
+        );
     }
 }
 
@@ -81,9 +94,15 @@ fn a_world_label_missing_from_the_library_is_a_clear_error() {
         6.0,
         6.0,
         r#"{"label": "piano", "x": 3.0, "y": 3.0, "radius": 0.3}"#,
-        Pose2 { x: 1.0, y: 1.0, theta: 0.0 },
+        Pose2 {
+            x: 1.0,
+            y: 1.0,
+            theta: 0.0,
+        },
     );
-    let e = Simulator::new(world, camera_config()).unwrap_err().to_string();
+    let e = Simulator::new(world, camera_config())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("piano") && e.contains("object library"), "{e}");
     let bad = SimConfig {
         camera: Some(CameraImageConfig {
