@@ -41,6 +41,9 @@ pub const BUILTIN_OBJECTS: &[(&str, f64)] = &[
     ("table", 0.6),
 ];
 
+/// An object's reference pictures (BGR) with where each came from.
+pub type Pictures = Vec<(PathBuf, Mat)>;
+
 /// Contents of `object.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -162,9 +165,7 @@ impl ObjectLibrary {
 
     /// A library from `(label, width_m, [(source, BGR picture)])`: checks the values and
     /// extracts each picture's features once.
-    pub fn from_images(
-        entries: Vec<(String, f64, Vec<(PathBuf, Mat)>)>,
-    ) -> Result<Self, VisionError> {
+    pub fn from_images(entries: Vec<(String, f64, Pictures)>) -> Result<Self, VisionError> {
         let mut sift = SiftExtractor::new()?;
         let mut objects: Vec<LibraryObject> = Vec::new();
         for (label, width_m, images) in entries {
