@@ -35,6 +35,9 @@ pub enum Command {
     Experiment(Box<crate::experiment::ExperimentArgs>),
     /// List the built-in worlds.
     Worlds,
+    /// Run the OpenCV object recogniser on a camera, stream or video file: one JSON line of
+    /// detections per frame (docs/object-library.md).
+    Recognise(Box<crate::recognise_cli::RecogniseArgs>),
 }
 
 #[derive(Debug, Args, Clone)]

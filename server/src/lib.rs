@@ -5,13 +5,15 @@
 //!   and its figures against ground truth.
 //! - [`experiment`]: many missions in parallel, their results as CSV, summary and plots.
 //! - [`export`]: the semantic map export (JSON).
-//! - [`cli`]: the `mission-control` command line.
+//! - [`cli`]: the `mission-control` command line; [`recognise_cli`]: its `recognise`
+//!   subcommand (the OpenCV recogniser on a camera or video file).
 
 pub mod cli;
 pub mod engine;
 pub mod experiment;
 pub mod export;
 pub mod mission;
+pub mod recognise_cli;
 pub mod serve;
 pub mod serve_cli;
 pub mod snapshot;

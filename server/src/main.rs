@@ -43,6 +43,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => cli::run(args),
         Some(Command::Experiment(args)) => server::experiment::run(args),
         Some(Command::Worlds) => cli::list_worlds(),
+        Some(Command::Recognise(args)) => server::recognise_cli::run(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

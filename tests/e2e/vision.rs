@@ -5,7 +5,7 @@ use crate::cli::{assert_usage_error, mission_control, stderr_of};
 use crate::support::temp_dir;
 
 fn recall_of(v: &serde_json::Value) -> (f64, f64) {
-    let after = &v["objects"]["after"];
+    let after = &v["objects"];
     (
         after["recall"].as_f64().expect("recall"),
         after["precision"].as_f64().expect("precision"),
@@ -83,6 +83,77 @@ fn a_broken_object_library_names_the_file() {
     assert!(
         err.contains("lamp/front.png") && err.contains("missing"),
         "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `recognise` on a video file the test writes: one JSON line per frame, the object found at
+/// its distance in each; a missing source is a usage error.
+#[test]
+fn recognise_reads_a_video_file() {
+    use drivers::vision::opencv::core::Size;
+    use drivers::vision::opencv::prelude::*;
+    use drivers::vision::opencv::videoio::VideoWriter;
+    use drivers::vision::{compose, Degradation, Intrinsics, ObjectLibrary, Sprite};
+
+    let dir = temp_dir("vision-video");
+    let path = dir.join("approach.avi");
+    let library = ObjectLibrary::builtin().expect("library");
+    let table = library.get("table").expect("table");
+    let intr = Intrinsics::from_hfov(640, 480, 50f64.to_radians()).expect("intrinsics");
+    let fourcc = VideoWriter::fourcc('M', 'J', 'P', 'G').expect("fourcc");
+    let mut writer = VideoWriter::new(
+        path.to_str().expect("utf-8"),
+        fourcc,
+        5.0,
+        Size::new(640, 480),
+        true,
+    )
+    .expect("writer");
+    let depths = [2.5, 2.0, 1.5];
+    for (k, depth_m) in depths.iter().enumerate() {
+        let sprite = Sprite {
+            picture: &table.references[0].image,
+            width_m: table.width_m,
+            depth_m: *depth_m,
+            lateral_m: 0.0,
+        };
+        let d = Degradation {
+            gain: 1.0,
+            offset: 0.0,
+            blur_px: 0.0,
+            noise_sigma: 3.0,
+            noise_seed: k as u64,
+        };
+        writer
+            .write(&compose(&intr, &[sprite], &d).expect("frame"))
+            .expect("write");
+    }
+    writer.release().expect("release");
+
+    let o = mission_control(&["recognise", "--source", path.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json line"))
+        .collect();
+    assert_eq!(lines.len(), depths.len(), "{stdout}");
+    for (line, depth_m) in lines.iter().zip(depths) {
+        let found = line["detections"].as_array().expect("detections");
+        assert_eq!(found.len(), 1, "{line}");
+        assert_eq!(found[0]["label"], "table");
+        let range_m = found[0]["range_m"].as_f64().expect("range");
+        assert!((range_m - depth_m).abs() / depth_m < 0.1, "{line}");
+    }
+    assert!(
+        stderr_of(&o).contains("3 frames, 0 skipped, 3 detections"),
+        "{}",
+        stderr_of(&o)
+    );
+    assert_usage_error(
+        &["recognise", "--source", "/nowhere/cam.avi"],
+        &["--source", "/nowhere/cam.avi"],
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
