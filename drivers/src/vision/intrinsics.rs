@@ -16,12 +16,14 @@ impl Intrinsics {
     /// A centred camera with horizontal field of view `hfov_rad`:
     /// f = width / 2 / tan(hfov / 2) (about 686 px for 640 px and 50°).
     pub fn from_hfov(width_px: u32, height_px: u32, hfov_rad: f64) -> Result<Self, VisionError> {
-        if width_px == 0 || height_px == 0 || width_px > 16_384 || height_px > 16_384 {
-            return Err(VisionError::Config {
-                field: "image size",
-                rule: "1 to 16384 pixels each way",
-                value: f64::from(width_px.min(height_px).max(width_px.max(height_px))),
-            });
+        for (field, v) in [("image width_px", width_px), ("image height_px", height_px)] {
+            if !(1..=16_384).contains(&v) {
+                return Err(VisionError::Config {
+                    field,
+                    rule: "1 to 16384 pixels",
+                    value: f64::from(v),
+                });
+            }
         }
         if !(hfov_rad > 0.0 && hfov_rad < std::f64::consts::PI) {
             return Err(VisionError::Config {

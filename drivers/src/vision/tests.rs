@@ -449,3 +449,18 @@ fn a_video_file_feeds_the_recogniser_and_a_missing_camera_is_an_error() {
     assert!(e.contains("corrupt.avi"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bad_intrinsics_name_the_value() {
+    let e = Intrinsics::from_hfov(0, 480, HFOV_RAD)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("width_px") && e.contains("got 0"), "{e}");
+    let e = Intrinsics::from_hfov(640, 480, 4.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hfov_rad"), "{e}");
+    let i = intrinsics();
+    assert!((i.focal_px - 686.2).abs() < 0.1, "{}", i.focal_px);
+    assert!((i.bearing_rad(0.0) - HFOV_RAD / 2.0).abs() < 1e-12);
+}
