@@ -115,27 +115,23 @@ fn draw(img: &mut Mat, intr: &Intrinsics, sprite: &Sprite) -> Result<(), VisionE
         [0.0, sy, y0 - f64::from(target.y)],
     ])?;
     let size = Size::new(target.width, target.height);
-    let mut layer = Mat::default();
-    imgproc::warp_affine(
-        &resized,
-        &mut layer,
-        &m,
-        size,
-        imgproc::INTER_LINEAR,
-        core::BORDER_CONSTANT,
-        Scalar::all(0.0),
-    )?;
+    // The picture and a mask of where it lands, by the same transform.
+    let warp = |src: &Mat| -> opencv::Result<Mat> {
+        let mut out = Mat::default();
+        imgproc::warp_affine(
+            src,
+            &mut out,
+            &m,
+            size,
+            imgproc::INTER_LINEAR,
+            core::BORDER_CONSTANT,
+            Scalar::all(0.0),
+        )?;
+        Ok(out)
+    };
+    let layer = warp(&resized)?;
     let ones = Mat::new_rows_cols_with_default(rh, rw, core::CV_8UC1, Scalar::all(255.0))?;
-    let mut mask = Mat::default();
-    imgproc::warp_affine(
-        &ones,
-        &mut mask,
-        &m,
-        size,
-        imgproc::INTER_LINEAR,
-        core::BORDER_CONSTANT,
-        Scalar::all(0.0),
-    )?;
+    let mask = warp(&ones)?;
     let mut mask_bin = Mat::default();
     imgproc::threshold(&mask, &mut mask_bin, 127.0, 255.0, imgproc::THRESH_BINARY)?;
     let mut roi = Mat::roi_mut(img, target)?;

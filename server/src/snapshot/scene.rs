@@ -77,21 +77,31 @@ pub fn to_scene(
             legend.push(entry(DOOR, "door"));
         }
     }
-    if layers.has(Layer::Trajectory) && map.trajectory.len() > 1 {
-        s.polylines.push(Polyline {
-            points_m: map.trajectory.clone(),
-            colour: TRAJECTORY,
-            width_px: (unit / 6.0).max(1.5),
-        });
-        legend.push(entry(TRAJECTORY, "trajectory"));
-    }
-    if layers.has(Layer::Path) && map.path.len() > 1 {
-        s.polylines.push(Polyline {
-            points_m: map.path.clone(),
-            colour: PATH,
-            width_px: (unit / 8.0).max(1.0),
-        });
-        legend.push(entry(PATH, "current path"));
+    let lines = [
+        (
+            Layer::Trajectory,
+            &map.trajectory,
+            TRAJECTORY,
+            (unit / 6.0).max(1.5),
+            "trajectory",
+        ),
+        (
+            Layer::Path,
+            &map.path,
+            PATH,
+            (unit / 8.0).max(1.0),
+            "current path",
+        ),
+    ];
+    for (layer, points, colour, width_px, text) in lines {
+        if layers.has(layer) && points.len() > 1 {
+            s.polylines.push(Polyline {
+                points_m: points.clone(),
+                colour,
+                width_px,
+            });
+            legend.push(entry(colour, text));
+        }
     }
     let kinds_shown = goal_kinds(map, layers);
     if layers.has(Layer::Candidates) {
