@@ -33,6 +33,14 @@ impl GridGeometry {
         height: 0,
     };
 
+    /// World position of the lower-left corner of local cell (0, 0), metres.
+    pub fn origin_m(&self) -> [f64; 2] {
+        [
+            self.origin[0] as f64 * self.resolution_m,
+            self.origin[1] as f64 * self.resolution_m,
+        ]
+    }
+
     pub fn cell_of(&self, point: Point2<f64>) -> Cell {
         [
             (point.x / self.resolution_m).floor() as i64,

@@ -28,11 +28,10 @@ pub fn pgm(grid: &OccupancyGrid) -> Vec<u8> {
 /// The YAML that goes with [`pgm`], naming it `image`.
 pub fn yaml(grid: &OccupancyGrid, image: &str) -> String {
     let g = grid.geometry();
+    let [x0, y0] = g.origin_m();
     format!(
         "image: {image}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
-        g.resolution_m,
-        g.origin[0] as f64 * g.resolution_m,
-        g.origin[1] as f64 * g.resolution_m,
+        g.resolution_m, x0, y0,
     )
 }
 

@@ -182,10 +182,7 @@ impl SemanticMap {
             phase: engine.phase(),
             grid: GridExport {
                 resolution_m: g.resolution_m,
-                origin_m: [
-                    g.origin[0] as f64 * g.resolution_m,
-                    g.origin[1] as f64 * g.resolution_m,
-                ],
+                origin_m: g.origin_m(),
                 width: g.width,
                 height: g.height,
                 encoding: "base64, row-major from the bottom row (y up)",

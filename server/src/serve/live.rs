@@ -38,10 +38,7 @@ impl GridLayers {
         let g = &self.geometry;
         GridMsg {
             resolution_m: g.resolution_m,
-            origin_m: [
-                g.origin[0] as f64 * g.resolution_m,
-                g.origin[1] as f64 * g.resolution_m,
-            ],
+            origin_m: g.origin_m(),
             width: g.width,
             height: g.height,
             tile_size: TILE_SIZE,

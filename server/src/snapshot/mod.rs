@@ -117,10 +117,21 @@ pub struct Prepared {
 /// area's shape at the requested width). An empty map, with no rectangle to show, is an
 /// error: a blank image would look like success.
 pub fn prepare(map: &MapSnapshot, req: &request::SnapshotRequest) -> Result<Prepared, String> {
-    // The scene's sizes depend on the image size; a first pass at a square size finds the
-    // area's shape.
+    // Marker and text sizes depend on the image size, the rasters do not: they are made
+    // once. A first scene at a square size finds the area's shape.
+    let rasters = scene::rasters(map, req.layers);
+    let grid_legend = rasters.legend.clone();
+    let build = |rasters, height_px| {
+        scene::scene_with(
+            map,
+            req.layers,
+            req.view_m,
+            [req.width_px, height_px],
+            rasters,
+        )
+    };
     let provisional = req.height_px.unwrap_or(req.width_px);
-    let scene = scene::to_scene(map, req.layers, req.view_m, [req.width_px, provisional]);
+    let mut scene = build(rasters, provisional);
     let bounds = match req.view_m {
         Some(rect) => Some(rect),
         None => scene.content_bounds(),
@@ -132,11 +143,14 @@ pub fn prepare(map: &MapSnapshot, req: &request::SnapshotRequest) -> Result<Prep
         let aspect = (max[1] - min[1]).max(1.0) / (max[0] - min[0]).max(1.0);
         ((f64::from(req.width_px) * aspect).round() as u32).clamp(1, request::MAX_SIDE_PX)
     });
-    let scene = if height_px == provisional {
-        scene
-    } else {
-        scene::to_scene(map, req.layers, req.view_m, [req.width_px, height_px])
-    };
+    if height_px != provisional {
+        let grids = std::mem::take(&mut scene.grids);
+        let rasters = scene::Rasters {
+            grids,
+            legend: grid_legend,
+        };
+        scene = build(rasters, height_px);
+    }
     Ok(Prepared {
         scene,
         width_px: req.width_px,

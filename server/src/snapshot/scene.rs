@@ -48,6 +48,15 @@ fn goal_colour(kind: GoalKind) -> Rgba {
     }
 }
 
+/// The raster layers of a scene and their legend entries: the part that does not depend on
+/// the image size (and the costly one: a pass over every cell), so it is made once per
+/// snapshot.
+#[derive(Debug, Clone, Default)]
+pub struct Rasters {
+    pub grids: Vec<GridLayer>,
+    pub legend: Vec<LegendEntry>,
+}
+
 /// The scene for `layers`, fitted to the map or showing `view_m`; `size_px` is the image
 /// size, from which marker sizes follow.
 pub fn to_scene(
@@ -55,6 +64,17 @@ pub fn to_scene(
     layers: Layers,
     view_m: Option<([f64; 2], [f64; 2])>,
     size_px: [u32; 2],
+) -> Scene {
+    scene_with(map, layers, view_m, size_px, rasters(map, layers))
+}
+
+/// [`to_scene`] with the raster layers already made by [`rasters`].
+pub fn scene_with(
+    map: &MapSnapshot,
+    layers: Layers,
+    view_m: Option<([f64; 2], [f64; 2])>,
+    size_px: [u32; 2],
+    rasters: Rasters,
 ) -> Scene {
     let text_px = renderer::default_text_px(size_px[0], size_px[1]);
     // Marker sizes follow the text so that a figure reads the same at any size.
@@ -67,10 +87,10 @@ pub fn to_scene(
         },
         text_px: Some(text_px),
         scale_bar: layers.has(Layer::Scale),
+        grids: rasters.grids,
         ..Scene::default()
     };
-    let mut legend = Vec::new();
-    grids(&mut s, map, layers, &mut legend);
+    let mut legend = rasters.legend;
     if layers.has(Layer::Rooms) {
         rooms(&mut s, map, unit);
         if !map.doors.is_empty() {
@@ -204,16 +224,15 @@ fn goal_kinds(map: &MapSnapshot, layers: Layers) -> Vec<GoalKind> {
 }
 
 /// The occupancy grid (with frontier cells) and the view-map tint over it.
-fn grids(s: &mut Scene, map: &MapSnapshot, layers: Layers, legend: &mut Vec<LegendEntry>) {
+pub fn rasters(map: &MapSnapshot, layers: Layers) -> Rasters {
+    let mut out = Rasters::default();
     let g = map.geometry;
     let n = g.width * g.height;
     if n == 0 || map.occupancy.len() != n || map.viewed.len() != n {
-        return;
+        return out;
     }
-    let origin_m = [
-        g.origin[0] as f64 * g.resolution_m,
-        g.origin[1] as f64 * g.resolution_m,
-    ];
+    let (grids, legend) = (&mut out.grids, &mut out.legend);
+    let origin_m = g.origin_m();
     let layer = |cells, palette| GridLayer {
         origin_m,
         resolution_m: g.resolution_m,
@@ -249,7 +268,7 @@ fn grids(s: &mut Scene, map: &MapSnapshot, layers: Layers, legend: &mut Vec<Lege
                 FRONTIER,
             ]
         };
-        s.grids.push(layer(cells, palette));
+        grids.push(layer(cells, palette));
         if occupancy {
             legend.push(entry(FREE, "free"));
             legend.push(entry(OCCUPIED, "occupied"));
@@ -261,7 +280,7 @@ fn grids(s: &mut Scene, map: &MapSnapshot, layers: Layers, legend: &mut Vec<Lege
     }
     if layers.has(Layer::Viewmap) {
         // Only floor is tinted: the view-map is about floor the camera has seen.
-        s.grids.push(layer(
+        grids.push(layer(
             map.viewed
                 .iter()
                 .zip(&map.occupancy)
@@ -271,6 +290,7 @@ fn grids(s: &mut Scene, map: &MapSnapshot, layers: Layers, legend: &mut Vec<Lege
         ));
         legend.push(entry(VIEWED.with_alpha(255), "seen by the camera"));
     }
+    out
 }
 
 /// Free cells with an unknown 4-neighbour (cells beyond the grid are unknown).
