@@ -63,8 +63,8 @@ impl Fonts {
         )
     }
 
-    /// Draws one line of text with `anchor` at `at_px`; `halo` is a box behind it.
-    #[allow(clippy::too_many_arguments)] // one call site per kind of text; a struct would only rename them
+    /// Draws one line of text with `anchor` at `at_px` (a halo behind it is the caller's:
+    /// [`Fonts::text_box`]).
     pub fn draw(
         &mut self,
         list: &mut DrawList,
@@ -73,32 +73,11 @@ impl Fonts {
         size_px: f32,
         anchor: Anchor,
         colour: Rgba,
-        halo: Option<Rgba>,
     ) {
         let size = atlas_size(size_px);
         let font = self.font.clone();
         let line = self.atlas(size).layout(&font, text);
-        let top_left = match anchor {
-            Anchor::Left => [at_px[0], at_px[1] - line.height_px / 2.0],
-            Anchor::Centre => [
-                at_px[0] - line.width_px / 2.0,
-                at_px[1] - line.height_px / 2.0,
-            ],
-            Anchor::Above => [at_px[0] - line.width_px / 2.0, at_px[1] - line.height_px],
-        };
-        // Whole pixels keep glyph bitmaps sharp (the atlas is sampled 1:1).
-        let top_left = [top_left[0].round(), top_left[1].round()];
-        if let Some(h) = halo {
-            let pad = (size as f32 * 0.2).max(1.0);
-            list.rect(
-                [top_left[0] - pad, top_left[1]],
-                [
-                    top_left[0] + line.width_px + pad,
-                    top_left[1] + line.height_px,
-                ],
-                h,
-            );
-        }
+        let top_left = top_left(at_px, [line.width_px, line.height_px], anchor);
         for g in &line.glyphs {
             let min = [
                 top_left[0] + g.min_px[0].round(),

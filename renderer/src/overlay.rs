@@ -69,7 +69,6 @@ pub fn scale_bar(
         text_px,
         Anchor::Above,
         INK,
-        None,
     );
 }
 
@@ -116,7 +115,6 @@ pub fn legend(
             text_px,
             Anchor::Left,
             INK,
-            None,
         );
     }
 }

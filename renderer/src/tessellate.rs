@@ -70,7 +70,7 @@ pub fn tessellate(
             let (min, max) = fonts.text_box(&l.text, at, size, l.anchor);
             list.rect(min, max, halo);
         }
-        fonts.draw(&mut texts, &l.text, at, size, l.anchor, l.colour, None);
+        fonts.draw(&mut texts, &l.text, at, size, l.anchor, l.colour);
     }
     list.append(texts);
     let size = [width as f32, height as f32];
