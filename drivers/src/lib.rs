@@ -9,6 +9,7 @@
 //! - [`hardware`]: the real robot: [`HardwareRobot`](hardware::HardwareRobot) over a P2OS
 //!   base, a SICK laser and a VISCA head (TCP or serial), the protocol codecs, and simulated
 //!   peers of each device for tests (`docs/hardware.md`).
+//! - [`robot_file`]: the robot file (`serve --robot`): which driver, wiring, limits.
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
 //! - [`rosbridge`]: a ROS robot (ROS 1 or 2) through a rosbridge v2 WebSocket server, a
@@ -23,6 +24,7 @@ pub mod driver;
 pub mod hardware;
 pub mod health;
 pub mod odometry_noise;
+pub mod robot_file;
 pub mod rosbridge;
 pub mod sim;
 pub mod spec;
@@ -35,6 +37,7 @@ pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
 pub use health::{DeviceHealth, DriverHealth, LinkState};
 pub use odometry_noise::{relative_pose, OdometryNoise};
+pub use robot_file::{DriverKind, RobotFile, RobotFileError};
 pub use rosbridge::{RosbridgeConfig, RosbridgeRobot};
 pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// Where a device is wired.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LinkConfig {
     /// TCP to `address` (`host:port`).
     Tcp { address: String },

@@ -1,0 +1,197 @@
+//! The robot file (`mission-control serve --robot robot.yaml`, docs/robot-file.md): which
+//! driver talks to the robot and how it is wired. Exactly one of `hardware` (a P2OS base, a
+//! SICK laser and an optional VISCA head) and `rosbridge` (a ROS robot); an optional
+//! `camera` whose frames go to the object recogniser. Parsed from text here (the caller
+//! reads the file), so every error names the field and what is wrong with it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::driver::RobotDriver;
+use crate::hardware::{HardwareConfig, HardwareRobot};
+use crate::rosbridge::{RosbridgeConfig, RosbridgeRobot};
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Shown to the operator and in results. Default `robot`.
+    #[serde(default = "default_name")]
+    pub name: String,
+    #[serde(default)]
+    pub hardware: Option<HardwareConfig>,
+    #[serde(default)]
+    pub rosbridge: Option<RosbridgeConfig>,
+}
+
+fn default_name() -> String {
+    "robot".into()
+}
+
+/// Why a robot file cannot be used; the message names the field.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotFileError {
+    #[error("{0}")]
+    Parse(String),
+    #[error("{0}")]
+    Invalid(String),
+    #[error("cannot start the driver: {0}")]
+    Start(String),
+}
+
+/// Which driver the file chose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriverKind {
+    Hardware,
+    Rosbridge,
+}
+
+impl DriverKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hardware => "hardware",
+            Self::Rosbridge => "rosbridge",
+        }
+    }
+}
+
+impl RobotFile {
+    /// Parses and validates YAML (JSON is YAML too).
+    pub fn parse(text: &str) -> Result<Self, RobotFileError> {
+        let de = serde_yaml_ng::Deserializer::from_str(text);
+        let file: RobotFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let message = inner.to_string();
+            if matches!(path.as_str(), "" | "." | "?") {
+                return RobotFileError::Parse(message);
+            }
+            // serde_yaml_ng starts with the part of the path it knows; ours is longer.
+            let rest = match message.split_once(": ") {
+                Some((head, rest)) if path.starts_with(head) => rest,
+                _ => &message,
+            };
+            RobotFileError::Parse(format!("{path}: {rest}"))
+        })?;
+        file.validate()?;
+        Ok(file)
+    }
+
+    pub fn kind(&self) -> DriverKind {
+        if self.hardware.is_some() {
+            DriverKind::Hardware
+        } else {
+            DriverKind::Rosbridge
+        }
+    }
+
+    /// Checks the choice of driver and every section's values.
+    pub fn validate(&self) -> Result<(), RobotFileError> {
+        let invalid = |m: String| RobotFileError::Invalid(m);
+        if self.name.trim().is_empty() || self.name.len() > 64 {
+            return Err(invalid(format!(
+                "name must be 1 to 64 characters, got {:?}",
+                self.name
+            )));
+        }
+        match (&self.hardware, &self.rosbridge) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "give one driver, `hardware` or `rosbridge`, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(invalid(
+                    "no driver: add a `hardware` section (P2OS base, SICK laser, VISCA head) \
+                     or a `rosbridge` section (a ROS robot)"
+                        .into(),
+                ))
+            }
+            (Some(h), None) => h.validate().map_err(|e| invalid(e.to_string()))?,
+            (None, Some(r)) => r.validate().map_err(|e| invalid(e.to_string()))?,
+        }
+        Ok(())
+    }
+
+    /// Starts the driver. It connects (and reconnects) in the background: this returns at
+    /// once, and [`RobotDriver::health`] says when every link is up.
+    pub fn connect(&self) -> Result<Box<dyn RobotDriver>, RobotFileError> {
+        let start = |e: String| RobotFileError::Start(e);
+        let driver: Box<dyn RobotDriver> = match (&self.hardware, &self.rosbridge) {
+            (Some(h), _) => {
+                Box::new(HardwareRobot::new(h.clone()).map_err(|e| start(e.to_string()))?)
+            }
+            (None, Some(r)) => {
+                Box::new(RosbridgeRobot::connect(r.clone()).map_err(|e| start(e.to_string()))?)
+            }
+            (None, None) => return Err(start("no driver section".into())),
+        };
+        Ok(driver)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HARDWARE: &str = "
+name: pioneer
+hardware:
+  base: {link: {type: serial, path: /dev/ttyUSB0, baud: 9600}, model: p3dx}
+  laser:
+    link: {type: tcp, address: '192.168.0.1:2112'}
+    model: lms1xx
+    dialect: cola_b
+    laser_in_robot: {x: 0.16, y: 0.0, theta: 0.0}
+";
+
+    #[test]
+    fn hardware_file_parses() {
+        let f = RobotFile::parse(HARDWARE).unwrap();
+        assert_eq!(f.name, "pioneer");
+        assert_eq!(f.kind(), DriverKind::Hardware);
+        let h = f.hardware.unwrap();
+        assert!((h.laser.laser_in_robot.x - 0.16).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rosbridge_file_uses_defaults() {
+        let f = RobotFile::parse("rosbridge: {url: 'ws://10.0.0.5:9090'}").unwrap();
+        assert_eq!(f.kind(), DriverKind::Rosbridge);
+        assert_eq!(f.name, "robot");
+        assert_eq!(f.rosbridge.unwrap().scan_topic, "/scan");
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let e = RobotFile::parse("rosbridge: {url: 'ws://a:1', scan_topik: /scan}")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rosbridge") && e.contains("scan_topik"), "{e}");
+        let e = RobotFile::parse("rosbridge: {url: 'http://a:1'}")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("url") && e.contains("http://a:1"), "{e}");
+        let e = RobotFile::parse(&HARDWARE.replace("baud: 9600", "baud: fast"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("hardware.base.link: ") && e.contains("\"fast\""), "{e}");
+        assert!(e.contains("line 4"), "{e}");
+        let e = RobotFile::parse(&HARDWARE.replace("p3dx", "p9"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("hardware.base.model") && e.contains("p9"), "{e}");
+    }
+
+    #[test]
+    fn exactly_one_driver() {
+        let both = format!("{HARDWARE}rosbridge: {{}}\n");
+        let e = RobotFile::parse(&both).unwrap_err().to_string();
+        assert!(e.contains("not both"), "{e}");
+        let e = RobotFile::parse("name: x").unwrap_err().to_string();
+        assert!(e.contains("no driver"), "{e}");
+        let e = RobotFile::parse("").unwrap_err().to_string();
+        assert!(!e.is_empty());
+        let e = RobotFile::parse("rosbridge: [1, 2").unwrap_err().to_string();
+        assert!(!e.is_empty());
+    }
+}
