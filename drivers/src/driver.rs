@@ -18,7 +18,7 @@ pub enum DriverError {
 
 /// A robot: non-blocking on both sides, so that a real robot whose frames arrive on their own
 /// threads and a simulator stepped by its caller fit the same shape.
-pub trait RobotDriver: Send {
+pub trait RobotDriver: Send + std::fmt::Debug {
     /// Size, limits and sensors of this robot.
     fn spec(&self) -> &RobotSpec;
 

@@ -114,6 +114,16 @@ pub enum SensorFrame {
 }
 
 impl SensorFrame {
+    /// Moves the frame's stamp by `dt_s` (onto another clock).
+    pub fn shift_stamp_s(&mut self, dt_s: f64) {
+        match self {
+            Self::Odometry(o) => o.stamp_s += dt_s,
+            Self::Laser(l) => l.stamp_s += dt_s,
+            Self::Camera(c) => c.stamp_s += dt_s,
+            Self::Detections(d) => d.stamp_s += dt_s,
+        }
+    }
+
     pub fn stamp_s(&self) -> f64 {
         match self {
             Self::Odometry(o) => o.stamp_s,

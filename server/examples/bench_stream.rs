@@ -84,7 +84,7 @@ fn main() -> anyhow::Result<()> {
                 world: Some("office".into()),
                 ..Default::default()
             };
-            let setup = request.to_setup(&server.state.defaults).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let setup = request.to_setup(&server.state.defaults, None).map_err(|e| anyhow::anyhow!("{e}"))?;
             server
                 .state
                 .controls

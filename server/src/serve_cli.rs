@@ -11,7 +11,7 @@ use crate::engine::Strategy;
 use crate::mission::MissionSpec;
 use crate::serve::setup::{Defaults, MissionSetup};
 use crate::serve::speed::Speed;
-use crate::serve::{is_loopback, ServeConfig, Server};
+use crate::serve::{is_loopback, RealRobot, ServeConfig, Server};
 
 #[derive(Debug, Args, Clone)]
 pub struct ServeArgs {
@@ -35,6 +35,10 @@ pub struct ServeArgs {
     pub idle: bool,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Drive a real robot instead of the simulator: a robot file (YAML, docs/robot-file.md)
+    /// naming its driver and wiring. Missions then start only from the page or the API.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["world", "speed"])]
+    pub robot: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeArgs {
@@ -47,6 +51,7 @@ impl Default for ServeArgs {
             allow_origin: Vec::new(),
             idle: false,
             seed: 1,
+            robot: None,
         }
     }
 }
@@ -82,7 +87,8 @@ pub fn config(
         },
         speed,
     };
-    let initial = (!args.idle).then(|| {
+    // A real robot never drives off at launch: the operator starts the mission.
+    let initial = (!args.idle && args.robot.is_none()).then(|| {
         let mut spec = MissionSpec::new(world, Strategy::Combined, args.seed);
         spec.max_sim_time_s = f64::MAX;
         MissionSetup { spec, speed }
@@ -90,9 +96,30 @@ pub fn config(
     Ok((addr, config, initial))
 }
 
+/// Reads and checks the robot file; errors name the file and the field.
+pub fn robot_file(path: &std::path::Path) -> Result<drivers::RobotFile, UsageError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| UsageError(format!("--robot {}: {e}", path.display())))?;
+    drivers::RobotFile::parse(&text)
+        .map_err(|e| UsageError(format!("--robot {}: {e}", path.display())))
+}
+
+/// Starts the robot file's driver; it connects in the background.
+fn connect_robot(file: &drivers::RobotFile) -> Result<RealRobot, UsageError> {
+    let driver = file
+        .connect()
+        .map_err(|e| UsageError(format!("robot {}: {e}", file.name)))?;
+    Ok(RealRobot {
+        name: file.name.clone(),
+        driver_kind: file.kind().name(),
+        driver,
+    })
+}
+
 /// Runs the server until Ctrl-C or SIGTERM.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let (addr, config, initial) = config(args)?;
+    let robot_file = args.robot.as_deref().map(robot_file).transpose()?;
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -113,7 +140,16 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         // The first line of stdout, for people and for scripts (tests read the port here).
         println!("listening on http://{local}");
         tracing::info!("open http://{local} in a browser to watch the mission");
-        let server = Server::start(config, initial).context("starting the mission thread")?;
+        let robot = robot_file.as_ref().map(connect_robot).transpose()?;
+        if let Some(r) = &robot {
+            tracing::info!(
+                "driving the real robot {:?} ({}); start a mission from the page",
+                r.name,
+                r.driver_kind
+            );
+        }
+        let server = Server::start_with_robot(config, initial, robot)
+            .context("starting the mission thread")?;
         crate::serve::run::run_until_signal(listener, server)
             .await
             .context("serving")

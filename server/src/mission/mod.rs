@@ -12,7 +12,7 @@ pub mod stepper;
 use std::time::Instant;
 
 use drivers::{SimConfig, Simulator, World};
-pub use stepper::{StepReport, Stepper};
+pub use stepper::{engine_for, pump, StepReport, Stepper};
 
 use crate::engine::rooms::RoomMap;
 use crate::engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};

@@ -1,9 +1,10 @@
-//! The simulator and the engine, coupled: one simulator step, its frames to the engine, the
-//! engine's commands back. Shared by the headless runner and the server's mission thread.
+//! A robot and the engine, coupled: the robot's frames to the engine, the engine's commands
+//! back. [`Stepper`] does it for the simulator (the headless runner and the server's
+//! simulated missions); [`pump`] for any driver (the server's real robots).
 
 use std::time::Instant;
 
-use drivers::{ActuatorCommand, RobotDriver, SensorFrame, SimConfig, Simulator};
+use drivers::{ActuatorCommand, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator};
 
 use super::{seed, MissionError, MissionSpec};
 use crate::engine::{Engine, EngineConfig};
@@ -22,6 +23,44 @@ pub struct StepReport {
     pub decision_ms: Option<f64>,
 }
 
+/// The mission's engine for a robot of `robot`, seeded from the spec's seed.
+pub fn engine_for(spec: &MissionSpec, robot: RobotSpec) -> Result<Engine, MissionError> {
+    let engine_config = EngineConfig {
+        weights: spec.weights,
+        seed: seed::derive(spec.seed, seed::ENGINE),
+        ..spec.engine.clone()
+    };
+    Ok(Engine::new(engine_config, robot)?)
+}
+
+/// Polls `driver` once: each frame `keep` accepts (it may also restamp it) goes to the
+/// engine, and the engine's commands go back to the driver.
+pub fn pump(
+    driver: &mut dyn RobotDriver,
+    engine: &mut Engine,
+    frames: &mut Vec<SensorFrame>,
+    mut keep: impl FnMut(&mut SensorFrame) -> bool,
+) -> Result<StepReport, MissionError> {
+    frames.clear();
+    driver.poll(frames)?;
+    let mut report = StepReport::default();
+    for frame in frames.iter_mut() {
+        if !keep(frame) {
+            continue;
+        }
+        let before = engine.stats().decisions;
+        let t0 = Instant::now();
+        let commands = engine.handle(frame);
+        if engine.stats().decisions > before {
+            report.decision_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        for command in &commands {
+            driver.send(command)?;
+        }
+    }
+    Ok(report)
+}
+
 impl Stepper {
     /// The mission's simulator and engine, seeded from the spec's seed.
     pub fn new(spec: &MissionSpec) -> Result<Self, MissionError> {
@@ -30,12 +69,7 @@ impl Stepper {
             ..spec.sim.clone()
         };
         let sim = Simulator::new(spec.world.clone(), sim_config)?;
-        let engine_config = EngineConfig {
-            weights: spec.weights,
-            seed: seed::derive(spec.seed, seed::ENGINE),
-            ..spec.engine.clone()
-        };
-        let engine = Engine::new(engine_config, sim.spec().clone())?;
+        let engine = engine_for(spec, sim.spec().clone())?;
         Ok(Self {
             sim,
             engine,
@@ -45,26 +79,16 @@ impl Stepper {
 
     pub fn step(&mut self) -> Result<StepReport, MissionError> {
         self.sim.step();
-        self.frames.clear();
-        self.sim.poll(&mut self.frames)?;
-        let mut report = StepReport::default();
-        for frame in &self.frames {
-            let before = self.engine.stats().decisions;
-            let t0 = Instant::now();
-            let commands = self.engine.handle(frame);
-            if self.engine.stats().decisions > before {
-                report.decision_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
-            }
-            for command in &commands {
-                self.sim.send(command)?;
-            }
-        }
-        Ok(report)
+        pump(&mut self.sim, &mut self.engine, &mut self.frames, |_| true)
     }
 
     /// Stops the robot now (the engine keeps its map).
     pub fn stop_robot(&mut self) -> Result<(), MissionError> {
         self.sim.send(&ActuatorCommand::Stop)?;
         Ok(())
+    }
+
+    pub fn into_parts(self) -> (Simulator, Engine) {
+        (self.sim, self.engine)
     }
 }

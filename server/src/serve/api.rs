@@ -78,7 +78,7 @@ pub async fn start(
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
     let request: StartRequest = body(&bytes)?;
-    let setup = request.to_setup(&state.defaults)?;
+    let setup = request.to_setup(&state.defaults, state.robot.as_deref())?;
     ask(&state, |r| Control::Start(Box::new(setup), r))
         .await
         .map(Json)
@@ -94,6 +94,27 @@ pub async fn pause(State(state): State<Arc<AppState>>) -> Result<Json<MissionSta
 
 pub async fn resume(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
     ask(&state, Control::Resume).await.map(Json)
+}
+
+/// Sets the latch first, so that the robot is stopped at the mission thread's next turn
+/// even if its command queue is full; then waits for the thread's answer.
+pub async fn estop(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
+    state
+        .estop
+        .store(true, std::sync::atomic::Ordering::SeqCst);
+    match ask(&state, Control::Estop).await {
+        Ok(status) => Ok(Json(status)),
+        // Engaged all the same: the thread reads the latch on its next turn.
+        Err(_) => {
+            let mut status = (*state.live.borrow().status).clone();
+            status.estop = true;
+            Ok(Json(status))
+        }
+    }
+}
+
+pub async fn release(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
+    ask(&state, Control::Release).await.map(Json)
 }
 
 pub async fn patch(

@@ -79,6 +79,13 @@ pub enum EventKind {
     MissionFinished,
     /// A run of failed scan matches began (odometry is trusted meanwhile).
     LocalizationFailed,
+    /// The emergency stop was engaged / released.
+    EstopEngaged,
+    EstopReleased,
+    /// A robot link went down or a sensor silent: the mission waits for it.
+    RobotFault,
+    /// Every link is up again: the mission goes on.
+    RobotRecovered,
     Resync,
 }
 

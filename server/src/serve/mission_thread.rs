@@ -1,23 +1,31 @@
-//! The thread that owns the robot: the simulator and the engine, stepped against wall time at
-//! the mission's speed. Clients never touch it directly: commands arrive on a bounded channel
-//! and are answered on one-shot channels; what it does is published (a `watch` of the latest
-//! [`Live`] and a bounded broadcast of events). Nothing a client does can block it.
+//! The thread that owns the robot (the simulator, or a real robot's driver) and the engine.
+//! Clients never touch it directly: commands arrive on a bounded channel and are answered on
+//! one-shot channels; what it does is published (a `watch` of the latest [`Live`] and a
+//! bounded broadcast of events). Nothing a client does can block it.
+//!
+//! Each turn of its loop: commands; the emergency stop's latch; the real robot's health
+//! (a fault holds the mission, recovery releases it); a step of the mission, or, while it is
+//! held, a drain of the robot's frames; a publication every 100 ms.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use drivers::{ActuatorCommand, RobotDriver};
 use tokio::sync::{broadcast, oneshot, watch};
 
+use super::drive::{Drive, RealDrive, SimDrive};
 use super::error::ApiError;
 use super::live::Live;
 use super::messages::{EventKind, EventMsg};
+use super::served::Mission;
 use super::setup::MissionSetup;
 use super::speed::Speed;
-use super::status::{Figures, MissionState, MissionStatus};
-use crate::engine::{GoalOutcome, MissionPhase, Outcome, Weights};
+use super::status::{MissionStatus, RobotStatus};
+use crate::engine::Weights;
 use crate::export::SemanticMap;
-use crate::mission::Stepper;
+use crate::mission::{engine_for, Stepper};
 
 pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
 
@@ -28,6 +36,9 @@ pub enum Control {
     Stop(Reply<MissionStatus>),
     Pause(Reply<MissionStatus>),
     Resume(Reply<MissionStatus>),
+    /// The latch is already set by the caller; this makes the thread act on it now.
+    Estop(Reply<MissionStatus>),
+    Release(Reply<MissionStatus>),
     Patch {
         weights: Option<Weights>,
         speed: Option<Speed>,
@@ -39,39 +50,33 @@ pub enum Control {
     Shutdown,
 }
 
+/// A real robot for the server to drive (`serve --robot`).
+#[derive(Debug)]
+pub struct RealRobot {
+    /// The robot file's name.
+    pub name: String,
+    /// `hardware` or `rosbridge`.
+    pub driver_kind: &'static str,
+    pub driver: Box<dyn RobotDriver>,
+}
+
 /// Publications per wall second.
 const PUBLISH_PERIOD: Duration = Duration::from_millis(100);
-/// Longest stretch of stepping before the thread looks at its commands again.
-const STEP_BUDGET: Duration = Duration::from_millis(40);
-/// Wall time that can be caught up at once (after a slow step), so a stall does not turn
-/// into a burst.
-const MAX_CATCH_UP_S: f64 = 0.5;
+/// How often a real robot is polled.
+const REAL_POLL_PERIOD: Duration = Duration::from_millis(10);
+/// While the emergency stop is engaged, `Stop` goes out this often (a driver that lost the
+/// first one, or a base that woke up, gets it again).
+const ESTOP_REPEAT: Duration = Duration::from_millis(100);
 pub(super) const ROOMS_PERIOD: Duration = Duration::from_secs(2);
 pub(super) const COVERAGE_PERIOD: Duration = Duration::from_secs(1);
 pub(super) const SERIES_PERIOD_S: f64 = 10.0;
 
+/// The real robot's name and kind, and its driver when no mission holds it.
 #[derive(Debug)]
-pub(super) struct Mission {
-    pub(super) setup: MissionSetup,
-    pub(super) stepper: Stepper,
-    pub(super) truth: drivers::TruthGrid,
-    pub(super) id: u64,
-    pub(super) paused: bool,
-    pub(super) stopped: bool,
-    pub(super) failed: Option<String>,
-    pub(super) speed: Speed,
-    pub(super) sim_target_s: f64,
-    pub(super) last_advance: Instant,
-    pub(super) goal_outcomes: Vec<GoalOutcome>,
-    pub(super) track_ids: Vec<u64>,
-    /// Failed-match runs already published as events.
-    pub(super) localization_events_published: usize,
-    pub(super) phase: MissionPhase,
-    pub(super) coverage: (Option<f64>, Option<f64>),
-    pub(super) last_coverage: Option<Instant>,
-    pub(super) last_rooms: Option<Instant>,
-    pub(super) last_series_s: f64,
-    pub(super) decisions_published: u64,
+struct RobotSlot {
+    name: String,
+    /// `None` while a mission's [`Drive::Real`] holds the driver.
+    idle: Option<Box<dyn RobotDriver>>,
 }
 
 #[derive(Debug)]
@@ -84,6 +89,13 @@ pub struct MissionThread {
     publication: Live,
     version: u64,
     idle_speed: Speed,
+    robot: Option<RobotSlot>,
+    robot_status: RobotStatus,
+    /// Set by the HTTP handler before it tells this thread, so that the stop does not wait
+    /// for the command queue.
+    estop_latch: Arc<AtomicBool>,
+    estopped: bool,
+    last_estop_stop: Option<Instant>,
 }
 
 impl MissionThread {
@@ -92,7 +104,15 @@ impl MissionThread {
         live: watch::Sender<Arc<Live>>,
         events: broadcast::Sender<Arc<EventMsg>>,
         idle_speed: Speed,
+        robot: Option<RealRobot>,
+        estop_latch: Arc<AtomicBool>,
     ) -> Self {
+        let robot_status = robot.as_ref().map_or_else(RobotStatus::default, |r| RobotStatus {
+            driver: r.driver_kind,
+            name: r.name.clone(),
+            ok: false,
+            devices: Vec::new(),
+        });
         Self {
             controls,
             live,
@@ -102,6 +122,14 @@ impl MissionThread {
             publication: Live::default(),
             version: 0,
             idle_speed,
+            robot: robot.map(|r| RobotSlot {
+                name: r.name,
+                idle: Some(r.driver),
+            }),
+            robot_status,
+            estop_latch,
+            estopped: false,
+            last_estop_stop: None,
         }
     }
 
@@ -110,11 +138,10 @@ impl MissionThread {
         self.publish(true);
         let mut last_publish = Instant::now();
         loop {
-            let running = self.mission.as_ref().is_some_and(Mission::is_running);
-            let wait = if running {
-                Duration::ZERO
-            } else {
-                PUBLISH_PERIOD
+            let wait = match &self.mission {
+                Some(m) if m.is_running() && !m.is_real() => Duration::ZERO,
+                _ if self.robot.is_some() => REAL_POLL_PERIOD,
+                _ => PUBLISH_PERIOD,
             };
             match self.controls.recv_timeout(wait) {
                 Ok(Control::Shutdown) => break,
@@ -129,12 +156,18 @@ impl MissionThread {
                 }
                 self.handle(control);
             }
-            if let Some(m) = &mut self.mission {
-                if m.is_running() {
-                    if let Some(event) = m.advance() {
-                        let _ = self.events.send(Arc::new(event));
-                    }
+            self.check_estop();
+            self.supervise_robot();
+            let event = match &mut self.mission {
+                Some(m) if m.is_running() => m.advance(),
+                Some(m) => m.drain(),
+                None => {
+                    self.drain_idle();
+                    None
                 }
+            };
+            if let Some(event) = event {
+                let _ = self.events.send(Arc::new(event));
             }
             if last_publish.elapsed() >= PUBLISH_PERIOD {
                 self.publish(false);
@@ -142,7 +175,7 @@ impl MissionThread {
             }
             // At a real-time factor, sleep off the rest of the period instead of spinning.
             if let Some(m) = &self.mission {
-                if m.is_running() && m.speed != Speed::Max {
+                if m.is_running() && !m.is_real() && m.speed != Speed::Max {
                     let spare = PUBLISH_PERIOD.saturating_sub(last_publish.elapsed());
                     std::thread::sleep(spare.min(Duration::from_millis(20)));
                 }
@@ -152,22 +185,129 @@ impl MissionThread {
     }
 
     fn shut_down(&mut self) {
+        self.stop_robot();
         if let Some(m) = &mut self.mission {
-            // Best effort: the simulator accepts a stop in any state.
-            let _ = m.stepper.stop_robot();
             m.stopped = m.stopped || m.is_running();
             m.paused = false;
+            m.update_hold();
         }
         self.publish(true);
     }
 
+    /// The driver of the robot, wherever it is now (idle, or held by the mission).
+    fn driver(&mut self) -> Option<&mut dyn RobotDriver> {
+        if let Some(d) = self.robot.as_mut().and_then(|r| r.idle.as_mut()) {
+            return Some(d.as_mut());
+        }
+        self.mission.as_mut().map(|m| m.drive.driver())
+    }
+
+    /// Best effort: a driver that cannot send now is down, and holds its base stopped itself.
+    fn stop_robot(&mut self) {
+        if let Some(d) = self.driver() {
+            let _ = d.send(&ActuatorCommand::Stop);
+        }
+    }
+
+    fn drain_idle(&mut self) {
+        let Some(d) = self.robot.as_mut().and_then(|r| r.idle.as_mut()) else {
+            return;
+        };
+        let mut frames = Vec::new();
+        if let Err(e) = d.poll(&mut frames) {
+            tracing::warn!("robot: {e}");
+        }
+    }
+
+    /// Engages the emergency stop the moment its latch is set, and keeps the robot stopped.
+    fn check_estop(&mut self) {
+        let latched = self.estop_latch.load(Ordering::SeqCst);
+        if latched && !self.estopped {
+            self.estopped = true;
+            self.last_estop_stop = None;
+            if let Some(m) = &mut self.mission {
+                m.estopped = true;
+                m.update_hold();
+            }
+            self.event(
+                EventKind::EstopEngaged,
+                "emergency stop: the robot is stopped and held until released".into(),
+            );
+            self.publish(true);
+        }
+        if self.estopped && self.last_estop_stop.is_none_or(|at| at.elapsed() >= ESTOP_REPEAT) {
+            self.stop_robot();
+            self.last_estop_stop = Some(Instant::now());
+        }
+    }
+
+    /// Reads the real robot's health: a fault holds the mission (robot stopped), recovery
+    /// releases it where it was.
+    fn supervise_robot(&mut self) {
+        if self.robot.is_none() {
+            return;
+        }
+        let Some(health) = self.driver().map(|d| d.health()) else {
+            return;
+        };
+        let ok = health.is_ok();
+        let reason = fault_reason(&health);
+        self.robot_status.ok = ok;
+        self.robot_status.devices = health.devices;
+        let Some(m) = self.mission.as_mut().filter(|m| m.is_active() && m.is_real()) else {
+            return;
+        };
+        let mut event = None;
+        match (&m.fault, ok) {
+            (None, false) => {
+                let _ = m.drive.stop_robot();
+                m.fault = Some(reason.clone());
+                event = Some((
+                    EventKind::RobotFault,
+                    format!("robot stopped, waiting for it: {reason}"),
+                ));
+            }
+            (Some(_), true) => {
+                m.fault = None;
+                event = Some((
+                    EventKind::RobotRecovered,
+                    if m.is_held() {
+                        "every link is up again".to_string()
+                    } else {
+                        "every link is up again: the mission goes on".to_string()
+                    },
+                ));
+            }
+            (Some(old), false) if *old != reason => m.fault = Some(reason),
+            _ => {}
+        }
+        m.update_hold();
+        if let Some((kind, message)) = event {
+            self.event(kind, message);
+            self.publish(true);
+        }
+    }
+
     fn event(&self, kind: EventKind, message: String) {
-        let t = self
-            .mission
-            .as_ref()
-            .map_or(0.0, |m| m.stepper.sim.time_s());
+        let t = self.mission.as_ref().map_or(0.0, |m| m.drive.time_s());
         // No receiver is not an error: nobody is watching.
         let _ = self.events.send(Arc::new(EventMsg { t, kind, message }));
+    }
+
+    /// Answers `reply` with `result` and, when it succeeded, publishes and sends the status.
+    fn answer(
+        &mut self,
+        reply: Reply<MissionStatus>,
+        result: Result<Option<(EventKind, String)>, ApiError>,
+    ) {
+        let result = result.map(|event| {
+            if let Some((kind, message)) = event {
+                self.event(kind, message);
+            }
+            self.publish(true);
+            self.status()
+        });
+        let _ = reply.send(result);
     }
 
     fn handle(&mut self, control: Control) {
@@ -179,56 +319,77 @@ impl MissionThread {
             Control::Stop(reply) => {
                 let result = match &mut self.mission {
                     Some(m) if m.is_active() => {
-                        let r = m.stepper.stop_robot();
+                        let r = m.drive.stop_robot();
                         m.stopped = true;
                         m.paused = false;
+                        m.update_hold();
                         match r {
-                            Ok(()) => Ok(()),
+                            Ok(()) => Ok(Some((
+                                EventKind::MissionStopped,
+                                "stopped by the operator".into(),
+                            ))),
                             Err(e) => Err(ApiError::internal(format!("stopping the robot: {e}"))),
                         }
                     }
                     _ => Err(ApiError::conflict("no mission is running")),
                 };
-                let result = result.map(|()| {
-                    self.event(EventKind::MissionStopped, "stopped by the operator".into());
-                    self.publish(true);
-                    self.status()
-                });
-                let _ = reply.send(result);
+                self.answer(reply, result);
             }
             Control::Pause(reply) => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_running() => {
+                    Some(m) if m.is_active() && !m.paused => {
                         m.paused = true;
-                        let _ = m.stepper.stop_robot();
-                        Ok(())
+                        let _ = m.drive.stop_robot();
+                        m.update_hold();
+                        Ok(Some((EventKind::MissionPaused, "paused".into())))
                     }
-                    Some(m) if m.paused => Err(ApiError::conflict("the mission is already paused")),
+                    Some(m) if m.is_active() => {
+                        Err(ApiError::conflict("the mission is already paused"))
+                    }
                     _ => Err(ApiError::conflict("no mission is running")),
                 };
-                let result = result.map(|()| {
-                    self.event(EventKind::MissionPaused, "paused".into());
-                    self.publish(true);
-                    self.status()
-                });
-                let _ = reply.send(result);
+                self.answer(reply, result);
             }
             Control::Resume(reply) => {
                 let result = match &mut self.mission {
-                    Some(m) if m.paused && !m.stopped => {
+                    Some(m) if m.is_active() && m.estopped => Err(ApiError::conflict(
+                        "the emergency stop is engaged: release it first (POST /api/mission/release)",
+                    )),
+                    Some(m) if m.is_active() && m.paused => {
                         m.paused = false;
-                        m.last_advance = Instant::now();
-                        m.sim_target_s = m.stepper.sim.time_s();
-                        Ok(())
+                        m.update_hold();
+                        let message = match &m.fault {
+                            Some(f) => format!("resumed; still waiting for the robot: {f}"),
+                            None => "resumed".into(),
+                        };
+                        Ok(Some((EventKind::MissionResumed, message)))
                     }
                     _ => Err(ApiError::conflict("no mission is paused")),
                 };
-                let result = result.map(|()| {
-                    self.event(EventKind::MissionResumed, "resumed".into());
-                    self.publish(true);
-                    self.status()
-                });
-                let _ = reply.send(result);
+                self.answer(reply, result);
+            }
+            Control::Estop(reply) => {
+                // The latch was set by the caller; act on it now rather than next turn.
+                self.check_estop();
+                self.answer(reply, Ok(None));
+            }
+            Control::Release(reply) => {
+                let result = if self.estopped {
+                    self.estop_latch.store(false, Ordering::SeqCst);
+                    self.estopped = false;
+                    let mut message = "emergency stop released".to_string();
+                    if let Some(m) = self.mission.as_mut().filter(|m| m.is_active()) {
+                        // Released is not resumed: the operator says when the robot moves.
+                        m.estopped = false;
+                        m.paused = true;
+                        m.update_hold();
+                        message.push_str(": the mission is paused, resume it to go on");
+                    }
+                    Ok(Some((EventKind::EstopReleased, message)))
+                } else {
+                    Err(ApiError::conflict("the emergency stop is not engaged"))
+                };
+                self.answer(reply, result);
             }
             Control::Patch {
                 weights,
@@ -236,43 +397,21 @@ impl MissionThread {
                 reply,
             } => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_active() => {
-                        let mut r = Ok(());
-                        if let Some(w) = weights {
-                            r = m
-                                .stepper
-                                .engine
-                                .set_weights(w)
-                                .map(|()| m.setup.spec.weights = w)
-                                .map_err(|e| ApiError::bad_request(e.to_string()));
-                        }
-                        if let (Ok(()), Some(s)) = (&r, speed) {
-                            m.speed = s;
-                            m.sim_target_s = m.stepper.sim.time_s();
-                            m.last_advance = Instant::now();
-                        }
-                        r
-                    }
+                    Some(m) if m.is_active() => patch(m, weights, speed).map(|()| None),
                     _ => Err(ApiError::conflict("no mission is running")),
                 };
-                let result = result.map(|()| {
-                    self.publish(true);
-                    self.status()
-                });
-                let _ = reply.send(result);
+                self.answer(reply, result);
             }
             Control::Map(reply) => {
                 let map = self.mission.as_ref().ok_or_else(no_map).and_then(|m| {
                     let rooms = m
-                        .stepper
                         .engine
                         .rooms()
                         .map_err(|e| ApiError::internal(format!("rooms: {e}")))?;
-                    let world = &m.setup.spec.world.name;
                     Ok(Box::new(SemanticMap::from_engine(
-                        world,
-                        m.stepper.sim.time_s(),
-                        &m.stepper.engine,
+                        &m.label,
+                        m.drive.time_s(),
+                        &m.engine,
                         &rooms,
                     )))
                 });
@@ -280,7 +419,7 @@ impl MissionThread {
             }
             Control::MapServer(reply) => {
                 let files = self.mission.as_ref().ok_or_else(no_map).map(|m| {
-                    let grid = m.stepper.engine.grid();
+                    let grid = m.engine.grid();
                     (
                         crate::export::map_server::pgm(grid),
                         crate::export::map_server::yaml(grid, "map.pgm"),
@@ -298,42 +437,84 @@ impl MissionThread {
                 "a mission is already running: stop it first",
             ));
         }
-        let stepper =
-            Stepper::new(&setup.spec).map_err(|e| ApiError::bad_request(e.to_string()))?;
-        let resolution_m = stepper.engine.grid().params().resolution_m;
-        let truth = setup.spec.world.truth_grid(resolution_m);
+        if self.estopped {
+            return Err(ApiError::conflict(
+                "the emergency stop is engaged: release it first (POST /api/mission/release)",
+            ));
+        }
+        let (label, engine, drive) = match &self.robot {
+            None => {
+                let stepper =
+                    Stepper::new(&setup.spec).map_err(|e| ApiError::bad_request(e.to_string()))?;
+                let (sim, engine) = stepper.into_parts();
+                let resolution_m = engine.grid().params().resolution_m;
+                let truth = setup.spec.world.truth_grid(resolution_m);
+                let drive = Drive::Sim(SimDrive {
+                    sim,
+                    truth,
+                    target_s: 0.0,
+                    last_advance: Instant::now(),
+                });
+                (setup.spec.world.name.clone(), engine, drive)
+            }
+            Some(slot) => {
+                let name = slot.name.clone();
+                let (engine, drive) = self.start_real(&setup)?;
+                (name, engine, drive)
+            }
+        };
         self.missions_started += 1;
-        let speed = setup.speed;
-        let world = setup.spec.world.name.clone();
-        self.mission = Some(Mission {
+        self.mission = Some(Mission::new(
             setup,
-            stepper,
-            truth,
-            id: self.missions_started,
-            paused: false,
-            stopped: false,
-            failed: None,
-            speed,
-            sim_target_s: 0.0,
-            last_advance: Instant::now(),
-            goal_outcomes: Vec::new(),
-            track_ids: Vec::new(),
-            localization_events_published: 0,
-            phase: MissionPhase::Starting,
-            coverage: (Some(0.0), Some(0.0)),
-            last_coverage: None,
-            last_rooms: None,
-            last_series_s: f64::NEG_INFINITY,
-            decisions_published: 0,
-        });
+            label.clone(),
+            engine,
+            drive,
+            self.missions_started,
+            false,
+        ));
         // A new mission: every client starts over from a snapshot.
         self.publication = Live::default();
         self.event(
             EventKind::MissionStarted,
-            format!("mission {} on {world}", self.missions_started),
+            format!("mission {} on {label}", self.missions_started),
         );
         self.publish(true);
         Ok(self.status())
+    }
+
+    /// Takes the real robot's driver for a new mission; only when every link is up.
+    fn start_real(
+        &mut self,
+        setup: &MissionSetup,
+    ) -> Result<(crate::engine::Engine, Drive), ApiError> {
+        let health = self
+            .driver()
+            .map(|d| d.health())
+            .ok_or_else(|| ApiError::internal("the robot's driver is gone"))?;
+        if !health.is_ok() {
+            return Err(ApiError::conflict(format!(
+                "the robot is not ready: {}",
+                fault_reason(&health)
+            )));
+        }
+        let driver = match self.robot.as_mut().and_then(|r| r.idle.take()) {
+            Some(d) => d,
+            None => match self.mission.take().map(|m| m.drive) {
+                Some(Drive::Real(r)) => r.into_driver(),
+                _ => return Err(ApiError::internal("the robot's driver is gone")),
+            },
+        };
+        let drive = RealDrive::new(driver);
+        match engine_for(&setup.spec, drive.driver.spec().clone()) {
+            Ok(engine) => Ok((engine, Drive::Real(drive))),
+            Err(e) => {
+                // The driver goes back where the next start finds it.
+                if let Some(slot) = &mut self.robot {
+                    slot.idle = Some(drive.into_driver());
+                }
+                Err(ApiError::bad_request(e.to_string()))
+            }
+        }
     }
 
     fn status(&self) -> MissionStatus {
@@ -347,7 +528,7 @@ impl MissionThread {
         let mut events = Vec::new();
         let previous = std::mem::take(&mut self.publication);
         let mut next = previous.clone();
-        let status = match &mut self.mission {
+        let mut status = match &mut self.mission {
             None => MissionStatus {
                 speed: self.idle_speed,
                 ..MissionStatus::default()
@@ -357,9 +538,13 @@ impl MissionThread {
                 m.status()
             }
         };
+        status.estop = self.estopped;
+        status.robot = self.robot_status.clone();
         if force
             || status.state != previous.status.state
             || status.mission_id != previous.mission_id
+            || status.robot != previous.status.robot
+            || status.estop != previous.status.estop
         {
             next.status_seq = previous.status_seq + 1;
         }
@@ -374,101 +559,47 @@ impl MissionThread {
     }
 }
 
-impl Mission {
-    fn is_finished(&self) -> bool {
-        self.stepper.engine.outcome().is_some()
+/// `PATCH /api/mission` on an active mission.
+fn patch(m: &mut Mission, weights: Option<Weights>, speed: Option<Speed>) -> Result<(), ApiError> {
+    if speed.is_some_and(|s| s != Speed::Factor(1.0)) && m.is_real() {
+        return Err(ApiError::bad_request(
+            "speed: a real robot runs in real time (1x only)",
+        ));
     }
-
-    fn is_active(&self) -> bool {
-        !self.stopped && self.failed.is_none() && !self.is_finished()
+    if let Some(w) = weights {
+        m.engine
+            .set_weights(w)
+            .map_err(|e| ApiError::bad_request(e.to_string()))?;
+        m.setup.spec.weights = w;
     }
-
-    fn is_running(&self) -> bool {
-        self.is_active() && !self.paused
+    if let Some(s) = speed {
+        m.speed = s;
+        // From now on at the new speed, without catching up.
+        m.drive.set_held(false);
     }
+    Ok(())
+}
 
-    fn state(&self) -> MissionState {
-        if self.failed.is_some() {
-            return MissionState::Failed;
-        }
-        if self.stopped {
-            return MissionState::Stopped;
-        }
-        match self.stepper.engine.outcome() {
-            Some(Outcome::Stalled) => return MissionState::Stalled,
-            Some(_) => return MissionState::Complete,
-            None => {}
-        }
-        if self.paused {
-            return MissionState::Paused;
-        }
-        match self.stepper.engine.phase() {
-            MissionPhase::Improving => MissionState::Improving,
-            _ => MissionState::Exploring,
-        }
-    }
-
-    /// Steps toward the wall-clock target; returns an event when the mission fails.
-    fn advance(&mut self) -> Option<EventMsg> {
-        let now = Instant::now();
-        let elapsed_s = now
-            .duration_since(self.last_advance)
-            .as_secs_f64()
-            .min(MAX_CATCH_UP_S);
-        self.last_advance = now;
-        let sim_now = self.stepper.sim.time_s();
-        self.sim_target_s = match self.speed {
-            Speed::Factor(f) => self.sim_target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s,
-            Speed::Max => f64::INFINITY,
-        };
-        let started = Instant::now();
-        while self.stepper.sim.time_s() < self.sim_target_s
-            && started.elapsed() < STEP_BUDGET
-            && !self.is_finished()
-        {
-            if let Err(e) = self.stepper.step() {
-                let message = format!("mission failed: {e}");
-                self.failed = Some(message.clone());
-                let _ = self.stepper.stop_robot();
-                return Some(EventMsg {
-                    t: self.stepper.sim.time_s(),
-                    kind: EventKind::MissionFinished,
-                    message,
-                });
+/// The devices that are not up, for the operator: `laser: silent (no scan for 0.6 s)`.
+fn fault_reason(health: &drivers::DriverHealth) -> String {
+    let parts: Vec<String> = health
+        .faults()
+        .map(|d| {
+            let state = match d.state {
+                drivers::LinkState::Up => "up",
+                drivers::LinkState::Connecting => "connecting",
+                drivers::LinkState::Silent => "silent",
+            };
+            match &d.last_error {
+                Some(e) => format!("{}: {state} ({e})", d.device),
+                None => format!("{}: {state}", d.device),
             }
-        }
-        None
-    }
-
-    fn status(&self) -> MissionStatus {
-        let engine = &self.stepper.engine;
-        let sim = &self.stepper.sim;
-        let (seen, free) = engine.camera_coverage_counts();
-        MissionStatus {
-            state: self.state(),
-            mission_id: self.id,
-            world: self.setup.spec.world.name.clone(),
-            strategy: self.setup.spec.strategy_name.clone(),
-            weights: self.setup.spec.weights,
-            seed: self.setup.spec.seed,
-            speed: self.speed,
-            figures: Figures {
-                sim_time_s: sim.time_s(),
-                path_length_m: sim.distance_travelled_m(),
-                decisions: engine.stats().decisions,
-                laser_coverage: self.coverage.0,
-                camera_coverage: self.coverage.1,
-                camera_coverage_of_known: if free > 0 {
-                    seen as f64 / free as f64
-                } else {
-                    0.0
-                },
-                objects: engine.objects().tracks().len(),
-                collisions: sim.collisions(),
-            },
-            sample: None,
-            error: self.failed.clone(),
-        }
+        })
+        .collect();
+    if parts.is_empty() {
+        "no device reported".into()
+    } else {
+        parts.join("; ")
     }
 }
 

@@ -2,7 +2,8 @@
 //! its REST API, the live WebSocket stream and the operator's page. Only this module (and
 //! `export`) knows JSON and WebSocket; the engine stays sans-IO.
 //!
-//! - [`mission_thread`]: the thread that owns the robot, stepped against wall time.
+//! - [`mission_thread`]: the thread that owns the robot (simulator or real) and the engine;
+//!   `served`: one mission and why it is held; `drive`: the simulator or a real driver.
 //! - [`live`]: what it publishes; [`ws`]: the stream diffing it per client.
 //! - [`api`]: REST handlers; [`setup`]: request validation; [`auth`]: token and Origin.
 
@@ -14,6 +15,8 @@ pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
 mod publish;
+mod served;
+mod drive;
 pub mod run;
 pub mod setup;
 pub mod snapshot;
@@ -23,6 +26,7 @@ pub mod web;
 pub mod ws;
 
 use std::net::SocketAddr;
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use axum::extract::DefaultBodyLimit;
@@ -32,6 +36,7 @@ use tokio::sync::{broadcast, watch};
 
 use live::Live;
 use messages::EventMsg;
+pub use mission_thread::RealRobot;
 use mission_thread::{Control, MissionThread};
 use setup::{Defaults, MissionSetup};
 use speed::Speed;
@@ -47,6 +52,8 @@ pub const ROUTES: &[&str] = &[
     "/api/mission/stop",
     "/api/mission/pause",
     "/api/mission/resume",
+    "/api/mission/estop",
+    "/api/mission/release",
     "/api/map",
     "/api/map.pgm",
     "/api/map.yaml",
@@ -93,6 +100,10 @@ pub struct AppState {
     pub shutdown: watch::Receiver<bool>,
     /// PNG snapshots, rendered on their own thread.
     pub render: RenderService,
+    /// The emergency stop, set by `POST /api/mission/estop` before the mission thread hears.
+    pub estop: Arc<AtomicBool>,
+    /// The real robot's name, when the server drives one (`serve --robot`).
+    pub robot: Option<String>,
 }
 
 /// The running mission thread and the state the router needs.
@@ -105,14 +116,32 @@ pub struct Server {
 }
 
 impl Server {
-    /// Starts the mission thread, and a first mission when `initial` is given.
+    /// Starts the mission thread over the simulator, and a first mission when `initial` is
+    /// given.
     pub fn start(config: ServeConfig, initial: Option<MissionSetup>) -> std::io::Result<Server> {
+        Self::start_with_robot(config, initial, None)
+    }
+
+    /// Starts the mission thread over `robot` (the simulator when `None`).
+    pub fn start_with_robot(
+        config: ServeConfig,
+        initial: Option<MissionSetup>,
+        robot: Option<RealRobot>,
+    ) -> std::io::Result<Server> {
         let (controls, controls_rx) = std::sync::mpsc::sync_channel(64);
         let (live_tx, live_rx) = watch::channel(Arc::new(Live::default()));
         let (events, _) = broadcast::channel(256);
         let (shutdown, shutdown_rx) = watch::channel(false);
-        let thread =
-            MissionThread::new(controls_rx, live_tx, events.clone(), config.defaults.speed);
+        let estop = Arc::new(AtomicBool::new(false));
+        let robot_name = robot.as_ref().map(|r| r.name.clone());
+        let thread = MissionThread::new(
+            controls_rx,
+            live_tx,
+            events.clone(),
+            config.defaults.speed,
+            robot,
+            estop.clone(),
+        );
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -130,6 +159,8 @@ impl Server {
             events,
             shutdown: shutdown_rx,
             render,
+            estop,
+            robot: robot_name,
         });
         Ok(Server {
             state,
@@ -197,6 +228,8 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/stop", post(api::stop))
         .route("/api/mission/pause", post(api::pause))
         .route("/api/mission/resume", post(api::resume))
+        .route("/api/mission/estop", post(api::estop))
+        .route("/api/mission/release", post(api::release))
         .route("/api/map", get(api::map))
         .route("/api/map.pgm", get(api::map_pgm))
         .route("/api/map.yaml", get(api::map_yaml))

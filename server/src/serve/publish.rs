@@ -6,7 +6,8 @@ use std::time::Instant;
 
 use super::live::Live;
 use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy, RoomsMsg};
-use super::mission_thread::{Mission, COVERAGE_PERIOD, ROOMS_PERIOD, SERIES_PERIOD_S};
+use super::mission_thread::{COVERAGE_PERIOD, ROOMS_PERIOD, SERIES_PERIOD_S};
+use super::served::Mission;
 use crate::engine::{GoalOutcome, MissionPhase};
 use crate::export::semantic_map::{export_objects, grid_layers};
 use crate::mission::{coverage, SeriesSample};
@@ -19,16 +20,15 @@ impl Mission {
         version: u64,
         events: &mut Vec<(EventKind, String)>,
     ) {
-        let engine = &self.stepper.engine;
-        let sim = &self.stepper.sim;
-        let t = sim.time_s();
+        let engine = &self.engine;
+        let t = self.drive.time_s();
         if let Some(p) = engine.pose() {
             next.pose = Some(PoseMsg {
                 t,
                 x: p.x,
                 y: p.y,
                 theta: p.theta,
-                pan_rad: sim.pan_rad(),
+                pan_rad: self.drive.pan_rad(),
             });
         }
         let (occupancy, view) = grid_layers(engine);
@@ -143,8 +143,14 @@ impl Mission {
                 .last_coverage
                 .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
         {
-            let c = coverage::measure(&self.truth, engine.grid(), engine.view_map());
-            self.coverage = (Some(c.laser), Some(c.camera));
+            // Against ground truth, which only the simulator has.
+            self.coverage = match self.drive.truth() {
+                Some(truth) => {
+                    let c = coverage::measure(truth, engine.grid(), engine.view_map());
+                    (Some(c.laser), Some(c.camera))
+                }
+                None => (None, None),
+            };
             self.last_coverage = Some(Instant::now());
         }
         if series_due {
@@ -152,12 +158,23 @@ impl Mission {
             let mut series = (*next.series).clone();
             series.push(SeriesSample {
                 t,
-                distance_m: sim.distance_travelled_m(),
+                distance_m: self.drive.distance_m(),
+                // A real robot has no ground truth: the engine's own estimate stands in.
                 laser_coverage: self.coverage.0.unwrap_or(0.0),
-                camera_coverage: self.coverage.1.unwrap_or(0.0),
+                camera_coverage: self.coverage.1.unwrap_or_else(|| known_coverage(engine)),
             });
             next.series = Arc::new(series);
         }
+    }
+}
+
+/// Seen share of the free area the engine knows.
+fn known_coverage(engine: &crate::engine::Engine) -> f64 {
+    let (seen, free) = engine.camera_coverage_counts();
+    if free > 0 {
+        seen as f64 / free as f64
+    } else {
+        0.0
     }
 }
 

@@ -52,7 +52,28 @@ pub fn world_names() -> &'static [&'static str] {
 impl StartRequest {
     /// Only built-in worlds are accepted over the network: a path would let a client read the
     /// server's files.
-    pub fn to_setup(&self, defaults: &Defaults) -> Result<MissionSetup, ApiError> {
+    ///
+    /// With a real robot (`robot`, its name), there is no world to choose and time is real.
+    pub fn to_setup(
+        &self,
+        defaults: &Defaults,
+        robot: Option<&str>,
+    ) -> Result<MissionSetup, ApiError> {
+        if let Some(name) = robot {
+            if self.world.is_some() {
+                return Err(ApiError::bad_request(format!(
+                    "world: this server drives the real robot {name:?}; worlds are for the simulator"
+                )));
+            }
+            if let Some(s) = &self.speed {
+                let speed = s.to_speed().map_err(ApiError::bad_request)?;
+                if speed != Speed::Factor(1.0) {
+                    return Err(ApiError::bad_request(
+                        "speed: a real robot runs in real time (1x only)",
+                    ));
+                }
+            }
+        }
         let world_name = self.world.clone().unwrap_or_else(|| defaults.world.clone());
         let world = match World::builtin(&world_name) {
             Some(Ok(w)) => w,
@@ -87,8 +108,10 @@ impl StartRequest {
         weights.validate().map_err(ApiError::bad_request)?;
         let speed = match &self.speed {
             Some(s) => s.to_speed().map_err(ApiError::bad_request)?,
+            None if robot.is_some() => Speed::Factor(1.0),
             None => defaults.speed,
         };
+        // With a real robot the world stays unused: only the simulator reads it.
         let mut spec = MissionSpec::new(world, strategy, self.seed.unwrap_or(1));
         spec.weights = weights;
         if weights != preset {

@@ -1,5 +1,6 @@
 //! What `GET /api/mission` and the stream's `mission` message say about the mission.
 
+use drivers::DeviceHealth;
 use serde::Serialize;
 
 use super::speed::Speed;
@@ -15,6 +16,12 @@ pub enum MissionState {
     /// Revisiting uncertain objects after exploration.
     Improving,
     Paused,
+    /// Held by the emergency stop: the robot is stopped until `POST /api/mission/release`
+    /// (after which the mission is paused, to be resumed explicitly).
+    Estopped,
+    /// Waiting for the robot: a link is down or a sensor silent. The robot is stopped; the
+    /// mission resumes on its own when every link is up again.
+    Faulted,
     /// Exploration and improvement done (or nothing left to gain).
     Complete,
     /// Too many goals in a row could not be reached.
@@ -26,14 +33,19 @@ pub enum MissionState {
 }
 
 impl MissionState {
-    /// Whether a mission is under way (exploring, improving or paused).
+    /// Whether a mission is under way (exploring, improving, or held: paused, e-stopped,
+    /// faulted).
     pub fn is_active(self) -> bool {
-        matches!(self, Self::Exploring | Self::Improving | Self::Paused)
+        matches!(
+            self,
+            Self::Exploring | Self::Improving | Self::Paused | Self::Estopped | Self::Faulted
+        )
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Figures {
+    /// Mission time: simulated time, or for a real robot the time it was not held.
     pub sim_time_s: f64,
     pub path_length_m: f64,
     pub decisions: u64,
@@ -60,6 +72,9 @@ impl Default for MissionStatus {
             figures: Figures::default(),
             sample: None,
             error: None,
+            fault: None,
+            estop: false,
+            robot: RobotStatus::default(),
         }
     }
 }
@@ -79,4 +94,33 @@ pub struct MissionStatus {
     pub sample: Option<SeriesSample>,
     /// Why the mission failed, when it did.
     pub error: Option<String>,
+    /// Why the mission waits for the robot, while `faulted`.
+    pub fault: Option<String>,
+    /// Whether the emergency stop is engaged (with or without a mission).
+    pub estop: bool,
+    pub robot: RobotStatus,
+}
+
+/// The robot the server drives and how its links stand.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotStatus {
+    /// `simulator`, `hardware` or `rosbridge`.
+    pub driver: &'static str,
+    /// The robot file's `name`; `simulator` for the built-in one.
+    pub name: String,
+    /// Every link up.
+    pub ok: bool,
+    /// One per link (empty for the simulator).
+    pub devices: Vec<DeviceHealth>,
+}
+
+impl Default for RobotStatus {
+    fn default() -> Self {
+        Self {
+            driver: "simulator",
+            name: "simulator".into(),
+            ok: true,
+            devices: Vec::new(),
+        }
+    }
 }

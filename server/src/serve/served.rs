@@ -1,0 +1,247 @@
+//! One served mission: the engine, the robot it drives ([`Drive`]), and why it is held.
+//!
+//! A mission is held (the robot stopped, the engine fed nothing) while any of three reasons
+//! stands: the operator paused it, the emergency stop is engaged, or the robot is faulted (a
+//! link down, a sensor silent). Each reason is cleared on its own: resume, release, the links
+//! coming back. The engine's map is never touched while held.
+
+use std::time::{Duration, Instant};
+
+use drivers::SensorFrame;
+
+use super::drive::Drive;
+use super::messages::{EventKind, EventMsg};
+use super::setup::MissionSetup;
+use super::speed::Speed;
+use super::status::{Figures, MissionState, MissionStatus};
+use crate::engine::{Engine, GoalOutcome, MissionPhase, Outcome};
+
+/// Longest stretch of stepping before the thread looks at its commands again.
+const STEP_BUDGET: Duration = Duration::from_millis(40);
+/// Wall time that can be caught up at once (after a slow step), so a stall does not turn
+/// into a burst.
+const MAX_CATCH_UP_S: f64 = 0.5;
+
+#[derive(Debug)]
+pub(super) struct Mission {
+    pub(super) setup: MissionSetup,
+    /// The world's name, or the robot file's.
+    pub(super) label: String,
+    pub(super) engine: Engine,
+    pub(super) drive: Drive,
+    pub(super) frames: Vec<SensorFrame>,
+    pub(super) id: u64,
+    pub(super) paused: bool,
+    pub(super) estopped: bool,
+    /// Why the robot cannot be used now.
+    pub(super) fault: Option<String>,
+    held: bool,
+    pub(super) stopped: bool,
+    pub(super) failed: Option<String>,
+    pub(super) speed: Speed,
+    pub(super) goal_outcomes: Vec<GoalOutcome>,
+    pub(super) track_ids: Vec<u64>,
+    /// Failed-match runs already published as events.
+    pub(super) localization_events_published: usize,
+    pub(super) phase: MissionPhase,
+    pub(super) coverage: (Option<f64>, Option<f64>),
+    pub(super) last_coverage: Option<Instant>,
+    pub(super) last_rooms: Option<Instant>,
+    pub(super) last_series_s: f64,
+    pub(super) decisions_published: u64,
+}
+
+impl Mission {
+    pub(super) fn new(
+        setup: MissionSetup,
+        label: String,
+        engine: Engine,
+        drive: Drive,
+        id: u64,
+        estopped: bool,
+    ) -> Self {
+        let speed = setup.speed;
+        Self {
+            setup,
+            label,
+            engine,
+            drive,
+            frames: Vec::new(),
+            id,
+            paused: false,
+            estopped,
+            fault: None,
+            held: false,
+            stopped: false,
+            failed: None,
+            speed,
+            goal_outcomes: Vec::new(),
+            track_ids: Vec::new(),
+            localization_events_published: 0,
+            phase: MissionPhase::Starting,
+            coverage: (Some(0.0), Some(0.0)),
+            last_coverage: None,
+            last_rooms: None,
+            last_series_s: f64::NEG_INFINITY,
+            decisions_published: 0,
+        }
+    }
+
+    pub(super) fn is_finished(&self) -> bool {
+        self.engine.outcome().is_some()
+    }
+
+    pub(super) fn is_active(&self) -> bool {
+        !self.stopped && self.failed.is_none() && !self.is_finished()
+    }
+
+    pub(super) fn is_held(&self) -> bool {
+        self.paused || self.estopped || self.fault.is_some()
+    }
+
+    pub(super) fn is_running(&self) -> bool {
+        self.is_active() && !self.is_held()
+    }
+
+    pub(super) fn is_real(&self) -> bool {
+        matches!(self.drive, Drive::Real(_))
+    }
+
+    /// Brings the robot's clock in line with the hold reasons; call after changing one.
+    pub(super) fn update_hold(&mut self) {
+        let held = self.is_held() || !self.is_active();
+        if held != self.held {
+            self.held = held;
+            self.drive.set_held(held);
+        }
+    }
+
+    pub(super) fn state(&self) -> MissionState {
+        if self.failed.is_some() {
+            return MissionState::Failed;
+        }
+        if self.stopped {
+            return MissionState::Stopped;
+        }
+        match self.engine.outcome() {
+            Some(Outcome::Stalled) => return MissionState::Stalled,
+            Some(_) => return MissionState::Complete,
+            None => {}
+        }
+        if self.estopped {
+            return MissionState::Estopped;
+        }
+        if self.fault.is_some() {
+            return MissionState::Faulted;
+        }
+        if self.paused {
+            return MissionState::Paused;
+        }
+        match self.engine.phase() {
+            MissionPhase::Improving => MissionState::Improving,
+            _ => MissionState::Exploring,
+        }
+    }
+
+    /// Steps toward the wall-clock target (the simulator) or takes what the robot sent (a
+    /// real robot); returns an event when the mission fails.
+    pub(super) fn advance(&mut self) -> Option<EventMsg> {
+        let result = match &mut self.drive {
+            Drive::Sim(s) => {
+                let now = Instant::now();
+                let elapsed_s = now
+                    .duration_since(s.last_advance)
+                    .as_secs_f64()
+                    .min(MAX_CATCH_UP_S);
+                s.last_advance = now;
+                let sim_now = s.sim.time_s();
+                s.target_s = match self.speed {
+                    Speed::Factor(f) => s.target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s,
+                    Speed::Max => f64::INFINITY,
+                };
+                let started = Instant::now();
+                let mut result = Ok(());
+                while s.sim.time_s() < s.target_s
+                    && started.elapsed() < STEP_BUDGET
+                    && self.engine.outcome().is_none()
+                {
+                    s.sim.step();
+                    let step =
+                        crate::mission::pump(&mut s.sim, &mut self.engine, &mut self.frames, |_| {
+                            true
+                        });
+                    if let Err(e) = step {
+                        result = Err(e);
+                        break;
+                    }
+                }
+                result
+            }
+            Drive::Real(r) => r.step(&mut self.engine, &mut self.frames).map(|_| ()),
+        };
+        if let Err(e) = result {
+            return Some(self.fail(format!("mission failed: {e}")));
+        }
+        if self.is_finished() {
+            // The engine stops the robot when it is done; this is in case it did not.
+            let _ = self.drive.stop_robot();
+            self.update_hold();
+        }
+        None
+    }
+
+    /// While held or over: a real robot's frames are dropped, so its queues stay short.
+    pub(super) fn drain(&mut self) -> Option<EventMsg> {
+        if let Drive::Real(r) = &mut self.drive {
+            if let Err(e) = r.drain(&mut self.frames) {
+                if self.is_active() {
+                    return Some(self.fail(format!("robot failed: {e}")));
+                }
+            }
+        }
+        None
+    }
+
+    fn fail(&mut self, message: String) -> EventMsg {
+        self.failed = Some(message.clone());
+        let _ = self.drive.stop_robot();
+        self.update_hold();
+        EventMsg {
+            t: self.drive.time_s(),
+            kind: EventKind::MissionFinished,
+            message,
+        }
+    }
+
+    pub(super) fn status(&self) -> MissionStatus {
+        let engine = &self.engine;
+        let (seen, free) = engine.camera_coverage_counts();
+        MissionStatus {
+            state: self.state(),
+            mission_id: self.id,
+            world: self.label.clone(),
+            strategy: self.setup.spec.strategy_name.clone(),
+            weights: self.setup.spec.weights,
+            seed: self.setup.spec.seed,
+            speed: self.speed,
+            figures: Figures {
+                sim_time_s: self.drive.time_s(),
+                path_length_m: self.drive.distance_m(),
+                decisions: engine.stats().decisions,
+                laser_coverage: self.coverage.0,
+                camera_coverage: self.coverage.1,
+                camera_coverage_of_known: if free > 0 {
+                    seen as f64 / free as f64
+                } else {
+                    0.0
+                },
+                objects: engine.objects().tracks().len(),
+                collisions: self.drive.collisions(),
+            },
+            sample: None,
+            error: self.failed.clone(),
+            fault: self.fault.clone(),
+            ..MissionStatus::default()
+        }
+    }
+}
