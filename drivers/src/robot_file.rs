@@ -174,7 +174,10 @@ hardware:
         let e = RobotFile::parse(&HARDWARE.replace("baud: 9600", "baud: fast"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("hardware.base.link: ") && e.contains("\"fast\""), "{e}");
+        assert!(
+            e.contains("hardware.base.link: ") && e.contains("\"fast\""),
+            "{e}"
+        );
         assert!(e.contains("line 4"), "{e}");
         let e = RobotFile::parse(&HARDWARE.replace("p3dx", "p9"))
             .unwrap_err()
@@ -191,7 +194,9 @@ hardware:
         assert!(e.contains("no driver"), "{e}");
         let e = RobotFile::parse("").unwrap_err().to_string();
         assert!(!e.is_empty());
-        let e = RobotFile::parse("rosbridge: [1, 2").unwrap_err().to_string();
+        let e = RobotFile::parse("rosbridge: [1, 2")
+            .unwrap_err()
+            .to_string();
         assert!(!e.is_empty());
     }
 }

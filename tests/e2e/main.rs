@@ -9,6 +9,7 @@ mod cli;
 mod experiment;
 mod localization;
 mod missions;
+mod robot;
 mod semantic;
 mod server;
 mod snapshot;

@@ -99,9 +99,7 @@ pub async fn resume(State(state): State<Arc<AppState>>) -> Result<Json<MissionSt
 /// Sets the latch first, so that the robot is stopped at the mission thread's next turn
 /// even if its command queue is full; then waits for the thread's answer.
 pub async fn estop(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
-    state
-        .estop
-        .store(true, std::sync::atomic::Ordering::SeqCst);
+    state.estop.store(true, std::sync::atomic::Ordering::SeqCst);
     match ask(&state, Control::Estop).await {
         Ok(status) => Ok(Json(status)),
         // Engaged all the same: the thread reads the latch on its next turn.

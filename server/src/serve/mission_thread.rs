@@ -107,12 +107,14 @@ impl MissionThread {
         robot: Option<RealRobot>,
         estop_latch: Arc<AtomicBool>,
     ) -> Self {
-        let robot_status = robot.as_ref().map_or_else(RobotStatus::default, |r| RobotStatus {
-            driver: r.driver_kind,
-            name: r.name.clone(),
-            ok: false,
-            devices: Vec::new(),
-        });
+        let robot_status = robot
+            .as_ref()
+            .map_or_else(RobotStatus::default, |r| RobotStatus {
+                driver: r.driver_kind,
+                name: r.name.clone(),
+                ok: false,
+                devices: Vec::new(),
+            });
         Self {
             controls,
             live,
@@ -235,7 +237,11 @@ impl MissionThread {
             );
             self.publish(true);
         }
-        if self.estopped && self.last_estop_stop.is_none_or(|at| at.elapsed() >= ESTOP_REPEAT) {
+        if self.estopped
+            && self
+                .last_estop_stop
+                .is_none_or(|at| at.elapsed() >= ESTOP_REPEAT)
+        {
             self.stop_robot();
             self.last_estop_stop = Some(Instant::now());
         }
@@ -254,7 +260,11 @@ impl MissionThread {
         let reason = fault_reason(&health);
         self.robot_status.ok = ok;
         self.robot_status.devices = health.devices;
-        let Some(m) = self.mission.as_mut().filter(|m| m.is_active() && m.is_real()) else {
+        let Some(m) = self
+            .mission
+            .as_mut()
+            .filter(|m| m.is_active() && m.is_real())
+        else {
             return;
         };
         let mut event = None;

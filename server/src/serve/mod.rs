@@ -9,15 +9,15 @@
 
 pub mod api;
 pub mod auth;
+mod drive;
 pub mod error;
 pub mod live;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
 mod publish;
-mod served;
-mod drive;
 pub mod run;
+mod served;
 pub mod setup;
 pub mod snapshot;
 pub mod speed;

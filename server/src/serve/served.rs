@@ -156,7 +156,9 @@ impl Mission {
                 s.last_advance = now;
                 let sim_now = s.sim.time_s();
                 s.target_s = match self.speed {
-                    Speed::Factor(f) => s.target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s,
+                    Speed::Factor(f) => {
+                        s.target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s
+                    }
                     Speed::Max => f64::INFINITY,
                 };
                 let started = Instant::now();
@@ -166,10 +168,12 @@ impl Mission {
                     && self.engine.outcome().is_none()
                 {
                     s.sim.step();
-                    let step =
-                        crate::mission::pump(&mut s.sim, &mut self.engine, &mut self.frames, |_| {
-                            true
-                        });
+                    let step = crate::mission::pump(
+                        &mut s.sim,
+                        &mut self.engine,
+                        &mut self.frames,
+                        |_| true,
+                    );
                     if let Err(e) = step {
                         result = Err(e);
                         break;

@@ -1,0 +1,439 @@
+//! Real robots, end to end: the simulator served over the robots' own protocols (a P2OS base,
+//! a SICK laser and a VISCA head; a rosbridge server), driven by the server through the real
+//! drivers, in real time, on a small room. Faults (a silent laser, a dropped rosbridge link)
+//! stop the robot and hold the mission, which goes on when the data come back; the emergency
+//! stop holds it until released. The map stays true to the room throughout.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use axum::http::StatusCode;
+use drivers::hardware::p2os::BaseModel;
+use drivers::hardware::peers::{P2osPeer, SickPeer, SimRobot, ViscaPeer};
+use drivers::hardware::sick::Dialect;
+use drivers::hardware::visca::HeadModel;
+use drivers::rosbridge::{PeerConfig, SimPeer};
+use drivers::{RobotFile, SimConfig, Simulator, World};
+use serde_json::Value;
+use server::serve::{RealRobot, Server};
+
+use crate::server::{assert_error, call, config};
+use crate::support::temp_dir;
+
+/// A 4 m x 3 m room with a chair: a mission takes about a minute of real time.
+const ROOM: &str = r#"{"name": "room",
+    "walls": [[[0, 0], [4, 0], [4, 3], [0, 3], [0, 0]]],
+    "objects": [{"label": "chair", "x": 3.2, "y": 2.2, "radius": 0.2}],
+    "start": {"x": 1.0, "y": 1.5, "theta": 0}}"#;
+
+/// Longest a whole mission may take, faults included (two slow CI cores).
+const MISSION_PATIENCE: Duration = Duration::from_secs(400);
+const PATIENCE: Duration = Duration::from_secs(30);
+
+fn simulator() -> Simulator {
+    let world = World::from_json_str(ROOM, Path::new("."), "room.json", None).unwrap();
+    Simulator::new(world, SimConfig::default()).unwrap()
+}
+
+/// A minimal HTTP/1.1 client for the spawned server: status and JSON body.
+fn http(addr: &str, method: &str, path: &str) -> (u16, Value, Vec<u8>) {
+    let mut stream = TcpStream::connect(addr).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let request = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
+    );
+    stream.write_all(request.as_bytes()).unwrap();
+    let mut bytes = Vec::new();
+    stream.read_to_end(&mut bytes).unwrap();
+    let split = bytes
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("an HTTP response");
+    let head = String::from_utf8_lossy(&bytes[..split]).to_string();
+    let code: u16 = head.split(' ').nth(1).unwrap().parse().unwrap();
+    let body = bytes[split + 4..].to_vec();
+    (
+        code,
+        serde_json::from_slice(&body).unwrap_or(Value::Null),
+        body,
+    )
+}
+
+/// Polls `get` every 100 ms until `done` holds; panics with the last value after `patience`.
+fn wait_for(
+    patience: Duration,
+    what: &str,
+    mut get: impl FnMut() -> Value,
+    done: impl Fn(&Value) -> bool,
+) -> Value {
+    let start = Instant::now();
+    loop {
+        let v = get();
+        if done(&v) {
+            return v;
+        }
+        assert!(
+            start.elapsed() < patience,
+            "timed out waiting for {what}: {v}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Every occupied cell of the map_server export lies on the room's walls or the chair:
+/// a map corrupted by a fault (a scan at the wrong pose, garbage ranges) would smear them.
+fn assert_map_true_to_room(pgm: &[u8], yaml: &str) {
+    let field = |name: &str| -> String {
+        yaml.lines()
+            .find_map(|l| l.strip_prefix(&format!("{name}:")))
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    let resolution_m: f64 = field("resolution").parse().unwrap();
+    let origin: Vec<f64> = field("origin")
+        .trim_matches(['[', ']'])
+        .split(',')
+        .map(|v| v.trim().parse().unwrap())
+        .collect();
+    // P5, width height, maxval, then the pixels (top row first).
+    let mut header = Vec::new();
+    let mut rest = pgm;
+    while header.len() < 4 {
+        let end = rest.iter().position(u8::is_ascii_whitespace).unwrap();
+        if end > 0 {
+            header.push(String::from_utf8_lossy(&rest[..end]).to_string());
+        }
+        rest = &rest[end + 1..];
+    }
+    assert_eq!(header[0], "P5");
+    let (w, h): (usize, usize) = (header[1].parse().unwrap(), header[2].parse().unwrap());
+    assert_eq!(rest.len(), w * h);
+    let (mut occupied, mut stray) = (0, Vec::new());
+    for row in 0..h {
+        for col in 0..w {
+            if rest[row * w + col] != 0 {
+                continue;
+            }
+            occupied += 1;
+            let x = origin[0] + (col as f64 + 0.5) * resolution_m;
+            let y = origin[1] + ((h - 1 - row) as f64 + 0.5) * resolution_m;
+            let to_wall = x
+                .abs()
+                .min((x - 4.0).abs())
+                .min(y.abs())
+                .min((y - 3.0).abs());
+            let to_chair = ((x - 3.2).hypot(y - 2.2) - 0.2).abs();
+            if to_wall.min(to_chair) > 0.2 {
+                stray.push((x, y));
+            }
+        }
+    }
+    assert!(occupied > 100, "only {occupied} occupied cells");
+    assert!(
+        stray.len() * 100 <= occupied,
+        "{} of {occupied} occupied cells off the walls: {:?}",
+        stray.len(),
+        &stray[..stray.len().min(10)]
+    );
+}
+
+/// The server with `--robot`, its address from the first line of stdout.
+struct Served {
+    child: Child,
+    addr: String,
+}
+
+impl Served {
+    fn spawn(robot_file: &Path) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
+            .args(["serve", "--addr", "127.0.0.1:0", "--robot"])
+            .arg(robot_file)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start the server");
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        let addr = first
+            .trim()
+            .strip_prefix("listening on http://")
+            .unwrap_or_else(|| panic!("{first:?}"))
+            .to_string();
+        Self { child, addr }
+    }
+
+    fn mission(&self) -> Value {
+        http(&self.addr, "GET", "/api/mission").1
+    }
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn state(v: &Value) -> &str {
+    v["state"].as_str().unwrap_or("")
+}
+
+fn is_over(v: &Value) -> bool {
+    matches!(state(v), "complete" | "stalled" | "failed" | "stopped")
+}
+
+#[test]
+fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser() {
+    let sim = Arc::new(SimRobot::new(simulator()));
+    let base = P2osPeer::spawn(sim.clone(), BaseModel::P3dx).unwrap();
+    let laser = SickPeer::spawn(sim.clone(), Dialect::ColaB).unwrap();
+    let head = ViscaPeer::spawn(sim.clone(), HeadModel::EviD70, 1).unwrap();
+    let dir = temp_dir("robot-hardware");
+    let file = dir.join("pioneer.yaml");
+    std::fs::write(
+        &file,
+        format!(
+            "name: pioneer\n\
+             hardware:\n  \
+               base: {{link: {{type: tcp, address: '{}'}}, model: p3dx}}\n  \
+               laser:\n    \
+                 link: {{type: tcp, address: '{}'}}\n    \
+                 model: lms1xx\n    \
+                 dialect: cola_b\n    \
+                 laser_in_robot: {{x: 0.0, y: 0.0, theta: 0.0}}\n  \
+               head: {{link: {{type: tcp, address: '{}'}}, model: evi_d70}}\n  \
+               backoff: {{initial_s: 0.05, max_s: 0.5}}\n",
+            base.address(),
+            laser.address(),
+            head.address()
+        ),
+    )
+    .unwrap();
+    let served = Served::spawn(&file);
+    let idle = wait_for(
+        PATIENCE,
+        "the robot's links",
+        || served.mission(),
+        |v| v["robot"]["ok"] == true,
+    );
+    assert_eq!(state(&idle), "idle", "a real robot never starts on its own");
+    assert_eq!(idle["robot"]["driver"], "hardware");
+    assert_eq!(idle["robot"]["name"], "pioneer");
+    let devices: Vec<&str> = idle["robot"]["devices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["device"].as_str().unwrap())
+        .collect();
+    assert_eq!(devices, ["base", "laser", "head"]);
+
+    let (code, started, _) = http(&served.addr, "POST", "/api/mission/start");
+    assert_eq!(code, 200, "{started}");
+    assert_eq!(started["world"], "pioneer");
+    wait_for(
+        PATIENCE,
+        "the robot to drive",
+        || served.mission(),
+        |v| v["figures"]["path_length_m"].as_f64().unwrap_or(0.0) > 0.3,
+    );
+
+    // The laser goes silent: the robot is stopped, the mission waits and its clock stops.
+    laser.faults().set_silent(true);
+    let faulted = wait_for(
+        PATIENCE,
+        "the fault",
+        || served.mission(),
+        |v| state(v) == "faulted",
+    );
+    assert!(
+        faulted["fault"].as_str().unwrap().contains("laser"),
+        "{faulted}"
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    let held = served.mission();
+    assert_eq!(state(&held), "faulted");
+    let speed = sim.with(|s| s.velocity());
+    assert!(
+        speed.linear_m_s.abs() < 0.01 && speed.angular_rad_s.abs() < 0.01,
+        "the base still moves while the laser is silent: {speed:?}"
+    );
+    let commands = base.velocity_commands();
+    assert_eq!(
+        commands.last().map(|c| c.1),
+        Some(0),
+        "the last velocity on the wire is zero: {:?}",
+        &commands[commands.len().saturating_sub(4)..]
+    );
+    let t_held = held["figures"]["sim_time_s"].as_f64().unwrap();
+    assert!(
+        (t_held - faulted["figures"]["sim_time_s"].as_f64().unwrap()).abs() < 0.2,
+        "mission time runs while held: {t_held} vs {}",
+        faulted["figures"]["sim_time_s"]
+    );
+
+    // The laser is back: the mission goes on where it was, and completes.
+    laser.faults().set_silent(false);
+    wait_for(
+        PATIENCE,
+        "the recovery",
+        || served.mission(),
+        |v| matches!(state(v), "exploring" | "improving" | "complete"),
+    );
+    let end = wait_for(
+        MISSION_PATIENCE,
+        "the mission's end",
+        || served.mission(),
+        is_over,
+    );
+    assert_eq!(state(&end), "complete", "{end}");
+    assert!(
+        end["figures"]["camera_coverage_of_known"].as_f64().unwrap() >= 0.95,
+        "{end}"
+    );
+    let (_, _, pgm) = http(&served.addr, "GET", "/api/map.pgm");
+    let (_, _, yaml) = http(&served.addr, "GET", "/api/map.yaml");
+    assert_map_true_to_room(&pgm, &String::from_utf8_lossy(&yaml));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_dropped_link() {
+    let peer = SimPeer::start(simulator(), PeerConfig::default()).unwrap();
+    let file = RobotFile::parse(&format!(
+        "name: turtle\n\
+         rosbridge:\n  \
+           url: '{}'\n  \
+           pan_topic: /head/pan\n  \
+           pan_command_topic: /head/pan_cmd\n  \
+           backoff: {{initial_s: 0.05, max_s: 0.5}}\n",
+        peer.url()
+    ))
+    .unwrap();
+    let robot = RealRobot {
+        name: file.name.clone(),
+        driver_kind: file.kind().name(),
+        driver: file.connect().unwrap(),
+    };
+    let mut server = Server::start_with_robot(
+        config(server::serve::speed::Speed::Factor(1.0)),
+        None,
+        Some(robot),
+    )
+    .unwrap();
+    let mission = || async { call(&server, "GET", "/api/mission", None).await.1 };
+    let start = Instant::now();
+    while mission().await["robot"]["ok"] != true {
+        assert!(start.elapsed() < PATIENCE, "rosbridge never came up");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    // Worlds and speeds are for the simulator.
+    assert_error(
+        &call(
+            &server,
+            "POST",
+            "/api/mission/start",
+            Some(r#"{"world": "pacom"}"#),
+        )
+        .await,
+        StatusCode::BAD_REQUEST,
+        "real robot",
+    );
+    assert_error(
+        &call(
+            &server,
+            "POST",
+            "/api/mission/start",
+            Some(r#"{"speed": "10x"}"#),
+        )
+        .await,
+        StatusCode::BAD_REQUEST,
+        "real time",
+    );
+    let (code, _, _) = call(&server, "POST", "/api/mission/start", None).await;
+    assert_eq!(code, StatusCode::OK);
+    while mission().await["figures"]["path_length_m"]
+        .as_f64()
+        .unwrap_or(0.0)
+        < 0.3
+    {
+        assert!(start.elapsed() < 2 * PATIENCE, "the robot never drove");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+
+    // Emergency stop: a zero Twist at once, held until released; release leaves it paused.
+    let (code, estopped, _) = call(&server, "POST", "/api/mission/estop", None).await;
+    assert_eq!(code, StatusCode::OK);
+    assert_eq!(
+        (state(&estopped), estopped["estop"].as_bool()),
+        ("estopped", Some(true))
+    );
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let log = peer.log();
+    let last = log.twists.last().unwrap().1;
+    assert_eq!(
+        (last.linear_m_s, last.angular_rad_s),
+        (0.0, 0.0),
+        "{:?}",
+        &log.twists[log.twists.len() - 3..]
+    );
+    assert_error(
+        &call(&server, "POST", "/api/mission/resume", None).await,
+        StatusCode::CONFLICT,
+        "release it first",
+    );
+    assert_error(
+        &call(&server, "POST", "/api/mission/start", None).await,
+        StatusCode::CONFLICT,
+        "already running",
+    );
+    let (_, released, _) = call(&server, "POST", "/api/mission/release", None).await;
+    assert_eq!(
+        (state(&released), released["estop"].as_bool()),
+        ("paused", Some(false))
+    );
+    assert_error(
+        &call(&server, "POST", "/api/mission/release", None).await,
+        StatusCode::CONFLICT,
+        "not engaged",
+    );
+    let (_, resumed, _) = call(&server, "POST", "/api/mission/resume", None).await;
+    assert!(
+        matches!(state(&resumed), "exploring" | "improving"),
+        "{resumed}"
+    );
+
+    // The link drops and stays down a while: faulted, then back and on to the end.
+    peer.set_refusing(true);
+    peer.drop_connections();
+    let mut saw_fault = false;
+    let down = Instant::now();
+    let end = loop {
+        let v = mission().await;
+        saw_fault |= state(&v) == "faulted";
+        if down.elapsed() > Duration::from_millis(1500) {
+            peer.set_refusing(false);
+        }
+        if is_over(&v) {
+            break v;
+        }
+        assert!(
+            start.elapsed() < MISSION_PATIENCE,
+            "the mission did not end: {v}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(saw_fault, "a dropped rosbridge link holds the mission");
+    assert_eq!(state(&end), "complete", "{end}");
+    let (_, _, pgm) = call(&server, "GET", "/api/map.pgm", None).await;
+    let (_, _, yaml) = call(&server, "GET", "/api/map.yaml", None).await;
+    assert_map_true_to_room(&pgm, &String::from_utf8_lossy(&yaml));
+    server.stop();
+}
