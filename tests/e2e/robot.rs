@@ -17,7 +17,7 @@ use drivers::hardware::peers::{P2osPeer, SickPeer, SimRobot, ViscaPeer};
 use drivers::hardware::sick::Dialect;
 use drivers::hardware::visca::HeadModel;
 use drivers::rosbridge::{PeerConfig, SimPeer};
-use drivers::{RobotFile, SimConfig, Simulator, World};
+use drivers::{Pose2, RobotFile, SimConfig, Simulator, World};
 use serde_json::Value;
 use server::serve::{RealRobot, Server};
 
@@ -88,7 +88,8 @@ fn wait_for(
 
 /// Every occupied cell of the map_server export lies on the room's walls or the chair:
 /// a map corrupted by a fault (a scan at the wrong pose, garbage ranges) would smear them.
-fn assert_map_true_to_room(pgm: &[u8], yaml: &str) {
+/// `odom_in_world`: where the robot's odometry frame (the map's frame) lies in the room.
+fn assert_map_true_to_room(pgm: &[u8], yaml: &str, odom_in_world: Pose2) {
     let field = |name: &str| -> String {
         yaml.lines()
             .find_map(|l| l.strip_prefix(&format!("{name}:")))
@@ -102,13 +103,14 @@ fn assert_map_true_to_room(pgm: &[u8], yaml: &str) {
         .split(',')
         .map(|v| v.trim().parse().unwrap())
         .collect();
-    // P5, width height, maxval, then the pixels (top row first).
+    // P5, comment lines, width height, maxval, then the pixels (top row first).
     let mut header = Vec::new();
     let mut rest = pgm;
     while header.len() < 4 {
-        let end = rest.iter().position(u8::is_ascii_whitespace).unwrap();
-        if end > 0 {
-            header.push(String::from_utf8_lossy(&rest[..end]).to_string());
+        let end = rest.iter().position(|&b| b == b'\n').unwrap();
+        let line = String::from_utf8_lossy(&rest[..end]).to_string();
+        if !line.starts_with('#') {
+            header.extend(line.split_whitespace().map(str::to_string));
         }
         rest = &rest[end + 1..];
     }
@@ -122,8 +124,12 @@ fn assert_map_true_to_room(pgm: &[u8], yaml: &str) {
                 continue;
             }
             occupied += 1;
-            let x = origin[0] + (col as f64 + 0.5) * resolution_m;
-            let y = origin[1] + ((h - 1 - row) as f64 + 0.5) * resolution_m;
+            let in_map = Pose2::new(
+                origin[0] + (col as f64 + 0.5) * resolution_m,
+                origin[1] + ((h - 1 - row) as f64 + 0.5) * resolution_m,
+                0.0,
+            );
+            let Pose2 { x, y, .. } = odom_in_world.compose(&in_map);
             let to_wall = x
                 .abs()
                 .min((x - 4.0).abs())
@@ -301,7 +307,12 @@ fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser
     );
     let (_, _, pgm) = http(&served.addr, "GET", "/api/map.pgm");
     let (_, _, yaml) = http(&served.addr, "GET", "/api/map.yaml");
-    assert_map_true_to_room(&pgm, &String::from_utf8_lossy(&yaml));
+    // P2OS counts its odometry from where the base was switched on: the start pose.
+    assert_map_true_to_room(
+        &pgm,
+        &String::from_utf8_lossy(&yaml),
+        Pose2::new(1.0, 1.5, 0.0),
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -434,6 +445,7 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
     assert_eq!(state(&end), "complete", "{end}");
     let (_, _, pgm) = call(&server, "GET", "/api/map.pgm", None).await;
     let (_, _, yaml) = call(&server, "GET", "/api/map.yaml", None).await;
-    assert_map_true_to_room(&pgm, &String::from_utf8_lossy(&yaml));
+    // The peer's /odom is the simulator's odometry, which starts at the true start pose.
+    assert_map_true_to_room(&pgm, &String::from_utf8_lossy(&yaml), Pose2::default());
     server.stop();
 }
