@@ -10,7 +10,7 @@ import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
 
-const ACTIVE = new Set(["exploring", "improving", "paused"]);
+const ACTIVE = new Set(["exploring", "improving", "paused", "estopped", "faulted"]);
 const RUNNING = new Set(["exploring", "improving"]);
 const PRESETS = {
   vision: { lambda_obj: 1, lambda_map: 0, lambda_dist: 0.6 },
@@ -28,6 +28,7 @@ const MAX_EVENTS = 50;
 const USER_HOLD_MS = 1500;
 
 const app = {
+  estop: false,
   state: null,
   busy: false,
   awaitingState: null,
@@ -169,6 +170,10 @@ function updateButtons() {
   $("pause").disabled = busy || !RUNNING.has(s);
   $("resume").disabled = busy || s !== "paused";
   $("stop").disabled = busy || !ACTIVE.has(s);
+  // The emergency stop is never held back by a pending request.
+  $("estop").disabled = app.estop;
+  $("release").hidden = !app.estop;
+  $("release").disabled = busy;
   // World, strategy and seed apply at Start; weights and speed can change on the way.
   for (const id of ["world", "strategy", "seed"]) $(id).disabled = ACTIVE.has(s);
 }
@@ -237,6 +242,10 @@ function installControls() {
   $("pause").addEventListener("click", () => action("/api/mission/pause"));
   $("resume").addEventListener("click", () => action("/api/mission/resume"));
   $("stop").addEventListener("click", () => action("/api/mission/stop"));
+  $("estop").addEventListener("click", () => {
+    api("POST", "/api/mission/estop").catch((e) => toast(`emergency stop: ${e.message}`));
+  });
+  $("release").addEventListener("click", () => action("/api/mission/release"));
   $("mission-form").addEventListener("submit", (e) => e.preventDefault());
   $("world").addEventListener("change", () => {
     app.worldTouched = true;
@@ -349,6 +358,17 @@ function onMission(m) {
   $("mission-error").textContent = err;
   $("mission-error").hidden = !err;
   if (Number.isInteger(m.mission_id)) app.missionId = m.mission_id;
+  // Why the mission waits for the robot (a link down, a sensor silent).
+  const fault = typeof m.fault === "string" && m.fault ? m.fault : "";
+  $("mission-fault").textContent = fault ? `waiting for the robot: ${fault}` : "";
+  $("mission-fault").hidden = !fault;
+  const estop = m.estop === true;
+  if (estop !== app.estop) {
+    app.estop = estop;
+    document.body.dataset.estop = String(estop);
+    updateButtons();
+  }
+  renderRobot(m.robot);
 
   const now = Date.now();
   if (typeof m.world === "string" && m.world) {
@@ -369,6 +389,26 @@ function onMission(m) {
     setSpeedSelect(m.speed);
   }
   if (m.sample) chart.add(m.sample);
+}
+
+// The robot the server drives and each of its links.
+function renderRobot(r) {
+  const el = $("robot");
+  el.replaceChildren();
+  if (!r || typeof r !== "object") return;
+  const head = document.createElement("div");
+  head.textContent = `${r.name} (${r.driver})`;
+  el.append(head);
+  for (const d of Array.isArray(r.devices) ? r.devices : []) {
+    const row = document.createElement("div");
+    row.className = "link";
+    row.dataset.state = String(d.state);
+    let text = `${d.device}: ${d.state}`;
+    if (d.state !== "up" && d.last_error) text += ` (${d.last_error})`;
+    if (d.faults > 0) text += ` · ${d.faults} faults`;
+    row.textContent = text;
+    el.append(row);
+  }
 }
 
 // ---- objects -----------------------------------------------------------------------------

@@ -351,6 +351,42 @@ async fn the_page_shows_a_mission_started_from_it() {
     assert_eq!(png_link[2], 2048, "{png_link}");
     assert!(png_link[3].as_u64().is_some_and(|h| h > 100), "{png_link}");
 
+    // The page's E-STOP button holds the mission until its Release button is pressed;
+    // released, the mission waits paused for the operator.
+    for (what, expression) in [
+        (
+            "clicking E-STOP and seeing the mission held",
+            r##"(() => { const b = document.querySelector("#estop");
+                 if (!b.disabled) b.click();
+                 // At max speed the mission may be over already; the stop holds all the same.
+                 const st = document.querySelector("#state").textContent;
+                 return ["estopped", "complete", "stalled"].includes(st)
+                   && document.body.dataset.estop === "true"
+                   && !document.querySelector("#release").hidden; })()"##,
+        ),
+        (
+            "clicking Release and seeing the mission paused",
+            r##"(() => { const b = document.querySelector("#release");
+                 if (!b.hidden && !b.disabled) b.click();
+                 const st = document.querySelector("#state").textContent;
+                 return ["paused", "complete", "stalled"].includes(st)
+                   && document.body.dataset.estop === "false"
+                   && document.querySelector("#release").hidden
+                   && !document.querySelector("#estop").disabled; })()"##,
+        ),
+    ] {
+        wait_for(
+            &mut cdp,
+            s,
+            what,
+            expression,
+            Duration::from_secs(20),
+            |v| v == &Value::Bool(true),
+            &server,
+        )
+        .await;
+    }
+
     let shot = cdp
         .call(
             Some(s),

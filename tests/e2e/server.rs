@@ -553,3 +553,68 @@ async fn a_stalled_client_does_not_stall_the_mission_and_resyncs() {
     );
     server.stop();
 }
+
+/// The emergency stop on the simulator: engaged with or without a mission, it holds the robot
+/// (mission time stops), refuses starts and resumes, and only an explicit release lifts it;
+/// the mission is then paused, not driving.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_emergency_stop_holds_until_released() {
+    let mut server = Server::start(config(Speed::Factor(20.0)), None).unwrap();
+    let (s, v, _) = call(&server, "POST", "/api/mission/estop", None).await;
+    assert_eq!(
+        (s, v["estop"].as_bool(), v["state"].as_str()),
+        (StatusCode::OK, Some(true), Some("idle"))
+    );
+    assert_error(
+        &call(&server, "POST", "/api/mission/start", None).await,
+        StatusCode::CONFLICT,
+        "emergency stop is engaged",
+    );
+    let (s, v, _) = call(&server, "POST", "/api/mission/release", None).await;
+    assert_eq!((s, v["estop"].as_bool()), (StatusCode::OK, Some(false)));
+    assert_eq!(v["state"], "idle");
+    assert_error(
+        &call(&server, "POST", "/api/mission/release", None).await,
+        StatusCode::CONFLICT,
+        "not engaged",
+    );
+
+    let (s, _, _) = call(
+        &server,
+        "POST",
+        "/api/mission/start",
+        Some(r#"{"world": "office"}"#),
+    )
+    .await;
+    assert_eq!(s, StatusCode::OK);
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let (_, v, _) = call(&server, "POST", "/api/mission/estop", None).await;
+    assert_eq!(v["state"], "estopped", "{v}");
+    // A second press is harmless.
+    let (s, _, _) = call(&server, "POST", "/api/mission/estop", None).await;
+    assert_eq!(s, StatusCode::OK);
+    let t0 = v["figures"]["sim_time_s"].as_f64().unwrap();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let (_, v, _) = call(&server, "GET", "/api/mission", None).await;
+    assert_eq!(
+        v["figures"]["sim_time_s"].as_f64().unwrap(),
+        t0,
+        "the simulator stepped while e-stopped"
+    );
+    for path in ["/api/mission/resume", "/api/mission/start"] {
+        let (s, _, _) = call(&server, "POST", path, None).await;
+        assert_eq!(s, StatusCode::CONFLICT, "{path}");
+    }
+    // Pause and stop still work while held; pause first, then release keeps it paused.
+    let (_, v, _) = call(&server, "POST", "/api/mission/release", None).await;
+    assert_eq!(
+        (v["state"].as_str(), v["estop"].as_bool()),
+        (Some("paused"), Some(false))
+    );
+    let (_, v, _) = call(&server, "POST", "/api/mission/resume", None).await;
+    assert_eq!(v["state"], "exploring", "{v}");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let (_, v, _) = call(&server, "GET", "/api/mission", None).await;
+    assert!(v["figures"]["sim_time_s"].as_f64().unwrap() > t0, "{v}");
+    server.stop();
+}
