@@ -185,6 +185,21 @@ hardware:
         assert!(e.contains("hardware.base.model") && e.contains("p9"), "{e}");
     }
 
+    /// The documented examples are valid robot files.
+    #[test]
+    fn the_shipped_examples_parse() {
+        let pioneer = RobotFile::parse(include_str!("../../docs/robots/pioneer-3dx.yaml")).unwrap();
+        assert_eq!(pioneer.kind(), DriverKind::Hardware);
+        let h = pioneer.hardware.unwrap();
+        assert!(h.head.is_some());
+        assert_eq!(h.laser.expected_beams, Some(541));
+        let ros = RobotFile::parse(include_str!("../../docs/robots/ros-robot.yaml")).unwrap();
+        assert_eq!(ros.kind(), DriverKind::Rosbridge);
+        let r = ros.rosbridge.unwrap();
+        assert!(r.laser_from_tf);
+        assert!((r.max_linear_m_s - 0.25).abs() < 1e-12);
+    }
+
     #[test]
     fn exactly_one_driver() {
         let both = format!("{HARDWARE}rosbridge: {{}}\n");
