@@ -301,6 +301,20 @@ fn serve_refuses_unsafe_or_bad_settings() {
     assert_usage_error(&["serve", "--addr", "localhost"], &["--addr", "localhost"]);
     assert_usage_error(&["serve", "--speed", "warp"], &["--speed", "warp"]);
     assert_usage_error(&["serve", "--world", "atlantis"], &["atlantis"]);
+    // A robot file is checked, and named, before anything connects.
+    assert_usage_error(
+        &["serve", "--robot", "/nonexistent/robot.yaml"],
+        &["--robot /nonexistent/robot.yaml", "No such file"],
+    );
+    let dir = crate::support::temp_dir("cli-robot");
+    let bad = dir.join("robot.yaml");
+    std::fs::write(
+        &bad,
+        "hardware:\n  base: {link: {type: serial, path: /dev/ttyS0, baud: 9600}, model: p9}\n",
+    )
+    .unwrap();
+    let bad = bad.to_str().unwrap();
+    assert_usage_error(&["serve", "--robot", bad], &["hardware.base.model", "p9"]);
 }
 
 /// SIGTERM: the robot is stopped first, then the server exits cleanly.
