@@ -24,38 +24,31 @@ pub(super) struct SimDrive {
     pub last_advance: Instant,
 }
 
-/// A real robot, with the bookkeeping that maps its clock to mission time.
+/// A real robot, and the clock that maps its time to mission time.
 #[derive(Debug)]
 pub(super) struct RealDrive {
     pub driver: Box<dyn RobotDriver>,
+    clock: MissionClock,
+}
+
+/// Mission time on a real robot's clock, and what it lets through to the engine.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct MissionClock {
     /// Driver time at the start of the mission.
     start_s: f64,
     /// Driver time spent held, before the current hold.
     held_total_s: f64,
     held_since_s: Option<f64>,
-    /// Frames stamped before this driver time were taken while held: dropped.
+    /// Frames stamped before this driver time were taken before the start or while held.
     accept_from_s: f64,
     pan_rad: f64,
     distance_m: f64,
     last_odom: Option<Pose2>,
 }
 
-#[derive(Debug)]
-pub(super) enum Drive {
-    Sim(SimDrive),
-    Real(RealDrive),
-}
-
-impl RealDrive {
-    /// A mission starting now; frames already queued in the driver are from before it.
-    pub fn new(mut driver: Box<dyn RobotDriver>) -> Self {
-        let mut frames = Vec::new();
-        // What the driver queued before the mission is not the mission's; a poll error
-        // shows again on the first step, where it fails the mission.
-        let _ = driver.poll(&mut frames);
-        let start_s = driver.now_s();
+impl MissionClock {
+    pub fn new(start_s: f64) -> Self {
         Self {
-            driver,
             start_s,
             held_total_s: 0.0,
             held_since_s: None,
@@ -66,15 +59,14 @@ impl RealDrive {
         }
     }
 
-    /// Mission time: driver time since the start, less the held stretches.
-    pub fn time_s(&self) -> f64 {
-        let now_s = self.held_since_s.unwrap_or_else(|| self.driver.now_s());
+    /// Mission time at driver time `now_s`: time since the start, less the held stretches.
+    pub fn time_s(&self, now_s: f64) -> f64 {
+        let now_s = self.held_since_s.unwrap_or(now_s);
         (now_s - self.start_s - self.held_total_s).max(0.0)
     }
 
-    /// Starts or ends a hold.
-    pub fn set_held(&mut self, held: bool) {
-        let now_s = self.driver.now_s();
+    /// Starts or ends a hold at driver time `now_s`.
+    pub fn set_held(&mut self, held: bool, now_s: f64) {
         match (held, self.held_since_s) {
             (true, None) => self.held_since_s = Some(now_s),
             (false, Some(since_s)) => {
@@ -86,33 +78,54 @@ impl RealDrive {
         }
     }
 
+    /// Whether `frame` goes to the engine; if so, restamped in mission time.
+    pub fn admit(&mut self, frame: &mut SensorFrame) -> bool {
+        if self.held_since_s.is_some() || frame.stamp_s() < self.accept_from_s {
+            return false;
+        }
+        match frame {
+            SensorFrame::Camera(c) => self.pan_rad = c.pan_rad,
+            SensorFrame::Odometry(o) => {
+                if let Some(p) = self.last_odom {
+                    self.distance_m += p.distance_to(&o.pose);
+                }
+                self.last_odom = Some(o.pose);
+            }
+            _ => {}
+        }
+        frame.shift_stamp_s(-(self.start_s + self.held_total_s));
+        true
+    }
+}
+
+impl RealDrive {
+    /// A mission starting now; frames already queued in the driver are from before it.
+    pub fn new(mut driver: Box<dyn RobotDriver>) -> Self {
+        let mut frames = Vec::new();
+        // What the driver queued before the mission is not the mission's; a poll error
+        // shows again on the first step, where it fails the mission.
+        let _ = driver.poll(&mut frames);
+        let clock = MissionClock::new(driver.now_s());
+        Self { driver, clock }
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.clock.time_s(self.driver.now_s())
+    }
+
+    pub fn set_held(&mut self, held: bool) {
+        let now_s = self.driver.now_s();
+        self.clock.set_held(held, now_s);
+    }
+
     /// One real-time step: the frames that arrived, through the engine, its commands out.
     pub fn step(
         &mut self,
         engine: &mut Engine,
         frames: &mut Vec<SensorFrame>,
     ) -> Result<StepReport, MissionError> {
-        let offset_s = self.start_s + self.held_total_s;
-        let accept_from_s = self.accept_from_s;
-        let (pan, distance, last_odom) =
-            (&mut self.pan_rad, &mut self.distance_m, &mut self.last_odom);
-        pump(self.driver.as_mut(), engine, frames, |frame| {
-            if frame.stamp_s() < accept_from_s {
-                return false;
-            }
-            match frame {
-                SensorFrame::Camera(c) => *pan = c.pan_rad,
-                SensorFrame::Odometry(o) => {
-                    if let Some(p) = last_odom {
-                        *distance += p.distance_to(&o.pose);
-                    }
-                    *last_odom = Some(o.pose);
-                }
-                _ => {}
-            }
-            frame.shift_stamp_s(-offset_s);
-            true
-        })
+        let clock = &mut self.clock;
+        pump(self.driver.as_mut(), engine, frames, |f| clock.admit(f))
     }
 
     /// While held or idle: what arrives is dropped, so that queues stay short.
@@ -124,16 +137,22 @@ impl RealDrive {
     }
 
     pub fn pan_rad(&self) -> f64 {
-        self.pan_rad
+        self.clock.pan_rad
     }
 
     pub fn distance_m(&self) -> f64 {
-        self.distance_m
+        self.clock.distance_m
     }
 
     pub fn into_driver(self) -> Box<dyn RobotDriver> {
         self.driver
     }
+}
+
+#[derive(Debug)]
+pub(super) enum Drive {
+    Sim(SimDrive),
+    Real(RealDrive),
 }
 
 impl Drive {
@@ -196,5 +215,64 @@ impl Drive {
             }
             Self::Real(r) => r.set_held(held),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use drivers::{CameraState, Odometry};
+
+    use super::*;
+
+    fn odometry(stamp_s: f64, x: f64) -> SensorFrame {
+        SensorFrame::Odometry(Odometry {
+            stamp_s,
+            pose: Pose2::new(x, 0.0, 0.0),
+            linear_m_s: 0.0,
+            angular_rad_s: 0.0,
+        })
+    }
+
+    #[test]
+    fn mission_time_leaves_holds_out_and_frames_from_a_hold_are_dropped() {
+        let mut clock = MissionClock::new(100.0);
+        let mut f = odometry(99.9, 0.0);
+        assert!(!clock.admit(&mut f), "queued before the start");
+        let mut f = odometry(102.0, 1.0);
+        assert!(clock.admit(&mut f));
+        assert!((f.stamp_s() - 2.0).abs() < 1e-12);
+        assert!((clock.time_s(103.0) - 3.0).abs() < 1e-12);
+
+        // Held from 103 to 110: mission time stands still, nothing gets through.
+        clock.set_held(true, 103.0);
+        assert!((clock.time_s(108.0) - 3.0).abs() < 1e-12);
+        assert!(!clock.admit(&mut odometry(104.0, 5.0)));
+        clock.set_held(false, 110.0);
+        // A frame stamped inside the hold but delivered late is dropped too.
+        assert!(!clock.admit(&mut odometry(109.0, 5.0)));
+        let mut f = odometry(111.0, 1.5);
+        assert!(clock.admit(&mut f));
+        assert!((f.stamp_s() - 4.0).abs() < 1e-12, "{}", f.stamp_s());
+        assert!((clock.time_s(112.0) - 5.0).abs() < 1e-12);
+        // The distance counts admitted odometry only: 1.0 -> 1.5.
+        assert!((clock.distance_m - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn holds_do_not_nest_and_the_pan_follows_camera_frames() {
+        let mut clock = MissionClock::new(0.0);
+        clock.set_held(true, 1.0);
+        clock.set_held(true, 2.0);
+        clock.set_held(false, 4.0);
+        clock.set_held(false, 5.0);
+        assert!((clock.time_s(6.0) - 3.0).abs() < 1e-12);
+        let mut c = SensorFrame::Camera(CameraState {
+            stamp_s: 6.0,
+            pan_rad: 0.7,
+            tilt_rad: 0.0,
+            odom_pose: Pose2::default(),
+        });
+        assert!(clock.admit(&mut c));
+        assert!((clock.pan_rad - 0.7).abs() < 1e-12);
     }
 }
