@@ -151,7 +151,8 @@ impl RealDrive {
 
 #[derive(Debug)]
 pub(super) enum Drive {
-    Sim(SimDrive),
+    /// Boxed: a simulator is large, a driver handle small.
+    Sim(Box<SimDrive>),
     Real(RealDrive),
 }
 

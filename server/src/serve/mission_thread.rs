@@ -459,12 +459,12 @@ impl MissionThread {
                 let (sim, engine) = stepper.into_parts();
                 let resolution_m = engine.grid().params().resolution_m;
                 let truth = setup.spec.world.truth_grid(resolution_m);
-                let drive = Drive::Sim(SimDrive {
+                let drive = Drive::Sim(Box::new(SimDrive {
                     sim,
                     truth,
                     target_s: 0.0,
                     last_advance: Instant::now(),
-                });
+                }));
                 (setup.spec.world.name.clone(), engine, drive)
             }
             Some(slot) => {
