@@ -39,3 +39,27 @@ pub trait RobotDriver: Send {
         DriverHealth::default()
     }
 }
+
+/// A boxed driver is a driver, so that wrappers (the camera, say) can hold whichever robot a
+/// configuration file named.
+impl<D: RobotDriver + ?Sized> RobotDriver for Box<D> {
+    fn spec(&self) -> &RobotSpec {
+        (**self).spec()
+    }
+
+    fn now_s(&self) -> f64 {
+        (**self).now_s()
+    }
+
+    fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError> {
+        (**self).send(command)
+    }
+
+    fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError> {
+        (**self).poll(frames)
+    }
+
+    fn health(&self) -> DriverHealth {
+        (**self).health()
+    }
+}

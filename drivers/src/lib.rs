@@ -15,9 +15,14 @@
 //!   [`RobotDriver`] ([`RosbridgeRobot`]); with a simulated rosbridge peer for tests.
 //! - [`vision`] (feature `vision`, on by default): object recognition on camera images with
 //!   OpenCV, the synthetic camera, real camera sources.
+//! - [`camera`] (feature `vision`): a real camera on any driver: each frame given the pan
+//!   angle and pose at which it was taken and recognised ([`camera::attach`],
+//!   `docs/hardware.md`, "Camera").
 
 // Tests may unwrap: a panic there is a failed test, which is what we want.
 
+#[cfg(feature = "vision")]
+pub mod camera;
 pub mod detection;
 pub mod driver;
 pub mod hardware;

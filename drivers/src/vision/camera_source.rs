@@ -2,10 +2,13 @@
 //! an RTSP or HTTP stream, or a video file.
 
 use std::path::Path;
+use std::time::Duration;
 
-use opencv::core::Mat;
+use opencv::core::{Mat, Vector};
 use opencv::prelude::*;
-use opencv::videoio::{VideoCapture, CAP_ANY, CAP_V4L2};
+use opencv::videoio::{
+    VideoCapture, CAP_ANY, CAP_PROP_OPEN_TIMEOUT_MSEC, CAP_PROP_READ_TIMEOUT_MSEC, CAP_V4L2,
+};
 
 use super::error::VisionError;
 
@@ -38,6 +41,12 @@ impl CameraSource {
     /// Opens `name`: a device index (`0`), a device path (`/dev/video0`), a URL
     /// (`rtsp://…`, `http://…`) or a video file.
     pub fn open(name: &str) -> Result<Self, VisionError> {
+        Self::open_with_timeout(name, None)
+    }
+
+    /// The same; a stream (a URL) that takes longer than `timeout` to open or to give its
+    /// next frame is an error rather than a read that blocks (FFmpeg's own default is 30 s).
+    pub fn open_with_timeout(name: &str, timeout: Option<Duration>) -> Result<Self, VisionError> {
         let is_file = Path::new(name).is_file() && !name.starts_with("/dev/");
         let capture = if let Ok(index) = name.parse::<i32>() {
             VideoCapture::new(index, CAP_V4L2)?
@@ -47,7 +56,19 @@ impl CameraSource {
             if !is_file && !name.contains("://") {
                 return Err(camera_error(name, "no such file, device or URL"));
             }
-            VideoCapture::from_file(name, CAP_ANY)?
+            match timeout {
+                Some(t) if name.contains("://") => {
+                    let ms = i32::try_from(t.as_millis()).unwrap_or(i32::MAX).max(1);
+                    let params = Vector::from_slice(&[
+                        CAP_PROP_OPEN_TIMEOUT_MSEC,
+                        ms,
+                        CAP_PROP_READ_TIMEOUT_MSEC,
+                        ms,
+                    ]);
+                    VideoCapture::from_file_with_params(name, CAP_ANY, &params)?
+                }
+                _ => VideoCapture::from_file(name, CAP_ANY)?,
+            }
         };
         if !capture.is_opened()? {
             return Err(camera_error(
