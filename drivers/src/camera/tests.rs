@@ -1,1 +1,442 @@
-//! tests
+//! The camera wrapper against a scripted driver and a scripted frame source (clock, pan
+//! history and images all under the test's control), and the MJPEG camera peer read through
+//! OpenCV. The end-to-end tests over the hardware peers are in `tests/hardware.rs`.
+
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use opencv::core::{Mat, Scalar, CV_8UC3};
+use opencv::prelude::*;
+
+use super::history::{History, Lookup, Sample, MAX_GAP_S};
+use super::stamp::image_stamp_s;
+use super::*;
+use crate::driver::DriverError;
+use crate::health::{DriverHealth, LinkState};
+use crate::spec::RobotSpec;
+use crate::types::{ActuatorCommand, CameraState, Odometry, Pose2, SensorFrame};
+use crate::vision::{CameraSource, Recogniser, VisionError};
+
+const W: u32 = 320;
+const H: u32 = 240;
+
+/// A driver whose clock and frames the test sets.
+#[derive(Debug, Default)]
+struct Scripted {
+    spec: RobotSpec,
+    now_s: Arc<Mutex<f64>>,
+    queue: Arc<Mutex<Vec<SensorFrame>>>,
+}
+
+impl RobotDriver for Scripted {
+    fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+    fn now_s(&self) -> f64 {
+        *self.now_s.lock().unwrap()
+    }
+    fn send(&mut self, _: &ActuatorCommand) -> Result<(), DriverError> {
+        Ok(())
+    }
+    fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError> {
+        frames.append(&mut self.queue.lock().unwrap());
+        Ok(())
+    }
+    fn health(&self) -> DriverHealth {
+        DriverHealth::default()
+    }
+}
+
+/// Frames sent by the test; `grab` blocks until one comes, errors once the test hangs up.
+struct Fed(Receiver<Mat>);
+
+impl FrameSource for Fed {
+    fn name(&self) -> &str {
+        "fed"
+    }
+    fn grab(&mut self) -> Result<Option<Mat>, VisionError> {
+        self.0.recv().map(Some).map_err(|_| VisionError::Camera {
+            source_name: "fed".into(),
+            reason: "hung up".into(),
+        })
+    }
+}
+
+fn recogniser() -> Recogniser {
+    super::recogniser(
+        &CameraConfig::new("fed", W, H),
+        &RobotSpec::default().camera,
+    )
+    .unwrap()
+}
+
+fn blank(w: u32, h: u32) -> Mat {
+    Mat::new_rows_cols_with_default(h as i32, w as i32, CV_8UC3, Scalar::all(128.0)).unwrap()
+}
+
+struct Bench {
+    camera: WithCamera<Scripted>,
+    now_s: Arc<Mutex<f64>>,
+    queue: Arc<Mutex<Vec<SensorFrame>>>,
+    feed: Sender<Mat>,
+}
+
+fn bench(config: CameraConfig) -> Bench {
+    let driver = Scripted::default();
+    let (now_s, queue) = (driver.now_s.clone(), driver.queue.clone());
+    let (feed, rx) = std::sync::mpsc::channel();
+    let mut rx = Some(rx);
+    let open: OpenSource = Box::new(move || match rx.take() {
+        Some(r) => Ok(Box::new(Fed(r)) as Box<dyn FrameSource>),
+        None => Err(VisionError::BadFrame("fed only once".into())),
+    });
+    let camera = WithCamera::new(driver, &config, recogniser(), open).unwrap();
+    Bench {
+        camera,
+        now_s,
+        queue,
+        feed,
+    }
+}
+
+fn head(stamp_s: f64, pan_rad: f64, x: f64, theta: f64) -> SensorFrame {
+    SensorFrame::Camera(CameraState {
+        stamp_s,
+        pan_rad,
+        tilt_rad: 0.0,
+        odom_pose: Pose2::new(x, 0.0, theta),
+    })
+}
+
+impl Bench {
+    fn at(&self, now_s: f64, frames: Vec<SensorFrame>) {
+        *self.now_s.lock().unwrap() = now_s;
+        self.queue.lock().unwrap().extend(frames);
+    }
+
+    /// Feeds one image and waits until the grab thread has handed it over.
+    fn feed(&self, w: u32, h: u32) {
+        let before = self.camera.stats().grabbed;
+        self.feed.send(blank(w, h)).unwrap();
+        let start = Instant::now();
+        while self.camera.stats().grabbed == before && start.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Polls until `done` or 10 s; every frame polled.
+    fn poll_until(
+        &mut self,
+        mut done: impl FnMut(&WithCamera<Scripted>, &[SensorFrame]) -> bool,
+    ) -> Vec<SensorFrame> {
+        let mut frames = Vec::new();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            self.camera.poll(&mut frames).unwrap();
+            if done(&self.camera, &frames) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        frames
+    }
+}
+
+fn detections(frames: &[SensorFrame]) -> Vec<&crate::Detections> {
+    frames
+        .iter()
+        .filter_map(|f| match f {
+            SensorFrame::Detections(d) => Some(d),
+            _ => None,
+        })
+        .collect()
+}
+
+fn sample(stamp_s: f64, pan_rad: f64, x: f64, theta: f64) -> Sample {
+    Sample {
+        stamp_s,
+        pan_rad,
+        pose_in_odom: Pose2::new(x, 2.0 * x, theta),
+    }
+}
+
+#[test]
+fn pan_and_pose_are_interpolated_at_the_stamp_on_the_shortest_arc() {
+    let mut h = History::default();
+    h.push(sample(1.0, 0.2, 0.0, 3.0));
+    h.push(sample(1.2, 0.6, 1.0, -3.0));
+    h.push(sample(1.4, 3.1, 2.0, -3.0));
+    h.push(sample(1.6, -3.1, 3.0, -3.0));
+    let Lookup::At {
+        pan_rad,
+        pose_in_odom,
+    } = h.at(1.05)
+    else {
+        panic!("{:?}", h.at(1.05));
+    };
+    assert!((pan_rad - 0.3).abs() < 1e-9, "{pan_rad}");
+    assert!((pose_in_odom.x - 0.25).abs() < 1e-9 && (pose_in_odom.y - 0.5).abs() < 1e-9);
+    // Heading 3.0 to -3.0 is 0.28 rad through pi, not 6 rad back through 0.
+    let pi = std::f64::consts::PI;
+    assert!((pose_in_odom.theta - (3.0 + 0.25 * (2.0 * pi - 6.0))).abs() < 1e-9);
+    // Pan 3.1 to -3.1 crosses pi: half way is pi itself, never near 0.
+    let Lookup::At { pan_rad, .. } = h.at(1.5) else {
+        panic!()
+    };
+    assert!((pan_rad.abs() - pi).abs() < 1e-9, "{pan_rad}");
+    let Lookup::At { pan_rad, .. } = h.at(1.45) else {
+        panic!()
+    };
+    assert!(
+        (pan_rad - (3.1 + 0.25 * (2.0 * pi - 6.2))).abs() < 1e-9,
+        "{pan_rad}"
+    );
+    // On a sample exactly, its values.
+    assert_eq!(
+        h.at(1.2),
+        Lookup::At {
+            pan_rad: 0.6,
+            pose_in_odom: Pose2::new(1.0, 2.0, -3.0)
+        }
+    );
+    assert_eq!(h.at(0.99), Lookup::TooOld);
+    assert_eq!(h.at(1.61), Lookup::Later);
+    assert_eq!(h.at(f64::NAN), Lookup::TooOld);
+    // A gap in the samples (the head silent) places nothing in it.
+    h.push(sample(1.6 + 2.0 * MAX_GAP_S + 0.1, 0.0, 4.0, 0.0));
+    assert_eq!(h.at(2.2), Lookup::Gap);
+    // Late and invalid samples are ignored.
+    h.push(sample(1.1, 9.0, 9.0, 0.0));
+    h.push(sample(5.0, f64::NAN, 0.0, 0.0));
+    assert!(matches!(h.at(1.1), Lookup::At { pan_rad, .. } if (pan_rad - 0.4).abs() < 1e-9));
+    assert_eq!(h.at(4.0), Lookup::Later);
+}
+
+#[test]
+fn an_image_is_stamped_at_arrival_less_its_age_and_the_latency() {
+    let s = image_stamp_s(100.0, Duration::from_millis(250), 0.05);
+    assert!((s - 99.7).abs() < 1e-12, "{s}");
+    assert_eq!(image_stamp_s(3.0, Duration::ZERO, 0.0), 3.0);
+}
+
+#[test]
+fn an_image_gets_the_head_angle_at_its_stamp_and_waits_for_it() {
+    let mut config = CameraConfig::new("fed", W, H);
+    // The image is stamped about 0.5 s before the clock reads when poll takes it.
+    config.latency_s = 0.5;
+    let mut b = bench(config);
+    b.at(
+        10.0,
+        vec![head(9.0, 3.0, 0.0, 0.0), head(9.4, 3.0, 0.4, 0.0)],
+    );
+    b.feed(W, H);
+    // Stamp ~9.5 is after the last head sample: held, nothing out yet.
+    let mut frames = Vec::new();
+    b.camera.poll(&mut frames).unwrap();
+    assert!(detections(&frames).is_empty());
+    assert_eq!(b.camera.stats().recognised, 0);
+    // The head reports again (now across pi): the image is placed between 9.4 and 9.6.
+    b.at(10.0, vec![head(9.6, -3.0, 0.6, 0.0)]);
+    let frames = b.poll_until(|_, f| !detections(f).is_empty());
+    let d = detections(&frames);
+    assert_eq!(d.len(), 1, "{:?}", b.camera.stats());
+    let d = d[0];
+    assert!((d.stamp_s - 9.5).abs() < 0.05, "{}", d.stamp_s);
+    assert!(
+        d.pan_rad.abs() > 3.1,
+        "the short way round through pi: {}",
+        d.pan_rad
+    );
+    assert!(
+        (d.odom_pose.x - d.stamp_s + 9.0).abs() < 1e-6,
+        "{:?}",
+        d.odom_pose
+    );
+    // The driver's own frames came through too.
+    assert_eq!(frames.len(), 2);
+    assert!(matches!(frames[0], SensorFrame::Camera(c) if c.stamp_s == 9.6));
+    let s = b.camera.stats();
+    assert_eq!((s.grabbed, s.recognised), (1, 1), "{s:?}");
+}
+
+#[test]
+fn old_wrong_size_and_too_frequent_images_are_dropped_and_counted() {
+    let mut config = CameraConfig::new("fed", W, H);
+    config.latency_s = 1.5;
+    config.recognise_period_s = 0.5;
+    let mut b = bench(config);
+    // History from 9.0: an image stamped ~8.5 is older than all of it.
+    b.at(
+        10.0,
+        vec![head(9.0, 0.0, 0.0, 0.0), head(10.0, 0.0, 0.0, 0.0)],
+    );
+    b.feed(W, H);
+    let frames = b.poll_until(|c, _| c.stats().dropped_too_old == 1);
+    assert!(detections(&frames).is_empty());
+    // Another right away is within the recognition period of the first.
+    b.feed(W, H);
+    b.poll_until(|c, _| c.stats().dropped_rate == 1);
+    b.feed(W + 2, H);
+    b.poll_until(|c, _| c.stats().dropped_wrong_size == 1);
+    // Two images before a poll: the older is replaced by the newer.
+    b.feed(W, H);
+    b.feed(W, H);
+    b.poll_until(|c, _| c.stats().dropped_superseded == 1);
+    let s = b.camera.stats();
+    assert_eq!(s.grabbed, 5, "{s:?}");
+    assert_eq!(s.recognised, 0, "{s:?}");
+    // The head silent since 10.0: a frame at ~10.5, with the clock at 12, has waited
+    // longer than MAX_HOLD_S for it.
+    b.at(12.0, vec![]);
+    b.feed(W, H);
+    b.poll_until(|c, _| c.stats().dropped_unbracketed == 1);
+    assert_eq!(b.camera.stats().recognised, 0);
+}
+
+#[test]
+fn without_a_head_images_get_pan_zero_and_the_odometry_pose() {
+    let mut config = CameraConfig::new("fed", W, H);
+    config.latency_s = 0.5;
+    let mut b = bench(config);
+    let odom = |stamp_s: f64, x: f64| {
+        SensorFrame::Odometry(Odometry {
+            stamp_s,
+            pose: Pose2::new(x, 1.0, 0.5),
+            linear_m_s: 0.0,
+            angular_rad_s: 0.0,
+        })
+    };
+    b.at(10.0, vec![odom(9.0, 0.0), odom(9.5, 0.5), odom(10.0, 1.0)]);
+    b.feed(W, H);
+    let frames = b.poll_until(|_, f| !detections(f).is_empty());
+    let d = detections(&frames);
+    assert_eq!(d.len(), 1, "{:?}", b.camera.stats());
+    let d = d[0];
+    assert_eq!(d.pan_rad, 0.0);
+    assert!(
+        (d.odom_pose.x - 0.5).abs() < 0.05 && d.odom_pose.theta == 0.5,
+        "{:?}",
+        d.odom_pose
+    );
+}
+
+#[test]
+fn dropping_does_not_hang_on_a_source_blocked_in_grab() {
+    let b = bench(CameraConfig::new("fed", W, H));
+    let Bench { camera, feed, .. } = b;
+    let start = Instant::now();
+    drop(camera);
+    assert!(
+        start.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+    // Now the blocked grab returns (an error) and its thread ends.
+    drop(feed);
+}
+
+#[test]
+fn config_defaults_and_bad_fields_are_named() {
+    let c: CameraConfig = serde_yaml_ng::from_str(
+        "source: http://10.0.0.5/video.mjpg\nimage_width_px: 640\nimage_height_px: 480\n",
+    )
+    .unwrap();
+    assert_eq!(c, CameraConfig::new("http://10.0.0.5/video.mjpg", 640, 480));
+    assert_eq!(
+        (c.latency_s, c.recognise_period_s, c.silent_timeout_s),
+        (0.05, 0.5, 2.0)
+    );
+    assert_eq!((c.backoff.initial_s, c.backoff.max_s), (0.1, 5.0));
+    assert_eq!(c.hfov_rad, None);
+    c.validate().unwrap();
+    let e = serde_yaml_ng::from_str::<CameraConfig>(
+        "source: x\nimage_width_px: 1\nimage_height_px: 1\nfps: 3\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("fps"), "{e}");
+    let bad = |f: &dyn Fn(&mut CameraConfig)| {
+        let mut c = CameraConfig::new("0", 640, 480);
+        f(&mut c);
+        c.validate().unwrap_err().to_string()
+    };
+    let e = bad(&|c| c.latency_s = -0.1);
+    assert!(e.contains("camera.latency_s") && e.contains("-0.1"), "{e}");
+    let e = bad(&|c| c.image_width_px = 0);
+    assert!(
+        e.contains("camera.image_width_px") && e.contains('0'),
+        "{e}"
+    );
+    let e = bad(&|c| c.hfov_rad = Some(4.0));
+    assert!(e.contains("camera.hfov_rad") && e.contains('4'), "{e}");
+    let e = bad(&|c| c.recognise_period_s = f64::NAN);
+    assert!(
+        e.contains("camera.recognise_period_s") && e.contains("NaN"),
+        "{e}"
+    );
+    let e = bad(&|c| c.backoff.max_s = 0.01);
+    assert!(e.contains("camera.backoff.max_s"), "{e}");
+    let e = bad(&|c| c.source = " ".into());
+    assert!(e.contains("camera.source"), "{e}");
+    // attach says the same, before building anything.
+    let mut c = CameraConfig::new("0", 640, 480);
+    c.silent_timeout_s = 0.0;
+    let e = attach(Box::new(Scripted::default()), &c)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("camera.silent_timeout_s"), "{e}");
+}
+
+#[test]
+fn a_camera_that_cannot_be_opened_is_connecting_with_its_name() {
+    let mut c = CameraConfig::new("/no/such/camera.avi", W, H);
+    c.backoff.initial_s = 0.01;
+    let robot = attach(Box::new(Scripted::default()), &c).unwrap();
+    let start = Instant::now();
+    let camera = loop {
+        let h = robot.health();
+        let cam = h
+            .devices
+            .iter()
+            .find(|d| d.device == DEVICE)
+            .unwrap()
+            .clone();
+        if cam.reconnect_attempts >= 2 || start.elapsed() > Duration::from_secs(10) {
+            break cam;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(camera.state, LinkState::Connecting);
+    let e = camera.last_error.unwrap();
+    assert!(e.contains("/no/such/camera.avi"), "{e}");
+    assert!(camera.reconnect_attempts >= 2);
+}
+
+#[test]
+fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
+    use crate::hardware::peers::CameraPeer;
+    let peer = CameraPeer::spawn_with(Box::new(|| Some(blank(W, H))), 20.0).unwrap();
+    let mut source =
+        CameraSource::open_with_timeout(&peer.url(), Some(Duration::from_secs(5))).unwrap();
+    for _ in 0..3 {
+        let image = source.grab().unwrap().unwrap();
+        assert_eq!((image.cols(), image.rows()), (W as i32, H as i32));
+    }
+    assert!(peer.frames_served() >= 3);
+    assert_eq!(peer.faults().connections(), 1);
+    // Silent: the read times out rather than blocking for ever.
+    peer.set_silent(true);
+    std::thread::sleep(Duration::from_millis(200));
+    let mut source = CameraSource::open_with_timeout(&peer.url(), Some(Duration::from_millis(500)));
+    let started = Instant::now();
+    if let Ok(s) = source.as_mut() {
+        while s.grab().is_ok() && started.elapsed() < Duration::from_secs(5) {}
+    }
+    assert!(
+        started.elapsed() < Duration::from_secs(4),
+        "{:?}",
+        started.elapsed()
+    );
+}

@@ -5,13 +5,20 @@
 //!
 //! Every peer has [`Faults`] hooks: drop the connection, go silent, send garbage, corrupt
 //! the next frames, split frames into single bytes.
+//!
+//! With feature `vision`, [`CameraPeer`] is an IP camera: an HTTP server streaming the
+//! simulator's synthetic camera image as MJPEG, which OpenCV reads like a real one.
 
+#[cfg(feature = "vision")]
+mod camera;
 mod p2os;
 mod server;
 mod sick;
 mod sim_robot;
 mod visca;
 
+#[cfg(feature = "vision")]
+pub use camera::CameraPeer;
 pub use p2os::P2osPeer;
 pub use server::{Faults, PeerServer};
 pub use sick::SickPeer;

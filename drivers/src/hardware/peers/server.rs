@@ -85,6 +85,15 @@ impl Faults {
             .is_ok()
     }
 
+    /// For peers with their own accept loop: whether to refuse, and counting a connection.
+    pub(super) fn is_refusing(&self) -> bool {
+        self.refuse.load(Ordering::Relaxed)
+    }
+
+    pub(super) fn count_connection(&self) {
+        self.connections.fetch_add(1, Ordering::Relaxed);
+    }
+
     /// Connections accepted so far.
     pub fn connections(&self) -> u32 {
         self.connections.load(Ordering::Relaxed)
