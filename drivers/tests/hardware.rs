@@ -32,17 +32,22 @@ struct Rig {
 }
 
 fn rig(dialect: Dialect) -> Rig {
+    rig_in("[]", SimConfig::default(), dialect)
+}
+
+/// The peers over a 10 m room with these objects (JSON list), the robot in the middle.
+fn rig_in(objects: &str, sim_config: SimConfig, dialect: Dialect) -> Rig {
     let world = World::from_json_str(
-        r#"{"name": "room", "walls": [[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]],
-            "objects": [], "start": {"x": 5, "y": 5, "theta": 0}}"#,
+        &format!(
+            r#"{{"name": "room", "walls": [[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]],
+                "objects": {objects}, "start": {{"x": 5, "y": 5, "theta": 0}}}}"#
+        ),
         Path::new("."),
         "room.json",
         None,
     )
     .unwrap();
-    let sim = Arc::new(SimRobot::new(
-        Simulator::new(world, SimConfig::default()).unwrap(),
-    ));
+    let sim = Arc::new(SimRobot::new(Simulator::new(world, sim_config).unwrap()));
     Rig {
         base: P2osPeer::spawn(sim.clone(), BaseModel::P3dxSh).unwrap(),
         laser: SickPeer::spawn(sim.clone(), dialect).unwrap(),
@@ -525,4 +530,169 @@ fn the_head_works_over_visca_over_ip() {
         |r, _| r.health().devices[2].faults >= 1
     ));
     assert!(robot.health().is_ok(), "{:?}", robot.health());
+}
+
+/// The camera wrapper over the same peers and a simulated IP camera (feature `vision`).
+#[cfg(feature = "vision")]
+mod camera {
+    use super::*;
+    use drivers::camera::{CameraConfig, FrameSource, OpenSource, WithCamera};
+    use drivers::hardware::peers::CameraPeer;
+    use drivers::vision::CameraSource;
+    use drivers::{Detections, DetectorModel};
+
+    /// A chair 2 m away at 45 degrees left, the simulator's synthetic camera streamed as MJPEG
+    /// over HTTP, and the robot with that camera attached. The simulator's own detector is off:
+    /// only the camera wrapper recognises.
+    fn camera_rig() -> (Rig, CameraPeer, CameraConfig) {
+        let sim_config = SimConfig {
+            camera: Some(Default::default()),
+            detector: DetectorModel {
+                enabled: false,
+                ..Default::default()
+            },
+            ..SimConfig::default()
+        };
+        let d = 2.0 / std::f64::consts::SQRT_2;
+        let chair = format!(
+            r#"[{{"label": "chair", "x": {}, "y": {}, "radius": 0.2}}]"#,
+            5.0 + d,
+            5.0 + d
+        );
+        let rig = rig_in(&chair, sim_config, Dialect::ColaA);
+        let peer = CameraPeer::spawn(rig.sim.clone(), 10.0).unwrap();
+        let mut camera = CameraConfig::new(peer.url(), 640, 480);
+        camera.recognise_period_s = 0.3;
+        camera.silent_timeout_s = 0.5;
+        (rig, peer, camera)
+    }
+
+    /// Polls every 10 ms until `done`; false after `PATIENCE_S`.
+    fn poll_until<R: RobotDriver>(
+        robot: &mut R,
+        frames: &mut Vec<SensorFrame>,
+        mut done: impl FnMut(&R, &[SensorFrame]) -> bool,
+    ) -> bool {
+        let start = Instant::now();
+        while start.elapsed().as_secs_f64() < PATIENCE_S {
+            robot.poll(frames).unwrap();
+            if done(robot, frames) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
+    }
+
+    fn detections(frames: &[SensorFrame]) -> impl Iterator<Item = &Detections> {
+        frames.iter().filter_map(|f| match f {
+            SensorFrame::Detections(d) => Some(d),
+            _ => None,
+        })
+    }
+
+    fn camera_state<R: RobotDriver>(robot: &R) -> LinkState {
+        let health = robot.health();
+        health
+            .devices
+            .iter()
+            .find(|d| d.device == "camera")
+            .unwrap()
+            .state
+    }
+
+    #[test]
+    fn camera_detections_follow_the_head_and_see_the_object_at_its_bearing() {
+        let (rig, _peer, camera) = camera_rig();
+        let hardware = HardwareRobot::new(config(&rig, Dialect::ColaA)).unwrap();
+        let mut robot = drivers::camera::attach(Box::new(hardware), &camera).unwrap();
+        let mut frames = Vec::new();
+        // Head at 0: the chair (45 degrees left) is outside the 50 degree field of view.
+        assert!(
+            poll_until(&mut robot, &mut frames, |r, f| {
+                r.health().is_ok() && detections(f).count() >= 2
+            }),
+            "{:?}",
+            robot.health()
+        );
+        for d in detections(&frames) {
+            assert!(d.pan_rad.abs() < 0.01, "{}", d.pan_rad);
+            assert!(d.detections.is_empty(), "{:?}", d.detections);
+            assert!(d.odom_pose.is_finite() && d.stamp_s <= robot.now_s());
+        }
+        robot.send(&ActuatorCommand::Pan { pan_rad: 0.6 }).unwrap();
+        frames.clear();
+        let seen = |f: &[SensorFrame]| {
+            detections(f)
+                .filter(|d| (d.pan_rad - 0.6).abs() < 0.01)
+                .filter(|d| d.detections.iter().any(|x| x.label == "chair"))
+                .count()
+        };
+        assert!(
+            poll_until(&mut robot, &mut frames, |_, f| seen(f) >= 2),
+            "{frames:?}"
+        );
+        for d in detections(&frames) {
+            // While the head turned, each frame has the angle at its stamp: between the two.
+            assert!((-0.01..=0.61).contains(&d.pan_rad), "{}", d.pan_rad);
+            if (d.pan_rad - 0.6).abs() >= 0.01 {
+                continue;
+            }
+            for x in &d.detections {
+                assert_eq!(x.label, "chair");
+                let bearing = d.odom_pose.theta + d.pan_rad + x.bearing_rad;
+                assert!(
+                    (bearing - std::f64::consts::FRAC_PI_4).abs() < 0.05,
+                    "{bearing}"
+                );
+                assert!((x.range_m - 2.0).abs() < 0.3, "{}", x.range_m);
+            }
+        }
+    }
+
+    #[test]
+    fn a_silent_camera_is_silent_in_health_then_up_again() {
+        let (rig, peer, camera) = camera_rig();
+        let hardware = HardwareRobot::new(config(&rig, Dialect::ColaA)).unwrap();
+        let recogniser = drivers::camera::recogniser(&camera, &hardware.spec().camera).unwrap();
+        let url = peer.url();
+        let open: OpenSource = Box::new(move || {
+            CameraSource::open_with_timeout(&url, Some(Duration::from_secs(5)))
+                .map(|s| Box::new(s) as Box<dyn FrameSource>)
+        });
+        let mut robot = WithCamera::new(hardware, &camera, recogniser, open).unwrap();
+        let mut frames = Vec::new();
+        assert!(poll_until(&mut robot, &mut frames, |r, _| r
+            .health()
+            .is_ok()
+            && r.stats().grabbed >= 3));
+        peer.set_silent(true);
+        assert!(poll_until(&mut robot, &mut frames, |r, _| camera_state(r)
+            == LinkState::Silent));
+        let health = robot.health();
+        let cam = health
+            .devices
+            .iter()
+            .find(|d| d.device == "camera")
+            .unwrap();
+        let e = cam.last_error.as_deref().unwrap();
+        assert!(e.contains("no frame") && e.contains(&peer.url()), "{e}");
+        assert_eq!(cam.faults, 1);
+        // The other devices are unaffected.
+        assert!(health
+            .devices
+            .iter()
+            .filter(|d| d.device != "camera")
+            .all(|d| d.state == LinkState::Up));
+        peer.set_silent(false);
+        let grabbed = robot.stats().grabbed;
+        assert!(poll_until(&mut robot, &mut frames, |r, _| camera_state(r)
+            == LinkState::Up
+            && r.stats().grabbed > grabbed + 2));
+        assert_eq!(
+            robot.stats().reopened,
+            0,
+            "the stream resumed on the same connection"
+        );
+    }
 }
