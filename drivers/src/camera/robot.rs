@@ -251,6 +251,8 @@ impl<D: RobotDriver> RobotDriver for WithCamera<D> {
     fn poll(&mut self, frames: &mut Vec<SensorFrame>) -> Result<(), DriverError> {
         let first = frames.len();
         self.inner.poll(frames)?;
+        // A driver is to append only; one that removed frames must not make this panic.
+        let first = first.min(frames.len());
         self.learn(&frames[first..]);
         let now_s = self.inner.now_s();
         self.accept(now_s);

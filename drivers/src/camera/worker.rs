@@ -43,7 +43,7 @@ pub(super) fn run(
     }
 }
 
-/// Keeps `Arc` out of the signature above while letting the spawner share the counters.
+/// Starts the recognition thread.
 pub(super) fn spawn(
     recogniser: Recogniser,
     jobs: Receiver<Job>,
