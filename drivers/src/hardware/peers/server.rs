@@ -85,11 +85,14 @@ impl Faults {
             .is_ok()
     }
 
-    /// For peers with their own accept loop: whether to refuse, and counting a connection.
+    /// For peers with their own accept loop (the camera): whether to refuse, and counting a
+    /// connection.
+    #[cfg(feature = "vision")]
     pub(super) fn is_refusing(&self) -> bool {
         self.refuse.load(Ordering::Relaxed)
     }
 
+    #[cfg(feature = "vision")]
     pub(super) fn count_connection(&self) {
         self.connections.fetch_add(1, Ordering::Relaxed);
     }
