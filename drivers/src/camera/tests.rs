@@ -440,3 +440,71 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
         started.elapsed()
     );
 }
+
+#[test]
+fn a_ros_robot_with_the_camera_sees_the_object_ahead() {
+    use crate::hardware::peers::CameraPeer;
+    use crate::rosbridge::{PeerConfig, SimPeer};
+    use crate::{DetectorModel, RosbridgeConfig, RosbridgeRobot, SimConfig, Simulator, World};
+    // A chair 2 m straight ahead; no pan head, so the camera is fixed at pan 0.
+    let world = World::from_json_str(
+        r#"{"name": "room", "walls": [[[0, 0], [6, 0], [6, 6], [0, 6], [0, 0]]],
+            "objects": [{"label": "chair", "x": 4, "y": 3, "radius": 0.2}],
+            "start": {"x": 2, "y": 3, "theta": 0}}"#,
+        std::path::Path::new("."),
+        "room.json",
+        None,
+    )
+    .unwrap();
+    let sim_config = SimConfig {
+        camera: Some(Default::default()),
+        detector: DetectorModel {
+            enabled: false,
+            ..Default::default()
+        },
+        ..SimConfig::default()
+    };
+    let ros = Arc::new(
+        SimPeer::start(
+            Simulator::new(world, sim_config).unwrap(),
+            PeerConfig::default(),
+        )
+        .unwrap(),
+    );
+    let sim = ros.clone();
+    let render = Box::new(move || sim.with_sim(|s| s.camera_frame()).and_then(Result::ok));
+    let camera_peer = CameraPeer::spawn_with(render, 10.0).unwrap();
+    let robot = RosbridgeRobot::connect(RosbridgeConfig {
+        url: ros.url(),
+        ..RosbridgeConfig::default()
+    })
+    .unwrap();
+    let mut config = CameraConfig::new(camera_peer.url(), 640, 480);
+    config.recognise_period_s = 0.3;
+    let mut robot = attach(Box::new(robot), &config).unwrap();
+    let mut frames = Vec::new();
+    let start = Instant::now();
+    let chair = |f: &[SensorFrame]| {
+        detections(f)
+            .into_iter()
+            .filter(|d| d.detections.iter().any(|x| x.label == "chair"))
+            .count()
+    };
+    while chair(&frames) < 2 && start.elapsed() < Duration::from_secs(20) {
+        robot.poll(&mut frames).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(chair(&frames) >= 2, "{:?}", robot.health());
+    for d in detections(&frames) {
+        assert_eq!(d.pan_rad, 0.0);
+        assert!((d.odom_pose.x - 2.0).abs() < 0.01, "{:?}", d.odom_pose);
+        for x in &d.detections {
+            assert_eq!(x.label, "chair");
+            assert!(
+                x.bearing_rad.abs() < 0.03 && (x.range_m - 2.0).abs() < 0.3,
+                "{x:?}"
+            );
+        }
+    }
+    assert!(robot.health().is_ok(), "{:?}", robot.health());
+}

@@ -73,6 +73,7 @@ pub(super) struct Control {
 #[derive(Debug)]
 pub struct SimPeer {
     addr: SocketAddr,
+    sim: Arc<Mutex<Simulator>>,
     control: Arc<Mutex<Control>>,
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<()>>,
@@ -85,9 +86,10 @@ impl SimPeer {
         let addr = listener.local_addr()?;
         let control = Arc::new(Mutex::new(Control::default()));
         let stop = Arc::new(AtomicBool::new(false));
+        let sim = Arc::new(Mutex::new(sim));
         let server = Server {
             listener,
-            sim,
+            sim: sim.clone(),
             config,
             control: control.clone(),
             stop: stop.clone(),
@@ -99,6 +101,7 @@ impl SimPeer {
             .spawn(move || server.run())?;
         Ok(Self {
             addr,
+            sim,
             control,
             stop,
             handle: Some(handle),
@@ -107,6 +110,12 @@ impl SimPeer {
 
     pub fn url(&self) -> String {
         format!("ws://{}", self.addr)
+    }
+
+    /// Runs `f` on the peer's simulator (its lock held; the peer waits meanwhile): for a
+    /// camera peer rendering its image, or a test reading the true state.
+    pub fn with_sim<R>(&self, f: impl FnOnce(&mut Simulator) -> R) -> R {
+        f(&mut lock(&self.sim))
     }
 
     pub fn log(&self) -> PeerLog {

@@ -39,7 +39,8 @@ pub(super) struct Conn {
 
 pub(super) struct Server {
     pub listener: TcpListener,
-    pub sim: Simulator,
+    /// Shared with [`SimPeer::with_sim`](super::SimPeer::with_sim) (a camera peer renders from it).
+    pub sim: Arc<Mutex<Simulator>>,
     pub config: PeerConfig,
     pub control: Arc<Mutex<Control>>,
     pub stop: Arc<AtomicBool>,
@@ -187,7 +188,7 @@ impl Server {
             Some("publish") if topic == "/cmd_vel" => {
                 match messages::decode_twist(op.get("msg").unwrap_or(&Value::Null)) {
                     Ok(v) => {
-                        let _ = self.sim.send(&ActuatorCommand::Velocity(v));
+                        let _ = lock(&self.sim).send(&ActuatorCommand::Velocity(v));
                         let at_s = self.start.elapsed().as_secs_f64();
                         push_bounded(&mut lock(&self.control).log.twists, (at_s, v));
                         None
@@ -198,7 +199,7 @@ impl Server {
             Some("publish") if topic == "/head/pan_cmd" => {
                 match messages::decode_float64(op.get("msg").unwrap_or(&Value::Null)) {
                     Ok(pan_rad) => {
-                        let _ = self.sim.send(&ActuatorCommand::Pan { pan_rad });
+                        let _ = lock(&self.sim).send(&ActuatorCommand::Pan { pan_rad });
                         push_bounded(&mut lock(&self.control).log.pan_targets_rad, pan_rad);
                         None
                     }
@@ -214,16 +215,20 @@ impl Server {
     /// Steps the simulator up to wall time and publishes its frames.
     fn step(&mut self) {
         let elapsed_s = self.start.elapsed().as_secs_f64();
-        let dt_s = self.sim.config().dt_s;
-        for _ in 0..MAX_STEPS_PER_LOOP {
-            if self.sim.time_s() + dt_s > elapsed_s {
-                break;
-            }
-            self.sim.step();
-        }
         let mut frames = Vec::new();
-        let _ = self.sim.poll(&mut frames);
-        lock(&self.control).log.true_pose = self.sim.true_pose();
+        let true_pose = {
+            let mut sim = lock(&self.sim);
+            let dt_s = sim.config().dt_s;
+            for _ in 0..MAX_STEPS_PER_LOOP {
+                if sim.time_s() + dt_s > elapsed_s {
+                    break;
+                }
+                sim.step();
+            }
+            let _ = sim.poll(&mut frames);
+            sim.true_pose()
+        };
+        lock(&self.control).log.true_pose = true_pose;
         let ros2 = self.config.ros2_stamps;
         let epoch_s = self.config.stamp_epoch_s;
         for frame in frames {
@@ -273,7 +278,7 @@ impl Server {
             stamp_s: self.config.stamp_epoch_s,
             parent_frame: "base_link".into(),
             child_frame: "laser".into(),
-            pose: self.sim.config().robot.laser.laser_in_robot,
+            pose: lock(&self.sim).config().robot.laser.laser_in_robot,
             upside_down: self.config.laser_upside_down,
         };
         let msg = messages::encode_tf(&[mount], self.config.ros2_stamps);
