@@ -426,16 +426,25 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
     }
     assert!(peer.frames_served() >= 3);
     assert_eq!(peer.faults().connections(), 1);
-    // Silent: the read times out rather than blocking for ever.
+    // Silent: the open stream's read times out rather than blocking for ever.
+    let mut source =
+        CameraSource::open_with_timeout(&peer.url(), Some(Duration::from_millis(500))).unwrap();
+    source.grab().unwrap().unwrap();
+    assert_eq!(peer.faults().connections(), 2);
     peer.set_silent(true);
-    std::thread::sleep(Duration::from_millis(200));
-    let mut source = CameraSource::open_with_timeout(&peer.url(), Some(Duration::from_millis(500)));
     let started = Instant::now();
-    if let Ok(s) = source.as_mut() {
-        while s.grab().is_ok() && started.elapsed() < Duration::from_secs(5) {}
+    while started.elapsed() < Duration::from_secs(10) {
+        match source.grab() {
+            Ok(Some(_)) => continue,
+            Ok(None) => panic!("a stream has no end"),
+            Err(e) => {
+                assert!(e.to_string().contains(&peer.url()), "{e}");
+                break;
+            }
+        }
     }
     assert!(
-        started.elapsed() < Duration::from_secs(4),
+        started.elapsed() < Duration::from_secs(3),
         "{:?}",
         started.elapsed()
     );
