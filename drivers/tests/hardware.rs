@@ -536,9 +536,8 @@ fn the_head_works_over_visca_over_ip() {
 #[cfg(feature = "vision")]
 mod camera {
     use super::*;
-    use drivers::camera::{CameraConfig, FrameSource, OpenSource, WithCamera};
+    use drivers::camera::{CameraConfig, WithCamera};
     use drivers::hardware::peers::CameraPeer;
-    use drivers::vision::CameraSource;
     use drivers::{Detections, DetectorModel};
 
     /// A chair 2 m away at 45 degrees left, the simulator's synthetic camera streamed as MJPEG
@@ -655,11 +654,7 @@ mod camera {
         let (rig, peer, camera) = camera_rig();
         let hardware = HardwareRobot::new(config(&rig, Dialect::ColaA)).unwrap();
         let recogniser = drivers::camera::recogniser(&camera, &hardware.spec().camera).unwrap();
-        let url = peer.url();
-        let open: OpenSource = Box::new(move || {
-            CameraSource::open_with_timeout(&url, Some(Duration::from_secs(5)))
-                .map(|s| Box::new(s) as Box<dyn FrameSource>)
-        });
+        let open = drivers::camera::open_source(&camera);
         let mut robot = WithCamera::new(hardware, &camera, recogniser, open).unwrap();
         let mut frames = Vec::new();
         assert!(poll_until(&mut robot, &mut frames, |r, _| r

@@ -55,20 +55,28 @@ pub fn recogniser(config: &CameraConfig, camera: &CameraSpec) -> Result<Recognis
     Ok(Recogniser::new(library, intrinsics)?)
 }
 
+/// Opens `config.source` with OpenCV, with the stream timeout. `config` must be valid.
+pub fn open_source(config: &CameraConfig) -> OpenSource {
+    let source = config.source.clone();
+    // `validate` bounds `silent_timeout_s` to (0, 3600]; the fallback is for an unvalidated one.
+    let timeout =
+        Duration::try_from_secs_f64((2.0 * config.silent_timeout_s).max(MIN_STREAM_TIMEOUT_S))
+            .unwrap_or(Duration::from_secs_f64(MIN_STREAM_TIMEOUT_S));
+    Box::new(move || {
+        CameraSource::open_with_timeout(&source, Some(timeout))
+            .map(|s| Box::new(s) as Box<dyn FrameSource>)
+    })
+}
+
 /// `inner` with the camera `config` describes: validates it, loads the object library,
 /// and starts reading the camera (opened on its own thread: until it opens, the `camera`
-/// device is Connecting with the reason).
+/// device is Connecting with the reason). For [`WithCamera::stats`], build the
+/// [`WithCamera`] yourself from [`recogniser`] and [`open_source`].
 pub fn attach(
     inner: Box<dyn RobotDriver>,
     config: &CameraConfig,
 ) -> Result<Box<dyn RobotDriver>, CameraError> {
     let recogniser = recogniser(config, &inner.spec().camera)?;
-    let source = config.source.clone();
-    let timeout =
-        Duration::from_secs_f64((2.0 * config.silent_timeout_s).max(MIN_STREAM_TIMEOUT_S));
-    let open: OpenSource = Box::new(move || {
-        CameraSource::open_with_timeout(&source, Some(timeout))
-            .map(|s| Box::new(s) as Box<dyn FrameSource>)
-    });
+    let open = open_source(config);
     Ok(Box::new(WithCamera::new(inner, config, recogniser, open)?))
 }
