@@ -41,3 +41,13 @@ hardware:
   command_timeout_s: 0.5
   # Reconnection after a dropped link: 0.1 s, doubling up to 5 s.
   backoff: {initial_s: 0.1, max_s: 5.0, handshake_timeout_s: 2.0}
+
+# The head's video through a USB capture card (or an IP camera's stream: source:
+# "http://192.168.0.100/video.mjpg"). Each frame is recognised (OpenCV) and tagged with the
+# head's pan angle and the robot's pose when it was taken (docs/hardware.md, Camera).
+camera:
+  source: /dev/video0
+  image_width_px: 640
+  image_height_px: 480
+  latency_s: 0.05
+  recognise_period_s: 0.5

@@ -31,3 +31,9 @@ rosbridge:
   # and where pan targets go.
   # pan_topic: /head/pan
   # pan_command_topic: /head/pan_cmd
+
+# A camera on the robot, e.g. through web_video_server's MJPEG stream of an image topic:
+# camera:
+#   source: "http://192.168.1.42:8080/stream?topic=/camera/image_raw"
+#   image_width_px: 640
+#   image_height_px: 480

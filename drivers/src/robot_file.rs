@@ -21,6 +21,11 @@ pub struct RobotFile {
     pub hardware: Option<HardwareConfig>,
     #[serde(default)]
     pub rosbridge: Option<RosbridgeConfig>,
+    /// A camera whose frames are recognised (OpenCV) and tagged with the head's pan angle
+    /// and the robot's pose at the moment each was taken (docs/hardware.md, Camera).
+    #[cfg(feature = "vision")]
+    #[serde(default)]
+    pub camera: Option<crate::camera::CameraConfig>,
 }
 
 fn default_name() -> String {
@@ -109,6 +114,10 @@ impl RobotFile {
             (Some(h), None) => h.validate().map_err(|e| invalid(e.to_string()))?,
             (None, Some(r)) => r.validate().map_err(|e| invalid(e.to_string()))?,
         }
+        #[cfg(feature = "vision")]
+        if let Some(c) = &self.camera {
+            c.validate().map_err(|e| invalid(e.to_string()))?;
+        }
         Ok(())
     }
 
@@ -125,6 +134,10 @@ impl RobotFile {
             }
             (None, None) => return Err(start("no driver section".into())),
         };
+        #[cfg(feature = "vision")]
+        if let Some(c) = &self.camera {
+            return crate::camera::attach(driver, c).map_err(|e| start(e.to_string()));
+        }
         Ok(driver)
     }
 }
@@ -193,11 +206,26 @@ hardware:
         let h = pioneer.hardware.unwrap();
         assert!(h.head.is_some());
         assert_eq!(h.laser.expected_beams, Some(541));
+        #[cfg(feature = "vision")]
+        assert_eq!(pioneer.camera.unwrap().source, "/dev/video0");
         let ros = RobotFile::parse(include_str!("../../docs/robots/ros-robot.yaml")).unwrap();
         assert_eq!(ros.kind(), DriverKind::Rosbridge);
         let r = ros.rosbridge.unwrap();
         assert!(r.laser_from_tf);
         assert!((r.max_linear_m_s - 0.25).abs() < 1e-12);
+    }
+
+    #[cfg(feature = "vision")]
+    #[test]
+    fn a_camera_block_is_checked() {
+        let with = format!(
+            "{HARDWARE}camera: {{source: 'http://10.0.0.9/video.mjpg', image_width_px: 640, image_height_px: 480}}\n"
+        );
+        let f = RobotFile::parse(&with).unwrap();
+        assert_eq!(f.camera.unwrap().image_width_px, 640);
+        let bad = with.replace("640", "0");
+        let e = RobotFile::parse(&bad).unwrap_err().to_string();
+        assert!(e.contains("camera.image_width_px"), "{e}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Real robots, end to end: the simulator served over the robots' own protocols (a P2OS base,
-//! a SICK laser and a VISCA head; a rosbridge server), driven by the server through the real
-//! drivers, in real time, on a small room. Faults (a silent laser, a dropped rosbridge link)
+//! a SICK laser, a VISCA head and an MJPEG IP camera; a rosbridge server), driven by the
+//! server through the real drivers, in real time, on a small room. Faults (a silent laser, a dropped rosbridge link)
 //! stop the robot and hold the mission, which goes on when the data come back; the emergency
 //! stop holds it until released. The map stays true to the room throughout.
 
@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use axum::http::StatusCode;
 use drivers::hardware::p2os::BaseModel;
-use drivers::hardware::peers::{P2osPeer, SickPeer, SimRobot, ViscaPeer};
+use drivers::hardware::peers::{CameraPeer, P2osPeer, SickPeer, SimRobot, ViscaPeer};
 use drivers::hardware::sick::Dialect;
 use drivers::hardware::visca::HeadModel;
 use drivers::rosbridge::{PeerConfig, SimPeer};
@@ -34,9 +34,14 @@ const ROOM: &str = r#"{"name": "room",
 const MISSION_PATIENCE: Duration = Duration::from_secs(400);
 const PATIENCE: Duration = Duration::from_secs(30);
 
-fn simulator() -> Simulator {
+/// The room's simulator; with `camera`, it renders the synthetic camera's images too.
+fn simulator(camera: bool) -> Simulator {
     let world = World::from_json_str(ROOM, Path::new("."), "room.json", None).unwrap();
-    Simulator::new(world, SimConfig::default()).unwrap()
+    let config = SimConfig {
+        camera: camera.then(Default::default),
+        ..SimConfig::default()
+    };
+    Simulator::new(world, config).unwrap()
 }
 
 /// A minimal HTTP/1.1 client for the spawned server: status and JSON body.
@@ -199,10 +204,12 @@ fn is_over(v: &Value) -> bool {
 
 #[test]
 fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser() {
-    let sim = Arc::new(SimRobot::new(simulator()));
+    let sim = Arc::new(SimRobot::new(simulator(true)));
     let base = P2osPeer::spawn(sim.clone(), BaseModel::P3dx).unwrap();
     let laser = SickPeer::spawn(sim.clone(), Dialect::ColaB).unwrap();
     let head = ViscaPeer::spawn(sim.clone(), HeadModel::EviD70, 1).unwrap();
+    // An IP camera: the simulator's synthetic images as an MJPEG stream over HTTP.
+    let camera = CameraPeer::spawn(sim.clone(), 10.0).unwrap();
     let dir = temp_dir("robot-hardware");
     let file = dir.join("pioneer.yaml");
     std::fs::write(
@@ -217,10 +224,12 @@ fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser
                  dialect: cola_b\n    \
                  laser_in_robot: {{x: 0.0, y: 0.0, theta: 0.0}}\n  \
                head: {{link: {{type: tcp, address: '{}'}}, model: evi_d70}}\n  \
-               backoff: {{initial_s: 0.05, max_s: 0.5}}\n",
+               backoff: {{initial_s: 0.05, max_s: 0.5}}\n\
+             camera: {{source: '{}', image_width_px: 640, image_height_px: 480}}\n",
             base.address(),
             laser.address(),
-            head.address()
+            head.address(),
+            camera.url()
         ),
     )
     .unwrap();
@@ -240,7 +249,7 @@ fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser
         .iter()
         .map(|d| d["device"].as_str().unwrap())
         .collect();
-    assert_eq!(devices, ["base", "laser", "head"]);
+    assert_eq!(devices, ["base", "laser", "head", "camera"]);
 
     let (code, started, _) = http(&served.addr, "POST", "/api/mission/start");
     assert_eq!(code, 200, "{started}");
@@ -307,6 +316,25 @@ fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser
     );
     let (_, _, pgm) = http(&served.addr, "GET", "/api/map.pgm");
     let (_, _, yaml) = http(&served.addr, "GET", "/api/map.yaml");
+    // The camera's frames, tagged with the head's angle, found the chair where it is.
+    let (_, map, _) = http(&served.addr, "GET", "/api/map");
+    let chairs: Vec<&Value> = map["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["label"] == "chair")
+        .collect();
+    assert_eq!(chairs.len(), 1, "{}", map["objects"]);
+    let mean = &chairs[0]["mean"];
+    let in_room = Pose2::new(1.0, 1.5, 0.0).compose(&Pose2::new(
+        mean[0].as_f64().unwrap(),
+        mean[1].as_f64().unwrap(),
+        0.0,
+    ));
+    assert!(
+        in_room.distance_to(&Pose2::new(3.2, 2.2, 0.0)) < 0.25,
+        "the chair is at {in_room:?}, not (3.2, 2.2)"
+    );
     // P2OS counts its odometry from where the base was switched on: the start pose.
     assert_map_true_to_room(
         &pgm,
@@ -317,7 +345,7 @@ fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_dropped_link() {
-    let peer = SimPeer::start(simulator(), PeerConfig::default()).unwrap();
+    let peer = SimPeer::start(simulator(false), PeerConfig::default()).unwrap();
     let file = RobotFile::parse(&format!(
         "name: turtle\n\
          rosbridge:\n  \
