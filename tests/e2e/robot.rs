@@ -203,7 +203,7 @@ fn is_over(v: &Value) -> bool {
 }
 
 #[test]
-fn a_pioneer_over_p2os_sick_and_visca_completes_a_mission_through_a_silent_laser() {
+fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a_silent_laser() {
     let sim = Arc::new(SimRobot::new(simulator(true)));
     let base = P2osPeer::spawn(sim.clone(), BaseModel::P3dx).unwrap();
     let laser = SickPeer::spawn(sim.clone(), Dialect::ColaB).unwrap();
