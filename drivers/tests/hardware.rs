@@ -441,10 +441,10 @@ fn a_silent_laser_goes_silent_then_up_when_it_resumes() {
 
 #[test]
 fn config_is_strict_and_names_bad_fields() {
-    let text = r#"{"base": {"link": {"serial": {"path": "/dev/ttyUSB0", "baud": 9600}}, "model": "p3dx-sh"},
-        "laser": {"link": {"tcp": {"address": "192.168.0.1:2111"}}, "model": "lms1xx", "dialect": "cola_a",
+    let text = r#"{"base": {"link": {"type": "serial", "path": "/dev/ttyUSB0", "baud": 9600}, "model": "p3dx-sh"},
+        "laser": {"link": {"type": "tcp", "address": "192.168.0.1:2111"}, "model": "lms1xx", "dialect": "cola_a",
                   "laser_in_robot": {"x": 0.1, "y": 0.0, "theta": 0.0}},
-        "head": {"link": {"serial": {"path": "/dev/ttyUSB1", "baud": 9600}}, "model": "evi_d70"}}"#;
+        "head": {"link": {"type": "serial", "path": "/dev/ttyUSB1", "baud": 9600}, "model": "evi_d70"}}"#;
     let config: HardwareConfig = serde_json::from_str(text).unwrap();
     config.validate().unwrap();
     assert_eq!(config.command_timeout_s, 0.5);
