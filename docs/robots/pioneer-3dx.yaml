@@ -41,6 +41,13 @@ hardware:
   command_timeout_s: 0.5
   # Reconnection after a dropped link: 0.1 s, doubling up to 5 s.
   backoff: {initial_s: 0.1, max_s: 5.0, handshake_timeout_s: 2.0}
+  # What the engine plans with; a missing field keeps the Pioneer 3-DX default. The head's
+  # pan axis sits 12 cm ahead of the centre: camera poses are reported from there.
+  spec:
+    radius_m: 0.26
+    camera:
+      hfov_rad: 0.84
+      head_in_robot: {x: 0.12, y: 0.0, theta: 0.0}
 
 # The head's video through a USB capture card (or an IP camera's stream: source:
 # "http://192.168.0.100/video.mjpg"). Each frame is recognised (OpenCV) and tagged with the

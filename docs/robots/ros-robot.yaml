@@ -31,6 +31,11 @@ rosbridge:
   # and where pan targets go.
   # pan_topic: /head/pan
   # pan_command_topic: /head/pan_cmd
+  # The camera's optics and where its (pan) axis sits on the base; a missing field keeps
+  # its default.
+  camera:
+    hfov_rad: 1.05
+    head_in_robot: {x: 0.05, y: 0.0, theta: 0.0}
 
 # A camera on the robot, e.g. through web_video_server's MJPEG stream of an image topic:
 # camera:

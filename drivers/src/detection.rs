@@ -41,7 +41,8 @@ pub struct ImageCrop {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Detections {
     pub stamp_s: f64,
-    /// Robot pose in the odometry frame when the image was taken.
+    /// Pose of the head's pan axis in the odometry frame when the image was taken (the
+    /// robot's pose composed with `CameraSpec::head_in_robot`).
     pub odom_pose: Pose2,
     /// Pan angle of the head for this image, relative to the robot's heading.
     pub pan_rad: f64,

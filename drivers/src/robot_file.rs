@@ -206,6 +206,9 @@ hardware:
         let h = pioneer.hardware.unwrap();
         assert!(h.head.is_some());
         assert_eq!(h.laser.expected_beams, Some(541));
+        assert!((h.spec.camera.head_in_robot.x - 0.12).abs() < 1e-12);
+        // Unset spec fields keep the defaults.
+        assert_eq!(h.spec.max_linear_m_s, crate::RobotSpec::default().max_linear_m_s);
         #[cfg(feature = "vision")]
         assert_eq!(pioneer.camera.unwrap().source, "/dev/video0");
         let ros = RobotFile::parse(include_str!("../../docs/robots/ros-robot.yaml")).unwrap();
@@ -213,6 +216,7 @@ hardware:
         let r = ros.rosbridge.unwrap();
         assert!(r.laser_from_tf);
         assert!((r.max_linear_m_s - 0.25).abs() < 1e-12);
+        assert!((r.camera.head_in_robot.x - 0.05).abs() < 1e-12);
     }
 
     #[cfg(feature = "vision")]

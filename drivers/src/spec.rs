@@ -4,8 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::types::Pose2;
 
-/// Laser scanner geometry.
+/// Laser scanner geometry. In a file, a missing field takes [`RobotSpec::default`]'s value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LaserSpec {
     /// Total field of view, centred on the scanner's x axis.
     pub fov_rad: f64,
@@ -25,6 +26,7 @@ impl LaserSpec {
 
 /// Pan-tilt camera geometry and the distances at which objects can be recognised.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CameraSpec {
     /// Horizontal field of view.
     pub hfov_rad: f64,
@@ -36,10 +38,15 @@ pub struct CameraSpec {
     pub perception_min_m: f64,
     /// Objects farther than this are too small in the image to recognise.
     pub perception_max_m: f64,
+    /// Where the head's pan axis sits on the robot (`robot_from_head`; its heading is the
+    /// camera's direction at pan 0). Default at the centre, facing forward. Drivers report
+    /// camera poses through it (`CameraState::odom_pose`, `Detections::odom_pose`).
+    pub head_in_robot: Pose2,
 }
 
-/// The robot as a whole.
+/// The robot as a whole. In a file, a missing field takes [`RobotSpec::default`]'s value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
     /// Radius of the circular footprint.
     pub radius_m: f64,
@@ -71,7 +78,20 @@ impl Default for RobotSpec {
                 pan_rate_rad_s: 60.0_f64.to_radians(),
                 perception_min_m: 0.5,
                 perception_max_m: 3.0,
+                head_in_robot: Pose2::new(0.0, 0.0, 0.0),
             },
         }
+    }
+}
+
+impl Default for LaserSpec {
+    fn default() -> Self {
+        RobotSpec::default().laser
+    }
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        RobotSpec::default().camera
     }
 }

@@ -98,7 +98,9 @@ pub struct CameraState {
     pub stamp_s: f64,
     pub pan_rad: f64,
     pub tilt_rad: f64,
-    /// Robot pose in the odometry frame when the head was at this angle.
+    /// Pose of the head's pan axis in the odometry frame when the head was at this angle:
+    /// the robot's pose composed with `CameraSpec::head_in_robot` (the robot's own pose for
+    /// a head at the centre).
     pub odom_pose: Pose2,
 }
 

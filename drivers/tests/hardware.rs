@@ -267,7 +267,10 @@ fn velocity_is_clamped_on_the_wire_and_the_watchdog_stops_the_base() {
 #[test]
 fn pan_is_clamped_to_the_head_range_and_reported_with_the_pose() {
     let rig = rig(Dialect::ColaB);
-    let mut robot = HardwareRobot::new(config(&rig, Dialect::ColaB)).unwrap();
+    let mut cfg = config(&rig, Dialect::ColaB);
+    // The head 0.2 m ahead of the centre: camera frames carry the head's pose.
+    cfg.spec.camera.head_in_robot = Pose2::new(0.2, 0.0, 0.0);
+    let mut robot = HardwareRobot::new(cfg).unwrap();
     let mut frames = Vec::new();
     up_and_flowing(&mut robot, &mut frames);
     robot.send(&ActuatorCommand::Pan { pan_rad: 3.0 }).unwrap();
@@ -281,6 +284,28 @@ fn pan_is_clamped_to_the_head_range_and_reported_with_the_pose() {
         },
     );
     assert!(ok, "head never reached the clamped pan");
+    // The base stands still: the head's pose is the odometry pose moved 0.2 m forward.
+    let odom = frames
+        .iter()
+        .rev()
+        .find_map(|f| match f {
+            SensorFrame::Odometry(o) => Some(o.pose),
+            _ => None,
+        })
+        .unwrap();
+    let head = frames
+        .iter()
+        .rev()
+        .find_map(|f| match f {
+            SensorFrame::Camera(c) => Some(c.odom_pose),
+            _ => None,
+        })
+        .unwrap();
+    let expected = odom.compose(&Pose2::new(0.2, 0.0, 0.0));
+    assert!(
+        head.distance_to(&expected) < 0.01,
+        "{head:?} vs {expected:?}"
+    );
     assert!((rig.sim.with(|s| s.pan_rad()) - half_pi).abs() < 0.01);
     assert!(robot
         .send(&ActuatorCommand::Pan { pan_rad: f64::NAN })

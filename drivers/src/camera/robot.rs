@@ -153,6 +153,8 @@ impl<D: RobotDriver> WithCamera<D> {
     }
 
     fn learn(&mut self, frames: &[SensorFrame]) {
+        // Without a head, the camera's pose is the robot's through the mount.
+        let head_in_robot = self.inner.spec().camera.head_in_robot;
         for f in frames {
             match f {
                 SensorFrame::Camera(c) => {
@@ -166,7 +168,7 @@ impl<D: RobotDriver> WithCamera<D> {
                 SensorFrame::Odometry(o) => self.odometry.push(Sample {
                     stamp_s: o.stamp_s,
                     pan_rad: 0.0,
-                    pose_in_odom: o.pose,
+                    pose_in_odom: o.pose.compose(&head_in_robot),
                 }),
                 SensorFrame::Laser(_) | SensorFrame::Detections(_) => {}
             }

@@ -218,6 +218,9 @@ impl HardwareConfig {
         let m = self.laser.laser_in_robot;
         let finite = if m.is_finite() { 0.0 } else { f64::NAN };
         check("laser.laser_in_robot", finite, "finite", true)?;
+        let head = self.spec.camera.head_in_robot;
+        let finite = if head.is_finite() { 0.0 } else { f64::NAN };
+        check("spec.camera.head_in_robot", finite, "finite", true)?;
         if let Some(n) = self.laser.expected_beams {
             check(
                 "laser.expected_beams",

@@ -199,7 +199,7 @@ impl HardwareRobot {
                     SensorFrame::Laser(s)
                 }
                 Pending::Head(mut c) => {
-                    c.odom_pose = pose;
+                    c.odom_pose = pose.compose(&self.spec.camera.head_in_robot);
                     SensorFrame::Camera(c)
                 }
             });

@@ -205,6 +205,12 @@ impl RosbridgeConfig {
         }
         let cam = &self.camera;
         check("camera.pan_min_rad", cam.pan_min_rad, "finite", true)?;
+        let finite = if cam.head_in_robot.is_finite() {
+            0.0
+        } else {
+            f64::NAN
+        };
+        check("camera.head_in_robot", finite, "finite", true)?;
         check(
             "camera.pan_max_rad",
             cam.pan_max_rad,

@@ -165,14 +165,16 @@ impl RosbridgeRobot {
                         frames.push(SensorFrame::Odometry(odom));
                         // No head topic: a fixed camera, reported with each pose.
                         if self.config.pan_topic.is_none() {
-                            frames.push(camera(odom.stamp_s, 0.0, odom.pose));
+                            let head = self.spec.camera.head_in_robot;
+                            frames.push(camera(odom.stamp_s, 0.0, odom.pose.compose(&head)));
                         }
                     }
                 }
                 Inbound::Pan { pan_rad, arrival_s } => {
                     // Without odometry yet there is no pose to report it with.
                     if let Some(pose) = self.history.pose_at(arrival_s) {
-                        frames.push(camera(arrival_s, pan_rad, pose));
+                        let head = self.spec.camera.head_in_robot;
+                        frames.push(camera(arrival_s, pan_rad, pose.compose(&head)));
                     }
                 }
                 Inbound::Scan {

@@ -120,6 +120,13 @@ impl SimConfig {
         ] {
             require(field, v, positive, v > 0.0)?;
         }
+        let mount = c.head_in_robot;
+        require(
+            "robot.camera.head_in_robot",
+            if mount.is_finite() { 0.0 } else { f64::NAN },
+            "finite",
+            true,
+        )?;
         require(
             "robot.laser.fov_rad",
             l.fov_rad,

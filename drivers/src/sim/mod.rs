@@ -269,6 +269,9 @@ impl Simulator {
     fn emit_frames(&mut self) {
         let stamp_s = self.time_s();
         let odom_pose = self.odom_pose;
+        // The camera sits on the head's pan axis, wherever it is mounted.
+        let head_in_robot = self.config.robot.camera.head_in_robot;
+        let head_in_odom = odom_pose.compose(&head_in_robot);
         self.queue.push(SensorFrame::Odometry(Odometry {
             stamp_s,
             pose: odom_pose,
@@ -279,7 +282,7 @@ impl Simulator {
             stamp_s,
             pan_rad: self.pan_rad,
             tilt_rad: 0.0,
-            odom_pose,
+            odom_pose: head_in_odom,
         }));
         // Scan n is due at n * period; the half-step slack absorbs rounding in the times.
         let due_s = self.scans as f64 * self.config.laser_period_s;
@@ -300,7 +303,7 @@ impl Simulator {
         let due_s = self.detection_frames as f64 * self.config.detection_period_s;
         if self.config.detector.enabled && stamp_s + self.config.dt_s / 2.0 >= due_s {
             let shot = Shot {
-                pose: self.pose,
+                pose: self.pose.compose(&head_in_robot),
                 pan_rad: self.pan_rad,
                 camera_rate_rad_s: self.velocity.angular_rad_s + self.pan_rate_rad_s,
                 linear_m_s: self.velocity.linear_m_s,
@@ -308,7 +311,7 @@ impl Simulator {
             if let Some(detections) = self.detect(shot) {
                 self.queue.push(SensorFrame::Detections(Detections {
                     stamp_s,
-                    odom_pose,
+                    odom_pose: head_in_odom,
                     pan_rad: self.pan_rad,
                     detections,
                 }));
@@ -358,7 +361,7 @@ impl Simulator {
         &mut self,
     ) -> Option<Result<crate::vision::opencv::core::Mat, crate::vision::VisionError>> {
         let shot = Shot {
-            pose: self.pose,
+            pose: self.pose.compose(&self.config.robot.camera.head_in_robot),
             pan_rad: self.pan_rad,
             camera_rate_rad_s: self.velocity.angular_rad_s + self.pan_rate_rad_s,
             linear_m_s: self.velocity.linear_m_s,

@@ -517,3 +517,37 @@ fn bad_detector_settings_name_the_field() {
     let e = serde_json::from_str::<SimConfig>(r#"{"detector": {"p_detect": 0.5}}"#).unwrap_err();
     assert!(e.to_string().contains("p_detect"), "{e}");
 }
+
+/// A head mounted 0.3 m ahead of the centre: camera frames and detections carry the head's
+/// pose, and objects are seen from there (1.7 m away, not 2.0).
+#[test]
+fn a_head_mounted_ahead_reports_its_own_pose_and_sees_from_there() {
+    let obj = r#"{"label": "chair", "x": 4.0, "y": 3.0, "radius": 0.2}"#;
+    let mut config = exact();
+    config.robot.camera.head_in_robot = Pose2::new(0.3, 0.0, 0.0);
+    let mut s = Simulator::new(world_with("", obj, Pose2::new(2.0, 3.0, 0.0)), config).unwrap();
+    let frames = collect(&mut s, 400);
+    let mut polled = Vec::new();
+    s.step();
+    s.poll(&mut polled).unwrap();
+    let camera = polled
+        .iter()
+        .find_map(|f| match f {
+            SensorFrame::Camera(c) => Some(*c),
+            _ => None,
+        })
+        .unwrap();
+    assert!(camera.odom_pose.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9);
+    let ranges: Vec<f64> = frames
+        .iter()
+        .inspect(|f| assert!(f.odom_pose.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9))
+        .flat_map(|f| f.detections.iter().map(|d| d.range_m))
+        .collect();
+    assert!(ranges.len() > 10, "{}", ranges.len());
+    let mean = ranges.iter().sum::<f64>() / ranges.len() as f64;
+    assert!((mean - 1.7).abs() < 0.05, "mean range {mean}");
+    let mut bad = exact();
+    bad.robot.camera.head_in_robot = Pose2::new(f64::NAN, 0.0, 0.0);
+    let e = Simulator::new(world_with("", obj, Pose2::new(2.0, 3.0, 0.0)), bad).unwrap_err();
+    assert!(e.to_string().contains("robot.camera.head_in_robot"), "{e}");
+}
