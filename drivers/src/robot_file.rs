@@ -208,7 +208,10 @@ hardware:
         assert_eq!(h.laser.expected_beams, Some(541));
         assert!((h.spec.camera.head_in_robot.x - 0.12).abs() < 1e-12);
         // Unset spec fields keep the defaults.
-        assert_eq!(h.spec.max_linear_m_s, crate::RobotSpec::default().max_linear_m_s);
+        assert_eq!(
+            h.spec.max_linear_m_s,
+            crate::RobotSpec::default().max_linear_m_s
+        );
         #[cfg(feature = "vision")]
         assert_eq!(pioneer.camera.unwrap().source, "/dev/video0");
         let ros = RobotFile::parse(include_str!("../../docs/robots/ros-robot.yaml")).unwrap();
