@@ -47,7 +47,7 @@ pub use rosbridge::{RosbridgeConfig, RosbridgeRobot};
 pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};
 pub use types::{
-    wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,
+    lerp_angle, wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,
     VelocityCommand,
 };
 pub use world::{TruthGrid, World, WorldError, WorldObject, WorldRoom};

@@ -44,6 +44,21 @@ impl Pose2 {
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
+
+    /// The pose a fraction `f` of the way to `to`: position on the straight line, heading on
+    /// the shortest arc (interpolating two stamped poses).
+    pub fn lerp(&self, to: &Pose2, f: f64) -> Pose2 {
+        Pose2::new(
+            self.x + f * (to.x - self.x),
+            self.y + f * (to.y - self.y),
+            lerp_angle(self.theta, to.theta, f),
+        )
+    }
+}
+
+/// `a + f (b - a)` on the shortest arc, wrapped to (-pi, pi].
+pub fn lerp_angle(a_rad: f64, b_rad: f64, f: f64) -> f64 {
+    wrap_angle(a_rad + f * wrap_angle(b_rad - a_rad))
 }
 
 /// Wraps an angle to (-pi, pi].

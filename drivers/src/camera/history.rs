@@ -3,7 +3,7 @@
 
 use std::collections::VecDeque;
 
-use crate::types::{wrap_angle, Pose2};
+use crate::types::{lerp_angle, Pose2};
 
 /// How much is kept: more than any frame waits (latency plus a recognition period).
 const KEEP_S: f64 = 5.0;
@@ -36,11 +36,6 @@ pub enum Lookup {
 #[derive(Debug, Default)]
 pub struct History {
     samples: VecDeque<Sample>,
-}
-
-/// `a + f (b - a)` on the shortest arc, wrapped to (-pi, pi].
-fn lerp_angle(a: f64, b: f64, f: f64) -> f64 {
-    wrap_angle(a + f * wrap_angle(b - a))
 }
 
 impl History {
@@ -88,14 +83,9 @@ impl History {
         } else {
             1.0
         };
-        let (pa, pb) = (a.pose_in_odom, b.pose_in_odom);
         Lookup::At {
             pan_rad: lerp_angle(a.pan_rad, b.pan_rad, f),
-            pose_in_odom: Pose2::new(
-                pa.x + f * (pb.x - pa.x),
-                pa.y + f * (pb.y - pa.y),
-                lerp_angle(pa.theta, pb.theta, f),
-            ),
+            pose_in_odom: a.pose_in_odom.lerp(&b.pose_in_odom, f),
         }
     }
 }

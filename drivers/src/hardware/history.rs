@@ -2,7 +2,7 @@
 
 use std::collections::VecDeque;
 
-use crate::types::{wrap_angle, Odometry, Pose2};
+use crate::types::{Odometry, Pose2};
 
 /// How much odometry is kept.
 const KEEP_S: f64 = 5.0;
@@ -53,12 +53,7 @@ impl OdometryHistory {
                 } else {
                     1.0
                 };
-                let dtheta = wrap_angle(b.pose.theta - a.pose.theta);
-                Some(Pose2::new(
-                    a.pose.x + f * (b.pose.x - a.pose.x),
-                    a.pose.y + f * (b.pose.y - a.pose.y),
-                    wrap_angle(a.pose.theta + f * dtheta),
-                ))
+                Some(a.pose.lerp(&b.pose, f))
             }
         }
     }

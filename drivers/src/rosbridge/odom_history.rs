@@ -2,7 +2,7 @@
 
 use std::collections::VecDeque;
 
-use crate::types::{wrap_angle, Odometry, Pose2};
+use crate::types::{Odometry, Pose2};
 
 /// Poses kept; at 50 Hz odometry, 4 s of history, more than any scan waits.
 const CAPACITY: usize = 200;
@@ -49,12 +49,7 @@ impl OdomHistory {
                 } else {
                     1.0
                 };
-                let (p, q) = (a.pose, b.pose);
-                Some(Pose2::new(
-                    p.x + f * (q.x - p.x),
-                    p.y + f * (q.y - p.y),
-                    wrap_angle(p.theta + f * wrap_angle(q.theta - p.theta)),
-                ))
+                Some(a.pose.lerp(&b.pose, f))
             }
             (Some(only), None) | (None, Some(only)) => Some(only.pose),
             (None, None) => None,
