@@ -26,6 +26,7 @@
 pub mod camera;
 pub mod detection;
 pub mod driver;
+pub mod field_check;
 pub mod hardware;
 pub mod health;
 pub mod odometry_noise;

@@ -232,7 +232,7 @@ hardware:
         assert_eq!(f.camera.unwrap().image_width_px, 640);
         let bad = with.replace("640", "0");
         let e = RobotFile::parse(&bad).unwrap_err().to_string();
-        assert!(e.contains("camera.image_width_px"), "{e}");
+        assert!(e.contains("camera config: image_width_px"), "{e}");
     }
 
     #[test]

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::field_check::{self, FieldError};
+
 /// A camera on the robot, read through OpenCV ([`crate::vision::CameraSource`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -73,12 +75,8 @@ fn default_silent_timeout_s() -> f64 {
 /// Why the camera could not be attached.
 #[derive(Debug, thiserror::Error)]
 pub enum CameraError {
-    #[error("{field} must be {rule}, got {value}")]
-    Config {
-        field: &'static str,
-        rule: &'static str,
-        value: String,
-    },
+    #[error(transparent)]
+    Config(#[from] FieldError),
     #[error("camera: {0}")]
     Vision(#[from] crate::vision::VisionError),
     #[error("camera: could not start its {thread} thread: {reason}")]
@@ -88,20 +86,15 @@ pub enum CameraError {
     },
 }
 
+const SECTION: &str = "camera config";
+
 fn require(
     field: &'static str,
     value: f64,
     rule: &'static str,
     ok: bool,
 ) -> Result<(), CameraError> {
-    if ok && value.is_finite() {
-        return Ok(());
-    }
-    Err(CameraError::Config {
-        field,
-        rule,
-        value: value.to_string(),
-    })
+    Ok(field_check::check(SECTION, field, value, rule, ok)?)
 }
 
 impl CameraConfig {
@@ -121,18 +114,20 @@ impl CameraConfig {
         }
     }
 
-    /// Checks every field; errors name it as `camera.<name>` with the bad value.
+    /// Checks every field; errors name it (`camera config: latency_s …`) with the bad value.
     pub fn validate(&self) -> Result<(), CameraError> {
         if self.source.trim().is_empty() {
-            return Err(CameraError::Config {
-                field: "camera.source",
-                rule: "a device, URL or video file",
-                value: format!("{:?}", self.source),
-            });
+            return Err(FieldError::new(
+                SECTION,
+                "source",
+                "a device, URL or video file",
+                format!("{:?}", self.source),
+            )
+            .into());
         }
         for (field, v) in [
-            ("camera.image_width_px", self.image_width_px),
-            ("camera.image_height_px", self.image_height_px),
+            ("image_width_px", self.image_width_px),
+            ("image_height_px", self.image_height_px),
         ] {
             require(
                 field,
@@ -143,7 +138,7 @@ impl CameraConfig {
         }
         if let Some(h) = self.hfov_rad {
             require(
-                "camera.hfov_rad",
+                "hfov_rad",
                 h,
                 "in (0, pi)",
                 h > 0.0 && h < std::f64::consts::PI,
@@ -151,20 +146,20 @@ impl CameraConfig {
         }
         let l = self.latency_s;
         require(
-            "camera.latency_s",
+            "latency_s",
             l,
             "in [0, 2] seconds",
             (0.0..=2.0).contains(&l),
         )?;
         for (field, v) in [
-            ("camera.recognise_period_s", self.recognise_period_s),
-            ("camera.silent_timeout_s", self.silent_timeout_s),
-            ("camera.backoff.initial_s", self.backoff.initial_s),
+            ("recognise_period_s", self.recognise_period_s),
+            ("silent_timeout_s", self.silent_timeout_s),
+            ("backoff.initial_s", self.backoff.initial_s),
         ] {
             require(field, v, "in (0, 3600] seconds", v > 0.0 && v <= 3600.0)?;
         }
         require(
-            "camera.backoff.max_s",
+            "backoff.max_s",
             self.backoff.max_s,
             "at least camera.backoff.initial_s and at most 3600 s",
             self.backoff.max_s >= self.backoff.initial_s && self.backoff.max_s <= 3600.0,

@@ -362,23 +362,29 @@ fn config_defaults_and_bad_fields_are_named() {
         c.validate().unwrap_err().to_string()
     };
     let e = bad(&|c| c.latency_s = -0.1);
-    assert!(e.contains("camera.latency_s") && e.contains("-0.1"), "{e}");
+    assert!(
+        e.contains("camera config: latency_s") && e.contains("-0.1"),
+        "{e}"
+    );
     let e = bad(&|c| c.image_width_px = 0);
     assert!(
-        e.contains("camera.image_width_px") && e.contains('0'),
+        e.contains("camera config: image_width_px") && e.contains('0'),
         "{e}"
     );
     let e = bad(&|c| c.hfov_rad = Some(4.0));
-    assert!(e.contains("camera.hfov_rad") && e.contains('4'), "{e}");
+    assert!(
+        e.contains("camera config: hfov_rad") && e.contains('4'),
+        "{e}"
+    );
     let e = bad(&|c| c.recognise_period_s = f64::NAN);
     assert!(
-        e.contains("camera.recognise_period_s") && e.contains("NaN"),
+        e.contains("camera config: recognise_period_s") && e.contains("NaN"),
         "{e}"
     );
     let e = bad(&|c| c.backoff.max_s = 0.01);
-    assert!(e.contains("camera.backoff.max_s"), "{e}");
+    assert!(e.contains("camera config: backoff.max_s"), "{e}");
     let e = bad(&|c| c.source = " ".into());
-    assert!(e.contains("camera.source"), "{e}");
+    assert!(e.contains("camera config: source"), "{e}");
     // attach says the same, before building anything.
     let mut c = CameraConfig::new("0", 640, 480);
     c.silent_timeout_s = 0.0;
@@ -386,7 +392,7 @@ fn config_defaults_and_bad_fields_are_named() {
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("camera.silent_timeout_s"), "{e}");
+    assert!(e.contains("camera config: silent_timeout_s"), "{e}");
 }
 
 #[test]

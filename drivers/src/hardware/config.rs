@@ -8,6 +8,7 @@ use super::link::LinkConfig;
 use super::p2os::BaseModel;
 use super::sick::{Dialect, LaserModel};
 use super::visca::HeadModel;
+use crate::field_check::{self, FieldError};
 use crate::spec::RobotSpec;
 use crate::types::Pose2;
 
@@ -149,33 +150,17 @@ fn default_head_silent_s() -> f64 {
 }
 
 /// A bad setting, naming the field and its value.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("hardware config: {field} must be {rule}, got {value}")]
-pub struct ConfigError {
-    pub field: &'static str,
-    pub rule: &'static str,
-    pub value: String,
-}
+pub type ConfigError = FieldError;
+
+const SECTION: &str = "hardware config";
 
 fn check(field: &'static str, value: f64, rule: &'static str, ok: bool) -> Result<(), ConfigError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError {
-            field,
-            rule,
-            value: value.to_string(),
-        })
-    }
+    field_check::check(SECTION, field, value, rule, ok)
 }
 
 /// `udp`: whether the device speaks datagrams (only the VISCA head does).
 fn check_link(field: &'static str, link: &LinkConfig, udp: bool) -> Result<(), ConfigError> {
-    let bad = |rule| ConfigError {
-        field,
-        rule,
-        value: link.to_string(),
-    };
+    let bad = |rule| FieldError::new(SECTION, field, rule, link);
     match link {
         LinkConfig::Tcp { address } if !address.contains(':') => Err(bad("host:port")),
         LinkConfig::Serial { path, .. } if path.is_empty() => Err(bad("a tty path")),
@@ -215,12 +200,9 @@ impl HardwareConfig {
             "finite and at least backoff.initial_s",
             b.max_s >= b.initial_s,
         )?;
-        let m = self.laser.laser_in_robot;
-        let finite = if m.is_finite() { 0.0 } else { f64::NAN };
-        check("laser.laser_in_robot", finite, "finite", true)?;
-        let head = self.spec.camera.head_in_robot;
-        let finite = if head.is_finite() { 0.0 } else { f64::NAN };
-        check("spec.camera.head_in_robot", finite, "finite", true)?;
+        field_check::check_pose(SECTION, "laser.laser_in_robot", &self.laser.laser_in_robot)?;
+        let head = &self.spec.camera.head_in_robot;
+        field_check::check_pose(SECTION, "spec.camera.head_in_robot", head)?;
         if let Some(n) = self.laser.expected_beams {
             check(
                 "laser.expected_beams",

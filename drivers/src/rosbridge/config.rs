@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::field_check::{self, FieldError};
 use crate::spec::CameraSpec;
 use crate::types::Pose2;
 
@@ -144,24 +145,12 @@ impl Default for RosbridgeConfig {
 }
 
 /// A setting the driver cannot work with.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("rosbridge config: {field} must be {rule}, got {value}")]
-pub struct ConfigError {
-    pub field: &'static str,
-    pub rule: &'static str,
-    pub value: String,
-}
+pub type ConfigError = FieldError;
+
+const SECTION: &str = "rosbridge config";
 
 fn check(field: &'static str, value: f64, rule: &'static str, ok: bool) -> Result<(), ConfigError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError {
-            field,
-            rule,
-            value: value.to_string(),
-        })
-    }
+    field_check::check(SECTION, field, value, rule, ok)
 }
 
 /// A topic name as ROS accepts it: starts with `/` (we subscribe globally), no spaces.
@@ -174,11 +163,12 @@ fn check_topic(field: &'static str, topic: &str) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
-        Err(ConfigError {
+        Err(FieldError::new(
+            SECTION,
             field,
-            rule: "a ROS topic name starting with / (letters, digits, _ and /)",
-            value: format!("{topic:?}"),
-        })
+            "a ROS topic name starting with / (letters, digits, _ and /)",
+            format!("{topic:?}"),
+        ))
     }
 }
 
@@ -186,11 +176,12 @@ impl RosbridgeConfig {
     /// Checks every value the driver depends on.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !self.url.starts_with("ws://") || super::connection::host_port(&self.url).is_none() {
-            return Err(ConfigError {
-                field: "url",
-                rule: "a ws://host:port URL (wss:// is not supported)",
-                value: format!("{:?}", self.url),
-            });
+            return Err(FieldError::new(
+                SECTION,
+                "url",
+                "a ws://host:port URL (wss:// is not supported)",
+                format!("{:?}", self.url),
+            ));
         }
         check_topic("scan_topic", &self.scan_topic)?;
         check_topic("odom_topic", &self.odom_topic)?;
@@ -222,11 +213,12 @@ impl RosbridgeConfig {
             ("base_frame", &self.base_frame),
         ] {
             if frame.trim_matches('/').is_empty() {
-                return Err(ConfigError {
+                return Err(FieldError::new(
+                    SECTION,
                     field,
-                    rule: "a TF frame name",
-                    value: format!("{frame:?}"),
-                });
+                    "a TF frame name",
+                    format!("{frame:?}"),
+                ));
             }
         }
         let positive = "positive and finite";
@@ -253,15 +245,7 @@ impl RosbridgeConfig {
         }
         let f = self.backoff.factor;
         check("backoff.factor", f, "at least 1 and finite", f >= 1.0)?;
-        let m = self.laser_in_robot;
-        if !m.is_finite() {
-            return Err(ConfigError {
-                field: "laser_in_robot",
-                rule: "finite",
-                value: format!("{m:?}"),
-            });
-        }
-        Ok(())
+        field_check::check_pose(SECTION, "laser_in_robot", &self.laser_in_robot)
     }
 }
 
