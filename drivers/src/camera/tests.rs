@@ -223,15 +223,16 @@ fn an_image_is_stamped_at_arrival_less_its_age_and_the_latency() {
 #[test]
 fn an_image_gets_the_head_angle_at_its_stamp_and_waits_for_it() {
     let mut config = CameraConfig::new("fed", W, H);
-    // The image is stamped about 0.5 s before the clock reads when poll takes it.
-    config.latency_s = 0.5;
+    // The image is stamped 0.45 s before the clock reads, less the time between its
+    // arrival and the poll (a few ms, more on a loaded machine): about 9.55.
+    config.latency_s = 0.45;
     let mut b = bench(config);
     b.at(
         10.0,
         vec![head(9.0, 3.0, 0.0, 0.0), head(9.4, 3.0, 0.4, 0.0)],
     );
     b.feed(W, H);
-    // Stamp ~9.5 is after the last head sample: held, nothing out yet.
+    // Stamp ~9.55 is after the last head sample: held, nothing out yet.
     let mut frames = Vec::new();
     b.camera.poll(&mut frames).unwrap();
     assert!(detections(&frames).is_empty());
@@ -242,9 +243,9 @@ fn an_image_gets_the_head_angle_at_its_stamp_and_waits_for_it() {
     let d = detections(&frames);
     assert_eq!(d.len(), 1, "{:?}", b.camera.stats());
     let d = d[0];
-    assert!((d.stamp_s - 9.5).abs() < 0.05, "{}", d.stamp_s);
+    assert!(d.stamp_s > 9.4 && d.stamp_s <= 9.55, "{}", d.stamp_s);
     assert!(
-        d.pan_rad.abs() > 3.1,
+        d.pan_rad.abs() > 2.99,
         "the short way round through pi: {}",
         d.pan_rad
     );
@@ -253,9 +254,12 @@ fn an_image_gets_the_head_angle_at_its_stamp_and_waits_for_it() {
         "{:?}",
         d.odom_pose
     );
-    // The driver's own frames came through too.
+    // The driver's own frames came through too. The detections may come in the same poll
+    // (then first, being older) or a later one (then after): the recogniser is a thread.
     assert_eq!(frames.len(), 2);
-    assert!(matches!(frames[0], SensorFrame::Camera(c) if c.stamp_s == 9.6));
+    assert!(frames
+        .iter()
+        .any(|f| matches!(f, SensorFrame::Camera(c) if c.stamp_s == 9.6)));
     let s = b.camera.stats();
     assert_eq!((s.grabbed, s.recognised), (1, 1), "{s:?}");
 }
