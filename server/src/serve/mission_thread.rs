@@ -77,6 +77,8 @@ struct RobotSlot {
     name: String,
     /// `None` while a mission's [`Drive::Real`] holds the driver.
     idle: Option<Box<dyn RobotDriver>>,
+    /// The last poll error while idle, already logged.
+    last_error: Option<String>,
 }
 
 #[derive(Debug)]
@@ -127,6 +129,7 @@ impl MissionThread {
             robot: robot.map(|r| RobotSlot {
                 name: r.name,
                 idle: Some(r.driver),
+                last_error: None,
             }),
             robot_status,
             estop_latch,
@@ -211,13 +214,25 @@ impl MissionThread {
         }
     }
 
+    /// Without a mission, the robot's frames are dropped; a poll error is logged once
+    /// until it changes (the loop turns 100 times a second).
     fn drain_idle(&mut self) {
-        let Some(d) = self.robot.as_mut().and_then(|r| r.idle.as_mut()) else {
+        let Some(slot) = self.robot.as_mut() else {
+            return;
+        };
+        let Some(d) = slot.idle.as_mut() else {
             return;
         };
         let mut frames = Vec::new();
-        if let Err(e) = d.poll(&mut frames) {
-            tracing::warn!("robot: {e}");
+        match d.poll(&mut frames) {
+            Ok(()) => slot.last_error = None,
+            Err(e) => {
+                let message = e.to_string();
+                if slot.last_error.as_deref() != Some(message.as_str()) {
+                    tracing::warn!("robot {}: {message}", slot.name);
+                    slot.last_error = Some(message);
+                }
+            }
         }
     }
 
