@@ -242,8 +242,13 @@ function installControls() {
   $("pause").addEventListener("click", () => action("/api/mission/pause"));
   $("resume").addEventListener("click", () => action("/api/mission/resume"));
   $("stop").addEventListener("click", () => action("/api/mission/stop"));
-  $("estop").addEventListener("click", () => {
+  const estop = () => {
     api("POST", "/api/mission/estop").catch((e) => toast(`emergency stop: ${e.message}`));
+  };
+  $("estop").addEventListener("click", estop);
+  // Esc anywhere on the page is the emergency stop too: the safe side of a stray key.
+  document.addEventListener("keydown", (e) => {
+    if (e.key === "Escape" && !e.repeat) estop();
   });
   $("release").addEventListener("click", () => action("/api/mission/release"));
   $("mission-form").addEventListener("submit", (e) => e.preventDefault());
