@@ -295,14 +295,25 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
         faulted["figures"]["sim_time_s"]
     );
 
-    // The laser is back: the mission goes on where it was, and completes.
+    // The laser is back: the mission goes on where it was.
     laser.faults().set_silent(false);
-    wait_for(
+    let going = |v: &Value| matches!(state(v), "exploring" | "improving" | "complete");
+    wait_for(PATIENCE, "the recovery", || served.mission(), going);
+    // Then 2.5 s of telegrams with bad checksums: each is dropped, none reaches the map,
+    // and past the laser's 0.5 s silence timeout they hold the mission like silence.
+    laser.faults().corrupt_next(25);
+    let corrupt = wait_for(
         PATIENCE,
-        "the recovery",
+        "the corrupt-data fault",
         || served.mission(),
-        |v| matches!(state(v), "exploring" | "improving" | "complete"),
+        |v| state(v) == "faulted" || is_over(v),
     );
+    assert_eq!(state(&corrupt), "faulted", "{corrupt}");
+    assert!(
+        corrupt["fault"].as_str().unwrap().contains("laser"),
+        "{corrupt}"
+    );
+    wait_for(PATIENCE, "the second recovery", || served.mission(), going);
     let end = wait_for(
         MISSION_PATIENCE,
         "the mission's end",
@@ -368,6 +379,10 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
     )
     .unwrap();
     let mission = || async { call(&server, "GET", "/api/mission", None).await.1 };
+    // Even before the mission thread's first publication, the status names this robot,
+    // not yet up (a regression: it once read "simulator", ok).
+    let first = mission().await;
+    assert_eq!(first["robot"]["driver"], "rosbridge", "{first}");
     let start = Instant::now();
     while mission().await["robot"]["ok"] != true {
         assert!(start.elapsed() < PATIENCE, "rosbridge never came up");
@@ -396,8 +411,8 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
         StatusCode::BAD_REQUEST,
         "real time",
     );
-    let (code, _, _) = call(&server, "POST", "/api/mission/start", None).await;
-    assert_eq!(code, StatusCode::OK);
+    let (code, body, _) = call(&server, "POST", "/api/mission/start", None).await;
+    assert_eq!(code, StatusCode::OK, "{body} {}", mission().await["robot"]);
     while mission().await["figures"]["path_length_m"]
         .as_f64()
         .unwrap_or(0.0)

@@ -129,7 +129,24 @@ impl Server {
         robot: Option<RealRobot>,
     ) -> std::io::Result<Server> {
         let (controls, controls_rx) = std::sync::mpsc::sync_channel(64);
-        let (live_tx, live_rx) = watch::channel(Arc::new(Live::default()));
+        // What a client reads before the mission thread's first publication: already the
+        // right robot (not yet up) and speed.
+        let first = Live {
+            status: Arc::new(status::MissionStatus {
+                speed: config.defaults.speed,
+                robot: robot
+                    .as_ref()
+                    .map_or_else(Default::default, |r| status::RobotStatus {
+                        driver: r.driver_kind,
+                        name: r.name.clone(),
+                        ok: false,
+                        devices: Vec::new(),
+                    }),
+                ..Default::default()
+            }),
+            ..Live::default()
+        };
+        let (live_tx, live_rx) = watch::channel(Arc::new(first));
         let (events, _) = broadcast::channel(256);
         let (shutdown, shutdown_rx) = watch::channel(false);
         let estop = Arc::new(AtomicBool::new(false));
