@@ -435,12 +435,14 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
         assert_eq!((image.cols(), image.rows()), (W as i32, H as i32));
     }
     assert!(peer.frames_served() >= 3);
-    assert_eq!(peer.faults().connections(), 1);
+    // OpenCV may try GStreamer before FFmpeg, and each may connect: at least one did.
+    let first = peer.faults().connections();
+    assert!(first >= 1, "{first}");
     // Silent: the open stream's read times out rather than blocking for ever.
     let mut source =
         CameraSource::open_with_timeout(&peer.url(), Some(Duration::from_millis(500))).unwrap();
     source.grab().unwrap().unwrap();
-    assert_eq!(peer.faults().connections(), 2);
+    assert!(peer.faults().connections() > first);
     peer.set_silent(true);
     let started = Instant::now();
     while started.elapsed() < Duration::from_secs(10) {

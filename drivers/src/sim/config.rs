@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::field_check::{self, FieldError};
+
 use super::camera_image::CameraImageConfig;
 use super::detector::DetectorModel;
 use crate::odometry_noise::OdometryNoise;
@@ -61,12 +63,8 @@ const MAX_BEAMS: f64 = 100_000.0;
 /// Why a simulator could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
-    #[error("simulator config: {field} must be {rule}, got {value}")]
-    Config {
-        field: &'static str,
-        rule: &'static str,
-        value: f64,
-    },
+    #[error(transparent)]
+    Config(#[from] FieldError),
     #[error("simulator world {world}: {reason}")]
     World { world: String, reason: String },
     /// The synthetic camera or its recogniser could not be set up (message of the cause).
@@ -74,17 +72,15 @@ pub enum SimError {
     Camera(String),
 }
 
+pub(super) const SECTION: &str = "simulator config";
+
 pub(super) fn require(
     field: &'static str,
     value: f64,
     rule: &'static str,
     ok: bool,
 ) -> Result<(), SimError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(SimError::Config { field, rule, value })
-    }
+    Ok(field_check::check(SECTION, field, value, rule, ok)?)
 }
 
 impl SimConfig {
@@ -185,13 +181,9 @@ impl SimConfig {
             "non-negative and below perception_max_m",
             c.perception_min_m >= 0.0 && c.perception_min_m < c.perception_max_m,
         )?;
-        self.odometry
-            .check()
-            .map_err(|(field, rule, value)| SimError::Config {
-                field: odometry_field(field),
-                rule,
-                value,
-            })?;
+        self.odometry.check().map_err(|(field, rule, value)| {
+            FieldError::new(SECTION, odometry_field(field), rule, value)
+        })?;
         if let Some(camera) = &self.camera {
             camera.validate()?;
         }

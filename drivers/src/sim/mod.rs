@@ -132,12 +132,14 @@ impl Simulator {
                 ),
             });
         }
-        let noise =
-            Normal::new(0.0, config.robot.laser.range_noise_m).map_err(|_| SimError::Config {
-                field: "robot.laser.range_noise_m",
-                rule: "non-negative and finite",
-                value: config.robot.laser.range_noise_m,
-            })?;
+        let noise = Normal::new(0.0, config.robot.laser.range_noise_m).map_err(|_| {
+            crate::field_check::FieldError::new(
+                config::SECTION,
+                "robot.laser.range_noise_m",
+                "non-negative and finite",
+                config.robot.laser.range_noise_m,
+            )
+        })?;
         let mut detector_rng = ChaCha8Rng::seed_from_u64(config.seed);
         detector_rng.set_stream(DETECTOR_STREAM);
         let mut odom_rng = ChaCha8Rng::seed_from_u64(config.seed);
