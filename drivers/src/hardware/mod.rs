@@ -22,6 +22,7 @@ pub mod p2os;
 pub mod peers;
 mod robot;
 pub mod sick;
+mod stream_buf;
 pub mod visca;
 
 pub use config::{

@@ -5,6 +5,7 @@
 //! byte; the result goes on the wire high byte first.
 
 use super::P2osError;
+use crate::hardware::stream_buf::StreamBuf;
 
 pub const HEADER: [u8; 2] = [0xFA, 0xFB];
 /// Most a byte count may say (payload + checksum), per the ARCOS manual.
@@ -45,71 +46,54 @@ pub fn frame(payload: &[u8]) -> Result<Vec<u8>, P2osError> {
 /// no packet at all, are skipped (resynchronising at the next header) and counted.
 #[derive(Debug, Default)]
 pub struct Decoder {
-    buf: Vec<u8>,
-    faults: u64,
-    junk: bool,
+    buf: StreamBuf,
 }
 
 impl Decoder {
     pub fn push(&mut self, bytes: &[u8]) {
-        self.buf.extend_from_slice(bytes);
+        self.buf.push(bytes);
     }
 
     /// Corrupt packets and runs of stray bytes seen so far.
     pub fn faults(&self) -> u64 {
-        self.faults
+        self.buf.faults()
     }
 
     pub fn clear(&mut self) {
         self.buf.clear();
-        self.junk = false;
     }
 
     /// The payload of the next whole, intact packet, if one has arrived.
     pub fn next_packet(&mut self) -> Option<Vec<u8>> {
         loop {
-            let start = self.buf.windows(2).position(|w| w == HEADER);
+            let buf = self.buf.bytes();
+            let start = buf.windows(2).position(|w| w == HEADER);
             let skip = match start {
                 Some(s) => s,
                 // Keep a trailing 0xFA: it may be the first half of a header.
-                None => self.buf.len() - usize::from(self.buf.last() == Some(&HEADER[0])),
+                None => buf.len() - usize::from(buf.last() == Some(&HEADER[0])),
             };
-            if skip > 0 {
-                self.buf.drain(..skip);
-                if !self.junk {
-                    self.junk = true;
-                    self.faults += 1;
-                }
-            }
+            self.buf.skip(skip);
             start?;
-            if self.buf.len() < 3 {
+            let buf = self.buf.bytes();
+            if buf.len() < 3 {
                 return None;
             }
-            let count = usize::from(self.buf[2]);
+            let count = usize::from(buf[2]);
             if !(3..=MAX_COUNT).contains(&count) {
-                self.reject();
+                self.buf.reject();
                 continue;
             }
-            if self.buf.len() < 3 + count {
+            if buf.len() < 3 + count {
                 return None;
             }
-            let payload = &self.buf[3..1 + count];
-            let sent = u16::from_be_bytes([self.buf[1 + count], self.buf[2 + count]]);
-            if checksum(payload) != sent {
-                self.reject();
+            let sent = u16::from_be_bytes([buf[1 + count], buf[2 + count]]);
+            if checksum(&buf[3..1 + count]) != sent {
+                self.buf.reject();
                 continue;
             }
-            let payload = payload.to_vec();
-            self.buf.drain(..3 + count);
-            self.junk = false;
-            return Some(payload);
+            let packet = self.buf.take(3 + count);
+            return Some(packet[3..1 + count].to_vec());
         }
-    }
-
-    /// Drops the first header byte, so the search resumes just after it.
-    fn reject(&mut self) {
-        self.faults += 1;
-        self.junk = true;
-        self.buf.drain(..1);
     }
 }

@@ -3,6 +3,7 @@
 //! Corrupt telegrams and stray bytes are skipped up to the next start and counted.
 
 use super::Dialect;
+use crate::hardware::stream_buf::StreamBuf;
 
 pub const STX: u8 = 0x02;
 pub const ETX: u8 = 0x03;
@@ -35,33 +36,28 @@ pub fn frame(dialect: Dialect, payload: &[u8]) -> Vec<u8> {
 #[derive(Debug)]
 pub struct Decoder {
     dialect: Dialect,
-    buf: Vec<u8>,
-    faults: u64,
-    junk: bool,
+    buf: StreamBuf,
 }
 
 impl Decoder {
     pub fn new(dialect: Dialect) -> Self {
         Self {
             dialect,
-            buf: Vec::new(),
-            faults: 0,
-            junk: false,
+            buf: StreamBuf::default(),
         }
     }
 
     pub fn push(&mut self, bytes: &[u8]) {
-        self.buf.extend_from_slice(bytes);
+        self.buf.push(bytes);
     }
 
     /// Corrupt telegrams and runs of stray bytes seen so far.
     pub fn faults(&self) -> u64 {
-        self.faults
+        self.buf.faults()
     }
 
     pub fn clear(&mut self) {
         self.buf.clear();
-        self.junk = false;
     }
 
     pub fn next_telegram(&mut self) -> Option<Vec<u8>> {
@@ -71,34 +67,22 @@ impl Decoder {
         }
     }
 
-    fn skip(&mut self, n: usize) {
-        if n > 0 {
-            self.buf.drain(..n);
-            if !self.junk {
-                self.junk = true;
-                self.faults += 1;
-            }
-        }
-    }
-
     fn next_a(&mut self) -> Option<Vec<u8>> {
         loop {
-            let Some(start) = self.buf.iter().position(|&b| b == STX) else {
-                self.skip(self.buf.len());
+            let Some(start) = self.buf.bytes().iter().position(|&b| b == STX) else {
+                self.buf.skip(self.buf.bytes().len());
                 return None;
             };
-            self.skip(start);
-            let body = &self.buf[1..];
+            self.buf.skip(start);
+            let body = &self.buf.bytes()[1..];
             match body.iter().position(|&b| b == STX || b == ETX) {
                 Some(i) if body[i] == ETX => {
-                    let text = body[..i].to_vec();
-                    self.buf.drain(..i + 2);
-                    self.junk = false;
-                    return Some(text);
+                    let telegram = self.buf.take(i + 2);
+                    return Some(telegram[1..=i].to_vec());
                 }
                 // A new start before the end: the first telegram was cut short.
-                Some(i) => self.skip(i + 1),
-                None if self.buf.len() > MAX_TELEGRAM => self.skip(1),
+                Some(i) => self.buf.skip(i + 1),
+                None if self.buf.bytes().len() > MAX_TELEGRAM => self.buf.skip(1),
                 None => return None,
             }
         }
@@ -106,40 +90,32 @@ impl Decoder {
 
     fn next_b(&mut self) -> Option<Vec<u8>> {
         loop {
-            let start = self.buf.windows(4).position(|w| w == COLA_B_START);
-            let Some(start) = start else {
-                let keep = self
-                    .buf
-                    .iter()
-                    .rev()
-                    .take(3)
-                    .take_while(|&&b| b == STX)
-                    .count();
-                self.skip(self.buf.len() - keep);
+            let buf = self.buf.bytes();
+            let Some(start) = buf.windows(4).position(|w| w == COLA_B_START) else {
+                let keep = buf.iter().rev().take(3).take_while(|&&b| b == STX).count();
+                self.buf.skip(buf.len() - keep);
                 return None;
             };
-            self.skip(start);
-            if self.buf.len() < 8 {
+            self.buf.skip(start);
+            let buf = self.buf.bytes();
+            if buf.len() < 8 {
                 return None;
             }
-            let len = u32::from_be_bytes([self.buf[4], self.buf[5], self.buf[6], self.buf[7]]);
+            let len = u32::from_be_bytes([buf[4], buf[5], buf[6], buf[7]]);
             let len = usize::try_from(len).unwrap_or(usize::MAX);
             if len == 0 || len > MAX_TELEGRAM {
-                self.skip(1);
+                self.buf.skip(1);
                 continue;
             }
-            if self.buf.len() < 9 + len {
+            if buf.len() < 9 + len {
                 return None;
             }
-            let payload = &self.buf[8..8 + len];
-            if xor_checksum(payload) != self.buf[8 + len] {
-                self.skip(1);
+            if xor_checksum(&buf[8..8 + len]) != buf[8 + len] {
+                self.buf.skip(1);
                 continue;
             }
-            let payload = payload.to_vec();
-            self.buf.drain(..9 + len);
-            self.junk = false;
-            return Some(payload);
+            let telegram = self.buf.take(9 + len);
+            return Some(telegram[8..8 + len].to_vec());
         }
     }
 }

@@ -6,6 +6,7 @@
 //! - ACK `y0 4z FF`, completion `y0 5z FF` (z: socket), error `y0 6z ee FF`.
 
 use super::ViscaError;
+use crate::hardware::stream_buf::StreamBuf;
 
 pub const TERMINATOR: u8 = 0xFF;
 /// The longest VISCA message (16 bytes, terminator included).
@@ -232,54 +233,39 @@ impl Reply {
 /// terminator. Over-long messages and stray bytes are skipped and counted.
 #[derive(Debug, Default)]
 pub struct Decoder {
-    buf: Vec<u8>,
-    faults: u64,
-    junk: bool,
+    buf: StreamBuf,
 }
 
 impl Decoder {
     pub fn push(&mut self, bytes: &[u8]) {
-        self.buf.extend_from_slice(bytes);
+        self.buf.push(bytes);
     }
 
+    /// Over-long messages and runs of stray bytes seen so far.
     pub fn faults(&self) -> u64 {
-        self.faults
+        self.buf.faults()
     }
 
     pub fn clear(&mut self) {
         self.buf.clear();
-        self.junk = false;
-    }
-
-    fn skip(&mut self, n: usize) {
-        if n > 0 {
-            self.buf.drain(..n);
-            if !self.junk {
-                self.junk = true;
-                self.faults += 1;
-            }
-        }
     }
 
     pub fn next_message(&mut self) -> Option<Vec<u8>> {
         loop {
             let start = self
                 .buf
+                .bytes()
                 .iter()
                 .position(|&b| b & 0x80 != 0 && b != TERMINATOR);
             let Some(start) = start else {
-                self.skip(self.buf.len());
+                self.buf.skip(self.buf.bytes().len());
                 return None;
             };
-            self.skip(start);
-            match self.buf.iter().position(|&b| b == TERMINATOR) {
-                Some(end) if end < MAX_MESSAGE => {
-                    let m: Vec<u8> = self.buf.drain(..=end).collect();
-                    self.junk = false;
-                    return Some(m);
-                }
-                Some(_) => self.skip(1),
-                None if self.buf.len() >= MAX_MESSAGE => self.skip(1),
+            self.buf.skip(start);
+            match self.buf.bytes().iter().position(|&b| b == TERMINATOR) {
+                Some(end) if end < MAX_MESSAGE => return Some(self.buf.take(end + 1)),
+                Some(_) => self.buf.skip(1),
+                None if self.buf.bytes().len() >= MAX_MESSAGE => self.buf.skip(1),
                 None => return None,
             }
         }
