@@ -7,7 +7,7 @@ use std::time::Instant;
 use super::live::Live;
 use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy, RoomsMsg};
 use super::mission_thread::{COVERAGE_PERIOD, ROOMS_PERIOD, SERIES_PERIOD_S};
-use super::served::Mission;
+use super::served::{known_coverage, Mission};
 use crate::engine::{GoalOutcome, MissionPhase};
 use crate::export::semantic_map::{export_objects, grid_layers};
 use crate::mission::{coverage, SeriesSample};
@@ -165,16 +165,6 @@ impl Mission {
             });
             next.series = Arc::new(series);
         }
-    }
-}
-
-/// Seen share of the free area the engine knows.
-fn known_coverage(engine: &crate::engine::Engine) -> f64 {
-    let (seen, free) = engine.camera_coverage_counts();
-    if free > 0 {
-        seen as f64 / free as f64
-    } else {
-        0.0
     }
 }
 

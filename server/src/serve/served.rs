@@ -219,7 +219,6 @@ impl Mission {
 
     pub(super) fn status(&self) -> MissionStatus {
         let engine = &self.engine;
-        let (seen, free) = engine.camera_coverage_counts();
         MissionStatus {
             state: self.state(),
             mission_id: self.id,
@@ -234,11 +233,7 @@ impl Mission {
                 decisions: engine.stats().decisions,
                 laser_coverage: self.coverage.0,
                 camera_coverage: self.coverage.1,
-                camera_coverage_of_known: if free > 0 {
-                    seen as f64 / free as f64
-                } else {
-                    0.0
-                },
+                camera_coverage_of_known: known_coverage(engine),
                 objects: engine.objects().tracks().len(),
                 collisions: self.drive.collisions(),
             },
@@ -247,5 +242,15 @@ impl Mission {
             fault: self.fault.clone(),
             ..MissionStatus::default()
         }
+    }
+}
+
+/// Seen share of the free area the engine knows: its own estimate of the camera coverage.
+pub(super) fn known_coverage(engine: &Engine) -> f64 {
+    let (seen, free) = engine.camera_coverage_counts();
+    if free > 0 {
+        seen as f64 / free as f64
+    } else {
+        0.0
     }
 }
