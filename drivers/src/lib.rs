@@ -34,6 +34,8 @@ pub mod robot_file;
 pub mod rosbridge;
 pub mod sim;
 pub mod spec;
+#[cfg(any(test, feature = "test-support"))]
+pub mod test_support;
 pub mod types;
 #[cfg(feature = "vision")]
 pub mod vision;
