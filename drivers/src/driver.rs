@@ -1,6 +1,7 @@
 //! The one way to a robot. The simulator and every real robot implement [`RobotDriver`];
 //! the engine never knows which it is talking to.
 
+use crate::estop::StopHandle;
 use crate::health::DriverHealth;
 use crate::spec::RobotSpec;
 use crate::types::{ActuatorCommand, SensorFrame};
@@ -38,6 +39,14 @@ pub trait RobotDriver: Send + std::fmt::Debug {
     fn health(&self) -> DriverHealth {
         DriverHealth::default()
     }
+
+    /// A way to stop the base from another thread, for the emergency stop: a driver whose
+    /// commands go to a device thread offers one, so that a press reaches the robot even
+    /// while the thread that owns the driver is busy. `None` (the simulator, which only moves
+    /// when its owner steps it): the owner delivers the stop on its next turn.
+    fn stop_handle(&self) -> Option<StopHandle> {
+        None
+    }
 }
 
 /// A boxed driver is a driver, so that wrappers (the camera, say) can hold whichever robot a
@@ -61,5 +70,9 @@ impl<D: RobotDriver + ?Sized> RobotDriver for Box<D> {
 
     fn health(&self) -> DriverHealth {
         (**self).health()
+    }
+
+    fn stop_handle(&self) -> Option<StopHandle> {
+        (**self).stop_handle()
     }
 }

@@ -4,6 +4,7 @@
 //! - [`detection`]: what an object detector reports for one image.
 //! - [`spec`]: what a robot is (size, limits, sensors).
 //! - [`driver`]: the [`RobotDriver`] trait, the only way to a robot.
+//! - [`estop`]: the emergency stop's latch and the drivers' any-thread [`StopHandle`].
 //! - [`odometry_noise`]: the odometry drift model (simulator and log replay).
 //! - [`health`]: how a driver's links stand (up, reconnecting, silent).
 //! - [`hardware`]: the real robot: [`HardwareRobot`](hardware::HardwareRobot) over a P2OS
@@ -26,6 +27,7 @@
 pub mod camera;
 pub mod detection;
 pub mod driver;
+pub mod estop;
 pub mod field_check;
 pub mod hardware;
 pub mod health;
@@ -43,6 +45,7 @@ pub mod world;
 
 pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
+pub use estop::{EstopLatch, StopHandle};
 pub use health::{DeviceHealth, DriverHealth, LinkState};
 pub use odometry_noise::{relative_pose, OdometryNoise};
 pub use robot_file::{DriverKind, RobotFile, RobotFileError};

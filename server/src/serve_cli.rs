@@ -9,6 +9,8 @@ use drivers::World;
 use crate::cli::UsageError;
 use crate::engine::Strategy;
 use crate::mission::MissionSpec;
+use crate::serve::auth::token_weakness;
+use crate::serve::listener::ConnectionLimits;
 use crate::serve::setup::{Defaults, MissionSetup};
 use crate::serve::speed::Speed;
 use crate::serve::{is_loopback, RealRobot, ServeConfig, Server};
@@ -30,6 +32,14 @@ pub struct ServeArgs {
     /// Also accept browser requests from this origin (e.g. http://dashboard:3000); repeatable.
     #[arg(long)]
     pub allow_origin: Vec<String>,
+    /// Also serve requests that name this host (e.g. robot.lab.example); IP addresses and
+    /// localhost are always served. Repeatable. Other names are refused (DNS rebinding).
+    #[arg(long, value_name = "NAME")]
+    pub allow_host: Vec<String>,
+    /// Connections served at once (default: from the descriptor limit, at most 1024);
+    /// past it only the emergency stop is served, on a few reserved slots.
+    #[arg(long, value_name = "N")]
+    pub max_connections: Option<usize>,
     /// Do not start a mission at launch; wait for one from the page or the API.
     #[arg(long)]
     pub idle: bool,
@@ -49,6 +59,8 @@ impl Default for ServeArgs {
             speed: "1x".into(),
             token: None,
             allow_origin: Vec::new(),
+            allow_host: Vec::new(),
+            max_connections: None,
             idle: false,
             seed: 1,
             robot: None,
@@ -66,7 +78,30 @@ pub fn config(
             args.addr
         ))
     })?;
-    let token = args.token.clone().filter(|t| !t.is_empty());
+    let token = args.token.clone();
+    if let Some(why) = token.as_deref().and_then(token_weakness) {
+        return Err(UsageError(format!(
+            "--token (or MISSION_CONTROL_TOKEN) is too weak to guard a robot: {why}"
+        )));
+    }
+    if let Some(bad) = args
+        .allow_host
+        .iter()
+        .find(|h| h.is_empty() || h.contains([':', '/', ' ']))
+    {
+        return Err(UsageError(format!(
+            "--allow-host: {bad:?} is not a host name (no port, scheme or path)"
+        )));
+    }
+    let mut limits = ConnectionLimits::default();
+    if let Some(n) = args.max_connections {
+        if !(8..=65_536).contains(&n) {
+            return Err(UsageError(format!(
+                "--max-connections: {n} is out of range (8 to 65536)"
+            )));
+        }
+        limits.max_connections = n;
+    }
     if !is_loopback(&addr) && token.is_none() {
         return Err(UsageError(format!(
             "--addr {addr} is reachable from other machines: this server commands a robot, so give it a --token"
@@ -77,6 +112,8 @@ pub fn config(
     let mut config = ServeConfig {
         token,
         allowed_origins: args.allow_origin.clone(),
+        allowed_hosts: args.allow_host.clone(),
+        limits,
         ..ServeConfig::default()
     };
     config.defaults = Defaults {

@@ -3,6 +3,7 @@
 // A test binary: a failed expectation is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod adversarial;
 mod browser;
 mod cdp;
 mod cli;

@@ -271,6 +271,10 @@ impl<D: RobotDriver> RobotDriver for WithCamera<D> {
         health.devices.push(self.link.health(Instant::now()));
         health
     }
+
+    fn stop_handle(&self) -> Option<crate::StopHandle> {
+        self.inner.stop_handle()
+    }
 }
 
 impl<D: RobotDriver> Drop for WithCamera<D> {

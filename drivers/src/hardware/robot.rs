@@ -286,6 +286,22 @@ impl RobotDriver for HardwareRobot {
             devices: self.health.iter().map(|h| h.get()).collect(),
         }
     }
+
+    /// The base thread's own queue, as `send` uses it: a full queue raises the overflow flag,
+    /// which the base thread turns into a stop.
+    fn stop_handle(&self) -> Option<crate::StopHandle> {
+        let (base, overflow) = (self.base.clone(), self.stop_overflow.clone());
+        Some(crate::StopHandle::new(move || {
+            match base.try_send(BaseCommand::Stop) {
+                Ok(()) => true,
+                Err(TrySendError::Full(_)) => {
+                    overflow.store(true, Ordering::Relaxed);
+                    true
+                }
+                Err(TrySendError::Disconnected(_)) => false,
+            }
+        }))
+    }
 }
 
 impl Drop for HardwareRobot {

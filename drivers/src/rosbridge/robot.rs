@@ -292,6 +292,15 @@ impl RobotDriver for RosbridgeRobot {
     fn health(&self) -> DriverHealth {
         lock(&self.report).health()
     }
+
+    /// The stop goes into the mailbox the client thread sends from, replacing any velocity.
+    fn stop_handle(&self) -> Option<crate::StopHandle> {
+        let (mailbox, clock) = (self.mailbox.clone(), self.clock);
+        Some(crate::StopHandle::new(move || {
+            lock(&mailbox).base = Some((BaseCommand::Stop, clock.now_s()));
+            true
+        }))
+    }
 }
 
 #[cfg(test)]

@@ -1,11 +1,13 @@
 //! The occupancy grid in ROS map_server format (a PGM image and its YAML), so that the map
 //! opens in ROS tools (`map_server`, rviz).
 
-use crate::engine::{Occupancy, OccupancyGrid};
+use crate::engine::geometry::GridGeometry;
+use crate::engine::visibility::CellStates;
+use crate::engine::Occupancy;
 
 /// The PGM (binary, 8-bit): free 254, occupied 0, unknown 205, as map_saver writes them; the
-/// image's first row is the map's top row.
-pub fn pgm(grid: &OccupancyGrid) -> Vec<u8> {
+/// image's first row is the map's top row. `grid` is the engine's grid or a published copy.
+pub fn pgm<G: CellStates + ?Sized>(grid: &G) -> Vec<u8> {
     let g = grid.geometry();
     let mut out = format!(
         "P5\n# mission-control map, {} m/cell\n{} {}\n255\n",
@@ -15,7 +17,7 @@ pub fn pgm(grid: &OccupancyGrid) -> Vec<u8> {
     out.reserve(g.len());
     for row in (0..g.height).rev() {
         for col in 0..g.width {
-            out.push(match grid.state_at_index(row * g.width + col) {
+            out.push(match grid.state_at(row * g.width + col) {
                 Occupancy::Free => 254,
                 Occupancy::Occupied => 0,
                 Occupancy::Unknown => 205,
@@ -26,8 +28,7 @@ pub fn pgm(grid: &OccupancyGrid) -> Vec<u8> {
 }
 
 /// The YAML that goes with [`pgm`], naming it `image`.
-pub fn yaml(grid: &OccupancyGrid, image: &str) -> String {
-    let g = grid.geometry();
+pub fn yaml(g: &GridGeometry, image: &str) -> String {
     let [x0, y0] = g.origin_m();
     format!(
         "image: {image}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
@@ -47,7 +48,7 @@ mod tests {
         let header = b"P5\n# mission-control map, 0.1 m/cell\n2 2\n255\n";
         assert_eq!(&bytes[..header.len()], header);
         assert_eq!(&bytes[header.len()..], &[0, 205, 254, 254]);
-        let y = yaml(&grid, "map.pgm");
+        let y = yaml(grid.geometry(), "map.pgm");
         assert!(y.contains("image: map.pgm") && y.contains("resolution: 0.1"));
         assert!(y.contains("origin: [0, 0, 0.0]"));
     }

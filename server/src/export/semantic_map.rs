@@ -4,6 +4,7 @@
 use base64::Engine as _;
 use serde::Serialize;
 
+use crate::engine::geometry::GridGeometry;
 use crate::engine::grid::OccupancyGrid;
 use crate::engine::objects::ellipse::Ellipse;
 use crate::engine::objects::Track;
@@ -85,7 +86,7 @@ pub struct RoomsExport {
     pub doors: Vec<crate::engine::rooms::Door>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GoalExport {
     pub t: f64,
     pub pose: drivers::Pose2,
@@ -154,53 +155,93 @@ pub fn export_objects(tracks: &[Track]) -> Vec<ObjectExport> {
         .collect()
 }
 
+/// Everything a [`SemanticMap`] is made of, borrowed from wherever it lives (the engine at
+/// the end of a run, or the server's last publication).
+#[derive(Debug, Clone, Copy)]
+pub struct MapParts<'a> {
+    pub world: &'a str,
+    pub stamp_s: f64,
+    pub phase: MissionPhase,
+    pub geometry: GridGeometry,
+    /// One byte per cell of `geometry` ([`CELL_FREE`], [`CELL_OCCUPIED`], [`CELL_UNKNOWN`]).
+    pub occupancy: &'a [u8],
+    /// One byte per cell: 1 seen, 0 not.
+    pub viewed: &'a [u8],
+    pub rooms: &'a RoomMap,
+    pub objects: &'a [ObjectExport],
+    pub trajectory: &'a [TrajectoryPoint],
+    pub goals: &'a [GoalExport],
+    pub improvement_visits: &'a [ImprovementVisit],
+}
+
+/// The goals as exported.
+pub fn export_goals(engine: &Engine) -> Vec<GoalExport> {
+    engine
+        .goals()
+        .iter()
+        .map(|g| GoalExport {
+            t: g.decided_at_s,
+            pose: g.candidate.pose,
+            score: g.candidate.score,
+            s_obj: g.candidate.s_obj,
+            s_map: g.candidate.s_map,
+            s_dist: g.candidate.s_dist,
+            dominant: g.dominant,
+            outcome: g.outcome,
+        })
+        .collect()
+}
+
 impl SemanticMap {
     /// The engine's map now, with `rooms` segmented from it.
     pub fn from_engine(world: &str, stamp_s: f64, engine: &Engine, rooms: &RoomMap) -> Self {
-        let g = *engine.grid().geometry();
         let (occupancy, viewed) = grid_layers(engine);
-        let labels: Vec<u8> = (0..g.len())
-            .flat_map(|i| rooms.label_at(g.cell_at(i)).to_le_bytes())
-            .collect();
         let objects = export_objects(engine.objects().tracks());
-        let goals = engine
-            .goals()
-            .iter()
-            .map(|g| GoalExport {
-                t: g.decided_at_s,
-                pose: g.candidate.pose,
-                score: g.candidate.score,
-                s_obj: g.candidate.s_obj,
-                s_map: g.candidate.s_map,
-                s_dist: g.candidate.s_dist,
-                dominant: g.dominant,
-                outcome: g.outcome,
-            })
+        let goals = export_goals(engine);
+        Self::from_parts(&MapParts {
+            world,
+            stamp_s,
+            phase: engine.phase(),
+            geometry: *engine.grid().geometry(),
+            occupancy: &occupancy,
+            viewed: &viewed,
+            rooms,
+            objects: &objects,
+            trajectory: engine.trajectory(),
+            goals: &goals,
+            improvement_visits: engine.improvement_visits(),
+        })
+    }
+
+    pub fn from_parts(parts: &MapParts<'_>) -> Self {
+        let g = parts.geometry;
+        let labels: Vec<u8> = (0..g.len())
+            .flat_map(|i| parts.rooms.label_at(g.cell_at(i)).to_le_bytes())
             .collect();
         Self {
             format: FORMAT,
             version: VERSION,
-            world: world.to_string(),
-            stamp_s,
-            phase: engine.phase(),
+            world: parts.world.to_string(),
+            stamp_s: parts.stamp_s,
+            phase: parts.phase,
             grid: GridExport {
                 resolution_m: g.resolution_m,
                 origin_m: g.origin_m(),
                 width: g.width,
                 height: g.height,
                 encoding: "base64, row-major from the bottom row (y up)",
-                occupancy: b64(&occupancy),
-                viewed: b64(&viewed),
+                occupancy: b64(parts.occupancy),
+                viewed: b64(parts.viewed),
             },
-            objects,
+            objects: parts.objects.to_vec(),
             rooms: RoomsExport {
                 labels: b64(&labels),
-                rooms: rooms.rooms.clone(),
-                doors: rooms.doors.clone(),
+                rooms: parts.rooms.rooms.clone(),
+                doors: parts.rooms.doors.clone(),
             },
-            trajectory: engine.trajectory().to_vec(),
-            goals,
-            improvement_visits: engine.improvement_visits().to_vec(),
+            trajectory: parts.trajectory.to_vec(),
+            goals: parts.goals.to_vec(),
+            improvement_visits: parts.improvement_visits.to_vec(),
         }
     }
 }

@@ -190,8 +190,11 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             .unwrap_or_default();
         std::fs::write(&pgm, crate::export::map_server::pgm(&grid))
             .with_context(|| format!("writing {}", pgm.display()))?;
-        std::fs::write(&yaml, crate::export::map_server::yaml(&grid, &image))
-            .with_context(|| format!("writing {}", yaml.display()))?;
+        std::fs::write(
+            &yaml,
+            crate::export::map_server::yaml(grid.geometry(), &image),
+        )
+        .with_context(|| format!("writing {}", yaml.display()))?;
     }
     if let (Some(path), Some(req), Some(r)) = (&args.png, &png_request, renderer.as_mut()) {
         let snapshot = MapSnapshot::of_grid(&grid, matched.trajectory);

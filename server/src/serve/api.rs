@@ -96,10 +96,12 @@ pub async fn resume(State(state): State<Arc<AppState>>) -> Result<Json<MissionSt
     ask(&state, Control::Resume).await.map(Json)
 }
 
-/// Sets the latch first, so that the robot is stopped at the mission thread's next turn
-/// even if its command queue is full; then waits for the thread's answer.
+/// Engages the latch first, and stops a real robot from here through its driver's stop
+/// handle, so that the robot stops even if the mission thread is busy or its command queue
+/// full (the simulator is stopped at the thread's next step); then waits for the thread's
+/// answer.
 pub async fn estop(State(state): State<Arc<AppState>>) -> Result<Json<MissionStatus>, ApiError> {
-    state.estop.store(true, std::sync::atomic::Ordering::SeqCst);
+    state.estop.engage_and_stop(state.stop_handle.as_ref());
     match ask(&state, Control::Estop).await {
         Ok(status) => Ok(Json(status)),
         // Engaged all the same: the thread reads the latch on its next turn.
@@ -137,25 +139,6 @@ pub async fn patch(
     .map(Json)
 }
 
-pub async fn map(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
-    let map = ask(&state, Control::Map).await?;
-    Ok(Json(*map).into_response())
-}
-
-pub async fn map_pgm(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
-    let (pgm, _) = map_server(&state).await?;
-    Ok(([(header::CONTENT_TYPE, "image/x-portable-graymap")], pgm).into_response())
-}
-
-pub async fn map_yaml(State(state): State<Arc<AppState>>) -> Result<Response, ApiError> {
-    let (_, yaml) = map_server(&state).await?;
-    Ok(([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response())
-}
-
-async fn map_server(state: &AppState) -> Result<(Vec<u8>, String), ApiError> {
-    ask(state, Control::MapServer).await
-}
-
 pub async fn ws(State(state): State<Arc<AppState>>, upgrade: WebSocketUpgrade) -> Response {
     upgrade
         .max_message_size(64 * 1024)
@@ -168,6 +151,12 @@ pub async fn openapi() -> Response {
         super::openapi::DOCUMENT,
     )
         .into_response()
+}
+
+pub async fn at_connection_limit() -> ApiError {
+    ApiError::unavailable(
+        "the server is at its connection limit: only POST /api/mission/estop is served now; try again",
+    )
 }
 
 pub async fn not_found() -> ApiError {

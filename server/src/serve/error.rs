@@ -47,3 +47,37 @@ impl IntoResponse for ApiError {
         (self.status, Json(body)).into_response()
     }
 }
+
+/// Longest body of a framework error (a rejection's text) that is wrapped as JSON.
+const MAX_REJECTION_TEXT: usize = 4096;
+
+/// Turns the framework's own plain-text errors (413 body too large, 415, 405, a failed
+/// extractor) into the API's JSON error, as the OpenAPI document promises; JSON errors and
+/// successful responses pass untouched.
+pub async fn json_errors(
+    request: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let response = next.run(request).await;
+    let status = response.status();
+    let plain = response
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_none_or(|v| v.starts_with("text/plain"));
+    if !(status.is_client_error() || status.is_server_error()) || !plain {
+        return response;
+    }
+    let text = match axum::body::to_bytes(response.into_body(), MAX_REJECTION_TEXT).await {
+        Ok(bytes) if !bytes.is_empty() => String::from_utf8_lossy(&bytes).into_owned(),
+        _ => status
+            .canonical_reason()
+            .unwrap_or("request refused")
+            .to_string(),
+    };
+    ApiError {
+        status,
+        message: text,
+    }
+    .into_response()
+}

@@ -7,7 +7,10 @@ use std::sync::Arc;
 use super::messages::{DecisionMsg, GridMsg, PoseMsg, RoomsMsg};
 use super::status::MissionStatus;
 use crate::engine::geometry::GridGeometry;
-use crate::export::semantic_map::ObjectExport;
+use crate::engine::rooms::RoomMap;
+use crate::engine::visibility::CellStates;
+use crate::engine::{ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint};
+use crate::export::semantic_map::{GoalExport, ObjectExport, CELL_FREE, CELL_OCCUPIED};
 use crate::mission::SeriesSample;
 use crate::snapshot::GoalKind;
 
@@ -108,9 +111,40 @@ impl GridLayers {
     }
 }
 
+/// The published occupancy layer reads as a grid: room segmentation runs on it off the
+/// mission thread.
+impl CellStates for GridLayers {
+    fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    fn state_at(&self, index: usize) -> Occupancy {
+        match self.occupancy.get(index) {
+            Some(&CELL_FREE) => Occupancy::Free,
+            Some(&CELL_OCCUPIED) => Occupancy::Occupied,
+            _ => Occupancy::Unknown,
+        }
+    }
+}
+
+/// What the semantic map export needs beyond the streamed parts, so that `GET /api/map` is
+/// built from the publication and never asks the mission thread.
+#[derive(Debug, Clone, Default)]
+pub struct ExportParts {
+    pub stamp_s: f64,
+    pub phase: MissionPhase,
+    pub trajectory: Arc<Vec<TrajectoryPoint>>,
+    pub goals: Arc<Vec<GoalExport>>,
+    pub visits: Arc<Vec<ImprovementVisit>>,
+    /// The last room segmentation, with its labels (at most `ROOMS_PERIOD` old).
+    pub rooms: Arc<RoomMap>,
+}
+
 /// One publication.
 #[derive(Debug, Clone, Default)]
 pub struct Live {
+    /// Increments with every publication.
+    pub version: u64,
     pub status: Arc<MissionStatus>,
     /// Increments when the state changes or a new mission starts (not on every figure).
     pub status_seq: u64,
@@ -130,6 +164,7 @@ pub struct Live {
     /// Goals and improvement visits so far, for snapshots (not streamed: the stream sends
     /// each decision as it is made).
     pub goals: Arc<Vec<(drivers::Pose2, GoalKind)>>,
+    pub export: ExportParts,
 }
 
 #[cfg(test)]

@@ -7,24 +7,23 @@
 //! (a fault holds the mission, recovery releases it); a step of the mission, or, while it is
 //! held, a drain of the robot's frames; a publication every 100 ms.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use drivers::{ActuatorCommand, RobotDriver};
+use drivers::{ActuatorCommand, EstopLatch, RobotDriver};
 use tokio::sync::{broadcast, oneshot, watch};
 
 use super::drive::{Drive, RealDrive, SimDrive};
 use super::error::ApiError;
 use super::live::Live;
-use super::messages::{EventKind, EventMsg};
+use super::messages::{EventKind, EventMsg, RoomsMsg};
+use super::rooms_worker::{Job, RoomsWorker};
 use super::served::Mission;
 use super::setup::MissionSetup;
 use super::speed::Speed;
 use super::status::{MissionStatus, RobotStatus};
 use crate::engine::Weights;
-use crate::export::SemanticMap;
 use crate::mission::{engine_for, Stepper};
 
 pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
@@ -44,9 +43,6 @@ pub enum Control {
         speed: Option<Speed>,
         reply: Reply<MissionStatus>,
     },
-    /// The semantic map (JSON export) or the occupancy grid's map_server files.
-    Map(Reply<Box<SemanticMap>>),
-    MapServer(Reply<(Vec<u8>, String)>),
     Shutdown,
 }
 
@@ -70,6 +66,10 @@ const ESTOP_REPEAT: Duration = Duration::from_millis(100);
 pub(super) const ROOMS_PERIOD: Duration = Duration::from_secs(2);
 pub(super) const COVERAGE_PERIOD: Duration = Duration::from_secs(1);
 pub(super) const SERIES_PERIOD_S: f64 = 10.0;
+/// Commands handled in one turn before the mission steps again: a burst of requests (each
+/// bounded work) delays a step by at most this many, and the e-stop latch is read between
+/// every two.
+const CONTROLS_PER_TURN: usize = 16;
 
 /// The real robot's name and kind, and its driver when no mission holds it.
 #[derive(Debug)]
@@ -93,11 +93,12 @@ pub struct MissionThread {
     idle_speed: Speed,
     robot: Option<RobotSlot>,
     robot_status: RobotStatus,
-    /// Set by the HTTP handler before it tells this thread, so that the stop does not wait
-    /// for the command queue.
-    estop_latch: Arc<AtomicBool>,
+    /// Engaged by the HTTP handler before it tells this thread, so that the stop does not
+    /// wait for the command queue.
+    estop_latch: Arc<EstopLatch>,
     estopped: bool,
     last_estop_stop: Option<Instant>,
+    rooms: RoomsWorker,
 }
 
 impl MissionThread {
@@ -107,8 +108,8 @@ impl MissionThread {
         events: broadcast::Sender<Arc<EventMsg>>,
         idle_speed: Speed,
         robot: Option<RealRobot>,
-        estop_latch: Arc<AtomicBool>,
-    ) -> Self {
+        estop_latch: Arc<EstopLatch>,
+    ) -> std::io::Result<Self> {
         let robot_status = robot
             .as_ref()
             .map_or_else(RobotStatus::default, |r| RobotStatus {
@@ -117,7 +118,7 @@ impl MissionThread {
                 ok: false,
                 devices: Vec::new(),
             });
-        Self {
+        Ok(Self {
             controls,
             live,
             events,
@@ -135,7 +136,8 @@ impl MissionThread {
             estop_latch,
             estopped: false,
             last_estop_stop: None,
-        }
+            rooms: RoomsWorker::spawn()?,
+        })
     }
 
     /// Runs until `Shutdown` or until every sender is gone; stops the robot on the way out.
@@ -154,17 +156,21 @@ impl MissionThread {
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
             }
-            while let Ok(control) = self.controls.try_recv() {
+            self.check_estop();
+            for _ in 1..CONTROLS_PER_TURN {
+                let Ok(control) = self.controls.try_recv() else {
+                    break;
+                };
                 if matches!(control, Control::Shutdown) {
                     self.shut_down();
                     return;
                 }
                 self.handle(control);
+                self.check_estop();
             }
-            self.check_estop();
             self.supervise_robot();
             let event = match &mut self.mission {
-                Some(m) if m.is_running() => m.advance(),
+                Some(m) if m.is_running() => m.advance(&self.estop_latch),
                 Some(m) => m.drain(),
                 None => {
                     self.drain_idle();
@@ -174,6 +180,8 @@ impl MissionThread {
             if let Some(event) = event {
                 let _ = self.events.send(Arc::new(event));
             }
+            // Stepping ends early when the latch is engaged: stop before anything else.
+            self.check_estop();
             if last_publish.elapsed() >= PUBLISH_PERIOD {
                 self.publish(false);
                 last_publish = Instant::now();
@@ -209,8 +217,12 @@ impl MissionThread {
 
     /// Best effort: a driver that cannot send now is down, and holds its base stopped itself.
     fn stop_robot(&mut self) {
-        if let Some(d) = self.driver() {
-            let _ = d.send(&ActuatorCommand::Stop);
+        let sent = self
+            .driver()
+            .is_some_and(|d| d.send(&ActuatorCommand::Stop).is_ok());
+        // Without a robot (no mission, simulator) nothing can move: delivered.
+        if sent || self.robot.is_none() {
+            self.estop_latch.mark_delivered();
         }
     }
 
@@ -238,10 +250,12 @@ impl MissionThread {
 
     /// Engages the emergency stop the moment its latch is set, and keeps the robot stopped.
     fn check_estop(&mut self) {
-        let latched = self.estop_latch.load(Ordering::SeqCst);
+        let latched = self.estop_latch.is_engaged();
         if latched && !self.estopped {
+            // The robot first; the bookkeeping and the publication after.
+            self.stop_robot();
+            self.last_estop_stop = Some(Instant::now());
             self.estopped = true;
-            self.last_estop_stop = None;
             if let Some(m) = &mut self.mission {
                 m.estopped = true;
                 m.update_hold();
@@ -400,7 +414,7 @@ impl MissionThread {
             }
             Control::Release(reply) => {
                 let result = if self.estopped {
-                    self.estop_latch.store(false, Ordering::SeqCst);
+                    self.estop_latch.release();
                     self.estopped = false;
                     let mut message = "emergency stop released".to_string();
                     if let Some(m) = self.mission.as_mut().filter(|m| m.is_active()) {
@@ -426,31 +440,6 @@ impl MissionThread {
                     _ => Err(ApiError::conflict("no mission is running")),
                 };
                 self.answer(reply, result);
-            }
-            Control::Map(reply) => {
-                let map = self.mission.as_ref().ok_or_else(no_map).and_then(|m| {
-                    let rooms = m
-                        .engine
-                        .rooms()
-                        .map_err(|e| ApiError::internal(format!("rooms: {e}")))?;
-                    Ok(Box::new(SemanticMap::from_engine(
-                        &m.label,
-                        m.drive.time_s(),
-                        &m.engine,
-                        &rooms,
-                    )))
-                });
-                let _ = reply.send(map);
-            }
-            Control::MapServer(reply) => {
-                let files = self.mission.as_ref().ok_or_else(no_map).map(|m| {
-                    let grid = m.engine.grid();
-                    (
-                        crate::export::map_server::pgm(grid),
-                        crate::export::map_server::yaml(grid, "map.pgm"),
-                    )
-                });
-                let _ = reply.send(files);
             }
             Control::Shutdown => {}
         }
@@ -563,7 +552,13 @@ impl MissionThread {
                 m.status()
             }
         };
+        self.update_rooms(&mut next);
+        next.version = version;
         status.estop = self.estopped;
+        status.estop_delivery_ms = self
+            .estop_latch
+            .delivery_delay()
+            .map(|d| d.as_secs_f64() * 1e3);
         status.robot = self.robot_status.clone();
         if force
             || status.state != previous.status.state
@@ -581,6 +576,49 @@ impl MissionThread {
         }
         // No receiver left only happens at shutdown.
         let _ = self.live.send(Arc::new(self.publication.clone()));
+    }
+}
+
+impl MissionThread {
+    /// Picks up a finished room segmentation, and hands the worker the grid about to be
+    /// published when the next one is due: every `ROOMS_PERIOD` while the mission is
+    /// active, and once more when it is over.
+    fn update_rooms(&mut self, next: &mut Live) {
+        let Some(m) = &mut self.mission else {
+            return;
+        };
+        if let Some(done) = self.rooms.take().filter(|d| d.mission_id == m.id) {
+            match done.rooms {
+                Ok(map) => {
+                    let msg = RoomsMsg {
+                        rooms: map.rooms.clone(),
+                        doors: map.doors.clone(),
+                    };
+                    if msg != *next.rooms {
+                        next.rooms = Arc::new(msg);
+                        next.rooms_seq += 1;
+                    }
+                    next.export.rooms = Arc::new(map);
+                }
+                Err(e) => tracing::warn!("room segmentation: {e}"),
+            }
+        }
+        let due = if m.is_active() {
+            m.last_rooms.is_none_or(|at| at.elapsed() >= ROOMS_PERIOD)
+        } else {
+            !m.final_rooms_submitted
+        };
+        if due && !self.rooms.is_busy() {
+            let job = Job {
+                mission_id: m.id,
+                grid: next.grid.clone(),
+                params: m.engine.config().rooms,
+            };
+            if self.rooms.submit(job) {
+                m.last_rooms = Some(Instant::now());
+                m.final_rooms_submitted = !m.is_active();
+            }
+        }
     }
 }
 
@@ -626,8 +664,4 @@ fn fault_reason(health: &drivers::DriverHealth) -> String {
     } else {
         parts.join("; ")
     }
-}
-
-fn no_map() -> ApiError {
-    ApiError::conflict("no map yet: start a mission first")
 }

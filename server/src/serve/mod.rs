@@ -11,11 +11,15 @@ pub mod api;
 pub mod auth;
 mod drive;
 pub mod error;
+pub mod listener;
 pub mod live;
+pub mod map_reads;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
 mod publish;
+mod reserved;
+mod rooms_worker;
 pub mod run;
 mod served;
 pub mod setup;
@@ -26,7 +30,6 @@ pub mod web;
 pub mod ws;
 
 use std::net::SocketAddr;
-use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use axum::extract::DefaultBodyLimit;
@@ -70,6 +73,10 @@ pub struct ServeConfig {
     pub token: Option<String>,
     /// Origins allowed besides the server's own.
     pub allowed_origins: Vec<String>,
+    /// Host names served besides IP addresses and `localhost` (`--allow-host`).
+    pub allowed_hosts: Vec<String>,
+    /// Connections held, deadlines, the e-stop's reserved slots.
+    pub limits: listener::ConnectionLimits,
     /// Messages queued per stream client before it counts as behind.
     pub client_queue: usize,
     pub defaults: Defaults,
@@ -80,6 +87,8 @@ impl Default for ServeConfig {
         Self {
             token: None,
             allowed_origins: Vec::new(),
+            allowed_hosts: Vec::new(),
+            limits: listener::ConnectionLimits::default(),
             client_queue: 512,
             defaults: Defaults {
                 world: "pacom".into(),
@@ -100,10 +109,16 @@ pub struct AppState {
     pub shutdown: watch::Receiver<bool>,
     /// PNG snapshots, rendered on their own thread.
     pub render: RenderService,
-    /// The emergency stop, set by `POST /api/mission/estop` before the mission thread hears.
-    pub estop: Arc<AtomicBool>,
+    /// The emergency stop, engaged by `POST /api/mission/estop` before the mission thread
+    /// hears.
+    pub estop: Arc<drivers::EstopLatch>,
+    /// The real robot's own way to stop from any thread (see `RobotDriver::stop_handle`):
+    /// the press reaches it from the handler, whatever the mission thread is doing.
+    pub stop_handle: Option<drivers::StopHandle>,
     /// The real robot's name, when the server drives one (`serve --robot`).
     pub robot: Option<String>,
+    /// `GET /api/map`'s last build.
+    pub map_cache: map_reads::MapCache,
 }
 
 /// The running mission thread and the state the router needs.
@@ -149,8 +164,9 @@ impl Server {
         let (live_tx, live_rx) = watch::channel(Arc::new(first));
         let (events, _) = broadcast::channel(256);
         let (shutdown, shutdown_rx) = watch::channel(false);
-        let estop = Arc::new(AtomicBool::new(false));
+        let estop = Arc::new(drivers::EstopLatch::new());
         let robot_name = robot.as_ref().map(|r| r.name.clone());
+        let stop_handle = robot.as_ref().and_then(|r| r.driver.stop_handle());
         let thread = MissionThread::new(
             controls_rx,
             live_tx,
@@ -158,7 +174,7 @@ impl Server {
             config.defaults.speed,
             robot,
             estop.clone(),
-        );
+        )?;
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -177,7 +193,9 @@ impl Server {
             shutdown: shutdown_rx,
             render,
             estop,
+            stop_handle,
             robot: robot_name,
+            map_cache: map_reads::MapCache::default(),
         });
         Ok(Server {
             state,
@@ -247,9 +265,9 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/resume", post(api::resume))
         .route("/api/mission/estop", post(api::estop))
         .route("/api/mission/release", post(api::release))
-        .route("/api/map", get(api::map))
-        .route("/api/map.pgm", get(api::map_pgm))
-        .route("/api/map.yaml", get(api::map_yaml))
+        .route("/api/map", get(map_reads::map))
+        .route("/api/map.pgm", get(map_reads::map_pgm))
+        .route("/api/map.yaml", get(map_reads::map_yaml))
         .route("/api/map.png", get(snapshot::map_png))
         .route("/api/openapi.json", get(api::openapi))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
@@ -260,6 +278,22 @@ pub fn app(state: Arc<AppState>) -> Router {
             state.clone(),
             auth::guard,
         ))
+        .layer(axum::middleware::from_fn(error::json_errors))
+        .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
+        .with_state(state)
+}
+
+/// What a reserved connection slot serves once the connection limit is reached: the
+/// emergency stop, behind the same checks; anything else is 503 (see `listener`).
+pub fn reserved_app(state: Arc<AppState>) -> Router {
+    Router::new()
+        .route("/api/mission/estop", post(api::estop))
+        .fallback(api::at_connection_limit)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::guard,
+        ))
+        .layer(axum::middleware::from_fn(error::json_errors))
         .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
         .with_state(state)
 }

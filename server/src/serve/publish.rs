@@ -5,11 +5,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::live::Live;
-use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy, RoomsMsg};
-use super::mission_thread::{COVERAGE_PERIOD, ROOMS_PERIOD, SERIES_PERIOD_S};
+use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy};
+use super::mission_thread::{COVERAGE_PERIOD, SERIES_PERIOD_S};
 use super::served::{known_coverage, Mission};
 use crate::engine::{GoalOutcome, MissionPhase};
-use crate::export::semantic_map::{export_objects, grid_layers};
+use crate::export::semantic_map::{export_goals, export_objects, grid_layers};
 use crate::mission::{coverage, SeriesSample};
 
 impl Mission {
@@ -39,6 +39,16 @@ impl Mission {
         let trajectory = engine.trajectory();
         if trajectory.len() != next.trail.len() {
             next.trail = Arc::new(trajectory.iter().map(|p| [p.x, p.y]).collect());
+            next.export.trajectory = Arc::new(trajectory.to_vec());
+        }
+        next.export.stamp_s = t;
+        next.export.phase = engine.phase();
+        let goal_exports = export_goals(engine);
+        if goal_exports != *next.export.goals {
+            next.export.goals = Arc::new(goal_exports);
+        }
+        if engine.improvement_visits() != next.export.visits.as_slice() {
+            next.export.visits = Arc::new(engine.improvement_visits().to_vec());
         }
         let decisions = engine.stats().decisions;
         if decisions != self.decisions_published {
@@ -117,23 +127,6 @@ impl Mission {
                     format!("mission finished: {:?}", engine.outcome()).to_lowercase(),
                 ));
             }
-        }
-        let rooms_due = self
-            .last_rooms
-            .is_none_or(|at| at.elapsed() >= ROOMS_PERIOD)
-            || phase == MissionPhase::Finished && next.rooms_seq == 0;
-        if rooms_due {
-            if let Ok(rooms) = engine.rooms() {
-                let msg = RoomsMsg {
-                    rooms: rooms.rooms,
-                    doors: rooms.doors,
-                };
-                if msg != *next.rooms {
-                    next.rooms = Arc::new(msg);
-                    next.rooms_seq += 1;
-                }
-            }
-            self.last_rooms = Some(Instant::now());
         }
         let series_due = t - self.last_series_s >= SERIES_PERIOD_S
             || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t);

@@ -47,6 +47,8 @@ pub(super) struct Mission {
     pub(super) coverage: (Option<f64>, Option<f64>),
     pub(super) last_coverage: Option<Instant>,
     pub(super) last_rooms: Option<Instant>,
+    /// The segmentation of the map as it was when the mission ended has been asked for.
+    pub(super) final_rooms_submitted: bool,
     pub(super) last_series_s: f64,
     pub(super) decisions_published: u64,
 }
@@ -82,6 +84,7 @@ impl Mission {
             coverage: (Some(0.0), Some(0.0)),
             last_coverage: None,
             last_rooms: None,
+            final_rooms_submitted: false,
             last_series_s: f64::NEG_INFINITY,
             decisions_published: 0,
         }
@@ -145,7 +148,7 @@ impl Mission {
 
     /// Steps toward the wall-clock target (the simulator) or takes what the robot sent (a
     /// real robot); returns an event when the mission fails.
-    pub(super) fn advance(&mut self) -> Option<EventMsg> {
+    pub(super) fn advance(&mut self, estop: &drivers::EstopLatch) -> Option<EventMsg> {
         let result = match &mut self.drive {
             Drive::Sim(s) => {
                 let now = Instant::now();
@@ -163,9 +166,11 @@ impl Mission {
                 };
                 let started = Instant::now();
                 let mut result = Ok(());
+                // The latch is read before every step: a press waits for one step at most.
                 while s.sim.time_s() < s.target_s
                     && started.elapsed() < STEP_BUDGET
                     && self.engine.outcome().is_none()
+                    && !estop.is_engaged()
                 {
                     s.sim.step();
                     let step = crate::mission::pump(

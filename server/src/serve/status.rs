@@ -74,6 +74,7 @@ impl Default for MissionStatus {
             error: None,
             fault: None,
             estop: false,
+            estop_delivery_ms: None,
             robot: RobotStatus::default(),
         }
     }
@@ -98,6 +99,9 @@ pub struct MissionStatus {
     pub fault: Option<String>,
     /// Whether the emergency stop is engaged (with or without a mission).
     pub estop: bool,
+    /// From the last emergency stop's press to its `Stop` reaching the robot's driver, ms;
+    /// `null` before the first press, or while it has not reached it yet.
+    pub estop_delivery_ms: Option<f64>,
     pub robot: RobotStatus,
 }
 

@@ -44,9 +44,10 @@ pub enum Outcome {
 }
 
 /// What the mission is doing now.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MissionPhase {
+    #[default]
     /// Waiting for the first odometry and scan.
     Starting,
     Exploring,

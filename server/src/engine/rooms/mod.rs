@@ -107,7 +107,7 @@ struct GridGeometryDef {
 }
 
 /// The rooms of a grid.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RoomMap {
     /// The segmented grid's geometry; `labels` is over its cells.
     #[serde(with = "GridGeometryDef")]
