@@ -387,3 +387,75 @@ async fn clients_that_never_read_hold_nothing() {
     drop(stalled);
     server.stop();
 }
+
+/// Regression: `?token=` values were compared without URL-decoding while the page encodes
+/// them, so tokens with `+ / =` locked the page out.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tokens_with_plus_slash_and_equals_work_in_the_query() {
+    let mut cfg = config(Speed::Factor(1.0));
+    let token = "Zm9v+YmFy/YmF6=Q2x1";
+    cfg.token = Some(token.into());
+    let (mut server, addr) = serve(cfg).await;
+    // What the page sends: encodeURIComponent(token).
+    let encoded = "Zm9v%2BYmFy%2FYmF6%3DQ2x1";
+    let (code, v) = request(
+        addr,
+        "GET",
+        &format!("/api/mission?token={encoded}"),
+        &[],
+        "",
+    )
+    .await;
+    assert_eq!(code, 200, "{v}");
+    let (code, _) = request(addr, "GET", "/api/mission?token=Zm9v", &[], "").await;
+    assert_eq!(code, 401);
+    let bearer = format!("Bearer {token}");
+    let (code, _) = request(
+        addr,
+        "GET",
+        "/api/mission",
+        &[("Authorization", &bearer)],
+        "",
+    )
+    .await;
+    assert_eq!(code, 200);
+    server.stop();
+}
+
+/// Regression: the 413 reply was text/plain, not the JSON error the OpenAPI document
+/// promises.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_oversized_body_gets_the_json_error() {
+    let (mut server, addr) = serve(config(Speed::Factor(1.0))).await;
+    let big = format!(r#"{{"world": "{}"}}"#, "x".repeat(64 * 1024));
+    let (code, v) = request(
+        addr,
+        "POST",
+        "/api/mission/start",
+        &[("Content-Type", "application/json")],
+        &big,
+    )
+    .await;
+    assert_eq!(code, 413, "{v}");
+    assert!(v["error"].as_str().is_some_and(|e| !e.is_empty()), "{v}");
+    server.stop();
+}
+
+/// Regression: `--token " "` was accepted.
+#[test]
+fn weak_tokens_are_refused_at_the_command_line() {
+    for weak in [" ", "", "short", "aaaaaaaaaaaaaaaaaaaa"] {
+        let out = crate::cli::mission_control(&[
+            "serve",
+            "--idle",
+            "--addr",
+            "127.0.0.1:0",
+            "--token",
+            weak,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{weak:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("--token"), "{weak:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+    }
+}
