@@ -21,20 +21,26 @@ pub async fn health() -> Json<serde_json::Value> {
     Json(json!({ "status": "ok", "version": env!("CARGO_PKG_VERSION") }))
 }
 
+/// The built-in worlds, computed once (rasterising each world's free area takes
+/// milliseconds: a flood of these must not cost that per request).
 pub async fn worlds() -> Json<serde_json::Value> {
-    let list: Vec<_> = World::builtin_names()
-        .iter()
-        .filter_map(|name| match World::builtin(name) {
-            Some(Ok(w)) => Some(json!({
-                "name": name,
-                "free_area_m2": w.free_area_m2(0.05),
-                "objects": w.objects.len(),
-                "rooms": w.rooms.len(),
-            })),
-            _ => None,
-        })
-        .collect();
-    Json(json!(list))
+    static LIST: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    let list = LIST.get_or_init(|| {
+        let list: Vec<_> = World::builtin_names()
+            .iter()
+            .filter_map(|name| match World::builtin(name) {
+                Some(Ok(w)) => Some(json!({
+                    "name": name,
+                    "free_area_m2": w.free_area_m2(0.05),
+                    "objects": w.objects.len(),
+                    "rooms": w.rooms.len(),
+                })),
+                _ => None,
+            })
+            .collect();
+        json!(list)
+    });
+    Json(list.clone())
 }
 
 pub async fn mission(State(state): State<Arc<AppState>>) -> Json<MissionStatus> {
