@@ -204,16 +204,21 @@ impl Drive {
         self.driver().send(&ActuatorCommand::Stop)
     }
 
+    /// From now on at a new speed, without catching up on the old one. Holds are left as
+    /// they are (a real robot's clock has no pace to restart).
+    pub fn restart_pacing(&mut self) {
+        if let Self::Sim(s) = self {
+            s.target_s = s.sim.time_s();
+            s.last_advance = Instant::now();
+        }
+    }
+
     /// Starts or ends a hold. The simulator does not step while held; a real robot's clock
     /// keeps running and mission time leaves the hold out.
     pub fn set_held(&mut self, held: bool) {
         match self {
-            Self::Sim(s) => {
-                if !held {
-                    s.target_s = s.sim.time_s();
-                    s.last_advance = Instant::now();
-                }
-            }
+            Self::Sim(_) if !held => self.restart_pacing(),
+            Self::Sim(_) => {}
             Self::Real(r) => r.set_held(held),
         }
     }

@@ -1,0 +1,243 @@
+//! The commands a client sends the mission thread, each answered on its one-shot channel:
+//! start (the simulator or the real robot, once every link is up), stop, pause, resume, the
+//! emergency stop and its release, and changes of weights or speed.
+
+use std::time::Instant;
+
+use super::super::drive::{Drive, RealDrive, SimDrive};
+use super::super::error::ApiError;
+use super::super::live::Live;
+use super::super::messages::EventKind;
+use super::super::served::Mission;
+use super::super::setup::MissionSetup;
+use super::super::speed::Speed;
+use super::super::status::MissionStatus;
+use super::safety::fault_reason;
+use super::{Control, MissionThread, Reply};
+use crate::engine::Weights;
+use crate::mission::{engine_for, Stepper};
+
+impl MissionThread {
+    /// Answers `reply` with `result` and, when it succeeded, publishes and sends the status.
+    pub(super) fn answer(
+        &mut self,
+        reply: Reply<MissionStatus>,
+        result: Result<Option<(EventKind, String)>, ApiError>,
+    ) {
+        let result = result.map(|event| {
+            if let Some((kind, message)) = event {
+                self.event(kind, message);
+            }
+            self.publish(true);
+            self.status()
+        });
+        let _ = reply.send(result);
+    }
+
+    pub(super) fn handle(&mut self, control: Control) {
+        match control {
+            Control::Start(setup, reply) => {
+                let result = self.start(*setup);
+                let _ = reply.send(result);
+            }
+            Control::Stop(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() => {
+                        let r = m.drive.stop_robot();
+                        m.stopped = true;
+                        m.paused = false;
+                        m.update_hold();
+                        match r {
+                            Ok(()) => Ok(Some((
+                                EventKind::MissionStopped,
+                                "stopped by the operator".into(),
+                            ))),
+                            Err(e) => Err(ApiError::internal(format!("stopping the robot: {e}"))),
+                        }
+                    }
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                self.answer(reply, result);
+            }
+            Control::Pause(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() && !m.paused => {
+                        m.paused = true;
+                        let _ = m.drive.stop_robot();
+                        m.update_hold();
+                        Ok(Some((EventKind::MissionPaused, "paused".into())))
+                    }
+                    Some(m) if m.is_active() => {
+                        Err(ApiError::conflict("the mission is already paused"))
+                    }
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                self.answer(reply, result);
+            }
+            Control::Resume(reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() && m.estopped => Err(ApiError::conflict(
+                        "the emergency stop is engaged: release it first (POST /api/mission/release)",
+                    )),
+                    Some(m) if m.is_active() && m.paused => {
+                        m.paused = false;
+                        m.update_hold();
+                        let message = match &m.fault {
+                            Some(f) => format!("resumed; still waiting for the robot: {f}"),
+                            None => "resumed".into(),
+                        };
+                        Ok(Some((EventKind::MissionResumed, message)))
+                    }
+                    _ => Err(ApiError::conflict("no mission is paused")),
+                };
+                self.answer(reply, result);
+            }
+            Control::Estop(reply) => {
+                // The latch was set by the caller; act on it now rather than next turn.
+                self.check_estop();
+                self.answer(reply, Ok(None));
+            }
+            Control::Release(reply) => {
+                let result = if self.estopped {
+                    self.estop_latch.release();
+                    self.estopped = false;
+                    let mut message = "emergency stop released".to_string();
+                    if let Some(m) = self.mission.as_mut().filter(|m| m.is_active()) {
+                        // Released is not resumed: the operator says when the robot moves.
+                        m.estopped = false;
+                        m.paused = true;
+                        m.update_hold();
+                        message.push_str(": the mission is paused, resume it to go on");
+                    }
+                    Ok(Some((EventKind::EstopReleased, message)))
+                } else {
+                    Err(ApiError::conflict("the emergency stop is not engaged"))
+                };
+                self.answer(reply, result);
+            }
+            Control::Patch {
+                weights,
+                speed,
+                reply,
+            } => {
+                let result = match &mut self.mission {
+                    Some(m) if m.is_active() => patch(m, weights, speed).map(|()| None),
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                self.answer(reply, result);
+            }
+            Control::Shutdown => {}
+        }
+    }
+
+    pub(super) fn start(&mut self, setup: MissionSetup) -> Result<MissionStatus, ApiError> {
+        if self.mission.as_ref().is_some_and(Mission::is_active) {
+            return Err(ApiError::conflict(
+                "a mission is already running: stop it first",
+            ));
+        }
+        if self.estopped {
+            return Err(ApiError::conflict(
+                "the emergency stop is engaged: release it first (POST /api/mission/release)",
+            ));
+        }
+        let (label, engine, drive) = match &self.robot {
+            None => {
+                let stepper =
+                    Stepper::new(&setup.spec).map_err(|e| ApiError::bad_request(e.to_string()))?;
+                let (sim, engine) = stepper.into_parts();
+                let resolution_m = engine.grid().params().resolution_m;
+                let truth = setup.spec.world.truth_grid(resolution_m);
+                let drive = Drive::Sim(Box::new(SimDrive {
+                    sim,
+                    truth,
+                    target_s: 0.0,
+                    last_advance: Instant::now(),
+                }));
+                (setup.spec.world.name.clone(), engine, drive)
+            }
+            Some(slot) => {
+                let name = slot.name.clone();
+                let (engine, drive) = self.start_real(&setup)?;
+                (name, engine, drive)
+            }
+        };
+        self.missions_started += 1;
+        self.mission = Some(Mission::new(
+            setup,
+            label.clone(),
+            engine,
+            drive,
+            self.missions_started,
+            false,
+        ));
+        // A new mission: every client starts over from a snapshot.
+        self.publication = Live::default();
+        self.event(
+            EventKind::MissionStarted,
+            format!("mission {} on {label}", self.missions_started),
+        );
+        self.publish(true);
+        Ok(self.status())
+    }
+
+    /// Takes the real robot's driver for a new mission; only when every link is up.
+    pub(super) fn start_real(
+        &mut self,
+        setup: &MissionSetup,
+    ) -> Result<(crate::engine::Engine, Drive), ApiError> {
+        let health = self
+            .driver()
+            .map(|d| d.health())
+            .ok_or_else(|| ApiError::internal("the robot's driver is gone"))?;
+        if !health.is_ok() {
+            return Err(ApiError::conflict(format!(
+                "the robot is not ready: {}",
+                fault_reason(&health)
+            )));
+        }
+        let driver = match self.robot.as_mut().and_then(|r| r.idle.take()) {
+            Some(d) => d,
+            None => match self.mission.take().map(|m| m.drive) {
+                Some(Drive::Real(r)) => r.into_driver(),
+                _ => return Err(ApiError::internal("the robot's driver is gone")),
+            },
+        };
+        let drive = RealDrive::new(driver);
+        match engine_for(&setup.spec, drive.driver.spec().clone()) {
+            Ok(engine) => Ok((engine, Drive::Real(drive))),
+            Err(e) => {
+                // The driver goes back where the next start finds it.
+                if let Some(slot) = &mut self.robot {
+                    slot.idle = Some(drive.into_driver());
+                }
+                Err(ApiError::bad_request(e.to_string()))
+            }
+        }
+    }
+}
+
+/// `PATCH /api/mission` on an active mission.
+pub(super) fn patch(
+    m: &mut Mission,
+    weights: Option<Weights>,
+    speed: Option<Speed>,
+) -> Result<(), ApiError> {
+    if speed.is_some_and(|s| s != Speed::Factor(1.0)) && m.is_real() {
+        return Err(ApiError::bad_request(
+            "speed: a real robot runs in real time (1x only)",
+        ));
+    }
+    if let Some(w) = weights {
+        m.engine
+            .set_weights(w)
+            .map_err(|e| ApiError::bad_request(e.to_string()))?;
+        m.setup.spec.weights = w;
+    }
+    if let Some(s) = speed {
+        m.speed = s;
+        // From now on at the new speed, without catching up; a hold stays a hold.
+        m.drive.restart_pacing();
+    }
+    Ok(())
+}

@@ -1,0 +1,147 @@
+//! The mission thread's safety duties, each turn: the emergency stop's latch (stop first,
+//! then the bookkeeping; repeated while engaged), the real robot's health (a fault holds
+//! the mission, recovery releases it), and an idle robot's frames.
+
+use std::time::Instant;
+
+use drivers::ActuatorCommand;
+
+use super::super::messages::EventKind;
+use super::{MissionThread, ESTOP_REPEAT};
+
+impl MissionThread {
+    /// Best effort: a driver that cannot send now is down, and holds its base stopped itself.
+    pub(super) fn stop_robot(&mut self) {
+        let sent = self
+            .driver()
+            .is_some_and(|d| d.send(&ActuatorCommand::Stop).is_ok());
+        // Without a robot (no mission, simulator) nothing can move: delivered.
+        if sent || self.robot.is_none() {
+            self.estop_latch.mark_delivered();
+        }
+    }
+
+    /// Without a mission, the robot's frames are dropped; a poll error is logged once
+    /// until it changes (the loop turns 100 times a second).
+    pub(super) fn drain_idle(&mut self) {
+        let Some(slot) = self.robot.as_mut() else {
+            return;
+        };
+        let Some(d) = slot.idle.as_mut() else {
+            return;
+        };
+        let mut frames = Vec::new();
+        match d.poll(&mut frames) {
+            Ok(()) => slot.last_error = None,
+            Err(e) => {
+                let message = e.to_string();
+                if slot.last_error.as_deref() != Some(message.as_str()) {
+                    tracing::warn!("robot {}: {message}", slot.name);
+                    slot.last_error = Some(message);
+                }
+            }
+        }
+    }
+
+    /// Engages the emergency stop the moment its latch is set, and keeps the robot stopped.
+    pub(super) fn check_estop(&mut self) {
+        let latched = self.estop_latch.is_engaged();
+        if latched && !self.estopped {
+            // The robot first; the bookkeeping and the publication after.
+            self.stop_robot();
+            self.last_estop_stop = Some(Instant::now());
+            self.estopped = true;
+            if let Some(m) = &mut self.mission {
+                m.estopped = true;
+                m.update_hold();
+            }
+            self.event(
+                EventKind::EstopEngaged,
+                "emergency stop: the robot is stopped and held until released".into(),
+            );
+            self.publish(true);
+        }
+        if self.estopped
+            && self
+                .last_estop_stop
+                .is_none_or(|at| at.elapsed() >= ESTOP_REPEAT)
+        {
+            self.stop_robot();
+            self.last_estop_stop = Some(Instant::now());
+        }
+    }
+
+    /// Reads the real robot's health: a fault holds the mission (robot stopped), recovery
+    /// releases it where it was.
+    pub(super) fn supervise_robot(&mut self) {
+        if self.robot.is_none() {
+            return;
+        }
+        let Some(health) = self.driver().map(|d| d.health()) else {
+            return;
+        };
+        let ok = health.is_ok();
+        let reason = fault_reason(&health);
+        self.robot_status.ok = ok;
+        self.robot_status.devices = health.devices;
+        let Some(m) = self
+            .mission
+            .as_mut()
+            .filter(|m| m.is_active() && m.is_real())
+        else {
+            return;
+        };
+        let mut event = None;
+        match (&m.fault, ok) {
+            (None, false) => {
+                let _ = m.drive.stop_robot();
+                m.fault = Some(reason.clone());
+                event = Some((
+                    EventKind::RobotFault,
+                    format!("robot stopped, waiting for it: {reason}"),
+                ));
+            }
+            (Some(_), true) => {
+                m.fault = None;
+                event = Some((
+                    EventKind::RobotRecovered,
+                    if m.is_held() {
+                        "every link is up again".to_string()
+                    } else {
+                        "every link is up again: the mission goes on".to_string()
+                    },
+                ));
+            }
+            (Some(old), false) if *old != reason => m.fault = Some(reason),
+            _ => {}
+        }
+        m.update_hold();
+        if let Some((kind, message)) = event {
+            self.event(kind, message);
+            self.publish(true);
+        }
+    }
+}
+
+/// The devices that are not up, for the operator: `laser: silent (no scan for 0.6 s)`.
+pub(super) fn fault_reason(health: &drivers::DriverHealth) -> String {
+    let parts: Vec<String> = health
+        .faults()
+        .map(|d| {
+            let state = match d.state {
+                drivers::LinkState::Up => "up",
+                drivers::LinkState::Connecting => "connecting",
+                drivers::LinkState::Silent => "silent",
+            };
+            match &d.last_error {
+                Some(e) => format!("{}: {state} ({e})", d.device),
+                None => format!("{}: {state}", d.device),
+            }
+        })
+        .collect();
+    if parts.is_empty() {
+        "no device reported".into()
+    } else {
+        parts.join("; ")
+    }
+}
