@@ -16,6 +16,8 @@ use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message as WsMessage;
 use tower::ServiceExt;
 
+use crate::support::PATIENCE;
+
 pub(crate) fn config(speed: Speed) -> ServeConfig {
     ServeConfig {
         defaults: Defaults {
@@ -213,11 +215,23 @@ async fn every_endpoint_and_its_errors() {
         StatusCode::BAD_REQUEST,
         "speed",
     );
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    let (s, map, _) = call(&server, "GET", "/api/map", None).await;
-    assert_eq!(s, StatusCode::OK);
-    assert_eq!(map["format"], "mission-control/semantic-map");
-    assert!(map["grid"]["width"].as_u64().unwrap() > 100);
+    // The map fills in as the mission runs: wait for it, however slow the machine.
+    let deadline = Instant::now() + PATIENCE;
+    let map = loop {
+        let (s, map, _) = call(&server, "GET", "/api/map", None).await;
+        assert_eq!(s, StatusCode::OK, "{map}");
+        assert_eq!(map["format"], "mission-control/semantic-map");
+        if map["grid"]["width"].as_u64().unwrap() > 100 {
+            break map;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the map never grew past 100 cells wide in {PATIENCE:?}: {}",
+            map["grid"]
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(map["grid"]["height"].as_u64().unwrap() > 0);
     let (s, _, pgm) = call(&server, "GET", "/api/map.pgm", None).await;
     assert_eq!(s, StatusCode::OK);
     assert!(pgm.starts_with(b"P5\n"));
@@ -375,14 +389,21 @@ async fn spawn_socket(server: &Server) -> SocketAddr {
 type Ws =
     tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
 
+/// The mission thread publishes every 100 ms: a socket silent for this long is a hang.
+const SILENCE_PATIENCE: Duration = Duration::from_secs(30);
+
+/// The next message, or a panic if the stream stays silent for [`SILENCE_PATIENCE`].
+async fn next_message(ws: &mut Ws) -> WsMessage {
+    tokio::time::timeout(SILENCE_PATIENCE, ws.next())
+        .await
+        .unwrap_or_else(|_| panic!("no message on the stream for {SILENCE_PATIENCE:?}"))
+        .expect("stream open")
+        .expect("valid frame")
+}
+
 async fn next_json(ws: &mut Ws) -> Value {
     loop {
-        let m = tokio::time::timeout(Duration::from_secs(10), ws.next())
-            .await
-            .expect("a message within 10 s")
-            .expect("stream open")
-            .expect("valid frame");
-        if let WsMessage::Text(t) = m {
+        if let WsMessage::Text(t) = next_message(ws).await {
             return serde_json::from_str(t.as_str()).expect("JSON message");
         }
     }
@@ -412,20 +433,19 @@ async fn the_stream_sends_a_snapshot_then_deltas_candidates_and_state_changes() 
     let (mut snapshot_after_start, mut tiles, mut poses, mut decision, mut exploring) =
         (false, 0, 0, None, false);
     let (mut occupancy_cells, mut started_event) = (0usize, false);
-    let deadline = Instant::now() + Duration::from_secs(30);
+    // Read until everything has come (a few seconds of wall time unloaded); the deadline only
+    // stops a hang, and the asserts below say what never came.
+    let deadline = Instant::now() + PATIENCE;
     while Instant::now() < deadline
         && !(snapshot_after_start
             && tiles > 4
+            && occupancy_cells > 1000
             && poses > 5
             && decision.is_some()
             && exploring
             && started_event)
     {
-        let m = tokio::time::timeout(Duration::from_secs(10), ws.next())
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        let m = next_message(&mut ws).await;
         match m {
             WsMessage::Binary(b) => {
                 assert!(b.len() >= 12);
@@ -484,7 +504,7 @@ async fn the_stream_sends_a_snapshot_then_deltas_candidates_and_state_changes() 
     while next_json(&mut ws).await["type"] != "pong" {}
     // Shutdown closes the stream.
     server.stop();
-    let closed = tokio::time::timeout(Duration::from_secs(5), async {
+    let closed = tokio::time::timeout(SILENCE_PATIENCE, async {
         while let Some(Ok(m)) = ws.next().await {
             if matches!(m, WsMessage::Close(_)) {
                 break;
@@ -521,24 +541,27 @@ async fn a_stalled_client_does_not_stall_the_mission_and_resyncs() {
         Some(r#"{"world": "office", "speed": "max"}"#),
     )
     .await;
-    // Stop reading while the mission runs as fast as it can.
-    let t0 = call(&server, "GET", "/api/mission", None).await.1["figures"]["sim_time_s"]
-        .as_f64()
-        .unwrap();
+    // Stop reading while the mission runs as fast as it can: for at least 3 s (dozens of
+    // publications against a queue of 16), and until the mission has run 100 simulated
+    // seconds past the stalled client. How fast it gets there is the machine's business; a
+    // mission that waited on the client would not get there at all.
+    let t0 = sim_time_s(&server).await;
+    let stalled_at = Instant::now();
     tokio::time::sleep(Duration::from_secs(3)).await;
-    let t1 = call(&server, "GET", "/api/mission", None).await.1["figures"]["sim_time_s"]
-        .as_f64()
-        .unwrap();
-    assert!(t1 > t0 + 100.0, "the mission ran on: {t0} -> {t1} s");
+    let t1 = wait_for_sim_time(
+        &server,
+        t0 + 100.0,
+        "the mission to run on past a stalled client",
+    )
+    .await;
+    eprintln!(
+        "stalled client: the mission ran {t0:.1} -> {t1:.1} s in {:.1} s of wall time",
+        stalled_at.elapsed().as_secs_f64()
+    );
     // Read again: within a bounded number of messages, a resync and a fresh snapshot.
     let (mut resync, mut snapshot_after) = (false, false);
     for _ in 0..5000 {
-        let m = tokio::time::timeout(Duration::from_secs(10), ws.next())
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
-        if let WsMessage::Text(t) = m {
+        if let WsMessage::Text(t) = next_message(&mut ws).await {
             let v: Value = serde_json::from_str(t.as_str()).unwrap();
             resync |= v["type"] == "event" && v["kind"] == "resync";
             if resync && v["type"] == "snapshot" {
@@ -613,8 +636,31 @@ async fn the_emergency_stop_holds_until_released() {
     );
     let (_, v, _) = call(&server, "POST", "/api/mission/resume", None).await;
     assert_eq!(v["state"], "exploring", "{v}");
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    let (_, v, _) = call(&server, "GET", "/api/mission", None).await;
-    assert!(v["figures"]["sim_time_s"].as_f64().unwrap() > t0, "{v}");
+    wait_for_sim_time(&server, t0, "mission time to run again after the resume").await;
     server.stop();
+}
+
+/// The mission's simulated time, from its last publication.
+pub(crate) async fn sim_time_s(server: &Server) -> f64 {
+    let (_, v, _) = call(server, "GET", "/api/mission", None).await;
+    v["figures"]["sim_time_s"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no sim_time_s in {v}"))
+}
+
+/// Polls until the mission's simulated time is past `above_s`; returns it. Panics, naming
+/// `what`, if it is not after [`PATIENCE`] of wall time: the mission has stopped running.
+pub(crate) async fn wait_for_sim_time(server: &Server, above_s: f64, what: &str) -> f64 {
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        let t = sim_time_s(server).await;
+        if t > above_s {
+            return t;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "timed out after {PATIENCE:?} waiting for {what}: mission time {t} s, not past {above_s} s"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 }

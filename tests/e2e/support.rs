@@ -32,3 +32,8 @@ pub fn shared_map(name: &str) -> PathBuf {
         .join("../../shared/maps")
         .join(name)
 }
+
+/// How long a test waits for something that must happen, however loaded the machine: only a
+/// real hang (or the behaviour under test broken) runs out of it. Tests wait for what they
+/// need and assert on what happened, never on how fast.
+pub const PATIENCE: std::time::Duration = std::time::Duration::from_secs(120);
