@@ -11,8 +11,8 @@ use server::serve::Server;
 use server::snapshot::scene::{OBJECT_OUTLINE, UNKNOWN};
 
 use crate::cli::{assert_usage_error, mission_control, stderr_of};
-use crate::server::{assert_error, call, call_with, config};
-use crate::support::temp_dir;
+use crate::server::{assert_error, call, call_with, config, sim_time_s, wait_for_sim_time};
+use crate::support::{temp_dir, PATIENCE};
 
 /// The pixel position of a world point in an image of `view` at `size`.
 fn to_px(view: ([f64; 2], [f64; 2]), size: (u32, u32), p: [f64; 2]) -> (u32, u32) {
@@ -136,15 +136,7 @@ fn run_png_without_a_graphics_adapter_says_what_to_install_before_the_mission() 
 
 /// Waits until the live map has some floor in it.
 async fn wait_for_map(server: &Server) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        let (_, m, _) = call(server, "GET", "/api/mission", None).await;
-        if m["figures"]["sim_time_s"].as_f64().unwrap_or(0.0) > 3.0 {
-            return;
-        }
-        assert!(Instant::now() < deadline, "the mission did not start: {m}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    wait_for_sim_time(server, 3.0, "3 s of mission, for a map with floor in it").await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -223,9 +215,7 @@ async fn map_png_renders_the_live_map_and_answers_bad_requests_with_400() {
 
     // A burst: every request is answered, with the picture or "busy", never a crash; the
     // mission goes on.
-    let t0 = call(&server, "GET", "/api/mission", None).await.1["figures"]["sim_time_s"]
-        .as_f64()
-        .unwrap();
+    let t0 = sim_time_s(&server).await;
     let burst = (0..24).map(|_| call(&server, "GET", "/api/map.png?width=600", None));
     let answers = futures_util::future::join_all(burst).await;
     let ok = answers.iter().filter(|a| a.0 == StatusCode::OK).count();
@@ -235,11 +225,9 @@ async fn map_png_renders_the_live_map_and_answers_bad_requests_with_400() {
         }
     }
     assert!(ok >= 8, "{ok} of 24 rendered");
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    let t1 = call(&server, "GET", "/api/mission", None).await.1["figures"]["sim_time_s"]
-        .as_f64()
-        .unwrap();
-    assert!(t1 > t0, "the mission kept going: {t0} then {t1}");
+    // The mission kept going: its time moves on (a mission stuck behind the renders would
+    // not; how soon it moves depends on the machine, so the test waits for it).
+    wait_for_sim_time(&server, t0, "the mission to go on after the burst").await;
     server.stop();
 }
 
@@ -253,7 +241,7 @@ async fn map_png_takes_the_token_in_the_query() {
     assert_eq!(s, StatusCode::OK);
     let (s, _, _) = call(&server, "GET", "/api/map.png?width=64", None).await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);
-    let deadline = Instant::now() + Duration::from_secs(20);
+    let deadline = Instant::now() + PATIENCE;
     loop {
         let (s, _, body) = call(&server, "GET", "/api/map.png?width=64&token=s3cret", None).await;
         if s == StatusCode::OK {
@@ -261,7 +249,10 @@ async fn map_png_takes_the_token_in_the_query() {
             break;
         }
         assert_eq!(s, StatusCode::CONFLICT, "before the first publication only");
-        assert!(Instant::now() < deadline);
+        assert!(
+            Instant::now() < deadline,
+            "no map to render after {PATIENCE:?} of mission"
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     server.stop();
