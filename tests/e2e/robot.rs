@@ -32,7 +32,8 @@ const ROOM: &str = r#"{"name": "room",
 
 /// Longest a whole mission may take, faults included (two slow CI cores).
 const MISSION_PATIENCE: Duration = Duration::from_secs(400);
-const PATIENCE: Duration = Duration::from_secs(30);
+/// Longest any one step (links up, a fault seen, a recovery) may take: only a hang runs out.
+const PATIENCE: Duration = crate::support::PATIENCE;
 
 /// The room's simulator; with `camera`, it renders the synthetic camera's images too.
 fn simulator(camera: bool) -> Simulator {
@@ -299,15 +300,20 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
     laser.faults().set_silent(false);
     let going = |v: &Value| matches!(state(v), "exploring" | "improving" | "complete");
     wait_for(PATIENCE, "the recovery", || served.mission(), going);
-    // Then 2.5 s of telegrams with bad checksums: each is dropped, none reaches the map,
-    // and past the laser's 0.5 s silence timeout they hold the mission like silence.
-    laser.faults().corrupt_next(25);
+    // Then telegrams with bad checksums: each is dropped, none reaches the map, and past the
+    // laser's 0.5 s silence timeout they hold the mission like silence. They go on (2.5 s
+    // worth topped up at every poll) until the test has seen the hold, so that a loaded
+    // machine cannot make the test miss it; then the laser is clean again.
     let corrupt = wait_for(
         PATIENCE,
         "the corrupt-data fault",
-        || served.mission(),
+        || {
+            laser.faults().corrupt_next(25);
+            served.mission()
+        },
         |v| state(v) == "faulted" || is_over(v),
     );
+    laser.faults().corrupt_next(0);
     assert_eq!(state(&corrupt), "faulted", "{corrupt}");
     assert!(
         corrupt["fault"].as_str().unwrap().contains("laser"),
@@ -464,7 +470,8 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
         "{resumed}"
     );
 
-    // The link drops and stays down a while: faulted, then back and on to the end.
+    // The link drops and stays down a while (1.5 s, and until the test has seen the hold, so
+    // that a loaded machine cannot make it miss it): faulted, then back and on to the end.
     peer.set_refusing(true);
     peer.drop_connections();
     let mut saw_fault = false;
@@ -472,9 +479,13 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
     let end = loop {
         let v = mission().await;
         saw_fault |= state(&v) == "faulted";
-        if down.elapsed() > Duration::from_millis(1500) {
+        if saw_fault && down.elapsed() > Duration::from_millis(1500) {
             peer.set_refusing(false);
         }
+        assert!(
+            saw_fault || down.elapsed() < PATIENCE,
+            "a dropped rosbridge link never held the mission in {PATIENCE:?}: {v}"
+        );
         if is_over(&v) {
             break v;
         }
