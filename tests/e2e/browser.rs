@@ -101,7 +101,7 @@ fn start_server() -> (KillOnDrop, String) {
         child,
         stderr: err,
     };
-    let url = wait_line(&rx, "listening on ", Duration::from_secs(30)).unwrap_or_else(|| {
+    let url = wait_line(&rx, "listening on ", crate::support::PATIENCE).unwrap_or_else(|| {
         panic!(
             "the server printed no `listening on` line\n{}",
             guard.stderr_tail()
@@ -148,7 +148,7 @@ fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
         stderr: err,
     };
     // Chromium prints the line once its DevTools server listens on the port it picked.
-    let ws = wait_line(&rx, "DevTools listening on ", Duration::from_secs(30))
+    let ws = wait_line(&rx, "DevTools listening on ", crate::support::PATIENCE)
         .unwrap_or_else(|| panic!("chromium printed no DevTools URL\n{}", guard.stderr_tail()));
     (guard, ws)
 }
@@ -293,7 +293,7 @@ async fn the_page_shows_a_mission_started_from_it() {
         s,
         "the page's stream going live",
         STATUS,
-        Duration::from_secs(20),
+        crate::support::PATIENCE,
         |v| status(v)["connection"] == "live",
         &server,
     )
@@ -306,7 +306,7 @@ async fn the_page_shows_a_mission_started_from_it() {
         "clicking Start",
         r##"(() => { const b = document.querySelector("#start");
                     if (!b || b.disabled) return false; b.click(); return true; })()"##,
-        Duration::from_secs(20),
+        crate::support::PATIENCE,
         |v| v == &Value::Bool(true),
         &server,
     )
@@ -321,7 +321,7 @@ async fn the_page_shows_a_mission_started_from_it() {
         s,
         "camera coverage rising above 5 % with the map drawn",
         STATUS,
-        Duration::from_secs(60),
+        crate::support::PATIENCE,
         |v| {
             let st = status(v);
             let Some(c) = percent(&st["camera"]) else {
@@ -380,7 +380,7 @@ async fn the_page_shows_a_mission_started_from_it() {
             s,
             what,
             expression,
-            Duration::from_secs(20),
+            crate::support::PATIENCE,
             |v| v == &Value::Bool(true),
             &server,
         )

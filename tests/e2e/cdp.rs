@@ -11,7 +11,7 @@ use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 
 /// How long one command may take: navigation and screenshots are the slow ones.
-const CALL_TIMEOUT: Duration = Duration::from_secs(30);
+const CALL_TIMEOUT: Duration = crate::support::PATIENCE;
 
 #[derive(Debug)]
 pub struct Cdp {

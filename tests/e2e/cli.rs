@@ -347,9 +347,11 @@ fn serve_shuts_down_cleanly_on_sigterm() {
         if let Some(s) = child.try_wait().expect("wait") {
             break s;
         }
+        // A clean exit takes well under a second; the patience only catches a hang.
         assert!(
-            start.elapsed() < std::time::Duration::from_secs(10),
-            "the server did not exit within 10 s of SIGTERM"
+            start.elapsed() < crate::support::PATIENCE,
+            "the server did not exit within {:?} of SIGTERM",
+            crate::support::PATIENCE
         );
         std::thread::sleep(std::time::Duration::from_millis(50));
     };
