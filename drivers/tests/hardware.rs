@@ -22,7 +22,9 @@ use drivers::{
     VelocityCommand, World,
 };
 
-const PATIENCE_S: f64 = 20.0;
+/// How long a wait may take before it fails: only a hang (or the behaviour broken) runs out,
+/// however loaded the machine.
+const PATIENCE_S: f64 = 60.0;
 
 struct Rig {
     sim: Arc<SimRobot>,

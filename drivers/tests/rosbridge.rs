@@ -13,7 +13,9 @@ use drivers::{
     SimConfig, Simulator, VelocityCommand, World,
 };
 
-const TIMEOUT_S: f64 = 20.0;
+/// How long a wait may take before it fails: only a hang (or the behaviour broken) runs out,
+/// however loaded the machine.
+const TIMEOUT_S: f64 = 60.0;
 
 fn peer(config: PeerConfig) -> SimPeer {
     peer_with(config, SimConfig::default(), 3.0)

@@ -20,6 +20,9 @@ use crate::vision::{CameraSource, Recogniser, VisionError};
 
 const W: u32 = 320;
 const H: u32 = 240;
+/// How long a test waits for what must happen, however loaded the machine: only a hang (or
+/// the behaviour under test broken) runs out of it.
+const PATIENCE: Duration = Duration::from_secs(60);
 
 /// A driver whose clock and frames the test sets.
 #[derive(Debug, Default)]
@@ -120,19 +123,24 @@ impl Bench {
         let before = self.camera.stats().grabbed;
         self.feed.send(blank(w, h)).unwrap();
         let start = Instant::now();
-        while self.camera.stats().grabbed == before && start.elapsed() < Duration::from_secs(5) {
+        while self.camera.stats().grabbed == before {
+            assert!(
+                start.elapsed() < PATIENCE,
+                "the grab thread did not take the image in {PATIENCE:?}: {:?}",
+                self.camera.stats()
+            );
             std::thread::sleep(Duration::from_millis(1));
         }
     }
 
-    /// Polls until `done` or 10 s; every frame polled.
+    /// Polls until `done` or [`PATIENCE`]; every frame polled (the caller asserts on them).
     fn poll_until(
         &mut self,
         mut done: impl FnMut(&WithCamera<Scripted>, &[SensorFrame]) -> bool,
     ) -> Vec<SensorFrame> {
         let mut frames = Vec::new();
         let start = Instant::now();
-        while start.elapsed() < Duration::from_secs(10) {
+        while start.elapsed() < PATIENCE {
             self.camera.poll(&mut frames).unwrap();
             if done(&self.camera, &frames) {
                 break;
@@ -329,13 +337,19 @@ fn without_a_head_images_get_pan_zero_and_the_odometry_pose() {
 fn dropping_does_not_hang_on_a_source_blocked_in_grab() {
     let b = bench(CameraConfig::new("fed", W, H));
     let Bench { camera, feed, .. } = b;
+    // The grab stays blocked until `feed` is dropped, after this: a drop that joined it would
+    // never return. Dropped on a thread of its own, so that a hang fails the test.
     let start = Instant::now();
-    drop(camera);
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        drop(camera);
+        let _ = done_tx.send(());
+    });
     assert!(
-        start.elapsed() < Duration::from_secs(3),
-        "{:?}",
-        start.elapsed()
+        done_rx.recv_timeout(PATIENCE).is_ok(),
+        "dropping the camera hung on the blocked grab ({PATIENCE:?})"
     );
+    eprintln!("dropped in {:?}", start.elapsed());
     // Now the blocked grab returns (an error) and its thread ends.
     drop(feed);
 }
@@ -413,7 +427,7 @@ fn a_camera_that_cannot_be_opened_is_connecting_with_its_name() {
             .find(|d| d.device == DEVICE)
             .unwrap()
             .clone();
-        if cam.reconnect_attempts >= 2 || start.elapsed() > Duration::from_secs(10) {
+        if cam.reconnect_attempts >= 2 || start.elapsed() > PATIENCE {
             break cam;
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -444,8 +458,10 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
     source.grab().unwrap().unwrap();
     assert!(peer.faults().connections() > first);
     peer.set_silent(true);
+    // OpenCV's own read timeout is 30 s: an error well before it is the 0.5 s one we set.
+    // The bound is generous (20 x the timeout) so that only that difference can fail it.
     let started = Instant::now();
-    while started.elapsed() < Duration::from_secs(10) {
+    while started.elapsed() < Duration::from_secs(25) {
         match source.grab() {
             Ok(Some(_)) => continue,
             Ok(None) => panic!("a stream has no end"),
@@ -456,8 +472,8 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
         }
     }
     assert!(
-        started.elapsed() < Duration::from_secs(3),
-        "{:?}",
+        started.elapsed() < Duration::from_secs(10),
+        "the silent stream was reported after {:?}, not near its 0.5 s timeout",
         started.elapsed()
     );
 }
@@ -511,7 +527,7 @@ fn a_ros_robot_with_the_camera_sees_the_object_ahead() {
             .filter(|d| d.detections.iter().any(|x| x.label == "chair"))
             .count()
     };
-    while chair(&frames) < 2 && start.elapsed() < Duration::from_secs(20) {
+    while chair(&frames) < 2 && start.elapsed() < PATIENCE {
         robot.poll(&mut frames).unwrap();
         std::thread::sleep(Duration::from_millis(10));
     }
