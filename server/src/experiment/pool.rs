@@ -66,22 +66,35 @@ mod tests {
 
     #[test]
     fn breaking_starts_no_more_tasks() {
+        use std::time::{Duration, Instant};
         let tasks: Vec<u32> = (0..100).collect();
         let mut reported = 0;
+        // Task 0 is done at once; the others wait until its report has broken the queue, so
+        // that how soon the calling thread gets to that report (late on a loaded machine)
+        // cannot let the workers run on through the queue meanwhile.
+        let broke = AtomicBool::new(false);
         run(
             &tasks,
             2,
             |t| {
-                std::thread::sleep(std::time::Duration::from_millis(30));
+                if *t > 0 {
+                    let start = Instant::now();
+                    while !broke.load(Ordering::SeqCst) {
+                        assert!(start.elapsed() < Duration::from_secs(60), "no report");
+                        std::thread::sleep(Duration::from_millis(1));
+                    }
+                    std::thread::sleep(Duration::from_millis(30));
+                }
                 *t
             },
             |_, _| {
                 reported += 1;
+                broke.store(true, Ordering::SeqCst);
                 ControlFlow::Break(())
             },
         );
-        // The first report stops the queue: the tasks under way then are still reported,
-        // the other 90-odd never start.
+        // The first report stops the queue: the tasks under way then (one per worker) are still
+        // reported, the other 90-odd never start.
         assert!(reported < 10, "{reported}");
     }
 }
