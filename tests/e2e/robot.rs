@@ -30,8 +30,11 @@ const ROOM: &str = r#"{"name": "room",
     "objects": [{"label": "chair", "x": 3.2, "y": 2.2, "radius": 0.2}],
     "start": {"x": 1.0, "y": 1.5, "theta": 0}}"#;
 
-/// Longest a whole mission may take, faults included (two slow CI cores).
-const MISSION_PATIENCE: Duration = Duration::from_secs(400);
+/// Longest a whole mission may take, faults included, however loaded the machine (a minute
+/// unloaded; a starved machine trips the drivers' silence timeouts and the mission is held
+/// again and again, which only makes it slower). What fails a mission early is
+/// [`MissionWatch`]: mission time standing still for [`PATIENCE`].
+const MISSION_PATIENCE: Duration = Duration::from_secs(1800);
 /// Longest any one step (links up, a fault seen, a recovery) may take: only a hang runs out.
 const PATIENCE: Duration = crate::support::PATIENCE;
 
@@ -48,15 +51,16 @@ fn simulator(camera: bool) -> Simulator {
 /// A minimal HTTP/1.1 client for the spawned server: status and JSON body.
 fn http(addr: &str, method: &str, path: &str) -> (u16, Value, Vec<u8>) {
     let mut stream = TcpStream::connect(addr).unwrap();
-    stream
-        .set_read_timeout(Some(Duration::from_secs(10)))
-        .unwrap();
+    // Only a hang: a loaded machine has been seen to take over 10 s to answer.
+    stream.set_read_timeout(Some(PATIENCE)).unwrap();
     let request = format!(
         "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
     );
     stream.write_all(request.as_bytes()).unwrap();
     let mut bytes = Vec::new();
-    stream.read_to_end(&mut bytes).unwrap();
+    stream
+        .read_to_end(&mut bytes)
+        .unwrap_or_else(|e| panic!("{method} {path}: no answer in {PATIENCE:?}: {e}"));
     let split = bytes
         .windows(4)
         .position(|w| w == b"\r\n\r\n")
@@ -195,6 +199,54 @@ impl Drop for Served {
     }
 }
 
+/// Watches a mission on its way to the end: fails it when its time has not moved for
+/// [`PATIENCE`] (a hang, or a hold that never lifts), or after [`MISSION_PATIENCE`] in all.
+struct MissionWatch {
+    start: Instant,
+    last_time_s: f64,
+    last_move: Instant,
+}
+
+impl MissionWatch {
+    fn new() -> Self {
+        Self {
+            start: Instant::now(),
+            last_time_s: f64::NEG_INFINITY,
+            last_move: Instant::now(),
+        }
+    }
+
+    /// Panics if `v`, a status, says the mission is stuck; call it with every status read.
+    fn check(&mut self, v: &Value) {
+        let t = v["figures"]["sim_time_s"].as_f64().unwrap_or(0.0);
+        if t > self.last_time_s {
+            self.last_time_s = t;
+            self.last_move = Instant::now();
+        }
+        assert!(
+            self.last_move.elapsed() < PATIENCE,
+            "mission time stood still at {t} s for {PATIENCE:?}: {v}"
+        );
+        assert!(
+            self.start.elapsed() < MISSION_PATIENCE,
+            "the mission did not end in {MISSION_PATIENCE:?}: {v}"
+        );
+    }
+}
+
+/// Polls the status until the mission is over, as long as it moves on ([`MissionWatch`]).
+fn wait_for_end(served: &Served) -> Value {
+    let mut watch = MissionWatch::new();
+    loop {
+        let v = served.mission();
+        if is_over(&v) {
+            return v;
+        }
+        watch.check(&v);
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 fn state(v: &Value) -> &str {
     v["state"].as_str().unwrap_or("")
 }
@@ -320,12 +372,7 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
         "{corrupt}"
     );
     wait_for(PATIENCE, "the second recovery", || served.mission(), going);
-    let end = wait_for(
-        MISSION_PATIENCE,
-        "the mission's end",
-        || served.mission(),
-        is_over,
-    );
+    let end = wait_for_end(&served);
     assert_eq!(state(&end), "complete", "{end}");
     assert!(
         end["figures"]["camera_coverage_of_known"].as_f64().unwrap() >= 0.95,
@@ -476,6 +523,7 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
     peer.drop_connections();
     let mut saw_fault = false;
     let down = Instant::now();
+    let mut watch = MissionWatch::new();
     let end = loop {
         let v = mission().await;
         saw_fault |= state(&v) == "faulted";
@@ -489,10 +537,10 @@ async fn a_ros_robot_over_rosbridge_completes_a_mission_through_estop_and_a_drop
         if is_over(&v) {
             break v;
         }
-        assert!(
-            start.elapsed() < MISSION_PATIENCE,
-            "the mission did not end: {v}"
-        );
+        // While the link is down mission time stands still: that is the hold under test.
+        if saw_fault && down.elapsed() > Duration::from_millis(1500) {
+            watch.check(&v);
+        }
         tokio::time::sleep(Duration::from_millis(50)).await;
     };
     assert!(saw_fault, "a dropped rosbridge link holds the mission");
