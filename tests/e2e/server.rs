@@ -376,13 +376,15 @@ async fn token_and_origin_are_enforced() {
 }
 
 /// Serves the server's router on a loopback socket; returns its address.
+/// The server on a real socket, through its own accept loop and limits.
 async fn spawn_socket(server: &Server) -> SocketAddr {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
-    let router = app(server.state.clone());
-    tokio::spawn(async move {
-        let _ = axum::serve(listener, router).await;
-    });
+    tokio::spawn(server::serve::run::serve_until(
+        listener,
+        server.state.clone(),
+        std::future::pending(),
+    ));
     addr
 }
 
