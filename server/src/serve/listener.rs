@@ -126,11 +126,7 @@ pub async fn serve(
                         write_stall: limits.write_stall_timeout,
                         keep_alive: true,
                     };
-                    let closing = closing_rx.clone();
-                    tokio::spawn(async move {
-                        conn.run(closing).await;
-                        drop(permit);
-                    });
+                    conn.spawn(closing_rx.clone(), permit);
                     continue;
                 }
                 match stream.into_std() {
@@ -154,11 +150,7 @@ pub async fn serve(
                 write_stall: limits.reserved_header_timeout,
                 keep_alive: false,
             };
-            let closing = closing_rx.clone();
-            tokio::spawn(async move {
-                conn.run(closing).await;
-                drop(permit);
-            });
+            conn.spawn(closing_rx.clone(), permit);
         }
     }
     drop(listener);
@@ -177,6 +169,14 @@ struct Conn {
 }
 
 impl Conn {
+    /// Serves the connection on its own task, holding `slot` until it ends.
+    fn spawn(self, closing: watch::Receiver<bool>, slot: tokio::sync::OwnedSemaphorePermit) {
+        tokio::spawn(async move {
+            self.run(closing).await;
+            drop(slot);
+        });
+    }
+
     /// Serves the connection until it ends or the server closes.
     async fn run(self, mut closing: watch::Receiver<bool>) {
         let io = TokioIo::new(StallGuard::new(self.stream, self.write_stall));
