@@ -11,6 +11,7 @@
 //!   peers of each device for tests (`docs/hardware.md`).
 //! - [`robot_file`]: the robot file (`serve --robot`): which driver, wiring, limits.
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
+//! - [`input`]: bounded file reads and the YAML nesting check every input format uses.
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
 //! - [`rosbridge`]: a ROS robot (ROS 1 or 2) through a rosbridge v2 WebSocket server, a
 //!   [`RobotDriver`] ([`RosbridgeRobot`]); with a simulated rosbridge peer for tests.
@@ -29,6 +30,7 @@ pub mod driver;
 pub mod field_check;
 pub mod hardware;
 pub mod health;
+pub mod input;
 pub mod odometry_noise;
 pub mod robot_file;
 pub mod rosbridge;

@@ -42,8 +42,20 @@ impl WorldError {
     }
 }
 
-/// Parser and OS messages sometimes span lines; a log line or a CLI error must not.
+/// A number for an error message: as written for ordinary values, in exponent form when
+/// huge (1e300 written out is 300 digits).
+pub(crate) fn num(v: f64) -> String {
+    if v.abs() >= 1e15 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Parser and OS messages sometimes span lines; a log line or a CLI error must not. Parsers
+/// also quote the value they choke on, which may be a whole file: quotes are clipped.
 fn one_line(text: String) -> String {
+    let text = crate::input::clip_quoted(&text);
     if text.contains(['\n', '\r']) {
         text.split_whitespace().collect::<Vec<_>>().join(" ")
     } else {

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use super::limits::MAX_IMAGE_FILE_BYTES;
 use super::{pgm, png_image};
 
 /// 8-bit grey pixels as stored in the file: row 0 is the TOP row of the map.
@@ -12,13 +13,10 @@ pub(crate) struct GreyImage {
     pub pixels: Vec<u8>,
 }
 
-/// Largest image accepted (about 5800 px square): far beyond any floor plan, small enough that
-/// tracing its walls cannot exhaust memory.
-pub(crate) const MAX_PIXELS: usize = 1 << 25;
-
 /// Reads a map image, choosing the decoder by its magic bytes. The error is the reason only.
 pub(crate) fn read_grey_image(path: &Path) -> Result<GreyImage, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    // Bounded and regular files only: `image: /dev/zero` read until memory ran out.
+    let bytes = crate::input::read_bounded(path, MAX_IMAGE_FILE_BYTES)?;
     decode_grey_image(&bytes)
 }
 

@@ -70,6 +70,9 @@ pub(crate) fn from_json_str(
         file.start.as_ref().map(|s| [s.x, s.y, s.theta]),
     )
     .map_err(err)?;
+    if let Some(name) = &file.name {
+        validate::check_name("name", name).map_err(err)?;
+    }
     let file_start = file.start.map(|s| Pose2::new(s.x, s.y, s.theta));
     let start = start_override.or(file_start);
     let name = file.name.unwrap_or_else(|| stem(label));

@@ -6,6 +6,9 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::image::read_grey_image;
+use super::limits::{
+    MAX_COORD_M, MAX_EXTENT_M, MAX_MAP_YAML_BYTES, MAX_RESOLUTION_M, MIN_RESOLUTION_M,
+};
 use super::pixels::PixelGrid;
 use super::WorldError;
 
@@ -40,24 +43,49 @@ enum Mode {
 const DEFAULT_OCCUPIED_THRESH: f64 = 0.65;
 const DEFAULT_FREE_THRESH: f64 = 0.196;
 
+/// The YAML's fields. The text is checked for nesting first (the YAML parser is quadratic
+/// in depth), and must be a mapping: any other document (a text file named as a map, say)
+/// is refused by kind, never echoed back.
+fn parse_yaml(text: &str) -> Result<MapYaml, String> {
+    crate::input::check_yaml_nesting(text).map_err(|e| format!("bad YAML: {e}"))?;
+    let value: serde_yaml_ng::Value =
+        serde_yaml_ng::from_str(text).map_err(|e| format!("bad YAML: {}", yaml_error(&e)))?;
+    if !value.is_mapping() {
+        return Err(
+            "is not a map_server YAML (expected a mapping with image, resolution and origin)"
+                .to_owned(),
+        );
+    }
+    serde_yaml_ng::from_value(value).map_err(|e| format!("bad YAML: {}", yaml_error(&e)))
+}
+
+/// A YAML error's message and position, with no quoted value longer than a few words.
+pub(crate) fn yaml_error(e: &serde_yaml_ng::Error) -> String {
+    crate::input::clip_quoted(&e.to_string())
+}
+
 /// Loads a map_server YAML and its image into a solid-pixel grid.
 pub(crate) fn load_map(yaml_path: &Path) -> Result<PixelGrid, WorldError> {
     let label = yaml_path.display().to_string();
-    let text = std::fs::read_to_string(yaml_path)
-        .map_err(|e| WorldError::map(&label, format!("cannot read: {e}")))?;
-    let meta: MapYaml = serde_yaml_ng::from_str(&text)
-        .map_err(|e| WorldError::map(&label, format!("bad YAML: {e}")))?;
+    let text = crate::input::read_text_bounded(yaml_path, MAX_MAP_YAML_BYTES)
+        .map_err(|e| WorldError::map(&label, e))?;
+    let meta = parse_yaml(&text).map_err(|e| WorldError::map(&label, e))?;
     let err = |reason: String| WorldError::map(&label, reason);
 
-    if !(meta.resolution.is_finite() && meta.resolution > 0.0) {
+    if !(MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&meta.resolution) {
         return Err(err(format!(
-            "resolution must be positive, got {}",
-            meta.resolution
+            "resolution must be in [{MIN_RESOLUTION_M}, {MAX_RESOLUTION_M}] m per pixel, got {}",
+            super::error::num(meta.resolution)
         )));
     }
-    if !(2..=3).contains(&meta.origin.len()) || meta.origin.iter().any(|v| !v.is_finite()) {
+    if !(2..=3).contains(&meta.origin.len())
+        || meta
+            .origin
+            .iter()
+            .any(|v| !(v.is_finite() && v.abs() <= MAX_COORD_M))
+    {
         return Err(err(format!(
-            "origin must be [x, y, yaw] with finite values, got {:?}",
+            "origin must be [x, y, yaw] with finite values within {MAX_COORD_M} m, got {:?}",
             meta.origin
         )));
     }
@@ -113,6 +141,16 @@ pub(crate) fn load_map(yaml_path: &Path) -> Result<PixelGrid, WorldError> {
         p < free && p <= occupied
     };
     let (width, height) = (image.width, image.height);
+    let (width_m, height_m) = (
+        width as f64 * meta.resolution,
+        height as f64 * meta.resolution,
+    );
+    if width_m > MAX_EXTENT_M || height_m > MAX_EXTENT_M {
+        return Err(err(format!(
+            "image {}: {width}x{height} px at {} m is {width_m:.1} x {height_m:.1} m, more than the limit of {MAX_EXTENT_M} m each way",
+            meta.image, meta.resolution
+        )));
+    }
     let mut solid = vec![true; width * height];
     for (row, pixels) in image.pixels.chunks(width).enumerate() {
         // Image row 0 is the top of the map; grid row 0 is the bottom.

@@ -11,6 +11,7 @@ mod error;
 pub(crate) mod geometry;
 mod image;
 mod json;
+pub mod limits;
 mod mapserver;
 mod pgm;
 mod pixels;
@@ -83,8 +84,8 @@ impl World {
             .map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("json") => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| WorldError::world(&label, format!("cannot read: {e}")))?;
+                let text = crate::input::read_text_bounded(path, limits::MAX_WORLD_FILE_BYTES)
+                    .map_err(|e| WorldError::world(&label, e))?;
                 let base_dir = path.parent().unwrap_or_else(|| Path::new(""));
                 Self::from_json_str(&text, base_dir, &label, start_override)
             }

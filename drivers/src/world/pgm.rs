@@ -1,6 +1,7 @@
 //! Netpbm greymaps: P5 (binary) and P2 (ASCII), 8-bit samples.
 
-use super::image::{GreyImage, MAX_PIXELS};
+use super::image::GreyImage;
+use super::limits::MAX_PIXELS;
 
 /// Splits the header into tokens, skipping `#` comments; returns the tokens and the offset
 /// just past the single whitespace byte that ends the last one.
@@ -66,7 +67,9 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<GreyImage, String> {
     let count = width
         .checked_mul(height)
         .filter(|&n| n <= MAX_PIXELS)
-        .ok_or_else(|| format!("PGM size {width}x{height} px is too large"))?;
+        .ok_or_else(|| {
+            format!("PGM header declares {width}x{height} px, more than the limit of {MAX_PIXELS} pixels")
+        })?;
     let mut pixels = Vec::with_capacity(count);
     if tokens[0] == b"P5" {
         let data = &bytes[data_start..];
@@ -149,6 +152,6 @@ mod tests {
             .contains("exceeds"));
         assert!(decode(b"P5 99999999 99999999 255\n")
             .unwrap_err()
-            .contains("too large"));
+            .contains("more than the limit"));
     }
 }

@@ -2,13 +2,26 @@
 
 use std::io::Cursor;
 
-use super::image::{GreyImage, MAX_PIXELS};
+use super::image::GreyImage;
+use super::limits::MAX_PIXELS;
 
 pub(crate) fn decode(bytes: &[u8]) -> Result<GreyImage, String> {
-    let mut decoder = png::Decoder::new(Cursor::new(bytes));
+    // The decoder's own allocations (metadata chunks, buffers) are capped as well.
+    let limits = png::Limits {
+        bytes: MAX_PIXELS * 8,
+    };
+    let mut decoder = png::Decoder::new_with_limits(Cursor::new(bytes), limits);
     // Palette and sub-byte depths expand to 8 bits, 16-bit samples are reduced to 8.
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder.read_info().map_err(|e| format!("bad PNG: {e}"))?;
+    // The header's size, before any pixel is decoded: a small file may declare a huge image
+    // (157 KB declaring 11,584 px square reached 1.25 GB when this came after decoding).
+    let (width, height) = (reader.info().width, reader.info().height);
+    if u64::from(width) * u64::from(height) > MAX_PIXELS as u64 {
+        return Err(format!(
+            "PNG header declares {width}x{height} px, more than the limit of {MAX_PIXELS} pixels"
+        ));
+    }
     let size = reader
         .output_buffer_size()
         .filter(|&n| n <= MAX_PIXELS * 4)

@@ -1,10 +1,8 @@
 //! Rasterises a world into a [`TruthGrid`]: blocked cells, then a flood fill from the start.
 
+use super::limits::MAX_TRUTH_CELLS;
 use super::pixels::PixelGrid;
 use super::{TruthGrid, World};
-
-/// Truth grids larger than this are refused rather than exhausting memory.
-pub(crate) const MAX_TRUTH_CELLS: usize = 40_000_000;
 
 /// Tolerance, in pixels, so that a cell edge lying on a pixel edge does not overlap the
 /// neighbouring pixel through rounding.
@@ -184,12 +182,26 @@ pub(crate) fn truth_grid(world: &World, res: f64) -> Result<TruthGrid, String> {
     if !(min.iter().chain(&max).all(|v| v.is_finite())) {
         return Err("world coordinates are not finite".to_owned());
     }
+    // Sized in floating point first: with far-out coordinates the cell indices below would
+    // saturate or wrap, and a wrapped size passed this check (walls at 1e18 m looped forever).
+    let cells_f = ((max[0] - min[0]) / res + 3.0) * ((max[1] - min[1]) / res + 3.0);
+    let span_ok = min
+        .iter()
+        .chain(&max)
+        .all(|v| (v / res).abs() < (1u64 << 52) as f64);
+    if !(span_ok && cells_f <= MAX_TRUTH_CELLS as f64) {
+        return Err(format!(
+            "a truth grid of {:.0} x {:.0} m at {res} m would be more than {MAX_TRUTH_CELLS} cells",
+            max[0] - min[0],
+            max[1] - min[1]
+        ));
+    }
     let origin = [cell(min[0], res) - 1, cell(min[1], res) - 1];
     let width = (cell(max[0], res) + 2 - origin[0]) as usize;
     let height = (cell(max[1], res) + 2 - origin[1]) as usize;
     if width.saturating_mul(height) > MAX_TRUTH_CELLS {
         return Err(format!(
-            "a {width}x{height} truth grid at {res} m would be too large"
+            "a {width}x{height} truth grid at {res} m would be more than {MAX_TRUTH_CELLS} cells"
         ));
     }
     let mut blocked = Blocked::new(origin, width, height);

@@ -9,6 +9,11 @@ const START_MARGIN_M: f64 = 0.1;
 pub(crate) const NO_START_REASON: &str =
     "no free spot where the robot (radius 0.25 m + 0.1 m margin) fits; give a start pose";
 
+/// Most candidate pixels given the exact (per-pixel) clearance test before the search gives
+/// up: boxes decide most pixels in constant time, and this bounds the rest on a map built to
+/// defeat them.
+const MAX_EXACT_CHECKS: usize = 100_000;
+
 /// Centre of the free pixel nearest the map centre where the robot disc fits, searching square
 /// rings outwards and taking the nearest fitting pixel of the first ring that has one.
 pub(crate) fn find_start(pixels: &PixelGrid) -> Option<[f64; 2]> {
@@ -18,8 +23,25 @@ pub(crate) fn find_start(pixels: &PixelGrid) -> Option<[f64; 2]> {
         pixels.origin_m[1] + pixels.height as f64 * pixels.resolution_m / 2.0,
     ];
     let c = pixels.pixel_of(centre);
-    let fits = |x: i64, y: i64| {
-        !pixels.is_solid(x, y) && pixels.clearance_m(pixels.pixel_center([x, y]), need) >= need
+    let integral = pixels.integral();
+    // Pixels of the square around the disc (all clear: it fits) and inside it (any solid:
+    // it does not), in pixels from the centre pixel.
+    let outer = (need / pixels.resolution_m).ceil() as i64;
+    let inner = ((need / std::f64::consts::SQRT_2) / pixels.resolution_m).floor() as i64 - 1;
+    let mut exact_checks = 0usize;
+    let mut fits = |x: i64, y: i64| {
+        if pixels.is_solid(x, y) {
+            return false;
+        }
+        if !integral.any_solid(x - outer, y - outer, x + outer, y + outer) {
+            return true;
+        }
+        if inner >= 0 && integral.any_solid(x - inner, y - inner, x + inner, y + inner) {
+            return false;
+        }
+        exact_checks += 1;
+        exact_checks <= MAX_EXACT_CHECKS
+            && pixels.clearance_m(pixels.pixel_center([x, y]), need) >= need
     };
     let max_ring = pixels.width.max(pixels.height) as i64;
     for ring in 0..=max_ring {

@@ -1,6 +1,11 @@
 //! The rules a world must satisfy. Errors are reasons only; callers add the file name.
 
+use super::error::num;
 use super::geometry::distance_to_segments;
+use super::limits::{
+    MAX_COORD_M, MAX_EXTENT_M, MAX_NAME_CHARS, MAX_OBJECTS, MAX_OBJECT_RADIUS_M, MAX_ROOMS,
+    MAX_ROOM_CORNERS, MAX_WALL_SEGMENTS,
+};
 use super::{World, WorldObject, WorldRoom, ROBOT_RADIUS_M};
 use crate::types::Pose2;
 
@@ -8,12 +13,37 @@ use crate::types::Pose2;
 /// is never missed.
 const CHECK_RESOLUTION_M: f64 = 0.05;
 
+/// Finite and within [`MAX_COORD_M`] of the origin: checked before any geometry, so that no
+/// later step sees a coordinate whose cell index could overflow.
 fn finite(values: &[f64]) -> bool {
-    values.iter().all(|v| v.is_finite())
+    values
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_COORD_M)
+}
+
+fn check_count(field: &str, count: usize, max: usize) -> Result<(), String> {
+    if count > max {
+        return Err(format!("{field}: {count} is more than the limit of {max}"));
+    }
+    Ok(())
+}
+
+/// A name or label: not blank, at most [`MAX_NAME_CHARS`] characters.
+pub(crate) fn check_name(field: &str, name: &str) -> Result<(), String> {
+    if name.trim().is_empty() {
+        return Err(format!("{field}: must not be empty"));
+    }
+    let chars = name.chars().count();
+    if chars > MAX_NAME_CHARS {
+        return Err(format!(
+            "{field}: {chars} characters, more than the limit of {MAX_NAME_CHARS}"
+        ));
+    }
+    Ok(())
 }
 
 fn fmt_point(p: [f64; 2]) -> String {
-    format!("[{}, {}]", p[0], p[1])
+    format!("[{}, {}]", num(p[0]), num(p[1]))
 }
 
 /// Per-field checks that need no geometry.
@@ -23,6 +53,11 @@ pub(crate) fn check_fields(
     rooms: &[WorldRoom],
     start: Option<[f64; 3]>,
 ) -> Result<(), String> {
+    let walls_list = walls.unwrap_or_default();
+    let segments: usize = walls_list.iter().map(|l| l.len().saturating_sub(1)).sum();
+    check_count("walls (segments)", segments, MAX_WALL_SEGMENTS)?;
+    check_count("objects", objects.len(), MAX_OBJECTS)?;
+    check_count("rooms", rooms.len(), MAX_ROOMS)?;
     for (i, line) in walls.unwrap_or_default().iter().enumerate() {
         if line.len() < 2 {
             return Err(format!(
@@ -32,32 +67,33 @@ pub(crate) fn check_fields(
         }
         if let Some((j, p)) = line.iter().enumerate().find(|(_, p)| !finite(&p[..])) {
             return Err(format!(
-                "walls[{i}][{j}]: coordinates must be finite, got {}",
+                "walls[{i}][{j}]: coordinates must be finite and within {MAX_COORD_M} m of the origin, got {}",
                 fmt_point(*p)
             ));
         }
     }
     for (i, o) in objects.iter().enumerate() {
-        if o.label.trim().is_empty() {
-            return Err(format!("objects[{i}].label: must not be empty"));
-        }
+        check_name(&format!("objects[{i}].label"), &o.label)?;
         if !finite(&[o.x, o.y]) {
             return Err(format!(
-                "objects[{i}]: position must be finite, got {}",
+                "objects[{i}]: position must be finite and within {MAX_COORD_M} m of the origin, got {}",
                 fmt_point([o.x, o.y])
             ));
         }
-        if !(o.radius.is_finite() && o.radius > 0.0) {
+        if !(o.radius.is_finite() && o.radius > 0.0 && o.radius <= MAX_OBJECT_RADIUS_M) {
             return Err(format!(
-                "objects[{i}].radius: must be positive, got {}",
-                o.radius
+                "objects[{i}].radius: must be positive and at most {MAX_OBJECT_RADIUS_M} m, got {}",
+                num(o.radius)
             ));
         }
     }
     for (i, r) in rooms.iter().enumerate() {
-        if r.name.trim().is_empty() {
-            return Err(format!("rooms[{i}].name: must not be empty"));
-        }
+        check_name(&format!("rooms[{i}].name"), &r.name)?;
+        check_count(
+            &format!("rooms[{i}].polygon (corners)"),
+            r.polygon.len(),
+            MAX_ROOM_CORNERS,
+        )?;
         if r.polygon.len() < 3 {
             return Err(format!(
                 "rooms[{i}].polygon: needs at least 3 points, got {}",
@@ -66,29 +102,63 @@ pub(crate) fn check_fields(
         }
         if let Some(p) = r.polygon.iter().find(|p| !finite(&p[..])) {
             return Err(format!(
-                "rooms[{i}].polygon: coordinates must be finite, got {}",
+                "rooms[{i}].polygon: coordinates must be finite and within {MAX_COORD_M} m of the origin, got {}",
                 fmt_point(*p)
             ));
         }
     }
-    if let Some(s) = start.filter(|s| !finite(s)) {
-        return Err(format!(
-            "start: must be finite, got ({}, {}, {})",
-            s[0], s[1], s[2]
-        ));
+    if let Some(s) = start {
+        check_start_finite(&Pose2::new(s[0], s[1], s[2]))?;
     }
     Ok(())
 }
 
+/// The start pose: finite, its position within [`MAX_COORD_M`] (a `--start` override is
+/// checked here too, not only a file's).
 pub(crate) fn check_start_finite(start: &Pose2) -> Result<(), String> {
-    if start.is_finite() {
+    if finite(&[start.x, start.y]) && start.theta.is_finite() {
         Ok(())
     } else {
         Err(format!(
-            "start: must be finite, got ({}, {}, {})",
-            start.x, start.y, start.theta
+            "start: must be finite and within {MAX_COORD_M} m of the origin, got ({}, {}, {})",
+            num(start.x),
+            num(start.y),
+            num(start.theta)
         ))
     }
+}
+
+/// The world's size: its walls (or map) and start within [`MAX_EXTENT_M`] each way, and
+/// traced walls within [`MAX_WALL_SEGMENTS`]. Checked before any rasterising.
+pub(crate) fn check_extent(world: &World) -> Result<(), String> {
+    check_count("walls (segments)", world.walls.len(), MAX_WALL_SEGMENTS)?;
+    let (mut min, mut max) = match &world.pixels {
+        Some(p) => (
+            p.origin_m,
+            [
+                p.origin_m[0] + p.width as f64 * p.resolution_m,
+                p.origin_m[1] + p.height as f64 * p.resolution_m,
+            ],
+        ),
+        None => world.bounds(),
+    };
+    for k in 0..2 {
+        let s = [world.start.x, world.start.y][k];
+        min[k] = min[k].min(s);
+        max[k] = max[k].max(s);
+    }
+    let (w, h) = (max[0] - min[0], max[1] - min[1]);
+    if !(w <= MAX_EXTENT_M && h <= MAX_EXTENT_M) {
+        return Err(format!(
+            "the world is {w:.1} x {h:.1} m, more than the limit of {MAX_EXTENT_M} m each way"
+        ));
+    }
+    if !finite(&[min[0], min[1], max[0], max[1]]) {
+        return Err(format!(
+            "the world reaches beyond {MAX_COORD_M} m of the origin"
+        ));
+    }
+    Ok(())
 }
 
 fn check_objects(world: &World) -> Result<(), String> {
@@ -137,6 +207,7 @@ fn check_start_clearance(world: &World) -> Result<(), String> {
 /// Geometric checks on a built world: objects clear of walls, a safe start, closed free space.
 pub(crate) fn check_world(world: &World) -> Result<(), String> {
     check_start_finite(&world.start)?;
+    check_extent(world)?;
     check_objects(world)?;
     check_start_clearance(world)?;
     let res = world

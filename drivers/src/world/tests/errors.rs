@@ -90,7 +90,7 @@ fn polylines_objects_rooms() {
     let obj = |o: &str| parse(&square_room(&format!(r#"{START}, "objects": [{o}]"#)));
     assert_error(
         obj(r#"{"label": "a", "x": 1, "y": 1, "radius": -0.2}"#),
-        &["world file foo.json: objects[0].radius: must be positive, got -0.2"],
+        &["world file foo.json: objects[0].radius: must be positive and at most 5 m, got -0.2"],
     );
     assert_error(
         obj(r#"{"label": "a", "x": 1, "y": 1, "radius": 0}"#),
@@ -191,7 +191,10 @@ fn map_files() {
     let yaml = write_map(&dir, &GOOD_YAML.replace("0.1\n", "-0.1\n"), None);
     assert_error(
         World::load(&yaml, None),
-        &["map ", "m.yaml: resolution must be positive, got -0.1"],
+        &[
+            "map ",
+            "m.yaml: resolution must be in [0.01, 1] m per pixel, got -0.1",
+        ],
     );
     let yaml = write_map(&dir, &GOOD_YAML.replace("0.65", "1.5"), None);
     assert_error(

@@ -2,6 +2,7 @@
 
 mod builtins;
 mod errors;
+mod limits;
 mod maps;
 mod truth;
 
