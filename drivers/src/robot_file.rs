@@ -28,6 +28,10 @@ pub struct RobotFile {
     pub camera: Option<crate::camera::CameraConfig>,
 }
 
+/// Largest robot file, bytes (the shipped examples are under 2 KB). Its nesting is bounded by
+/// [`crate::input::MAX_YAML_FLOW_DEPTH`] and [`crate::input::MAX_YAML_INDENT_COLUMNS`].
+pub const MAX_ROBOT_FILE_BYTES: u64 = 64 << 10;
+
 fn default_name() -> String {
     "robot".into()
 }
@@ -60,13 +64,30 @@ impl DriverKind {
 }
 
 impl RobotFile {
-    /// Parses and validates YAML (JSON is YAML too).
+    /// Reads (at most [`MAX_ROBOT_FILE_BYTES`], a regular file), parses and validates a
+    /// robot file; the error is the reason, the caller names the file.
+    pub fn read(path: &std::path::Path) -> Result<Self, RobotFileError> {
+        let text = crate::input::read_text_bounded(path, MAX_ROBOT_FILE_BYTES)
+            .map_err(RobotFileError::Parse)?;
+        Self::parse(&text)
+    }
+
+    /// Parses and validates YAML (JSON is YAML too). Text over the size or nesting limits is
+    /// refused before the YAML parser sees it (its time grows with the square of the depth).
     pub fn parse(text: &str) -> Result<Self, RobotFileError> {
+        if text.len() as u64 > MAX_ROBOT_FILE_BYTES {
+            return Err(RobotFileError::Parse(format!(
+                "is {} bytes, larger than the limit of {MAX_ROBOT_FILE_BYTES} bytes",
+                text.len()
+            )));
+        }
+        crate::input::check_yaml_nesting(text).map_err(RobotFileError::Parse)?;
         let de = serde_yaml_ng::Deserializer::from_str(text);
         let file: RobotFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let message = inner.to_string();
+            // Values are quoted in the message; a long one is clipped, not echoed whole.
+            let message = crate::input::clip_quoted(&inner.to_string());
             if matches!(path.as_str(), "" | "." | "?") {
                 return RobotFileError::Parse(message);
             }
@@ -248,5 +269,73 @@ hardware:
             .unwrap_err()
             .to_string();
         assert!(!e.is_empty());
+    }
+
+    #[test]
+    fn a_robot_file_nested_100000_deep_is_refused_at_once() {
+        // Regression: the YAML parser took 45 s to refuse 100,000 nested `[`.
+        let t0 = std::time::Instant::now();
+        let e = RobotFile::parse(&format!("rosbridge: {}", "[".repeat(60_000)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nested deeper than the limit of 32"), "{e}");
+        let e = RobotFile::parse(&"#".repeat(100_000))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("larger than the limit of 65536 bytes"), "{e}");
+        assert!(t0.elapsed().as_millis() < 1000, "{:?}", t0.elapsed());
+        let e = RobotFile::read(std::path::Path::new("/dev/zero"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+
+    mod fuzz {
+        use proptest::prelude::*;
+
+        use super::super::RobotFile;
+        use crate::test_support::{fuzz, mutate};
+
+        const DOCS: &[&str] = &[
+            include_str!("../../docs/robots/pioneer-3dx.yaml"),
+            include_str!("../../docs/robots/ros-robot.yaml"),
+            "rosbridge: {url: 'ws://10.0.0.5:9090'}\n",
+        ];
+
+        /// Parses on a guarded thread; the error's message, checked for shape.
+        fn parse(text: String) -> Result<(), TestCaseError> {
+            let result = fuzz::within("robot file", move || {
+                RobotFile::parse(&text)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            });
+            if let Err(e) = result {
+                prop_assert!(!e.is_empty());
+                // Values are clipped: an error never carries a document back.
+                prop_assert!(e.len() < 1024, "{} bytes: {e}", e.len());
+            }
+            Ok(())
+        }
+
+        #[test]
+        fn the_documents_mutated_here_parse() {
+            for doc in DOCS {
+                RobotFile::parse(doc).unwrap();
+            }
+        }
+
+        proptest! {
+            #![proptest_config(fuzz::config())]
+
+            #[test]
+            fn fuzz_robot_file_mutated(doc in mutate::mutated(DOCS)) {
+                parse(String::from_utf8_lossy(&doc).into_owned())?;
+            }
+
+            #[test]
+            fn fuzz_robot_file_raw_bytes(bytes in mutate::raw_bytes(2048)) {
+                parse(String::from_utf8_lossy(&bytes).into_owned())?;
+            }
+        }
     }
 }

@@ -98,9 +98,7 @@ pub fn config(
 
 /// Reads and checks the robot file; errors name the file and the field.
 pub fn robot_file(path: &std::path::Path) -> Result<drivers::RobotFile, UsageError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| UsageError(format!("--robot {}: {e}", path.display())))?;
-    drivers::RobotFile::parse(&text)
+    drivers::RobotFile::read(path)
         .map_err(|e| UsageError(format!("--robot {}: {e}", path.display())))
 }
 
