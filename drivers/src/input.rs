@@ -55,24 +55,25 @@ pub fn read_text_bounded(path: &Path, max_bytes: u64) -> Result<String, String> 
 /// Longest quoted value an error message keeps, characters.
 pub const MAX_QUOTED_CHARS: usize = 32;
 
-/// Shortens every `"..."` in a parser's message to [`MAX_QUOTED_CHARS`] characters: parsers
+/// Shortens every `"..."` and backquoted span in a parser's message to [`MAX_QUOTED_CHARS`] characters: parsers
 /// quote the offending value, and when the whole document is one string (a text file given
 /// where a map was expected) that value is the file's contents.
 pub fn clip_quoted(message: &str) -> String {
     let mut out = String::with_capacity(message.len().min(512));
-    let mut inside = false;
+    // The quote that opened the current span: `"` for values, backquotes for field names.
+    let mut inside: Option<char> = None;
     let mut kept = 0usize;
     let mut clipped = false;
     for c in message.chars() {
-        if c == '"' {
-            if inside && clipped {
+        if (c == '"' || c == '`') && inside.is_none_or(|q| q == c) {
+            if inside.is_some() && clipped {
                 out.push('…');
             }
-            inside = !inside;
+            inside = if inside.is_some() { None } else { Some(c) };
             kept = 0;
             clipped = false;
             out.push(c);
-        } else if inside {
+        } else if inside.is_some() {
             kept += 1;
             if kept <= MAX_QUOTED_CHARS {
                 out.push(c);

@@ -158,3 +158,59 @@ fn map_world(
         pixels: Some(pixels),
     })
 }
+
+#[cfg(test)]
+mod fuzz {
+    use std::path::Path;
+
+    use proptest::prelude::*;
+
+    use crate::test_support::{fuzz, mutate};
+    use crate::World;
+
+    const DOCS: &[&str] = &[
+        include_str!("../../worlds/pacom.json"),
+        include_str!("../../worlds/office.json"),
+        include_str!("../../worlds/house.json"),
+        r#"{"name": "square", "walls": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]], "objects": [{"label": "box", "x": 1, "y": 1, "radius": 0.2}], "rooms": [{"name": "all", "polygon": [[0, 0], [4, 0], [4, 4]]}], "start": {"x": 2, "y": 2, "theta": 0}}"#,
+    ];
+
+    /// Parses on a guarded thread and checks the error's shape: one line, naming the file,
+    /// short (no document comes back in it).
+    fn parse(text: String) -> Result<(), TestCaseError> {
+        let result = fuzz::within("world JSON", move || {
+            World::from_json_str(&text, Path::new("/nonexistent"), "fuzz.json", None)
+        });
+        if let Err(e) = result {
+            let message = e.to_string();
+            prop_assert!(!message.contains('\n'), "{message}");
+            prop_assert!(
+                message.contains("fuzz.json") || message.starts_with("map "),
+                "{message}"
+            );
+            prop_assert!(message.len() < 1024, "{} bytes: {message}", message.len());
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_documents_mutated_here_load() {
+        for doc in DOCS {
+            World::from_json_str(doc, Path::new("."), "fuzz.json", None).unwrap();
+        }
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_world_json_mutated(doc in mutate::mutated(DOCS)) {
+            parse(String::from_utf8_lossy(&doc).into_owned())?;
+        }
+
+        #[test]
+        fn fuzz_world_json_raw_bytes(bytes in mutate::raw_bytes(2048)) {
+            parse(String::from_utf8_lossy(&bytes).into_owned())?;
+        }
+    }
+}

@@ -167,3 +167,81 @@ pub(crate) fn load_map(yaml_path: &Path) -> Result<PixelGrid, WorldError> {
         solid,
     })
 }
+
+#[cfg(test)]
+mod fuzz {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use proptest::prelude::*;
+
+    use crate::test_support::{fuzz, mutate};
+    use crate::world::tests::TempDir;
+    use crate::World;
+
+    const DOCS: &[&str] = &[
+        "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        "image: m.pgm\nresolution: 0.1\norigin: [-0.3, -0.3, 0.0]\nmode: trinary\nnegate: false\n",
+        "{image: m.pgm, resolution: 0.1, origin: [0.0, 0.0], mode: scale}\n",
+    ];
+
+    /// A 12 x 12 px room: a black border around white floor.
+    fn room_pgm() -> Vec<u8> {
+        let mut bytes = b"P5\n12 12\n255\n".to_vec();
+        for y in 0..12 {
+            for x in 0..12 {
+                let border = x == 0 || y == 0 || x == 11 || y == 11;
+                bytes.push(if border { 0 } else { 254 });
+            }
+        }
+        bytes
+    }
+
+    /// Writes the YAML next to a valid image and loads it as a world on a guarded thread; an
+    /// error is one short line naming the YAML.
+    fn load(dir: &TempDir, yaml: Vec<u8>) -> Result<(), TestCaseError> {
+        static CASE: AtomicUsize = AtomicUsize::new(0);
+        let path = dir.write(
+            &format!("{}.yaml", CASE.fetch_add(1, Ordering::Relaxed)),
+            &yaml,
+        );
+        let name = path.display().to_string();
+        let result = fuzz::within("map YAML", move || World::load(&path, None));
+        if let Err(e) = result {
+            let message = e.to_string();
+            prop_assert!(!message.contains('\n'), "{message}");
+            prop_assert!(message.contains(&name), "{message}");
+            prop_assert!(message.len() < 1024, "{} bytes: {message}", message.len());
+        }
+        Ok(())
+    }
+
+    fn dir(tag: &str) -> TempDir {
+        let dir = TempDir::new(tag);
+        dir.write("m.pgm", room_pgm());
+        dir
+    }
+
+    #[test]
+    fn the_documents_mutated_here_load() {
+        let dir = dir("fuzz-map-docs");
+        for (i, doc) in DOCS.iter().enumerate() {
+            World::load(&dir.write(&format!("{i}.yaml"), doc), None).unwrap();
+        }
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_map_yaml_mutated(doc in mutate::mutated(DOCS)) {
+            thread_local!(static DIR: TempDir = dir("fuzz-map-mutated"));
+            DIR.with(|d| load(d, doc))?;
+        }
+
+        #[test]
+        fn fuzz_map_yaml_raw_bytes(bytes in mutate::raw_bytes(2048)) {
+            thread_local!(static DIR: TempDir = dir("fuzz-map-raw"));
+            DIR.with(|d| load(d, bytes))?;
+        }
+    }
+}

@@ -155,3 +155,56 @@ mod tests {
             .contains("more than the limit"));
     }
 }
+
+#[cfg(test)]
+mod fuzz {
+    use proptest::prelude::*;
+
+    use super::decode;
+    use crate::test_support::{fuzz, mutate};
+    use crate::world::limits::MAX_PIXELS;
+
+    const DOCS: &[&str] = &[
+        "P5\n# c\n4 2\n255\n\x10\x20\x30\x40\x50\x60\x70\x7f",
+        "P2\n3 2\n15\n0 15 5\n1 2 3\n",
+        "P2 # comment\n2 2 255\n255 0\n0 255\n",
+    ];
+
+    /// Decodes on a guarded thread: an image is as big as its header says and within the
+    /// limit; an error is one short line.
+    fn check(bytes: Vec<u8>) -> Result<(), TestCaseError> {
+        match fuzz::within("PGM", move || decode(&bytes)) {
+            Ok(image) => {
+                prop_assert_eq!(image.pixels.len(), image.width * image.height);
+                prop_assert!(image.pixels.len() <= MAX_PIXELS);
+            }
+            Err(e) => {
+                prop_assert!(!e.contains('\n') && e.len() < 300, "{e}");
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_documents_mutated_here_decode() {
+        for doc in DOCS {
+            decode(doc.as_bytes()).unwrap();
+        }
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_pgm_mutated(doc in mutate::mutated(DOCS)) {
+            check(doc)?;
+        }
+
+        #[test]
+        fn fuzz_pgm_raw_bytes(magic in prop::sample::select(vec!["P5", "P2"]), bytes in mutate::raw_bytes(1024)) {
+            let mut doc = magic.as_bytes().to_vec();
+            doc.extend(bytes);
+            check(doc)?;
+        }
+    }
+}

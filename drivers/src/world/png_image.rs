@@ -90,4 +90,99 @@ pub(crate) mod tests {
         let bytes = encode(4, 4, png::ColorType::Grayscale, &[9; 16]);
         assert!(decode(&bytes[..bytes.len() - 20]).is_err());
     }
+
+    /// The CRC of a PNG chunk (its type and data), for patching chunks in tests.
+    pub(crate) fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+
+    /// `png` with the header's width and height replaced (the CRC fixed, so the decoder
+    /// believes them).
+    pub(crate) fn with_declared_size(mut png: Vec<u8>, width: u32, height: u32) -> Vec<u8> {
+        // Signature (8), length (4), "IHDR" at 12..16, width, height, 5 more bytes, the CRC.
+        png[16..20].copy_from_slice(&width.to_be_bytes());
+        png[20..24].copy_from_slice(&height.to_be_bytes());
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        png
+    }
+
+    mod fuzz {
+        use proptest::prelude::*;
+
+        use super::super::decode;
+        use super::{encode, with_declared_size};
+        use crate::test_support::fuzz;
+        use crate::world::limits::MAX_PIXELS;
+
+        /// A small valid PNG of any colour type, then: its declared size replaced, bytes
+        /// flipped, or a cut (each maybe).
+        fn png_input() -> impl Strategy<Value = Vec<u8>> {
+            let colour = prop::sample::select(vec![
+                (png::ColorType::Grayscale, 1usize),
+                (png::ColorType::GrayscaleAlpha, 2),
+                (png::ColorType::Rgb, 3),
+                (png::ColorType::Rgba, 4),
+            ]);
+            (
+                1u32..24,
+                1u32..24,
+                colour,
+                any::<u8>(),
+                prop::option::of((any::<u32>(), any::<u32>())),
+                prop::collection::vec((any::<usize>(), any::<u8>()), 0..3),
+                prop::option::of(any::<usize>()),
+            )
+                .prop_map(|(w, h, (colour, channels), fill, size, flips, cut)| {
+                    let data = vec![fill; w as usize * h as usize * channels];
+                    let mut png = encode(w, h, colour, &data);
+                    if let Some((dw, dh)) = size {
+                        png = with_declared_size(png, dw % 100_000, dh % 100_000);
+                    }
+                    for (at, byte) in flips {
+                        let i = 8 + at % (png.len() - 8);
+                        png[i] ^= byte;
+                    }
+                    if let Some(at) = cut {
+                        png.truncate(at % png.len());
+                    }
+                    png
+                })
+        }
+
+        proptest! {
+            #![proptest_config(fuzz::config())]
+
+            #[test]
+            fn fuzz_png_mutated(bytes in png_input()) {
+                match fuzz::within("PNG", move || decode(&bytes)) {
+                    Ok(image) => {
+                        prop_assert_eq!(image.pixels.len(), image.width * image.height);
+                        prop_assert!(image.pixels.len() <= MAX_PIXELS);
+                    }
+                    Err(e) => prop_assert!(!e.contains('\n') && e.len() < 300, "{e}"),
+                }
+            }
+
+            #[test]
+            fn fuzz_png_raw_bytes(bytes in crate::test_support::mutate::raw_bytes(1024)) {
+                let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+                png.extend(bytes);
+                if let Err(e) = fuzz::within("PNG", move || decode(&png)) {
+                    prop_assert!(!e.contains('\n') && e.len() < 300, "{e}");
+                }
+            }
+        }
+    }
 }

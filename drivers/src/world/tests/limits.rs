@@ -142,31 +142,10 @@ fn map_yaml_with_100000_nested_brackets_is_refused_at_once() {
     );
 }
 
-/// The CRC of a PNG chunk (type and data), for patching a header in tests.
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// A 1 x 1 PNG whose header then declares `side` x `side` pixels, with a valid CRC.
 fn png_declaring(side: u32) -> Vec<u8> {
-    let mut png = crate::world::png_image::tests::encode(1, 1, png::ColorType::Grayscale, &[255]);
-    // Signature (8), length (4), "IHDR" at 12..16, width 16..20, height 20..24, CRC after 13 bytes.
-    png[16..20].copy_from_slice(&side.to_be_bytes());
-    png[20..24].copy_from_slice(&side.to_be_bytes());
-    let crc = crc32(&png[12..29]);
-    png[29..33].copy_from_slice(&crc.to_be_bytes());
-    png
+    let png = crate::world::png_image::tests::encode(1, 1, png::ColorType::Grayscale, &[255]);
+    crate::world::png_image::tests::with_declared_size(png, side, side)
 }
 
 #[test]
