@@ -24,6 +24,22 @@ pub const MAX_REFERENCE_FEATURES: usize = 500;
 /// Widest object the library accepts, metres: far beyond indoor objects, catches unit slips.
 const MAX_WIDTH_M: f64 = 20.0;
 
+// Limits of the folder format (docs/object-library.md, "Limits"): far beyond a real library,
+// small enough that loading one at the limit takes seconds, not memory.
+/// Most object folders in a library.
+pub const MAX_LIBRARY_OBJECTS: usize = 256;
+/// Most pictures one object.json may name.
+pub const MAX_PICTURES_PER_OBJECT: usize = 16;
+/// Largest object.json, bytes.
+pub const MAX_OBJECT_FILE_BYTES: u64 = 64 << 10;
+/// Largest picture file, bytes.
+pub const MAX_PICTURE_FILE_BYTES: u64 = 32 << 20;
+/// Most pixels in a picture (4096 px square), read from a PNG's or JPEG's header before
+/// decoding; other formats are bounded by their file size and OpenCV's own limit.
+pub const MAX_PICTURE_PIXELS: u64 = 1 << 24;
+/// Longest label, characters.
+pub const MAX_LABEL_CHARS: usize = 64;
+
 /// The labels of the built-in worlds (drivers/worlds/*.json) and the width of their pictures.
 /// A picture stands for the object seen from the side; the world's disc is its footprint.
 pub const BUILTIN_OBJECTS: &[(&str, f64)] = &[
@@ -98,6 +114,43 @@ fn grey(image: &Mat) -> Result<Mat, VisionError> {
     Ok(out)
 }
 
+/// Width and height from a PNG's IHDR or a JPEG's start-of-frame, without decoding; `None`
+/// for other formats (and for headers too short to say).
+fn declared_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    let be16 = |i: usize| -> Option<u32> {
+        Some(u32::from(u16::from_be_bytes([
+            *bytes.get(i)?,
+            *bytes.get(i + 1)?,
+        ])))
+    };
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        let be32 = |i: usize| Some(u32::from_be_bytes(bytes.get(i..i + 4)?.try_into().ok()?));
+        return Some((be32(16)?, be32(20)?));
+    }
+    if !bytes.starts_with(&[0xFF, 0xD8]) {
+        return None;
+    }
+    // JPEG: walk the marker segments to the first start-of-frame (C0..CF except the
+    // DHT, JPG and DAC markers C4, C8, CC).
+    let mut i = 2;
+    while i + 4 <= bytes.len() {
+        if bytes[i] != 0xFF {
+            return None;
+        }
+        let marker = bytes[i + 1];
+        if marker == 0xFF {
+            i += 1;
+            continue;
+        }
+        let len = be16(i + 2)? as usize;
+        if (0xC0..=0xCF).contains(&marker) && !matches!(marker, 0xC4 | 0xC8 | 0xCC) {
+            return Some((be16(i + 7)?, be16(i + 5)?));
+        }
+        i += 2 + len;
+    }
+    None
+}
+
 impl ObjectLibrary {
     /// The library of the built-in worlds, generated in memory (the same pictures as the
     /// shipped folder `assets/objects`).
@@ -117,22 +170,39 @@ impl ObjectLibrary {
     /// Loads a library folder; errors name the file and what is wrong with it.
     pub fn load(dir: &Path) -> Result<Self, VisionError> {
         let listing = std::fs::read_dir(dir).map_err(|e| library_error(dir, e.to_string()))?;
-        let mut folders: Vec<PathBuf> = listing
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.is_dir())
-            .collect();
+        let mut folders: Vec<PathBuf> = Vec::new();
+        for path in listing.filter_map(Result::ok).map(|e| e.path()) {
+            if path.is_dir() {
+                folders.push(path);
+                if folders.len() > MAX_LIBRARY_OBJECTS {
+                    return Err(library_error(
+                        dir,
+                        format!("more than the limit of {MAX_LIBRARY_OBJECTS} object folders"),
+                    ));
+                }
+            }
+        }
         folders.sort();
         let mut entries = Vec::new();
         for folder in folders {
             let json_path = folder.join("object.json");
-            let text = std::fs::read_to_string(&json_path)
-                .map_err(|e| library_error(&json_path, format!("cannot read: {e}")))?;
+            let text = crate::input::read_text_bounded(&json_path, MAX_OBJECT_FILE_BYTES)
+                .map_err(|e| library_error(&json_path, e))?;
             let mut de = serde_json::Deserializer::from_str(&text);
-            let file: ObjectFile = serde_path_to_error::deserialize(&mut de)
-                .map_err(|e| library_error(&json_path, e.to_string()))?;
+            let file: ObjectFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                library_error(&json_path, crate::input::clip_quoted(&e.to_string()))
+            })?;
             if file.images.is_empty() {
                 return Err(library_error(&json_path, "images: lists no picture"));
+            }
+            if file.images.len() > MAX_PICTURES_PER_OBJECT {
+                return Err(library_error(
+                    &json_path,
+                    format!(
+                        "images: {} pictures, more than the limit of {MAX_PICTURES_PER_OBJECT}",
+                        file.images.len()
+                    ),
+                ));
             }
             let mut images = Vec::new();
             for name in &file.images {
@@ -140,10 +210,19 @@ impl ObjectLibrary {
                 if !path.is_file() {
                     return Err(library_error(&path, "image missing (named in object.json)"));
                 }
-                let text_path = path
-                    .to_str()
-                    .ok_or_else(|| library_error(&path, "path is not UTF-8"))?;
-                let image = imgcodecs::imread(text_path, imgcodecs::IMREAD_COLOR)?;
+                let bytes = crate::input::read_bounded(&path, MAX_PICTURE_FILE_BYTES)
+                    .map_err(|e| library_error(&path, e))?;
+                if let Some((w, h)) = declared_size(&bytes) {
+                    if u64::from(w) * u64::from(h) > MAX_PICTURE_PIXELS {
+                        return Err(library_error(
+                            &path,
+                            format!("header declares {w}x{h} px, more than the limit of {MAX_PICTURE_PIXELS} pixels"),
+                        ));
+                    }
+                }
+                let image =
+                    imgcodecs::imdecode(&Vector::<u8>::from_slice(&bytes), imgcodecs::IMREAD_COLOR)
+                        .unwrap_or_default();
                 if image.empty() {
                     return Err(library_error(
                         &path,
@@ -172,6 +251,12 @@ impl ObjectLibrary {
             let first = images.first().map(|(p, _)| p.clone()).unwrap_or_default();
             if label.trim().is_empty() {
                 return Err(library_error(&first, "label: is empty"));
+            }
+            if label.chars().count() > MAX_LABEL_CHARS {
+                return Err(library_error(
+                    &first,
+                    format!("label: longer than the limit of {MAX_LABEL_CHARS} characters"),
+                ));
             }
             if !(width_m.is_finite() && width_m > 0.0 && width_m <= MAX_WIDTH_M) {
                 return Err(library_error(
@@ -254,5 +339,115 @@ impl ObjectLibrary {
 
     pub fn get(&self, label: &str) -> Option<&LibraryObject> {
         self.objects.iter().find(|o| o.label == label)
+    }
+}
+
+#[cfg(test)]
+mod fuzz {
+    use std::path::{Path, PathBuf};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use proptest::prelude::*;
+
+    use super::ObjectLibrary;
+    use crate::test_support::{fuzz, mutate};
+
+    /// A real reference picture (enough SIFT features to load).
+    const CHAIR_PNG: &[u8] = include_bytes!("../../../assets/objects/chair/reference_0.png");
+
+    const DOCS: &[&str] = &[
+        r#"{"label": "chair", "width_m": 0.45, "images": ["reference_0.png"]}"#,
+        r#"{"label": "lamp", "width_m": 0.4, "images": ["reference_0.png", "b.png"]}"#,
+    ];
+
+    #[derive(Debug, Clone)]
+    enum Picture {
+        Chair,
+        /// The chair with its header declaring this size (CRC fixed).
+        Declared(u32, u32),
+        /// The chair cut short.
+        Cut(usize),
+        Bytes(Vec<u8>),
+    }
+
+    impl Picture {
+        fn bytes(&self) -> Vec<u8> {
+            match self {
+                Self::Chair => CHAIR_PNG.to_vec(),
+                Self::Declared(w, h) => {
+                    crate::world::png_image::tests::with_declared_size(CHAIR_PNG.to_vec(), *w, *h)
+                }
+                Self::Cut(at) => CHAIR_PNG[..at % CHAIR_PNG.len()].to_vec(),
+                Self::Bytes(b) => b.clone(),
+            }
+        }
+    }
+
+    fn picture() -> impl Strategy<Value = Picture> {
+        prop_oneof![
+            1 => Just(Picture::Chair),
+            2 => (any::<u32>(), any::<u32>()).prop_map(|(w, h)| Picture::Declared(w, h)),
+            1 => any::<usize>().prop_map(Picture::Cut),
+            2 => mutate::raw_bytes(256).prop_map(Picture::Bytes),
+        ]
+    }
+
+    /// One object folder: its object.json and pictures named `reference_0.png`, `b.png`.
+    fn folder() -> impl Strategy<Value = (Vec<u8>, Vec<Picture>)> {
+        let json = prop_oneof![
+            1 => prop::sample::select(DOCS).prop_map(|d| d.as_bytes().to_vec()),
+            3 => mutate::mutated(DOCS),
+            1 => mutate::raw_bytes(512),
+        ];
+        (json, prop::collection::vec(picture(), 0..3))
+    }
+
+    fn write(dir: &Path, folders: &[(Vec<u8>, Vec<Picture>)]) {
+        for (k, (json, pictures)) in folders.iter().enumerate() {
+            let folder = dir.join(format!("object{k}"));
+            std::fs::create_dir_all(&folder).unwrap();
+            std::fs::write(folder.join("object.json"), json).unwrap();
+            for (name, p) in ["reference_0.png", "b.png"].iter().zip(pictures) {
+                std::fs::write(folder.join(name), p.bytes()).unwrap();
+            }
+        }
+    }
+
+    fn case_dir() -> PathBuf {
+        static CASE: AtomicUsize = AtomicUsize::new(0);
+        let n = CASE.fetch_add(1, Ordering::Relaxed);
+        std::env::temp_dir().join(format!("drivers-fuzz-library-{}-{n}", std::process::id()))
+    }
+
+    #[test]
+    fn the_documents_mutated_here_load() {
+        let dir = case_dir();
+        write(&dir, &[(DOCS[0].as_bytes().to_vec(), vec![Picture::Chair])]);
+        let library = ObjectLibrary::load(&dir).unwrap();
+        assert_eq!(library.objects().len(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        /// No panic or hang; an error names a file in the folder and carries no document.
+        #[test]
+        fn fuzz_object_library_folder(folders in prop::collection::vec(folder(), 0..3)) {
+            let dir = case_dir();
+            write(&dir, &folders);
+            let d = dir.clone();
+            let result = fuzz::within("object library", move || {
+                ObjectLibrary::load(&d).map(|l| l.objects().len()).map_err(|e| e.to_string())
+            });
+            let _ = std::fs::remove_dir_all(&dir);
+            match result {
+                Ok(n) => prop_assert!(n >= 1 && n <= folders.len()),
+                Err(e) => {
+                    prop_assert!(e.contains(&dir.display().to_string()), "{e}");
+                    prop_assert!(e.len() < 1024, "{} bytes: {e}", e.len());
+                }
+            }
+        }
     }
 }

@@ -15,7 +15,7 @@ pub mod limits;
 mod mapserver;
 mod pgm;
 mod pixels;
-mod png_image;
+pub(crate) mod png_image;
 mod queries;
 mod raster;
 mod start;
