@@ -116,7 +116,8 @@ fn kernels(c: &mut Criterion) {
             b.iter_batched(
                 || s.engine.grid().clone(),
                 |mut grid| {
-                    grid.integrate_scan(&s.scan, &s.scan.odom_pose);
+                    grid.integrate_scan(&s.scan, &s.scan.odom_pose)
+                        .expect("the office fits the grid");
                     black_box(grid)
                 },
                 BatchSize::LargeInput,

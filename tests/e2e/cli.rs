@@ -148,6 +148,59 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().expect("utf-8 path").to_string()
 }
 
+/// Regression (issue 16): `replay-log` exited 1 on bad input, and one non-UTF-8 byte failed
+/// the whole log with no line number. Bad input is exit 2 with one line naming the file and
+/// line; a log with one bad line replays, the line skipped and counted.
+#[test]
+fn replay_log_bad_input_exits_2_and_a_bad_line_is_skipped() {
+    let dir = temp_dir("replay-bad-input");
+    assert_usage_error(
+        &["replay-log", "/nonexistent/intel.log"],
+        &["/nonexistent/intel.log", "cannot read"],
+    );
+    assert_usage_error(
+        &["replay-log", "/dev/zero"],
+        &["/dev/zero", "not a regular file"],
+    );
+    let bad = write(
+        &dir,
+        "bad.log",
+        "FLASER 2 1 x\nFLASER 1 1 1e18 0 0 0 0 0 1\n",
+    );
+    assert_usage_error(
+        &["replay-log", &bad],
+        &["bad.log", "no usable FLASER line", "line 1"],
+    );
+    let empty = write(&dir, "empty.log", "ODOM 1 2 3\n");
+    assert_usage_error(&["replay-log", &empty], &["empty.log", "no FLASER lines"]);
+
+    // A small room scanned from three poses, one line corrupted by a non-UTF-8 byte.
+    let ranges = vec!["2.0"; 181].join(" ");
+    let line = |x: f64, t: f64| format!("FLASER 181 {ranges} {x} 0 0 {x} 0 0 {t} host {t}\n");
+    let mut bytes = line(0.0, 1.0).into_bytes();
+    bytes.extend_from_slice(b"FLASER 1 2.0 0 \xff 0 0 0 0 1.5\n");
+    bytes.extend_from_slice(line(0.1, 2.0).as_bytes());
+    bytes.extend_from_slice(line(0.2, 3.0).as_bytes());
+    let log = dir.join("one-bad-line.log");
+    std::fs::write(&log, bytes).expect("write");
+    let o = mission_control(&[
+        "replay-log",
+        log.to_str().expect("utf-8"),
+        "--odometry-noise",
+        "none",
+    ]);
+    let err = stderr_of(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("skipped 1 bad FLASER line") && err.contains("line 2: not UTF-8"),
+        "{err}"
+    );
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("report JSON");
+    assert_eq!(report["scans"], 3);
+    assert_eq!(report["skipped_lines"], 1);
+    assert_eq!(report["skipped"][0]["line"], 2);
+}
+
 #[test]
 fn bad_world_files_are_clear_errors_with_status_2() {
     let dir = temp_dir("cli-worlds");

@@ -94,7 +94,7 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../shared/datasets/intel-corrected.log.gz"
     ));
-    let scans = carmen::read_log(path).unwrap();
+    let scans = carmen::read_log(path).unwrap().scans;
     assert_eq!(scans.len(), 910);
     let odometry = noisy_odometry(&scans, &drivers::OdometryNoise::default(), 1);
     let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);

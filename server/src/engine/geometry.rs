@@ -8,6 +8,20 @@ use nalgebra::Point2;
 /// A world cell index.
 pub type Cell = [i64; 2];
 
+/// Most cells a layer may grow to: 33.5 million, a 290 m square at the default 5 cm, beyond
+/// any building (worlds are at most 250 m across, `drivers::world::limits::MAX_EXTENT_M`).
+/// A frame that would grow the map past it is refused, never allocated: one bad pose in a
+/// log (x = 1e6 m asked for 17 TB) must not take the process down.
+pub const MAX_GRID_CELLS: usize = 1 << 25;
+
+/// Why a layer cannot grow to cover a box: it would exceed [`MAX_GRID_CELLS`].
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("the map would grow to {width} x {height} cells, more than the limit of {MAX_GRID_CELLS}")]
+pub struct GrowthRefused {
+    pub width: u128,
+    pub height: u128,
+}
+
 /// The rectangle of world cells a layer stores.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridGeometry {
@@ -82,12 +96,21 @@ impl GridGeometry {
         self.len() == 0
     }
 
-    /// Smallest chunk-aligned geometry covering both `self` and the cells `[min, max]`.
-    pub fn grown_to_cover(&self, min: Cell, max: Cell, chunk: i64) -> GridGeometry {
-        let lo = [min[0].min(self.origin[0]), min[1].min(self.origin[1])];
+    /// Smallest chunk-aligned geometry covering both `self` and the cells `[min, max]`, or
+    /// why not: more than [`MAX_GRID_CELLS`]. Worked in i128, so cells near the ends of i64
+    /// (a far-out point's index saturates there) cannot overflow into a small size.
+    pub fn grown_to_cover(
+        &self,
+        min: Cell,
+        max: Cell,
+        chunk: i64,
+    ) -> Result<GridGeometry, GrowthRefused> {
+        let chunk = i128::from(chunk.max(1));
+        let (ox, oy) = (i128::from(self.origin[0]), i128::from(self.origin[1]));
+        let lo = [i128::from(min[0]).min(ox), i128::from(min[1]).min(oy)];
         let hi = [
-            max[0].max(self.origin[0] + self.width as i64 - 1),
-            max[1].max(self.origin[1] + self.height as i64 - 1),
+            i128::from(max[0]).max(ox + self.width as i128 - 1),
+            i128::from(max[1]).max(oy + self.height as i128 - 1),
         ];
         let lo = [
             lo[0].div_euclid(chunk) * chunk,
@@ -97,11 +120,16 @@ impl GridGeometry {
             (hi[0].div_euclid(chunk) + 1) * chunk - 1,
             (hi[1].div_euclid(chunk) + 1) * chunk - 1,
         ];
-        GridGeometry {
-            resolution_m: self.resolution_m,
-            origin: lo,
-            width: (hi[0] - lo[0] + 1) as usize,
-            height: (hi[1] - lo[1] + 1) as usize,
+        let (width, height) = ((hi[0] - lo[0] + 1) as u128, (hi[1] - lo[1] + 1) as u128);
+        let origin = [i64::try_from(lo[0]), i64::try_from(lo[1])];
+        match origin {
+            [Ok(x), Ok(y)] if width * height <= MAX_GRID_CELLS as u128 => Ok(GridGeometry {
+                resolution_m: self.resolution_m,
+                origin: [x, y],
+                width: width as usize,
+                height: height as usize,
+            }),
+            _ => Err(GrowthRefused { width, height }),
         }
     }
 
@@ -217,10 +245,24 @@ mod tests {
     }
 
     #[test]
+    fn growth_past_the_cell_limit_is_refused_not_allocated() {
+        // Regression: a pose at x = 1e6 m asked for 17 TB, at 1e18 m `capacity overflow`.
+        let g = geom();
+        for far in [1e6, 1e18, f64::MAX] {
+            let c = g.cell_of(Point2::new(far, -far));
+            let e = g.grown_to_cover(c, c, 16).unwrap_err();
+            assert!(e.to_string().contains("more than the limit"), "{e}");
+        }
+        let edge = [i64::MIN, i64::MIN];
+        assert!(g.grown_to_cover(edge, [i64::MAX, i64::MAX], 16).is_err());
+        assert!(g.grown_to_cover([-2000, -2000], [2000, 2000], 16).is_ok());
+    }
+
+    #[test]
     fn resize_keeps_values_at_their_world_cells() {
         let mut layer = Layer::new(geom(), 0u8);
         *layer.get_mut([3, -4]).expect("inside") = 7;
-        let bigger = geom().grown_to_cover([-30, -5], [40, 12], 16);
+        let bigger = geom().grown_to_cover([-30, -5], [40, 12], 16).unwrap();
         assert!(bigger.contains_all([-30, -5], [40, 12]));
         assert!(bigger.contains_all([-10, -10], [9, 9]));
         layer.resize_to(bigger);

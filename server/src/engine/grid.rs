@@ -3,7 +3,7 @@
 use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
-use super::geometry::{Cell, GridGeometry, Layer};
+use super::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
 use super::raycast::walk;
 
 /// What the map believes about a cell.
@@ -132,12 +132,17 @@ impl OccupancyGrid {
         self.classify(self.log_odds.as_slice()[index])
     }
 
-    /// Makes sure the cells of the box `[min, max]` (metres) are stored.
-    pub fn ensure_covers(&mut self, min: Point2<f64>, max: Point2<f64>) {
+    /// Makes sure the cells of the box `[min, max]` (metres) are stored; refuses (and
+    /// changes nothing) if that would take more than `MAX_GRID_CELLS`.
+    pub fn ensure_covers(
+        &mut self,
+        min: Point2<f64>,
+        max: Point2<f64>,
+    ) -> Result<(), GrowthRefused> {
         let g = *self.geometry();
         let (cmin, cmax) = (g.cell_of(min), g.cell_of(max));
         if g.width > 0 && g.contains_all(cmin, cmax) {
-            return;
+            return Ok(());
         }
         let grown = if g.width == 0 {
             let seed = GridGeometry {
@@ -146,22 +151,27 @@ impl OccupancyGrid {
                 height: 1,
                 ..g
             };
-            seed.grown_to_cover(cmin, cmax, self.params.chunk_cells)
+            seed.grown_to_cover(cmin, cmax, self.params.chunk_cells)?
         } else {
-            g.grown_to_cover(cmin, cmax, self.params.chunk_cells)
+            g.grown_to_cover(cmin, cmax, self.params.chunk_cells)?
         };
         self.log_odds.resize_to(grown);
         self.hit_sums.resize_to(grown);
         self.generation += 1;
+        Ok(())
     }
 
     /// Marks the robot's footprint free where nothing was seen yet: the robot stands there.
-    pub fn clear_footprint(&mut self, center: Point2<f64>, radius_m: f64) {
+    pub fn clear_footprint(
+        &mut self,
+        center: Point2<f64>,
+        radius_m: f64,
+    ) -> Result<(), GrowthRefused> {
         let r = radius_m;
         self.ensure_covers(
             center - nalgebra::Vector2::new(r, r),
             center + nalgebra::Vector2::new(r, r),
-        );
+        )?;
         let g = *self.geometry();
         let (lo, hi) = (
             g.cell_of(Point2::new(center.x - r, center.y - r)),
@@ -184,7 +194,13 @@ impl OccupancyGrid {
     /// Beams with no return clear free space up to `range_max_m`; hits mark their end cell.
     /// Either stops at `max_mapping_range_m`, with no hit marked there.
     /// Non-finite or negative ranges are beams with no information and are skipped.
-    pub fn integrate_scan(&mut self, scan: &LaserScan, robot_pose: &Pose2) {
+    /// A scan the grid cannot grow to hold (past `MAX_GRID_CELLS`) changes nothing and is
+    /// refused: the caller counts it as a rejected frame.
+    pub fn integrate_scan(
+        &mut self,
+        scan: &LaserScan,
+        robot_pose: &Pose2,
+    ) -> Result<(), GrowthRefused> {
         let laser_pose = robot_pose.compose(&scan.laser_in_robot);
         let origin = laser_pose.position();
         // Grow only to what the beams reach, not to a disc of the sensor's range: indoors most
@@ -211,7 +227,7 @@ impl OccupancyGrid {
             lo = Point2::new(lo.x.min(end.x), lo.y.min(end.y));
             hi = Point2::new(hi.x.max(end.x), hi.y.max(end.y));
         }
-        self.ensure_covers(lo, hi);
+        self.ensure_covers(lo, hi)?;
         let geometry = *self.geometry();
         let (hit, miss) = (self.params.log_odds_hit, self.params.log_odds_miss);
         let (lo_limit, hi_limit) = (self.params.log_odds_min, self.params.log_odds_max);
@@ -259,6 +275,7 @@ impl OccupancyGrid {
                 true
             });
         }
+        Ok(())
     }
 
     /// Replaces the map by clear-cut states on `geometry` (hand-made maps, loaded maps).
@@ -341,7 +358,8 @@ pub(crate) mod tests {
     fn a_beam_frees_its_path_and_marks_its_hit() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let scan = scan_from(0.0, 0.0, vec![1.0]);
-        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0));
+        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0))
+            .unwrap();
         assert_eq!(grid.state([0, 0]), Occupancy::Free);
         assert_eq!(grid.state([10, 0]), Occupancy::Free);
         assert_eq!(grid.state([20, 0]), Occupancy::Occupied);
@@ -353,7 +371,8 @@ pub(crate) mod tests {
     fn no_return_clears_to_max_range_without_a_hit() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let scan = scan_from(std::f64::consts::FRAC_PI_2, 0.0, vec![f32::INFINITY]);
-        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0));
+        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0))
+            .unwrap();
         assert_eq!(grid.state([0, 159]), Occupancy::Free);
         assert_eq!(grid.counts().1, 0);
     }
@@ -365,7 +384,8 @@ pub(crate) mod tests {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let mut scan = scan_from(0.0, std::f64::consts::FRAC_PI_2, vec![f32::INFINITY, 15.0]);
         scan.range_max_m = 80.0;
-        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0));
+        grid.integrate_scan(&scan, &Pose2::new(0.02, 0.02, 0.0))
+            .unwrap();
         // 12 m = 240 cells: free up to there along both beams, nothing beyond, no hit.
         assert_eq!(grid.state([235, 0]), Occupancy::Free);
         assert_eq!(grid.state([0, 235]), Occupancy::Free);
@@ -378,7 +398,7 @@ pub(crate) mod tests {
     fn nan_beams_are_ignored() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let scan = scan_from(0.0, 0.1, vec![f32::NAN, -1.0]);
-        grid.integrate_scan(&scan, &Pose2::default());
+        grid.integrate_scan(&scan, &Pose2::default()).unwrap();
         assert_eq!(grid.counts(), (0, 0));
     }
 
@@ -386,10 +406,12 @@ pub(crate) mod tests {
     fn repeated_free_evidence_overrides_one_spurious_hit() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let pose = Pose2::new(0.02, 0.02, 0.0);
-        grid.integrate_scan(&scan_from(0.0, 0.0, vec![0.5]), &pose);
+        grid.integrate_scan(&scan_from(0.0, 0.0, vec![0.5]), &pose)
+            .unwrap();
         assert_eq!(grid.state([10, 0]), Occupancy::Occupied);
         for _ in 0..4 {
-            grid.integrate_scan(&scan_from(0.0, 0.0, vec![2.0]), &pose);
+            grid.integrate_scan(&scan_from(0.0, 0.0, vec![2.0]), &pose)
+                .unwrap();
         }
         assert_eq!(grid.state([10, 0]), Occupancy::Free);
     }
@@ -411,7 +433,8 @@ pub(crate) mod tests {
                 (0.2999 / (-a).sin()) as f32
             })
             .collect();
-        grid.integrate_scan(&scan_from(first, increment, ranges), &pose);
+        grid.integrate_scan(&scan_from(first, increment, ranges), &pose)
+            .unwrap();
         for x in [2.02, 2.5, 2.95] {
             let cell = grid.geometry().cell_of(Point2::new(x, 0.001));
             assert_eq!(
@@ -428,12 +451,14 @@ pub(crate) mod tests {
         grid.integrate_scan(
             &scan_from(0.0, 0.0, vec![1.0]),
             &Pose2::new(0.02, 0.02, 0.0),
-        );
+        )
+        .unwrap();
         let generation = grid.generation();
         grid.integrate_scan(
             &scan_from(0.0, 0.0, vec![1.0]),
             &Pose2::new(-20.0, -20.0, 0.0),
-        );
+        )
+        .unwrap();
         assert!(grid.generation() > generation);
         assert_eq!(grid.state([20, 0]), Occupancy::Occupied);
         assert_eq!(grid.state([-380, -400]), Occupancy::Occupied);
@@ -445,8 +470,9 @@ pub(crate) mod tests {
         grid.integrate_scan(
             &scan_from(0.0, 0.0, vec![0.2]),
             &Pose2::new(0.02, 0.02, 0.0),
-        );
-        grid.clear_footprint(Point2::new(0.0, 0.0), 0.25);
+        )
+        .unwrap();
+        grid.clear_footprint(Point2::new(0.0, 0.0), 0.25).unwrap();
         assert_eq!(grid.state([-4, 0]), Occupancy::Free);
         assert_eq!(grid.state([4, 0]), Occupancy::Occupied);
     }

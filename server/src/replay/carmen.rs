@@ -1,6 +1,8 @@
 //! CARMEN laser logs: the `FLASER` lines (front laser scans with the robot's pose), plain or
-//! gzipped. Other lines are skipped; a malformed `FLASER` line is an error naming the file,
-//! the line and the field.
+//! gzipped (docs/carmen-log.md). Other lines are ignored. A bad `FLASER` line (malformed, not
+//! UTF-8, too long, values out of range) is skipped and counted, its line number and reason
+//! kept for the report: a real log with one corrupt line still replays. A log with no usable
+//! `FLASER` line is an error naming the file and the first bad line.
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
@@ -32,39 +34,164 @@ pub enum CarmenError {
     },
     #[error("{file}: no FLASER lines")]
     Empty { file: String },
+    #[error("{file}: no usable FLASER line ({skipped} skipped; the first, line {}: {})", first.line, first.reason)]
+    NoneUsable {
+        file: String,
+        skipped: usize,
+        first: SkippedLine,
+    },
+    #[error("{file}: {what}")]
+    Refused { file: String, what: String },
 }
 
+// Limits of the format (docs/carmen-log.md, "Limits"), far beyond any real log.
 /// Most beams a line may declare; far above any scanner.
-const MAX_BEAMS: usize = 100_000;
+pub const MAX_BEAMS: usize = 100_000;
+/// Longest line, bytes (100,000 beams at 8 characters each, and the rest).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+/// Largest |x| or |y| of a pose, metres; the engine refuses frames beyond this too
+/// (`engine::explorer::MAX_POSE_COORD_M`).
+pub const MAX_COORD_M: f64 = 1e5;
+/// Most `FLASER` scans kept (the Intel log has 910; 500,000 of 180 beams is 360 MB).
+pub const MAX_SCANS: usize = 500_000;
+/// Most bytes read from a log, after decompression: a gzip bomb ends here.
+pub const MAX_LOG_BYTES: u64 = 1 << 30;
+/// Most lines read from a log (a bomb of empty lines is cheap per byte, not per line).
+pub const MAX_LINES: usize = 20_000_000;
+/// Skipped lines whose number and reason the report keeps (all are counted).
+pub const MAX_SKIPPED_KEPT: usize = 10;
 
-/// Reads every `FLASER` line of `path` (gzipped if it ends in `.gz`).
-pub fn read_log(path: &Path) -> Result<Vec<LogScan>, CarmenError> {
+/// A `FLASER` line left out, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SkippedLine {
+    pub line: usize,
+    pub reason: String,
+}
+
+/// The usable scans of a log, and what was skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarmenLog {
+    pub scans: Vec<LogScan>,
+    /// Bad `FLASER` lines (and non-UTF-8 lines), all counted.
+    pub skipped_lines: usize,
+    /// The first [`MAX_SKIPPED_KEPT`] of them.
+    pub skipped: Vec<SkippedLine>,
+}
+
+/// Reads every `FLASER` line of `path` (gzipped if it ends in `.gz`), skipping bad ones.
+pub fn read_log(path: &Path) -> Result<CarmenLog, CarmenError> {
     let file = path.display().to_string();
     let io = |source| CarmenError::Io {
         file: file.clone(),
         source,
     };
     let raw = std::fs::File::open(path).map_err(io)?;
+    let meta = raw.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(CarmenError::Refused {
+            file,
+            what: "is not a regular file".into(),
+        });
+    }
     let reader: Box<dyn Read> = if path.extension().is_some_and(|e| e == "gz") {
         Box::new(flate2::read::GzDecoder::new(raw))
     } else {
         Box::new(raw)
     };
-    let mut scans = Vec::new();
-    for (index, line) in BufReader::new(reader).lines().enumerate() {
-        let line = line.map_err(io)?;
-        if let Some(scan) = parse_line(&line, index + 1).map_err(|what| CarmenError::Line {
-            file: file.clone(),
-            line: index + 1,
-            what,
-        })? {
-            scans.push(scan);
+    let mut reader = BufReader::new(reader.take(MAX_LOG_BYTES + 1));
+    let mut log = CarmenLog {
+        scans: Vec::new(),
+        skipped_lines: 0,
+        skipped: Vec::new(),
+    };
+    let mut skip = |log: &mut CarmenLog, line: usize, reason: String| {
+        log.skipped_lines += 1;
+        if log.skipped.len() < MAX_SKIPPED_KEPT {
+            log.skipped.push(SkippedLine { line, reason });
+        }
+    };
+    let (mut bytes, mut total, mut number) = (Vec::new(), 0u64, 0usize);
+    loop {
+        bytes.clear();
+        // One line, but never more than the limit in memory: the rest of a long line is
+        // read and dropped.
+        let n = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut bytes)
+            .map_err(io)?;
+        if n == 0 {
+            break;
+        }
+        total += n as u64;
+        number += 1;
+        if total > MAX_LOG_BYTES || number > MAX_LINES {
+            return Err(too_long(file));
+        }
+        if bytes.len() > MAX_LINE_BYTES {
+            let mut rest = 0u64;
+            while !bytes.ends_with(b"\n") {
+                bytes.clear();
+                let n = (&mut reader)
+                    .take(MAX_LINE_BYTES as u64)
+                    .read_until(b'\n', &mut bytes)
+                    .map_err(io)?;
+                if n == 0 {
+                    break;
+                }
+                rest += n as u64;
+            }
+            total += rest;
+            if total > MAX_LOG_BYTES {
+                return Err(too_long(file));
+            }
+            skip(
+                &mut log,
+                number,
+                format!("longer than the limit of {MAX_LINE_BYTES} bytes"),
+            );
+            continue;
+        }
+        let Ok(line) = std::str::from_utf8(&bytes) else {
+            // Only FLASER lines matter; a corrupt byte elsewhere is no loss.
+            if bytes.starts_with(b"FLASER") {
+                skip(&mut log, number, "not UTF-8 text".into());
+            }
+            continue;
+        };
+        match parse_line(line, number) {
+            Ok(Some(scan)) => {
+                if log.scans.len() == MAX_SCANS {
+                    return Err(CarmenError::Refused {
+                        file,
+                        what: format!("more than the limit of {MAX_SCANS} FLASER scans"),
+                    });
+                }
+                log.scans.push(scan);
+            }
+            Ok(None) => {}
+            Err(reason) => skip(&mut log, number, reason),
         }
     }
-    if scans.is_empty() {
-        return Err(CarmenError::Empty { file });
+    if log.scans.is_empty() {
+        return Err(match log.skipped.first() {
+            Some(first) => CarmenError::NoneUsable {
+                file,
+                skipped: log.skipped_lines,
+                first: first.clone(),
+            },
+            None => CarmenError::Empty { file },
+        });
     }
-    Ok(scans)
+    Ok(log)
+}
+
+fn too_long(file: String) -> CarmenError {
+    CarmenError::Refused {
+        file,
+        what: format!(
+            "more than the limit of {MAX_LOG_BYTES} bytes (after decompression) or {MAX_LINES} lines"
+        ),
+    }
 }
 
 /// `Ok(None)` for lines other than `FLASER`.
@@ -79,10 +206,8 @@ pub fn parse_line(line: &str, number: usize) -> Result<Option<LogScan>, String> 
         .and_then(|f| f.parse().ok())
         .filter(|&n| n <= MAX_BEAMS)
         .ok_or_else(|| {
-            format!(
-                "FLASER: beam count {:?} is not a number up to {MAX_BEAMS}",
-                fields.first()
-            )
+            let shown: Option<String> = fields.first().map(|f| f.chars().take(24).collect());
+            format!("FLASER: beam count {shown:?} is not a number up to {MAX_BEAMS}")
         })?;
     if fields.len() < 1 + n + 7 {
         return Err(format!(
@@ -96,7 +221,11 @@ pub fn parse_line(line: &str, number: usize) -> Result<Option<LogScan>, String> 
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("FLASER: {name} {:?} is not a finite number", fields[i]))
+            .ok_or_else(|| {
+                // The field as written, clipped: a line may be a megabyte of one token.
+                let shown: String = fields[i].chars().take(24).collect();
+                format!("FLASER: {name} {shown:?} is not a finite number")
+            })
     };
     let mut ranges_m = Vec::with_capacity(n);
     for k in 0..n {
@@ -108,6 +237,13 @@ pub fn parse_line(line: &str, number: usize) -> Result<Option<LogScan>, String> 
         number_at(2 + n, "y")?,
         number_at(3 + n, "theta")?,
     );
+    for (name, v) in [("x", pose.x), ("y", pose.y)] {
+        if v.abs() > MAX_COORD_M {
+            return Err(format!(
+                "FLASER: {name} {v:e} is beyond the limit of {MAX_COORD_M} m"
+            ));
+        }
+    }
     let stamp_s = number_at(7 + n, "timestamp")?;
     Ok(Some(LogScan {
         line: number,
@@ -148,6 +284,78 @@ mod tests {
         assert!(e.contains("range 2"), "{e}");
         let e = parse_line("FLASER 1 1 0 zero 0 0 0 0 1", 1).unwrap_err();
         assert!(e.contains("y"), "{e}");
+    }
+
+    fn temp_log(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("carmen-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    }
+
+    const GOOD: &str = "FLASER 3 1.0 2.5 81.83 0.5 -0.25 1.5 0 0 0 12.5 host 12.6\n";
+
+    /// Regression (issue 16): x = 1e6 made the grid allocate 17 TB, x = 1e18 panicked.
+    #[test]
+    fn a_line_with_x_1e18_is_skipped_and_counted() {
+        for x in ["1e6", "1e18", "-1e300"] {
+            let line = format!("FLASER 1 1.0 {x} 0 0 0 0 0 1\n");
+            let e = parse_line(&line, 3).unwrap_err();
+            assert!(e.contains("x") && e.contains("limit of 100000 m"), "{e}");
+        }
+        let path = temp_log(
+            "far.log",
+            format!("{GOOD}FLASER 1 1.0 1e18 0 0 0 0 0 1\n{GOOD}").as_bytes(),
+        );
+        let log = read_log(&path).unwrap();
+        assert_eq!((log.scans.len(), log.skipped_lines), (2, 1));
+        assert_eq!(log.skipped[0].line, 2);
+    }
+
+    /// Regression (issue 16): one non-UTF-8 byte failed the whole log with no line number.
+    #[test]
+    fn a_non_utf8_line_is_skipped_with_its_number() {
+        let mut bytes = format!("{GOOD}{GOOD}").into_bytes();
+        bytes.extend_from_slice(b"FLASER 1 1.0 0 0 \xff 0 0 0 1\n");
+        bytes.extend_from_slice(b"ODOM \xfe\n");
+        bytes.extend_from_slice(GOOD.as_bytes());
+        let log = read_log(&temp_log("bytes.log", &bytes)).unwrap();
+        assert_eq!(log.scans.len(), 3);
+        assert_eq!(log.skipped_lines, 1);
+        assert_eq!(
+            log.skipped[0],
+            SkippedLine {
+                line: 3,
+                reason: "not UTF-8 text".into()
+            }
+        );
+        assert_eq!(log.scans[2].line, 5);
+        // Nothing usable: the error names the file and the first bad line.
+        let path = temp_log("bad.log", b"FLASER 1 x\n\xff\nFLASER 2\n");
+        let e = read_log(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.log") && e.contains("line 1") && e.contains("2 skipped"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_overlong_line_is_skipped_without_holding_it() {
+        let mut bytes = GOOD.as_bytes().to_vec();
+        bytes.extend(std::iter::repeat_n(b'7', MAX_LINE_BYTES * 3));
+        bytes.push(b'\n');
+        bytes.extend_from_slice(GOOD.as_bytes());
+        let log = read_log(&temp_log("long.log", &bytes)).unwrap();
+        assert_eq!((log.scans.len(), log.skipped_lines), (2, 1));
+        assert!(
+            log.skipped[0].reason.contains("longer than"),
+            "{:?}",
+            log.skipped
+        );
+        assert_eq!(log.scans[1].line, 3);
+        let e = read_log(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("/dev/zero: is not a regular file"), "{e}");
     }
 
     #[test]

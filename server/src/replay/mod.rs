@@ -53,6 +53,9 @@ pub struct ReplayRun {
     pub mode: LocalizationMode,
     pub ate: Ate,
     pub stats: LocalizationStats,
+    /// Scans the map could not grow to hold (past `engine::geometry::MAX_GRID_CELLS`): not
+    /// integrated, as the engine rejects such frames.
+    pub rejected_scans: u64,
     /// Mean wall-clock time of one localisation step (the match), milliseconds.
     pub match_ms_mean: f64,
 }
@@ -61,6 +64,9 @@ pub struct ReplayRun {
 pub struct ReplayReport {
     pub file: String,
     pub scans: usize,
+    /// Bad FLASER lines left out (docs/carmen-log.md), and the first few with their reason.
+    pub skipped_lines: usize,
+    pub skipped: Vec<carmen::SkippedLine>,
     pub seed: u64,
     pub odometry_noise: OdometryNoise,
     pub scan_matching: ReplayRun,
@@ -124,13 +130,16 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
     let mut ate = AteAccumulator::default();
     let mut match_s = 0.0;
     let mut trajectory = Vec::with_capacity(scans.len());
+    let mut rejected_scans = 0;
     // The map frame is the log's frame at the first scan: odometry starts there.
     for (log, odom) in scans.iter().zip(odometry) {
         let scan = laser_scan(log, *odom);
         let t0 = Instant::now();
         let pose = localizer.localize(&scan, &grid);
         match_s += t0.elapsed().as_secs_f64();
-        grid.integrate_scan(&scan, &pose);
+        if grid.integrate_scan(&scan, &pose).is_err() {
+            rejected_scans += 1;
+        }
         ate.add(&pose, &log.pose);
         trajectory.push([pose.x, pose.y]);
     }
@@ -138,6 +147,7 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
         mode,
         ate: ate.report(),
         stats: localizer.stats(),
+        rejected_scans,
         match_ms_mean: 1e3 * match_s / scans.len().max(1) as f64,
     };
     Replayed {
@@ -164,7 +174,19 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         Some(_) => Some(renderer::Renderer::new().context("--png")?),
         None => None,
     };
-    let scans = carmen::read_log(&args.file)?;
+    // A bad log is the user's input: one line, exit status 2.
+    let log = carmen::read_log(&args.file).map_err(|e| crate::cli::UsageError(e.to_string()))?;
+    if log.skipped_lines > 0 {
+        let first = &log.skipped[0];
+        eprintln!(
+            "warning: {}: skipped {} bad FLASER line(s); the first, line {}: {}",
+            args.file.display(),
+            log.skipped_lines,
+            first.line,
+            first.reason
+        );
+    }
+    let scans = log.scans;
     let odometry = noisy_odometry(&scans, &noise, args.seed);
     let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);
     let odometry_run = replay(&scans, &odometry, LocalizationMode::Odometry).run;
@@ -172,6 +194,8 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let report = ReplayReport {
         file: args.file.display().to_string(),
         scans: scans.len(),
+        skipped_lines: log.skipped_lines,
+        skipped: log.skipped,
         seed: args.seed,
         odometry_noise: noise,
         scan_matching,

@@ -87,7 +87,8 @@ pub struct EngineStats {
     pub replans: u64,
     pub safety_stops: u64,
     pub sweeps: u64,
-    /// Frames with non-finite values, ignored.
+    /// Frames with non-finite values or poses beyond `MAX_POSE_COORD_M`, and scans the map
+    /// cannot grow to hold (`geometry::MAX_GRID_CELLS`): ignored.
     pub rejected_frames: u64,
 }
 
@@ -420,11 +421,21 @@ impl Engine {
     fn integrate_scan(&mut self, scan: &LaserScan) {
         // Matched against the map as it was before this scan, then integrated where it fits.
         let pose = self.localizer.localize(scan, &self.grid);
-        if self.scans == 0 {
+        let footprint = if self.scans == 0 {
             self.grid
-                .clear_footprint(pose.position(), self.spec.radius_m);
+                .clear_footprint(pose.position(), self.spec.radius_m)
+        } else {
+            Ok(())
+        };
+        // A scan the map cannot grow to hold (past MAX_GRID_CELLS) is a bad frame: counted,
+        // and the map stays as it was.
+        if footprint
+            .and_then(|()| self.grid.integrate_scan(scan, &pose))
+            .is_err()
+        {
+            self.stats.rejected_frames += 1;
+            return;
         }
-        self.grid.integrate_scan(scan, &pose);
         self.view.fit(self.grid.geometry());
         self.scans += 1;
         self.clear_ahead_m = clear_ahead_m(scan, self.spec.radius_m + SAFETY_MARGIN_M);
@@ -594,18 +605,26 @@ impl Engine {
     }
 }
 
+/// Largest |x| or |y| of a pose in a frame, metres: beyond it no map could hold the robot
+/// (`geometry::MAX_GRID_CELLS`), and such a pose is a corrupt frame, not a journey.
+pub const MAX_POSE_COORD_M: f64 = 1e5;
+
+fn pose_ok(p: &Pose2) -> bool {
+    p.is_finite() && p.x.abs() <= MAX_POSE_COORD_M && p.y.abs() <= MAX_POSE_COORD_M
+}
+
 fn frame_is_finite(frame: &SensorFrame) -> bool {
     match frame {
         SensorFrame::Odometry(o) => {
             o.stamp_s.is_finite()
-                && o.pose.is_finite()
+                && pose_ok(&o.pose)
                 && o.linear_m_s.is_finite()
                 && o.angular_rad_s.is_finite()
         }
         SensorFrame::Laser(l) => {
             l.stamp_s.is_finite()
-                && l.odom_pose.is_finite()
-                && l.laser_in_robot.is_finite()
+                && pose_ok(&l.odom_pose)
+                && pose_ok(&l.laser_in_robot)
                 && l.angle_min_rad.is_finite()
                 && l.angle_increment_rad.is_finite()
                 && l.range_max_m.is_finite()
@@ -617,11 +636,11 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
             c.stamp_s.is_finite()
                 && c.pan_rad.is_finite()
                 && c.tilt_rad.is_finite()
-                && c.odom_pose.is_finite()
+                && pose_ok(&c.odom_pose)
         }
         // Each detection is checked (and counted) by the object map.
         SensorFrame::Detections(d) => {
-            d.stamp_s.is_finite() && d.pan_rad.is_finite() && d.odom_pose.is_finite()
+            d.stamp_s.is_finite() && d.pan_rad.is_finite() && pose_ok(&d.odom_pose)
         }
     }
 }

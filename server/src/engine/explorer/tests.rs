@@ -60,6 +60,43 @@ fn frames_with_non_finite_values_are_rejected_and_change_nothing() {
     assert_eq!(engine.phase(), MissionPhase::Starting);
 }
 
+fn laser(t: f64, pose: Pose2) -> SensorFrame {
+    SensorFrame::Laser(drivers::LaserScan {
+        stamp_s: t,
+        odom_pose: pose,
+        laser_in_robot: Pose2::default(),
+        angle_min_rad: -1.0,
+        angle_increment_rad: 0.1,
+        range_min_m: 0.05,
+        range_max_m: 8.0,
+        ranges_m: vec![2.0; 21],
+    })
+}
+
+/// Regression (issue 16): a scan at x = 1e6 m made the grid ask for 17 TB, at 1e18 m it
+/// panicked with `capacity overflow`. Far poses are refused as bad frames, and a scan the
+/// map could only hold past its cell limit is refused the same way, leaving the map as it was.
+#[test]
+fn scans_the_map_cannot_hold_are_rejected_not_allocated() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    engine.handle(&laser(0.0, Pose2::default()));
+    let before = *engine.grid().geometry();
+    assert!(before.width > 0);
+    for x in [1e6, 1e18, f64::MAX] {
+        engine.handle(&laser(0.1, Pose2::new(x, 0.0, 0.0)));
+    }
+    assert_eq!(engine.stats().rejected_frames, 3);
+    // Within the pose limit, but 90 km from the map: past the grid's cell limit.
+    engine.handle(&laser(0.2, Pose2::new(9e4, 9e4, 0.0)));
+    assert_eq!(engine.stats().rejected_frames, 4);
+    assert_eq!(*engine.grid().geometry(), before);
+    assert!(
+        engine.grid().geometry().len() <= crate::engine::geometry::MAX_GRID_CELLS,
+        "{:?}",
+        engine.grid().geometry()
+    );
+}
+
 #[test]
 fn invalid_weights_are_refused() {
     let config = EngineConfig {

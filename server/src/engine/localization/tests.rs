@@ -83,7 +83,7 @@ fn map_of(segments: &[Segment], poses: &[Pose2]) -> OccupancyGrid {
     let mut grid = OccupancyGrid::new(OccupancyParams::default());
     for pose in poses {
         for _ in 0..3 {
-            grid.integrate_scan(&scan_at(segments, pose), pose);
+            grid.integrate_scan(&scan_at(segments, pose), pose).unwrap();
         }
     }
     grid
@@ -225,7 +225,7 @@ fn the_localizer_corrects_drift_and_records_failures_once_per_run() {
         scan.odom_pose = odom;
         scan.stamp_s = k as f64 * 0.1;
         let pose = localizer.localize(&scan, &grid);
-        grid.integrate_scan(&scan, &pose);
+        grid.integrate_scan(&scan, &pose).unwrap();
     }
     let estimate = localizer.pose_in_map(&odom);
     assert!(
@@ -274,7 +274,7 @@ fn odometry_mode_never_corrects_and_the_covariance_grows() {
         scan.odom_pose = Pose2::new(odom.x + 0.1, odom.y, odom.theta);
         let pose = localizer.localize(&scan, &grid);
         assert_eq!(pose, localizer.pose_in_map(&scan.odom_pose));
-        grid.integrate_scan(&scan, &pose);
+        grid.integrate_scan(&scan, &pose).unwrap();
         let trace = localizer.covariance().trace();
         assert!(trace >= last_trace);
         last_trace = trace;
