@@ -188,6 +188,7 @@ impl OccupancyGrid {
                 }
             }
         }
+        Ok(())
     }
 
     /// Integrates one scan taken at `robot_pose` (odometry frame, or corrected pose).

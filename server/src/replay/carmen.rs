@@ -104,7 +104,7 @@ pub fn read_log(path: &Path) -> Result<CarmenLog, CarmenError> {
         skipped_lines: 0,
         skipped: Vec::new(),
     };
-    let mut skip = |log: &mut CarmenLog, line: usize, reason: String| {
+    let skip = |log: &mut CarmenLog, line: usize, reason: String| {
         log.skipped_lines += 1;
         if log.skipped.len() < MAX_SKIPPED_KEPT {
             log.skipped.push(SkippedLine { line, reason });
@@ -362,5 +362,119 @@ mod tests {
     fn a_missing_file_is_named() {
         let e = read_log(Path::new("/nonexistent/intel.log.gz")).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/intel.log.gz"));
+    }
+
+    mod fuzz {
+        use std::io::Write;
+        use std::sync::atomic::{AtomicUsize, Ordering};
+
+        use drivers::test_support::{fuzz, mutate};
+        use proptest::prelude::*;
+
+        use super::super::{parse_line, read_log, MAX_BEAMS, MAX_COORD_M, MAX_SKIPPED_KEPT};
+
+        const LINES: &[&str] = &[
+            "FLASER 3 1.0 2.5 81.83 0.5 -0.25 1.5 0 0 0 12.5 host 12.6",
+            "FLASER 5 1.2 1.3 1.4 1.5 1.6 -10.25 3.5 -3.1 -10.2 3.4 -3.0 100.001 nohost 0.001",
+            "ODOM 0.5 -0.25 1.5 0 0 0 12.5 host 12.6",
+        ];
+
+        /// A parsed line is within the limits; an error names the field, briefly.
+        fn check_line(text: String) -> Result<(), TestCaseError> {
+            match fuzz::within("CARMEN line", move || parse_line(&text, 1)) {
+                Ok(Some(scan)) => {
+                    prop_assert!(scan.ranges_m.len() <= MAX_BEAMS);
+                    prop_assert!(scan.pose.is_finite() && scan.stamp_s.is_finite());
+                    prop_assert!(
+                        scan.pose.x.abs() <= MAX_COORD_M && scan.pose.y.abs() <= MAX_COORD_M
+                    );
+                }
+                Ok(None) => {}
+                Err(e) => prop_assert!(e.starts_with("FLASER: ") && e.len() < 200, "{e}"),
+            }
+            Ok(())
+        }
+
+        #[test]
+        fn the_lines_mutated_here_parse() {
+            for line in LINES {
+                parse_line(line, 1).unwrap();
+            }
+        }
+
+        fn write_log(lines: &[Vec<u8>], gz: bool) -> std::path::PathBuf {
+            static CASE: AtomicUsize = AtomicUsize::new(0);
+            let n = CASE.fetch_add(1, Ordering::Relaxed);
+            let dir = std::env::temp_dir().join(format!("carmen-fuzz-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let path = dir.join(if gz {
+                format!("{n}.log.gz")
+            } else {
+                format!("{n}.log")
+            });
+            let mut bytes = Vec::new();
+            for line in lines {
+                bytes.extend_from_slice(line);
+                bytes.push(b'\n');
+            }
+            if gz {
+                let mut enc =
+                    flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+                enc.write_all(&bytes).unwrap();
+                bytes = enc.finish().unwrap();
+            }
+            std::fs::write(&path, bytes).unwrap();
+            path
+        }
+
+        fn line() -> impl Strategy<Value = Vec<u8>> {
+            prop_oneof![
+                2 => prop::sample::select(LINES).prop_map(|l| l.as_bytes().to_vec()),
+                3 => mutate::mutated(LINES),
+                1 => mutate::raw_bytes(256),
+            ]
+        }
+
+        proptest! {
+            #![proptest_config(drivers::test_support::fuzz::config())]
+
+            #[test]
+            fn fuzz_carmen_line_mutated(line in mutate::mutated(LINES)) {
+                check_line(String::from_utf8_lossy(&line).into_owned())?;
+            }
+
+            #[test]
+            fn fuzz_carmen_line_raw_bytes(bytes in mutate::raw_bytes(512)) {
+                let mut line = b"FLASER ".to_vec();
+                line.extend(bytes);
+                check_line(String::from_utf8_lossy(&line).into_owned())?;
+            }
+
+            /// Whole logs, plain or gzipped (a gzip cut short too): good, mutated and raw
+            /// lines. Bad lines are counted; an error names the file on one line.
+            #[test]
+            fn fuzz_carmen_log(lines in prop::collection::vec(line(), 0..12), gz in any::<bool>(), cut in prop::option::of(any::<usize>())) {
+                let path = write_log(&lines, gz);
+                if let Some(at) = cut {
+                    let bytes = std::fs::read(&path).unwrap();
+                    std::fs::write(&path, &bytes[..at % bytes.len().max(1)]).unwrap();
+                }
+                let p = path.clone();
+                let result = fuzz::within("CARMEN log", move || read_log(&p).map_err(|e| e.to_string()));
+                let _ = std::fs::remove_file(&path);
+                match result {
+                    Ok(log) => {
+                        prop_assert!(!log.scans.is_empty());
+                        prop_assert!(log.skipped.len() <= MAX_SKIPPED_KEPT);
+                        prop_assert!(log.skipped.len() <= log.skipped_lines);
+                        prop_assert!(log.scans.len() + log.skipped_lines <= lines.len());
+                    }
+                    Err(e) => {
+                        prop_assert!(e.contains(&path.display().to_string()), "{e}");
+                        prop_assert!(!e.contains('\n') && e.len() < 512, "{e}");
+                    }
+                }
+            }
+        }
     }
 }
