@@ -172,7 +172,7 @@ fn a_1_gb_world_file_is_refused_unread() {
         quickly(|| World::load(&path, None)),
         &["big.json", "larger than the limit of 16777216 bytes"],
     );
-    assert!(limits::MAX_WORLD_FILE_BYTES < 1 << 30);
+    const { assert!(limits::MAX_WORLD_FILE_BYTES < 1 << 30) };
 }
 
 #[test]
