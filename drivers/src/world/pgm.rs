@@ -1,6 +1,7 @@
 //! Netpbm greymaps: P5 (binary) and P2 (ASCII), 8-bit samples.
 
-use super::image::{GreyImage, MAX_PIXELS};
+use super::image::GreyImage;
+use super::limits::MAX_PIXELS;
 
 /// Splits the header into tokens, skipping `#` comments; returns the tokens and the offset
 /// just past the single whitespace byte that ends the last one.
@@ -66,7 +67,9 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<GreyImage, String> {
     let count = width
         .checked_mul(height)
         .filter(|&n| n <= MAX_PIXELS)
-        .ok_or_else(|| format!("PGM size {width}x{height} px is too large"))?;
+        .ok_or_else(|| {
+            format!("PGM header declares {width}x{height} px, more than the limit of {MAX_PIXELS} pixels")
+        })?;
     let mut pixels = Vec::with_capacity(count);
     if tokens[0] == b"P5" {
         let data = &bytes[data_start..];
@@ -149,6 +152,59 @@ mod tests {
             .contains("exceeds"));
         assert!(decode(b"P5 99999999 99999999 255\n")
             .unwrap_err()
-            .contains("too large"));
+            .contains("more than the limit"));
+    }
+}
+
+#[cfg(test)]
+mod fuzz {
+    use proptest::prelude::*;
+
+    use super::decode;
+    use crate::test_support::{fuzz, mutate};
+    use crate::world::limits::MAX_PIXELS;
+
+    const DOCS: &[&str] = &[
+        "P5\n# c\n4 2\n255\n\x10\x20\x30\x40\x50\x60\x70\x7f",
+        "P2\n3 2\n15\n0 15 5\n1 2 3\n",
+        "P2 # comment\n2 2 255\n255 0\n0 255\n",
+    ];
+
+    /// Decodes on a guarded thread: an image is as big as its header says and within the
+    /// limit; an error is one short line.
+    fn check(bytes: Vec<u8>) -> Result<(), TestCaseError> {
+        match fuzz::within("PGM", move || decode(&bytes)) {
+            Ok(image) => {
+                prop_assert_eq!(image.pixels.len(), image.width * image.height);
+                prop_assert!(image.pixels.len() <= MAX_PIXELS);
+            }
+            Err(e) => {
+                prop_assert!(!e.contains('\n') && e.len() < 300, "{e}");
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_documents_mutated_here_decode() {
+        for doc in DOCS {
+            decode(doc.as_bytes()).unwrap();
+        }
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_pgm_mutated(doc in mutate::mutated(DOCS)) {
+            check(doc)?;
+        }
+
+        #[test]
+        fn fuzz_pgm_raw_bytes(magic in prop::sample::select(vec!["P5", "P2"]), bytes in mutate::raw_bytes(1024)) {
+            let mut doc = magic.as_bytes().to_vec();
+            doc.extend(bytes);
+            check(doc)?;
+        }
     }
 }
