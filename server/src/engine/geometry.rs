@@ -122,13 +122,17 @@ impl GridGeometry {
         ];
         let (width, height) = ((hi[0] - lo[0] + 1) as u128, (hi[1] - lo[1] + 1) as u128);
         let origin = [i64::try_from(lo[0]), i64::try_from(lo[1])];
+        // Either side can be near 2^64 cells: the product is checked, not wrapped.
+        let cells = width.checked_mul(height);
         match origin {
-            [Ok(x), Ok(y)] if width * height <= MAX_GRID_CELLS as u128 => Ok(GridGeometry {
-                resolution_m: self.resolution_m,
-                origin: [x, y],
-                width: width as usize,
-                height: height as usize,
-            }),
+            [Ok(x), Ok(y)] if cells.is_some_and(|n| n <= MAX_GRID_CELLS as u128) => {
+                Ok(GridGeometry {
+                    resolution_m: self.resolution_m,
+                    origin: [x, y],
+                    width: width as usize,
+                    height: height as usize,
+                })
+            }
             _ => Err(GrowthRefused { width, height }),
         }
     }
