@@ -73,3 +73,83 @@ mod tests {
         assert_eq!((b.faults(), b.bytes()), (3, &b""[..]));
     }
 }
+
+#[cfg(test)]
+mod fuzz_tests {
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::test_support::fuzz;
+
+    #[derive(Debug, Clone)]
+    enum Op {
+        Push(Vec<u8>),
+        Skip(usize),
+        Reject,
+        Take(usize),
+        Clear,
+    }
+
+    fn op() -> impl Strategy<Value = Op> {
+        prop_oneof![
+            3 => proptest::collection::vec(any::<u8>(), 0..40).prop_map(Op::Push),
+            2 => any::<usize>().prop_map(Op::Skip),
+            1 => Just(Op::Reject),
+            2 => any::<usize>().prop_map(Op::Take),
+            1 => Just(Op::Clear),
+        ]
+    }
+
+    /// The framers call skip, take and reject only within what is buffered; any sequence
+    /// of such calls keeps the bytes those of a plain model, and a run of skips and
+    /// rejects counts as the documented faults.
+    fn run(ops: Vec<Op>) -> Result<(), TestCaseError> {
+        let mut b = StreamBuf::default();
+        let (mut model, mut faults, mut junk) = (Vec::<u8>::new(), 0u64, false);
+        for op in ops {
+            match op {
+                Op::Push(bytes) => {
+                    b.push(&bytes);
+                    model.extend_from_slice(&bytes);
+                }
+                Op::Skip(n) => {
+                    let n = n % (model.len() + 1);
+                    b.skip(n);
+                    model.drain(..n);
+                    if n > 0 && !junk {
+                        (faults, junk) = (faults + 1, true);
+                    }
+                }
+                Op::Reject if !model.is_empty() => {
+                    b.reject();
+                    model.remove(0);
+                    (faults, junk) = (faults + 1, true);
+                }
+                Op::Reject => {}
+                Op::Take(n) => {
+                    let n = n % (model.len() + 1);
+                    let taken: Vec<u8> = model.drain(..n).collect();
+                    prop_assert_eq!(b.take(n), taken);
+                    junk = false;
+                }
+                Op::Clear => {
+                    b.clear();
+                    model.clear();
+                    junk = false;
+                }
+            }
+            prop_assert_eq!(b.bytes(), &model[..]);
+            prop_assert_eq!(b.faults(), faults);
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_stream_buf_ops_match_a_model(ops in proptest::collection::vec(op(), 0..60)) {
+            fuzz::within("stream_buf ops", move || run(ops))?;
+        }
+    }
+}

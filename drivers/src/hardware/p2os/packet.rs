@@ -63,6 +63,11 @@ impl Decoder {
         self.buf.clear();
     }
 
+    /// Bytes held for a message not yet whole (bounded: see the fuzz targets).
+    pub fn buffered(&self) -> usize {
+        self.buf.bytes().len()
+    }
+
     /// The payload of the next whole, intact packet, if one has arrived.
     pub fn next_packet(&mut self) -> Option<Vec<u8>> {
         loop {

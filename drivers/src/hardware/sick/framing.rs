@@ -60,6 +60,11 @@ impl Decoder {
         self.buf.clear();
     }
 
+    /// Bytes held for a message not yet whole (bounded: see the fuzz targets).
+    pub fn buffered(&self) -> usize {
+        self.buf.bytes().len()
+    }
+
     pub fn next_telegram(&mut self) -> Option<Vec<u8>> {
         match self.dialect {
             Dialect::ColaA => self.next_a(),
