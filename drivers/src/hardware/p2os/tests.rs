@@ -7,6 +7,8 @@ use super::models::BaseModel;
 use super::odometry::{wrap_delta15, OdometryTracker};
 use super::packet::{checksum, frame, Decoder};
 use super::sip::{MotorSip, SyncReply};
+use super::P2osError;
+use crate::test_support::fuzz;
 
 #[test]
 fn sync0_and_pulse_are_the_manual_packet() {
@@ -174,36 +176,6 @@ fn arb_arg() -> impl Strategy<Value = Arg> {
 
 proptest! {
     #[test]
-    fn any_bytes_never_panic_the_decoders(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
-        let mut d = Decoder::default();
-        d.push(&bytes);
-        while let Some(p) = d.next_packet() {
-            let _ = MotorSip::parse(&p);
-            let _ = ClientPacket::decode(&p);
-            let _ = SyncReply::parse(&p);
-        }
-        let _ = MotorSip::parse(&bytes);
-        let _ = ClientPacket::decode(&bytes);
-    }
-
-    #[test]
-    fn damaged_sips_are_skipped_or_parsed_never_panic(
-        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6),
-    ) {
-        let sip = MotorSip { x_raw: 100, sonar: vec![(1, 2), (3, 4)], ..MotorSip::default() };
-        let mut wire = [frame(&sip.payload().unwrap()).unwrap(), Command::Pulse.encode()].concat();
-        for (at, byte) in edits {
-            let i = at % wire.len();
-            wire[i] = byte;
-        }
-        let mut d = Decoder::default();
-        d.push(&wire);
-        while let Some(p) = d.next_packet() {
-            let _ = MotorSip::parse(&p);
-        }
-    }
-
-    #[test]
     fn client_packets_round_trip(code in any::<u8>(), arg in arb_arg()) {
         let packet = ClientPacket { code, arg };
         let wire = packet.encode().unwrap();
@@ -229,5 +201,218 @@ proptest! {
     fn sync_replies_round_trip(name in "[a-zA-Z0-9-]{0,20}", sub in "[a-z0-9-]{0,20}") {
         let reply = SyncReply { name: name.clone(), kind: "Pioneer".into(), subtype: sub };
         prop_assert_eq!(SyncReply::parse(&reply.payload()), Some(reply));
+    }
+}
+
+/// Most a drained decoder holds: one header, count byte and the longest count's bytes
+/// (a packet still arriving). Anything longer is junk and is skipped.
+const MAX_BUFFERED: usize = 3 + super::packet::MAX_COUNT;
+
+/// Pushes `wire` in chunks of the given sizes (the rest in one), draining after each push;
+/// the payloads, checking the buffer bound after every drain.
+fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
+    let mut got = Vec::new();
+    let mut rest = wire;
+    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
+    while !rest.is_empty() {
+        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
+        let (now, later) = rest.split_at(n);
+        d.push(now);
+        rest = later;
+        while let Some(p) = d.next_packet() {
+            got.push(p);
+        }
+        prop_assert!(d.buffered() <= MAX_BUFFERED, "{} bytes held", d.buffered());
+    }
+    Ok(got)
+}
+
+/// Every payload parser on one payload; errors must name what was wrong.
+fn parse_all(p: &[u8]) -> Result<(), TestCaseError> {
+    for e in [MotorSip::parse(p).err(), ClientPacket::decode(p).err()]
+        .into_iter()
+        .flatten()
+    {
+        let text = e.to_string();
+        prop_assert!(
+            text.starts_with("P2OS packet: ") && text.len() > 13,
+            "{}",
+            text
+        );
+        if let P2osError::Truncated { len, .. } = e {
+            prop_assert_eq!(len, p.len());
+        }
+    }
+    let _ = SyncReply::parse(p);
+    Ok(())
+}
+
+/// Payloads a robot or client really sends: motor SIPs, commands, SYNC2 replies, any bytes.
+fn arb_payload() -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        (
+            any::<(u16, u16, i16)>(),
+            proptest::collection::vec(any::<(u8, u16)>(), 0..6)
+        )
+            .prop_map(|((x, y, th), sonar)| MotorSip {
+                x_raw: x & 0x7FFF,
+                y_raw: y & 0x7FFF,
+                theta_raw: th,
+                sonar,
+                ..MotorSip::default()
+            }
+            .payload()
+            .unwrap_or_default()),
+        (any::<u8>(), arb_arg()).prop_filter_map("fits", |(code, arg)| ClientPacket { code, arg }
+            .payload()
+            .ok()),
+        "[a-z]{0,8}".prop_map(|n| SyncReply {
+            name: n.clone(),
+            kind: "Pioneer".into(),
+            subtype: n
+        }
+        .payload()),
+        proptest::collection::vec(any::<u8>(), 1..40),
+    ]
+    .prop_filter("framable", |p| {
+        !p.is_empty() && p.len() <= super::packet::MAX_PAYLOAD
+    })
+}
+
+/// Stray bytes without a header byte (0xFA), so they can never start a packet.
+fn arb_junk() -> impl Strategy<Value = Vec<u8>> {
+    proptest::collection::vec(any::<u8>().prop_filter("no 0xFA", |&b| b != 0xFA), 0..12)
+}
+
+/// How a packet on the wire is damaged.
+#[derive(Debug, Clone)]
+enum Damage {
+    Checksum(u16),
+    /// The count byte replaced (a length that lies).
+    Count(u8),
+    Truncate(usize),
+    Byte(usize, u8),
+}
+
+fn arb_damage() -> impl Strategy<Value = Damage> {
+    prop_oneof![
+        (1u16..).prop_map(Damage::Checksum),
+        any::<u8>().prop_map(Damage::Count),
+        any::<usize>().prop_map(Damage::Truncate),
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Damage::Byte(i, b)),
+    ]
+}
+
+fn damage(mut wire: Vec<u8>, d: &Damage) -> Vec<u8> {
+    let n = wire.len();
+    match *d {
+        Damage::Checksum(x) => {
+            let sum = u16::from_be_bytes([wire[n - 2], wire[n - 1]]) ^ x;
+            wire[n - 2..].copy_from_slice(&sum.to_be_bytes());
+        }
+        Damage::Count(c) => wire[2] = c,
+        Damage::Truncate(k) => wire.truncate(k % n),
+        Damage::Byte(i, b) => wire[i % n] = b,
+    }
+    wire
+}
+
+proptest! {
+    #![proptest_config(fuzz::config())]
+
+    #[test]
+    fn fuzz_p2os_raw_bytes_never_panic_and_stay_bounded(
+        bytes in proptest::collection::vec(any::<u8>(), 0..600),
+        chunks in proptest::collection::vec(0usize..64, 0..12),
+    ) {
+        fuzz::within("p2os raw bytes", move || -> Result<(), TestCaseError> {
+            let mut d = Decoder::default();
+            for p in feed(&mut d, &bytes, &chunks)? {
+                prop_assert!(!p.is_empty() && p.len() <= super::packet::MAX_PAYLOAD);
+                parse_all(&p)?;
+            }
+            parse_all(&bytes)
+        })?;
+    }
+
+    #[test]
+    fn fuzz_p2os_frames_resync_after_junk(
+        packets in proptest::collection::vec((arb_junk(), arb_payload()), 1..8),
+        tail in arb_junk(),
+        chunks in proptest::collection::vec(0usize..40, 0..16),
+    ) {
+        fuzz::within("p2os resync", move || -> Result<(), TestCaseError> {
+            let mut wire = Vec::new();
+            for (junk, payload) in &packets {
+                wire.extend_from_slice(junk);
+                wire.extend_from_slice(&frame(payload).unwrap());
+            }
+            wire.extend_from_slice(&tail);
+            let mut d = Decoder::default();
+            let got = feed(&mut d, &wire, &chunks)?;
+            let sent: Vec<Vec<u8>> = packets.iter().map(|(_, p)| p.clone()).collect();
+            prop_assert_eq!(got, sent);
+            let junk_runs = packets.iter().filter(|(j, _)| !j.is_empty()).count()
+                + usize::from(!tail.is_empty());
+            // Each run of junk is one fault, however it was split.
+            prop_assert_eq!(d.faults() as usize, junk_runs);
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_p2os_damaged_packets_are_dropped_and_the_rest_decoded(
+        packets in proptest::collection::vec((arb_payload(), proptest::option::of(arb_damage())), 1..6),
+        chunks in proptest::collection::vec(0usize..40, 0..16),
+    ) {
+        fuzz::within("p2os damaged packets", move || -> Result<(), TestCaseError> {
+            let mut wire = Vec::new();
+            for (payload, dmg) in &packets {
+                let framed = frame(payload).unwrap();
+                wire.extend(match dmg {
+                    Some(d) => damage(framed, d),
+                    None => framed,
+                });
+            }
+            let mut d = Decoder::default();
+            let got = feed(&mut d, &wire, &chunks)?;
+            // Whatever comes out passed the count and checksum checks, and parses or fails
+            // with a named error.
+            for p in &got {
+                parse_all(p)?;
+            }
+            // A wrong checksum drops that packet alone. (A count that lies or a cut packet
+            // may, by chance, frame bytes whose sum matches: zeros sum to zero. Those are
+            // only held to the bounds above.)
+            if packets.iter().all(|(_, d)| matches!(d, None | Some(Damage::Checksum(_)))) {
+                let intact: Vec<Vec<u8>> =
+                    packets.iter().filter(|(_, d)| d.is_none()).map(|(p, _)| p.clone()).collect();
+                prop_assert_eq!(got, intact);
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_p2os_motor_sip_lying_sonar_count(
+        sonar in proptest::collection::vec(any::<(u8, u16)>(), 0..8),
+        count in any::<u8>(),
+        cut in any::<usize>(),
+    ) {
+        fuzz::within("p2os motor SIP sonar count", move || -> Result<(), TestCaseError> {
+            let mut p = MotorSip { sonar: sonar.clone(), ..MotorSip::default() }.payload().unwrap();
+            p[19] = count;
+            p.truncate(1 + cut % p.len());
+            match MotorSip::parse(&p) {
+                Ok(Some(sip)) => {
+                    // Never more readings than the bytes hold.
+                    prop_assert_eq!(sip.sonar.len(), usize::from(count));
+                    prop_assert!(20 + 3 * sip.sonar.len() <= p.len());
+                }
+                Ok(None) => prop_assert!(false, "a motor SIP read as another type"),
+                Err(e) => prop_assert_eq!(e, P2osError::Truncated { what: "motor SIP", len: p.len() }),
+            }
+            Ok(())
+        })?;
     }
 }
