@@ -47,6 +47,12 @@ pub enum SickError {
         value: i64,
         bytes: usize,
     },
+    #[error("SICK telegram: {what} = {count}, more than the {max} a scanner sends")]
+    TooMany {
+        what: &'static str,
+        count: u32,
+        max: u32,
+    },
     #[error("SICK telegram: not a SOPAS message: {0:?}")]
     NotSopas(String),
     #[error("SICK scanner error reply sFA {code} ({name})")]

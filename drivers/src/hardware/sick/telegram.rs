@@ -51,18 +51,39 @@ pub struct ScanTelegram {
     pub channels8: Vec<Channel>,
 }
 
+/// Most encoders or channels of one kind a telegram may list; above every SICK scanner
+/// (LMS1xx: 5 distance, 5 RSSI channels).
+pub const MAX_BLOCKS: u32 = 8;
+
+/// A block count. One over [`MAX_BLOCKS`] is an error: reading only the first few would read
+/// the rest of the telegram as the wrong fields.
+fn count(r: &mut dyn FieldReader, what: &'static str) -> Result<u32, SickError> {
+    let count = r.uint(2, what)?;
+    if count > MAX_BLOCKS {
+        return Err(SickError::TooMany {
+            what,
+            count,
+            max: MAX_BLOCKS,
+        });
+    }
+    Ok(count)
+}
+
 fn read_channel(r: &mut dyn FieldReader, bits8: bool) -> Result<Channel, SickError> {
     let content = r.name(5, "channel content")?;
     let scale = r.real("scale factor")?;
     let offset = r.real("scale offset")?;
     let start_angle = r.int32("start angle")?;
     let angular_step = r.uint(2, "angular step")? as u16;
-    let count = usize::from(r.uint(2, "number of data")? as u16);
-    if count > MAX_BEAMS {
-        return Err(SickError::BadScan(format!(
-            "{content}: {count} values, more than {MAX_BEAMS}"
-        )));
+    let count = r.uint(2, "number of data")?;
+    if count > MAX_BEAMS as u32 {
+        return Err(SickError::TooMany {
+            what: "number of data",
+            count,
+            max: MAX_BEAMS as u32,
+        });
     }
+    let count = count as usize;
     let width = if bits8 { 1 } else { 2 };
     let values = (0..count)
         .map(|_| r.uint(width, "data value").map(|v| v as u16))
@@ -111,20 +132,20 @@ impl ScanTelegram {
             measurement_frequency: r.uint(4, "measurement frequency")?,
             ..Self::default()
         };
-        let encoders = r.uint(2, "number of encoders")?;
-        for _ in 0..encoders.min(8) {
+        let encoders = count(r, "number of encoders")?;
+        for _ in 0..encoders {
             let position = r.uint(4, "encoder position")?;
             let speed = r.uint(2, "encoder speed")? as u16;
             t.encoders.push((position, speed));
         }
-        let n16 = r.uint(2, "number of 16-bit channels")?;
-        for _ in 0..n16.min(8) {
+        let n16 = count(r, "number of 16-bit channels")?;
+        for _ in 0..n16 {
             t.channels16.push(read_channel(r, false)?);
         }
         // Older firmware may end the telegram here.
         if !r.at_end() {
-            let n8 = r.uint(2, "number of 8-bit channels")?;
-            for _ in 0..n8.min(8) {
+            let n8 = count(r, "number of 8-bit channels")?;
+            for _ in 0..n8 {
                 t.channels8.push(read_channel(r, true)?);
             }
         }

@@ -3,10 +3,11 @@
 use proptest::prelude::*;
 
 use super::fields::{AsciiReader, BinaryReader};
-use super::framing::{frame, Decoder};
+use super::framing::{frame, Decoder, ETX, MAX_TELEGRAM, STX};
 use super::messages::{Reply, Request};
 use super::telegram::{Channel, ScanTelegram};
 use super::{Dialect, LaserModel, SickError};
+use crate::test_support::fuzz;
 use crate::types::Pose2;
 
 /// An LMS1xx scan as the telegram listing shows one, cut to five values: -45° start,
@@ -235,51 +236,6 @@ fn arb_telegram() -> impl Strategy<Value = ScanTelegram> {
 
 proptest! {
     #[test]
-    fn any_bytes_never_panic_the_decoders(bytes in proptest::collection::vec(any::<u8>(), 0..800)) {
-        for dialect in [Dialect::ColaA, Dialect::ColaB] {
-            let mut d = Decoder::new(dialect);
-            d.push(&bytes);
-            while let Some(t) = d.next_telegram() {
-                if let Ok(Reply::Scan { telegram, .. }) = Reply::decode(dialect, &t) {
-                    let _ = telegram.to_scan(LaserModel::Tim5xx, Pose2::default(), None);
-                }
-                let _ = Request::decode(dialect, &t);
-            }
-            let _ = Reply::decode(dialect, &bytes);
-            let _ = Request::decode(dialect, &bytes);
-            let _ = ScanTelegram::read(&mut AsciiReader::new(&bytes));
-            let _ = ScanTelegram::read(&mut BinaryReader::new(&bytes));
-        }
-    }
-
-    #[test]
-    fn damaged_scan_telegrams_never_panic_and_never_give_bad_scans(
-        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
-        cut in any::<usize>(), b in any::<bool>(),
-    ) {
-        let (dialect, mut wire) = if b {
-            (Dialect::ColaB, frame(Dialect::ColaB, &cola_b_scan()))
-        } else {
-            (Dialect::ColaA, frame(Dialect::ColaA, COLA_A_SCAN))
-        };
-        for (at, byte) in edits {
-            let i = at % wire.len();
-            wire[i] = byte;
-        }
-        wire.truncate(cut % (wire.len() + 1));
-        let mut d = Decoder::new(dialect);
-        d.push(&wire);
-        while let Some(t) = d.next_telegram() {
-            if let Ok(Reply::Scan { telegram, .. }) = Reply::decode(dialect, &t) {
-                if let Ok(scan) = telegram.to_scan(LaserModel::Lms1xx, Pose2::default(), None) {
-                    prop_assert!(scan.ranges_m.iter().all(|r| !r.is_nan() && *r > 0.0));
-                    prop_assert!(scan.angle_min_rad.is_finite() && scan.angle_increment_rad > 0.0);
-                }
-            }
-        }
-    }
-
-    #[test]
     fn scan_telegrams_round_trip(telegram in arb_telegram(), event in any::<bool>(), b in any::<bool>()) {
         let dialect = if b { Dialect::ColaB } else { Dialect::ColaA };
         let reply = Reply::Scan { event, telegram: Box::new(telegram) };
@@ -298,5 +254,322 @@ proptest! {
         for reply in [Reply::Login { granted: on }, Reply::ScanStream { enabled: on }, Reply::Error { code }] {
             prop_assert_eq!(decode_one(dialect, &reply.encode(dialect)), reply);
         }
+    }
+}
+
+#[test]
+fn nine_encoders_were_read_as_eight_and_the_rest_as_the_wrong_fields() {
+    // 9 encoders used to read 8 and take the ninth's fields as the channel count.
+    let text =
+        String::from_utf8_lossy(COLA_A_SCAN).replace("1388 168 0 1 DIST1", "1388 168 9 1 DIST1");
+    let err = Reply::decode(Dialect::ColaA, text.as_bytes()).unwrap_err();
+    assert_eq!(
+        err,
+        SickError::TooMany {
+            what: "number of encoders",
+            count: 9,
+            max: 8
+        }
+    );
+    assert!(err.to_string().contains("number of encoders = 9"), "{err}");
+}
+
+#[test]
+fn framers_hold_at_most_one_telegram_of_garbage() {
+    let mut a = Decoder::new(Dialect::ColaA);
+    a.push(&[STX]);
+    for _ in 0..3 {
+        a.push(&[b'x'; 30_000]);
+        assert!(a.next_telegram().is_none());
+        assert!(a.buffered() <= MAX_TELEGRAM, "{}", a.buffered());
+    }
+    let mut b = Decoder::new(Dialect::ColaB);
+    // The longest length accepted, then more bytes than it: the checksum decides.
+    b.push(&[2, 2, 2, 2, 0, 1, 0, 0]);
+    for _ in 0..3 {
+        b.push(&[1; 30_000]);
+        assert!(b.next_telegram().is_none());
+        assert!(b.buffered() <= 9 + MAX_TELEGRAM, "{}", b.buffered());
+    }
+}
+
+/// Pushes `wire` in chunks of the given sizes (the rest in one), draining after each push;
+/// the telegrams, checking after every drain that the buffer holds at most one telegram.
+fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
+    let mut got = Vec::new();
+    let (mut rest, mut pushed) = (wire, 0);
+    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
+    while !rest.is_empty() {
+        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
+        let (now, later) = rest.split_at(n);
+        d.push(now);
+        (rest, pushed) = (later, pushed + n);
+        while let Some(t) = d.next_telegram() {
+            // (CoLa A may frame an empty telegram, STX ETX: not SOPAS, an error later.)
+            prop_assert!(t.len() <= MAX_TELEGRAM);
+            got.push(t);
+        }
+        // Never more than arrived, never more than one telegram's worth.
+        prop_assert!(
+            d.buffered() <= pushed.min(9 + MAX_TELEGRAM),
+            "{} held",
+            d.buffered()
+        );
+    }
+    Ok(got)
+}
+
+/// Every parser on one telegram; a scan that is accepted must be usable, an error must name
+/// its field.
+fn parse_all(dialect: Dialect, t: &[u8]) -> Result<(), TestCaseError> {
+    let _ = Request::decode(dialect, t);
+    match Reply::decode(dialect, t) {
+        Ok(Reply::Scan { telegram, .. }) => {
+            for model in [LaserModel::Lms1xx, LaserModel::Tim5xx] {
+                if let Ok(scan) = telegram.to_scan(model, Pose2::default(), None) {
+                    check_usable(&scan)?;
+                }
+            }
+        }
+        Ok(_) => {}
+        Err(e) => check_named(&e)?,
+    }
+    Ok(())
+}
+
+fn check_named(e: &SickError) -> Result<(), TestCaseError> {
+    match e {
+        SickError::Missing { what }
+        | SickError::BadNumber { what, .. }
+        | SickError::Range { what, .. }
+        | SickError::TooMany { what, .. } => prop_assert!(!what.is_empty()),
+        SickError::NotSopas(_) => {}
+        other => prop_assert!(false, "decode gave {:?}", other),
+    }
+    prop_assert!(e.to_string().starts_with("SICK "));
+    Ok(())
+}
+
+fn check_usable(scan: &crate::types::LaserScan) -> Result<(), TestCaseError> {
+    let n = scan.ranges_m.len();
+    prop_assert!((2..=super::telegram::MAX_BEAMS).contains(&n));
+    prop_assert!(scan.ranges_m.iter().all(|r| !r.is_nan() && *r > 0.0));
+    prop_assert!(scan.angle_min_rad.is_finite() && scan.angle_increment_rad > 0.0);
+    prop_assert!(scan.angle_increment_rad * (n - 1) as f64 <= std::f64::consts::TAU + 1e-9);
+    Ok(())
+}
+
+/// Telegrams a scanner sends: scans, short replies, errors.
+fn arb_payload(dialect: Dialect) -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        arb_telegram().prop_map(move |t| Reply::Scan {
+            event: true,
+            telegram: Box::new(t)
+        }
+        .encode(dialect)),
+        any::<bool>().prop_map(move |on| Reply::ScanStream { enabled: on }.encode(dialect)),
+        any::<u16>().prop_map(move |code| Reply::Error { code }.encode(dialect)),
+        any::<bool>().prop_map(move |g| Reply::Login { granted: g }.encode(dialect)),
+    ]
+    .prop_map(move |wire| {
+        // Back to the payload: the framer's job is what is tested.
+        let mut d = Decoder::new(dialect);
+        d.push(&wire);
+        d.next_telegram().unwrap_or_default()
+    })
+}
+
+/// Stray bytes between telegrams: no STX (0x02), so none can start one. CoLa A junk may
+/// hold ETX and text; CoLa B junk anything else.
+fn arb_junk() -> impl Strategy<Value = Vec<u8>> {
+    proptest::collection::vec(
+        prop_oneof![Just(ETX), Just(b' '), any::<u8>()].prop_filter("no STX", |&b| b != STX),
+        0..12,
+    )
+}
+
+/// A scan telegram's tokens with some replaced by values that lie (huge counts, NaN and
+/// infinite reals, negative and over-wide numbers, junk), removed or repeated.
+fn arb_lying_cola_a() -> impl Strategy<Value = Vec<u8>> {
+    let token = prop_oneof![
+        Just("FFFF"),
+        Just("FFFFFFFF"),
+        Just("0"),
+        Just("1"),
+        Just("9"),
+        Just("2710"),
+        Just("7FC00000"),
+        Just("7F800000"),
+        Just("FF800000"),
+        Just("00000001"),
+        Just("+99999999999"),
+        Just("-1"),
+        Just("-2147483649"),
+        Just("zz"),
+        Just(""),
+        Just("DIST1"),
+        Just("RSSI1"),
+    ];
+    let edit = (any::<usize>(), 0u8..3, token);
+    proptest::collection::vec(edit, 1..5).prop_map(|edits| {
+        let text = String::from_utf8_lossy(COLA_A_SCAN).into_owned();
+        let mut tokens: Vec<String> = text.split(' ').map(str::to_owned).collect();
+        for (at, how, t) in edits {
+            // Keep `sSN LMDscandata` so the fields are what gets read.
+            let i = 2 + at % (tokens.len() - 2);
+            match how {
+                0 => tokens[i] = t.to_owned(),
+                1 => {
+                    tokens.remove(i);
+                }
+                _ => tokens.insert(i, t.to_owned()),
+            }
+            if tokens.len() < 3 {
+                tokens.push("0".into());
+            }
+        }
+        tokens.join(" ").into_bytes()
+    })
+}
+
+proptest! {
+    #![proptest_config(fuzz::config())]
+
+    #[test]
+    fn fuzz_sick_raw_bytes_never_panic_and_stay_bounded(
+        bytes in proptest::collection::vec(any::<u8>(), 0..800),
+        chunks in proptest::collection::vec(0usize..64, 0..12),
+    ) {
+        fuzz::within("sick raw bytes", move || -> Result<(), TestCaseError> {
+            for dialect in [Dialect::ColaA, Dialect::ColaB] {
+                let mut d = Decoder::new(dialect);
+                for t in feed(&mut d, &bytes, &chunks)? {
+                    parse_all(dialect, &t)?;
+                }
+                parse_all(dialect, &bytes)?;
+                let _ = ScanTelegram::read(&mut AsciiReader::new(&bytes));
+                let _ = ScanTelegram::read(&mut BinaryReader::new(&bytes));
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_sick_cola_b_lengths_that_lie(
+        len in prop_oneof![Just(0u32), Just(1), Just(65_536), Just(65_537), Just(u32::MAX), any::<u32>(), 0u32..64],
+        body in proptest::collection::vec(any::<u8>().prop_filter("no STX", |&b| b != STX), 0..80),
+        chunks in proptest::collection::vec(0usize..32, 0..8),
+    ) {
+        fuzz::within("sick cola b lengths", move || -> Result<(), TestCaseError> {
+            let good = frame(Dialect::ColaB, b"sEA LMDscandata \x01");
+            let mut wire = [2, 2, 2, 2].to_vec();
+            wire.extend_from_slice(&len.to_be_bytes());
+            wire.extend_from_slice(&body);
+            wire.extend_from_slice(&good);
+            let mut d = Decoder::new(Dialect::ColaB);
+            let got = feed(&mut d, &wire, &chunks)?;
+            for t in &got {
+                parse_all(Dialect::ColaB, t)?;
+            }
+            // A length too long for what follows waits for more (the next telegrams then
+            // fail its checksum and resync); one the bytes cover is checked at once.
+            // (Only where the length's bytes hold no 0x02 that could start a telegram.)
+            if (len == 0 || len as usize > MAX_TELEGRAM) && !len.to_be_bytes().contains(&STX) {
+                prop_assert_eq!(got.last(), Some(&b"sEA LMDscandata \x01".to_vec()));
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_sick_cola_a_resyncs_after_junk_and_cut_telegrams(
+        parts in proptest::collection::vec((arb_junk(), any::<usize>(), arb_payload(Dialect::ColaA)), 1..5),
+        cut_some in proptest::collection::vec(any::<bool>(), 5),
+        chunks in proptest::collection::vec(0usize..48, 0..16),
+    ) {
+        fuzz::within("sick cola a resync", move || -> Result<(), TestCaseError> {
+            let mut wire = Vec::new();
+            for (k, (junk, cut, payload)) in parts.iter().enumerate() {
+                wire.extend_from_slice(junk);
+                if cut_some[k] {
+                    // A telegram cut short: STX and part of its text, no ETX.
+                    wire.push(STX);
+                    wire.extend_from_slice(&payload[..cut % payload.len()]);
+                }
+                wire.extend_from_slice(&frame(Dialect::ColaA, payload));
+            }
+            let mut d = Decoder::new(Dialect::ColaA);
+            let got = feed(&mut d, &wire, &chunks)?;
+            let sent: Vec<Vec<u8>> = parts.iter().map(|(_, _, p)| p.clone()).collect();
+            prop_assert_eq!(&got, &sent);
+            for t in &got {
+                parse_all(Dialect::ColaA, t)?;
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_sick_cola_b_resyncs_after_junk(
+        parts in proptest::collection::vec((arb_junk(), arb_payload(Dialect::ColaB)), 1..5),
+        chunks in proptest::collection::vec(0usize..48, 0..16),
+    ) {
+        fuzz::within("sick cola b resync", move || -> Result<(), TestCaseError> {
+            let mut wire = Vec::new();
+            for (junk, payload) in &parts {
+                wire.extend_from_slice(junk);
+                wire.extend_from_slice(&frame(Dialect::ColaB, payload));
+            }
+            let mut d = Decoder::new(Dialect::ColaB);
+            let got = feed(&mut d, &wire, &chunks)?;
+            let sent: Vec<Vec<u8>> = parts.iter().map(|(_, p)| p.clone()).collect();
+            prop_assert_eq!(got, sent);
+            let junk_runs = parts.iter().filter(|(j, _)| !j.is_empty()).count();
+            prop_assert_eq!(d.faults() as usize, junk_runs);
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_sick_scan_fields_that_lie(text in arb_lying_cola_a(), model_b in any::<bool>()) {
+        fuzz::within("sick lying scan fields", move || -> Result<(), TestCaseError> {
+            parse_all(Dialect::ColaA, &text)?;
+            if model_b {
+                // The same fields in CoLa B, where they decode.
+                if let Ok(Reply::Scan { telegram, .. }) = Reply::decode(Dialect::ColaA, &text) {
+                    let wire = Reply::Scan { event: true, telegram }.encode(Dialect::ColaB);
+                    let mut d = Decoder::new(Dialect::ColaB);
+                    for t in feed(&mut d, &wire, &[])? {
+                        parse_all(Dialect::ColaB, &t)?;
+                    }
+                }
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_sick_damaged_scan_telegrams_never_give_bad_scans(
+        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
+        cut in any::<usize>(), b in any::<bool>(),
+        chunks in proptest::collection::vec(0usize..64, 0..8),
+    ) {
+        fuzz::within("sick damaged scans", move || -> Result<(), TestCaseError> {
+            let (dialect, mut wire) = if b {
+                (Dialect::ColaB, frame(Dialect::ColaB, &cola_b_scan()))
+            } else {
+                (Dialect::ColaA, frame(Dialect::ColaA, COLA_A_SCAN))
+            };
+            for (at, byte) in edits {
+                let i = at % wire.len();
+                wire[i] = byte;
+            }
+            wire.truncate(cut % (wire.len() + 1));
+            let mut d = Decoder::new(dialect);
+            for t in feed(&mut d, &wire, &chunks)? {
+                parse_all(dialect, &t)?;
+            }
+            Ok(())
+        })?;
     }
 }
