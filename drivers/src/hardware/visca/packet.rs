@@ -250,6 +250,11 @@ impl Decoder {
         self.buf.clear();
     }
 
+    /// Bytes held for a message not yet whole (bounded: see the fuzz targets).
+    pub fn buffered(&self) -> usize {
+        self.buf.bytes().len()
+    }
+
     pub fn next_message(&mut self) -> Option<Vec<u8>> {
         loop {
             let start = self
@@ -262,10 +267,16 @@ impl Decoder {
                 return None;
             };
             self.buf.skip(start);
-            match self.buf.bytes().iter().position(|&b| b == TERMINATOR) {
-                Some(end) if end < MAX_MESSAGE => return Some(self.buf.take(end + 1)),
+            // Inside a message every byte is below 0x80: one with bit 7 set is its end (FF)
+            // or the start of the next message, this one having been cut short.
+            let bytes = self.buf.bytes();
+            match bytes.iter().skip(1).position(|&b| b & 0x80 != 0) {
+                Some(i) if bytes[i + 1] == TERMINATOR && i + 1 < MAX_MESSAGE => {
+                    return Some(self.buf.take(i + 2))
+                }
+                Some(i) if bytes[i + 1] != TERMINATOR => self.buf.skip(i + 1),
                 Some(_) => self.buf.skip(1),
-                None if self.buf.bytes().len() >= MAX_MESSAGE => self.buf.skip(1),
+                None if bytes.len() >= MAX_MESSAGE => self.buf.skip(1),
                 None => return None,
             }
         }

@@ -2,9 +2,11 @@
 
 use proptest::prelude::*;
 
+use crate::test_support::fuzz;
+
 use super::ip::{self, PayloadType};
 use super::models::HeadModel;
-use super::packet::{Command, Decoder, Reply, ViscaErrorCode};
+use super::packet::{Command, Decoder, Reply, ViscaErrorCode, MAX_MESSAGE, TERMINATOR};
 
 #[test]
 fn commands_are_the_manual_bytes() {
@@ -143,19 +145,6 @@ fn arb_reply() -> impl Strategy<Value = Reply> {
 
 proptest! {
     #[test]
-    fn any_bytes_never_panic_the_decoders(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
-        let mut d = Decoder::default();
-        d.push(&bytes);
-        while let Some(m) = d.next_message() {
-            let _ = Reply::decode(&m);
-            let _ = Command::decode(&m);
-        }
-        let _ = Reply::decode(&bytes);
-        let _ = Command::decode(&bytes);
-        let _ = ip::decode(&bytes);
-    }
-
-    #[test]
     fn replies_round_trip(reply in arb_reply()) {
         let mut d = Decoder::default();
         d.push(&reply.encode());
@@ -182,5 +171,139 @@ proptest! {
         let u = HeadModel::EviD70.units();
         let back = u.pan_from_units(u.pan_to_units(pan_deg.to_radians()));
         prop_assert!((back - pan_deg.to_radians()).abs() <= (0.5 * 170.0 / 2267.0f64).to_radians() + 1e-12);
+    }
+}
+
+#[test]
+fn visca_message_cut_short_no_longer_swallows_the_next() {
+    // An ACK cut after its first byte, then a completion: the completion used to be read as
+    // the tail of one four-byte message, `90 90 51 FF`, and lost.
+    let mut d = Decoder::default();
+    d.push(&[0x90, 0x90, 0x51, 0xFF]);
+    assert_eq!(d.next_message(), Some(vec![0x90, 0x51, 0xFF]));
+    assert_eq!((d.faults(), d.buffered()), (1, 0));
+}
+
+/// Pushes `wire` in chunks of the given sizes (the rest in one), draining after each push;
+/// the messages, checking after every drain that the buffer holds less than one message.
+fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
+    let mut got = Vec::new();
+    let mut rest = wire;
+    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
+    while !rest.is_empty() {
+        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
+        let (now, later) = rest.split_at(n);
+        d.push(now);
+        rest = later;
+        while let Some(m) = d.next_message() {
+            prop_assert!(m.len() >= 2 && m.len() <= MAX_MESSAGE, "{:02X?}", m);
+            prop_assert!(m[0] & 0x80 != 0 && m.last() == Some(&TERMINATOR));
+            got.push(m);
+        }
+        prop_assert!(d.buffered() < MAX_MESSAGE, "{} bytes held", d.buffered());
+    }
+    Ok(got)
+}
+
+fn parse_all(m: &[u8]) {
+    let _ = Reply::decode(m);
+    let _ = Command::decode(m);
+}
+
+/// Messages a head or a client sends.
+fn arb_message() -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        arb_reply().prop_map(Reply::encode),
+        (0u8..8, 1u8..0x19, 1u8..0x18, any::<i16>(), any::<i16>()).prop_map(
+            |(address, pan_speed, tilt_speed, pan, tilt)| Command::AbsolutePosition {
+                address,
+                pan_speed,
+                tilt_speed,
+                pan,
+                tilt
+            }
+            .encode()
+        ),
+        (0u8..8).prop_map(|address| Command::PanTiltPosInquiry { address }.encode()),
+    ]
+}
+
+/// Stray bytes: data bytes (below 0x80) and lone terminators, none a message start.
+fn arb_junk() -> impl Strategy<Value = Vec<u8>> {
+    proptest::collection::vec(prop_oneof![0u8..0x80, Just(TERMINATOR)], 0..10)
+}
+
+proptest! {
+    #![proptest_config(fuzz::config())]
+
+    #[test]
+    fn fuzz_visca_raw_bytes_never_panic_and_stay_bounded(
+        bytes in proptest::collection::vec(any::<u8>(), 0..300),
+        chunks in proptest::collection::vec(0usize..32, 0..12),
+    ) {
+        fuzz::within("visca raw bytes", move || -> Result<(), TestCaseError> {
+            let mut d = Decoder::default();
+            for m in feed(&mut d, &bytes, &chunks)? {
+                parse_all(&m);
+            }
+            parse_all(&bytes);
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_visca_resyncs_after_junk_and_cut_messages(
+        parts in proptest::collection::vec((arb_junk(), proptest::option::of(any::<usize>()), arb_message()), 1..8),
+        chunks in proptest::collection::vec(0usize..12, 0..24),
+    ) {
+        fuzz::within("visca resync", move || -> Result<(), TestCaseError> {
+            let mut wire = Vec::new();
+            for (junk, cut, m) in &parts {
+                wire.extend_from_slice(junk);
+                if let Some(cut) = cut {
+                    // A message cut short: its start, not its terminator.
+                    wire.extend_from_slice(&m[..1 + cut % (m.len() - 1)]);
+                }
+                wire.extend_from_slice(m);
+            }
+            let mut d = Decoder::default();
+            let got = feed(&mut d, &wire, &chunks)?;
+            let sent: Vec<Vec<u8>> = parts.iter().map(|(_, _, m)| m.clone()).collect();
+            prop_assert_eq!(&got, &sent);
+            for m in &got {
+                parse_all(m);
+            }
+            // Junk and a cut message before the same message are one run, one fault.
+            let runs = parts.iter().filter(|(j, c, _)| !j.is_empty() || c.is_some()).count();
+            prop_assert_eq!(d.faults() as usize, runs);
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_visca_ip_headers_that_lie(
+        code in any::<u16>(), seq in any::<u32>(), m in arb_message(),
+        len in prop_oneof![Just(None), any::<u16>().prop_map(Some)],
+        cut in any::<usize>(),
+    ) {
+        fuzz::within("visca ip headers", move || -> Result<(), TestCaseError> {
+            let mut datagram = ip::encode(PayloadType::from_code(code), seq, &m).unwrap();
+            if let Some(len) = len {
+                datagram[2..4].copy_from_slice(&len.to_be_bytes());
+            }
+            datagram.truncate(cut % (datagram.len() + 1));
+            match ip::decode(&datagram) {
+                Ok((_, s, body)) => {
+                    prop_assert_eq!(s, seq);
+                    prop_assert_eq!(body.len(), usize::from(u16::from_be_bytes([datagram[2], datagram[3]])));
+                    parse_all(body);
+                }
+                Err(e) => {
+                    let text = e.to_string();
+                    prop_assert!(text.contains("length field") || text.contains("shorter than the header"), "{}", text);
+                }
+            }
+            Ok(())
+        })?;
     }
 }
