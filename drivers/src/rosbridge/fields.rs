@@ -79,8 +79,7 @@ impl Fields {
     /// Heading (yaw, about +z) of the quaternion at `path`. The formula is scale invariant,
     /// so a slightly unnormalised quaternion (common from float32 publishers) is fine.
     pub fn yaw_rad(&self, root: &Value, path: &str) -> Result<f64, DecodeError> {
-        let [x, y, z, w] = ["x", "y", "z", "w"].map(|c| self.num(root, &format!("{path}.{c}")));
-        let (x, y, z, w) = (x?, y?, z?, w?);
+        let (x, y, z, w) = self.quaternion(root, path)?;
         let sin = 2.0 * (w * z + x * y);
         let cos = w * w + x * x - y * y - z * z;
         if sin == 0.0 && cos == 0.0 {
@@ -89,11 +88,23 @@ impl Fields {
         Ok(sin.atan2(cos))
     }
 
+    /// The quaternion at `path` scaled so its largest component is ±1: the formulas are
+    /// scale invariant, and squares of components near f64::MAX would overflow to a NaN
+    /// heading (or of 1e-200 underflow to "no rotation").
+    fn quaternion(&self, root: &Value, path: &str) -> Result<(f64, f64, f64, f64), DecodeError> {
+        let [x, y, z, w] = ["x", "y", "z", "w"].map(|c| self.num(root, &format!("{path}.{c}")));
+        let (x, y, z, w) = (x?, y?, z?, w?);
+        let largest = x.abs().max(y.abs()).max(z.abs()).max(w.abs());
+        if largest == 0.0 {
+            return Err(self.error(path, "is not a rotation (zero or pure roll/pitch)"));
+        }
+        Ok((x / largest, y / largest, z / largest, w / largest))
+    }
+
     /// Whether the quaternion at `path` turns +z downwards (a scanner mounted upside down,
     /// whose scan is mirrored in the plane). Scale invariant, as [`Self::yaw_rad`].
     pub fn upside_down(&self, root: &Value, path: &str) -> Result<bool, DecodeError> {
-        let [x, y, z, w] = ["x", "y", "z", "w"].map(|c| self.num(root, &format!("{path}.{c}")));
-        let (x, y, z, w) = (x?, y?, z?, w?);
+        let (x, y, z, w) = self.quaternion(root, path)?;
         Ok(w * w - x * x - y * y + z * z < 0.0)
     }
 }
@@ -166,6 +177,16 @@ mod tests {
     }
 
     #[test]
+    fn huge_quaternion_gave_a_nan_heading() {
+        // Squares of 1e300 overflowed: sin and cos of the heading were inf and inf - inf.
+        let huge = json!({"q": {"x": 1e300, "y": 1e300, "z": 1e300, "w": 1e300}});
+        let yaw = F.yaw_rad(&huge, "q").unwrap();
+        assert!((yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{yaw}");
+        let tiny = json!({"q": {"x": 0.0, "y": 0.0, "z": 1e-200, "w": 1e-200}});
+        assert!((F.yaw_rad(&tiny, "q").unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
     fn quaternion_to_yaw() {
         for yaw in [0.0, 0.3, -1.2, 3.0, -3.1] {
             let v = json!({ "q": encode_yaw(yaw) });
@@ -176,6 +197,7 @@ mod tests {
         let yaw = F.yaw_rad(&v, "q").unwrap();
         assert!((yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         let zero = json!({"q": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 0.0}});
+        assert_eq!(F.yaw_rad(&zero, "q").unwrap_err().field, "q");
         assert!(F.yaw_rad(&zero, "q").is_err());
         for yaw in [0.0, 0.7, -2.5] {
             let up = json!({ "q": encode_yaw(yaw) });

@@ -183,4 +183,159 @@ mod tests {
         assert_eq!(laser_in_robot, Pose2::new(-0.05, 0.0, 0.0));
         assert!(d.decode("/elsewhere", &json!({}), 0.0).is_none());
     }
+
+    mod fuzz_tests {
+        use proptest::prelude::*;
+        use serde_json::Value;
+
+        use super::super::*;
+        use crate::rosbridge::messages::{
+            encode_float64, encode_odometry, encode_scan, encode_tf, RosTransform,
+        };
+        use crate::test_support::fuzz;
+
+        /// Numbers a publisher may send: ordinary ones, and extremes (encoded NaN and
+        /// infinities are null on the wire).
+        fn number() -> impl Strategy<Value = f64> {
+            prop_oneof![
+                4 => -10.0f64..10.0,
+                1 => prop_oneof![Just(0.0), Just(1e-300), Just(-1e-300), Just(1e300), Just(-1e300),
+                    Just(f64::MAX), Just(f64::MIN), Just(f64::NAN), Just(f64::INFINITY), Just(1e9)],
+            ]
+        }
+
+        fn frame() -> impl Strategy<Value = String> {
+            // Mostly our frames, so that TF odometry and the laser mount are reached.
+            prop_oneof![3 => Just("odom".to_string()), 3 => Just("base_link".to_string()),
+                1 => Just("laser".to_string()), 1 => Just("/odom".to_string()), 1 => "[a-z]{0,4}"]
+        }
+
+        fn pose() -> impl Strategy<Value = Pose2> {
+            (number(), number(), number()).prop_map(|(x, y, theta)| Pose2 { x, y, theta })
+        }
+
+        fn arb_message() -> impl Strategy<Value = (usize, Value)> {
+            let transform = (number(), frame(), frame(), pose(), any::<bool>()).prop_map(
+                |(stamp_s, parent_frame, child_frame, pose, upside_down)| RosTransform {
+                    stamp_s,
+                    parent_frame,
+                    child_frame,
+                    pose,
+                    upside_down,
+                },
+            );
+            prop_oneof![
+                (
+                    number(),
+                    frame(),
+                    number(),
+                    number(),
+                    number(),
+                    number(),
+                    prop::collection::vec(number().prop_map(|r| r as f32), 0..30),
+                    any::<bool>()
+                )
+                    .prop_map(
+                        |(
+                            stamp_s,
+                            frame_id,
+                            angle_min_rad,
+                            angle_increment_rad,
+                            range_min_m,
+                            range_max_m,
+                            ranges_m,
+                            ros2,
+                        )| {
+                            (
+                                0,
+                                encode_scan(
+                                    &RosScan {
+                                        stamp_s,
+                                        frame_id,
+                                        angle_min_rad,
+                                        angle_increment_rad,
+                                        range_min_m,
+                                        range_max_m,
+                                        ranges_m,
+                                    },
+                                    ros2,
+                                ),
+                            )
+                        }
+                    ),
+                (number(), pose(), number(), number(), any::<bool>()).prop_map(
+                    |(stamp_s, pose, linear_m_s, angular_rad_s, ros2)| {
+                        (
+                            1,
+                            encode_odometry(
+                                &Odometry {
+                                    stamp_s,
+                                    pose,
+                                    linear_m_s,
+                                    angular_rad_s,
+                                },
+                                ("odom", "base_link"),
+                                ros2,
+                            ),
+                        )
+                    }
+                ),
+                (
+                    prop::collection::vec(transform, 0..4),
+                    any::<bool>(),
+                    1usize..4
+                )
+                    .prop_map(|(list, ros2, topic)| (topic, encode_tf(&list, ros2))),
+                number().prop_map(|x| (4, encode_float64(x))),
+            ]
+        }
+
+        proptest! {
+            #![proptest_config(fuzz::config())]
+
+            /// A stream of messages on our topics, any field extreme: what reaches the driver
+            /// is finite and a scan's span within a turn.
+            #[test]
+            fn fuzz_rosbridge_inbound_decoder_gives_only_finite_frames(
+                tf_odom in any::<bool>(),
+                messages in prop::collection::vec(arb_message(), 1..12),
+            ) {
+                fuzz::within("rosbridge inbound", move || -> Result<(), TestCaseError> {
+                    let config = RosbridgeConfig {
+                        laser_from_tf: true,
+                        odom_source: if tf_odom { OdomSource::Tf } else { OdomSource::Odometry },
+                        pan_topic: Some("/pan".into()),
+                        ..RosbridgeConfig::default()
+                    };
+                    let mut d = Decoder::new(&config);
+                    let topics = ["/scan", "/odom", "/tf", "/tf_static", "/pan"];
+                    for (k, (topic, msg)) in messages.into_iter().enumerate() {
+                        // Text on the wire and back, as the client thread reads it.
+                        let msg: Value = serde_json::from_str(&msg.to_string()).unwrap();
+                        let Some((_, decoded)) = d.decode(topics[topic], &msg, k as f64) else {
+                            continue;
+                        };
+                        match decoded {
+                            Ok(Some(Inbound::Scan { scan, laser_in_robot, .. })) => {
+                                let n = scan.ranges_m.len();
+                                prop_assert!(scan.angle_min_rad.is_finite() && scan.angle_increment_rad > 0.0);
+                                prop_assert!(scan.angle_increment_rad * (n - 1) as f64 <= std::f64::consts::TAU + 1e-3);
+                                prop_assert!(scan.ranges_m.iter().all(|r| !r.is_nan()));
+                                prop_assert!(laser_in_robot.x.is_finite() && laser_in_robot.theta.is_finite());
+                            }
+                            Ok(Some(Inbound::Odom { odom, .. })) => {
+                                prop_assert!(odom.stamp_s.is_finite() && odom.pose.x.is_finite()
+                                    && odom.pose.y.is_finite() && odom.pose.theta.is_finite(), "{:?}", odom);
+                                prop_assert!(odom.linear_m_s.is_finite() && odom.angular_rad_s.is_finite(), "{:?}", odom);
+                            }
+                            Ok(Some(Inbound::Pan { pan_rad, .. })) => prop_assert!(pan_rad.is_finite()),
+                            Ok(None) => {}
+                            Err(e) => prop_assert!(!e.field.is_empty() && e.to_string().contains(&e.field)),
+                        }
+                    }
+                    Ok(())
+                })?;
+            }
+        }
+    }
 }

@@ -16,6 +16,11 @@ pub const FLOAT64: &str = "std_msgs/Float64";
 
 /// Most beams a scan may have; far above any real scanner, low enough to bound the work.
 const MAX_BEAMS: usize = 100_000;
+/// Widest span a scan's beams may cover: a turn, and a little for float32 rounding.
+const MAX_SPAN_RAD: f64 = std::f64::consts::TAU + 1e-4;
+/// Farthest first beam from straight ahead (0 to 2π scanners start at 0, clockwise ones at
+/// up to 2π).
+const MAX_ANGLE_MIN_RAD: f64 = std::f64::consts::TAU + 1e-4;
 
 /// A `sensor_msgs/LaserScan`, beams counter-clockwise, stamp on the ROS clock.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,9 +66,24 @@ pub fn decode_scan(msg: &Value) -> Result<RosScan, DecodeError> {
     if angle_increment_rad == 0.0 {
         return Err(f.error("angle_increment", "is zero"));
     }
+    if angle_min_rad.abs() > MAX_ANGLE_MIN_RAD {
+        return Err(f.error("angle_min", format!("{angle_min_rad} rad is beyond ±2π")));
+    }
     let raw = f.array(msg, "ranges")?;
     if raw.is_empty() || raw.len() > MAX_BEAMS {
         return Err(f.error("ranges", format!("has {} beams", raw.len())));
+    }
+    // The engine casts rays across the scan's span: one wider than a turn is no scanner's,
+    // and a huge one (1e300 rad) would have it cast rays without end.
+    let span_rad = angle_increment_rad.abs() * (raw.len() - 1) as f64;
+    if span_rad > MAX_SPAN_RAD {
+        return Err(f.error(
+            "angle_increment",
+            format!(
+                "{angle_increment_rad} rad over {} beams spans {span_rad} rad, more than a turn",
+                raw.len()
+            ),
+        ));
     }
     let mut ranges_m = Vec::with_capacity(raw.len());
     for (i, r) in raw.iter().enumerate() {

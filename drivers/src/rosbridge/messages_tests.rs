@@ -2,6 +2,7 @@ use proptest::prelude::*;
 use serde_json::json;
 
 use super::*;
+use crate::test_support::fuzz;
 
 /// A LaserScan as rosbridge (ROS 1, Noetic) prints it for a SICK on a Pioneer.
 const ROS1_SCAN: &str = r#"{"header": {"seq": 4521, "stamp": {"secs": 1700000123, "nsecs": 250000000},
@@ -144,14 +145,6 @@ fn float64_both_ways() {
     );
 }
 
-fn decode_all(v: &Value) {
-    let _ = decode_scan(v);
-    let _ = decode_odometry(v);
-    let _ = decode_tf(v);
-    let _ = decode_twist(v);
-    let _ = decode_float64(v);
-}
-
 fn any_json() -> impl Strategy<Value = Value> {
     let leaf = prop_oneof![
         Just(Value::Null),
@@ -182,33 +175,6 @@ fn any_json() -> impl Strategy<Value = Value> {
 
 proptest! {
     #[test]
-    fn any_string_never_panics(text in any::<String>()) {
-        let _ = super::super::protocol::parse_incoming(&text);
-        if let Ok(v) = serde_json::from_str::<Value>(&text) {
-            decode_all(&v);
-        }
-    }
-
-    #[test]
-    fn lenient_parse_never_panics(parts in prop::collection::vec(prop_oneof![
-        Just("\""), Just("\\"), Just("NaN"), Just("-Infinity"), Just("Infinity"), Just("["),
-        Just("]"), Just("{\"op\":\"publish\",\"topic\":\"/scan\",\"msg\":"), Just(","),
-        Just("é"), Just("1.5"), Just("}"),
-    ], 0..40)) {
-        let _ = super::super::protocol::parse_incoming(&parts.concat());
-    }
-
-    #[test]
-    fn any_json_never_panics(v in any_json()) {
-        decode_all(&v);
-        let mut scan = value(ROS1_SCAN);
-        scan["header"] = v.clone();
-        decode_all(&scan);
-        scan["ranges"] = v;
-        decode_all(&scan);
-    }
-
-    #[test]
     fn twist_round_trips(linear_m_s in -1e6f64..1e6, angular_rad_s in -1e3f64..1e3) {
         let v = VelocityCommand { linear_m_s, angular_rad_s };
         let text = encode_twist(v).to_string();
@@ -221,7 +187,8 @@ proptest! {
         stamp_s in 0.0f64..2e9,
         ros2 in any::<bool>(),
         angle_min_rad in -3.2f64..0.0,
-        angle_increment_rad in 1e-4f64..0.1,
+        // At most a turn over the 400 beams: a wider span is refused.
+        angle_increment_rad in 1e-4f64..0.0157,
         range_min_m in 0.0f64..0.5,
         span_m in 0.5f64..80.0,
         ranges in prop::collection::vec(prop_oneof![Just(f32::INFINITY), 0.0f32..1.0], 1..400),
@@ -270,5 +237,283 @@ proptest! {
         prop_assert!(close(back.pose.x, x) && close(back.pose.y, y));
         prop_assert!((back.pose.theta - theta).abs() < 1e-9);
         prop_assert!(close(back.linear_m_s, linear_m_s) && close(back.angular_rad_s, angular_rad_s));
+    }
+}
+
+#[test]
+fn scan_spanning_more_than_a_turn_is_refused_not_a_hung_gain() {
+    // angle_increment 1e300 over two beams was accepted: the scan's field of view (1e300 rad)
+    // became the laser's, and the engine's laser gain cast rays across it without end.
+    let mut v = value(ROS2_SCAN);
+    v["angle_increment"] = json!(1e300);
+    let e = decode_scan(&v).unwrap_err();
+    assert_eq!(e.field, "angle_increment");
+    assert!(e.problem.contains("more than a turn"), "{e}");
+    v["angle_increment"] = json!(0.1);
+    v["angle_min"] = json!(-1e300);
+    assert_eq!(decode_scan(&v).unwrap_err().field, "angle_min");
+    // A whole turn, as 360° scanners publish it, stays accepted.
+    let mut full = value(ROS1_SCAN);
+    full["angle_min"] = json!(-std::f64::consts::PI);
+    full["angle_increment"] = json!(std::f64::consts::TAU / 4.0);
+    assert!(decode_scan(&full).is_ok());
+}
+
+/// A decoded scan the engine can use: finite angles within a turn, beams within the cap, no
+/// NaN range, every range at least range_min or "no return".
+fn check_usable(s: &RosScan) -> Result<(), TestCaseError> {
+    let n = s.ranges_m.len();
+    prop_assert!((1..=MAX_BEAMS).contains(&n));
+    prop_assert!(s.angle_min_rad.is_finite() && s.angle_increment_rad.is_finite());
+    prop_assert!(s.angle_increment_rad > 0.0);
+    prop_assert!(s.angle_increment_rad * (n - 1) as f64 <= MAX_SPAN_RAD);
+    prop_assert!(s.angle_min_rad.abs() <= 2.0 * MAX_ANGLE_MIN_RAD);
+    prop_assert!(
+        s.range_min_m >= 0.0 && s.range_max_m > s.range_min_m && s.range_max_m.is_finite()
+    );
+    prop_assert!(s
+        .ranges_m
+        .iter()
+        .all(|r| !r.is_nan()
+            && (*r == f32::INFINITY || f64::from(*r) >= s.range_min_m * (1.0 - 1e-6))));
+    prop_assert!(s.stamp_s.is_finite() && s.stamp_s >= 0.0);
+    Ok(())
+}
+
+/// An error names a field that is in the message type, in its text as well.
+fn check_named(e: &DecodeError) -> Result<(), TestCaseError> {
+    prop_assert!(!e.field.is_empty() && !e.problem.is_empty());
+    let text = e.to_string();
+    let wanted = format!("field `{}`", e.field);
+    prop_assert!(text.contains(&wanted), "{}", text);
+    Ok(())
+}
+
+/// Every decoder; what they accept must be usable, what they refuse named.
+fn decode_checked(v: &Value) -> Result<(), TestCaseError> {
+    match decode_scan(v) {
+        Ok(s) => check_usable(&s)?,
+        Err(e) => check_named(&e)?,
+    }
+    match decode_odometry(v) {
+        Ok(o) => prop_assert!(
+            o.stamp_s.is_finite()
+                && o.pose.x.is_finite()
+                && o.pose.y.is_finite()
+                && o.pose.theta.is_finite()
+                && o.linear_m_s.is_finite()
+                && o.angular_rad_s.is_finite()
+        ),
+        Err(e) => check_named(&e)?,
+    }
+    match decode_tf(v) {
+        Ok(list) => {
+            for t in list {
+                prop_assert!(
+                    t.stamp_s.is_finite() && t.pose.x.is_finite() && t.pose.theta.is_finite()
+                );
+            }
+        }
+        Err(e) => check_named(&e)?,
+    }
+    match decode_twist(v) {
+        Ok(t) => prop_assert!(t.linear_m_s.is_finite() && t.angular_rad_s.is_finite()),
+        Err(e) => check_named(&e)?,
+    }
+    match decode_float64(v) {
+        Ok(x) => prop_assert!(x.is_finite()),
+        Err(e) => check_named(&e)?,
+    }
+    Ok(())
+}
+
+/// Values a publisher may put where a number belongs: extremes, zeros, NaN as rosbridge
+/// writes it (null), wrong types.
+fn arb_lying_value() -> impl Strategy<Value = Value> {
+    prop_oneof![
+        Just(Value::Null),
+        Just(json!(0.0)),
+        Just(json!(-0.0)),
+        Just(json!(1e-300)),
+        Just(json!(-1e-300)),
+        Just(json!(1e300)),
+        Just(json!(-1e300)),
+        Just(json!(f64::MAX)),
+        Just(json!(f64::MIN)),
+        Just(json!(f64::MIN_POSITIVE)),
+        Just(json!(u64::MAX)),
+        Just(json!(i64::MIN)),
+        Just(json!(1e9)),
+        Just(json!(-1)),
+        Just(json!("1.5")),
+        Just(json!([])),
+        Just(json!({})),
+        Just(json!(true)),
+        (-10.0f64..10.0).prop_map(|x| json!(x)),
+        any::<f64>().prop_map(|x| json!(x)),
+    ]
+}
+
+/// The dotted paths of every field our decoders read.
+const PATHS: &[&str] = &[
+    "angle_min",
+    "angle_increment",
+    "range_min",
+    "range_max",
+    "ranges",
+    "header",
+    "header.stamp",
+    "header.stamp.secs",
+    "header.stamp.nsecs",
+    "header.stamp.sec",
+    "header.stamp.nanosec",
+    "header.frame_id",
+    "pose.pose.position.x",
+    "pose.pose.orientation.z",
+    "pose.pose.orientation.w",
+    "twist.twist.linear.x",
+    "twist.twist.angular.z",
+    "transforms",
+    "linear.x",
+    "angular.z",
+    "data",
+];
+
+/// Replaces (or, with `None`, removes) the field at a dotted path, where its parent exists.
+fn set_path(root: &mut Value, path: &str, v: Option<Value>) {
+    let mut keys: Vec<&str> = path.split('.').collect();
+    let Some(last) = keys.pop() else { return };
+    let mut at = root;
+    for k in keys {
+        match at.get_mut(k) {
+            Some(next) => at = next,
+            None => return,
+        }
+    }
+    if let Some(obj) = at.as_object_mut() {
+        match v {
+            Some(v) => obj.insert(last.to_owned(), v),
+            None => obj.remove(last),
+        };
+    }
+}
+
+/// A valid message of each type, for mutating.
+fn arb_base() -> impl Strategy<Value = Value> {
+    prop_oneof![
+        Just(value(ROS1_SCAN)),
+        Just(value(ROS2_SCAN)),
+        Just(value(ODOM)),
+        Just(value(TF)),
+        Just(encode_twist(VelocityCommand {
+            linear_m_s: 0.2,
+            angular_rad_s: -0.1
+        })),
+        Just(encode_float64(0.5)),
+    ]
+}
+
+/// Ranges as publishers send them, mixed: finite, negative, zero, null, wrong types.
+fn arb_ranges() -> impl Strategy<Value = Value> {
+    let one = prop_oneof![
+        4 => (0.0f64..10.0).prop_map(|x| json!(x)),
+        1 => arb_lying_value(),
+    ];
+    prop_oneof![
+        proptest::collection::vec(one, 0..40).prop_map(Value::Array),
+        // Many beams of one value: the count is real JSON, never a claim to allocate for.
+        (0usize..3000).prop_map(|n| Value::Array(vec![json!(1.0); n])),
+    ]
+}
+
+proptest! {
+    #![proptest_config(fuzz::config())]
+
+    #[test]
+    fn fuzz_rosbridge_any_text_never_panics(text in any::<String>()) {
+        fuzz::within("rosbridge any text", move || -> Result<(), TestCaseError> {
+            if let Ok(super::super::protocol::Incoming::Publish { msg, .. }) =
+                super::super::protocol::parse_incoming(&text)
+            {
+                decode_checked(&msg)?;
+            }
+            if let Ok(v) = serde_json::from_str::<Value>(&text) {
+                decode_checked(&v)?;
+            }
+            Ok(())
+        })?;
+    }
+
+    #[test]
+    fn fuzz_rosbridge_lenient_json_tokens(parts in prop::collection::vec(prop_oneof![
+        Just("\""), Just("\\"), Just("NaN"), Just("-Infinity"), Just("Infinity"), Just("["),
+        Just("]"), Just("{\"op\":\"publish\",\"topic\":\"/scan\",\"msg\":"), Just(","),
+        Just("é"), Just("1.5"), Just("}"), Just("\"ranges\":"), Just("{"), Just(":"), Just("Na"),
+    ], 0..40)) {
+        fuzz::within("rosbridge lenient json", move || {
+            let _ = super::super::protocol::parse_incoming(&parts.concat());
+        });
+    }
+
+    #[test]
+    fn fuzz_rosbridge_messages_any_json(v in any_json()) {
+        fuzz::within("rosbridge any json", move || -> Result<(), TestCaseError> {
+            decode_checked(&v)?;
+            let mut scan = value(ROS1_SCAN);
+            scan["header"] = v.clone();
+            decode_checked(&scan)?;
+            scan["ranges"] = v;
+            decode_checked(&scan)
+        })?;
+    }
+
+    #[test]
+    fn fuzz_rosbridge_messages_fields_that_lie(
+        base in arb_base(),
+        edits in prop::collection::vec((0..PATHS.len(), prop::option::weighted(0.9, arb_lying_value())), 1..5),
+        ranges in prop::option::of(arb_ranges()),
+        as_text in any::<bool>(),
+    ) {
+        fuzz::within("rosbridge lying fields", move || -> Result<(), TestCaseError> {
+            let mut v = base;
+            for (i, value) in edits {
+                set_path(&mut v, PATHS[i], value);
+            }
+            if let Some(r) = ranges {
+                set_path(&mut v, "ranges", Some(r));
+            }
+            if as_text {
+                // Through the wire, nulls as Python writes NaN: the lenient path.
+                let text = format!(r#"{{"op":"publish","topic":"/x","msg":{v}}}"#).replace("null", "NaN");
+                if let Ok(super::super::protocol::Incoming::Publish { msg, .. }) =
+                    super::super::protocol::parse_incoming(&text)
+                {
+                    decode_checked(&msg)?;
+                }
+            }
+            decode_checked(&v)
+        })?;
+    }
+
+    #[test]
+    fn fuzz_rosbridge_deep_json_is_an_error_not_a_stack_overflow(
+        depth in 1usize..5000,
+        open in prop_oneof![Just("["), Just("{\"msg\":"), Just("{\"op\":\"publish\",\"topic\":\"/t\",\"msg\":")],
+        nan in any::<bool>(),
+        closed in any::<bool>(),
+    ) {
+        fuzz::within("rosbridge deep json", move || {
+            let close = if open == "[" { "]" } else { "}" };
+            let leaf = if nan { "NaN" } else { "1" };
+            let mut text = open.repeat(depth) + leaf;
+            if closed {
+                text += &close.repeat(depth);
+            }
+            // serde_json refuses nesting past 128: an error, whatever the depth.
+            let r = super::super::protocol::parse_incoming(&text);
+            if depth > 200 {
+                assert!(r.is_err(), "depth {depth} accepted");
+            }
+        });
     }
 }

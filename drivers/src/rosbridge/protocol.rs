@@ -288,4 +288,73 @@ mod tests {
         let e = parse_incoming(r#"{"op":"publish","msg":{}}"#).unwrap_err();
         assert_eq!(e.to_string(), "`publish` without string field `topic`");
     }
+
+    mod fuzz_tests {
+        use proptest::prelude::*;
+        use serde_json::{json, Value};
+
+        use super::super::*;
+        use crate::test_support::fuzz;
+
+        /// What a field of an operation may hold: the right type, a wrong one, or absent.
+        fn arb_field() -> impl Strategy<Value = Option<Value>> {
+            prop::option::weighted(
+                0.8,
+                prop_oneof![
+                    // No `l`, `n` or `u`: replacing null by NaN must not touch strings.
+                    "[a-k/_]{0,10}".prop_map(Value::String),
+                    Just(json!("publish")),
+                    Just(json!("status")),
+                    Just(json!("error")),
+                    Just(Value::Null),
+                    Just(json!(3)),
+                    Just(json!(1e300)),
+                    Just(json!([])),
+                    Just(json!({"data": 1.0})),
+                    Just(json!(true)),
+                ],
+            )
+        }
+
+        proptest! {
+            #![proptest_config(fuzz::config())]
+
+            #[test]
+            fn fuzz_rosbridge_protocol_ops_with_fields_of_any_type(
+                op in arb_field(), topic in arb_field(), msg in arb_field(),
+                level in arb_field(), id in arb_field(), extra in arb_field(),
+                python_nan in any::<bool>(),
+            ) {
+                fuzz::within("rosbridge protocol ops", move || -> Result<(), TestCaseError> {
+                    let mut obj = serde_json::Map::new();
+                    for (k, v) in [("op", op), ("topic", topic), ("msg", msg), ("level", level),
+                        ("id", id), ("values", extra)] {
+                        if let Some(v) = v {
+                            obj.insert(k.into(), v);
+                        }
+                    }
+                    let mut text = Value::Object(obj.clone()).to_string();
+                    if python_nan {
+                        text = text.replace("null", "NaN");
+                    }
+                    match parse_incoming(&text) {
+                        Ok(Incoming::Publish { topic, .. }) => {
+                            prop_assert_eq!(obj.get("op"), Some(&json!("publish")));
+                            prop_assert_eq!(obj.get("topic"), Some(&Value::String(topic)));
+                        }
+                        Ok(Incoming::Status { .. }) => prop_assert_eq!(obj.get("op"), Some(&json!("status"))),
+                        Ok(Incoming::Other { op }) => prop_assert_eq!(obj.get("op"), Some(&Value::String(op))),
+                        Err(ProtocolError::NoOp) => prop_assert!(!matches!(obj.get("op"), Some(Value::String(_)))),
+                        Err(ProtocolError::MissingField { op, field }) => {
+                            prop_assert_eq!(op, "publish");
+                            prop_assert!(field == "topic" || field == "msg");
+                            prop_assert!(!matches!(obj.get(field), Some(Value::String(_))) || field == "msg");
+                        }
+                        Err(ProtocolError::Json(e)) => prop_assert!(false, "valid JSON refused: {}", e),
+                    }
+                    Ok(())
+                })?;
+            }
+        }
+    }
 }

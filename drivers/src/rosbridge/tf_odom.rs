@@ -37,6 +37,13 @@ impl TfOdometry {
             }
             _ => (0.0, 0.0),
         };
+        // A jump between poses near f64::MAX overflows: no speed is better than an infinite
+        // one (the engine reads speeds as numbers, and inf - inf is NaN).
+        let (linear_m_s, angular_rad_s) = if linear_m_s.is_finite() && angular_rad_s.is_finite() {
+            (linear_m_s, angular_rad_s)
+        } else {
+            (0.0, 0.0)
+        };
         self.last = Some((t.pose, t.stamp_s));
         Some(Odometry {
             stamp_s: t.stamp_s,
@@ -78,5 +85,15 @@ mod tests {
         assert_eq!(second.pose, Pose2::new(0.1, 0.0, 0.2));
         assert!((second.angular_rad_s - 0.4).abs() < 1e-12);
         assert!((second.linear_m_s - 0.2 * 0.1_f64.cos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tf_jump_across_f64_range_gave_an_infinite_speed() {
+        let mut t = TfOdometry::new("odom", "base_link");
+        t.accept(&[tf("odom", "base_link", 1.0, Pose2::new(f64::MAX, 0.0, 0.0))]);
+        let o = t
+            .accept(&[tf("odom", "base_link", 2.0, Pose2::new(f64::MIN, 0.0, 0.0))])
+            .unwrap();
+        assert_eq!((o.linear_m_s, o.angular_rad_s), (0.0, 0.0));
     }
 }
