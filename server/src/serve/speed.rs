@@ -4,6 +4,9 @@ use serde::{Deserialize, Serialize, Serializer};
 
 /// The fastest real-time factor accepted; beyond it, `max` is the honest name.
 pub const MAX_FACTOR: f64 = 1000.0;
+/// The slowest: ten wall seconds per simulated second, slow enough to watch every step.
+/// A smaller factor (`1e-300`) would leave the mission frozen with no way to tell.
+pub const MIN_FACTOR: f64 = 0.1;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Speed {
@@ -27,13 +30,13 @@ impl Speed {
         Self::factor(factor)
     }
 
-    /// A factor in (0, MAX_FACTOR].
+    /// A factor from [`MIN_FACTOR`] to [`MAX_FACTOR`].
     pub fn factor(factor: f64) -> Result<Speed, String> {
-        if factor.is_finite() && factor > 0.0 && factor <= MAX_FACTOR {
+        if (MIN_FACTOR..=MAX_FACTOR).contains(&factor) {
             Ok(Speed::Factor(factor))
         } else {
             Err(format!(
-                "speed {factor}: must be a factor in (0, {MAX_FACTOR}] or max"
+                "speed {factor}: must be a factor from {MIN_FACTOR} to {MAX_FACTOR}, or max"
             ))
         }
     }
@@ -85,6 +88,11 @@ mod tests {
         assert!(Speed::parse("-1").is_err());
         assert!(Speed::parse("NaN").is_err());
         assert!(Speed::parse("1e9").is_err());
+        assert_eq!(Speed::parse("0.1x"), Ok(Speed::Factor(MIN_FACTOR)));
+        assert_eq!(Speed::parse("1000"), Ok(Speed::Factor(MAX_FACTOR)));
+        assert!(Speed::parse("0.09x")
+            .unwrap_err()
+            .contains("from 0.1 to 1000"));
         assert_eq!(SpeedJson::Number(5.0).to_speed(), Ok(Speed::Factor(5.0)));
         assert_eq!(SpeedJson::Text("max".into()).to_speed(), Ok(Speed::Max));
     }
