@@ -144,3 +144,181 @@ impl PatchRequest {
             .transpose()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::serve::speed::{MAX_FACTOR, MIN_FACTOR};
+
+    #[test]
+    fn patch_speed_1e_minus_300_froze_the_mission() {
+        // Accepted before: ten wall seconds per simulated second at 0.1x, 1e300 at 1e-300.
+        let patch: PatchRequest = serde_json::from_str(r#"{"speed": 1e-300}"#).unwrap();
+        let e = patch.speed().unwrap_err();
+        assert!(
+            e.message.starts_with("speed ") && e.message.contains("from 0.1 to 1000"),
+            "{e}"
+        );
+        let start: StartRequest = serde_json::from_str(r#"{"speed": "0.01x"}"#).unwrap();
+        let defaults = Defaults {
+            world: world_names()[0].to_string(),
+            speed: Speed::Factor(1.0),
+        };
+        assert!(start.to_setup(&defaults, None).is_err());
+        for ok in ["0.1", "\"0.1x\"", "1000", "\"max\""] {
+            let patch: PatchRequest =
+                serde_json::from_str(&format!(r#"{{"speed": {ok}}}"#)).unwrap();
+            assert!(patch.speed().is_ok(), "{ok}");
+        }
+        assert_eq!((MIN_FACTOR, MAX_FACTOR), (0.1, 1000.0));
+    }
+}
+
+#[cfg(test)]
+mod fuzz_tests {
+    use drivers::test_support::fuzz;
+    use proptest::prelude::*;
+    use serde_json::{json, Value};
+
+    use super::{world_names, Defaults, PatchRequest, Speed, StartRequest};
+    use crate::serve::speed::{MAX_FACTOR, MIN_FACTOR};
+
+    /// What a client may put in a field: right and wrong types, extremes, NaN-like text.
+    fn arb_value() -> impl Strategy<Value = Value> {
+        prop_oneof![
+            Just(Value::Null),
+            Just(json!(true)),
+            Just(json!(0)),
+            Just(json!(-1)),
+            Just(json!(1e-300)),
+            Just(json!(1e300)),
+            Just(json!(f64::MAX)),
+            Just(json!(u64::MAX)),
+            Just(json!(0.1)),
+            Just(json!(0.09999)),
+            Just(json!(1000)),
+            Just(json!(1000.0001)),
+            Just(json!("max")),
+            Just(json!("MAX")),
+            Just(json!("10x")),
+            Just(json!("1e-300x")),
+            Just(json!("NaN")),
+            Just(json!("inf")),
+            Just(json!("-0x")),
+            Just(json!(" 2.5 ")),
+            Just(json!("office")),
+            Just(json!("../../etc/passwd")),
+            Just(json!("combined")),
+            Just(json!("nearest-frontier")),
+            Just(json!([])),
+            Just(json!({})),
+            (0.0f64..200.0).prop_map(|x| json!(x)),
+            any::<f64>().prop_map(|x| json!(x)),
+            "[a-z0-9.x-]{0,8}".prop_map(Value::String),
+        ]
+    }
+
+    /// A body as a client sends it: known fields and unknown ones, any values.
+    fn arb_body() -> impl Strategy<Value = String> {
+        let key = prop_oneof![
+            Just("world"),
+            Just("strategy"),
+            Just("lambda_obj"),
+            Just("lambda_map"),
+            Just("lambda_dist"),
+            Just("seed"),
+            Just("speed"),
+            Just("Speed"),
+            Just("extra"),
+        ];
+        let object = proptest::collection::vec((key, arb_value()), 0..6).prop_map(|fields| {
+            Value::Object(fields.into_iter().map(|(k, v)| (k.to_owned(), v)).collect()).to_string()
+        });
+        prop_oneof![
+            8 => object,
+            // Raw text: not JSON, truncated, nested, another type.
+            1 => any::<String>(),
+            1 => (1usize..300).prop_map(|n| "{\"speed\":".repeat(n) + "1" + &"}".repeat(n)),
+            1 => Just("[1, 2]".to_string()),
+        ]
+    }
+
+    /// The handlers read a body like this (api.rs: serde_json, the error with its path).
+    fn body<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let value = serde_path_to_error::deserialize(&mut de).map_err(|e| e.to_string())?;
+        de.end().map_err(|e| e.to_string())?;
+        Ok(value)
+    }
+
+    fn check_speed(s: Speed) -> Result<(), TestCaseError> {
+        if let Speed::Factor(f) = s {
+            prop_assert!(
+                (MIN_FACTOR..=MAX_FACTOR).contains(&f),
+                "speed {} accepted",
+                f
+            );
+        }
+        Ok(())
+    }
+
+    fn check_weights(w: crate::engine::Weights) -> Result<(), TestCaseError> {
+        for v in [w.lambda_obj, w.lambda_map, w.lambda_dist] {
+            prop_assert!(v.is_finite() && v >= 0.0);
+        }
+        Ok(())
+    }
+
+    /// A refusal names the field (or the rule across the weights) it is about.
+    fn check_named(message: &str) -> Result<(), TestCaseError> {
+        let fields = ["world", "strategy", "lambda_", "speed"];
+        prop_assert!(fields.iter().any(|f| message.starts_with(f)), "{}", message);
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_start_request_bodies(text in arb_body(), real in any::<bool>()) {
+            fuzz::within("start request", move || -> Result<(), TestCaseError> {
+                let Ok(request) = body::<StartRequest>(&text) else {
+                    return Ok(());
+                };
+                let defaults = Defaults { world: world_names()[0].to_string(), speed: Speed::Max };
+                match request.to_setup(&defaults, real.then_some("pioneer")) {
+                    Ok(setup) => {
+                        check_speed(setup.speed)?;
+                        if real {
+                            prop_assert_eq!(setup.speed, Speed::Factor(1.0));
+                        }
+                        check_weights(setup.spec.weights)?;
+                    }
+                    Err(e) => check_named(&e.message)?,
+                }
+                Ok(())
+            })?;
+        }
+
+        #[test]
+        fn fuzz_patch_request_bodies(text in arb_body()) {
+            fuzz::within("patch request", move || -> Result<(), TestCaseError> {
+                let Ok(request) = body::<PatchRequest>(&text) else {
+                    return Ok(());
+                };
+                let current = crate::engine::Strategy::Combined.weights();
+                match request.weights(current) {
+                    Ok(Some(w)) => check_weights(w)?,
+                    Ok(None) => {}
+                    Err(e) => check_named(&e.message)?,
+                }
+                match request.speed() {
+                    Ok(Some(s)) => check_speed(s)?,
+                    Ok(None) => prop_assert!(request.speed.is_none()),
+                    Err(e) => check_named(&e.message)?,
+                }
+                Ok(())
+            })?;
+        }
+    }
+}
