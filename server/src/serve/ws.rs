@@ -122,7 +122,7 @@ pub async fn serve_client(socket: WebSocket, state: Arc<AppState>) {
             incoming = stream.next() => {
                 match incoming {
                     Some(Ok(WsMessage::Text(t))) => {
-                        if t.as_str().contains("\"ping\"") {
+                        if is_ping(t.as_str()) {
                             let _ = out.text(&Message::Pong);
                         }
                     }
@@ -279,4 +279,78 @@ fn delta(out: &Out, live: &Live, sent: &mut Sent) -> Push {
         sent.last_status_s = t;
     }
     all_ok(pushes)
+}
+
+/// Longest client text read as JSON: a ping is 15 bytes; longer text is ignored unread.
+const MAX_CLIENT_TEXT: usize = 1024;
+
+/// Whether a client's text is `{"type": "ping"}` (other fields ignored); all other text is
+/// ignored (docs/websocket.md). Any text merely containing `"ping"` used to count.
+fn is_ping(text: &str) -> bool {
+    text.len() <= MAX_CLIENT_TEXT
+        && serde_json::from_str::<serde_json::Value>(text)
+            .is_ok_and(|v| v.get("type").and_then(|t| t.as_str()) == Some("ping"))
+}
+
+#[cfg(test)]
+mod fuzz_tests {
+    use drivers::test_support::fuzz;
+    use proptest::prelude::*;
+
+    use super::*;
+
+    #[test]
+    fn text_that_only_mentions_ping_was_answered() {
+        assert!(is_ping(r#"{"type":"ping"}"#));
+        assert!(is_ping(r#" { "type" : "ping", "t": 3 } "#));
+        assert!(!is_ping(r#"{"type":"pong","note":"ping"}"#));
+        assert!(!is_ping(r#""ping""#));
+        assert!(!is_ping(&format!(
+            r#"{{"type":"ping","pad":"{}"}}"#,
+            "x".repeat(2000)
+        )));
+    }
+
+    fn arb_text() -> impl Strategy<Value = String> {
+        prop_oneof![
+            Just(r#"{"type":"ping"}"#.to_string()),
+            (any::<String>(), any::<String>())
+                .prop_map(|(a, b)| format!(r#"{{"type":{a:?},{b:?}:"ping"}}"#)),
+            (1usize..400).prop_map(|n| "{\"type\":".repeat(n) + "\"ping\"" + &"}".repeat(n)),
+            (1usize..3000).prop_map(|n| "[".repeat(n)),
+            any::<String>(),
+            proptest::collection::vec(
+                prop_oneof![
+                    Just("{"),
+                    Just("}"),
+                    Just("\"type\""),
+                    Just(":"),
+                    Just("\"ping\""),
+                    Just(","),
+                    Just("null"),
+                    Just("\\")
+                ],
+                0..30
+            )
+            .prop_map(|v| v.concat()),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(fuzz::config())]
+
+        #[test]
+        fn fuzz_ws_client_text(text in arb_text()) {
+            fuzz::within("ws client text", move || -> Result<(), TestCaseError> {
+                let ping = is_ping(&text);
+                // Answered only for a JSON object whose type is "ping".
+                let parsed: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+                let expected = text.len() <= MAX_CLIENT_TEXT
+                    && parsed.is_some_and(|v| v.get("type") == Some(&serde_json::json!("ping")));
+                prop_assert_eq!(ping, expected, "{:?}", text);
+                prop_assert!(!ping || (text.contains("\"ping\"") && text.contains("\"type\"")));
+                Ok(())
+            })?;
+        }
+    }
 }
