@@ -271,11 +271,11 @@ fn check_usable(s: &RosScan) -> Result<(), TestCaseError> {
     prop_assert!(
         s.range_min_m >= 0.0 && s.range_max_m > s.range_min_m && s.range_max_m.is_finite()
     );
+    // Compared as the f32 the ranges are: a range_min of 1e-300 is 0 there.
     prop_assert!(s
         .ranges_m
         .iter()
-        .all(|r| !r.is_nan()
-            && (*r == f32::INFINITY || f64::from(*r) >= s.range_min_m * (1.0 - 1e-6))));
+        .all(|r| !r.is_nan() && (*r == f32::INFINITY || *r >= s.range_min_m as f32)));
     prop_assert!(s.stamp_s.is_finite() && s.stamp_s >= 0.0);
     Ok(())
 }
