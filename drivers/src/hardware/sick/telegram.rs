@@ -9,6 +9,9 @@ use crate::types::{LaserScan, Pose2};
 
 /// Angles in the telegram are in 1/10000 degree.
 const ANGLE_UNITS_PER_DEG: f64 = 10_000.0;
+/// Smallest scale factor accepted (scanners send 1 or 2 mm per unit). A tiny one, such as
+/// the subnormal CoLa A `00000001`, made every range 0 m once in f32.
+const MIN_SCALE: f32 = 1e-6;
 /// Most beams a scan may have; above every SICK scanner, bounds work on garbage.
 pub const MAX_BEAMS: usize = 10_000;
 
@@ -227,7 +230,7 @@ impl ScanTelegram {
         if let Some(expected) = expected_beams.filter(|&e| e != n) {
             return bad(format!("DIST1 has {n} values, expected {expected}"));
         }
-        if !(c.scale.is_finite() && c.scale > 0.0 && c.offset.is_finite()) {
+        if !(c.scale.is_finite() && c.scale >= MIN_SCALE && c.offset.is_finite()) {
             return bad(format!("scale {} offset {}", c.scale, c.offset));
         }
         let step_deg = f64::from(c.angular_step) / ANGLE_UNITS_PER_DEG;

@@ -275,6 +275,21 @@ fn nine_encoders_were_read_as_eight_and_the_rest_as_the_wrong_fields() {
 }
 
 #[test]
+fn subnormal_scale_factor_gave_zero_ranges() {
+    // Found by fuzz_sick_scan_fields_that_lie at 20000 cases: scale `1` is the f32 bits
+    // 0x00000001 (1.4e-45), positive and finite, so accepted; every range became 0 m.
+    let text = String::from_utf8_lossy(COLA_A_SCAN).replace("DIST1 3F800000", "DIST1 1");
+    let Reply::Scan { telegram, .. } = Reply::decode(Dialect::ColaA, text.as_bytes()).unwrap()
+    else {
+        panic!("not a scan");
+    };
+    let err = telegram
+        .to_scan(LaserModel::Lms1xx, Pose2::default(), None)
+        .unwrap_err();
+    assert!(err.to_string().contains("scale"), "{err}");
+}
+
+#[test]
 fn framers_hold_at_most_one_telegram_of_garbage() {
     let mut a = Decoder::new(Dialect::ColaA);
     a.push(&[STX]);
