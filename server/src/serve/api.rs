@@ -13,7 +13,7 @@ use tokio::sync::oneshot;
 
 use super::error::ApiError;
 use super::mission_thread::{Control, Reply};
-use super::setup::{PatchRequest, StartRequest};
+use super::setup::{parse_body, PatchRequest, StartRequest};
 use super::status::MissionStatus;
 use super::AppState;
 
@@ -59,31 +59,11 @@ async fn ask<T>(state: &AppState, make: impl FnOnce(Reply<T>) -> Control) -> Res
         .map_err(|_| ApiError::unavailable("the mission thread has stopped"))?
 }
 
-/// Parses a JSON body; an empty one is the default request. Errors name the field.
-fn body<T: serde::de::DeserializeOwned + Default>(bytes: &Bytes) -> Result<T, ApiError> {
-    if bytes.iter().all(u8::is_ascii_whitespace) {
-        return Ok(T::default());
-    }
-    let mut de = serde_json::Deserializer::from_slice(bytes);
-    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        if matches!(path.as_str(), "" | "." | "?") {
-            ApiError::bad_request(format!("request body: {inner}"))
-        } else {
-            ApiError::bad_request(format!("request body: {path}: {inner}"))
-        }
-    })?;
-    de.end()
-        .map_err(|e| ApiError::bad_request(format!("request body: {e}")))?;
-    Ok(value)
-}
-
 pub async fn start(
     State(state): State<Arc<AppState>>,
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
-    let request: StartRequest = body(&bytes)?;
+    let request: StartRequest = parse_body(&bytes)?;
     let setup = request.to_setup(&state.defaults, state.robot.as_deref())?;
     ask(&state, |r| Control::Start(Box::new(setup), r))
         .await
@@ -127,7 +107,7 @@ pub async fn patch(
     State(state): State<Arc<AppState>>,
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
-    let request: PatchRequest = body(&bytes)?;
+    let request: PatchRequest = parse_body(&bytes)?;
     let current = state.live.borrow().status.weights;
     let weights = request.weights(current)?;
     let speed = request.speed()?;

@@ -145,6 +145,26 @@ impl PatchRequest {
     }
 }
 
+/// Parses a JSON body; an empty one is the default request. Errors name the field.
+pub fn parse_body<T: serde::de::DeserializeOwned + Default>(bytes: &[u8]) -> Result<T, ApiError> {
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        return Ok(T::default());
+    }
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if matches!(path.as_str(), "" | "." | "?") {
+            ApiError::bad_request(format!("request body: {inner}"))
+        } else {
+            ApiError::bad_request(format!("request body: {path}: {inner}"))
+        }
+    })?;
+    de.end()
+        .map_err(|e| ApiError::bad_request(format!("request body: {e}")))?;
+    Ok(value)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,12 +263,12 @@ mod fuzz_tests {
         ]
     }
 
-    /// The handlers read a body like this (api.rs: serde_json, the error with its path).
-    fn body<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        let value = serde_path_to_error::deserialize(&mut de).map_err(|e| e.to_string())?;
-        de.end().map_err(|e| e.to_string())?;
-        Ok(value)
+    /// What the handlers do with a body; a refusal names the body.
+    fn body<T: serde::de::DeserializeOwned + Default>(text: &str) -> Result<T, String> {
+        super::parse_body(text.as_bytes()).map_err(|e| {
+            assert!(e.message.starts_with("request body"), "{}", e.message);
+            e.message
+        })
     }
 
     fn check_speed(s: Speed) -> Result<(), TestCaseError> {
