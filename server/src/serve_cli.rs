@@ -175,6 +175,12 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         // The first line of stdout, for people and for scripts (tests read the port here).
         println!("listening on http://{local}");
         tracing::info!("open http://{local} in a browser to watch the mission");
+        if !is_loopback(&local) && args.allow_host.is_empty() {
+            tracing::warn!(
+                "requests are served by IP address only: to reach this server by a host name, \
+                 start it with --allow-host NAME (other names are refused, docs/security.md)"
+            );
+        }
         let robot = robot_file.as_ref().map(connect_robot).transpose()?;
         if let Some(r) = &robot {
             tracing::info!(

@@ -126,8 +126,11 @@ pub async fn patch(
 }
 
 pub async fn ws(State(state): State<Arc<AppState>>, upgrade: WebSocketUpgrade) -> Response {
+    // Clients send pings only: a frame (or a message) over 64 KiB is refused before it is
+    // buffered, so a thousand connections cannot each hold the 16 MiB default.
     upgrade
         .max_message_size(64 * 1024)
+        .max_frame_size(64 * 1024)
         .on_upgrade(move |socket| super::ws::serve_client(socket, state))
 }
 
