@@ -57,6 +57,22 @@ pub fn within<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'sta
     }
 }
 
+/// `wire` cut into consecutive pieces of the given sizes (each at least 1 byte; the last
+/// piece takes what is left), as bytes arrive from a link: framers are fed each piece.
+pub fn pieces<'a>(wire: &'a [u8], sizes: &'a [usize]) -> impl Iterator<Item = &'a [u8]> + 'a {
+    let mut rest = wire;
+    let mut sizes = sizes.iter().copied();
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
+        let (now, later) = rest.split_at(n);
+        rest = later;
+        Some(now)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +82,13 @@ mod tests {
         assert_eq!(within("add", || 1 + 1), 2);
         let caught = std::panic::catch_unwind(|| within("boom", || panic!("boom")));
         assert!(caught.is_err());
+    }
+
+    #[test]
+    fn pieces_cover_the_wire_in_order() {
+        let wire = [1u8, 2, 3, 4, 5, 6];
+        let cut: Vec<&[u8]> = pieces(&wire, &[2, 0, 1]).collect();
+        assert_eq!(cut, vec![&[1, 2][..], &[3], &[4], &[5, 6]]);
+        assert_eq!(pieces(&[], &[3]).count(), 0);
     }
 }

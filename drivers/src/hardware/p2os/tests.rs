@@ -212,13 +212,8 @@ const MAX_BUFFERED: usize = 3 + super::packet::MAX_COUNT;
 /// the payloads, checking the buffer bound after every drain.
 fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
     let mut got = Vec::new();
-    let mut rest = wire;
-    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
-    while !rest.is_empty() {
-        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
-        let (now, later) = rest.split_at(n);
+    for now in fuzz::pieces(wire, chunks) {
         d.push(now);
-        rest = later;
         while let Some(p) = d.next_packet() {
             got.push(p);
         }

@@ -312,13 +312,10 @@ fn framers_hold_at_most_one_telegram_of_garbage() {
 /// the telegrams, checking after every drain that the buffer holds at most one telegram.
 fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
     let mut got = Vec::new();
-    let (mut rest, mut pushed) = (wire, 0);
-    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
-    while !rest.is_empty() {
-        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
-        let (now, later) = rest.split_at(n);
+    let mut pushed = 0;
+    for now in fuzz::pieces(wire, chunks) {
         d.push(now);
-        (rest, pushed) = (later, pushed + n);
+        pushed += now.len();
         while let Some(t) = d.next_telegram() {
             // (CoLa A may frame an empty telegram, STX ETX: not SOPAS, an error later.)
             prop_assert!(t.len() <= MAX_TELEGRAM);

@@ -188,13 +188,8 @@ fn visca_message_cut_short_no_longer_swallows_the_next() {
 /// the messages, checking after every drain that the buffer holds less than one message.
 fn feed(d: &mut Decoder, wire: &[u8], chunks: &[usize]) -> Result<Vec<Vec<u8>>, TestCaseError> {
     let mut got = Vec::new();
-    let mut rest = wire;
-    let mut sizes = chunks.iter().copied().chain(std::iter::once(usize::MAX));
-    while !rest.is_empty() {
-        let n = sizes.next().unwrap_or(usize::MAX).clamp(1, rest.len());
-        let (now, later) = rest.split_at(n);
+    for now in fuzz::pieces(wire, chunks) {
         d.push(now);
-        rest = later;
         while let Some(m) = d.next_message() {
             prop_assert!(m.len() >= 2 && m.len() <= MAX_MESSAGE, "{:02X?}", m);
             prop_assert!(m[0] & 0x80 != 0 && m.last() == Some(&TERMINATOR));
