@@ -184,18 +184,6 @@ mod fuzz {
         "{image: m.pgm, resolution: 0.1, origin: [0.0, 0.0], mode: scale}\n",
     ];
 
-    /// A 12 x 12 px room: a black border around white floor.
-    fn room_pgm() -> Vec<u8> {
-        let mut bytes = b"P5\n12 12\n255\n".to_vec();
-        for y in 0..12 {
-            for x in 0..12 {
-                let border = x == 0 || y == 0 || x == 11 || y == 11;
-                bytes.push(if border { 0 } else { 254 });
-            }
-        }
-        bytes
-    }
-
     /// Writes the YAML next to a valid image and loads it as a world on a guarded thread; an
     /// error is one short line naming the YAML.
     fn load(dir: &TempDir, yaml: Vec<u8>) -> Result<(), TestCaseError> {
@@ -217,7 +205,7 @@ mod fuzz {
 
     fn dir(tag: &str) -> TempDir {
         let dir = TempDir::new(tag);
-        dir.write("m.pgm", room_pgm());
+        dir.write("m.pgm", crate::world::tests::room_pgm(12));
         dir
     }
 

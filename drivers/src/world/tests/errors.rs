@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use super::{assert_error, square_room, TempDir};
+use super::{assert_error, room_pgm, square_room, TempDir};
 use crate::{Pose2, World};
 
 fn parse(text: &str) -> Result<World, crate::WorldError> {
@@ -169,22 +169,10 @@ fn write_map(dir: &TempDir, yaml: &str, image: Option<&[u8]>) -> std::path::Path
 
 const GOOD_YAML: &str = "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
 
-/// A 12x12 px room: a 1-pixel black border around white floor.
-fn room_pgm() -> Vec<u8> {
-    let mut bytes = b"P5\n12 12\n255\n".to_vec();
-    for y in 0..12 {
-        for x in 0..12 {
-            let border = x == 0 || y == 0 || x == 11 || y == 11;
-            bytes.push(if border { 0 } else { 254 });
-        }
-    }
-    bytes
-}
-
 #[test]
 fn map_files() {
     let dir = TempDir::new("map-errors");
-    let ok = World::load(&write_map(&dir, GOOD_YAML, Some(&room_pgm())), None).unwrap();
+    let ok = World::load(&write_map(&dir, GOOD_YAML, Some(&room_pgm(12))), None).unwrap();
     assert!(ok.is_map_world());
     assert!(ok.objects.is_empty());
 
@@ -213,7 +201,7 @@ fn map_files() {
         &["image missing.pgm: cannot read"],
     );
 
-    let pgm = room_pgm();
+    let pgm = room_pgm(12);
     let yaml = write_map(&dir, GOOD_YAML, Some(&pgm[..pgm.len() - 5]));
     assert_error(World::load(&yaml, None), &["image m.pgm: truncated"]);
     let mut long = pgm.clone();

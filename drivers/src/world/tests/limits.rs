@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use super::{assert_error, square_room, TempDir};
+use super::{assert_error, room_pgm, square_room, TempDir};
 use crate::world::limits;
 use crate::World;
 
@@ -85,17 +85,6 @@ fn world_with_100000_objects_is_refused() {
 }
 
 const YAML: &str = "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n";
-
-fn room_pgm(side: usize) -> Vec<u8> {
-    let mut bytes = format!("P5\n{side} {side}\n255\n").into_bytes();
-    for y in 0..side {
-        for x in 0..side {
-            let border = x == 0 || y == 0 || x == side - 1 || y == side - 1;
-            bytes.push(if border { 0 } else { 254 });
-        }
-    }
-    bytes
-}
 
 #[test]
 fn map_resolution_1e300_or_1000_is_refused() {

@@ -13,6 +13,18 @@ pub(crate) fn shared_map(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/maps")).join(name)
 }
 
+/// A `side` x `side` px map room: a 1-pixel black border around white floor (binary PGM).
+pub(crate) fn room_pgm(side: usize) -> Vec<u8> {
+    let mut bytes = format!("P5\n{side} {side}\n255\n").into_bytes();
+    for y in 0..side {
+        for x in 0..side {
+            let border = x == 0 || y == 0 || x == side - 1 || y == side - 1;
+            bytes.push(if border { 0 } else { 254 });
+        }
+    }
+    bytes
+}
+
 /// A scratch directory removed on drop.
 pub(crate) struct TempDir(pub PathBuf);
 
