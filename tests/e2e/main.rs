@@ -8,6 +8,7 @@ mod browser;
 mod cdp;
 mod cli;
 mod experiment;
+mod golden_results;
 mod localization;
 mod missions;
 mod robot;

@@ -111,17 +111,6 @@ fn same_seed_gives_the_same_mission() {
     );
 }
 
-#[test]
-fn office_and_house_are_explored_too() {
-    for world in ["office", "house"] {
-        let r = run_builtin(world, Strategy::Combined, 1);
-        println!("{}", r.summary_line());
-        assert_eq!(r.collisions, 0, "{world}");
-        assert!(r.laser_coverage >= 0.98, "{world}: {}", r.summary_line());
-        assert!(r.camera_coverage >= 0.93, "{world}: {}", r.summary_line());
-    }
-}
-
 /// The classical baselines complete the laser map of every built-in world without collision
 /// (seed 1), with the same robot, sensors and sweeps as the paper's method.
 #[test]
