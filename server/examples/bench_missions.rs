@@ -5,7 +5,7 @@
 //! phase, rooms).
 
 use drivers::World;
-use server::engine::Strategy;
+use engine::Strategy;
 use server::mission::{self, MissionResult, MissionSpec};
 
 fn main() -> anyhow::Result<()> {

@@ -5,13 +5,13 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 use drivers::{OdometryNoise, Pose2, World};
 
-use crate::engine::localization::LocalizationMode;
-use crate::engine::{Strategy, SweepPolicy, Weights};
 use crate::export::SemanticMap;
 use crate::mission::{self, MissionSpec};
 use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
+use engine::localization::LocalizationMode;
+use engine::{Strategy, SweepPolicy, Weights};
 
 #[derive(Debug, Parser)]
 #[command(

@@ -1,6 +1,7 @@
 //! Mission control for autonomous indoor exploration robots.
 //!
-//! - [`engine`]: the sans-IO exploration engine.
+//! The exploration engine itself is the `engine` crate (sans-IO); this crate runs it.
+//!
 //! - [`mission`]: a headless mission (simulator + engine) run as fast as the machine allows,
 //!   and its figures against ground truth.
 //! - [`experiment`]: many missions in parallel, their results as CSV, summary and plots.
@@ -9,7 +10,6 @@
 //!   subcommand (the OpenCV recogniser on a camera or video file).
 
 pub mod cli;
-pub mod engine;
 pub mod experiment;
 pub mod export;
 pub mod mission;

@@ -7,13 +7,13 @@ use clap::Args;
 use drivers::World;
 
 use crate::cli::UsageError;
-use crate::engine::Strategy;
 use crate::mission::MissionSpec;
 use crate::serve::auth::token_weakness;
 use crate::serve::listener::ConnectionLimits;
 use crate::serve::setup::{Defaults, MissionSetup};
 use crate::serve::speed::Speed;
 use crate::serve::{is_loopback, RealRobot, ServeConfig, Server};
+use engine::Strategy;
 
 #[derive(Debug, Args, Clone)]
 pub struct ServeArgs {

@@ -6,8 +6,8 @@
 
 use std::path::PathBuf;
 
+use engine::Strategy;
 use serde_json::Value;
-use server::engine::Strategy;
 
 use crate::support::run_builtin;
 

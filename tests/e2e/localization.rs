@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use drivers::World;
-use server::engine::localization::LocalizationMode;
-use server::engine::Strategy;
+use engine::localization::LocalizationMode;
+use engine::Strategy;
 use server::mission::{self, MissionSpec};
 use server::replay::{carmen, noisy_odometry, replay};
 

@@ -1,7 +1,7 @@
 //! Whole missions on the built-in worlds against ground truth (paper, section 5).
 
 use drivers::World;
-use server::engine::Strategy;
+use engine::Strategy;
 use server::mission::{self, MissionSpec};
 
 use crate::support::run_builtin;
@@ -50,8 +50,7 @@ fn presets_behave_as_section_5_says_on_pacom() {
             let world = World::builtin("pacom").unwrap().unwrap();
             let mut spec = MissionSpec::new(world, strategy, seed);
             spec.sim.odometry = drivers::OdometryNoise::EXACT;
-            spec.engine.localization.mode =
-                server::engine::localization::LocalizationMode::Odometry;
+            spec.engine.localization.mode = engine::localization::LocalizationMode::Odometry;
             mission::run(&spec).unwrap()
         };
         let vision = run(Strategy::Vision);

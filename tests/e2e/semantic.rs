@@ -1,7 +1,7 @@
 //! The semantic layer on whole missions (paper, sections 3, 4 and 5.4): objects found with
 //! calibrated uncertainty, the improvement phase, and rooms.
 
-use server::engine::Strategy;
+use engine::Strategy;
 
 use crate::support::run_builtin;
 

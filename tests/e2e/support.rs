@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use drivers::World;
-use server::engine::Strategy;
+use engine::Strategy;
 use server::mission::{self, MissionResult, MissionSpec};
 
 pub fn run_builtin(world: &str, strategy: Strategy, seed: u64) -> MissionResult {

@@ -162,7 +162,7 @@ fn run_one(plan: &Plan, task: &Task) -> Run {
     let keep_trajectory = plan.seeds.first() == Some(&task.seed);
     let mut trajectory: Vec<[f64; 2]> = Vec::new();
     let start = Instant::now();
-    let observe = |_: &drivers::Simulator, engine: &crate::engine::Engine| {
+    let observe = |_: &drivers::Simulator, engine: &engine::Engine| {
         // The engine's trajectory only grows: copy what is new since the last step.
         let points = engine.trajectory();
         if keep_trajectory && points.len() > trajectory.len() {
@@ -221,7 +221,7 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::Strategy;
+    use engine::Strategy;
 
     #[test]
     fn a_failed_mission_is_an_error_run_with_its_message() {

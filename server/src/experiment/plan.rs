@@ -7,7 +7,7 @@ use drivers::World;
 
 use super::ExperimentArgs;
 use crate::cli::UsageError;
-use crate::engine::Strategy;
+use engine::Strategy;
 
 /// The strategies an experiment may compare: the paper's presets and the classical baselines.
 pub const STRATEGY_NAMES: [&str; 5] = [

@@ -7,9 +7,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{Area, DrawResult, FRONTIER_COLOUR, VISION_COLOUR};
-use crate::engine::Dominant;
 use crate::mission::MissionResult;
 use drivers::World;
+use engine::Dominant;
 
 /// The longer side of the world is this many pixels (at most [`MAX_PX_PER_M`] per metre).
 const WORLD_PX: f64 = 800.0;

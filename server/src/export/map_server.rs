@@ -1,9 +1,9 @@
 //! The occupancy grid in ROS map_server format (a PGM image and its YAML), so that the map
 //! opens in ROS tools (`map_server`, rviz).
 
-use crate::engine::geometry::GridGeometry;
-use crate::engine::visibility::CellStates;
-use crate::engine::Occupancy;
+use engine::geometry::GridGeometry;
+use engine::visibility::CellStates;
+use engine::Occupancy;
 
 /// The PGM (binary, 8-bit): free 254, occupied 0, unknown 205, as map_saver writes them; the
 /// image's first row is the map's top row. `grid` is the engine's grid or a published copy.
@@ -39,7 +39,7 @@ pub fn yaml(g: &GridGeometry, image: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::testgrid::TestGrid;
+    use engine::testgrid::TestGrid;
 
     #[test]
     fn pgm_rows_are_top_first_with_map_saver_values() {

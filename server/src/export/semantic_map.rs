@@ -4,12 +4,12 @@
 use base64::Engine as _;
 use serde::Serialize;
 
-use crate::engine::geometry::GridGeometry;
-use crate::engine::grid::OccupancyGrid;
-use crate::engine::objects::ellipse::Ellipse;
-use crate::engine::objects::Track;
-use crate::engine::rooms::RoomMap;
-use crate::engine::{
+use engine::geometry::GridGeometry;
+use engine::grid::OccupancyGrid;
+use engine::objects::ellipse::Ellipse;
+use engine::objects::Track;
+use engine::rooms::RoomMap;
+use engine::{
     Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint,
 };
 
@@ -82,8 +82,8 @@ pub struct ImageExport {
 pub struct RoomsExport {
     /// Two bytes per cell, little-endian: the room id, 0 where the cell is in no room.
     pub labels: String,
-    pub rooms: Vec<crate::engine::rooms::Room>,
-    pub doors: Vec<crate::engine::rooms::Door>,
+    pub rooms: Vec<engine::rooms::Room>,
+    pub doors: Vec<engine::rooms::Door>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

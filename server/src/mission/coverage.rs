@@ -8,7 +8,7 @@
 
 use drivers::TruthGrid;
 
-use crate::engine::{Occupancy, OccupancyGrid, ViewMap};
+use engine::{Occupancy, OccupancyGrid, ViewMap};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coverage {
@@ -49,8 +49,8 @@ pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Cover
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::geometry::GridGeometry;
-    use crate::engine::grid::{Occupancy, OccupancyParams};
+    use engine::geometry::GridGeometry;
+    use engine::grid::{Occupancy, OccupancyParams};
 
     #[test]
     fn coverage_counts_observed_and_seen_truth_cells() {
@@ -80,7 +80,7 @@ mod tests {
             ],
         );
         let mut view = ViewMap::new(g);
-        let fan = crate::engine::visibility::Fan {
+        let fan = engine::visibility::Fan {
             origin: nalgebra::Point2::new(0.025, 0.025),
             start_rad: 0.0,
             end_rad: 0.0,

@@ -7,9 +7,9 @@ use std::collections::HashSet;
 use drivers::{Pose2, World};
 use serde::Serialize;
 
-use crate::engine::geometry::Cell;
-use crate::engine::grid::{Occupancy, OccupancyGrid};
-use crate::engine::localization::{LocalizationEvent, LocalizationMode, LocalizationStats};
+use engine::geometry::Cell;
+use engine::grid::{Occupancy, OccupancyGrid};
+use engine::localization::{LocalizationEvent, LocalizationMode, LocalizationStats};
 
 /// Absolute trajectory error over a run's samples (no alignment: the map frame starts at
 /// the true start pose, so the estimate and the truth share their frame).
@@ -164,8 +164,8 @@ pub fn map_accuracy(truth_walls: &HashSet<Cell>, grid: &OccupancyGrid) -> MapAcc
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::geometry::GridGeometry;
-    use crate::engine::grid::OccupancyParams;
+    use engine::geometry::GridGeometry;
+    use engine::grid::OccupancyParams;
 
     #[test]
     fn ate_is_rms_and_max() {

@@ -6,7 +6,6 @@ pub mod localization_score;
 pub mod objects_score;
 pub mod result;
 pub mod rooms_score;
-pub mod seed;
 pub mod stepper;
 
 use std::time::Instant;
@@ -14,9 +13,9 @@ use std::time::Instant;
 use drivers::{SimConfig, Simulator, World};
 pub use stepper::{engine_for, pump, StepReport, Stepper};
 
-use crate::engine::rooms::RoomMap;
-use crate::engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
 use crate::export::SemanticMap;
+use engine::rooms::RoomMap;
+use engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
 pub use result::{
     DecisionTimes, GoalSummary, ImprovementSummary, MissionOutcome, MissionResult, ObjectsReport,
     SeriesSample,
@@ -58,7 +57,7 @@ impl MissionSpec {
 #[derive(Debug, thiserror::Error)]
 pub enum MissionError {
     #[error(transparent)]
-    Engine(#[from] crate::engine::EngineError),
+    Engine(#[from] engine::EngineError),
     #[error("simulator: {0}")]
     Simulator(#[from] drivers::SimError),
     #[error("robot driver: {0}")]

@@ -9,8 +9,8 @@ use drivers::WorldObject;
 use nalgebra::Point2;
 use serde::Serialize;
 
-use crate::engine::objects::ellipse::{contains, CHI2_2DOF_95};
-use crate::engine::objects::Track;
+use engine::objects::ellipse::{contains, CHI2_2DOF_95};
+use engine::objects::Track;
 
 /// A track farther than this from a true object of its label does not find it.
 pub const MATCH_RADIUS_M: f64 = 0.5;
@@ -105,7 +105,7 @@ pub fn score(truth: &[WorldObject], tracks: &[Track]) -> ObjectScores {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::objects::kalman::PositionFilter;
+    use engine::objects::kalman::PositionFilter;
     use nalgebra::Matrix2;
 
     fn object(label: &str, x: f64, y: f64) -> WorldObject {

@@ -6,10 +6,8 @@ use drivers::Pose2;
 use serde::Serialize;
 
 use super::objects_score::ObjectScores;
-use crate::engine::objects::ObjectStats;
-use crate::engine::{
-    CandidateSource, Dominant, EngineStats, GoalOutcome, Outcome, SweepPolicy, Weights,
-};
+use engine::objects::ObjectStats;
+use engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, Outcome, SweepPolicy, Weights};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use drivers::World;
 use serde::Serialize;
 
-use crate::engine::rooms::RoomMap;
+use engine::rooms::RoomMap;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RoomScores {

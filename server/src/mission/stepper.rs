@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use drivers::{ActuatorCommand, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator};
 
-use super::{seed, MissionError, MissionSpec};
-use crate::engine::{Engine, EngineConfig};
+use super::{MissionError, MissionSpec};
+use engine::{seed, Engine, EngineConfig};
 
 #[derive(Debug)]
 pub struct Stepper {

@@ -16,15 +16,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::engine::grid::{OccupancyGrid, OccupancyParams};
-use crate::engine::localization::{
-    LocalizationMode, LocalizationParams, LocalizationStats, Localizer,
-};
 use crate::mission::localization_score::{Ate, AteAccumulator};
 use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
 use carmen::LogScan;
+use engine::grid::{OccupancyGrid, OccupancyParams};
+use engine::localization::{LocalizationMode, LocalizationParams, LocalizationStats, Localizer};
 
 #[derive(Debug, Args, Clone)]
 pub struct ReplayArgs {

@@ -11,8 +11,8 @@ use std::time::Instant;
 
 use drivers::{ActuatorCommand, DriverError, Pose2, RobotDriver, SensorFrame, Simulator};
 
-use crate::engine::Engine;
 use crate::mission::{pump, MissionError, StepReport};
+use engine::Engine;
 
 /// The simulator and what only a simulator has.
 #[derive(Debug)]

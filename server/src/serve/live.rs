@@ -6,13 +6,13 @@ use std::sync::Arc;
 
 use super::messages::{DecisionMsg, GridMsg, PoseMsg, RoomsMsg};
 use super::status::MissionStatus;
-use crate::engine::geometry::GridGeometry;
-use crate::engine::rooms::RoomMap;
-use crate::engine::visibility::CellStates;
-use crate::engine::{ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint};
 use crate::export::semantic_map::{GoalExport, ObjectExport, CELL_FREE, CELL_OCCUPIED};
 use crate::mission::SeriesSample;
 use crate::snapshot::GoalKind;
+use engine::geometry::GridGeometry;
+use engine::rooms::RoomMap;
+use engine::visibility::CellStates;
+use engine::{ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint};
 
 /// Tiles are this many cells on a side.
 pub const TILE_SIZE: usize = 32;

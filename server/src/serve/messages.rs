@@ -3,10 +3,10 @@
 use serde::Serialize;
 
 use super::status::MissionStatus;
-use crate::engine::rooms::{Door, Room};
-use crate::engine::{CandidateSource, Dominant};
 use crate::export::semantic_map::ObjectExport;
 use crate::mission::SeriesSample;
+use engine::rooms::{Door, Room};
+use engine::{CandidateSource, Dominant};
 
 pub const PROTOCOL: u32 = 1;
 

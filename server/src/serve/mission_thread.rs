@@ -26,7 +26,7 @@ use super::status::{MissionStatus, RobotStatus};
 mod controls;
 mod rooms;
 mod safety;
-use crate::engine::Weights;
+use engine::Weights;
 
 pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
 

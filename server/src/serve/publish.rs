@@ -8,9 +8,9 @@ use super::live::Live;
 use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy};
 use super::mission_thread::{COVERAGE_PERIOD, SERIES_PERIOD_S};
 use super::served::{known_coverage, Mission};
-use crate::engine::{GoalOutcome, MissionPhase};
 use crate::export::semantic_map::{export_goals, export_objects, grid_layers};
 use crate::mission::{coverage, SeriesSample};
+use engine::{GoalOutcome, MissionPhase};
 
 impl Mission {
     /// Fills the parts of `next` that changed, and the events of what happened since.
@@ -161,7 +161,7 @@ impl Mission {
     }
 }
 
-fn decision_msg(engine: &crate::engine::Engine, t: f64, seq: u64) -> DecisionMsg {
+fn decision_msg(engine: &engine::Engine, t: f64, seq: u64) -> DecisionMsg {
     let candidates = engine.last_candidates();
     let goal = engine
         .goals()
@@ -171,20 +171,19 @@ fn decision_msg(engine: &crate::engine::Engine, t: f64, seq: u64) -> DecisionMsg
     let weights = engine.config().weights;
     let grid = engine.grid();
     let g = *grid.geometry();
-    let frontiers =
-        crate::engine::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
-            .regions
-            .iter()
-            .map(|r| {
-                r.cells
-                    .iter()
-                    .map(|&i| {
-                        let c = g.center_of(g.cell_at(i));
-                        [c.x, c.y]
-                    })
-                    .collect()
-            })
-            .collect();
+    let frontiers = engine::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
+        .regions
+        .iter()
+        .map(|r| {
+            r.cells
+                .iter()
+                .map(|&i| {
+                    let c = g.center_of(g.cell_at(i));
+                    [c.x, c.y]
+                })
+                .collect()
+        })
+        .collect();
     DecisionMsg {
         t,
         seq,

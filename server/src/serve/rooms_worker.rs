@@ -8,7 +8,7 @@ use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 
 use super::live::GridLayers;
-use crate::engine::rooms::{segment_rooms, RoomMap, RoomParams};
+use engine::rooms::{segment_rooms, RoomMap, RoomParams};
 
 #[derive(Debug)]
 pub(super) struct Job {
@@ -93,8 +93,8 @@ impl RoomsWorker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::geometry::GridGeometry;
     use crate::export::semantic_map::{CELL_FREE, CELL_OCCUPIED};
+    use engine::geometry::GridGeometry;
 
     /// Two 1 m rooms side by side, joined by a door in the wall between them.
     fn two_rooms() -> GridLayers {

@@ -14,7 +14,7 @@ use super::messages::{EventKind, EventMsg};
 use super::setup::MissionSetup;
 use super::speed::Speed;
 use super::status::{Figures, MissionState, MissionStatus};
-use crate::engine::{Engine, GoalOutcome, MissionPhase, Outcome};
+use engine::{Engine, GoalOutcome, MissionPhase, Outcome};
 
 /// Longest stretch of stepping before the thread looks at its commands again.
 const STEP_BUDGET: Duration = Duration::from_millis(40);

@@ -5,8 +5,8 @@ use serde::Deserialize;
 
 use super::error::ApiError;
 use super::speed::{Speed, SpeedJson};
-use crate::engine::{Strategy, Weights};
 use crate::mission::MissionSpec;
+use engine::{Strategy, Weights};
 
 /// The body of `POST /api/mission/start`; every field optional.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -282,7 +282,7 @@ mod fuzz_tests {
         Ok(())
     }
 
-    fn check_weights(w: crate::engine::Weights) -> Result<(), TestCaseError> {
+    fn check_weights(w: engine::Weights) -> Result<(), TestCaseError> {
         for v in [w.lambda_obj, w.lambda_map, w.lambda_dist] {
             prop_assert!(v.is_finite() && v >= 0.0);
         }
@@ -326,7 +326,7 @@ mod fuzz_tests {
                 let Ok(request) = body::<PatchRequest>(&text) else {
                     return Ok(());
                 };
-                let current = crate::engine::Strategy::Combined.weights();
+                let current = engine::Strategy::Combined.weights();
                 match request.weights(current) {
                     Ok(Some(w)) => check_weights(w)?,
                     Ok(None) => {}

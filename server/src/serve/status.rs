@@ -4,8 +4,8 @@ use drivers::DeviceHealth;
 use serde::Serialize;
 
 use super::speed::Speed;
-use crate::engine::Weights;
 use crate::mission::SeriesSample;
+use engine::Weights;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -66,7 +66,7 @@ impl Default for MissionStatus {
             mission_id: 0,
             world: String::new(),
             strategy: String::new(),
-            weights: crate::engine::Strategy::Combined.weights(),
+            weights: engine::Strategy::Combined.weights(),
             seed: 0,
             speed: Speed::Factor(1.0),
             figures: Figures::default(),

@@ -10,11 +10,11 @@ pub mod service;
 
 use drivers::Pose2;
 
-use crate::engine::geometry::GridGeometry;
-use crate::engine::grid::OccupancyGrid;
-use crate::engine::rooms::{Door, Room, RoomMap};
-use crate::engine::{Dominant, Engine};
 use crate::export::semantic_map::{export_objects, grid_layers, occupancy_bytes, ObjectExport};
+use engine::geometry::GridGeometry;
+use engine::grid::OccupancyGrid;
+use engine::rooms::{Door, Room, RoomMap};
+use engine::{Dominant, Engine};
 
 /// Why the robot went to a goal, which is its colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

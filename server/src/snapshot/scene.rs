@@ -7,8 +7,8 @@ use renderer::{
 
 use super::layers::{Layer, Layers};
 use super::{GoalKind, MapSnapshot};
-use crate::engine::rooms::RoomKind;
 use crate::export::semantic_map::{CELL_FREE, CELL_OCCUPIED};
+use engine::rooms::RoomKind;
 
 pub const UNKNOWN: Rgba = Rgba::rgb(205, 205, 205);
 pub const FREE: Rgba = Rgba::rgb(255, 255, 255);
@@ -352,11 +352,11 @@ fn rooms(s: &mut Scene, map: &MapSnapshot, unit: f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::geometry::GridGeometry;
     use crate::export::semantic_map::CELL_UNKNOWN;
     use crate::snapshot::request::SnapshotRequest;
     use crate::snapshot::{prepare, MapSnapshot};
     use drivers::Pose2;
+    use engine::geometry::GridGeometry;
 
     /// 4 x 3 cells: a free 2 x 1 strip with a wall right of it, unknown around.
     fn map() -> MapSnapshot {

@@ -14,8 +14,8 @@ use super::super::speed::Speed;
 use super::super::status::MissionStatus;
 use super::safety::fault_reason;
 use super::{Control, MissionThread, Reply};
-use crate::engine::Weights;
 use crate::mission::{engine_for, Stepper};
+use engine::Weights;
 
 impl MissionThread {
     /// Answers `reply` with `result` and, when it succeeded, publishes and sends the status.
@@ -185,7 +185,7 @@ impl MissionThread {
     pub(super) fn start_real(
         &mut self,
         setup: &MissionSetup,
-    ) -> Result<(crate::engine::Engine, Drive), ApiError> {
+    ) -> Result<(engine::Engine, Drive), ApiError> {
         let health = self
             .driver()
             .map(|d| d.health())

@@ -3,12 +3,12 @@ use std::sync::{Arc, Mutex};
 use drivers::{ActuatorCommand, DriverError, RobotDriver, RobotSpec, SensorFrame, World};
 
 use super::controls::patch;
-use crate::engine::Strategy;
 use crate::mission::{engine_for, MissionSpec};
 use crate::serve::drive::{Drive, RealDrive};
 use crate::serve::served::Mission;
 use crate::serve::setup::MissionSetup;
 use crate::serve::speed::Speed;
+use engine::Strategy;
 
 /// A robot whose clock the test moves by hand, and that sends nothing.
 #[derive(Debug)]

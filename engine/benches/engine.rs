@@ -1,0 +1,160 @@
+//! The engine's kernels at three map scales (`cargo bench -p server --bench engine`):
+//! pacom (62 m²), a generated office of 40 x 30 m, and willow.json (58 x 47 m, from
+//! ../shared/maps). Each state is a real mission's, stopped part-way: one whole decision
+//! (cells, costmap, Dijkstra, sampling and scoring of 50 candidates), laser integration of one
+//! scan, one view-map update, frontier extraction, one scan matched against the map.
+
+// A benchmark: a failed expectation in its setup is a failed run.
+#![allow(clippy::expect_used)]
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+#[path = "../examples/support/sim_mission.rs"]
+mod sim_mission;
+use drivers::{CameraState, LaserScan, SensorFrame, World};
+use engine::frontier::find_frontiers;
+use engine::localization::ScanMatcher;
+use engine::{Engine, Strategy, ViewMap};
+use sim_mission::SimMission;
+
+/// A 40 x 30 m office: a 2 m corridor across the middle, eight 5 x 14 m rooms on each side
+/// through 1.2 m doors.
+fn large_office() -> World {
+    let mut walls = vec![vec![
+        [0.0, 0.0],
+        [40.0, 0.0],
+        [40.0, 30.0],
+        [0.0, 30.0],
+        [0.0, 0.0],
+    ]];
+    for k in 0..8 {
+        let x0 = 5.0 * k as f64;
+        for y in [14.0, 16.0] {
+            walls.push(vec![[x0, y], [x0 + 1.9, y]]);
+            walls.push(vec![[x0 + 3.1, y], [x0 + 5.0, y]]);
+        }
+        if k > 0 {
+            walls.push(vec![[x0, 0.0], [x0, 14.0]]);
+            walls.push(vec![[x0, 16.0], [x0, 30.0]]);
+        }
+    }
+    let json = serde_json::json!({
+        "name": "large-office",
+        "walls": walls,
+        "start": {"x": 2.0, "y": 15.0, "theta": 0.0}
+    });
+    World::from_json_str(
+        &json.to_string(),
+        std::path::Path::new("."),
+        "large-office",
+        None,
+    )
+    .expect("the generated office is a valid world")
+}
+
+struct State {
+    name: &'static str,
+    engine: Engine,
+    scan: LaserScan,
+    camera: CameraState,
+}
+
+/// Runs a combined mission for `sim_s` simulated seconds and keeps its engine and its last
+/// scan and camera frame.
+fn mission_state(name: &'static str, world: World, sim_s: f64) -> State {
+    let mut mission = SimMission::new(world, Strategy::Combined, 1).expect("mission");
+    let (mut scan, mut camera) = (None, None);
+    while mission.sim.time_s() < sim_s && mission.engine.outcome().is_none() {
+        mission
+            .step(|f| match f {
+                SensorFrame::Laser(s) => scan = Some(s.clone()),
+                SensorFrame::Camera(c) => camera = Some(*c),
+                _ => {}
+            })
+            .expect("step");
+    }
+    State {
+        name,
+        engine: mission.engine,
+        scan: scan.expect("a scan"),
+        camera: camera.expect("a camera frame"),
+    }
+}
+
+fn kernels(c: &mut Criterion) {
+    let willow_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/maps/willow.json");
+    let mut states = vec![
+        mission_state(
+            "pacom",
+            World::builtin("pacom").expect("built in").expect("valid"),
+            120.0,
+        ),
+        mission_state("large-office", large_office(), 1500.0),
+    ];
+    match World::load(std::path::Path::new(willow_path), None) {
+        Ok(w) => states.push(mission_state("willow", w, 5000.0)),
+        Err(e) => eprintln!("willow skipped: {e}"),
+    }
+    for s in &states {
+        let g = s.engine.grid().geometry();
+        eprintln!("{}: {} x {} cells", s.name, g.width, g.height);
+        c.bench_function(&format!("{}/decision", s.name), |b| {
+            b.iter_batched(
+                || s.engine.clone(),
+                |mut e| black_box(e.decide_once()),
+                BatchSize::LargeInput,
+            )
+        });
+        c.bench_function(&format!("{}/laser_scan", s.name), |b| {
+            b.iter_batched(
+                || s.engine.grid().clone(),
+                |mut grid| {
+                    grid.integrate_scan(&s.scan, &s.scan.odom_pose)
+                        .expect("the office fits the grid");
+                    black_box(grid)
+                },
+                BatchSize::LargeInput,
+            )
+        });
+        let spec = drivers::RobotSpec::default();
+        c.bench_function(&format!("{}/view_map_update", s.name), |b| {
+            b.iter_batched(
+                || s.engine.view_map().clone(),
+                |mut view| {
+                    let fan =
+                        ViewMap::camera_fan(&spec.camera, &s.camera.odom_pose, s.camera.pan_rad);
+                    black_box(view.observe(s.engine.grid(), &fan))
+                },
+                BatchSize::LargeInput,
+            )
+        });
+        c.bench_function(&format!("{}/frontiers", s.name), |b| {
+            b.iter(|| black_box(find_frontiers(s.engine.grid(), 12)))
+        });
+        // One scan matched against the map from a prior 6 cm and 0.02 rad off, as after a
+        // stretch of drift (the matcher's buffers kept between iterations, as in the engine).
+        let localizer = s.engine.localization();
+        let p = localizer.pose_in_map(&s.scan.odom_pose);
+        let prior = drivers::Pose2::new(p.x + 0.05, p.y - 0.03, p.theta + 0.02);
+        let mut matcher = ScanMatcher::default();
+        c.bench_function(&format!("{}/scan_match", s.name), |b| {
+            b.iter(|| {
+                black_box(matcher.match_scan(
+                    localizer.params(),
+                    s.engine.grid(),
+                    &s.scan,
+                    &prior,
+                    [0.06, 0.02],
+                ))
+            })
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20);
+    targets = kernels
+}
+criterion_main!(benches);

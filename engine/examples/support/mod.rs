@@ -1,0 +1,2 @@
+//! What the engine's examples and benches share.
+pub mod sim_mission;

@@ -1,0 +1,451 @@
+//! Clearance from obstacles and what it means for a circular robot: where it may stand, where it
+//! may pass only carefully, and how much each cell costs to cross.
+
+use super::distance::{DistanceTransform, BEYOND};
+use super::geometry::GridGeometry;
+use super::grid::{Occupancy, OccupancyGrid};
+
+/// How the planner may use a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Traversal {
+    /// Occupied, unknown, or so close to an obstacle that the footprint could touch it.
+    Blocked,
+    /// Closer than the lethal radius but still clear of obstacles: passable at a high cost, so
+    /// that a gap the robot could squeeze through (or did) is never a wall to the planner.
+    Squeeze,
+    /// Passable, but closer to an obstacle than the inflation radius (narrow doors).
+    Tight,
+    /// Clear of obstacles by at least the inflation radius; goals must be here.
+    Clear,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostmapParams {
+    /// Closer than this (cell centre to occupied cell centre) the footprint could touch the
+    /// obstacle: a wall surface lies anywhere in its cell, up to half a cell diagonal away.
+    pub squeeze_radius_m: f64,
+    /// Closer than this to an obstacle the planner avoids the cell unless it must.
+    pub lethal_radius_m: f64,
+    /// Cells farther than this from obstacles are [`Traversal::Clear`].
+    pub inflation_radius_m: f64,
+    /// Beyond the inflation radius, the cost falls from `1 + proximity_weight` to 1 over
+    /// this distance, so paths keep to the middle of corridors.
+    pub proximity_band_m: f64,
+    pub proximity_weight: f64,
+    /// Cost multiplier of [`Traversal::Tight`] cells.
+    pub tight_factor: f64,
+    /// Cost multiplier of [`Traversal::Squeeze`] cells.
+    pub squeeze_factor: f64,
+}
+
+impl CostmapParams {
+    /// The largest clearance any threshold looks at: farther from obstacles than this, every
+    /// cell is [`Traversal::Clear`] with cost factor 1.
+    pub fn max_clearance_m(&self) -> f64 {
+        self.squeeze_radius_m
+            .max(self.lethal_radius_m)
+            .max(self.inflation_radius_m)
+            .max(self.inflation_radius_m + self.proximity_band_m)
+    }
+
+    pub fn for_robot(radius_m: f64) -> Self {
+        Self {
+            // A wall seen by the laser lies anywhere in its cell: half a cell of margin for
+            // that, plus a little for the follower's tracking error.
+            squeeze_radius_m: radius_m + 0.036,
+            lethal_radius_m: radius_m + 0.06,
+            inflation_radius_m: radius_m + 0.17,
+            proximity_band_m: 0.3,
+            proximity_weight: 1.0,
+            tight_factor: 8.0,
+            squeeze_factor: 40.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Costmap {
+    geometry: GridGeometry,
+    params: CostmapParams,
+    /// Distance from each cell centre to the nearest occupied cell centre, exact up to
+    /// [`CostmapParams::max_clearance_m`] and infinite beyond (see [`Costmap::clearance_m`]).
+    clearance_m: Vec<f32>,
+    traversal: Vec<Traversal>,
+    /// [`Costmap::cost_factor`] per cell, precomputed: the planner reads it 16 times per cell.
+    /// Stored with a ring of blocked cells around the grid (see [`Costmap::padded_factors`]).
+    factor: Vec<f32>,
+    /// No cell has a finite factor outside these bounds.
+    factor_range: (f32, f32),
+    /// Working memory of the distance transform, kept for the next rebuild.
+    transform: DistanceTransform,
+}
+
+impl Costmap {
+    pub fn build(grid: &OccupancyGrid, params: CostmapParams) -> Self {
+        let mut costmap = Self::new(params);
+        costmap.rebuild(grid);
+        costmap
+    }
+
+    /// An empty costmap for [`Costmap::rebuild`] to fill. Its buffers are reused by every
+    /// rebuild: on a large map a decision would otherwise allocate (and fault in) several
+    /// grid-sized vectors.
+    pub fn new(params: CostmapParams) -> Self {
+        Self {
+            geometry: GridGeometry::EMPTY,
+            params,
+            clearance_m: Vec::new(),
+            traversal: Vec::new(),
+            factor: Vec::new(),
+            factor_range: (f32::INFINITY, f32::NEG_INFINITY),
+            transform: DistanceTransform::default(),
+        }
+    }
+
+    /// Recomputes every cell from `grid` (whatever geometry it has now).
+    pub fn rebuild(&mut self, grid: &OccupancyGrid) {
+        let geometry = *grid.geometry();
+        let n = geometry.len();
+        self.geometry = geometry;
+        self.clearance_m.resize(n, 0.0);
+        self.traversal.resize(n, Traversal::Blocked);
+        let (w, h) = (geometry.width, geometry.height);
+        let padded = if n == 0 { 0 } else { (w + 2) * (h + 2) };
+        self.factor.resize(padded, f32::INFINITY);
+        if n > 0 {
+            // The ring; the cells inside are all written below.
+            let pw = w + 2;
+            self.factor[..pw].fill(f32::INFINITY);
+            self.factor[(h + 1) * pw..].fill(f32::INFINITY);
+            for y in 1..=h {
+                self.factor[y * pw] = f32::INFINITY;
+                self.factor[y * pw + w + 1] = f32::INFINITY;
+            }
+        }
+        let res = geometry.resolution_m;
+        let params = self.params;
+        // Distances are exact up to one cell more than any threshold needs, so rounding can not
+        // carry a cell beyond the cap across a threshold (see `max_clearance_m`).
+        let cap_cells = (params.max_clearance_m() / res).ceil();
+        let cap_cells = if cap_cells.is_finite() && cap_cells >= 0.0 {
+            cap_cells as usize + 1
+        } else {
+            usize::MAX
+        };
+        let log_odds = grid.log_odds();
+        let free = FreeCells::new(&params, res, cap_cells);
+        self.factor_range = free.factor_range;
+        let (clearance, traversal, factor) =
+            (&mut self.clearance_m, &mut self.traversal, &mut self.factor);
+        self.transform.run(
+            w,
+            h,
+            cap_cells,
+            |i| grid.classify(log_odds[i]) == Occupancy::Occupied,
+            |y, squared| {
+                let row = y * w..(y + 1) * w;
+                let cells = squared
+                    .iter()
+                    .zip(&log_odds[row.clone()])
+                    .zip(&mut clearance[row.clone()])
+                    .zip(traversal[row].iter_mut().zip(&mut factor[padded_row(y, w)]));
+                for (((&d2, &lo), c), (t, f)) in cells {
+                    let cell = free.at(d2);
+                    *c = cell.clearance_m;
+                    (*t, *f) = if grid.classify(lo) == Occupancy::Free {
+                        (cell.traversal, cell.factor)
+                    } else {
+                        (Traversal::Blocked, f32::INFINITY)
+                    };
+                }
+            },
+        );
+    }
+
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    pub fn params(&self) -> &CostmapParams {
+        &self.params
+    }
+
+    #[inline]
+    pub fn traversal(&self, index: usize) -> Traversal {
+        self.traversal[index]
+    }
+
+    /// Distance to the nearest obstacle; infinite when farther than
+    /// [`CostmapParams::max_clearance_m`] (plus a cell), where no threshold cares.
+    #[inline]
+    pub fn clearance_m(&self, index: usize) -> f64 {
+        self.clearance_m[index] as f64
+    }
+
+    /// Lets the robot leave where it stands when it is closer to something than the planner
+    /// allows (after being pushed, or when a wall appears beside it): within `escape_radius_m`
+    /// of it, free cells at least as clear as the robot's own cell become passable, and so do
+    /// the unknown cells under it. Only as clear, never less: the robot can get out, but can
+    /// not creep through a gap narrower than the planner's by escaping step after step.
+    pub fn open_escape(
+        &mut self,
+        grid: &OccupancyGrid,
+        center: nalgebra::Point2<f64>,
+        robot_radius_m: f64,
+        escape_radius_m: f64,
+    ) {
+        let g = self.geometry;
+        let Some(here) = g.index(g.cell_of(center)) else {
+            return;
+        };
+        let own_clearance = (self.clearance_m[here] as f64).min(self.params.squeeze_radius_m);
+        let r = escape_radius_m.max(robot_radius_m);
+        let lo = g.cell_of(center - nalgebra::Vector2::new(r, r));
+        let hi = g.cell_of(center + nalgebra::Vector2::new(r, r));
+        for cy in lo[1]..=hi[1] {
+            for cx in lo[0]..=hi[0] {
+                let Some(i) = g.index([cx, cy]) else { continue };
+                let d = (g.center_of([cx, cy]) - center).norm();
+                let as_clear = self.clearance_m[i] as f64 >= own_clearance - 1e-6;
+                let state = grid.state_at_index(i);
+                let usable = (state == Occupancy::Free && as_clear && d <= r)
+                    || (state == Occupancy::Unknown && d <= robot_radius_m);
+                if usable && self.traversal[i] == Traversal::Blocked {
+                    self.traversal[i] = Traversal::Squeeze;
+                    let value =
+                        factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params)
+                            as f32;
+                    self.factor[padded_index(i, g.width)] = value;
+                }
+            }
+        }
+    }
+
+    /// Cost of crossing a cell, as a multiple of its length; infinite when blocked.
+    #[inline]
+    pub fn cost_factor(&self, index: usize) -> f64 {
+        self.factor[padded_index(index, self.geometry.width)] as f64
+    }
+
+    /// Bounds on the finite cost factors of the cells (all lie within), so on what a step
+    /// costs, for the planner's queue.
+    pub fn factor_range(&self) -> (f64, f64) {
+        (
+            f64::from(self.factor_range.0),
+            f64::from(self.factor_range.1),
+        )
+    }
+
+    /// All cost factors, row-major, on the grid with a ring of blocked (infinite) cells added
+    /// around it: `width + 2` per row, grid cell `(x, y)` at `(y + 1) * (width + 2) + x + 1`.
+    /// Every grid cell has its 8 neighbours there, so the planner needs no bounds checks.
+    /// Empty for an empty grid.
+    #[inline]
+    pub fn padded_factors(&self) -> &[f32] {
+        &self.factor
+    }
+}
+
+/// Index in the padded layout of [`Costmap::padded_factors`] of dense index `index`.
+#[inline]
+pub fn padded_index(index: usize, width: usize) -> usize {
+    (index / width + 1) * (width + 2) + index % width + 1
+}
+
+/// The grid cells of row `y` in the padded layout.
+fn padded_row(y: usize, width: usize) -> std::ops::Range<usize> {
+    let start = (y + 1) * (width + 2) + 1;
+    start..start + width
+}
+
+/// A free cell's clearance, class and cost factor, which depend only on its squared distance
+/// to the nearest obstacle.
+#[derive(Debug, Clone, Copy)]
+struct FreeCell {
+    clearance_m: f32,
+    traversal: Traversal,
+    factor: f32,
+}
+
+impl FreeCell {
+    fn new(squared_cells: u32, res: f64, params: &CostmapParams) -> Self {
+        let clearance_m = if squared_cells == BEYOND {
+            f32::INFINITY
+        } else {
+            (f64::from(squared_cells).sqrt() * res) as f32
+        };
+        let traversal = classify(clearance_m as f64, params);
+        Self {
+            clearance_m,
+            traversal,
+            factor: factor_of(traversal, clearance_m as f64, params) as f32,
+        }
+    }
+}
+
+/// [`FreeCell`]s by squared distance. Below the transform's cap only a few hundred squared
+/// distances occur, so a rebuild works each out once instead of once per cell.
+struct FreeCells {
+    res: f64,
+    params: CostmapParams,
+    table: Vec<FreeCell>,
+    beyond: FreeCell,
+    /// Bounds on the finite factors of the cells in the table and beyond.
+    factor_range: (f32, f32),
+}
+
+/// Squared distances tabulated at most; a larger cap (odd parameters) computes the rest.
+const TABULATED: usize = 1 << 14;
+
+impl FreeCells {
+    fn new(params: &CostmapParams, res: f64, cap_cells: usize) -> Self {
+        let all = cap_cells
+            .checked_mul(cap_cells)
+            .and_then(|sq| sq.checked_add(1));
+        let entries = all.map_or(TABULATED, |n| n.min(TABULATED));
+        let table: Vec<FreeCell> = (0..entries as u32)
+            .map(|d2| FreeCell::new(d2, res, params))
+            .collect();
+        let beyond = FreeCell::new(BEYOND, res, params);
+        let mut factor_range = (f32::INFINITY, f32::NEG_INFINITY);
+        // Squeeze: what `Costmap::open_escape` may add.
+        for f in table
+            .iter()
+            .chain([&beyond])
+            .map(|c| c.factor)
+            .chain([params.squeeze_factor as f32])
+        {
+            if f.is_finite() {
+                factor_range = (factor_range.0.min(f), factor_range.1.max(f));
+            }
+        }
+        // Past the table (odd parameters only) factors are computed as they come, unbounded.
+        if all != Some(entries) {
+            factor_range = (0.0, f32::INFINITY);
+        }
+        Self {
+            res,
+            params: *params,
+            table,
+            beyond,
+            factor_range,
+        }
+    }
+
+    #[inline]
+    fn at(&self, squared_cells: u32) -> FreeCell {
+        match self.table.get(squared_cells as usize) {
+            Some(c) => *c,
+            None if squared_cells == BEYOND => self.beyond,
+            None => FreeCell::new(squared_cells, self.res, &self.params),
+        }
+    }
+}
+
+fn factor_of(traversal: Traversal, clearance_m: f64, p: &CostmapParams) -> f64 {
+    match traversal {
+        Traversal::Blocked => f64::INFINITY,
+        Traversal::Tight => p.tight_factor,
+        Traversal::Squeeze => p.squeeze_factor,
+        Traversal::Clear => {
+            let beyond = clearance_m - p.inflation_radius_m;
+            if beyond >= p.proximity_band_m {
+                1.0
+            } else {
+                1.0 + p.proximity_weight * (1.0 - beyond / p.proximity_band_m)
+            }
+        }
+    }
+}
+
+fn classify(clearance_m: f64, p: &CostmapParams) -> Traversal {
+    if clearance_m < p.squeeze_radius_m {
+        Traversal::Blocked
+    } else if clearance_m < p.lethal_radius_m {
+        Traversal::Squeeze
+    } else if clearance_m < p.inflation_radius_m {
+        Traversal::Tight
+    } else {
+        Traversal::Clear
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testgrid::TestGrid;
+
+    #[test]
+    fn cells_near_walls_are_blocked_then_tight_then_clear() {
+        let mut rows = vec!["#".repeat(30)];
+        for _ in 0..40 {
+            rows.push(format!("#{}", ".".repeat(29)));
+        }
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        let cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let g = *cm.geometry();
+        let at = |x_cells: i64| g.index([x_cells, 20]).expect("inside");
+        assert_eq!(cm.traversal(at(0)), Traversal::Blocked);
+        assert_eq!(
+            cm.traversal(at(5)),
+            Traversal::Blocked,
+            "0.25 m < squeeze 0.286 m"
+        );
+        assert_eq!(
+            cm.traversal(at(6)),
+            Traversal::Squeeze,
+            "0.30 m < lethal 0.31 m"
+        );
+        assert_eq!(cm.traversal(at(7)), Traversal::Tight, "0.35 m");
+        assert_eq!(cm.traversal(at(9)), Traversal::Clear, "0.45 m");
+        assert!(cm.cost_factor(at(9)) > cm.cost_factor(at(20)));
+        assert_eq!(cm.cost_factor(at(20)), 1.0);
+        assert!(cm.cost_factor(at(0)).is_infinite());
+    }
+
+    #[test]
+    fn padded_factors_ring_the_grid_with_blocked_cells() {
+        let grid = TestGrid::from_ascii(1.0, &["...", "..."]).to_occupancy();
+        let cm = Costmap::build(&grid, CostmapParams::for_robot(0.0));
+        let padded = cm.padded_factors();
+        assert_eq!(padded.len(), 5 * 4);
+        for (p, f) in padded.iter().enumerate() {
+            let (x, y) = (p % 5, p / 5);
+            let ring = x == 0 || y == 0 || x == 4 || y == 3;
+            assert_eq!(f.is_infinite(), ring, "at ({x}, {y})");
+        }
+        for i in 0..6 {
+            assert_eq!(padded[padded_index(i, 3)] as f64, cm.cost_factor(i));
+        }
+    }
+
+    #[test]
+    fn escape_opens_only_cells_at_least_as_clear_as_the_robot() {
+        let mut rows = vec!["#".repeat(30)];
+        for _ in 0..40 {
+            rows.push(format!("#{}", ".".repeat(29)));
+        }
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        let mut cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let g = *cm.geometry();
+        let at = |x_cells: i64| g.index([x_cells, 20]).expect("inside");
+        // Robot pushed to 0.20 m from the left wall (cell 4): it may go right, not left.
+        let robot = g.center_of([4, 20]);
+        cm.open_escape(&grid, robot, 0.25, 0.6);
+        assert_eq!(cm.traversal(at(4)), Traversal::Squeeze);
+        assert_eq!(cm.traversal(at(5)), Traversal::Squeeze);
+        assert_eq!(cm.traversal(at(3)), Traversal::Blocked);
+    }
+
+    #[test]
+    fn unknown_cells_are_blocked() {
+        let grid = TestGrid::from_ascii(0.05, &["????", "...."]).to_occupancy();
+        let cm = Costmap::build(&grid, CostmapParams::for_robot(0.0));
+        let top = cm.geometry().index([1, 1]).expect("inside");
+        let bottom = cm.geometry().index([1, 0]).expect("inside");
+        assert_eq!(cm.traversal(top), Traversal::Blocked);
+        assert_eq!(cm.traversal(bottom), Traversal::Clear);
+    }
+}

@@ -1,0 +1,307 @@
+//! Detections, and the uncertainty-reduction phase after exploration (paper, section 4):
+//! go to the closest viewing position of an uncertain object, look, and keep the object
+//! (its filter updated by what the camera saw) or remove it if it was not seen where it
+//! should have been.
+
+use drivers::{ActuatorCommand, Detections, Pose2, VelocityCommand};
+use serde::Serialize;
+
+use super::*;
+use crate::improve::{closest_viewing_pose, ViewingMap};
+use crate::objects::sight::bearing_and_range;
+use crate::objects::TrackId;
+
+/// What one visit found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VisitOutcome {
+    Pending,
+    /// Detected again: the filter was updated.
+    Confirmed,
+    /// Not detected although it should have been seen: removed from the map.
+    Removed,
+    /// Not detected, but the camera could not have seen it (out of view or occluded).
+    NotVisible,
+    /// The viewing position could not be reached.
+    Unreachable,
+}
+
+/// Tracks the improvement phase removed without a visit of their own.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ImprovementCounts {
+    /// Disproved by earlier images (see `ImprovementParams::is_disproved`).
+    pub pruned: u32,
+    /// Still unconfirmed at the end of the phase.
+    pub unconfirmed: u32,
+}
+
+/// One trip of the improvement phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImprovementVisit {
+    pub decided_at_s: f64,
+    pub track: TrackId,
+    pub label: String,
+    pub pose: Pose2,
+    pub travel_m: f64,
+    /// The object's 95 % semi-major axis when the visit was decided, and after it.
+    pub semi_major_before_m: f64,
+    pub semi_major_after_m: Option<f64>,
+    pub outcome: VisitOutcome,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Look {
+    visit: usize,
+    pan_target_rad: f64,
+    started_s: f64,
+    /// When the head reached its target; images before that do not count.
+    settled_s: Option<f64>,
+    images: u32,
+    /// Images in which the object should have been seen.
+    expected: u32,
+    detected: bool,
+}
+
+impl Engine {
+    pub(super) fn observe_detections(&mut self, frame: &Detections) {
+        // The image's pose in the map, and its uncertainty added to every measurement's.
+        let frame = Detections {
+            odom_pose: self.localizer.pose_in_map(&frame.odom_pose),
+            ..frame.clone()
+        };
+        let frame = &frame;
+        let outcome = self.objects.integrate_with_pose_covariance(
+            frame,
+            &self.localizer.covariance(),
+            &self.localizer.map_frame_covariance(),
+            &self.grid,
+            &self.spec.camera,
+        );
+        let State::Looking(look) = &mut self.state else {
+            return;
+        };
+        let Some(settled_s) = look.settled_s else {
+            return;
+        };
+        if frame.stamp_s < settled_s {
+            return;
+        }
+        let target = self.visits[look.visit].track;
+        look.images += 1;
+        if outcome.detected.contains(&target) {
+            look.detected = true;
+        }
+        if outcome.missed.contains(&target) {
+            look.expected += 1;
+        }
+        // A merge may have folded the target into an older track: follow it.
+        if let Some(&(kept, _)) = outcome.merged.iter().find(|(_, gone)| *gone == target) {
+            self.visits[look.visit].track = kept;
+            look.detected |= outcome.detected.contains(&kept);
+        }
+    }
+
+    /// Exploration is over: on to the improvement phase, or done.
+    pub(super) fn end_exploration(
+        &mut self,
+        outcome: Outcome,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
+        self.exploration_end = Some(ExplorationEnd {
+            outcome,
+            t_s: self.now_s,
+        });
+        self.tracks_at_exploration_end = self.objects.tracks().to_vec();
+        self.last_candidates.clear();
+        if !self.config.improvement.enabled {
+            return self.finish(outcome);
+        }
+        let (state, mut commands) = self.improve_next(pose);
+        commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
+        (state, commands)
+    }
+
+    /// Goes to the closest viewing position of any uncertain object; finishes when none is
+    /// left (or none can be reached).
+    pub(super) fn improve_next(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let outcome = self
+            .exploration_end
+            .map_or(Outcome::Complete, |e| e.outcome);
+        let params = self.config.improvement;
+        let disproved: Vec<TrackId> = self
+            .objects
+            .tracks()
+            .iter()
+            .filter(|t| params.is_disproved(t))
+            .map(|t| t.id)
+            .collect();
+        for id in disproved {
+            self.objects.remove(id);
+            self.improvement_counts.pruned += 1;
+        }
+        let uncertain: Vec<TrackId> = self
+            .objects
+            .tracks()
+            .iter()
+            .filter(|t| params.is_uncertain(t))
+            .map(|t| t.id)
+            .collect();
+        if uncertain.is_empty() {
+            return self.finish_improvement(outcome);
+        }
+        self.prepare_travel(pose);
+        let mut best: Option<(TrackId, crate::improve::ViewingPose)> = None;
+        for id in uncertain {
+            let Some(track) = self.objects.get(id) else {
+                continue;
+            };
+            let map = ViewingMap {
+                grid: &self.grid,
+                costmap: &self.costmap,
+                travel: &self.travel,
+            };
+            let view = closest_viewing_pose(track, &params, &self.spec.camera, map);
+            match view {
+                Some(v) if best.is_none_or(|(_, b)| v.travel_m < b.travel_m) => {
+                    best = Some((id, v));
+                }
+                Some(_) => {}
+                None => {
+                    // Nowhere to look from: do not try again.
+                    if let Some(t) = self.objects.get_mut(id) {
+                        t.visits = params.max_visits;
+                        self.visits.push(ImprovementVisit {
+                            decided_at_s: self.now_s,
+                            track: id,
+                            label: t.label.clone(),
+                            pose: *pose,
+                            travel_m: 0.0,
+                            semi_major_before_m: t.map_ellipse().semi_major_m,
+                            semi_major_after_m: None,
+                            outcome: VisitOutcome::Unreachable,
+                        });
+                    }
+                }
+            }
+        }
+        let Some((id, view)) = best else {
+            return self.finish_improvement(outcome);
+        };
+        let Some(cells) = self.travel.path_to(view.pose.position()) else {
+            return self.finish_improvement(outcome);
+        };
+        let Some(track) = self.objects.get_mut(id) else {
+            return self.finish_improvement(outcome);
+        };
+        track.visits += 1;
+        self.visits.push(ImprovementVisit {
+            decided_at_s: self.now_s,
+            track: id,
+            label: track.label.clone(),
+            pose: view.pose,
+            travel_m: view.travel_m,
+            semi_major_before_m: track.map_ellipse().semi_major_m,
+            semi_major_after_m: None,
+            outcome: VisitOutcome::Pending,
+        });
+        let path = Path::from_cells(self.grid.geometry(), &cells, view.pose.position());
+        let nav = Navigation {
+            best_remaining_m: path.length_m(),
+            follower: Follower::new(self.follower_params, path, view.pose.theta),
+            purpose: Purpose::Improve(self.visits.len() - 1),
+            heading_rad: view.pose.theta,
+            last_progress_s: self.now_s,
+            blocked_since_s: None,
+            backing_until_s: None,
+            precise_until_s: f64::NEG_INFINITY,
+        };
+        self.navigate(nav, pose)
+    }
+
+    fn finish_improvement(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {
+        if self.config.improvement.drop_unconfirmed {
+            let min_hits = self.config.improvement.min_hits;
+            let unconfirmed: Vec<TrackId> = self
+                .objects
+                .tracks()
+                .iter()
+                .filter(|t| t.hits < min_hits)
+                .map(|t| t.id)
+                .collect();
+            for id in unconfirmed {
+                self.objects.remove(id);
+                self.improvement_counts.unconfirmed += 1;
+            }
+        }
+        self.finish(outcome)
+    }
+
+    /// At the viewing position: stop and turn the head onto the object.
+    pub(super) fn start_look(
+        &mut self,
+        visit: usize,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
+        let target = self.visits[visit].track;
+        let Some(track) = self.objects.get(target) else {
+            // Merged away or removed meanwhile.
+            self.visits[visit].outcome = VisitOutcome::NotVisible;
+            return self.improve_next(pose);
+        };
+        let (bearing, _) = bearing_and_range(pose, 0.0, track.mean());
+        let camera = &self.spec.camera;
+        let pan_target_rad = bearing.clamp(camera.pan_min_rad, camera.pan_max_rad);
+        let look = Look {
+            visit,
+            pan_target_rad,
+            started_s: self.now_s,
+            settled_s: None,
+            images: 0,
+            expected: 0,
+            detected: false,
+        };
+        (
+            State::Looking(look),
+            vec![
+                ActuatorCommand::Velocity(VelocityCommand::STOP),
+                ActuatorCommand::Pan {
+                    pan_rad: pan_target_rad,
+                },
+            ],
+        )
+    }
+
+    pub(super) fn look(&mut self, mut look: Look, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let params = self.config.improvement;
+        if look.settled_s.is_none() && (self.pan_rad - look.pan_target_rad).abs() < 0.02 {
+            look.settled_s = Some(self.now_s);
+        }
+        let timed_out = self.now_s - look.started_s > params.look_timeout_s;
+        if look.images < params.look_images && !timed_out {
+            return (
+                State::Looking(look),
+                vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
+            );
+        }
+        let visit = &mut self.visits[look.visit];
+        let target = visit.track;
+        visit.outcome = if look.detected {
+            VisitOutcome::Confirmed
+        } else if look.expected > 0 {
+            VisitOutcome::Removed
+        } else {
+            VisitOutcome::NotVisible
+        };
+        if visit.outcome == VisitOutcome::Removed {
+            self.objects.remove(target);
+        } else {
+            visit.semi_major_after_m = self
+                .objects
+                .get(target)
+                .map(|t| t.map_ellipse().semi_major_m);
+        }
+        let (state, mut commands) = self.improve_next(pose);
+        commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
+        (state, commands)
+    }
+}

@@ -1,0 +1,366 @@
+//! The mission state machine on small simulated worlds: it starts, explores, gives up on what it
+//! cannot reach, and ends.
+
+use std::path::Path;
+
+use drivers::{
+    ActuatorCommand, Odometry, Pose2, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator,
+    World,
+};
+
+use super::*;
+use crate::config::Strategy;
+
+fn world(json: &str) -> World {
+    World::from_json_str(json, Path::new("."), "test.json", None).expect("valid test world")
+}
+
+/// Runs engine and simulator together until the engine finishes or `max_s` passes.
+fn run(world: World, max_s: f64) -> (Engine, Simulator) {
+    let mut sim = Simulator::new(world, SimConfig::default()).expect("simulator");
+    let config = EngineConfig {
+        weights: Strategy::Combined.weights(),
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(config, sim.spec().clone()).expect("engine");
+    let mut frames = Vec::new();
+    while engine.outcome().is_none() && sim.time_s() < max_s {
+        frames.clear();
+        sim.poll(&mut frames).expect("poll");
+        for f in &frames {
+            for c in engine.handle(f) {
+                sim.send(&c).expect("send");
+            }
+        }
+        sim.step();
+    }
+    (engine, sim)
+}
+
+fn odometry(t: f64, pose: Pose2) -> SensorFrame {
+    SensorFrame::Odometry(Odometry {
+        stamp_s: t,
+        pose,
+        linear_m_s: 0.0,
+        angular_rad_s: 0.0,
+    })
+}
+
+#[test]
+fn frames_with_non_finite_values_are_rejected_and_change_nothing() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    assert!(engine
+        .handle(&odometry(f64::NAN, Pose2::default()))
+        .is_empty());
+    assert!(engine
+        .handle(&odometry(0.1, Pose2::new(f64::INFINITY, 0.0, 0.0)))
+        .is_empty());
+    assert_eq!(engine.stats().rejected_frames, 2);
+    assert_eq!(engine.pose(), None);
+    assert_eq!(engine.phase(), MissionPhase::Starting);
+}
+
+fn laser(t: f64, pose: Pose2) -> SensorFrame {
+    SensorFrame::Laser(drivers::LaserScan {
+        stamp_s: t,
+        odom_pose: pose,
+        laser_in_robot: Pose2::default(),
+        angle_min_rad: -1.0,
+        angle_increment_rad: 0.1,
+        range_min_m: 0.05,
+        range_max_m: 8.0,
+        ranges_m: vec![2.0; 21],
+    })
+}
+
+/// Regression (issue 16): a scan at x = 1e6 m made the grid ask for 17 TB, at 1e18 m it
+/// panicked with `capacity overflow`. Far poses are refused as bad frames, and a scan the
+/// map could only hold past its cell limit is refused the same way, leaving the map as it was.
+#[test]
+fn scans_the_map_cannot_hold_are_rejected_not_allocated() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    engine.handle(&laser(0.0, Pose2::default()));
+    let before = *engine.grid().geometry();
+    assert!(before.width > 0);
+    for x in [1e6, 1e18, f64::MAX] {
+        engine.handle(&laser(0.1, Pose2::new(x, 0.0, 0.0)));
+    }
+    assert_eq!(engine.stats().rejected_frames, 3);
+    // Within the pose limit, but 90 km from the map: past the grid's cell limit.
+    engine.handle(&laser(0.2, Pose2::new(9e4, 9e4, 0.0)));
+    assert_eq!(engine.stats().rejected_frames, 4);
+    assert_eq!(*engine.grid().geometry(), before);
+    assert!(
+        engine.grid().geometry().len() <= crate::geometry::MAX_GRID_CELLS,
+        "{:?}",
+        engine.grid().geometry()
+    );
+}
+
+#[test]
+fn invalid_weights_are_refused() {
+    let config = EngineConfig {
+        weights: Weights {
+            lambda_obj: -1.0,
+            lambda_map: 1.0,
+            lambda_dist: 0.6,
+        },
+        ..EngineConfig::default()
+    };
+    let err = Engine::new(config, RobotSpec::default()).expect_err("negative weight");
+    assert!(err.to_string().contains("lambda_obj"), "{err}");
+}
+
+#[test]
+fn waits_for_a_scan_then_turns_on_the_spot() {
+    let mut sim = Simulator::new(
+        world(r#"{"walls": [[[0,0],[4,0],[4,4],[0,4],[0,0]]], "start": {"x": 2, "y": 2}}"#),
+        SimConfig::default(),
+    )
+    .expect("simulator");
+    let mut engine = Engine::new(EngineConfig::default(), sim.spec().clone()).expect("engine");
+    assert!(
+        engine
+            .handle(&odometry(0.0, Pose2::new(2.0, 2.0, 0.0)))
+            .is_empty(),
+        "no scan yet"
+    );
+    let mut frames = Vec::new();
+    sim.poll(&mut frames).expect("poll");
+    for f in &frames {
+        engine.handle(f);
+    }
+    // The next control tick, now that a scan is in.
+    let commands = engine.handle(&odometry(0.05, Pose2::new(2.0, 2.0, 0.0)));
+    let Some(ActuatorCommand::Velocity(v)) = commands.last() else {
+        panic!("expected a velocity command, got {commands:?}");
+    };
+    assert_eq!(v.linear_m_s, 0.0);
+    assert_eq!(v.angular_rad_s, RobotSpec::default().max_angular_rad_s);
+}
+
+#[test]
+fn a_small_room_is_explored_to_completion() {
+    let (engine, sim) = run(
+        world(
+            r#"{"walls": [[[0,0],[4,0],[4,3],[0,3],[0,0]]],
+                  "objects": [{"label": "box", "x": 3.0, "y": 1.0, "radius": 0.2}],
+                  "start": {"x": 1, "y": 1.5, "theta": 0}}"#,
+        ),
+        600.0,
+    );
+    assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    assert_eq!(sim.collisions(), 0);
+    let (seen, free) = engine.camera_coverage_counts();
+    assert!(seen as f64 >= 0.95 * free as f64, "{seen} of {free}");
+    assert!(engine.stats().goals_reached >= 1);
+    assert!(engine.current_path().is_none());
+}
+
+/// Regression: the laser sees a second room through a slot too narrow for the robot. Its
+/// frontier is unreachable; the mission must end instead of trying for it forever.
+#[test]
+fn unreachable_frontier_seen_through_a_slot_does_not_hold_the_mission() {
+    let (engine, sim) = run(
+        world(
+            r#"{"walls": [[[0,0],[8,0],[8,4],[0,4],[0,0]],
+                            [[4,0],[4,1.8]], [[4,2.2],[4,4]]],
+                  "start": {"x": 1.5, "y": 2.0, "theta": 0}}"#,
+        ),
+        1500.0,
+    );
+    assert!(
+        matches!(
+            engine.outcome(),
+            Some(Outcome::Complete | Outcome::Exhausted)
+        ),
+        "ended {:?} at {:.0} s, stats {:?}",
+        engine.outcome(),
+        sim.time_s(),
+        engine.stats()
+    );
+    assert_eq!(sim.collisions(), 0);
+    assert!(
+        sim.true_pose().x < 4.0,
+        "the robot got through a 0.4 m slot"
+    );
+}
+
+/// A room with one real object, a clean detector, and a ghost detection injected once: the
+/// ghost is seen once and never again, so the improvement phase removes it; the real object
+/// stays, near its true position, and the phases go exploring, improving, finished.
+#[test]
+fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
+    let w = world(
+        r#"{"walls": [[[0,0],[5,0],[5,4],[0,4],[0,0]]],
+              "objects": [{"label": "box", "x": 4.0, "y": 1.0, "radius": 0.2}],
+              "start": {"x": 1, "y": 2, "theta": 0}}"#,
+    );
+    let mut sim_config = SimConfig::default();
+    sim_config.detector.p_confusion = 0.0;
+    sim_config.detector.p_false_per_image = 0.0;
+    // Exact odometry: the ghost is injected where this scenario was built to put it (inside
+    // the room); with drift the robot faces elsewhere at 5 s and the ghost lands beyond a wall.
+    sim_config.odometry = drivers::OdometryNoise::EXACT;
+    let mut sim = Simulator::new(w, sim_config).expect("simulator");
+    let mut engine = Engine::new(EngineConfig::default(), sim.spec().clone()).expect("engine");
+    let mut frames = Vec::new();
+    let mut phases = vec![engine.phase()];
+    let mut injected = false;
+    while engine.outcome().is_none() && sim.time_s() < 900.0 {
+        frames.clear();
+        sim.poll(&mut frames).expect("poll");
+        if !injected && sim.time_s() > 5.0 {
+            // A "plant" 2 m ahead of the robot, wherever it is looking now.
+            // Frames carry odometry poses (the engine maps them through its correction).
+            let pose = sim.odom_pose();
+            frames.push(SensorFrame::Detections(drivers::Detections {
+                stamp_s: sim.time_s(),
+                odom_pose: pose,
+                pan_rad: sim.pan_rad(),
+                detections: vec![drivers::Detection {
+                    label: "plant".into(),
+                    bearing_rad: 0.0,
+                    range_m: 1.5,
+                    bearing_sigma_rad: 0.02,
+                    range_sigma_m: 0.05,
+                    confidence: 0.6,
+                    image: None,
+                }],
+            }));
+            injected = true;
+        }
+        for f in &frames {
+            for c in engine.handle(f) {
+                sim.send(&c).expect("send");
+            }
+        }
+        if phases.last() != Some(&engine.phase()) {
+            phases.push(engine.phase());
+        }
+        sim.step();
+    }
+    assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    assert_eq!(
+        phases,
+        vec![
+            MissionPhase::Starting,
+            MissionPhase::Exploring,
+            MissionPhase::Improving,
+            MissionPhase::Finished
+        ]
+    );
+    let at_end_of_exploration = engine.tracks_at_exploration_end();
+    assert!(at_end_of_exploration.iter().any(|t| t.label == "plant"));
+    let tracks = engine.objects().tracks();
+    assert_eq!(tracks.len(), 1, "{tracks:?}");
+    assert_eq!(tracks[0].label, "box");
+    // Scan matching anchors the map to within a fraction of a cell of the true frame (its
+    // walls are quantised to 0.05 m cells): 0.05 m became too tight once the engine matched
+    // scans instead of taking odometry as exact.
+    assert!((tracks[0].mean() - nalgebra::Point2::new(4.0, 1.0)).norm() < 0.08);
+    let removed_by_visit = engine
+        .improvement_visits()
+        .iter()
+        .any(|v| v.label == "plant" && v.outcome == VisitOutcome::Removed);
+    assert!(
+        removed_by_visit || engine.improvement_counts().pruned == 1,
+        "{:?} {:?}",
+        engine.improvement_visits(),
+        engine.improvement_counts()
+    );
+    assert_eq!(sim.collisions(), 0);
+}
+
+#[test]
+fn bad_object_settings_are_refused_naming_the_field() {
+    let mut config = EngineConfig::default();
+    config.objects.gate_chi2 = f64::NAN;
+    let err = Engine::new(config, RobotSpec::default()).expect_err("NaN gate");
+    assert!(err.to_string().contains("objects.gate_chi2"), "{err}");
+    let mut config = EngineConfig::default();
+    config.improvement.look_images = 0;
+    let err = Engine::new(config, RobotSpec::default()).expect_err("no look");
+    assert!(err.to_string().contains("improvement.look_images"), "{err}");
+}
+
+/// A detection frame full of NaNs is counted and changes no track.
+#[test]
+fn nan_detections_never_reach_a_filter() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    engine.handle(&odometry(0.0, Pose2::new(1.0, 1.0, 0.0)));
+    let frame = SensorFrame::Detections(drivers::Detections {
+        stamp_s: 0.1,
+        odom_pose: Pose2::new(1.0, 1.0, 0.0),
+        pan_rad: 0.0,
+        detections: vec![drivers::Detection {
+            label: "box".into(),
+            bearing_rad: f64::NAN,
+            range_m: 1.0,
+            bearing_sigma_rad: 0.02,
+            range_sigma_m: 0.05,
+            confidence: 0.8,
+            image: None,
+        }],
+    });
+    engine.handle(&frame);
+    assert!(engine.objects().tracks().is_empty());
+    assert_eq!(engine.objects().stats().rejected_invalid, 1);
+    let bad_pose = SensorFrame::Detections(drivers::Detections {
+        stamp_s: 0.2,
+        odom_pose: Pose2::new(f64::NAN, 1.0, 0.0),
+        pan_rad: 0.0,
+        detections: vec![],
+    });
+    engine.handle(&bad_pose);
+    assert_eq!(engine.stats().rejected_frames, 1);
+}
+
+/// Both baselines map a two-room world completely, sweeping at each goal, and stop when no
+/// frontier is left.
+#[test]
+fn the_baselines_explore_two_rooms_to_completion() {
+    for selection in [
+        crate::GoalSelection::NearestFrontier,
+        crate::GoalSelection::EXPLORE_LITE,
+    ] {
+        let w = world(
+            r#"{"walls": [[[0,0],[8,0],[8,4],[0,4],[0,0]], [[4,0],[4,1.5]], [[4,2.7],[4,4]]],
+                  "start": {"x": 1, "y": 2, "theta": 0}}"#,
+        );
+        let mut sim = Simulator::new(w, SimConfig::default()).expect("simulator");
+        let config = EngineConfig {
+            weights: Strategy::NearestFrontier.weights(),
+            selection,
+            ..EngineConfig::default()
+        };
+        let mut engine = Engine::new(config, sim.spec().clone()).expect("engine");
+        let mut frames = Vec::new();
+        while engine.outcome().is_none() && sim.time_s() < 900.0 {
+            frames.clear();
+            sim.poll(&mut frames).expect("poll");
+            for f in &frames {
+                for c in engine.handle(f) {
+                    sim.send(&c).expect("send");
+                }
+            }
+            sim.step();
+        }
+        assert_eq!(engine.outcome(), Some(Outcome::Complete), "{selection:?}");
+        assert_eq!(sim.collisions(), 0);
+        assert!(engine.stats().sweeps >= engine.stats().goals_reached.min(1));
+        // The far room was entered: its floor is mapped.
+        let far = engine
+            .grid()
+            .geometry()
+            .cell_of(nalgebra::Point2::new(6.5, 2.0));
+        assert_eq!(engine.grid().state(far), Occupancy::Free, "{selection:?}");
+        // Every goal came from a frontier region, scored by its own cost.
+        assert!(engine.goals().iter().all(|g| g.candidate.map_cells > 0));
+        // Regression: baseline goals counted as vision-dominated (0 >= 0) in plots.
+        assert!(engine
+            .goals()
+            .iter()
+            .all(|g| g.dominant == Dominant::Frontier));
+    }
+}

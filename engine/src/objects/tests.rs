@@ -1,0 +1,254 @@
+use drivers::{Detection, Detections, Pose2, RobotSpec};
+use nalgebra::Point2;
+
+use super::*;
+use crate::testgrid::TestGrid;
+
+/// 6 x 4 m of free floor at 0.1 m, walls around, and a wall segment at x = 3 m for y < 2 m.
+fn grid() -> OccupancyGrid {
+    let mut rows = Vec::new();
+    for r in 0..42 {
+        let y = 41 - r;
+        let row: String = (0..62)
+            .map(|x| {
+                if x == 0 || x == 61 || y == 0 || y == 41 || (x == 30 && y < 20) {
+                    '#'
+                } else {
+                    '.'
+                }
+            })
+            .collect();
+        rows.push(row);
+    }
+    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+    TestGrid::from_ascii(0.1, &rows).to_occupancy()
+}
+
+fn camera() -> CameraSpec {
+    RobotSpec::default().camera
+}
+
+fn detection(label: &str, bearing_rad: f64, range_m: f64) -> Detection {
+    Detection {
+        label: label.into(),
+        bearing_rad,
+        range_m,
+        bearing_sigma_rad: 0.0175,
+        range_sigma_m: 0.03 * range_m,
+        confidence: 0.8,
+        image: None,
+    }
+}
+
+fn frame(stamp_s: f64, pose: Pose2, detections: Vec<Detection>) -> Detections {
+    Detections {
+        stamp_s,
+        odom_pose: pose,
+        pan_rad: 0.0,
+        detections,
+    }
+}
+
+#[test]
+fn repeated_detections_make_one_track_with_hits() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    for k in 0..10 {
+        let jitter = if k % 2 == 0 { 0.01 } else { -0.01 };
+        map.integrate(
+            &frame(k as f64, pose, vec![detection("chair", jitter, 2.0)]),
+            &g,
+            &camera(),
+        );
+    }
+    assert_eq!(map.tracks().len(), 1);
+    let t = &map.tracks()[0];
+    assert_eq!((t.hits, t.misses), (10, 0));
+    assert!((t.mean() - Point2::new(3.0, 3.0)).norm() < 0.02);
+    assert_eq!(map.stats().tracks_created, 1);
+}
+
+#[test]
+fn the_gate_rejects_far_detections_and_labels_never_mix() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    // 0.6 m farther along the ray: ten range sigmas away.
+    map.integrate(
+        &frame(1.0, pose, vec![detection("chair", 0.0, 2.6)]),
+        &g,
+        &camera(),
+    );
+    assert_eq!(
+        map.tracks().len(),
+        2,
+        "a far detection starts its own track"
+    );
+    // Same place, other label: a new track, not an update.
+    map.integrate(
+        &frame(2.0, pose, vec![detection("plant", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    assert_eq!(map.tracks().len(), 3);
+    assert_eq!(map.tracks()[0].hits, 1);
+}
+
+#[test]
+fn a_track_in_view_that_is_not_detected_gets_a_miss() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    let out = map.integrate(&frame(1.0, pose, vec![]), &g, &camera());
+    assert_eq!(out.missed, vec![map.tracks()[0].id]);
+    // Looking the other way: no miss.
+    let away = Pose2::new(1.0, 3.0, std::f64::consts::PI);
+    let out = map.integrate(&frame(2.0, away, vec![]), &g, &camera());
+    assert!(out.missed.is_empty());
+    assert_eq!(map.tracks()[0].misses, 1);
+}
+
+#[test]
+fn nan_detections_are_rejected_counted_and_never_touch_a_filter() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    let before = map.tracks()[0].clone();
+    let mut bad = vec![
+        detection("chair", f64::NAN, 2.0),
+        detection("chair", 0.0, f64::NAN),
+        detection("chair", 0.0, f64::INFINITY),
+        detection("chair", 0.0, -1.0),
+        detection("", 0.0, 2.0),
+    ];
+    let mut nan_sigma = detection("chair", 0.0, 2.0);
+    nan_sigma.range_sigma_m = f64::NAN;
+    bad.push(nan_sigma);
+    let mut zero_sigma = detection("chair", 0.0, 2.0);
+    zero_sigma.bearing_sigma_rad = 0.0;
+    bad.push(zero_sigma);
+    let mut bad_confidence = detection("chair", 0.0, 2.0);
+    bad_confidence.confidence = f64::NAN;
+    bad.push(bad_confidence);
+    let n = bad.len() as u64;
+    map.integrate(&frame(1.0, pose, bad), &g, &camera());
+    assert_eq!(map.stats().rejected_invalid, n);
+    assert_eq!(map.tracks().len(), 1);
+    let after = &map.tracks()[0];
+    assert_eq!(after.filter, before.filter);
+    assert_eq!(after.hits, before.hits);
+}
+
+#[test]
+fn detections_behind_a_mapped_wall_are_dropped() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    // From (1, 1) looking east, the wall at x = 3 m is in the way of a point at 4 m.
+    let pose = Pose2::new(1.0, 1.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 3.0)]),
+        &g,
+        &camera(),
+    );
+    assert!(map.tracks().is_empty());
+    assert_eq!(map.stats().rejected_behind_wall, 1);
+}
+
+#[test]
+fn two_tracks_that_converge_are_merged() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    // Two detections of one object in the same image: the second cannot update the same
+    // track, so it starts another; a later precise view shows they agree.
+    map.integrate(
+        &frame(
+            0.0,
+            pose,
+            vec![
+                detection("chair", 0.0, 2.0),
+                detection("chair", 0.005, 2.02),
+            ],
+        ),
+        &g,
+        &camera(),
+    );
+    assert_eq!(map.tracks().len(), 1, "agreeing tracks merge at once");
+    assert_eq!(map.tracks()[0].hits, 2);
+    assert_eq!(map.stats().tracks_merged, 1);
+}
+
+#[test]
+fn low_confidence_detections_are_ignored_when_asked() {
+    let g = grid();
+    let params = ObjectParams {
+        min_confidence: 0.9,
+        ..ObjectParams::default()
+    };
+    let mut map = ObjectMap::new(params);
+    map.integrate(
+        &frame(
+            0.0,
+            Pose2::new(1.0, 3.0, 0.0),
+            vec![detection("chair", 0.0, 2.0)],
+        ),
+        &g,
+        &camera(),
+    );
+    assert!(map.tracks().is_empty());
+    assert_eq!(map.stats().rejected_low_confidence, 1);
+    assert!(ObjectParams {
+        min_confidence: 1.5,
+        ..ObjectParams::default()
+    }
+    .validate()
+    .unwrap_err()
+    .contains("objects.min_confidence"));
+}
+
+#[test]
+fn the_map_frames_uncertainty_is_kept_once_and_never_averaged_away() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    let frame_sigma_m = 0.04;
+    let frame_cov = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        frame_sigma_m * frame_sigma_m,
+        frame_sigma_m * frame_sigma_m,
+        0.0,
+    ));
+    let pose_cov = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1e-4, 1e-4, 1e-6));
+    for k in 0..50 {
+        map.integrate_with_pose_covariance(
+            &frame(k as f64, pose, vec![detection("chair", 0.0, 2.0)]),
+            &pose_cov,
+            &frame_cov,
+            &g,
+            &camera(),
+        );
+    }
+    let t = &map.tracks()[0];
+    assert_eq!(t.hits, 50);
+    // Fifty sightings shrink the map-relative part well below the map frame's ...
+    assert!(t.map_ellipse().semi_major_m < 0.03, "{:?}", t.map_ellipse());
+    // ... but the reported ellipse keeps the frame's 4 cm (95 %: 2.45 sigma) exactly once.
+    let e = t.ellipse();
+    assert!(e.semi_minor_m >= 0.0979 * 0.999, "{e:?}");
+    assert!(e.semi_major_m < 0.0979 * 1.2, "{e:?}");
+}

@@ -1,0 +1,526 @@
+//! Travel distances from the robot to every reachable cell (paper, section 4: one Dijkstra
+//! pass per decision, so the distance term of any candidate is a lookup), with the parents
+//! that give the path to any of them.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use nalgebra::Point2;
+
+use super::bucket_queue::BucketQueue;
+use super::costmap::{padded_index, Costmap};
+use super::geometry::{Cell, GridGeometry};
+
+const NO_PARENT: u32 = u32::MAX;
+
+#[derive(Debug, Clone)]
+pub struct TravelMap {
+    geometry: GridGeometry,
+    /// Start cell, in the padded layout.
+    start: Option<usize>,
+    /// Cost-weighted distance in metres from the start; infinite when unreachable. In the
+    /// padded layout of [`Costmap::padded_factors`], as are the parents.
+    cost_m: Vec<f32>,
+    parent: Vec<u32>,
+    /// The queues' memory, kept for the next computation.
+    buckets: BucketQueue,
+    heap: BinaryHeap<Reverse<u64>>,
+}
+
+/// A queue entry: the cost's bits above the cell index. Costs are finite and not negative, so
+/// their bits order as the costs do, and the key orders by cost, then by index: a
+/// deterministic order. (Padded indices order as the grid's dense indices do.)
+#[inline]
+fn key(cost: f32, index: usize) -> u64 {
+    (u64::from(cost.to_bits()) << 32) | index as u64
+}
+
+impl Default for TravelMap {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TravelMap {
+    /// Dijkstra over the costmap from the cell containing `start`, 8-connected. Diagonal moves
+    /// must not cut the corner of a blocked cell.
+    pub fn compute(costmap: &Costmap, start: Point2<f64>) -> Self {
+        let mut travel = Self::new();
+        travel.recompute(costmap, start);
+        travel
+    }
+
+    /// Reaches nothing until [`TravelMap::recompute`]d; its buffers are then reused.
+    pub fn new() -> Self {
+        Self {
+            geometry: GridGeometry::EMPTY,
+            start: None,
+            cost_m: Vec::new(),
+            parent: Vec::new(),
+            buckets: BucketQueue::default(),
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// [`TravelMap::compute`] into this map's buffers.
+    pub fn recompute(&mut self, costmap: &Costmap, start: Point2<f64>) {
+        self.compute_into(costmap, start, None);
+    }
+
+    /// [`TravelMap::recompute`], but only as far as `goal`: its cost and [`TravelMap::path_to`]
+    /// it are those of the whole map (every cell on the way is settled before it), other cells
+    /// may be unreached. A replan needs nothing more.
+    pub fn recompute_to(&mut self, costmap: &Costmap, start: Point2<f64>, goal: Point2<f64>) {
+        self.compute_into(costmap, start, Some(goal));
+    }
+
+    fn compute_into(&mut self, costmap: &Costmap, start: Point2<f64>, goal: Option<Point2<f64>>) {
+        self.geometry = *costmap.geometry();
+        self.start = self.padded_index_of(start);
+        let goal = goal.and_then(|g| self.padded_index_of(g));
+        let Some(s) = self.start else {
+            self.reset(costmap.padded_factors().len());
+            return;
+        };
+        let res = self.geometry.resolution_m;
+        let tight = costmap.params().tight_factor;
+        let space = Space {
+            factor: costmap.padded_factors(),
+            stride: self.geometry.width + 2,
+            tight,
+            // A step costs its length times the mean of its two cells' factors; these are
+            // `length * resolution * 0.5`, multiplied in that order as they always were.
+            straight: res * 0.5,
+            diagonal: std::f64::consts::SQRT_2 * res * 0.5,
+            start: s,
+            goal,
+        };
+        // Bounds on a step's cost; the start cell's own factor counts at most `tight`.
+        let (least, most) = costmap.factor_range();
+        let min_step = (space.straight * (least.min(tight) + least)) as f32;
+        let max_step = (space.diagonal * (most.max(tight) + most)) as f32;
+        self.reset(space.factor.len());
+        if self
+            .buckets
+            .start(f64::from(min_step), f64::from(max_step), s as u32)
+        {
+            let mut queue = Buckets(&mut self.buckets);
+            if expand(&space, &mut queue, &mut self.cost_m, &mut self.parent, true) {
+                return;
+            }
+            self.reset(space.factor.len());
+        }
+        let mut queue = Heap(&mut self.heap);
+        queue.0.clear();
+        queue.0.push(Reverse(key(0.0, s)));
+        expand(
+            &space,
+            &mut queue,
+            &mut self.cost_m,
+            &mut self.parent,
+            false,
+        );
+    }
+
+    fn reset(&mut self, len: usize) {
+        self.cost_m.clear();
+        self.cost_m.resize(len, f32::INFINITY);
+        self.parent.clear();
+        self.parent.resize(len, NO_PARENT);
+    }
+
+    /// Index in the padded layout of the grid cell containing `point`, if there is one.
+    fn padded_index_of(&self, point: Point2<f64>) -> Option<usize> {
+        let g = &self.geometry;
+        let i = g.index(g.cell_of(point))?;
+        Some(padded_index(i, g.width))
+    }
+
+    /// The grid cell at padded index `p`.
+    fn cell_at_padded(&self, p: usize) -> Cell {
+        let pw = self.geometry.width + 2;
+        [
+            self.geometry.origin[0] + (p % pw) as i64 - 1,
+            self.geometry.origin[1] + (p / pw) as i64 - 1,
+        ]
+    }
+
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// Travel cost in metres to the cell containing `point`, if reachable.
+    pub fn cost_to(&self, point: Point2<f64>) -> Option<f64> {
+        let c = self.cost_m[self.padded_index_of(point)?];
+        c.is_finite().then_some(c as f64)
+    }
+
+    /// Travel cost in metres to the cell of dense index `index`; infinite when unreachable.
+    #[inline]
+    pub fn cost_at(&self, index: usize) -> f32 {
+        self.cost_m[padded_index(index, self.geometry.width)]
+    }
+
+    /// Cell path from the start to the cell containing `goal`, start first.
+    pub fn path_to(&self, goal: Point2<f64>) -> Option<Vec<Cell>> {
+        let start = self.start?;
+        let mut i = self.padded_index_of(goal)?;
+        if !self.cost_m[i].is_finite() {
+            return None;
+        }
+        let mut cells = vec![self.cell_at_padded(i)];
+        while i != start {
+            let p = self.parent[i];
+            if p == NO_PARENT || cells.len() > self.geometry.len() {
+                return None;
+            }
+            i = p as usize;
+            cells.push(self.cell_at_padded(i));
+        }
+        cells.reverse();
+        Some(cells)
+    }
+}
+
+/// What Dijkstra expands over: padded cost factors (see [`Costmap::padded_factors`]).
+struct Space<'a> {
+    factor: &'a [f32],
+    stride: usize,
+    tight: f64,
+    straight: f64,
+    diagonal: f64,
+    start: usize,
+    /// Stop once this cell is settled.
+    goal: Option<usize>,
+}
+
+/// Dijkstra's queue: pops the cell to expand next, as (cost, padded index).
+trait Queue {
+    /// False when the queue can not keep its order with this entry.
+    fn push(&mut self, cost: f32, index: usize) -> bool;
+    fn pop(&mut self) -> Option<(f32, usize)>;
+    /// A cell popped at a lower cost is settled: nothing popped later changes its cost or
+    /// parent, and no push before it was refused.
+    fn settles_below(&self) -> f32;
+}
+
+/// Pops in exact (cost, index) order.
+struct Heap<'a>(&'a mut BinaryHeap<Reverse<u64>>);
+
+impl Queue for Heap<'_> {
+    #[inline]
+    fn push(&mut self, cost: f32, index: usize) -> bool {
+        self.0.push(Reverse(key(cost, index)));
+        true
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, usize)> {
+        let Reverse(k) = self.0.pop()?;
+        Some((
+            f32::from_bits((k >> 32) as u32),
+            (k & u64::from(u32::MAX)) as usize,
+        ))
+    }
+
+    fn settles_below(&self) -> f32 {
+        f32::INFINITY
+    }
+}
+
+/// Pops by buckets of cost, in any order within one (see [`BucketQueue`]).
+struct Buckets<'a>(&'a mut BucketQueue);
+
+impl Queue for Buckets<'_> {
+    #[inline]
+    fn push(&mut self, cost: f32, index: usize) -> bool {
+        self.0.push(cost, index as u32)
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, usize)> {
+        self.0.pop().map(|(c, i)| (c, i as usize))
+    }
+
+    fn settles_below(&self) -> f32 {
+        self.0.exact_below() as f32
+    }
+}
+
+/// Dijkstra from `space.start` (already in `queue` at cost 0), until the queue is empty or
+/// `space.goal` is settled. False, leaving the maps half done, if the queue refused an entry.
+///
+/// The result must not depend on the queue. The costs do not: each is the cheapest over all
+/// paths, float rounding included (rounded addition is monotone). A parent does: of the
+/// neighbours giving a cell its cost, the exact order of (cost, index) makes the first one
+/// popped its parent, which is the one with the lowest (cost, index). With `ties` set, a tie
+/// goes to that neighbour explicitly, so a queue that pops in another order within equal
+/// costs' reach gives the same parents. Without it, a cell keeps the first parent found, as
+/// with an exact queue, whatever the steps cost.
+fn expand<Q: Queue>(
+    space: &Space<'_>,
+    queue: &mut Q,
+    cost_m: &mut [f32],
+    parent: &mut [u32],
+    ties: bool,
+) -> bool {
+    let factor = space.factor;
+    let pw = space.stride;
+    let (straight, diagonal) = (space.straight, space.diagonal);
+    let half_length = [
+        straight, straight, straight, straight, diagonal, diagonal, diagonal, diagonal,
+    ];
+    cost_m[space.start] = 0.0;
+    while let Some((cost, i)) = queue.pop() {
+        if cost > cost_m[i] {
+            continue;
+        }
+        if space.goal == Some(i) && cost < queue.settles_below() {
+            return true;
+        }
+        let here = f64::from(factor[i]).min(space.tight);
+        // Grid cells are never on the padding ring, so all 8 neighbours are in the slice.
+        let (east, west, north, south) = (i + 1, i - 1, i + pw, i - pw);
+        let (fe, fw, fn_, fs) = (factor[east], factor[west], factor[north], factor[south]);
+        // A diagonal move needs both cells beside it free: no cutting corners.
+        let corner = |a: f32, b: f32, j: usize| {
+            if a.is_finite() && b.is_finite() {
+                factor[j]
+            } else {
+                f32::INFINITY
+            }
+        };
+        let neighbours = [
+            east,
+            west,
+            north,
+            south,
+            north + 1,
+            south + 1,
+            north - 1,
+            south - 1,
+        ];
+        let factors = [
+            fe,
+            fw,
+            fn_,
+            fs,
+            corner(fe, fn_, north + 1),
+            corner(fe, fs, south + 1),
+            corner(fw, fn_, north - 1),
+            corner(fw, fs, south - 1),
+        ];
+        // First which neighbours get cheaper, as a mask, then those: whether one does is a
+        // coin toss that a branch per neighbour would mispredict half the time.
+        let mut cheaper = 0u32;
+        let mut costs = [0.0f32; 8];
+        for k in 0..8 {
+            let j = neighbours[k];
+            // Infinite when the neighbour is blocked: never cheaper.
+            let next = cost + (half_length[k] * (here + f64::from(factors[k]))) as f32;
+            let known = cost_m[j];
+            costs[k] = next;
+            cheaper |= u32::from(next < known) << k;
+            if ties && next == known && known.is_finite() && j != space.start {
+                let p = parent[j] as usize;
+                if key(cost, i) < key(cost_m[p], p) {
+                    parent[j] = i as u32;
+                }
+            }
+        }
+        while cheaper != 0 {
+            let k = cheaper.trailing_zeros() as usize;
+            cheaper &= cheaper - 1;
+            let j = neighbours[k];
+            cost_m[j] = costs[k];
+            parent[j] = i as u32;
+            if !queue.push(costs[k], j) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costmap::CostmapParams;
+    use crate::grid::OccupancyGrid;
+    use crate::testgrid::TestGrid;
+
+    fn costmap(rows: &[&str]) -> Costmap {
+        let grid = TestGrid::from_ascii(1.0, rows).to_occupancy();
+        let params = CostmapParams {
+            squeeze_radius_m: 0.5,
+            squeeze_factor: 5.0,
+            lethal_radius_m: 0.5,
+            inflation_radius_m: 0.5,
+            proximity_band_m: 0.0,
+            proximity_weight: 0.0,
+            tight_factor: 5.0,
+        };
+        Costmap::build(&grid, params)
+    }
+
+    #[test]
+    fn distances_go_around_walls() {
+        let cm = costmap(&[".....", ".###.", ".#...", ".#.#.", "....."]);
+        let t = TravelMap::compute(&cm, Point2::new(2.5, 2.5));
+        // From (2,2) to (0,2): around the wall, up and over or down and under.
+        let d = t.cost_to(Point2::new(0.5, 2.5)).expect("reachable");
+        assert!(d > 4.0, "went through a wall: {d}");
+        let path = t.path_to(Point2::new(0.5, 2.5)).expect("path");
+        assert_eq!(path.first(), Some(&[2, 2]));
+        assert_eq!(path.last(), Some(&[0, 2]));
+        for c in &path {
+            let i = cm.geometry().index(*c).expect("inside");
+            assert!(cm.cost_factor(i).is_finite(), "path through {c:?}");
+        }
+    }
+
+    #[test]
+    fn no_corner_cutting_and_unreachable_is_none() {
+        let cm = costmap(&["..#..", "..#..", "#####", "....."]);
+        let t = TravelMap::compute(&cm, Point2::new(0.5, 3.5));
+        assert!(t.cost_to(Point2::new(4.5, 3.5)).is_none());
+        assert!(t.path_to(Point2::new(4.5, 0.5)).is_none());
+        assert!(
+            (t.cost_to(Point2::new(1.5, 2.5)).expect("reachable") - std::f64::consts::SQRT_2).abs()
+                < 1e-6
+        );
+    }
+
+    #[test]
+    fn start_outside_the_grid_reaches_nothing() {
+        let cm = costmap(&["..."]);
+        let t = TravelMap::compute(&cm, Point2::new(-5.0, 0.5));
+        assert!(t.cost_to(Point2::new(0.5, 0.5)).is_none());
+    }
+
+    /// The planner as first written: a binary heap over (cost, index), first parent kept.
+    fn reference(cm: &Costmap, start: Point2<f64>) -> (Vec<f32>, Vec<u32>) {
+        let g = *cm.geometry();
+        let (w, h) = (g.width as i64, g.height as i64);
+        let mut cost = vec![f32::INFINITY; g.len()];
+        let mut parent = vec![NO_PARENT; g.len()];
+        let Some(s) = g.index(g.cell_of(start)) else {
+            return (cost, parent);
+        };
+        let mut heap = BinaryHeap::new();
+        cost[s] = 0.0;
+        heap.push(Reverse(key(0.0, s)));
+        let steps = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, std::f64::consts::SQRT_2),
+            (1, -1, std::f64::consts::SQRT_2),
+            (-1, 1, std::f64::consts::SQRT_2),
+            (-1, -1, std::f64::consts::SQRT_2),
+        ];
+        while let Some(Reverse(k)) = heap.pop() {
+            let (c, i) = (f32::from_bits((k >> 32) as u32), (k & 0xffff_ffff) as usize);
+            if c > cost[i] {
+                continue;
+            }
+            let (x, y) = ((i % g.width) as i64, (i / g.width) as i64);
+            let here = cm.cost_factor(i).min(cm.params().tight_factor);
+            for &(dx, dy, len) in &steps {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                    continue;
+                }
+                let j = (ny * w + nx) as usize;
+                let f = cm.cost_factor(j);
+                let side = |a: i64, b: i64| cm.cost_factor((b * w + a) as usize).is_finite();
+                if !f.is_finite() || (dx != 0 && dy != 0 && !(side(nx, y) && side(x, ny))) {
+                    continue;
+                }
+                let next = c + (len * g.resolution_m * 0.5 * (here + f)) as f32;
+                if next < cost[j] {
+                    cost[j] = next;
+                    parent[j] = i as u32;
+                    heap.push(Reverse(key(next, j)));
+                }
+            }
+        }
+        (cost, parent)
+    }
+
+    /// Random walls and unknown cells at 5 cm, with the default robot's costmap.
+    fn random_map(seed: u64, params: CostmapParams) -> (OccupancyGrid, Costmap) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let rows: Vec<String> = (0..70)
+            .map(|_| {
+                (0..90)
+                    .map(|_| match rng.random_range(0..100) {
+                        0..3 => '#',
+                        3..5 => '?',
+                        _ => '.',
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        let costmap = Costmap::build(&grid, params);
+        (grid, costmap)
+    }
+
+    #[test]
+    fn costs_and_paths_are_those_of_a_binary_heap_dijkstra() {
+        let robot = CostmapParams::for_robot(0.05);
+        // Steps all cost the same: no bucket width fits, the heap is used.
+        let flat = CostmapParams {
+            squeeze_factor: 0.0,
+            ..robot
+        };
+        for (seed, params) in [(1, robot), (2, robot), (3, flat)] {
+            let (grid, mut cm) = random_map(seed, params);
+            let start = Point2::new(2.2, 1.7);
+            cm.open_escape(&grid, start, 0.05, 0.1);
+            let t = TravelMap::compute(&cm, start);
+            let (cost, parent) = reference(&cm, start);
+            let g = *cm.geometry();
+            let mut reached = 0;
+            for i in 0..g.len() {
+                assert_eq!(t.cost_at(i).to_bits(), cost[i].to_bits(), "cost at {i}");
+                let c = g.center_of(g.cell_at(i));
+                let path = t.path_to(c);
+                assert_eq!(path.is_some(), cost[i].is_finite());
+                if let Some(path) = path {
+                    reached += 1;
+                    // Each cell's parent is the reference's.
+                    let last = path.len() - 1;
+                    if last > 0 {
+                        let p = g.index(path[last - 1]).expect("inside");
+                        assert_eq!(p as u32, parent[i], "parent of {i}");
+                    }
+                }
+            }
+            assert!(reached > 1000, "{reached}");
+        }
+    }
+
+    #[test]
+    fn a_replan_to_one_goal_finds_the_whole_map_s_path() {
+        let (grid, mut cm) = random_map(5, CostmapParams::for_robot(0.05));
+        let start = Point2::new(2.2, 1.7);
+        cm.open_escape(&grid, start, 0.05, 0.1);
+        let full = TravelMap::compute(&cm, start);
+        let mut partial = TravelMap::new();
+        let g = *cm.geometry();
+        let mut found = 0;
+        for i in (0..g.len()).step_by(37) {
+            let goal = g.center_of(g.cell_at(i));
+            partial.recompute_to(&cm, start, goal);
+            assert_eq!(partial.path_to(goal), full.path_to(goal), "to {goal:?}");
+            assert_eq!(partial.cost_to(goal), full.cost_to(goal));
+            found += usize::from(full.path_to(goal).is_some());
+        }
+        assert!(found > 50, "{found}");
+    }
+}
