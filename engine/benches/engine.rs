@@ -13,7 +13,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 #[path = "../examples/support/sim_mission.rs"]
 mod sim_mission;
 use drivers::{CameraState, LaserScan, SensorFrame, World};
-use engine::frontier::find_frontiers;
+use engine::decision::frontier::find_frontiers;
 use engine::localization::ScanMatcher;
 use engine::{Engine, Strategy, ViewMap};
 use sim_mission::SimMission;

@@ -3,7 +3,7 @@
 //! `cargo run --release -p engine --example debug_map -- pacom combined 1 out.png`
 
 use drivers::{Pose2, World};
-use engine::frontier::find_frontiers;
+use engine::decision::frontier::find_frontiers;
 use engine::{GoalOutcome, Occupancy, Strategy};
 
 mod support;
@@ -13,9 +13,9 @@ use support::sim_mission::SimMission;
 struct Snapshot {
     log_odds: Vec<f32>,
     seen: Vec<bool>,
-    geometry: engine::geometry::GridGeometry,
+    geometry: engine::map::geometry::GridGeometry,
     goals: Vec<engine::GoalRecord>,
-    blacklist: Vec<engine::blacklist::BlacklistedArea>,
+    blacklist: Vec<engine::planning::blacklist::BlacklistedArea>,
     frontier: Vec<bool>,
 }
 

@@ -3,12 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::costmap::CostmapParams;
-use super::grid::OccupancyParams;
-use super::improve::ImprovementParams;
 use super::localization::LocalizationParams;
 use super::objects::ObjectParams;
 use super::rooms::RoomParams;
+use crate::decision::improve::ImprovementParams;
+use crate::map::grid::OccupancyParams;
+use crate::planning::costmap::CostmapParams;
 
 /// The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,46 +1,38 @@
 //! The exploration engine (paper, sections 3-4), sans-IO: it takes timestamped sensor frames
-//! and returns actuator commands. It never sleeps, spawns, reads files or sockets, and never
-//! looks at a clock: time is the frames' stamps. Tokio, axum and wgpu never appear here.
+//! and returns actuator commands and events. It never sleeps, spawns, reads files or sockets,
+//! and never looks at a clock: time is the frames' stamps. The crate does not depend on tokio,
+//! axum, wgpu, OpenCV or serde_json, so the compiler keeps it that way.
 //!
-//! Data flow per frame (see `explorer`): laser scans go into the occupancy [`grid`], camera
-//! states into the [`viewmap`]; at each odometry frame the mission state machine either
-//! decides (costmap, travel distances, frontiers, unseen areas, sampling, scoring), follows
-//! its path, or sweeps the camera.
+//! Its parts:
+//! - [`explorer`]: [`Engine`], the mission state machine (decide, go, sweep, improve).
+//! - [`map`]: the layers (occupancy grid, view-map, per-cell flags) and the kernels over them.
+//! - [`planning`]: costmap, travel distances, paths, the path follower, the blacklist.
+//! - [`decision`]: frontiers, candidate sampling, gains and scoring, improvement viewpoints.
+//! - [`objects`]: the Kalman-filtered object tracks; [`rooms`]: rooms and doors from the grid;
+//!   [`localization`]: scan matching against the map.
+//! - [`config`]: every tunable; [`seed`]: one mission seed split into streams.
+//!
+//! Data flow per frame (see [`explorer`]): laser scans go into the occupancy grid (after
+//! localisation corrects odometry), camera states into the view-map; at each odometry frame
+//! the state machine either decides, follows its path, or sweeps the camera.
 
-pub mod blacklist;
-pub mod bucket_queue;
-pub mod cellflags;
-pub mod components;
 pub mod config;
-pub mod costmap;
-pub mod distance;
+pub mod decision;
 pub mod explorer;
-pub mod follower;
-pub mod frontier;
-pub mod gain;
-pub mod geometry;
-pub mod grid;
-pub mod improve;
-pub mod integral;
 pub mod localization;
+pub mod map;
 pub mod objects;
-pub mod path;
-pub mod raycast;
+pub mod planning;
 pub mod rooms;
-pub mod sampling;
-pub mod scoring;
 pub mod seed;
 #[cfg(any(test, feature = "test-support"))]
 pub mod testgrid;
-pub mod travel;
-pub mod viewmap;
-pub mod visibility;
 
 pub use config::{EngineConfig, GoalSelection, Strategy, SweepPolicy, Weights};
+pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
     Engine, EngineError, EngineStats, ExplorationEnd, GoalOutcome, GoalRecord, ImprovementVisit,
     MissionPhase, Outcome, TrajectoryPoint, VisitOutcome,
 };
-pub use grid::{Occupancy, OccupancyGrid};
-pub use scoring::{Candidate, CandidateSource, Dominant};
-pub use viewmap::ViewMap;
+pub use map::grid::{Occupancy, OccupancyGrid};
+pub use map::viewmap::ViewMap;

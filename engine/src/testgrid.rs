@@ -1,9 +1,9 @@
 //! Hand-made grids for unit tests: one character per cell, first string is the top row.
 //! `.` free, `#` occupied, `?` unknown.
 
-use super::geometry::GridGeometry;
-use super::grid::{Occupancy, OccupancyGrid, OccupancyParams};
-use super::visibility::CellStates;
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::{Occupancy, OccupancyGrid, OccupancyParams};
+use crate::map::visibility::CellStates;
 
 #[derive(Debug, Clone)]
 pub struct TestGrid {

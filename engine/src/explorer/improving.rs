@@ -7,7 +7,7 @@ use drivers::{ActuatorCommand, Detections, Pose2, VelocityCommand};
 use serde::Serialize;
 
 use super::*;
-use crate::improve::{closest_viewing_pose, ViewingMap};
+use crate::decision::improve::{closest_viewing_pose, ViewingMap};
 use crate::objects::sight::bearing_and_range;
 use crate::objects::TrackId;
 
@@ -150,7 +150,7 @@ impl Engine {
             return self.finish_improvement(outcome);
         }
         self.prepare_travel(pose);
-        let mut best: Option<(TrackId, crate::improve::ViewingPose)> = None;
+        let mut best: Option<(TrackId, crate::decision::improve::ViewingPose)> = None;
         for id in uncertain {
             let Some(track) = self.objects.get(id) else {
                 continue;

@@ -7,21 +7,21 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::blacklist::Blacklist;
-use super::cellflags::CellFlags;
 use super::config::{EngineConfig, SweepPolicy, Weights};
-use super::costmap::{Costmap, CostmapParams, Traversal};
-use super::follower::{FollowStep, Follower, FollowerParams};
-use super::gain::GainEvaluator;
-use super::geometry::Cell;
-use super::grid::{Occupancy, OccupancyGrid};
 use super::localization::Localizer;
 use super::objects::ObjectMap;
-use super::path::Path;
-use super::sampling::{SampledPose, Sampler, Target};
-use super::scoring::{best, score_all, Candidate, CandidateSource, Dominant};
-use super::travel::TravelMap;
-use super::viewmap::ViewMap;
+use crate::decision::gain::GainEvaluator;
+use crate::decision::sampling::{SampledPose, Sampler, Target};
+use crate::decision::scoring::{best, score_all, Candidate, CandidateSource, Dominant};
+use crate::map::cellflags::CellFlags;
+use crate::map::geometry::Cell;
+use crate::map::grid::{Occupancy, OccupancyGrid};
+use crate::map::viewmap::ViewMap;
+use crate::planning::blacklist::Blacklist;
+use crate::planning::costmap::{Costmap, CostmapParams, Traversal};
+use crate::planning::follower::{FollowStep, Follower, FollowerParams};
+use crate::planning::path::Path;
+use crate::planning::travel::TravelMap;
 
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {

@@ -91,7 +91,7 @@ fn scans_the_map_cannot_hold_are_rejected_not_allocated() {
     assert_eq!(engine.stats().rejected_frames, 4);
     assert_eq!(*engine.grid().geometry(), before);
     assert!(
-        engine.grid().geometry().len() <= crate::geometry::MAX_GRID_CELLS,
+        engine.grid().geometry().len() <= crate::map::geometry::MAX_GRID_CELLS,
         "{:?}",
         engine.grid().geometry()
     );

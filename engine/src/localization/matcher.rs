@@ -12,7 +12,7 @@ use super::quality::{ambiguity, covariance, MatchFailure};
 use super::refine::{refine, PriorWeights};
 use super::walls::{self, WallPoint};
 use super::LocalizationParams;
-use crate::grid::{Occupancy, OccupancyGrid};
+use crate::map::grid::{Occupancy, OccupancyGrid};
 
 /// A successful match: the scan's pose in the map and its covariance (x, y, θ).
 #[derive(Debug, Clone, Copy, PartialEq)]

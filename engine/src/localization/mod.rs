@@ -37,7 +37,7 @@ pub use matcher::{ScanMatch, ScanMatcher};
 pub use points::scan_points;
 pub use quality::MatchFailure;
 
-use super::grid::OccupancyGrid;
+use crate::map::grid::OccupancyGrid;
 
 /// Whether the engine corrects odometry by scan matching.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -32,7 +32,7 @@ pub fn scan_points(scan: &LaserScan, max_range_m: f64, max_points: usize) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::tests::scan_from;
+    use crate::map::grid::tests::scan_from;
 
     #[test]
     fn only_hits_are_kept_and_thinned() {

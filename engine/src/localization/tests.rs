@@ -4,7 +4,7 @@
 use drivers::{LaserScan, Pose2};
 
 use super::*;
-use crate::grid::{Occupancy, OccupancyParams};
+use crate::map::grid::{Occupancy, OccupancyParams};
 
 /// A prior that says little (the tests place it off on purpose): 0.2 m and 0.1 rad.
 const LOOSE_PRIOR: [f64; 2] = [0.2, 0.1];
@@ -119,7 +119,7 @@ fn a_known_offset_between_two_scans_of_a_room_is_recovered() {
 /// A hand-drawn map: occupied cell rows `rows.start` and `rows.end` from x cell -400 to 400,
 /// free between them, closed at x cell `end_x` if given.
 fn drawn_corridor(rows: std::ops::Range<i64>, end_x: Option<i64>) -> OccupancyGrid {
-    let geometry = crate::geometry::GridGeometry {
+    let geometry = crate::map::geometry::GridGeometry {
         resolution_m: 0.05,
         origin: [-400, -2],
         width: 801,

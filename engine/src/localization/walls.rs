@@ -10,7 +10,7 @@
 use nalgebra::{Matrix2, Point2};
 
 use super::quality::eigen_2x2;
-use crate::grid::{Occupancy, OccupancyGrid};
+use crate::map::grid::{Occupancy, OccupancyGrid};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallPoint {

@@ -19,7 +19,7 @@ use drivers::{CameraSpec, Detections};
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
-use super::grid::OccupancyGrid;
+use crate::map::grid::OccupancyGrid;
 use ellipse::CHI2_2DOF_95;
 use kalman::{measurement_in_world, PositionFilter, WorldMeasurement};
 use sight::{blocked_by_wall, should_see, SightMargins};

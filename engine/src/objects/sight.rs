@@ -4,8 +4,8 @@
 use drivers::{CameraSpec, Pose2};
 use nalgebra::Point2;
 
-use crate::grid::{Occupancy, OccupancyGrid};
-use crate::raycast::walk;
+use crate::map::grid::{Occupancy, OccupancyGrid};
+use crate::map::raycast::walk;
 
 /// Margins that keep "should have seen it" conservative: an object at the edge of the image or
 /// of the perception band may well be missed by a good detector.

@@ -13,7 +13,7 @@
 //! (the mean of those edges' midpoints), for the same reason.
 
 use super::plane::Plane;
-use crate::distance::BEYOND;
+use crate::map::distance::BEYOND;
 
 /// A door between the rooms with (final) labels `rooms[0] < rooms[1]`.
 #[derive(Debug, Clone, PartialEq)]

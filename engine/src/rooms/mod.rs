@@ -50,9 +50,9 @@ mod tests;
 
 use serde::{Deserialize, Serialize};
 
-use crate::distance::DistanceTransform;
-use crate::geometry::{Cell, GridGeometry};
-use crate::visibility::CellStates;
+use crate::map::distance::DistanceTransform;
+use crate::map::geometry::{Cell, GridGeometry};
+use crate::map::visibility::CellStates;
 
 pub use params::RoomParams;
 

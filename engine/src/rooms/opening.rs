@@ -19,7 +19,7 @@
 
 use std::collections::VecDeque;
 
-use crate::distance::DistanceTransform;
+use crate::map::distance::DistanceTransform;
 
 use super::params::RoomParams;
 use super::plane::Plane;
@@ -45,7 +45,7 @@ pub(super) fn clearance_sq(
 
 /// Clearance in metres from a squared centre distance (`cap_m` for one beyond the cap).
 pub(super) fn clearance_m(sq: u32, res: f64, cap_m: f64) -> f64 {
-    if sq == crate::distance::BEYOND {
+    if sq == crate::map::distance::BEYOND {
         return cap_m;
     }
     ((sq as f64).sqrt() - 0.5).max(0.0) * res

@@ -6,8 +6,8 @@
 //! on the map's edge gets the clearance of a cell next to a wall: what lies beyond the map
 //! is not known to be floor.
 
-use crate::geometry::GridGeometry;
-use crate::grid::Occupancy;
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::Occupancy;
 
 #[derive(Debug, Clone)]
 pub(super) struct Plane {

@@ -3,7 +3,7 @@
 use drivers::World;
 
 use super::*;
-use crate::grid::{Occupancy, OccupancyGrid, OccupancyParams};
+use crate::map::grid::{Occupancy, OccupancyGrid, OccupancyParams};
 use crate::testgrid::TestGrid;
 
 const RES: f64 = 0.05;

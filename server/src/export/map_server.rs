@@ -1,8 +1,8 @@
 //! The occupancy grid in ROS map_server format (a PGM image and its YAML), so that the map
 //! opens in ROS tools (`map_server`, rviz).
 
-use engine::geometry::GridGeometry;
-use engine::visibility::CellStates;
+use engine::map::geometry::GridGeometry;
+use engine::map::visibility::CellStates;
 use engine::Occupancy;
 
 /// The PGM (binary, 8-bit): free 254, occupied 0, unknown 205, as map_saver writes them; the

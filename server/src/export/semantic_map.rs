@@ -4,8 +4,8 @@
 use base64::Engine as _;
 use serde::Serialize;
 
-use engine::geometry::GridGeometry;
-use engine::grid::OccupancyGrid;
+use engine::map::geometry::GridGeometry;
+use engine::map::grid::OccupancyGrid;
 use engine::objects::ellipse::Ellipse;
 use engine::objects::Track;
 use engine::rooms::RoomMap;

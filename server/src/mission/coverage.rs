@@ -17,7 +17,7 @@ pub struct Coverage {
 }
 
 /// Both coverages. The engine's grid and the truth share cell alignment (see
-/// `engine::geometry`), so each truth cell is looked up directly.
+/// `engine::map::geometry`), so each truth cell is looked up directly.
 pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Coverage {
     let total = truth.free_count();
     if total == 0 {
@@ -49,8 +49,8 @@ pub fn measure(truth: &TruthGrid, grid: &OccupancyGrid, view: &ViewMap) -> Cover
 #[cfg(test)]
 mod tests {
     use super::*;
-    use engine::geometry::GridGeometry;
-    use engine::grid::{Occupancy, OccupancyParams};
+    use engine::map::geometry::GridGeometry;
+    use engine::map::grid::{Occupancy, OccupancyParams};
 
     #[test]
     fn coverage_counts_observed_and_seen_truth_cells() {
@@ -80,7 +80,7 @@ mod tests {
             ],
         );
         let mut view = ViewMap::new(g);
-        let fan = engine::visibility::Fan {
+        let fan = engine::map::visibility::Fan {
             origin: nalgebra::Point2::new(0.025, 0.025),
             start_rad: 0.0,
             end_rad: 0.0,

@@ -7,9 +7,9 @@ use std::collections::HashSet;
 use drivers::{Pose2, World};
 use serde::Serialize;
 
-use engine::geometry::Cell;
-use engine::grid::{Occupancy, OccupancyGrid};
 use engine::localization::{LocalizationEvent, LocalizationMode, LocalizationStats};
+use engine::map::geometry::Cell;
+use engine::map::grid::{Occupancy, OccupancyGrid};
 
 /// Absolute trajectory error over a run's samples (no alignment: the map frame starts at
 /// the true start pose, so the estimate and the truth share their frame).
@@ -164,8 +164,8 @@ pub fn map_accuracy(truth_walls: &HashSet<Cell>, grid: &OccupancyGrid) -> MapAcc
 #[cfg(test)]
 mod tests {
     use super::*;
-    use engine::geometry::GridGeometry;
-    use engine::grid::OccupancyParams;
+    use engine::map::geometry::GridGeometry;
+    use engine::map::grid::OccupancyParams;
 
     #[test]
     fn ate_is_rms_and_max() {

@@ -21,8 +21,8 @@ use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
 use carmen::LogScan;
-use engine::grid::{OccupancyGrid, OccupancyParams};
 use engine::localization::{LocalizationMode, LocalizationParams, LocalizationStats, Localizer};
+use engine::map::grid::{OccupancyGrid, OccupancyParams};
 
 #[derive(Debug, Args, Clone)]
 pub struct ReplayArgs {
@@ -51,7 +51,7 @@ pub struct ReplayRun {
     pub mode: LocalizationMode,
     pub ate: Ate,
     pub stats: LocalizationStats,
-    /// Scans the map could not grow to hold (past `engine::geometry::MAX_GRID_CELLS`): not
+    /// Scans the map could not grow to hold (past `engine::map::geometry::MAX_GRID_CELLS`): not
     /// integrated, as the engine rejects such frames.
     pub rejected_scans: u64,
     /// Mean wall-clock time of one localisation step (the match), milliseconds.

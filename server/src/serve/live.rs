@@ -9,9 +9,9 @@ use super::status::MissionStatus;
 use crate::export::semantic_map::{GoalExport, ObjectExport, CELL_FREE, CELL_OCCUPIED};
 use crate::mission::SeriesSample;
 use crate::snapshot::GoalKind;
-use engine::geometry::GridGeometry;
+use engine::map::geometry::GridGeometry;
+use engine::map::visibility::CellStates;
 use engine::rooms::RoomMap;
-use engine::visibility::CellStates;
 use engine::{ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint};
 
 /// Tiles are this many cells on a side.

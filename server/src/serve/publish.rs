@@ -171,19 +171,20 @@ fn decision_msg(engine: &engine::Engine, t: f64, seq: u64) -> DecisionMsg {
     let weights = engine.config().weights;
     let grid = engine.grid();
     let g = *grid.geometry();
-    let frontiers = engine::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
-        .regions
-        .iter()
-        .map(|r| {
-            r.cells
-                .iter()
-                .map(|&i| {
-                    let c = g.center_of(g.cell_at(i));
-                    [c.x, c.y]
-                })
-                .collect()
-        })
-        .collect();
+    let frontiers =
+        engine::decision::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
+            .regions
+            .iter()
+            .map(|r| {
+                r.cells
+                    .iter()
+                    .map(|&i| {
+                        let c = g.center_of(g.cell_at(i));
+                        [c.x, c.y]
+                    })
+                    .collect()
+            })
+            .collect();
     DecisionMsg {
         t,
         seq,

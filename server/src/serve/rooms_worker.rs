@@ -94,7 +94,7 @@ impl RoomsWorker {
 mod tests {
     use super::*;
     use crate::export::semantic_map::{CELL_FREE, CELL_OCCUPIED};
-    use engine::geometry::GridGeometry;
+    use engine::map::geometry::GridGeometry;
 
     /// Two 1 m rooms side by side, joined by a door in the wall between them.
     fn two_rooms() -> GridLayers {

@@ -11,8 +11,8 @@ pub mod service;
 use drivers::Pose2;
 
 use crate::export::semantic_map::{export_objects, grid_layers, occupancy_bytes, ObjectExport};
-use engine::geometry::GridGeometry;
-use engine::grid::OccupancyGrid;
+use engine::map::geometry::GridGeometry;
+use engine::map::grid::OccupancyGrid;
 use engine::rooms::{Door, Room, RoomMap};
 use engine::{Dominant, Engine};
 

@@ -356,7 +356,7 @@ mod tests {
     use crate::snapshot::request::SnapshotRequest;
     use crate::snapshot::{prepare, MapSnapshot};
     use drivers::Pose2;
-    use engine::geometry::GridGeometry;
+    use engine::map::geometry::GridGeometry;
 
     /// 4 x 3 cells: a free 2 x 1 strip with a wall right of it, unknown around.
     fn map() -> MapSnapshot {

@@ -4,7 +4,7 @@
 use nalgebra::Point2;
 use serde::Serialize;
 
-use super::geometry::GridGeometry;
+use crate::map::geometry::GridGeometry;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct BlacklistedArea {

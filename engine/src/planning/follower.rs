@@ -3,7 +3,7 @@
 
 use drivers::{wrap_angle, Pose2, VelocityCommand};
 
-use super::path::Path;
+use crate::planning::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowerParams {

@@ -11,7 +11,7 @@
 use drivers::Pose2;
 use serde::Serialize;
 
-use super::config::Weights;
+use crate::config::Weights;
 
 /// Where a candidate was drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

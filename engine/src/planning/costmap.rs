@@ -1,9 +1,9 @@
 //! Clearance from obstacles and what it means for a circular robot: where it may stand, where it
 //! may pass only carefully, and how much each cell costs to cross.
 
-use super::distance::{DistanceTransform, BEYOND};
-use super::geometry::GridGeometry;
-use super::grid::{Occupancy, OccupancyGrid};
+use crate::map::distance::{DistanceTransform, BEYOND};
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::{Occupancy, OccupancyGrid};
 
 /// How the planner may use a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]

@@ -7,9 +7,9 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Point2;
 
-use super::bucket_queue::BucketQueue;
-use super::costmap::{padded_index, Costmap};
-use super::geometry::{Cell, GridGeometry};
+use crate::map::geometry::{Cell, GridGeometry};
+use crate::planning::bucket_queue::BucketQueue;
+use crate::planning::costmap::{padded_index, Costmap};
 
 const NO_PARENT: u32 = u32::MAX;
 
@@ -345,8 +345,8 @@ fn expand<Q: Queue>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::costmap::CostmapParams;
-    use crate::grid::OccupancyGrid;
+    use crate::map::grid::OccupancyGrid;
+    use crate::planning::costmap::CostmapParams;
     use crate::testgrid::TestGrid;
 
     fn costmap(rows: &[&str]) -> Costmap {

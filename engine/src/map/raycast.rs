@@ -3,7 +3,7 @@
 
 use nalgebra::Point2;
 
-use super::geometry::{Cell, GridGeometry};
+use crate::map::geometry::{Cell, GridGeometry};
 
 /// Walks the cells of the segment `from -> to` that lie in `geometry`, in order, calling
 /// `visit(dense_index, [column, row], is_last)`; stops when `visit` returns false, at the end

@@ -7,11 +7,11 @@ use nalgebra::Point2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::blacklist::Blacklist;
-use super::components::Component;
-use super::costmap::{Costmap, Traversal};
-use super::geometry::GridGeometry;
-use super::travel::TravelMap;
+use crate::map::components::Component;
+use crate::map::geometry::GridGeometry;
+use crate::planning::blacklist::Blacklist;
+use crate::planning::costmap::{Costmap, Traversal};
+use crate::planning::travel::TravelMap;
 
 /// Draws per wanted candidate before giving up on a region of the map.
 const ATTEMPTS_PER_CANDIDATE: usize = 30;
@@ -126,8 +126,8 @@ impl Sampler<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::components;
-    use crate::costmap::CostmapParams;
+    use crate::map::components::components;
+    use crate::planning::costmap::CostmapParams;
     use crate::testgrid::TestGrid;
     use rand::SeedableRng;
 

@@ -9,11 +9,11 @@ use drivers::{CameraSpec, Pose2};
 use nalgebra::{Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
 
-use super::costmap::{Costmap, Traversal};
-use super::grid::OccupancyGrid;
-use super::objects::sight::line_of_sight_free;
-use super::objects::Track;
-use super::travel::TravelMap;
+use crate::map::grid::OccupancyGrid;
+use crate::objects::sight::line_of_sight_free;
+use crate::objects::Track;
+use crate::planning::costmap::{Costmap, Traversal};
+use crate::planning::travel::TravelMap;
 
 /// Tuning of the uncertainty-reduction phase.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -211,8 +211,8 @@ fn closest_along(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::costmap::CostmapParams;
     use crate::objects::kalman::{measurement_in_world, PositionFilter};
+    use crate::planning::costmap::CostmapParams;
     use crate::testgrid::TestGrid;
 
     fn open_room() -> OccupancyGrid {

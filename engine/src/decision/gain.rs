@@ -4,9 +4,9 @@
 
 use drivers::{CameraSpec, LaserSpec, Pose2};
 
-use super::cellflags::{CellFlags, CAMERA, LASER};
-use super::viewmap::ViewMap;
-use super::visibility::{count_fan, Fan, FanScratch};
+use crate::map::cellflags::{CellFlags, CAMERA, LASER};
+use crate::map::viewmap::ViewMap;
+use crate::map::visibility::{count_fan, Fan, FanScratch};
 
 /// Rays of the laser fan are at most this many cells apart at full range. Frontiers are
 /// lines of cells, so a sparser fan than the camera's still counts them well.
@@ -71,8 +71,8 @@ impl<'a> GainEvaluator<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::blacklist::Blacklist;
-    use crate::grid::OccupancyGrid;
+    use crate::map::grid::OccupancyGrid;
+    use crate::planning::blacklist::Blacklist;
     use crate::testgrid::TestGrid;
     use drivers::RobotSpec;
     use nalgebra::Point2;
@@ -138,7 +138,7 @@ mod tests {
     /// The gains as first written: every cell `cast_fan` visits, counted once if it counts.
     fn reference(cells: &CellFlags, grid: &OccupancyGrid, fan: &Fan, step: f64, bit: u8) -> usize {
         let mut counted = std::collections::HashSet::new();
-        crate::visibility::cast_fan(grid, fan, step, |i, _, _| {
+        crate::map::visibility::cast_fan(grid, fan, step, |i, _, _| {
             if cells.flags()[i] & bit != 0 {
                 counted.insert(i);
             }

@@ -5,12 +5,12 @@
 //! two summed-area tables) that each walked the whole grid, and the gains' rays read one byte
 //! per cell instead of a log-odds value and three masks.
 
-use super::blacklist::Blacklist;
-use super::components::{components_of, Component, Labelling};
-use super::geometry::GridGeometry;
-use super::grid::OccupancyGrid;
-use super::integral::BlockSums;
-use super::viewmap::ViewMap;
+use crate::map::components::{components_of, Component, Labelling};
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::OccupancyGrid;
+use crate::map::integral::BlockSums;
+use crate::map::viewmap::ViewMap;
+use crate::planning::blacklist::Blacklist;
 
 /// Known free.
 pub const FREE: u8 = 1 << 0;
@@ -273,8 +273,8 @@ impl Labelling for FlagLabelling<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::components;
-    use crate::grid::Occupancy;
+    use crate::map::components::components;
+    use crate::map::grid::Occupancy;
     use crate::testgrid::TestGrid;
     use drivers::RobotSpec;
     use nalgebra::Point2;

@@ -2,7 +2,7 @@
 
 use nalgebra::Point2;
 
-use super::geometry::{Cell, GridGeometry};
+use crate::map::geometry::{Cell, GridGeometry};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Path {

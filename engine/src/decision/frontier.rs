@@ -1,9 +1,9 @@
 //! Frontier cells (free cells next to unknown ones, Yamauchi 1997) grouped into regions.
 
-use super::blacklist::Blacklist;
-use super::cellflags::{CellFlags, FRONTIER};
-use super::components::Component;
-use super::grid::OccupancyGrid;
+use crate::map::cellflags::{CellFlags, FRONTIER};
+use crate::map::components::Component;
+use crate::map::grid::OccupancyGrid;
+use crate::planning::blacklist::Blacklist;
 
 #[derive(Debug, Clone)]
 pub struct Frontiers {

@@ -2,11 +2,11 @@
 
 use nalgebra::Point2;
 
-use super::blacklist::Blacklist;
-use super::cellflags::CellFlags;
-use super::geometry::GridGeometry;
-use super::grid::OccupancyGrid;
-use super::viewmap::ViewMap;
+use crate::map::cellflags::CellFlags;
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::OccupancyGrid;
+use crate::map::viewmap::ViewMap;
+use crate::planning::blacklist::Blacklist;
 
 /// A connected set of cells (dense indices into the layer geometry).
 #[derive(Debug, Clone, PartialEq)]
@@ -123,7 +123,7 @@ mod tests {
     #[test]
     fn diagonal_cells_join_and_small_components_drop() {
         let grid = TestGrid::from_ascii(1.0, &["x...x", ".x..x", "....x", "x...."]);
-        let g = *crate::visibility::CellStates::geometry(&grid);
+        let g = *crate::map::visibility::CellStates::geometry(&grid);
         let rows = ["x...x", ".x..x", "....x", "x...."];
         let mut mask = vec![false; g.len()];
         for (r, row) in rows.iter().enumerate() {

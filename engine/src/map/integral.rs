@@ -6,7 +6,7 @@
 
 use nalgebra::Point2;
 
-use super::geometry::GridGeometry;
+use crate::map::geometry::GridGeometry;
 
 /// Blocks are `1 << BLOCK_SHIFT` cells on a side.
 const BLOCK_SHIFT: u32 = 3;

@@ -3,11 +3,11 @@
 
 use nalgebra::Point2;
 
-use super::cellflags::{CellFlags, FREE, OCCUPIED};
-use super::geometry::{Cell, GridGeometry};
-use super::grid::{Occupancy, OccupancyGrid};
-use super::integral::BlockSums;
-use super::raycast;
+use crate::map::cellflags::{CellFlags, FREE, OCCUPIED};
+use crate::map::geometry::{Cell, GridGeometry};
+use crate::map::grid::{Occupancy, OccupancyGrid};
+use crate::map::integral::BlockSums;
+use crate::map::raycast;
 
 /// Anything that can say what a cell is.
 pub trait CellStates {
@@ -424,9 +424,9 @@ mod tests {
 
     #[test]
     fn count_fan_counts_the_cells_cast_fan_visits() {
-        use crate::blacklist::Blacklist;
-        use crate::cellflags::CAMERA;
-        use crate::viewmap::ViewMap;
+        use crate::map::cellflags::CAMERA;
+        use crate::map::viewmap::ViewMap;
+        use crate::planning::blacklist::Blacklist;
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for round in 0..6 {

@@ -3,8 +3,8 @@
 use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
-use super::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
-use super::raycast::walk;
+use crate::map::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
+use crate::map::raycast::walk;
 
 /// What the map believes about a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,9 +3,9 @@
 
 use drivers::{CameraSpec, Pose2};
 
-use super::geometry::{GridGeometry, Layer};
-use super::grid::{Occupancy, OccupancyGrid};
-use super::visibility::{cast_fan, Fan};
+use crate::map::geometry::{GridGeometry, Layer};
+use crate::map::grid::{Occupancy, OccupancyGrid};
+use crate::map::visibility::{cast_fan, Fan};
 
 /// Rays of a camera fan are at most this many cells apart at the far perception distance.
 const CAMERA_RAY_SPACING_CELLS: f64 = 0.7;

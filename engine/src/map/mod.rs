@@ -1,0 +1,14 @@
+//! The map's layers and the kernels over them: where cells are ([`geometry`]), the laser's
+//! occupancy [`grid`], the camera's [`viewmap`], what a decision knows of each cell
+//! ([`cellflags`]), and the ray casts, line of sight, distance transforms and connected
+//! components they are built with.
+
+pub mod cellflags;
+pub mod components;
+pub mod distance;
+pub mod geometry;
+pub mod grid;
+pub mod integral;
+pub mod raycast;
+pub mod viewmap;
+pub mod visibility;

@@ -1,0 +1,10 @@
+//! Planning and navigation: where a circular robot may go ([`costmap`]), how far every cell
+//! is ([`travel`], one Dijkstra pass per decision, on a [`bucket_queue`]), the [`path`] there,
+//! the [`follower`] that drives it, and the areas where goals failed ([`blacklist`]).
+
+pub mod blacklist;
+pub mod bucket_queue;
+pub mod costmap;
+pub mod follower;
+pub mod path;
+pub mod travel;
