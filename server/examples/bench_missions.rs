@@ -6,7 +6,7 @@
 
 use drivers::World;
 use engine::Strategy;
-use server::mission::{self, MissionResult, MissionSpec};
+use server::runner::{self, MissionResult, MissionSpec};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -30,7 +30,7 @@ fn main() -> anyhow::Result<()> {
         for seed in 1..=n {
             let mut spec = MissionSpec::new(w.clone(), strategy, seed);
             spec.max_sim_time_s = max_s;
-            results.push(mission::run(&spec)?);
+            results.push(runner::run(&spec)?);
         }
         let mean = |f: &dyn Fn(&MissionResult) -> f64| {
             results.iter().map(f).sum::<f64>() / results.len() as f64

@@ -1,20 +1,19 @@
-//! Mission control for autonomous indoor exploration robots.
+//! Mission control for autonomous indoor exploration robots: everything around the
+//! exploration engine (the `engine` crate, sans-IO).
 //!
-//! The exploration engine itself is the `engine` crate (sans-IO); this crate runs it.
-//!
-//! - [`mission`]: a headless mission (simulator + engine) run as fast as the machine allows,
-//!   and its figures against ground truth.
+//! - [`runner`]: the headless runner, a mission (simulator + engine) as fast as the machine
+//!   allows, and its figures against ground truth (the result JSON).
+//! - [`serve`]: the server (REST, WebSocket, the page) hosting a mission and its robot.
 //! - [`experiment`]: many missions in parallel, their results as CSV, summary and plots.
-//! - [`export`]: the semantic map export (JSON).
-//! - [`cli`]: the `mission-control` command line; [`recognise_cli`]: its `recognise`
-//!   subcommand (the OpenCV recogniser on a camera or video file).
+//! - [`export`]: the semantic map export (JSON) and map_server files.
+//! - [`snapshot`]: PNG snapshots of the map through the renderer.
+//! - [`replay`]: a CARMEN laser log through the engine's localisation.
+//! - [`cli`]: the `mission-control` command line, one file per subcommand.
 
 pub mod cli;
 pub mod experiment;
 pub mod export;
-pub mod mission;
-pub mod recognise_cli;
 pub mod replay;
+pub mod runner;
 pub mod serve;
-pub mod serve_cli;
 pub mod snapshot;

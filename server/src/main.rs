@@ -38,13 +38,13 @@ fn main() -> ExitCode {
         }
     };
     let outcome = match &cli.command {
-        None => server::serve_cli::serve(&server::serve_cli::ServeArgs::default()),
-        Some(Command::Serve(args)) => server::serve_cli::serve(args),
-        Some(Command::Run(args)) => cli::run(args),
+        None => server::cli::serve::serve(&server::cli::serve::ServeArgs::default()),
+        Some(Command::Serve(args)) => server::cli::serve::serve(args),
+        Some(Command::Run(args)) => cli::run::run(args),
         Some(Command::Experiment(args)) => server::experiment::run(args),
         Some(Command::Worlds) => cli::list_worlds(),
         Some(Command::ReplayLog(args)) => server::replay::run(args),
-        Some(Command::Recognise(args)) => server::recognise_cli::run(args),
+        Some(Command::Recognise(args)) => server::cli::recognise::run(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,7 +24,7 @@ fn golden_path(name: &str) -> PathBuf {
         .join(format!("{name}.json"))
 }
 
-fn stripped(result: &server::mission::MissionResult) -> Value {
+fn stripped(result: &server::runner::MissionResult) -> Value {
     let mut value = serde_json::to_value(result).expect("result serialises");
     let object = value.as_object_mut().expect("result is an object");
     for field in TIMING_FIELDS {
@@ -70,7 +70,7 @@ fn first_difference(expected: &Value, actual: &Value, path: &str) -> Option<Stri
     }
 }
 
-fn check(world: &str, strategy: Strategy, seed: u64) -> server::mission::MissionResult {
+fn check(world: &str, strategy: Strategy, seed: u64) -> server::runner::MissionResult {
     let result = run_builtin(world, strategy, seed);
     println!("{}", result.summary_line());
     let name = format!("{world}-{}-{seed}", result.strategy);

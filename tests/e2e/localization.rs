@@ -6,14 +6,14 @@ use std::path::Path;
 use drivers::World;
 use engine::localization::LocalizationMode;
 use engine::Strategy;
-use server::mission::{self, MissionSpec};
 use server::replay::{carmen, noisy_odometry, replay};
+use server::runner::{self, MissionSpec};
 
-fn mission_in(world: &str, mode: LocalizationMode) -> server::mission::MissionResult {
+fn mission_in(world: &str, mode: LocalizationMode) -> server::runner::MissionResult {
     let world = World::builtin(world).unwrap().unwrap();
     let mut spec = MissionSpec::new(world, Strategy::Combined, 1);
     spec.engine.localization.mode = mode;
-    mission::run(&spec).unwrap()
+    runner::run(&spec).unwrap()
 }
 
 /// The figures with the default drift, seed 1: scan matching under 0.1 m RMS and map
@@ -74,7 +74,7 @@ fn scan_matching_keeps_the_world_true_and_odometry_alone_is_clearly_worse(world:
         l.events.len() as u64,
         l.stats
             .failure_runs
-            .min(server::mission::localization_score::MAX_REPORTED_EVENTS as u64)
+            .min(server::runner::localization_score::MAX_REPORTED_EVENTS as u64)
     );
 }
 

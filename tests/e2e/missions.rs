@@ -2,7 +2,7 @@
 
 use drivers::World;
 use engine::Strategy;
-use server::mission::{self, MissionSpec};
+use server::runner::{self, MissionSpec};
 
 use crate::support::run_builtin;
 
@@ -51,7 +51,7 @@ fn presets_behave_as_section_5_says_on_pacom() {
             let mut spec = MissionSpec::new(world, strategy, seed);
             spec.sim.odometry = drivers::OdometryNoise::EXACT;
             spec.engine.localization.mode = engine::localization::LocalizationMode::Odometry;
-            mission::run(&spec).unwrap()
+            runner::run(&spec).unwrap()
         };
         let vision = run(Strategy::Vision);
         let frontier = run(Strategy::Frontier);
@@ -92,7 +92,7 @@ fn presets_behave_as_section_5_says_on_pacom() {
 
 #[test]
 fn same_seed_gives_the_same_mission() {
-    let strip = |r: &server::mission::MissionResult| {
+    let strip = |r: &server::runner::MissionResult| {
         let mut v = serde_json::to_value(r).expect("json");
         let o = v.as_object_mut().expect("object");
         o.remove("wall_time_s");

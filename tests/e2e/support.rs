@@ -5,14 +5,14 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use drivers::World;
 use engine::Strategy;
-use server::mission::{self, MissionResult, MissionSpec};
+use server::runner::{self, MissionResult, MissionSpec};
 
 pub fn run_builtin(world: &str, strategy: Strategy, seed: u64) -> MissionResult {
     let world = World::builtin(world)
         .expect("built-in world")
         .expect("valid world");
     let spec = MissionSpec::new(world, strategy, seed);
-    mission::run(&spec).expect("mission runs")
+    runner::run(&spec).expect("mission runs")
 }
 
 /// A fresh empty directory under the system temp dir.

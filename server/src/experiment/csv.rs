@@ -5,7 +5,7 @@
 
 use super::milestones::Milestones;
 use super::Run;
-use crate::mission::MissionResult;
+use crate::runner::MissionResult;
 
 type Figure = fn(&MissionResult, &Milestones) -> String;
 

@@ -1,6 +1,6 @@
 //! Coverage against distance travelled, averaged over seeds on a common distance grid.
 
-use crate::mission::{MissionResult, SeriesSample};
+use crate::runner::{MissionResult, SeriesSample};
 
 /// Points of the distance grid a mean curve is sampled on.
 pub const GRID_POINTS: usize = 200;

@@ -1,6 +1,6 @@
 //! When a mission reached a coverage level: the first sample of its `series` at or above it.
 
-use crate::mission::{MissionResult, SeriesSample};
+use crate::runner::{MissionResult, SeriesSample};
 
 /// The camera level of the paper's stopping rule, and the laser level counted as a full map.
 pub const CAMERA_LEVEL: f64 = 0.95;

@@ -20,7 +20,7 @@ use anyhow::Context;
 use clap::Args;
 
 use crate::cli::UsageError;
-use crate::mission::{self, MissionResult, MissionSpec};
+use crate::runner::{self, MissionResult, MissionSpec};
 pub use plan::{Plan, Task};
 
 #[derive(Debug, Args, Clone)]
@@ -171,13 +171,12 @@ fn run_one(plan: &Plan, task: &Task) -> Run {
         }
     };
     // A panic is a bug, but one mission's must not lose the others' results.
-    let result = match std::panic::catch_unwind(AssertUnwindSafe(|| {
-        mission::run_observed(&spec, observe)
-    })) {
-        Ok(Ok(result)) => Ok(Box::new(result)),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(panic) => Err(format!("panicked: {}", panic_message(panic.as_ref()))),
-    };
+    let result =
+        match std::panic::catch_unwind(AssertUnwindSafe(|| runner::run_observed(&spec, observe))) {
+            Ok(Ok(result)) => Ok(Box::new(result)),
+            Ok(Err(e)) => Err(e.to_string()),
+            Err(panic) => Err(format!("panicked: {}", panic_message(panic.as_ref()))),
+        };
     Run {
         world: world.name.clone(),
         strategy: strategy.name().to_string(),

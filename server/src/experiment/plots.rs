@@ -17,7 +17,7 @@ use plotters::prelude::*;
 use super::curves::{self, MeanCurve};
 use super::milestones::{CAMERA_LEVEL, LASER_LEVEL};
 use super::{file_safe, trajectory_plot, Plan, Run};
-use crate::mission::MissionResult;
+use crate::runner::MissionResult;
 
 static FONT: &[u8] = include_bytes!(concat!(
     env!("CARGO_MANIFEST_DIR"),

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::milestones::{Milestone, Milestones, CAMERA_LEVEL, LASER_LEVEL};
 use super::{Plan, Run};
-use crate::mission::MissionResult;
+use crate::runner::MissionResult;
 
 const HEADER: &str = "| strategy | runs | outcomes | laser coverage | camera coverage \
     | camera 95 %: path m | camera 95 %: sim time s | laser 99 %: path m | laser 99 %: sim time s \

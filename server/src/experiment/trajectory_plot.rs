@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{Area, DrawResult, FRONTIER_COLOUR, VISION_COLOUR};
-use crate::mission::MissionResult;
+use crate::runner::MissionResult;
 use drivers::World;
 use engine::Dominant;
 

@@ -16,7 +16,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::mission::localization_score::{Ate, AteAccumulator};
+use crate::runner::localization_score::{Ate, AteAccumulator};
 use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use drivers::{ActuatorCommand, DriverError, Pose2, RobotDriver, SensorFrame, Simulator};
 
-use crate::mission::{pump, MissionError, StepReport};
+use crate::runner::{pump, MissionError, StepReport};
 use engine::Engine;
 
 /// The simulator and what only a simulator has.

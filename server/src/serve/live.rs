@@ -7,7 +7,7 @@ use std::sync::Arc;
 use super::messages::{DecisionMsg, GridMsg, PoseMsg, RoomsMsg};
 use super::status::MissionStatus;
 use crate::export::semantic_map::{GoalExport, ObjectExport, CELL_FREE, CELL_OCCUPIED};
-use crate::mission::SeriesSample;
+use crate::runner::SeriesSample;
 use crate::snapshot::GoalKind;
 use engine::map::geometry::GridGeometry;
 use engine::map::visibility::CellStates;

@@ -4,7 +4,7 @@ use serde::Serialize;
 
 use super::status::MissionStatus;
 use crate::export::semantic_map::ObjectExport;
-use crate::mission::SeriesSample;
+use crate::runner::SeriesSample;
 use engine::rooms::{Door, Room};
 use engine::{CandidateSource, Dominant};
 

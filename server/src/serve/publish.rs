@@ -9,7 +9,7 @@ use super::messages::{CandidateMsg, DecisionMsg, EventKind, PoseMsg, PoseXy};
 use super::mission_thread::{COVERAGE_PERIOD, SERIES_PERIOD_S};
 use super::served::{known_coverage, Mission};
 use crate::export::semantic_map::{export_goals, export_objects, grid_layers};
-use crate::mission::{coverage, SeriesSample};
+use crate::runner::{coverage, SeriesSample};
 use engine::{GoalOutcome, MissionPhase};
 
 impl Mission {

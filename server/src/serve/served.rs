@@ -173,12 +173,10 @@ impl Mission {
                     && !estop.is_engaged()
                 {
                     s.sim.step();
-                    let step = crate::mission::pump(
-                        &mut s.sim,
-                        &mut self.engine,
-                        &mut self.frames,
-                        |_| true,
-                    );
+                    let step =
+                        crate::runner::pump(&mut s.sim, &mut self.engine, &mut self.frames, |_| {
+                            true
+                        });
                     if let Err(e) = step {
                         result = Err(e);
                         break;

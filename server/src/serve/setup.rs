@@ -5,7 +5,7 @@ use serde::Deserialize;
 
 use super::error::ApiError;
 use super::speed::{Speed, SpeedJson};
-use crate::mission::MissionSpec;
+use crate::runner::MissionSpec;
 use engine::{Strategy, Weights};
 
 /// The body of `POST /api/mission/start`; every field optional.

@@ -4,7 +4,7 @@ use drivers::DeviceHealth;
 use serde::Serialize;
 
 use super::speed::Speed;
-use crate::mission::SeriesSample;
+use crate::runner::SeriesSample;
 use engine::Weights;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -14,7 +14,7 @@ use super::super::speed::Speed;
 use super::super::status::MissionStatus;
 use super::safety::fault_reason;
 use super::{Control, MissionThread, Reply};
-use crate::mission::{engine_for, Stepper};
+use crate::runner::{engine_for, Stepper};
 use engine::Weights;
 
 impl MissionThread {

@@ -3,7 +3,7 @@ use std::sync::{Arc, Mutex};
 use drivers::{ActuatorCommand, DriverError, RobotDriver, RobotSpec, SensorFrame, World};
 
 use super::controls::patch;
-use crate::mission::{engine_for, MissionSpec};
+use crate::runner::{engine_for, MissionSpec};
 use crate::serve::drive::{Drive, RealDrive};
 use crate::serve::served::Mission;
 use crate::serve::setup::MissionSetup;

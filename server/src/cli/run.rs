@@ -1,48 +1,18 @@
-//! The `mission-control` command line.
+//! `mission-control run`: one whole mission headless, and `worlds`.
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::Args;
 use drivers::{OdometryNoise, Pose2, World};
 
+use super::UsageError;
 use crate::export::SemanticMap;
-use crate::mission::{self, MissionSpec};
+use crate::runner::{self, MissionSpec};
 use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
 use engine::localization::LocalizationMode;
 use engine::{Strategy, SweepPolicy, Weights};
-
-#[derive(Debug, Parser)]
-#[command(
-    name = "mission-control",
-    version,
-    about = "Mission control for autonomous indoor exploration robots"
-)]
-pub struct Cli {
-    #[command(subcommand)]
-    pub command: Option<Command>,
-}
-
-#[derive(Debug, Subcommand)]
-pub enum Command {
-    /// Serve the operator's page, the REST API and the live stream, with a simulated robot
-    /// (the default when no subcommand is given).
-    Serve(Box<crate::serve_cli::ServeArgs>),
-    /// Run one whole mission headless, as fast as the machine allows.
-    Run(Box<RunArgs>),
-    /// Run every (world, strategy, seed) of an experiment headless, in parallel, and write
-    /// their results, a CSV, a summary and plots (docs/experiments.md).
-    Experiment(Box<crate::experiment::ExperimentArgs>),
-    /// List the built-in worlds.
-    Worlds,
-    /// Replay a CARMEN laser log with drifting odometry through the engine's localisation
-    /// and mapping: trajectory error with and without scan matching (JSON on stdout).
-    ReplayLog(Box<crate::replay::ReplayArgs>),
-    /// Run the OpenCV object recogniser on a camera, stream or video file: one JSON line of
-    /// detections per frame (docs/object-library.md).
-    Recognise(Box<crate::recognise_cli::RecogniseArgs>),
-}
 
 #[derive(Debug, Args, Clone)]
 pub struct RunArgs {
@@ -158,11 +128,6 @@ fn parse_pose(text: &str) -> Result<Pose2, String> {
     }
     Ok(Pose2::new(v[0], v[1], v[2]))
 }
-
-/// A problem with what the user asked for: reported on one line, exit status 2.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
 
 /// Builds the mission a `run` asks for, checking every argument.
 pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
@@ -310,7 +275,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let mut map = None;
     let mut snapshot = None;
-    let result = mission::run_with_end(&spec, |sim, engine, rooms| {
+    let result = runner::run_with_end(&spec, |sim, engine, rooms| {
         if args.map_out.is_some() {
             map = Some(SemanticMap::from_engine(
                 &spec.world.name,

@@ -10,7 +10,7 @@ use drivers::vision::opencv::prelude::*;
 use drivers::vision::{CameraSource, Intrinsics, ObjectLibrary, Recogniser};
 use serde::Serialize;
 
-use crate::cli::UsageError;
+use super::UsageError;
 
 #[derive(Debug, Args, Clone)]
 pub struct RecogniseArgs {

@@ -6,8 +6,8 @@ use anyhow::Context;
 use clap::Args;
 use drivers::World;
 
-use crate::cli::UsageError;
-use crate::mission::MissionSpec;
+use super::UsageError;
+use crate::runner::MissionSpec;
 use crate::serve::auth::token_weakness;
 use crate::serve::listener::ConnectionLimits;
 use crate::serve::setup::{Defaults, MissionSetup};
