@@ -31,8 +31,9 @@ pub mod testgrid;
 pub use config::{EngineConfig, GoalSelection, Strategy, SweepPolicy, Weights};
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
-    Engine, EngineError, EngineStats, ExplorationEnd, GoalOutcome, GoalRecord, ImprovementVisit,
-    MissionPhase, Outcome, TrajectoryPoint, VisitOutcome,
+    Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoalOutcome,
+    GoalRecord, ImprovementVisit, MissionPhase, Outcome, TrackRemoval, TrajectoryPoint,
+    VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

@@ -47,7 +47,7 @@ impl Engine {
             if (goal - pose.position()).norm() < ALREADY_THERE_M {
                 // Standing at it and it is still a frontier: the laser cannot clear it from
                 // here. Set it aside like a failed goal, or the robot would stay forever.
-                self.blacklist.add(goal, self.config.blacklist_radius_m);
+                self.blacklist_area(goal);
                 continue;
             }
             let to_frontier = region.centroid - goal;
@@ -98,6 +98,7 @@ impl Engine {
             Some((c, path, evaluated))
         });
         self.last_candidates = candidates;
+        self.decision_frontiers = regions;
         result
     }
 

@@ -31,6 +31,7 @@ impl Engine {
         } else {
             self.decide(pose, &w, camera_done)
         };
+        self.push_decision(plan.as_ref().map(|(c, _, _)| c));
         let Some((candidate, path, evaluated)) = plan else {
             // A baseline is done when no frontier is left: that is its definition. Frontiers
             // left that it cannot reach leave it exhausted, like the paper's method.
@@ -54,6 +55,9 @@ impl Engine {
             candidates_evaluated: evaluated,
             outcome: GoalOutcome::Pending,
         });
+        if let Some(EngineEvent::Decided(decision)) = self.events.last_mut() {
+            decision.goal = Some(self.goals.len() - 1);
+        }
         let nav = Navigation {
             best_remaining_m: path.length_m(),
             follower: Follower::new(self.follower_params, path, candidate.pose.theta),
@@ -65,6 +69,35 @@ impl Engine {
             precise_until_s: f64::NEG_INFINITY,
         };
         self.navigate(nav, pose)
+    }
+
+    /// The decision just made, as an event: its candidates, the chosen one, its frontiers.
+    fn push_decision(&mut self, chosen: Option<&Candidate>) {
+        let g = *self.grid.geometry();
+        let frontiers_in_map = self
+            .decision_frontiers
+            .iter()
+            .map(|region| {
+                region
+                    .cells
+                    .iter()
+                    .map(|&i| {
+                        let c = g.center_of(g.cell_at(i));
+                        [c.x, c.y]
+                    })
+                    .collect()
+            })
+            .collect();
+        let chosen =
+            chosen.and_then(|c| self.last_candidates.iter().position(|k| k.pose == c.pose));
+        self.events.push(EngineEvent::Decided(Box::new(Decision {
+            t_s: self.now_s,
+            number: self.stats.decisions,
+            candidates: self.last_candidates.clone(),
+            chosen,
+            goal: None,
+            frontiers_in_map,
+        })));
     }
 
     /// One decision as the engine makes it (cells rebuilt, costmap, travel, sampling,
@@ -176,6 +209,7 @@ impl Engine {
             Some((c, path, evaluated))
         });
         self.last_candidates = candidates;
+        self.decision_frontiers = frontier_regions;
         result
     }
 }

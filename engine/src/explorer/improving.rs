@@ -77,6 +77,7 @@ impl Engine {
             &self.grid,
             &self.spec.camera,
         );
+        self.push_track_events(&outcome);
         let State::Looking(look) = &mut self.state else {
             return;
         };
@@ -112,6 +113,10 @@ impl Engine {
             t_s: self.now_s,
         });
         self.tracks_at_exploration_end = self.objects.tracks().to_vec();
+        self.events.push(EngineEvent::ExplorationEnded {
+            t_s: self.now_s,
+            outcome,
+        });
         self.last_candidates.clear();
         if !self.config.improvement.enabled {
             return self.finish(outcome);
@@ -136,7 +141,7 @@ impl Engine {
             .map(|t| t.id)
             .collect();
         for id in disproved {
-            self.objects.remove(id);
+            self.remove_track(id, TrackRemoval::Disproved);
             self.improvement_counts.pruned += 1;
         }
         let uncertain: Vec<TrackId> = self
@@ -180,6 +185,9 @@ impl Engine {
                             semi_major_after_m: None,
                             outcome: VisitOutcome::Unreachable,
                         });
+                        let visit = self.visits.len() - 1;
+                        let event = events::visit_done(self.now_s, visit, &self.visits[visit]);
+                        self.events.push(event);
                     }
                 }
             }
@@ -203,6 +211,10 @@ impl Engine {
             semi_major_before_m: track.map_ellipse().semi_major_m,
             semi_major_after_m: None,
             outcome: VisitOutcome::Pending,
+        });
+        self.events.push(EngineEvent::VisitStarted {
+            t_s: self.now_s,
+            visit: self.visits.len() - 1,
         });
         let path = Path::from_cells(self.grid.geometry(), &cells, view.pose.position());
         let nav = Navigation {
@@ -229,7 +241,7 @@ impl Engine {
                 .map(|t| t.id)
                 .collect();
             for id in unconfirmed {
-                self.objects.remove(id);
+                self.remove_track(id, TrackRemoval::Unconfirmed);
                 self.improvement_counts.unconfirmed += 1;
             }
         }
@@ -246,6 +258,8 @@ impl Engine {
         let Some(track) = self.objects.get(target) else {
             // Merged away or removed meanwhile.
             self.visits[visit].outcome = VisitOutcome::NotVisible;
+            let event = events::visit_done(self.now_s, visit, &self.visits[visit]);
+            self.events.push(event);
             return self.improve_next(pose);
         };
         let (bearing, _) = bearing_and_range(pose, 0.0, track.mean());
@@ -293,15 +307,51 @@ impl Engine {
             VisitOutcome::NotVisible
         };
         if visit.outcome == VisitOutcome::Removed {
-            self.objects.remove(target);
+            self.remove_track(target, TrackRemoval::NotSeenOnVisit);
         } else {
             visit.semi_major_after_m = self
                 .objects
                 .get(target)
                 .map(|t| t.map_ellipse().semi_major_m);
         }
+        let event = events::visit_done(self.now_s, look.visit, &self.visits[look.visit]);
+        self.events.push(event);
         let (state, mut commands) = self.improve_next(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
         (state, commands)
+    }
+
+    fn remove_track(&mut self, id: TrackId, reason: TrackRemoval) {
+        if self.objects.remove(id).is_some() {
+            self.events.push(EngineEvent::TrackRemoved {
+                t_s: self.now_s,
+                id,
+                reason,
+            });
+        }
+    }
+
+    /// A detection frame's effect on the tracks, as events.
+    fn push_track_events(&mut self, outcome: &crate::objects::FrameOutcome) {
+        let t_s = self.now_s;
+        for &id in &outcome.detected {
+            self.events.push(EngineEvent::TrackUpdated { t_s, id });
+        }
+        for &id in &outcome.created {
+            // A track created and merged away in the same frame was never there: its
+            // detection updated the track it merged into.
+            if let Some(track) = self.objects.get(id) {
+                let label = track.label.clone();
+                self.events.push(EngineEvent::TrackAdded { t_s, id, label });
+            }
+        }
+        for &(kept, merged) in &outcome.merged {
+            let event = if outcome.created.contains(&merged) {
+                EngineEvent::TrackUpdated { t_s, id: kept }
+            } else {
+                EngineEvent::TrackMerged { t_s, kept, merged }
+            };
+            self.events.push(event);
+        }
     }
 }

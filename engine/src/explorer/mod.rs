@@ -188,6 +188,9 @@ pub struct Engine {
     trajectory: Vec<TrajectoryPoint>,
     /// Odometry's correction: every pose below is `pose_in_map`, never a raw odometry pose.
     localizer: Localizer,
+    /// The frontier regions of the latest decision, as it used them.
+    decision_frontiers: Vec<crate::map::components::Component>,
+    events: EventQueue,
 }
 
 /// The end of the exploration phase.
@@ -276,6 +279,8 @@ impl Engine {
             tracks_at_exploration_end: Vec::new(),
             trajectory: Vec::new(),
             localizer,
+            decision_frontiers: Vec::new(),
+            events: EventQueue::default(),
         })
     }
 
@@ -323,6 +328,25 @@ impl Engine {
 
     pub fn stats(&self) -> EngineStats {
         self.stats
+    }
+
+    /// What happened since the last drain, oldest first; the queue is empty afterwards.
+    pub fn drain_events(&mut self) -> impl Iterator<Item = EngineEvent> + '_ {
+        self.events.drain()
+    }
+
+    pub fn pending_event_count(&self) -> usize {
+        self.events.len()
+    }
+
+    /// What happened since the last drain, without draining.
+    pub fn pending_events(&self) -> impl Iterator<Item = &EngineEvent> {
+        self.events.pending()
+    }
+
+    /// Events lost because the caller did not drain in time (bounded queue).
+    pub fn events_dropped(&self) -> u64 {
+        self.events.dropped()
     }
 
     /// The path being followed, if any.
@@ -396,6 +420,21 @@ impl Engine {
             return Vec::new();
         }
         self.now_s = self.now_s.max(frame.stamp_s());
+        let phase_before = self.phase();
+        let commands = self.handle_valid(frame);
+        let phase = self.phase();
+        if phase != phase_before {
+            let t_s = self.now_s;
+            self.events.push(EngineEvent::PhaseChanged { t_s, phase });
+            if let Some(outcome) = self.outcome() {
+                self.events
+                    .push(EngineEvent::MissionFinished { t_s, outcome });
+            }
+        }
+        commands
+    }
+
+    fn handle_valid(&mut self, frame: &SensorFrame) -> Vec<ActuatorCommand> {
         match frame {
             SensorFrame::Laser(scan) => {
                 self.integrate_scan(scan);
@@ -422,6 +461,12 @@ impl Engine {
     fn integrate_scan(&mut self, scan: &LaserScan) {
         // Matched against the map as it was before this scan, then integrated where it fits.
         let pose = self.localizer.localize(scan, &self.grid);
+        if let Some(failure) = self.localizer.take_failure_run_started() {
+            self.events.push(EngineEvent::LocalizationFailed {
+                t_s: self.now_s,
+                failure,
+            });
+        }
         let footprint = if self.scans == 0 {
             self.grid
                 .clear_footprint(pose.position(), self.spec.radius_m)
@@ -558,6 +603,8 @@ impl Engine {
             );
         }
         self.stats.sweeps += 1;
+        self.events
+            .push(EngineEvent::SweepStarted { t_s: self.now_s });
         let sweep = Sweep {
             to_max: false,
             stage_started_s: self.now_s,
@@ -599,6 +646,7 @@ impl Engine {
             };
             return (State::Sweeping(sweep), vec![cmd]);
         }
+        self.events.push(EngineEvent::SweepDone { t_s: self.now_s });
         // Look ahead again while driving to the next goal.
         let (state, mut commands) = self.decide_and_go(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
@@ -648,6 +696,8 @@ fn frame_is_finite(frame: &SensorFrame) -> bool {
 
 mod baseline;
 mod deciding;
+mod events;
+pub use events::{Decision, EngineEvent, EventQueue, TrackRemoval, MAX_PENDING_EVENTS};
 mod improving;
 mod navigation;
 use improving::Look;

@@ -97,6 +97,10 @@ impl Engine {
             FollowStep::Arrived => match nav.purpose {
                 Purpose::Explore(index) => {
                     self.goals[index].outcome = GoalOutcome::Reached;
+                    self.events.push(EngineEvent::GoalReached {
+                        t_s: self.now_s,
+                        goal: index,
+                    });
                     self.stats.goals_reached += 1;
                     self.consecutive_failures = 0;
                     self.start_sweep(index)
@@ -126,16 +130,35 @@ impl Engine {
             Purpose::Explore(index) => {
                 let goal = &mut self.goals[index];
                 goal.outcome = outcome;
+                let at = goal.candidate.pose.position();
+                let t_s = self.now_s;
                 if outcome == GoalOutcome::Abandoned {
-                    let at = goal.candidate.pose.position();
-                    self.blacklist.add(at, self.config.blacklist_radius_m);
+                    self.events
+                        .push(EngineEvent::GoalAbandoned { t_s, goal: index });
+                    self.blacklist_area(at);
                     self.stats.goals_abandoned += 1;
                     self.consecutive_failures += 1;
+                } else {
+                    self.events
+                        .push(EngineEvent::GoalInvalidated { t_s, goal: index });
                 }
             }
             Purpose::Improve(index) => {
                 self.visits[index].outcome = VisitOutcome::Unreachable;
+                let event = events::visit_done(self.now_s, index, &self.visits[index]);
+                self.events.push(event);
             }
+        }
+    }
+
+    /// No goal may be placed around `at` any more.
+    pub(super) fn blacklist_area(&mut self, at: nalgebra::Point2<f64>) {
+        self.blacklist.add(at, self.config.blacklist_radius_m);
+        if let Some(&area) = self.blacklist.areas().last() {
+            self.events.push(EngineEvent::AreaBlacklisted {
+                t_s: self.now_s,
+                area,
+            });
         }
     }
 

@@ -206,6 +206,7 @@ fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
     let mut engine = Engine::new(EngineConfig::default(), sim.spec().clone()).expect("engine");
     let mut frames = Vec::new();
     let mut phases = vec![engine.phase()];
+    let mut events = Vec::new();
     let mut injected = false;
     while engine.outcome().is_none() && sim.time_s() < 900.0 {
         frames.clear();
@@ -238,9 +239,11 @@ fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
         if phases.last() != Some(&engine.phase()) {
             phases.push(engine.phase());
         }
+        events.extend(engine.drain_events());
         sim.step();
     }
     assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    the_events_tell_the_same_mission(&engine, &events, &phases);
     assert_eq!(
         phases,
         vec![
@@ -363,4 +366,81 @@ fn the_baselines_explore_two_rooms_to_completion() {
             .iter()
             .all(|g| g.dominant == Dominant::Frontier));
     }
+}
+
+/// The engine's events agree with its state: every decision, goal, sweep and phase change
+/// is told once, in order, and the story ends with the mission's end.
+fn the_events_tell_the_same_mission(
+    engine: &Engine,
+    events: &[EngineEvent],
+    phases: &[MissionPhase],
+) {
+    let count = |f: &dyn Fn(&EngineEvent) -> bool| events.iter().filter(|e| f(e)).count() as u64;
+    let stats = engine.stats();
+    assert_eq!(
+        count(&|e| matches!(e, EngineEvent::Decided(_))),
+        stats.decisions
+    );
+    assert_eq!(
+        count(&|e| matches!(e, EngineEvent::GoalReached { .. })),
+        stats.goals_reached
+    );
+    assert_eq!(
+        count(&|e| matches!(e, EngineEvent::GoalAbandoned { .. })),
+        stats.goals_abandoned
+    );
+    assert_eq!(
+        count(&|e| matches!(e, EngineEvent::SweepStarted { .. })),
+        stats.sweeps
+    );
+    let told_phases: Vec<MissionPhase> = events
+        .iter()
+        .filter_map(|e| match e {
+            EngineEvent::PhaseChanged { phase, .. } => Some(*phase),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(told_phases, phases[1..]);
+    assert_eq!(
+        count(&|e| matches!(e, EngineEvent::ExplorationEnded { .. })),
+        1
+    );
+    assert_eq!(
+        events.last(),
+        Some(&EngineEvent::MissionFinished {
+            t_s: match events.last() {
+                Some(EngineEvent::MissionFinished { t_s, .. }) => *t_s,
+                _ => f64::NAN,
+            },
+            outcome: Outcome::Complete,
+        })
+    );
+    // Every track the map holds was added, and the plant that was removed was told so.
+    for track in engine.objects().tracks() {
+        assert!(events
+            .iter()
+            .any(|e| matches!(e, EngineEvent::TrackAdded { id, .. } if *id == track.id)));
+    }
+    let plant = events.iter().find_map(|e| match e {
+        EngineEvent::TrackAdded { id, label, .. } if label == "plant" => Some(*id),
+        _ => None,
+    });
+    assert!(plant.is_some_and(|plant| events
+        .iter()
+        .any(|e| matches!(e, EngineEvent::TrackRemoved { id, .. } if *id == plant))));
+    // Each decision's goal is the goal it set, and its chosen candidate is that goal.
+    let mut goal = 0;
+    for e in events {
+        if let EngineEvent::Decided(d) = e {
+            if let Some(g) = d.goal {
+                assert_eq!(g, goal);
+                assert_eq!(
+                    d.candidates[d.chosen.expect("a chosen candidate")].pose,
+                    engine.goals()[g].candidate.pose
+                );
+                goal += 1;
+            }
+        }
+    }
+    assert_eq!(goal, engine.goals().len());
 }

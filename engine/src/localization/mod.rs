@@ -254,6 +254,8 @@ pub struct Localizer {
     failing: bool,
     /// Whether the current run of failures has its event stored (not past `MAX_EVENTS`).
     run_recorded: bool,
+    /// The first failure of a run that began at the latest scan, until taken.
+    run_started: Option<MatchFailure>,
     last_match: Option<ScanMatch>,
 }
 
@@ -271,6 +273,7 @@ impl Localizer {
             events: Vec::new(),
             failing: false,
             run_recorded: false,
+            run_started: None,
             last_match: None,
         }
     }
@@ -317,6 +320,11 @@ impl Localizer {
 
     pub fn events(&self) -> &[LocalizationEvent] {
         &self.events
+    }
+
+    /// Why a run of failed matches began, once per run (every run, past `MAX_EVENTS` too).
+    pub fn take_failure_run_started(&mut self) -> Option<MatchFailure> {
+        self.run_started.take()
     }
 
     /// The latest successful match.
@@ -405,6 +413,7 @@ impl Localizer {
                 } else {
                     self.failing = true;
                     self.stats.failure_runs += 1;
+                    self.run_started = Some(failure);
                     self.run_recorded = self.events.len() < MAX_EVENTS;
                     if self.run_recorded {
                         self.events.push(LocalizationEvent {

@@ -15,7 +15,7 @@ pub use stepper::{engine_for, pump, StepReport, Stepper};
 
 use crate::export::SemanticMap;
 use engine::rooms::RoomMap;
-use engine::{Engine, EngineConfig, Outcome, Strategy, VisitOutcome, Weights};
+use engine::{Engine, EngineConfig, EngineEvent, Outcome, Strategy, VisitOutcome, Weights};
 pub use result::{
     DecisionTimes, GoalSummary, ImprovementSummary, MissionOutcome, MissionResult, ObjectsReport,
     SeriesSample,
@@ -133,13 +133,20 @@ fn run_full(
             decision_ms.push(ms);
             last_sample_s = f64::NEG_INFINITY;
         }
+        // The engine's events since the last step: the runner needs only the end of exploration.
+        let exploration_ended = stepper
+            .engine
+            .drain_events()
+            .filter(|e| matches!(e, EngineEvent::ExplorationEnded { .. }))
+            .count()
+            > 0;
         let (sim, engine) = (&stepper.sim, &stepper.engine);
         observe(sim, engine);
         if let Some(estimate) = engine.pose() {
             ate.add(&estimate, &sim.true_pose());
             odometry_ate.add(&sim.odom_pose(), &sim.true_pose());
         }
-        if before_improvement.is_none() && engine.exploration_end().is_some() {
+        if exploration_ended {
             before_improvement = Some((sim.time_s(), sim.distance_travelled_m()));
         }
         if sim.time_s() - last_sample_s >= SERIES_PERIOD_S

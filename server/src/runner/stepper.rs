@@ -7,7 +7,7 @@ use std::time::Instant;
 use drivers::{ActuatorCommand, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator};
 
 use super::{MissionError, MissionSpec};
-use engine::{seed, Engine, EngineConfig};
+use engine::{seed, Engine, EngineConfig, EngineEvent};
 
 #[derive(Debug)]
 pub struct Stepper {
@@ -48,10 +48,14 @@ pub fn pump(
         if !keep(frame) {
             continue;
         }
-        let before = engine.stats().decisions;
+        let pending = engine.pending_event_count();
         let t0 = Instant::now();
         let commands = engine.handle(frame);
-        if engine.stats().decisions > before {
+        let decided = engine
+            .pending_events()
+            .skip(pending)
+            .any(|e| matches!(e, EngineEvent::Decided(_)));
+        if decided {
             report.decision_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
         }
         for command in &commands {

@@ -71,8 +71,20 @@ pub enum EventKind {
     PhaseChanged,
     GoalReached,
     GoalAbandoned,
+    /// A goal turned out to lie too close to an obstacle.
+    GoalInvalidated,
+    /// No goals in an area any more (a goal there failed).
+    AreaBlacklisted,
+    SweepStarted,
+    SweepDone,
     ObjectFound,
+    /// Two tracks of one object fused.
+    ObjectsMerged,
     ObjectRemoved,
+    /// The improvement phase set off for / finished a viewing position.
+    VisitStarted,
+    VisitDone,
+    ExplorationEnded,
     MissionPaused,
     MissionResumed,
     MissionStopped,

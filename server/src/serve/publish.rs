@@ -10,7 +10,7 @@ use super::mission_thread::{COVERAGE_PERIOD, SERIES_PERIOD_S};
 use super::served::{known_coverage, Mission};
 use crate::export::semantic_map::{export_goals, export_objects, grid_layers};
 use crate::runner::{coverage, SeriesSample};
-use engine::{GoalOutcome, MissionPhase};
+use engine::{Decision, EngineEvent, MissionPhase};
 
 impl Mission {
     /// Fills the parts of `next` that changed, and the events of what happened since.
@@ -20,6 +20,7 @@ impl Mission {
         version: u64,
         events: &mut Vec<(EventKind, String)>,
     ) {
+        let happened: Vec<EngineEvent> = self.engine.drain_events().collect();
         let engine = &self.engine;
         let t = self.drive.time_s();
         if let Some(p) = engine.pose() {
@@ -50,11 +51,15 @@ impl Mission {
         if engine.improvement_visits() != next.export.visits.as_slice() {
             next.export.visits = Arc::new(engine.improvement_visits().to_vec());
         }
-        let decisions = engine.stats().decisions;
-        if decisions != self.decisions_published {
-            self.decisions_published = decisions;
-            next.decision = Some(Arc::new(decision_msg(engine, t, decisions)));
+        // The latest decision of the engine's own, with the candidates and frontiers it used.
+        let latest_decision = happened.iter().rev().find_map(|e| match e {
+            EngineEvent::Decided(d) => Some(d),
+            _ => None,
+        });
+        if let Some(decision) = latest_decision {
+            next.decision = Some(Arc::new(decision_msg(engine, t, decision)));
         }
+        events.extend(happened.iter().filter_map(|e| event_message(engine, e)));
         let path: Vec<[f64; 2]> = engine
             .current_path()
             .map(|p| p.points().iter().map(|q| [q.x, q.y]).collect())
@@ -63,71 +68,17 @@ impl Mission {
             next.path = Arc::new(path);
             next.path_seq += 1;
         }
-        // Goals and objects that changed since the last publication become events.
-        for (i, goal) in engine.goals().iter().enumerate() {
-            let before = self.goal_outcomes.get(i).copied();
-            if before != Some(goal.outcome) {
-                match goal.outcome {
-                    GoalOutcome::Reached => {
-                        events.push((EventKind::GoalReached, format!("goal {} reached", i + 1)))
-                    }
-                    GoalOutcome::Abandoned => events.push((
-                        EventKind::GoalAbandoned,
-                        format!("goal {} abandoned", i + 1),
-                    )),
-                    _ => {}
-                }
-            }
-        }
-        self.goal_outcomes = engine.goals().iter().map(|g| g.outcome).collect();
         let goals = engine.goals().len() + engine.improvement_visits().len();
         if goals != next.goals.len() {
             next.goals = Arc::new(crate::snapshot::goal_marks(engine));
         }
         let tracks = engine.objects().tracks();
-        let ids: Vec<u64> = tracks.iter().map(|t| t.id).collect();
-        for t in tracks.iter().filter(|t| !self.track_ids.contains(&t.id)) {
-            events.push((
-                EventKind::ObjectFound,
-                format!("{} (object {}) found", t.label, t.id),
-            ));
-        }
-        for id in self.track_ids.iter().filter(|id| !ids.contains(id)) {
-            events.push((EventKind::ObjectRemoved, format!("object {id} removed")));
-        }
-        self.track_ids = ids;
-        // One event per run of failed scan matches.
-        let localizer = engine.localization();
-        for event in localizer
-            .events()
-            .iter()
-            .skip(self.localization_events_published)
-        {
-            events.push((
-                EventKind::LocalizationFailed,
-                format!("scan match failed ({}): trusting odometry", event.failure),
-            ));
-        }
-        self.localization_events_published = localizer.events().len();
         let objects = export_objects(tracks);
         if objects != *next.objects {
             next.objects = Arc::new(objects);
             next.objects_seq += 1;
         }
         let phase = engine.phase();
-        if phase != self.phase {
-            self.phase = phase;
-            events.push((
-                EventKind::PhaseChanged,
-                format!("phase: {phase:?}").to_lowercase(),
-            ));
-            if phase == MissionPhase::Finished {
-                events.push((
-                    EventKind::MissionFinished,
-                    format!("mission finished: {:?}", engine.outcome()).to_lowercase(),
-                ));
-            }
-        }
         let series_due = t - self.last_series_s >= SERIES_PERIOD_S
             || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t);
         // One measurement serves both the figures and the series sample.
@@ -161,34 +112,14 @@ impl Mission {
     }
 }
 
-fn decision_msg(engine: &engine::Engine, t: f64, seq: u64) -> DecisionMsg {
-    let candidates = engine.last_candidates();
-    let goal = engine
-        .goals()
-        .last()
-        .filter(|g| g.decided_at_s >= t - 1e-9 || engine.current_path().is_some());
-    let chosen = goal.and_then(|g| candidates.iter().position(|c| c.pose == g.candidate.pose));
+fn decision_msg(engine: &engine::Engine, t: f64, decision: &Decision) -> DecisionMsg {
     let weights = engine.config().weights;
-    let grid = engine.grid();
-    let g = *grid.geometry();
-    let frontiers =
-        engine::decision::frontier::find_frontiers(grid, engine.config().min_frontier_cells)
-            .regions
-            .iter()
-            .map(|r| {
-                r.cells
-                    .iter()
-                    .map(|&i| {
-                        let c = g.center_of(g.cell_at(i));
-                        [c.x, c.y]
-                    })
-                    .collect()
-            })
-            .collect();
+    let goal = decision.goal.and_then(|i| engine.goals().get(i));
     DecisionMsg {
         t,
-        seq,
-        candidates: candidates
+        seq: decision.number,
+        candidates: decision
+            .candidates
             .iter()
             .map(|c| CandidateMsg {
                 x: c.pose.x,
@@ -202,12 +133,86 @@ fn decision_msg(engine: &engine::Engine, t: f64, seq: u64) -> DecisionMsg {
                 source: c.source,
             })
             .collect(),
-        chosen,
+        chosen: decision.chosen,
         goal: goal.map(|g| PoseXy {
             x: g.candidate.pose.x,
             y: g.candidate.pose.y,
             theta: g.candidate.pose.theta,
         }),
-        frontiers,
+        frontiers: decision.frontiers_in_map.clone(),
     }
+}
+
+/// An engine event as the operator's event line, if it is one (track updates are not: the
+/// objects layer shows them).
+fn event_message(engine: &engine::Engine, event: &EngineEvent) -> Option<(EventKind, String)> {
+    let visit_label = |visit: usize| {
+        engine
+            .improvement_visits()
+            .get(visit)
+            .map_or_else(String::new, |v| format!(" ({} {})", v.label, v.track))
+    };
+    let lower = |text: String| text.to_lowercase();
+    Some(match event {
+        EngineEvent::Decided(_) | EngineEvent::TrackUpdated { .. } => return None,
+        EngineEvent::GoalReached { goal, .. } => {
+            (EventKind::GoalReached, format!("goal {} reached", goal + 1))
+        }
+        EngineEvent::GoalAbandoned { goal, .. } => (
+            EventKind::GoalAbandoned,
+            format!("goal {} abandoned", goal + 1),
+        ),
+        EngineEvent::GoalInvalidated { goal, .. } => (
+            EventKind::GoalInvalidated,
+            format!("goal {} given up: too close to an obstacle", goal + 1),
+        ),
+        EngineEvent::AreaBlacklisted { area, .. } => (
+            EventKind::AreaBlacklisted,
+            format!(
+                "no goals within {:.1} m of ({:.2}, {:.2}) any more",
+                area.radius_m, area.x, area.y
+            ),
+        ),
+        EngineEvent::SweepStarted { .. } => (EventKind::SweepStarted, "camera sweep".into()),
+        EngineEvent::SweepDone { .. } => (EventKind::SweepDone, "camera sweep done".into()),
+        EngineEvent::TrackAdded { id, label, .. } => (
+            EventKind::ObjectFound,
+            format!("{label} (object {id}) found"),
+        ),
+        EngineEvent::TrackMerged { kept, merged, .. } => (
+            EventKind::ObjectsMerged,
+            format!("object {merged} merged into object {kept}"),
+        ),
+        EngineEvent::TrackRemoved { id, reason, .. } => (
+            EventKind::ObjectRemoved,
+            lower(format!("object {id} removed ({reason:?})")),
+        ),
+        EngineEvent::VisitStarted { visit, .. } => (
+            EventKind::VisitStarted,
+            format!("visit {}{}", visit + 1, visit_label(*visit)),
+        ),
+        EngineEvent::VisitDone { visit, outcome, .. } => (
+            EventKind::VisitDone,
+            lower(format!(
+                "visit {}{}: {outcome:?}",
+                visit + 1,
+                visit_label(*visit)
+            )),
+        ),
+        EngineEvent::PhaseChanged { phase, .. } => {
+            (EventKind::PhaseChanged, lower(format!("phase: {phase:?}")))
+        }
+        EngineEvent::LocalizationFailed { failure, .. } => (
+            EventKind::LocalizationFailed,
+            format!("scan match failed ({failure}): trusting odometry"),
+        ),
+        EngineEvent::ExplorationEnded { outcome, .. } => (
+            EventKind::ExplorationEnded,
+            lower(format!("exploration ended: {outcome:?}")),
+        ),
+        EngineEvent::MissionFinished { outcome, .. } => (
+            EventKind::MissionFinished,
+            lower(format!("mission finished: {outcome:?}")),
+        ),
+    })
 }

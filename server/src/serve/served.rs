@@ -14,7 +14,7 @@ use super::messages::{EventKind, EventMsg};
 use super::setup::MissionSetup;
 use super::speed::Speed;
 use super::status::{Figures, MissionState, MissionStatus};
-use engine::{Engine, GoalOutcome, MissionPhase, Outcome};
+use engine::{Engine, MissionPhase, Outcome};
 
 /// Longest stretch of stepping before the thread looks at its commands again.
 const STEP_BUDGET: Duration = Duration::from_millis(40);
@@ -39,18 +39,12 @@ pub(super) struct Mission {
     pub(super) stopped: bool,
     pub(super) failed: Option<String>,
     pub(super) speed: Speed,
-    pub(super) goal_outcomes: Vec<GoalOutcome>,
-    pub(super) track_ids: Vec<u64>,
-    /// Failed-match runs already published as events.
-    pub(super) localization_events_published: usize,
-    pub(super) phase: MissionPhase,
     pub(super) coverage: (Option<f64>, Option<f64>),
     pub(super) last_coverage: Option<Instant>,
     pub(super) last_rooms: Option<Instant>,
     /// The segmentation of the map as it was when the mission ended has been asked for.
     pub(super) final_rooms_submitted: bool,
     pub(super) last_series_s: f64,
-    pub(super) decisions_published: u64,
 }
 
 impl Mission {
@@ -77,16 +71,11 @@ impl Mission {
             stopped: false,
             failed: None,
             speed,
-            goal_outcomes: Vec::new(),
-            track_ids: Vec::new(),
-            localization_events_published: 0,
-            phase: MissionPhase::Starting,
             coverage: (Some(0.0), Some(0.0)),
             last_coverage: None,
             last_rooms: None,
             final_rooms_submitted: false,
             last_series_s: f64::NEG_INFINITY,
-            decisions_published: 0,
         }
     }
 
