@@ -6,8 +6,11 @@
 use drivers::Pose2;
 use nalgebra::Point2;
 
-use super::*;
+use super::Engine;
 use crate::config::GoalSelection;
+use crate::decision::scoring::{Candidate, CandidateSource};
+use crate::planning::costmap::Traversal;
+use crate::planning::path::Path;
 
 /// How far from a region's centroid its goal may lie.
 const GOAL_SEARCH_RADIUS_M: f64 = 2.0;
@@ -23,8 +26,11 @@ impl Engine {
     /// when no frontier region has a reachable goal.
     pub(super) fn decide_frontier(&mut self, pose: &Pose2) -> Option<(Candidate, Path, usize)> {
         self.prepare_travel(pose);
-        let regions = self.cells.frontier_regions(self.config.min_frontier_cells);
-        let g = *self.grid.geometry();
+        let regions = self
+            .scratch
+            .cells
+            .frontier_regions(self.setup.config.min_frontier_cells);
+        let g = *self.map.grid.geometry();
         let mut candidates = Vec::new();
         for region in &regions {
             let step = region.cells.len().div_ceil(CELL_PROBES).max(1);
@@ -56,7 +62,7 @@ impl Engine {
             } else {
                 (goal.y - pose.y).atan2(goal.x - pose.x)
             };
-            let cost = match self.config.selection {
+            let cost = match self.setup.config.selection {
                 GoalSelection::ExploreLite {
                     potential_scale,
                     gain_scale,
@@ -93,19 +99,19 @@ impl Engine {
         }
         let result = best.and_then(|i| {
             let c = candidates[i].clone();
-            let cells = self.travel.path_to(c.pose.position())?;
+            let cells = self.scratch.travel.path_to(c.pose.position())?;
             let path = Path::from_cells(&g, &cells, c.pose.position());
             Some((c, path, evaluated))
         });
-        self.last_candidates = candidates;
-        self.decision_frontiers = regions;
+        self.scratch.last_candidates = candidates;
+        self.scratch.decision_frontiers = regions;
         result
     }
 
     /// The reachable cell (clear on the costmap, finite travel, not blacklisted) nearest to
     /// `point` within `radius_m`, with its travel cost.
     fn reachable_near(&self, point: Point2<f64>, radius_m: f64) -> Option<(Point2<f64>, f64)> {
-        let g = *self.costmap.geometry();
+        let g = *self.scratch.costmap.geometry();
         let r = nalgebra::Vector2::new(radius_m, radius_m);
         let (lo, hi) = (g.cell_of(point - r), g.cell_of(point + r));
         let mut best: Option<(f64, Point2<f64>, f64)> = None;
@@ -114,16 +120,16 @@ impl Engine {
                 let Some(index) = g.index([cx, cy]) else {
                     continue;
                 };
-                if self.costmap.traversal(index) != Traversal::Clear {
+                if self.scratch.costmap.traversal(index) != Traversal::Clear {
                     continue;
                 }
-                let travel_m = self.travel.cost_at(index);
+                let travel_m = self.scratch.travel.cost_at(index);
                 if !travel_m.is_finite() {
                     continue;
                 }
                 let at = g.center_of([cx, cy]);
                 let d = (at - point).norm();
-                if d > radius_m || self.blacklist.contains(at) {
+                if d > radius_m || self.map.blacklist.contains(at) {
                     continue;
                 }
                 if best.is_none_or(|(bd, _, _)| d < bd) {

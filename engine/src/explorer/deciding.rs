@@ -4,7 +4,16 @@
 
 use drivers::{ActuatorCommand, Pose2};
 
-use super::*;
+use super::{
+    Decision, Engine, EngineEvent, GoalOutcome, GoalRecord, Navigation, Outcome, Purpose, State,
+    ESCAPE_RADIUS_M,
+};
+use crate::config::Weights;
+use crate::decision::gain::GainEvaluator;
+use crate::decision::sampling::{SampledPose, Sampler, Target};
+use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
+use crate::planning::follower::Follower;
+use crate::planning::path::Path;
 
 impl Engine {
     /// The mission is complete when every objective with a weight is met: the camera's when it
@@ -14,19 +23,20 @@ impl Engine {
     /// eligible, so the robot finishes the laser map instead of polishing the view-map; new
     /// space lowering the coverage brings the camera objective back.
     pub(super) fn decide_and_go(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        self.cells
-            .rebuild(&self.grid, Some(&self.view), &self.blacklist);
+        self.scratch
+            .cells
+            .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
         let camera_done = self.camera_done();
-        let configured = self.config.weights;
+        let configured = self.setup.config.weights;
         if camera_done && configured.lambda_map == 0.0 {
             return self.end_exploration(Outcome::Complete, pose);
         }
-        if self.consecutive_failures >= self.config.max_consecutive_failures {
+        if self.record.consecutive_failures >= self.setup.config.max_consecutive_failures {
             return self.finish(Outcome::Stalled);
         }
         let w = configured;
-        self.stats.decisions += 1;
-        let plan = if self.config.selection.is_baseline() {
+        self.record.stats.decisions += 1;
+        let plan = if self.setup.config.selection.is_baseline() {
             self.decide_frontier(pose)
         } else {
             self.decide(pose, &w, camera_done)
@@ -35,10 +45,11 @@ impl Engine {
         let Some((candidate, path, evaluated)) = plan else {
             // A baseline is done when no frontier is left: that is its definition. Frontiers
             // left that it cannot reach leave it exhausted, like the paper's method.
-            let baseline_done = self.config.selection.is_baseline()
+            let baseline_done = self.setup.config.selection.is_baseline()
                 && self
+                    .scratch
                     .cells
-                    .frontier_regions(self.config.min_frontier_cells)
+                    .frontier_regions(self.setup.config.min_frontier_cells)
                     .is_empty();
             let outcome = if camera_done || baseline_done {
                 Outcome::Complete
@@ -47,8 +58,8 @@ impl Engine {
             };
             return self.end_exploration(outcome, pose);
         };
-        self.goals.push(GoalRecord {
-            decided_at_s: self.now_s,
+        self.record.goals.push(GoalRecord {
+            decided_at_s: self.now.now_s,
             dominant: candidate.dominant(&w),
             weights: w,
             candidate: candidate.clone(),
@@ -56,14 +67,14 @@ impl Engine {
             outcome: GoalOutcome::Pending,
         });
         if let Some(EngineEvent::Decided(decision)) = self.events.last_mut() {
-            decision.goal = Some(self.goals.len() - 1);
+            decision.goal = Some(self.record.goals.len() - 1);
         }
         let nav = Navigation {
             best_remaining_m: path.length_m(),
-            follower: Follower::new(self.follower_params, path, candidate.pose.theta),
-            purpose: Purpose::Explore(self.goals.len() - 1),
+            follower: Follower::new(self.setup.follower_params, path, candidate.pose.theta),
+            purpose: Purpose::Explore(self.record.goals.len() - 1),
             heading_rad: candidate.pose.theta,
-            last_progress_s: self.now_s,
+            last_progress_s: self.now.now_s,
             blocked_since_s: None,
             backing_until_s: None,
             precise_until_s: f64::NEG_INFINITY,
@@ -73,8 +84,9 @@ impl Engine {
 
     /// The decision just made, as an event: its candidates, the chosen one, its frontiers.
     fn push_decision(&mut self, chosen: Option<&Candidate>) {
-        let g = *self.grid.geometry();
+        let g = *self.map.grid.geometry();
         let frontiers_in_map = self
+            .scratch
             .decision_frontiers
             .iter()
             .map(|region| {
@@ -88,12 +100,16 @@ impl Engine {
                     .collect()
             })
             .collect();
-        let chosen =
-            chosen.and_then(|c| self.last_candidates.iter().position(|k| k.pose == c.pose));
+        let chosen = chosen.and_then(|c| {
+            self.scratch
+                .last_candidates
+                .iter()
+                .position(|k| k.pose == c.pose)
+        });
         self.events.push(EngineEvent::Decided(Box::new(Decision {
-            t_s: self.now_s,
-            number: self.stats.decisions,
-            candidates: self.last_candidates.clone(),
+            t_s: self.now.now_s,
+            number: self.record.stats.decisions,
+            candidates: self.scratch.last_candidates.clone(),
             chosen,
             goal: None,
             frontiers_in_map,
@@ -104,12 +120,13 @@ impl Engine {
     /// scoring, or a baseline's selection), returning the chosen candidate without setting off
     /// for it. For benchmarks and tools; the mission itself decides through `handle`.
     pub fn decide_once(&mut self) -> Option<Candidate> {
-        let pose = self.pose?;
-        self.cells
-            .rebuild(&self.grid, Some(&self.view), &self.blacklist);
+        let pose = self.now.pose?;
+        self.scratch
+            .cells
+            .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
         let camera_done = self.camera_done();
-        let w = self.config.weights;
-        let plan = if self.config.selection.is_baseline() {
+        let w = self.setup.config.weights;
+        let plan = if self.setup.config.selection.is_baseline() {
             self.decide_frontier(&pose)
         } else {
             self.decide(&pose, &w, camera_done)
@@ -120,21 +137,23 @@ impl Engine {
     /// The costmap of the current grid (opened around the robot, see `ESCAPE_RADIUS_M`) and
     /// travel distances from the robot over it: what every goal choice starts from.
     pub(super) fn prepare_travel(&mut self, pose: &Pose2) {
-        self.costmap.rebuild(&self.grid);
-        self.costmap.open_escape(
-            &self.grid,
+        self.scratch.costmap.rebuild(&self.map.grid);
+        self.scratch.costmap.open_escape(
+            &self.map.grid,
             pose.position(),
-            self.spec.radius_m,
+            self.setup.spec.radius_m,
             ESCAPE_RADIUS_M,
         );
-        self.travel.recompute(&self.costmap, pose.position());
+        self.scratch
+            .travel
+            .recompute(&self.scratch.costmap, pose.position());
     }
 
     /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells
     /// as last rebuilt.
     fn camera_done(&self) -> bool {
-        let (seen, free) = self.cells.coverage();
-        free > 0 && seen as f64 >= self.config.camera_coverage_goal * free as f64
+        let (seen, free) = self.scratch.cells.coverage();
+        free > 0 && seen as f64 >= self.setup.config.camera_coverage_goal * free as f64
     }
 
     /// One decision: the best candidate, its path and how many candidates were scored.
@@ -145,18 +164,30 @@ impl Engine {
         laser_only: bool,
     ) -> Option<(Candidate, Path, usize)> {
         self.prepare_travel(pose);
-        let (costmap, travel) = (&self.costmap, &self.travel);
-        let frontier_regions = self.cells.frontier_regions(self.config.min_frontier_cells);
+        let (costmap, travel) = (&self.scratch.costmap, &self.scratch.travel);
+        let frontier_regions = self
+            .scratch
+            .cells
+            .frontier_regions(self.setup.config.min_frontier_cells);
         let w = *weights;
         let sampler = Sampler {
             costmap,
             travel,
-            blacklist: &self.blacklist,
+            blacklist: &self.map.blacklist,
         };
-        let n = self.config.candidates;
-        let local = sampler.local(pose, self.config.local_radius_m, n, &mut self.rng);
+        let n = self.setup.config.candidates;
+        let local = sampler.local(
+            pose,
+            self.setup.config.local_radius_m,
+            n,
+            &mut self.scratch.rng,
+        );
         let mut candidates = evaluate(
-            &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+            &mut GainEvaluator::new(
+                &self.scratch.cells,
+                &self.setup.spec.camera,
+                &self.setup.spec.laser,
+            ),
             &local,
             CandidateSource::Local,
             &w,
@@ -165,16 +196,18 @@ impl Engine {
         let mut chosen = best(
             &candidates,
             &w,
-            self.config.local_min_gain_cells,
+            self.setup.config.local_min_gain_cells,
             laser_only,
         );
         if chosen.is_none() {
             let unseen = if w.lambda_obj > 0.0 && !laser_only {
-                self.cells.unseen_areas(self.config.min_region_cells)
+                self.scratch
+                    .cells
+                    .unseen_areas(self.setup.config.min_region_cells)
             } else {
                 Vec::new()
             };
-            let camera = &self.spec.camera;
+            let camera = &self.setup.spec.camera;
             let mut targets: Vec<Target<'_>> = unseen
                 .iter()
                 .map(|region| Target {
@@ -188,28 +221,37 @@ impl Engine {
                 targets.extend(frontier_regions.iter().map(|region| Target {
                     region,
                     distance_min_m: 0.4,
-                    distance_max_m: 2.5_f64.min(self.spec.laser.range_max_m),
+                    distance_max_m: 2.5_f64.min(self.setup.spec.laser.range_max_m),
                 }));
             }
-            let global = sampler.global(&targets, n, &mut self.rng);
+            let global = sampler.global(&targets, n, &mut self.scratch.rng);
             candidates.extend(evaluate(
-                &mut GainEvaluator::new(&self.cells, &self.spec.camera, &self.spec.laser),
+                &mut GainEvaluator::new(
+                    &self.scratch.cells,
+                    &self.setup.spec.camera,
+                    &self.setup.spec.laser,
+                ),
                 &global,
                 CandidateSource::Global,
                 &w,
             ));
             score_all(&mut candidates, &w);
-            chosen = best(&candidates, &w, self.config.min_gain_cells, laser_only);
+            chosen = best(
+                &candidates,
+                &w,
+                self.setup.config.min_gain_cells,
+                laser_only,
+            );
         }
         let evaluated = candidates.len();
         let result = chosen.and_then(|i| {
             let c = candidates[i].clone();
             let cells = travel.path_to(c.pose.position())?;
-            let path = Path::from_cells(self.grid.geometry(), &cells, c.pose.position());
+            let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
             Some((c, path, evaluated))
         });
-        self.last_candidates = candidates;
-        self.decision_frontiers = frontier_regions;
+        self.scratch.last_candidates = candidates;
+        self.scratch.decision_frontiers = frontier_regions;
         result
     }
 }

@@ -6,10 +6,14 @@
 use drivers::{ActuatorCommand, Detections, Pose2, VelocityCommand};
 use serde::Serialize;
 
-use super::*;
+use super::{
+    events, Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
+};
 use crate::decision::improve::{closest_viewing_pose, ViewingMap};
 use crate::objects::sight::bearing_and_range;
 use crate::objects::TrackId;
+use crate::planning::follower::Follower;
+use crate::planning::path::Path;
 
 /// What one visit found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -66,16 +70,16 @@ impl Engine {
     pub(super) fn observe_detections(&mut self, frame: &Detections) {
         // The image's pose in the map, and its uncertainty added to every measurement's.
         let frame = Detections {
-            odom_pose: self.localizer.pose_in_map(&frame.odom_pose),
+            odom_pose: self.map.localizer.pose_in_map(&frame.odom_pose),
             ..frame.clone()
         };
         let frame = &frame;
-        let outcome = self.objects.integrate_with_pose_covariance(
+        let outcome = self.map.objects.integrate_with_pose_covariance(
             frame,
-            &self.localizer.covariance(),
-            &self.localizer.map_frame_covariance(),
-            &self.grid,
-            &self.spec.camera,
+            &self.map.localizer.covariance(),
+            &self.map.localizer.map_frame_covariance(),
+            &self.map.grid,
+            &self.setup.spec.camera,
         );
         self.push_track_events(&outcome);
         let State::Looking(look) = &mut self.state else {
@@ -87,7 +91,7 @@ impl Engine {
         if frame.stamp_s < settled_s {
             return;
         }
-        let target = self.visits[look.visit].track;
+        let target = self.record.visits[look.visit].track;
         look.images += 1;
         if outcome.detected.contains(&target) {
             look.detected = true;
@@ -97,7 +101,7 @@ impl Engine {
         }
         // A merge may have folded the target into an older track: follow it.
         if let Some(&(kept, _)) = outcome.merged.iter().find(|(_, gone)| *gone == target) {
-            self.visits[look.visit].track = kept;
+            self.record.visits[look.visit].track = kept;
             look.detected |= outcome.detected.contains(&kept);
         }
     }
@@ -108,17 +112,17 @@ impl Engine {
         outcome: Outcome,
         pose: &Pose2,
     ) -> (State, Vec<ActuatorCommand>) {
-        self.exploration_end = Some(ExplorationEnd {
+        self.record.exploration_end = Some(ExplorationEnd {
             outcome,
-            t_s: self.now_s,
+            t_s: self.now.now_s,
         });
-        self.tracks_at_exploration_end = self.objects.tracks().to_vec();
+        self.record.tracks_at_exploration_end = self.map.objects.tracks().to_vec();
         self.events.push(EngineEvent::ExplorationEnded {
-            t_s: self.now_s,
+            t_s: self.now.now_s,
             outcome,
         });
-        self.last_candidates.clear();
-        if !self.config.improvement.enabled {
+        self.scratch.last_candidates.clear();
+        if !self.setup.config.improvement.enabled {
             return self.finish(outcome);
         }
         let (state, mut commands) = self.improve_next(pose);
@@ -130,10 +134,12 @@ impl Engine {
     /// left (or none can be reached).
     pub(super) fn improve_next(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
         let outcome = self
+            .record
             .exploration_end
             .map_or(Outcome::Complete, |e| e.outcome);
-        let params = self.config.improvement;
+        let params = self.setup.config.improvement;
         let disproved: Vec<TrackId> = self
+            .map
             .objects
             .tracks()
             .iter()
@@ -142,9 +148,10 @@ impl Engine {
             .collect();
         for id in disproved {
             self.remove_track(id, TrackRemoval::Disproved);
-            self.improvement_counts.pruned += 1;
+            self.record.improvement_counts.pruned += 1;
         }
         let uncertain: Vec<TrackId> = self
+            .map
             .objects
             .tracks()
             .iter()
@@ -157,15 +164,15 @@ impl Engine {
         self.prepare_travel(pose);
         let mut best: Option<(TrackId, crate::decision::improve::ViewingPose)> = None;
         for id in uncertain {
-            let Some(track) = self.objects.get(id) else {
+            let Some(track) = self.map.objects.get(id) else {
                 continue;
             };
             let map = ViewingMap {
-                grid: &self.grid,
-                costmap: &self.costmap,
-                travel: &self.travel,
+                grid: &self.map.grid,
+                costmap: &self.scratch.costmap,
+                travel: &self.scratch.travel,
             };
-            let view = closest_viewing_pose(track, &params, &self.spec.camera, map);
+            let view = closest_viewing_pose(track, &params, &self.setup.spec.camera, map);
             match view {
                 Some(v) if best.is_none_or(|(_, b)| v.travel_m < b.travel_m) => {
                     best = Some((id, v));
@@ -173,10 +180,10 @@ impl Engine {
                 Some(_) => {}
                 None => {
                     // Nowhere to look from: do not try again.
-                    if let Some(t) = self.objects.get_mut(id) {
+                    if let Some(t) = self.map.objects.get_mut(id) {
                         t.visits = params.max_visits;
-                        self.visits.push(ImprovementVisit {
-                            decided_at_s: self.now_s,
+                        self.record.visits.push(ImprovementVisit {
+                            decided_at_s: self.now.now_s,
                             track: id,
                             label: t.label.clone(),
                             pose: *pose,
@@ -185,8 +192,9 @@ impl Engine {
                             semi_major_after_m: None,
                             outcome: VisitOutcome::Unreachable,
                         });
-                        let visit = self.visits.len() - 1;
-                        let event = events::visit_done(self.now_s, visit, &self.visits[visit]);
+                        let visit = self.record.visits.len() - 1;
+                        let event =
+                            events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
                         self.events.push(event);
                     }
                 }
@@ -195,15 +203,15 @@ impl Engine {
         let Some((id, view)) = best else {
             return self.finish_improvement(outcome);
         };
-        let Some(cells) = self.travel.path_to(view.pose.position()) else {
+        let Some(cells) = self.scratch.travel.path_to(view.pose.position()) else {
             return self.finish_improvement(outcome);
         };
-        let Some(track) = self.objects.get_mut(id) else {
+        let Some(track) = self.map.objects.get_mut(id) else {
             return self.finish_improvement(outcome);
         };
         track.visits += 1;
-        self.visits.push(ImprovementVisit {
-            decided_at_s: self.now_s,
+        self.record.visits.push(ImprovementVisit {
+            decided_at_s: self.now.now_s,
             track: id,
             label: track.label.clone(),
             pose: view.pose,
@@ -213,16 +221,16 @@ impl Engine {
             outcome: VisitOutcome::Pending,
         });
         self.events.push(EngineEvent::VisitStarted {
-            t_s: self.now_s,
-            visit: self.visits.len() - 1,
+            t_s: self.now.now_s,
+            visit: self.record.visits.len() - 1,
         });
-        let path = Path::from_cells(self.grid.geometry(), &cells, view.pose.position());
+        let path = Path::from_cells(self.map.grid.geometry(), &cells, view.pose.position());
         let nav = Navigation {
             best_remaining_m: path.length_m(),
-            follower: Follower::new(self.follower_params, path, view.pose.theta),
-            purpose: Purpose::Improve(self.visits.len() - 1),
+            follower: Follower::new(self.setup.follower_params, path, view.pose.theta),
+            purpose: Purpose::Improve(self.record.visits.len() - 1),
             heading_rad: view.pose.theta,
-            last_progress_s: self.now_s,
+            last_progress_s: self.now.now_s,
             blocked_since_s: None,
             backing_until_s: None,
             precise_until_s: f64::NEG_INFINITY,
@@ -231,9 +239,10 @@ impl Engine {
     }
 
     fn finish_improvement(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {
-        if self.config.improvement.drop_unconfirmed {
-            let min_hits = self.config.improvement.min_hits;
+        if self.setup.config.improvement.drop_unconfirmed {
+            let min_hits = self.setup.config.improvement.min_hits;
             let unconfirmed: Vec<TrackId> = self
+                .map
                 .objects
                 .tracks()
                 .iter()
@@ -242,7 +251,7 @@ impl Engine {
                 .collect();
             for id in unconfirmed {
                 self.remove_track(id, TrackRemoval::Unconfirmed);
-                self.improvement_counts.unconfirmed += 1;
+                self.record.improvement_counts.unconfirmed += 1;
             }
         }
         self.finish(outcome)
@@ -254,21 +263,21 @@ impl Engine {
         visit: usize,
         pose: &Pose2,
     ) -> (State, Vec<ActuatorCommand>) {
-        let target = self.visits[visit].track;
-        let Some(track) = self.objects.get(target) else {
+        let target = self.record.visits[visit].track;
+        let Some(track) = self.map.objects.get(target) else {
             // Merged away or removed meanwhile.
-            self.visits[visit].outcome = VisitOutcome::NotVisible;
-            let event = events::visit_done(self.now_s, visit, &self.visits[visit]);
+            self.record.visits[visit].outcome = VisitOutcome::NotVisible;
+            let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
             self.events.push(event);
             return self.improve_next(pose);
         };
         let (bearing, _) = bearing_and_range(pose, 0.0, track.mean());
-        let camera = &self.spec.camera;
+        let camera = &self.setup.spec.camera;
         let pan_target_rad = bearing.clamp(camera.pan_min_rad, camera.pan_max_rad);
         let look = Look {
             visit,
             pan_target_rad,
-            started_s: self.now_s,
+            started_s: self.now.now_s,
             settled_s: None,
             images: 0,
             expected: 0,
@@ -286,18 +295,18 @@ impl Engine {
     }
 
     pub(super) fn look(&mut self, mut look: Look, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        let params = self.config.improvement;
-        if look.settled_s.is_none() && (self.pan_rad - look.pan_target_rad).abs() < 0.02 {
-            look.settled_s = Some(self.now_s);
+        let params = self.setup.config.improvement;
+        if look.settled_s.is_none() && (self.now.pan_rad - look.pan_target_rad).abs() < 0.02 {
+            look.settled_s = Some(self.now.now_s);
         }
-        let timed_out = self.now_s - look.started_s > params.look_timeout_s;
+        let timed_out = self.now.now_s - look.started_s > params.look_timeout_s;
         if look.images < params.look_images && !timed_out {
             return (
                 State::Looking(look),
                 vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
             );
         }
-        let visit = &mut self.visits[look.visit];
+        let visit = &mut self.record.visits[look.visit];
         let target = visit.track;
         visit.outcome = if look.detected {
             VisitOutcome::Confirmed
@@ -310,11 +319,12 @@ impl Engine {
             self.remove_track(target, TrackRemoval::NotSeenOnVisit);
         } else {
             visit.semi_major_after_m = self
+                .map
                 .objects
                 .get(target)
                 .map(|t| t.map_ellipse().semi_major_m);
         }
-        let event = events::visit_done(self.now_s, look.visit, &self.visits[look.visit]);
+        let event = events::visit_done(self.now.now_s, look.visit, &self.record.visits[look.visit]);
         self.events.push(event);
         let (state, mut commands) = self.improve_next(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
@@ -322,9 +332,9 @@ impl Engine {
     }
 
     fn remove_track(&mut self, id: TrackId, reason: TrackRemoval) {
-        if self.objects.remove(id).is_some() {
+        if self.map.objects.remove(id).is_some() {
             self.events.push(EngineEvent::TrackRemoved {
-                t_s: self.now_s,
+                t_s: self.now.now_s,
                 id,
                 reason,
             });
@@ -333,14 +343,14 @@ impl Engine {
 
     /// A detection frame's effect on the tracks, as events.
     fn push_track_events(&mut self, outcome: &crate::objects::FrameOutcome) {
-        let t_s = self.now_s;
+        let t_s = self.now.now_s;
         for &id in &outcome.detected {
             self.events.push(EngineEvent::TrackUpdated { t_s, id });
         }
         for &id in &outcome.created {
             // A track created and merged away in the same frame was never there: its
             // detection updated the track it merged into.
-            if let Some(track) = self.objects.get(id) {
+            if let Some(track) = self.map.objects.get(id) {
                 let label = track.label.clone();
                 self.events.push(EngineEvent::TrackAdded { t_s, id, label });
             }

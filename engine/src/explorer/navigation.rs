@@ -4,7 +4,15 @@
 use drivers::{ActuatorCommand, LaserScan, Pose2, VelocityCommand};
 use nalgebra::Point2;
 
-use super::*;
+use super::{
+    events, Engine, EngineEvent, GoalOutcome, Navigation, Purpose, State, VisitOutcome,
+    ESCAPE_RADIUS_M,
+};
+use crate::map::geometry::Cell;
+use crate::map::grid::Occupancy;
+use crate::planning::costmap::Traversal;
+use crate::planning::follower::{FollowStep, Follower};
+use crate::planning::path::Path;
 
 /// Obstacles within the footprint's width plus this margin count as in the robot's way. Less
 /// than the planner's lethal margin (a wall surface is at least 3.5 cm farther than that from
@@ -29,7 +37,7 @@ impl Engine {
         mut nav: Navigation,
         pose: &Pose2,
     ) -> (State, Vec<ActuatorCommand>) {
-        if std::mem::take(&mut self.path_check_needed) {
+        if std::mem::take(&mut self.now.path_check_needed) {
             match self.check_path(&nav, pose) {
                 PathCheck::Fine => {}
                 PathCheck::GoalInvalid => {
@@ -46,19 +54,19 @@ impl Engine {
             }
         }
         let remaining = nav.follower.remaining_m();
-        if remaining < nav.best_remaining_m - self.config.progress_min_m
+        if remaining < nav.best_remaining_m - self.setup.config.progress_min_m
             || nav.follower.is_at_position()
         {
             if !nav.follower.is_at_position() || nav.best_remaining_m > 0.0 {
-                nav.last_progress_s = self.now_s;
+                nav.last_progress_s = self.now.now_s;
             }
             nav.best_remaining_m = nav.best_remaining_m.min(remaining);
         }
-        if self.now_s - nav.last_progress_s > self.config.progress_timeout_s {
+        if self.now.now_s - nav.last_progress_s > self.setup.config.progress_timeout_s {
             return self.abandon(nav, pose);
         }
         if let Some(until) = nav.backing_until_s {
-            if self.now_s < until && self.rear_is_free(pose) {
+            if self.now.now_s < until && self.rear_is_free(pose) {
                 let v = VelocityCommand {
                     linear_m_s: -BACKUP_SPEED_M_S,
                     angular_rad_s: 0.0,
@@ -67,26 +75,27 @@ impl Engine {
             }
             nav.backing_until_s = None;
             nav.blocked_since_s = None;
-            self.path_check_needed = true;
+            self.now.path_check_needed = true;
             if let Some(path) = self.replan(&nav, pose) {
                 self.follow(&mut nav, path);
             }
         }
-        nav.follower.set_precise(self.now_s < nav.precise_until_s);
+        nav.follower
+            .set_precise(self.now.now_s < nav.precise_until_s);
         match nav.follower.step(pose) {
             FollowStep::Drive(mut v) => {
                 // The latest scan can slip past a wall's very end (no beam hits a corner
                 // exactly); the map remembers the corner's cell.
-                let clear_m = self.clear_ahead_m.min(self.clear_ahead_on_map_m(pose));
+                let clear_m = self.now.clear_ahead_m.min(self.clear_ahead_on_map_m(pose));
                 let safe_m_s = (clear_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
                 if v.linear_m_s > safe_m_s {
                     v.linear_m_s = safe_m_s;
                     if safe_m_s == 0.0 {
-                        self.stats.safety_stops += u64::from(nav.blocked_since_s.is_none());
-                        nav.precise_until_s = self.now_s + PRECISE_FOR_S;
-                        let since = *nav.blocked_since_s.get_or_insert(self.now_s);
-                        if self.now_s - since > BACKUP_AFTER_S {
-                            nav.backing_until_s = Some(self.now_s + BACKUP_DURATION_S);
+                        self.record.stats.safety_stops += u64::from(nav.blocked_since_s.is_none());
+                        nav.precise_until_s = self.now.now_s + PRECISE_FOR_S;
+                        let since = *nav.blocked_since_s.get_or_insert(self.now.now_s);
+                        if self.now.now_s - since > BACKUP_AFTER_S {
+                            nav.backing_until_s = Some(self.now.now_s + BACKUP_DURATION_S);
                         }
                     }
                 } else {
@@ -96,13 +105,13 @@ impl Engine {
             }
             FollowStep::Arrived => match nav.purpose {
                 Purpose::Explore(index) => {
-                    self.goals[index].outcome = GoalOutcome::Reached;
+                    self.record.goals[index].outcome = GoalOutcome::Reached;
                     self.events.push(EngineEvent::GoalReached {
-                        t_s: self.now_s,
+                        t_s: self.now.now_s,
                         goal: index,
                     });
-                    self.stats.goals_reached += 1;
-                    self.consecutive_failures = 0;
+                    self.record.stats.goals_reached += 1;
+                    self.record.consecutive_failures = 0;
                     self.start_sweep(index)
                 }
                 Purpose::Improve(index) => self.start_look(index, pose),
@@ -112,8 +121,8 @@ impl Engine {
 
     /// Follows a replanned path to the same goal.
     fn follow(&mut self, nav: &mut Navigation, path: Path) {
-        self.stats.replans += 1;
-        nav.follower = Follower::new(self.follower_params, path, nav.heading_rad);
+        self.record.stats.replans += 1;
+        nav.follower = Follower::new(self.setup.follower_params, path, nav.heading_rad);
     }
 
     fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
@@ -128,24 +137,24 @@ impl Engine {
     fn goal_failed(&mut self, nav: &Navigation, outcome: GoalOutcome) {
         match nav.purpose {
             Purpose::Explore(index) => {
-                let goal = &mut self.goals[index];
+                let goal = &mut self.record.goals[index];
                 goal.outcome = outcome;
                 let at = goal.candidate.pose.position();
-                let t_s = self.now_s;
+                let t_s = self.now.now_s;
                 if outcome == GoalOutcome::Abandoned {
                     self.events
                         .push(EngineEvent::GoalAbandoned { t_s, goal: index });
                     self.blacklist_area(at);
-                    self.stats.goals_abandoned += 1;
-                    self.consecutive_failures += 1;
+                    self.record.stats.goals_abandoned += 1;
+                    self.record.consecutive_failures += 1;
                 } else {
                     self.events
                         .push(EngineEvent::GoalInvalidated { t_s, goal: index });
                 }
             }
             Purpose::Improve(index) => {
-                self.visits[index].outcome = VisitOutcome::Unreachable;
-                let event = events::visit_done(self.now_s, index, &self.visits[index]);
+                self.record.visits[index].outcome = VisitOutcome::Unreachable;
+                let event = events::visit_done(self.now.now_s, index, &self.record.visits[index]);
                 self.events.push(event);
             }
         }
@@ -153,10 +162,12 @@ impl Engine {
 
     /// No goal may be placed around `at` any more.
     pub(super) fn blacklist_area(&mut self, at: nalgebra::Point2<f64>) {
-        self.blacklist.add(at, self.config.blacklist_radius_m);
-        if let Some(&area) = self.blacklist.areas().last() {
+        self.map
+            .blacklist
+            .add(at, self.setup.config.blacklist_radius_m);
+        if let Some(&area) = self.map.blacklist.areas().last() {
             self.events.push(EngineEvent::AreaBlacklisted {
-                t_s: self.now_s,
+                t_s: self.now.now_s,
                 area,
             });
         }
@@ -164,7 +175,7 @@ impl Engine {
 
     /// The next goal of the current phase.
     pub(super) fn next_goal(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        if self.exploration_end.is_some() {
+        if self.record.exploration_end.is_some() {
             self.improve_next(pose)
         } else {
             self.decide_and_go(pose)
@@ -172,9 +183,9 @@ impl Engine {
     }
 
     fn check_path(&self, nav: &Navigation, pose: &Pose2) -> PathCheck {
-        let g = *self.grid.geometry();
-        let lethal = self.costmap_params.lethal_radius_m;
-        let goal_clear = self.costmap_params.inflation_radius_m;
+        let g = *self.map.grid.geometry();
+        let lethal = self.setup.costmap_params.lethal_radius_m;
+        let goal_clear = self.setup.costmap_params.inflation_radius_m;
         let path = nav.follower.path();
         if let Some(goal) = path.goal() {
             if self.occupied_within(goal, goal_clear) {
@@ -195,9 +206,13 @@ impl Engine {
             // Near the robot the planner may use escape cells (see `ESCAPE_RADIUS_M`): there
             // only a footprint that does not fit blocks the path.
             let near = (points[i] - pose.position()).norm() < ESCAPE_RADIUS_M;
-            let radius = if near { self.spec.radius_m } else { lethal };
+            let radius = if near {
+                self.setup.spec.radius_m
+            } else {
+                lethal
+            };
             if self.occupied_within(points[i], radius)
-                || self.grid.state(g.cell_of(points[i])) == Occupancy::Occupied
+                || self.map.grid.state(g.cell_of(points[i])) == Occupancy::Occupied
             {
                 return PathCheck::Blocked;
             }
@@ -206,12 +221,12 @@ impl Engine {
     }
 
     fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
-        let g = *self.grid.geometry();
+        let g = *self.map.grid.geometry();
         let r = nalgebra::Vector2::new(radius_m, radius_m);
         let (lo, hi): (Cell, Cell) = (g.cell_of(p - r), g.cell_of(p + r));
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
-                if self.grid.state([cx, cy]) == Occupancy::Occupied
+                if self.map.grid.state([cx, cy]) == Occupancy::Occupied
                     && (g.center_of([cx, cy]) - p).norm() < radius_m
                 {
                     return true;
@@ -224,11 +239,11 @@ impl Engine {
     /// Like [`clear_ahead_m`] but against the occupancy grid's occupied cells near the robot,
     /// each taken as a disc of half a cell diagonal (a wall's surface lies anywhere in its cell).
     fn clear_ahead_on_map_m(&self, pose: &Pose2) -> f64 {
-        let g = *self.grid.geometry();
+        let g = *self.map.grid.geometry();
         let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
         // Exactly the contact bound, no margin: the planner's squeeze class lets paths pass
         // occupied cell centres at just over this, and the check must not veto them.
-        let half_width_m = self.spec.radius_m + half_diagonal_m;
+        let half_width_m = self.setup.spec.radius_m + half_diagonal_m;
         let reach_m = half_width_m + MAP_SAFETY_LOOKAHEAD_M;
         let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
         let r = nalgebra::Vector2::new(reach_m, reach_m);
@@ -239,7 +254,7 @@ impl Engine {
         let mut clear = f64::INFINITY;
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
-                if self.grid.state([cx, cy]) != Occupancy::Occupied {
+                if self.map.grid.state([cx, cy]) != Occupancy::Occupied {
                     continue;
                 }
                 let c = g.center_of([cx, cy]);
@@ -259,25 +274,27 @@ impl Engine {
             pose.x - 0.3 * pose.theta.cos(),
             pose.y - 0.3 * pose.theta.sin(),
         );
-        !self.occupied_within(back, self.spec.radius_m + 0.02)
+        !self.occupied_within(back, self.setup.spec.radius_m + 0.02)
     }
 
     fn replan(&mut self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
-        let costmap = &mut self.costmap;
-        costmap.rebuild(&self.grid);
+        let costmap = &mut self.scratch.costmap;
+        costmap.rebuild(&self.map.grid);
         costmap.open_escape(
-            &self.grid,
+            &self.map.grid,
             pose.position(),
-            self.spec.radius_m,
+            self.setup.spec.radius_m,
             ESCAPE_RADIUS_M,
         );
         let g = *costmap.geometry();
         if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
             return None;
         }
-        self.travel.recompute_to(costmap, pose.position(), goal);
-        let cells = self.travel.path_to(goal)?;
+        self.scratch
+            .travel
+            .recompute_to(costmap, pose.position(), goal);
+        let cells = self.scratch.travel.path_to(goal)?;
         Some(Path::from_cells(&g, &cells, goal))
     }
 }

@@ -10,6 +10,8 @@ use drivers::{
 
 use super::*;
 use crate::config::Strategy;
+use crate::decision::scoring::Dominant;
+use crate::map::grid::Occupancy;
 
 fn world(json: &str) -> World {
     World::from_json_str(json, Path::new("."), "test.json", None).expect("valid test world")

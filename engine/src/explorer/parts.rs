@@ -1,0 +1,98 @@
+//! The parts of [`Engine`]: each `impl` file touches the ones it needs.
+
+use drivers::{Pose2, RobotSpec};
+use rand_chacha::ChaCha8Rng;
+
+use super::{
+    EngineStats, EventQueue, ExplorationEnd, GoalRecord, ImprovementCounts, ImprovementVisit,
+    State, TrajectoryPoint,
+};
+use crate::config::EngineConfig;
+use crate::decision::scoring::Candidate;
+use crate::localization::Localizer;
+use crate::map::cellflags::CellFlags;
+use crate::map::grid::OccupancyGrid;
+use crate::map::viewmap::ViewMap;
+use crate::objects::ObjectMap;
+use crate::planning::blacklist::Blacklist;
+use crate::planning::costmap::{Costmap, CostmapParams};
+use crate::planning::follower::FollowerParams;
+use crate::planning::travel::TravelMap;
+
+/// The engine: what it was set up with, what it knows, where the robot is now, what it is
+/// doing, and what it has done. Each part is a struct of its own, so that a reader (and the
+/// borrow checker) sees which part a step touches.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    pub(super) setup: Setup,
+    pub(super) map: MapState,
+    pub(super) scratch: Scratch,
+    pub(super) now: Now,
+    pub(super) state: State,
+    pub(super) record: Record,
+    pub(super) events: EventQueue,
+}
+
+/// Fixed for the mission (the weights aside, which an operator may retune).
+#[derive(Debug, Clone)]
+pub(super) struct Setup {
+    pub(super) config: EngineConfig,
+    pub(super) spec: RobotSpec,
+    pub(super) costmap_params: CostmapParams,
+    pub(super) follower_params: FollowerParams,
+}
+
+/// What the engine knows of the building: the semantic map and the localisation in it.
+#[derive(Debug, Clone)]
+pub(super) struct MapState {
+    pub(super) grid: OccupancyGrid,
+    pub(super) view: ViewMap,
+    pub(super) blacklist: Blacklist,
+    pub(super) objects: ObjectMap,
+    /// Odometry's correction: every pose in the engine is `pose_in_map`, never a raw
+    /// odometry pose.
+    pub(super) localizer: Localizer,
+    pub(super) scans: u64,
+    pub(super) last_view_update: Option<(Pose2, f64)>,
+}
+
+/// Rebuilt at every decision and replan; kept between them for their buffers (and the
+/// random stream, which must flow from the one seed).
+#[derive(Debug, Clone)]
+pub(super) struct Scratch {
+    /// What each cell is for the decision.
+    pub(super) cells: CellFlags,
+    pub(super) costmap: Costmap,
+    pub(super) travel: TravelMap,
+    pub(super) rng: ChaCha8Rng,
+    /// Candidates of the latest decision, scored.
+    pub(super) last_candidates: Vec<Candidate>,
+    /// The frontier regions of the latest decision, as it used them.
+    pub(super) decision_frontiers: Vec<crate::map::components::Component>,
+}
+
+/// The robot as of the latest frame.
+#[derive(Debug, Clone)]
+pub(super) struct Now {
+    pub(super) pose: Option<Pose2>,
+    pub(super) now_s: f64,
+    pub(super) pan_rad: f64,
+    /// Free distance in front of the footprint along the robot's heading, from the latest scan.
+    pub(super) clear_ahead_m: f64,
+    pub(super) path_check_needed: bool,
+}
+
+/// What the mission has done so far: its goals, visits, trajectory and counts.
+#[derive(Debug, Clone)]
+pub(super) struct Record {
+    pub(super) goals: Vec<GoalRecord>,
+    pub(super) stats: EngineStats,
+    pub(super) consecutive_failures: usize,
+    /// When and how exploration ended, once it has.
+    pub(super) exploration_end: Option<ExplorationEnd>,
+    pub(super) visits: Vec<ImprovementVisit>,
+    pub(super) improvement_counts: ImprovementCounts,
+    /// The object tracks as exploration ended, before the improvement phase touched them.
+    pub(super) tracks_at_exploration_end: Vec<crate::objects::Track>,
+    pub(super) trajectory: Vec<TrajectoryPoint>,
+}
