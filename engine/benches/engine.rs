@@ -1,4 +1,4 @@
-//! The engine's kernels at three map scales (`cargo bench -p server --bench engine`):
+//! The engine's kernels at three map scales (`cargo bench -p engine --bench engine`):
 //! pacom (62 m²), a generated office of 40 x 30 m, and willow.json (58 x 47 m, from
 //! ../shared/maps). Each state is a real mission's, stopped part-way: one whole decision
 //! (cells, costmap, Dijkstra, sampling and scoring of 50 candidates), laser integration of one
