@@ -7,6 +7,8 @@
 //! - [`estop`]: the emergency stop's latch and the drivers' any-thread [`StopHandle`].
 //! - [`odometry_noise`]: the odometry drift model (simulator and log replay).
 //! - [`health`]: how a driver's links stand (up, reconnecting, silent).
+//! - [`stamped_history`]: recent stamped samples, giving a frame the pose (or head angle) at
+//!   its own stamp, with the one gap policy every driver shares.
 //! - [`hardware`]: the real robot: [`HardwareRobot`](hardware::HardwareRobot) over a P2OS
 //!   base, a SICK laser and a VISCA head (TCP or serial), the protocol codecs, and simulated
 //!   peers of each device for tests (`docs/hardware.md`).
@@ -38,6 +40,7 @@ pub mod robot_file;
 pub mod rosbridge;
 pub mod sim;
 pub mod spec;
+pub mod stamped_history;
 #[cfg(any(test, feature = "test-support"))]
 pub mod test_support;
 pub mod types;

@@ -5,13 +5,13 @@
 //! - [`config`]: [`CameraConfig`], the `camera:` block of a robot file, and [`CameraError`].
 //! - [`source`]: the [`FrameSource`] trait (OpenCV's [`CameraSource`] is one).
 //! - [`WithCamera`] (`robot.rs`): the wrapping driver; the grab thread (`grab.rs`), the
-//!   recognition thread (`worker.rs`), the pan and pose history (`history.rs`), the
+//!   recognition thread (`worker.rs`), the pan and pose history (a
+//!   [`StampedHistory`](crate::stamped_history::StampedHistory) of `HeadSample`s), the
 //!   stamping (`stamp.rs`), the camera's health (`link.rs`) and its counters (`stats.rs`).
 //! - [`attach`]: all of it from a configuration.
 
 pub mod config;
 mod grab;
-pub mod history;
 mod link;
 mod mailbox;
 mod robot;
@@ -27,7 +27,7 @@ use std::time::Duration;
 
 pub use config::{CameraBackoff, CameraConfig, CameraError};
 pub use link::DEVICE;
-pub use robot::{WithCamera, MAX_HOLD_S};
+pub use robot::{HeadSample, WithCamera, MAX_HOLD_S};
 pub use source::{FrameSource, OpenSource};
 pub use stats::CameraStats;
 

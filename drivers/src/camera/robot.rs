@@ -14,7 +14,6 @@ use opencv::core::Mat;
 
 use super::config::{CameraConfig, CameraError};
 use super::grab::{self, Arrival, GrabContext};
-use super::history::{History, Lookup, Sample};
 use super::link::LinkCell;
 use super::mailbox::Latest;
 use super::source::OpenSource;
@@ -25,7 +24,8 @@ use crate::detection::Detections;
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
 use crate::spec::RobotSpec;
-use crate::types::{ActuatorCommand, SensorFrame};
+use crate::stamped_history::{Interpolate, Refused, StampedHistory};
+use crate::types::{lerp_angle, ActuatorCommand, Pose2, SensorFrame};
 
 /// A frame waits at most this long (on the driver's clock, past its stamp) for the pan and
 /// odometry history to reach its stamp: the head reports every 0.1 s and odometry is
@@ -34,11 +34,35 @@ pub const MAX_HOLD_S: f64 = 1.0;
 /// Frames waiting for the history at once; with `recognise_period_s` thinning them first,
 /// more would only be frames that are not going to be placed.
 const MAX_HELD: usize = 4;
+/// Samples kept per history: 5 s of the driver's frames at 200 Hz, more than a frame ever
+/// needs (a latency of at most 2 s, then `MAX_HOLD_S`).
+const HISTORY_CAPACITY: usize = 1000;
 /// Results not yet collected by `poll`.
 const RESULTS: usize = 16;
 /// How long dropping waits for a grab thread that is blocked in its source (a silent
 /// stream) before leaving it to end on its own when the source returns or times out.
 const GRAB_JOIN_WAIT: Duration = Duration::from_secs(1);
+
+/// Where the head pointed and where its pan axis was in the odometry frame, at one stamp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadSample {
+    pub pan_rad: f64,
+    pub pose_in_odom: Pose2,
+}
+
+impl Interpolate for HeadSample {
+    /// Both angles on the shortest arc: a pan from 3.1 to -3.1 passes through pi, not 0.
+    fn interpolate(&self, to: &Self, f: f64) -> Self {
+        Self {
+            pan_rad: lerp_angle(self.pan_rad, to.pan_rad, f),
+            pose_in_odom: self.pose_in_odom.lerp(&to.pose_in_odom, f),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.pan_rad.is_finite() && self.pose_in_odom.is_finite()
+    }
+}
 
 /// An image that is waiting for the history to reach its stamp.
 #[derive(Debug)]
@@ -54,9 +78,9 @@ pub struct WithCamera<D: RobotDriver> {
     latency_s: f64,
     recognise_period_s: f64,
     /// The head's angles and poses, from the driver's `CameraState` frames.
-    pans: History,
+    pans: StampedHistory<HeadSample>,
     /// Odometry with pan 0, for a robot without a head.
-    odometry: History,
+    odometry: StampedHistory<HeadSample>,
     /// Whether the driver has a head (a `head` device, or `CameraState` frames seen).
     has_head: bool,
     held: VecDeque<Held>,
@@ -128,8 +152,8 @@ impl<D: RobotDriver> WithCamera<D> {
             inner,
             latency_s: config.latency_s,
             recognise_period_s: config.recognise_period_s,
-            pans: History::default(),
-            odometry: History::default(),
+            pans: StampedHistory::with_capacity(HISTORY_CAPACITY),
+            odometry: StampedHistory::with_capacity(HISTORY_CAPACITY),
             has_head,
             held: VecDeque::new(),
             last_accepted_s: None,
@@ -159,17 +183,23 @@ impl<D: RobotDriver> WithCamera<D> {
             match f {
                 SensorFrame::Camera(c) => {
                     self.has_head = true;
-                    self.pans.push(Sample {
-                        stamp_s: c.stamp_s,
-                        pan_rad: c.pan_rad,
-                        pose_in_odom: c.odom_pose,
-                    });
+                    self.pans.push(
+                        c.stamp_s,
+                        HeadSample {
+                            pan_rad: c.pan_rad,
+                            pose_in_odom: c.odom_pose,
+                        },
+                    );
                 }
-                SensorFrame::Odometry(o) => self.odometry.push(Sample {
-                    stamp_s: o.stamp_s,
-                    pan_rad: 0.0,
-                    pose_in_odom: o.pose.compose(&head_in_robot),
-                }),
+                SensorFrame::Odometry(o) => {
+                    self.odometry.push(
+                        o.stamp_s,
+                        HeadSample {
+                            pan_rad: 0.0,
+                            pose_in_odom: o.pose.compose(&head_in_robot),
+                        },
+                    );
+                }
                 SensorFrame::Laser(_) | SensorFrame::Detections(_) => {}
             }
         }
@@ -206,11 +236,17 @@ impl<D: RobotDriver> WithCamera<D> {
         };
         let mut keep = VecDeque::with_capacity(self.held.len());
         for h in self.held.drain(..) {
+            // Wait for a sample after the stamp, to interpolate rather than hold the last.
+            let covered = history.latest_stamp_s().is_some_and(|t| t >= h.stamp_s);
+            if !covered && now_s - h.stamp_s <= MAX_HOLD_S {
+                keep.push_back(h);
+                continue;
+            }
             let counter = match history.at(h.stamp_s) {
-                Lookup::At {
+                Ok(HeadSample {
                     pan_rad,
                     pose_in_odom,
-                } => {
+                }) => {
                     let job = Job {
                         stamp_s: h.stamp_s,
                         pan_rad,
@@ -223,13 +259,9 @@ impl<D: RobotDriver> WithCamera<D> {
                         Some(Err(TrySendError::Disconnected(_))) | None => &self.counters.failed,
                     }
                 }
-                Lookup::Later if now_s - h.stamp_s <= MAX_HOLD_S => {
-                    keep.push_back(h);
-                    continue;
-                }
-                Lookup::Later => &self.counters.unbracketed,
-                Lookup::TooOld => &self.counters.too_old,
-                Lookup::Gap => &self.counters.gap,
+                Err(Refused::Later | Refused::Empty) => &self.counters.unbracketed,
+                Err(Refused::TooOld | Refused::NotFinite) => &self.counters.too_old,
+                Err(Refused::Gap) => &self.counters.gap,
             };
             bump(counter);
         }

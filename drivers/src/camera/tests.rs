@@ -9,12 +9,12 @@ use std::time::{Duration, Instant};
 use opencv::core::{Mat, Scalar, CV_8UC3};
 use opencv::prelude::*;
 
-use super::history::{History, Lookup, Sample, MAX_GAP_S};
 use super::stamp::image_stamp_s;
 use super::*;
 use crate::driver::DriverError;
 use crate::health::{DriverHealth, LinkState};
 use crate::spec::RobotSpec;
+use crate::stamped_history::StampedHistory;
 use crate::types::{ActuatorCommand, CameraState, Odometry, Pose2, SensorFrame};
 use crate::vision::{CameraSource, Recogniser, VisionError};
 
@@ -161,64 +161,44 @@ fn detections(frames: &[SensorFrame]) -> Vec<&crate::Detections> {
         .collect()
 }
 
-fn sample(stamp_s: f64, pan_rad: f64, x: f64, theta: f64) -> Sample {
-    Sample {
-        stamp_s,
+fn sample(pan_rad: f64, x: f64, theta: f64) -> HeadSample {
+    HeadSample {
         pan_rad,
         pose_in_odom: Pose2::new(x, 2.0 * x, theta),
     }
 }
 
+/// The gap policy is `StampedHistory`'s (tested there); this is the head sample's part.
 #[test]
 fn pan_and_pose_are_interpolated_at_the_stamp_on_the_shortest_arc() {
-    let mut h = History::default();
-    h.push(sample(1.0, 0.2, 0.0, 3.0));
-    h.push(sample(1.2, 0.6, 1.0, -3.0));
-    h.push(sample(1.4, 3.1, 2.0, -3.0));
-    h.push(sample(1.6, -3.1, 3.0, -3.0));
-    let Lookup::At {
+    let mut h = StampedHistory::with_capacity(8);
+    h.push(1.0, sample(0.2, 0.0, 3.0));
+    h.push(1.2, sample(0.6, 1.0, -3.0));
+    h.push(1.4, sample(3.1, 2.0, -3.0));
+    h.push(1.6, sample(-3.1, 3.0, -3.0));
+    let HeadSample {
         pan_rad,
         pose_in_odom,
-    } = h.at(1.05)
-    else {
-        panic!("{:?}", h.at(1.05));
-    };
+    } = h.at(1.05).unwrap();
     assert!((pan_rad - 0.3).abs() < 1e-9, "{pan_rad}");
     assert!((pose_in_odom.x - 0.25).abs() < 1e-9 && (pose_in_odom.y - 0.5).abs() < 1e-9);
     // Heading 3.0 to -3.0 is 0.28 rad through pi, not 6 rad back through 0.
     let pi = std::f64::consts::PI;
     assert!((pose_in_odom.theta - (3.0 + 0.25 * (2.0 * pi - 6.0))).abs() < 1e-9);
     // Pan 3.1 to -3.1 crosses pi: half way is pi itself, never near 0.
-    let Lookup::At { pan_rad, .. } = h.at(1.5) else {
-        panic!()
-    };
+    let pan_rad = h.at(1.5).unwrap().pan_rad;
     assert!((pan_rad.abs() - pi).abs() < 1e-9, "{pan_rad}");
-    let Lookup::At { pan_rad, .. } = h.at(1.45) else {
-        panic!()
-    };
+    let pan_rad = h.at(1.45).unwrap().pan_rad;
     assert!(
         (pan_rad - (3.1 + 0.25 * (2.0 * pi - 6.2))).abs() < 1e-9,
         "{pan_rad}"
     );
     // On a sample exactly, its values.
-    assert_eq!(
-        h.at(1.2),
-        Lookup::At {
-            pan_rad: 0.6,
-            pose_in_odom: Pose2::new(1.0, 2.0, -3.0)
-        }
-    );
-    assert_eq!(h.at(0.99), Lookup::TooOld);
-    assert_eq!(h.at(1.61), Lookup::Later);
-    assert_eq!(h.at(f64::NAN), Lookup::TooOld);
-    // A gap in the samples (the head silent) places nothing in it.
-    h.push(sample(1.6 + 2.0 * MAX_GAP_S + 0.1, 0.0, 4.0, 0.0));
-    assert_eq!(h.at(2.2), Lookup::Gap);
-    // Late and invalid samples are ignored.
-    h.push(sample(1.1, 9.0, 9.0, 0.0));
-    h.push(sample(5.0, f64::NAN, 0.0, 0.0));
-    assert!(matches!(h.at(1.1), Lookup::At { pan_rad, .. } if (pan_rad - 0.4).abs() < 1e-9));
-    assert_eq!(h.at(4.0), Lookup::Later);
+    assert_eq!(h.at(1.2), Ok(sample(0.6, 1.0, -3.0)));
+    // A sample with a NaN pan or pose is not kept.
+    assert!(!h.push(5.0, sample(f64::NAN, 0.0, 0.0)));
+    assert!(!h.push(5.0, sample(0.0, f64::INFINITY, 0.0)));
+    assert_eq!(h.latest_stamp_s(), Some(1.6));
 }
 
 #[test]
@@ -278,10 +258,10 @@ fn old_wrong_size_and_too_frequent_images_are_dropped_and_counted() {
     config.latency_s = 1.5;
     config.recognise_period_s = 0.5;
     let mut b = bench(config);
-    // History from 9.0: an image stamped ~8.5 is older than all of it.
+    // History from 9.1: an image stamped ~8.5 is older than all of it, by more than the gap.
     b.at(
         10.0,
-        vec![head(9.0, 0.0, 0.0, 0.0), head(10.0, 0.0, 0.0, 0.0)],
+        vec![head(9.1, 0.0, 0.0, 0.0), head(10.0, 0.0, 0.0, 0.0)],
     );
     b.feed(W, H);
     let frames = b.poll_until(|c, _| c.stats().dropped_too_old == 1);
@@ -298,9 +278,9 @@ fn old_wrong_size_and_too_frequent_images_are_dropped_and_counted() {
     let s = b.camera.stats();
     assert_eq!(s.grabbed, 5, "{s:?}");
     assert_eq!(s.recognised, 0, "{s:?}");
-    // The head silent since 10.0: a frame at ~10.5, with the clock at 12, has waited
-    // longer than MAX_HOLD_S for it.
-    b.at(12.0, vec![]);
+    // The head silent since 10.0: a frame at ~10.8, with the clock at 12.3, has waited
+    // longer than MAX_HOLD_S for it, and the last angle is more than the gap older.
+    b.at(12.3, vec![]);
     b.feed(W, H);
     b.poll_until(|c, _| c.stats().dropped_unbracketed == 1);
     assert_eq!(b.camera.stats().recognised, 0);

@@ -7,7 +7,7 @@
 //! - [`config`]: [`HardwareConfig`], serde-deserialisable and validated.
 //! - [`HardwareRobot`] (`robot.rs`): the [`RobotDriver`](crate::RobotDriver); one thread per
 //!   device (`base.rs`, `laser.rs`, `head.rs`, sharing `device.rs`), odometry interpolated
-//!   to each scan and camera stamp (`history.rs`).
+//!   to each scan and camera stamp ([`StampedHistory`](crate::stamped_history::StampedHistory)).
 //! - [`peers`]: simulated devices speaking the same protocols over local TCP, backed by one
 //!   [`Simulator`](crate::Simulator), with fault injection, for tests and tools.
 
@@ -15,7 +15,6 @@ mod base;
 pub mod config;
 mod device;
 mod head;
-mod history;
 mod laser;
 pub mod link;
 pub mod p2os;

@@ -10,16 +10,18 @@ use std::thread::JoinHandle;
 use super::base::{self, BaseCommand, BaseInbox};
 use super::config::{ConfigError, HardwareConfig};
 use super::device::{Clock, DeviceContext, Event, HealthCell};
-use super::history::{OdometryHistory, MAX_GAP_S};
 use super::{head, laser};
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
 use crate::spec::RobotSpec;
-use crate::types::{ActuatorCommand, CameraState, LaserScan, SensorFrame, VelocityCommand};
+use crate::stamped_history::StampedHistory;
+use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame, VelocityCommand};
 
 /// Frames waiting for the driver; at 10 Hz odometry, 25 Hz scans and 10 Hz head, many seconds.
 const EVENT_QUEUE: usize = 1024;
 const COMMAND_QUEUE: usize = 32;
+/// Odometry poses kept: 5 s of SIPs at 20 Hz, far more than a frame waits for its pose.
+const ODOM_CAPACITY: usize = 100;
 
 /// Why the driver could not start.
 #[derive(Debug, thiserror::Error)]
@@ -61,7 +63,8 @@ pub struct HardwareRobot {
     events: Receiver<Event>,
     health: Vec<Arc<HealthCell>>,
     threads: Vec<JoinHandle<()>>,
-    history: OdometryHistory,
+    /// Odometry poses, to place scans and head angles at their stamps.
+    history: StampedHistory<Pose2>,
     pending: Vec<Pending>,
     max_linear_m_s: f64,
     max_angular_rad_s: f64,
@@ -110,7 +113,7 @@ impl HardwareRobot {
             events,
             health: vec![base_health.clone(), laser_health.clone()],
             threads: Vec::new(),
-            history: OdometryHistory::default(),
+            history: StampedHistory::with_capacity(ODOM_CAPACITY),
             pending: Vec::new(),
         };
         // From here on, an error drops `robot`, which stops and joins what was started.
@@ -185,13 +188,17 @@ impl HardwareRobot {
         for p in self.pending.drain(..) {
             let stamp_s = p.stamp_s();
             let covered = latest.is_some_and(|l| l >= stamp_s);
-            if !covered && now_s - stamp_s <= MAX_GAP_S {
+            // Waiting longer than the gap would not help: the newest pose would be too old.
+            if !covered && now_s - stamp_s <= self.history.max_gap_s() {
                 keep.push(p);
                 continue;
             }
-            let Some(pose) = self.history.pose_at(stamp_s) else {
-                tracing::debug!(stamp_s, "no odometry near the frame: dropped");
-                continue;
+            let pose = match self.history.at(stamp_s) {
+                Ok(pose) => pose,
+                Err(why) => {
+                    tracing::debug!(stamp_s, %why, "no odometry near the frame: dropped");
+                    continue;
+                }
             };
             frames.push(match p {
                 Pending::Scan(mut s) => {
@@ -260,7 +267,7 @@ impl RobotDriver for HardwareRobot {
         while let Ok(event) = self.events.try_recv() {
             match event {
                 Event::Odometry(o) => {
-                    self.history.push(o);
+                    self.history.push(o.stamp_s, o.pose);
                     frames.push(SensorFrame::Odometry(o));
                 }
                 Event::Scan(s) => self.pending.push(Pending::Scan(s)),

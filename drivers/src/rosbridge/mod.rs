@@ -6,8 +6,9 @@
 //! - `client`: the thread that owns the WebSocket (`connection`), decodes what comes in
 //!   (`inbound`), reconnects with backoff and runs the `cmd_vel` watchdog (`watchdog`);
 //!   `link_report` is what it tells `health()`.
-//! - `clock`, `odom_history`, `tf_odom`, `laser_mount`: ROS stamps onto the driver clock, the
-//!   pose at a scan's stamp, odometry from TF, the scanner's mount from static TF.
+//! - `clock`, `tf_odom`, `laser_mount`: ROS stamps onto the driver clock, odometry from TF,
+//!   the scanner's mount from static TF; the pose at a scan's stamp comes from
+//!   [`StampedHistory`](crate::stamped_history::StampedHistory).
 //! - [`peer`] (and `peer_server`): a simulated rosbridge server over the built-in simulator,
 //!   for tests.
 //!
@@ -22,7 +23,6 @@ mod inbound;
 mod laser_mount;
 mod link_report;
 mod messages;
-mod odom_history;
 pub mod peer;
 mod peer_server;
 mod protocol;

@@ -12,18 +12,20 @@ use super::config::{ConfigError, RosbridgeConfig};
 use super::inbound::{Decoder, Inbound};
 use super::link_report::{LinkReport, TopicKind};
 use super::messages::RosScan;
-use super::odom_history::OdomHistory;
 use super::watchdog::{clamp_velocity, BaseCommand};
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
 use crate::spec::{LaserSpec, RobotSpec};
+use crate::stamped_history::StampedHistory;
 use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame};
 
 /// Decoded messages waiting for `poll`: a few seconds of a 40 Hz scanner and 50 Hz odometry.
 const INBOUND_CAPACITY: usize = 512;
 /// A scan waits at most this long (driver time) for odometry at or after its stamp, then
-/// takes the newest pose there is.
+/// takes the newest pose if that is within the history's gap.
 const SCAN_HOLD_S: f64 = 0.25;
+/// Poses kept; at 50 Hz odometry, 4 s of history, more than any scan waits.
+const ODOM_CAPACITY: usize = 200;
 /// Scans waiting for odometry at most; older ones are dropped.
 const PENDING_SCANS: usize = 32;
 
@@ -49,7 +51,8 @@ pub struct RosbridgeRobot {
     inbound: Receiver<Inbound>,
     mailbox: Arc<Mutex<Mailbox>>,
     mapper: StampMapper,
-    history: OdomHistory,
+    /// Odometry poses on the driver clock.
+    history: StampedHistory<Pose2>,
     /// Scans (stamp mapped), their mount and arrival, waiting for odometry at their stamp.
     pending: VecDeque<(RosScan, Pose2, f64)>,
     /// Frames read by [`Self::wait_for_laser`], handed out by the next `poll`.
@@ -114,7 +117,7 @@ impl RosbridgeRobot {
             inbound,
             mailbox,
             mapper: StampMapper::default(),
-            history: OdomHistory::default(),
+            history: StampedHistory::with_capacity(ODOM_CAPACITY),
             pending: VecDeque::new(),
             backlog: Vec::new(),
             rejected_commands: 0,
@@ -161,7 +164,7 @@ impl RosbridgeRobot {
                     arrival_s,
                 } => {
                     odom.stamp_s = self.mapper.map(odom.stamp_s, arrival_s);
-                    if self.history.push(odom) {
+                    if self.history.push(odom.stamp_s, odom.pose) {
                         frames.push(SensorFrame::Odometry(odom));
                         // No head topic: a fixed camera, reported with each pose.
                         if self.config.pan_topic.is_none() {
@@ -171,8 +174,8 @@ impl RosbridgeRobot {
                     }
                 }
                 Inbound::Pan { pan_rad, arrival_s } => {
-                    // Without odometry yet there is no pose to report it with.
-                    if let Some(pose) = self.history.pose_at(arrival_s) {
+                    // Without odometry near it there is no pose to report it with.
+                    if let Ok(pose) = self.history.at(arrival_s) {
                         let head = self.spec.camera.head_in_robot;
                         frames.push(camera(arrival_s, pan_rad, pose.compose(&head)));
                     }
@@ -206,10 +209,15 @@ impl RosbridgeRobot {
             if !covered && !waited_out {
                 break;
             }
-            let Some(odom_pose) = self.history.pose_at(scan.stamp_s) else {
-                // No odometry at all yet: a scan without a pose is no use to the engine.
-                self.pending.pop_front();
-                continue;
+            let odom_pose = match self.history.at(scan.stamp_s) {
+                Ok(pose) => pose,
+                // No odometry near it (none yet, or a dropout): a scan without a pose, or at
+                // a stale one, is no use to the engine.
+                Err(why) => {
+                    tracing::debug!(stamp_s = scan.stamp_s, %why, "scan dropped");
+                    self.pending.pop_front();
+                    continue;
+                }
             };
             let Some((scan, laser_in_robot, _)) = self.pending.pop_front() else {
                 break;

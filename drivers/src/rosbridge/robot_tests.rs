@@ -90,13 +90,13 @@ fn a_scan_waits_for_odometry_after_its_stamp() {
     // Robot clock = driver clock + 1000 - a; the scan "arrives" 5 s ahead of the driver
     // clock, so its hold cannot run out during the test.
     let a = robot.now_s();
-    tx.send(odom(1000.0, 0.0, a)).unwrap();
+    tx.send(odom(1004.8, 0.0, a + 4.8)).unwrap();
     tx.send(scan(1005.0, a + 5.0)).unwrap();
     assert!(!poll(&mut robot)
         .iter()
         .any(|f| matches!(f, SensorFrame::Laser(_))));
     assert_eq!(robot.pending.len(), 1);
-    tx.send(odom(1010.0, 1.0, a + 10.0)).unwrap();
+    tx.send(odom(1005.2, 1.0, a + 5.2)).unwrap();
     let frames = poll(&mut robot);
     let SensorFrame::Laser(l) = &frames[0] else {
         panic!("no scan after the odometry: {frames:?}");
@@ -143,4 +143,27 @@ fn commands_are_clamped_into_the_mailbox() {
         robot.spec().camera.pan_max_rad
     );
     assert!(!robot.health().is_ok());
+}
+
+#[test]
+fn rosbridge_scan_after_an_odometry_dropout_is_not_placed_at_a_stale_pose() {
+    let (mut robot, tx) = robot();
+    // Arrivals long ago (negative driver time), so every scan's hold has run out.
+    tx.send(odom(2000.0, 3.0, -20.0)).unwrap();
+    // Odometry silent for 2 s: the newest pose is far older than the scan.
+    tx.send(scan(2002.0, -18.0)).unwrap();
+    let frames = poll(&mut robot);
+    assert!(
+        !frames.iter().any(|f| matches!(f, SensorFrame::Laser(_))),
+        "a scan placed at a pose 2 s old: {frames:?}"
+    );
+    assert!(robot.pending.is_empty(), "dropped, not kept waiting");
+    // Odometry back: the next scan is placed again.
+    tx.send(odom(2003.0, 5.0, -17.0)).unwrap();
+    tx.send(scan(2003.1, -16.9)).unwrap();
+    let frames = poll(&mut robot);
+    let Some(SensorFrame::Laser(l)) = frames.last() else {
+        panic!("no scan once odometry is back: {frames:?}");
+    };
+    assert_eq!(l.odom_pose.x, 5.0);
 }
