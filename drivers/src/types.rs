@@ -163,6 +163,28 @@ impl VelocityCommand {
         linear_m_s: 0.0,
         angular_rad_s: 0.0,
     };
+
+    pub fn is_finite(&self) -> bool {
+        self.linear_m_s.is_finite() && self.angular_rad_s.is_finite()
+    }
+
+    /// What a driver sends for this command, the one rule of every driver: a stop when any
+    /// component is not finite (NaN or infinite is a fault upstream, never a wish for full
+    /// speed), else each component clamped to plus or minus its limit. A limit that is
+    /// negative or NaN allows no motion (configurations refuse such limits; this must not
+    /// panic either way).
+    pub fn clamped(&self, max_linear_m_s: f64, max_angular_rad_s: f64) -> Self {
+        if !self.is_finite() {
+            return Self::STOP;
+        }
+        // `>=` is false for NaN, so `f64::clamp` always gets `-limit <= limit`.
+        let limit = |max: f64| if max >= 0.0 { max } else { 0.0 };
+        let (lin, ang) = (limit(max_linear_m_s), limit(max_angular_rad_s));
+        Self {
+            linear_m_s: self.linear_m_s.clamp(-lin, lin),
+            angular_rad_s: self.angular_rad_s.clamp(-ang, ang),
+        }
+    }
 }
 
 /// Everything the engine can ask of a robot.
@@ -176,4 +198,69 @@ pub enum ActuatorCommand {
     Pan { pan_rad: f64 },
     /// Stop the base now.
     Stop,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(linear_m_s: f64, angular_rad_s: f64) -> VelocityCommand {
+        VelocityCommand {
+            linear_m_s,
+            angular_rad_s,
+        }
+    }
+
+    #[test]
+    fn velocities_are_clamped_to_the_limits() {
+        assert_eq!(v(5.0, -9.0).clamped(0.4, 1.0), v(0.4, -1.0));
+        assert_eq!(v(-3.0, 0.2).clamped(0.4, 1.0), v(-0.4, 0.2));
+        assert_eq!(v(0.1, -0.5).clamped(0.4, 1.0), v(0.1, -0.5));
+        assert_eq!(v(0.3, 0.3).clamped(f64::INFINITY, 0.1), v(0.3, 0.1));
+        // Bad limits never panic and never let the robot move.
+        assert_eq!(v(0.3, 0.3).clamped(-1.0, f64::NAN), VelocityCommand::STOP);
+    }
+
+    #[test]
+    fn any_component_that_is_not_finite_stops() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(
+                v(bad, 0.5).clamped(0.4, 1.0),
+                VelocityCommand::STOP,
+                "{bad}"
+            );
+            assert_eq!(
+                v(0.2, bad).clamped(0.4, 1.0),
+                VelocityCommand::STOP,
+                "{bad}"
+            );
+            assert_eq!(
+                v(bad, bad).clamped(0.4, 1.0),
+                VelocityCommand::STOP,
+                "{bad}"
+            );
+            assert!(!v(bad, 0.0).is_finite() && !v(0.0, bad).is_finite());
+        }
+        assert!(v(1e300, -1e300).is_finite());
+    }
+
+    /// The simulator and the rosbridge driver clamped infinity to the limit: full speed.
+    #[test]
+    fn an_infinite_velocity_stops_instead_of_driving_at_the_limit() {
+        assert_eq!(
+            v(f64::INFINITY, 0.0).clamped(0.4, 1.0),
+            VelocityCommand::STOP
+        );
+        assert_eq!(
+            v(0.0, f64::NEG_INFINITY).clamped(0.4, 1.0),
+            VelocityCommand::STOP
+        );
+    }
+
+    /// The hardware driver zeroed only the bad component and kept the other.
+    #[test]
+    fn a_nan_in_one_component_stops_both() {
+        assert_eq!(v(f64::NAN, 0.8).clamped(0.4, 1.0), VelocityCommand::STOP);
+        assert_eq!(v(0.3, f64::NAN).clamped(0.4, 1.0), VelocityCommand::STOP);
+    }
 }

@@ -15,7 +15,7 @@ use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
 use crate::spec::RobotSpec;
 use crate::stamped_history::StampedHistory;
-use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame, VelocityCommand};
+use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame};
 
 /// Frames waiting for the driver; at 10 Hz odometry, 25 Hz scans and 10 Hz head, many seconds.
 const EVENT_QUEUE: usize = 1024;
@@ -226,19 +226,9 @@ impl RobotDriver for HardwareRobot {
 
     fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError> {
         match *command {
-            ActuatorCommand::Velocity(v) => {
-                let clamp = |x: f64, max: f64| {
-                    if x.is_finite() {
-                        x.clamp(-max, max)
-                    } else {
-                        0.0
-                    }
-                };
-                self.send_base(BaseCommand::Velocity(VelocityCommand {
-                    linear_m_s: clamp(v.linear_m_s, self.max_linear_m_s),
-                    angular_rad_s: clamp(v.angular_rad_s, self.max_angular_rad_s),
-                }))
-            }
+            ActuatorCommand::Velocity(v) => self.send_base(BaseCommand::Velocity(
+                v.clamped(self.max_linear_m_s, self.max_angular_rad_s),
+            )),
             ActuatorCommand::Stop => self.send_base(BaseCommand::Stop),
             ActuatorCommand::Pan { pan_rad } => {
                 let Some((tx, min, max)) = &self.head else {

@@ -12,7 +12,7 @@ use super::config::{ConfigError, RosbridgeConfig};
 use super::inbound::{Decoder, Inbound};
 use super::link_report::{LinkReport, TopicKind};
 use super::messages::RosScan;
-use super::watchdog::{clamp_velocity, BaseCommand};
+use super::watchdog::BaseCommand;
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
 use crate::spec::{LaserSpec, RobotSpec};
@@ -150,7 +150,8 @@ impl RosbridgeRobot {
         lock(&self.report).dropped_frames
     }
 
-    /// Commands that held NaN: a velocity is turned into a stop, a pan ignored.
+    /// Commands that held NaN (or, for a velocity, infinity): a velocity is turned into a
+    /// stop, a pan ignored.
     pub fn rejected_commands(&self) -> u64 {
         self.rejected_commands
     }
@@ -272,12 +273,14 @@ impl RobotDriver for RosbridgeRobot {
         let sent_s = self.clock.now_s();
         let mut mail = lock(&self.mailbox);
         match *command {
+            // A fault upstream is a `Stop`: a zero Twist at once, and no repeats.
+            ActuatorCommand::Velocity(v) if !v.is_finite() => {
+                self.rejected_commands += 1;
+                mail.base = Some((BaseCommand::Stop, sent_s));
+            }
             ActuatorCommand::Velocity(v) => {
-                let base = clamp_velocity(v, limits.0, limits.1).map(BaseCommand::Velocity);
-                if base.is_none() {
-                    self.rejected_commands += 1;
-                }
-                mail.base = Some((base.unwrap_or(BaseCommand::Stop), sent_s));
+                let base = BaseCommand::Velocity(v.clamped(limits.0, limits.1));
+                mail.base = Some((base, sent_s));
             }
             ActuatorCommand::Stop => mail.base = Some((BaseCommand::Stop, sent_s)),
             // Without a head topic the camera stays at pan 0.

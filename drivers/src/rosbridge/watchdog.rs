@@ -6,26 +6,12 @@
 
 use crate::types::VelocityCommand;
 
-/// A command from the engine, already clamped, with the driver time it was sent.
+/// A command from the engine, already clamped ([`VelocityCommand::clamped`]), with the driver
+/// time it was sent.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BaseCommand {
     Velocity(VelocityCommand),
     Stop,
-}
-
-/// Clamps to the limits; `None` for NaN, which the caller turns into a stop.
-pub fn clamp_velocity(
-    v: VelocityCommand,
-    max_linear_m_s: f64,
-    max_angular_rad_s: f64,
-) -> Option<VelocityCommand> {
-    if v.linear_m_s.is_nan() || v.angular_rad_s.is_nan() {
-        return None;
-    }
-    Some(VelocityCommand {
-        linear_m_s: v.linear_m_s.clamp(-max_linear_m_s, max_linear_m_s),
-        angular_rad_s: v.angular_rad_s.clamp(-max_angular_rad_s, max_angular_rad_s),
-    })
 }
 
 #[derive(Debug, Clone)]
@@ -109,17 +95,6 @@ mod tests {
             linear_m_s,
             angular_rad_s: 0.0,
         }
-    }
-
-    #[test]
-    fn clamps_and_refuses_nan() {
-        let v = VelocityCommand {
-            linear_m_s: 5.0,
-            angular_rad_s: -9.0,
-        };
-        let c = clamp_velocity(v, 0.4, 1.0).unwrap();
-        assert_eq!((c.linear_m_s, c.angular_rad_s), (0.4, -1.0));
-        assert_eq!(clamp_velocity(vel(f64::NAN), 0.4, 1.0), None);
     }
 
     #[test]

@@ -18,19 +18,10 @@ impl RobotDriver for Simulator {
         let spec = &self.config.robot;
         match *command {
             ActuatorCommand::Velocity(v) => {
-                if v.linear_m_s.is_nan() || v.angular_rad_s.is_nan() {
+                if !v.is_finite() {
                     self.rejected_commands += 1;
-                    self.command = VelocityCommand::STOP;
-                } else {
-                    self.command = VelocityCommand {
-                        linear_m_s: v
-                            .linear_m_s
-                            .clamp(-spec.max_linear_m_s, spec.max_linear_m_s),
-                        angular_rad_s: v
-                            .angular_rad_s
-                            .clamp(-spec.max_angular_rad_s, spec.max_angular_rad_s),
-                    };
                 }
+                self.command = v.clamped(spec.max_linear_m_s, spec.max_angular_rad_s);
             }
             ActuatorCommand::Pan { pan_rad } => {
                 if pan_rad.is_nan() {

@@ -400,7 +400,8 @@ impl Simulator {
         self.distance_m
     }
 
-    /// Commands with NaN values, which were turned into a stop (velocity) or ignored (pan).
+    /// Commands with NaN (or, for a velocity, infinite) values, which were turned into a stop
+    /// (velocity) or ignored (pan).
     pub fn rejected_commands(&self) -> u64 {
         self.rejected_commands
     }

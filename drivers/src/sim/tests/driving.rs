@@ -38,7 +38,7 @@ fn objects_stop_the_robot_too() {
 #[test]
 fn velocities_are_clamped_and_acceleration_limited() {
     let mut s = sim(room(20.0, 20.0, "", Pose2::new(10.0, 10.0, 0.0)));
-    drive(&mut s, 10.0, f64::INFINITY);
+    drive(&mut s, 10.0, 10.0);
     s.step();
     let v = s.velocity();
     assert!((v.linear_m_s - 0.05).abs() < 1e-12 && (v.angular_rad_s - 0.15).abs() < 1e-12);
