@@ -10,14 +10,15 @@
 //! - [`stamped_history`]: recent stamped samples, giving a frame the pose (or head angle) at
 //!   its own stamp, with the one gap policy every driver shares.
 //! - [`hardware`]: the real robot: [`HardwareRobot`](hardware::HardwareRobot) over a P2OS
-//!   base, a SICK laser and a VISCA head (TCP or serial), the protocol codecs, and simulated
-//!   peers of each device for tests (`docs/hardware.md`).
+//!   base, a SICK laser and a VISCA head (TCP or serial), the protocol codecs, and (feature
+//!   `test-support`) simulated peers of each device for tests (`docs/hardware.md`).
 //! - [`robot_file`]: the robot file (`serve --robot`): which driver, wiring, limits.
 //! - [`world`]: world files (JSON or ROS map_server YAML) and their ground truth.
 //! - [`input`]: bounded file reads and the YAML nesting check every input format uses.
 //! - [`sim`]: the built-in simulator, a [`RobotDriver`] over a [`World`].
 //! - [`rosbridge`]: a ROS robot (ROS 1 or 2) through a rosbridge v2 WebSocket server, a
-//!   [`RobotDriver`] ([`RosbridgeRobot`]); with a simulated rosbridge peer for tests.
+//!   [`RobotDriver`] ([`RosbridgeRobot`]); with (feature `test-support`) a simulated
+//!   rosbridge peer for tests.
 //! - [`vision`] (feature `vision`, on by default): object recognition on camera images with
 //!   OpenCV, the synthetic camera, real camera sources.
 //! - [`camera`] (feature `vision`): a real camera on any driver: each frame given the pan

@@ -8,8 +8,9 @@
 //! - [`HardwareRobot`] (`robot.rs`): the [`RobotDriver`](crate::RobotDriver); one thread per
 //!   device (`base.rs`, `laser.rs`, `head.rs`, sharing `device.rs`), odometry interpolated
 //!   to each scan and camera stamp ([`StampedHistory`](crate::stamped_history::StampedHistory)).
-//! - [`peers`]: simulated devices speaking the same protocols over local TCP, backed by one
-//!   [`Simulator`](crate::Simulator), with fault injection, for tests and tools.
+//! - `peers` (tests and feature `test-support`): simulated devices speaking the same
+//!   protocols over local TCP, backed by one [`Simulator`](crate::Simulator), with fault
+//!   injection.
 
 mod base;
 pub mod config;
@@ -18,6 +19,8 @@ mod head;
 mod laser;
 pub mod link;
 pub mod p2os;
+// Only tests use the peers (this crate's, and the server's through `test-support`).
+#[cfg(any(test, feature = "test-support"))]
 pub mod peers;
 mod robot;
 pub mod sick;

@@ -9,8 +9,8 @@
 //! - `clock`, `tf_odom`, `laser_mount`: ROS stamps onto the driver clock, odometry from TF,
 //!   the scanner's mount from static TF; the pose at a scan's stamp comes from
 //!   [`StampedHistory`](crate::stamped_history::StampedHistory).
-//! - [`peer`] (and `peer_server`): a simulated rosbridge server over the built-in simulator,
-//!   for tests.
+//! - `peer` (and `peer_server`; tests and feature `test-support`): a simulated rosbridge
+//!   server over the built-in simulator.
 //!
 //! Why our own client rather than roslibrust, and the ROS side's setup: `docs/rosbridge.md`.
 
@@ -23,7 +23,10 @@ mod inbound;
 mod laser_mount;
 mod link_report;
 mod messages;
+// Only tests use the peer (this crate's, and the server's through `test-support`).
+#[cfg(any(test, feature = "test-support"))]
 pub mod peer;
+#[cfg(any(test, feature = "test-support"))]
 mod peer_server;
 mod protocol;
 mod robot;
@@ -36,6 +39,7 @@ pub use messages::{
     decode_float64, decode_odometry, decode_scan, decode_tf, decode_twist, encode_odometry,
     encode_scan, encode_tf, encode_twist, RosScan, RosTransform,
 };
+#[cfg(any(test, feature = "test-support"))]
 pub use peer::{PeerConfig, PeerLog, SimPeer};
 pub use protocol::{parse_incoming, Incoming, Outgoing, ProtocolError};
 pub use robot::{RosbridgeError, RosbridgeRobot};
