@@ -98,7 +98,10 @@ pub struct MissionThread {
     /// Engaged by the HTTP handler before it tells this thread, so that the stop does not
     /// wait for the command queue.
     estop_latch: Arc<EstopLatch>,
-    estopped: bool,
+    /// While the thread holds the robot stopped for the engaged latch, when it last sent
+    /// `Stop`; `None` before it has acted on the latch and after the release. The latch
+    /// says "engaged" to the handlers, the mission's [`Hold`](super::hold::Hold) says it to
+    /// the mission; this is the thread's part: acting once per press, repeating the stop.
     last_estop_stop: Option<Instant>,
     rooms: RoomsWorker,
 }
@@ -136,7 +139,6 @@ impl MissionThread {
             }),
             robot_status,
             estop_latch,
-            estopped: false,
             last_estop_stop: None,
             rooms: RoomsWorker::spawn()?,
         })
@@ -148,7 +150,7 @@ impl MissionThread {
         let mut last_publish = Instant::now();
         loop {
             let wait = match &self.mission {
-                Some(m) if m.is_running() && !m.is_real() => Duration::ZERO,
+                Some(m) if m.hold.is_running() && !m.is_real() => Duration::ZERO,
                 _ if self.robot.is_some() => REAL_POLL_PERIOD,
                 _ => PUBLISH_PERIOD,
             };
@@ -172,7 +174,7 @@ impl MissionThread {
             }
             self.supervise_robot();
             let event = match &mut self.mission {
-                Some(m) if m.is_running() => m.advance(&self.estop_latch),
+                Some(m) if m.hold.is_running() => m.advance(&self.estop_latch),
                 Some(m) => m.drain(),
                 None => {
                     self.drain_idle();
@@ -190,7 +192,7 @@ impl MissionThread {
             }
             // At a real-time factor, sleep off the rest of the period instead of spinning.
             if let Some(m) = &self.mission {
-                if m.is_running() && !m.is_real() && m.speed != Speed::Max {
+                if m.hold.is_running() && !m.is_real() && m.speed != Speed::Max {
                     let spare = PUBLISH_PERIOD.saturating_sub(last_publish.elapsed());
                     std::thread::sleep(spare.min(Duration::from_millis(20)));
                 }
@@ -202,9 +204,7 @@ impl MissionThread {
     fn shut_down(&mut self) {
         self.stop_robot();
         if let Some(m) = &mut self.mission {
-            m.stopped = m.stopped || m.is_running();
-            m.paused = false;
-            m.update_hold();
+            m.hold.shut_down(&mut m.drive);
         }
         self.publish(true);
     }
@@ -246,7 +246,7 @@ impl MissionThread {
         };
         self.update_rooms(&mut next);
         next.version = version;
-        status.estop = self.estopped;
+        status.estop = self.last_estop_stop.is_some();
         status.estop_delivery_ms = self
             .estop_latch
             .delivery_delay()

@@ -3,7 +3,7 @@
 //! `export`) knows JSON and WebSocket; the engine stays sans-IO.
 //!
 //! - [`mission_thread`]: the thread that owns the robot (simulator or real) and the engine;
-//!   `served`: one mission and why it is held; `drive`: the simulator or a real driver.
+//!   `served`: one mission; `hold`: why it is held; `drive`: the simulator or a real driver.
 //! - [`live`]: what it publishes; [`ws`]: the stream diffing it per client.
 //! - [`api`]: REST handlers; [`setup`]: request validation; [`auth`]: token and Origin.
 
@@ -11,6 +11,7 @@ pub mod api;
 pub mod auth;
 mod drive;
 pub mod error;
+mod hold;
 pub mod listener;
 pub mod live;
 pub mod map_reads;
@@ -26,6 +27,8 @@ pub mod setup;
 pub mod snapshot;
 pub mod speed;
 pub mod status;
+#[cfg(test)]
+mod test_robot;
 pub mod web;
 pub mod ws;
 

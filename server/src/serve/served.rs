@@ -1,20 +1,17 @@
-//! One served mission: the engine, the robot it drives ([`Drive`]), and why it is held.
-//!
-//! A mission is held (the robot stopped, the engine fed nothing) while any of three reasons
-//! stands: the operator paused it, the emergency stop is engaged, or the robot is faulted (a
-//! link down, a sensor silent). Each reason is cleared on its own: resume, release, the links
-//! coming back. The engine's map is never touched while held.
+//! One served mission: the engine, the robot it drives ([`Drive`]), and why it is held
+//! ([`Hold`]). The engine's map is never touched while held.
 
 use std::time::{Duration, Instant};
 
 use drivers::SensorFrame;
 
 use super::drive::Drive;
+use super::hold::Hold;
 use super::messages::{EventKind, EventMsg};
 use super::setup::MissionSetup;
 use super::speed::Speed;
-use super::status::{Figures, MissionState, MissionStatus};
-use engine::{Engine, GoalOutcome, MissionPhase, Outcome};
+use super::status::{Figures, MissionStatus};
+use engine::{Engine, GoalOutcome, MissionPhase};
 
 /// Longest stretch of stepping before the thread looks at its commands again.
 const STEP_BUDGET: Duration = Duration::from_millis(40);
@@ -31,13 +28,8 @@ pub(super) struct Mission {
     pub(super) drive: Drive,
     pub(super) frames: Vec<SensorFrame>,
     pub(super) id: u64,
-    pub(super) paused: bool,
-    pub(super) estopped: bool,
-    /// Why the robot cannot be used now.
-    pub(super) fault: Option<String>,
-    held: bool,
-    pub(super) stopped: bool,
-    pub(super) failed: Option<String>,
+    /// Paused, e-stopped, faulted, over: changed only through its methods.
+    pub(super) hold: Hold,
     pub(super) speed: Speed,
     pub(super) goal_outcomes: Vec<GoalOutcome>,
     pub(super) track_ids: Vec<u64>,
@@ -60,7 +52,6 @@ impl Mission {
         engine: Engine,
         drive: Drive,
         id: u64,
-        estopped: bool,
     ) -> Self {
         let speed = setup.speed;
         Self {
@@ -70,12 +61,7 @@ impl Mission {
             drive,
             frames: Vec::new(),
             id,
-            paused: false,
-            estopped,
-            fault: None,
-            held: false,
-            stopped: false,
-            failed: None,
+            hold: Hold::default(),
             speed,
             goal_outcomes: Vec::new(),
             track_ids: Vec::new(),
@@ -90,60 +76,8 @@ impl Mission {
         }
     }
 
-    pub(super) fn is_finished(&self) -> bool {
-        self.engine.outcome().is_some()
-    }
-
-    pub(super) fn is_active(&self) -> bool {
-        !self.stopped && self.failed.is_none() && !self.is_finished()
-    }
-
-    pub(super) fn is_held(&self) -> bool {
-        self.paused || self.estopped || self.fault.is_some()
-    }
-
-    pub(super) fn is_running(&self) -> bool {
-        self.is_active() && !self.is_held()
-    }
-
     pub(super) fn is_real(&self) -> bool {
         matches!(self.drive, Drive::Real(_))
-    }
-
-    /// Brings the robot's clock in line with the hold reasons; call after changing one.
-    pub(super) fn update_hold(&mut self) {
-        let held = self.is_held() || !self.is_active();
-        if held != self.held {
-            self.held = held;
-            self.drive.set_held(held);
-        }
-    }
-
-    pub(super) fn state(&self) -> MissionState {
-        if self.failed.is_some() {
-            return MissionState::Failed;
-        }
-        if self.stopped {
-            return MissionState::Stopped;
-        }
-        match self.engine.outcome() {
-            Some(Outcome::Stalled) => return MissionState::Stalled,
-            Some(_) => return MissionState::Complete,
-            None => {}
-        }
-        if self.estopped {
-            return MissionState::Estopped;
-        }
-        if self.fault.is_some() {
-            return MissionState::Faulted;
-        }
-        if self.paused {
-            return MissionState::Paused;
-        }
-        match self.engine.phase() {
-            MissionPhase::Improving => MissionState::Improving,
-            _ => MissionState::Exploring,
-        }
     }
 
     /// Steps toward the wall-clock target (the simulator) or takes what the robot sent (a
@@ -189,10 +123,8 @@ impl Mission {
         if let Err(e) = result {
             return Some(self.fail(format!("mission failed: {e}")));
         }
-        if self.is_finished() {
-            // The engine stops the robot when it is done; this is in case it did not.
-            let _ = self.drive.stop_robot();
-            self.update_hold();
+        if let Some(outcome) = self.engine.outcome() {
+            self.hold.finish(outcome, &mut self.drive);
         }
         None
     }
@@ -201,7 +133,7 @@ impl Mission {
     pub(super) fn drain(&mut self) -> Option<EventMsg> {
         if let Drive::Real(r) = &mut self.drive {
             if let Err(e) = r.drain(&mut self.frames) {
-                if self.is_active() {
+                if self.hold.is_active() {
                     return Some(self.fail(format!("robot failed: {e}")));
                 }
             }
@@ -210,9 +142,7 @@ impl Mission {
     }
 
     fn fail(&mut self, message: String) -> EventMsg {
-        self.failed = Some(message.clone());
-        let _ = self.drive.stop_robot();
-        self.update_hold();
+        self.hold.fail(message.clone(), &mut self.drive);
         EventMsg {
             t: self.drive.time_s(),
             kind: EventKind::MissionFinished,
@@ -223,7 +153,7 @@ impl Mission {
     pub(super) fn status(&self) -> MissionStatus {
         let engine = &self.engine;
         MissionStatus {
-            state: self.state(),
+            state: self.hold.state(engine.phase()),
             mission_id: self.id,
             world: self.label.clone(),
             strategy: self.setup.spec.strategy_name.clone(),
@@ -241,8 +171,8 @@ impl Mission {
                 collisions: self.drive.collisions(),
             },
             sample: None,
-            error: self.failed.clone(),
-            fault: self.fault.clone(),
+            error: self.hold.error().map(str::to_owned),
+            fault: self.hold.fault().map(str::to_owned),
             ..MissionStatus::default()
         }
     }

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use super::super::drive::{Drive, RealDrive, SimDrive};
 use super::super::error::ApiError;
+use super::super::hold::HoldError;
 use super::super::live::Live;
 use super::super::messages::EventKind;
 use super::super::served::Mission;
@@ -42,55 +43,34 @@ impl MissionThread {
             }
             Control::Stop(reply) => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_active() => {
-                        let r = m.drive.stop_robot();
-                        m.stopped = true;
-                        m.paused = false;
-                        m.update_hold();
-                        match r {
-                            Ok(()) => Ok(Some((
-                                EventKind::MissionStopped,
-                                "stopped by the operator".into(),
-                            ))),
-                            Err(e) => Err(ApiError::internal(format!("stopping the robot: {e}"))),
-                        }
-                    }
-                    _ => Err(ApiError::conflict("no mission is running")),
+                    Some(m) => m.hold.stop(&mut m.drive).map(|()| {
+                        let message = "stopped by the operator".into();
+                        Some((EventKind::MissionStopped, message))
+                    }),
+                    None => Err(HoldError::NotActive),
                 };
-                self.answer(reply, result);
+                self.answer(reply, result.map_err(ApiError::from));
             }
             Control::Pause(reply) => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_active() && !m.paused => {
-                        m.paused = true;
-                        let _ = m.drive.stop_robot();
-                        m.update_hold();
-                        Ok(Some((EventKind::MissionPaused, "paused".into())))
-                    }
-                    Some(m) if m.is_active() => {
-                        Err(ApiError::conflict("the mission is already paused"))
-                    }
-                    _ => Err(ApiError::conflict("no mission is running")),
+                    Some(m) => m.hold.pause(&mut m.drive),
+                    None => Err(HoldError::NotActive),
                 };
-                self.answer(reply, result);
+                let event = (EventKind::MissionPaused, "paused".into());
+                self.answer(reply, result.map(|()| Some(event)).map_err(ApiError::from));
             }
             Control::Resume(reply) => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_active() && m.estopped => Err(ApiError::conflict(
-                        "the emergency stop is engaged: release it first (POST /api/mission/release)",
-                    )),
-                    Some(m) if m.is_active() && m.paused => {
-                        m.paused = false;
-                        m.update_hold();
-                        let message = match &m.fault {
+                    Some(m) => m.hold.resume(&mut m.drive).map(|()| {
+                        let message = match m.hold.fault() {
                             Some(f) => format!("resumed; still waiting for the robot: {f}"),
                             None => "resumed".into(),
                         };
-                        Ok(Some((EventKind::MissionResumed, message)))
-                    }
-                    _ => Err(ApiError::conflict("no mission is paused")),
+                        Some((EventKind::MissionResumed, message))
+                    }),
+                    None => Err(HoldError::NotPaused),
                 };
-                self.answer(reply, result);
+                self.answer(reply, result.map_err(ApiError::from));
             }
             Control::Estop(reply) => {
                 // The latch was set by the caller; act on it now rather than next turn.
@@ -98,16 +78,18 @@ impl MissionThread {
                 self.answer(reply, Ok(None));
             }
             Control::Release(reply) => {
-                let result = if self.estopped {
+                // A latch engaged since the last look is acted on first: a release always
+                // follows an engagement the mission has seen.
+                self.check_estop();
+                let result = if self.last_estop_stop.is_some() {
                     self.estop_latch.release();
-                    self.estopped = false;
+                    self.last_estop_stop = None;
                     let mut message = "emergency stop released".to_string();
-                    if let Some(m) = self.mission.as_mut().filter(|m| m.is_active()) {
-                        // Released is not resumed: the operator says when the robot moves.
-                        m.estopped = false;
-                        m.paused = true;
-                        m.update_hold();
-                        message.push_str(": the mission is paused, resume it to go on");
+                    if let Some(m) = &mut self.mission {
+                        m.hold.release_estop(&mut m.drive);
+                        if m.hold.is_active() {
+                            message.push_str(": the mission is paused, resume it to go on");
+                        }
                     }
                     Ok(Some((EventKind::EstopReleased, message)))
                 } else {
@@ -121,7 +103,7 @@ impl MissionThread {
                 reply,
             } => {
                 let result = match &mut self.mission {
-                    Some(m) if m.is_active() => patch(m, weights, speed).map(|()| None),
+                    Some(m) if m.hold.is_active() => patch(m, weights, speed).map(|()| None),
                     _ => Err(ApiError::conflict("no mission is running")),
                 };
                 self.answer(reply, result);
@@ -131,12 +113,12 @@ impl MissionThread {
     }
 
     pub(super) fn start(&mut self, setup: MissionSetup) -> Result<MissionStatus, ApiError> {
-        if self.mission.as_ref().is_some_and(Mission::is_active) {
+        if self.mission.as_ref().is_some_and(|m| m.hold.is_active()) {
             return Err(ApiError::conflict(
                 "a mission is already running: stop it first",
             ));
         }
-        if self.estopped {
+        if self.estop_latch.is_engaged() {
             return Err(ApiError::conflict(
                 "the emergency stop is engaged: release it first (POST /api/mission/release)",
             ));
@@ -169,7 +151,6 @@ impl MissionThread {
             engine,
             drive,
             self.missions_started,
-            false,
         ));
         // A new mission: every client starts over from a snapshot.
         self.publication = Live::default();

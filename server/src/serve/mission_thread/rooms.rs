@@ -32,7 +32,7 @@ impl MissionThread {
                 Err(e) => tracing::warn!("room segmentation: {e}"),
             }
         }
-        let due = if m.is_active() {
+        let due = if m.hold.is_active() {
             m.last_rooms.is_none_or(|at| at.elapsed() >= ROOMS_PERIOD)
         } else {
             !m.final_rooms_submitted
@@ -45,7 +45,7 @@ impl MissionThread {
             };
             if self.rooms.submit(job) {
                 m.last_rooms = Some(Instant::now());
-                m.final_rooms_submitted = !m.is_active();
+                m.final_rooms_submitted = !m.hold.is_active();
             }
         }
     }

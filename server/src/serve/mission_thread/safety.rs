@@ -45,15 +45,12 @@ impl MissionThread {
 
     /// Engages the emergency stop the moment its latch is set, and keeps the robot stopped.
     pub(super) fn check_estop(&mut self) {
-        let latched = self.estop_latch.is_engaged();
-        if latched && !self.estopped {
+        if self.estop_latch.is_engaged() && self.last_estop_stop.is_none() {
             // The robot first; the bookkeeping and the publication after.
             self.stop_robot();
             self.last_estop_stop = Some(Instant::now());
-            self.estopped = true;
             if let Some(m) = &mut self.mission {
-                m.estopped = true;
-                m.update_hold();
+                m.hold.engage_estop(&mut m.drive);
             }
             self.event(
                 EventKind::EstopEngaged,
@@ -61,10 +58,9 @@ impl MissionThread {
             );
             self.publish(true);
         }
-        if self.estopped
-            && self
-                .last_estop_stop
-                .is_none_or(|at| at.elapsed() >= ESTOP_REPEAT)
+        if self
+            .last_estop_stop
+            .is_some_and(|at| at.elapsed() >= ESTOP_REPEAT)
         {
             self.stop_robot();
             self.last_estop_stop = Some(Instant::now());
@@ -87,35 +83,25 @@ impl MissionThread {
         let Some(m) = self
             .mission
             .as_mut()
-            .filter(|m| m.is_active() && m.is_real())
+            .filter(|m| m.hold.is_active() && m.is_real())
         else {
             return;
         };
-        let mut event = None;
-        match (&m.fault, ok) {
-            (None, false) => {
-                let _ = m.drive.stop_robot();
-                m.fault = Some(reason.clone());
-                event = Some((
-                    EventKind::RobotFault,
-                    format!("robot stopped, waiting for it: {reason}"),
-                ));
-            }
-            (Some(_), true) => {
-                m.fault = None;
-                event = Some((
-                    EventKind::RobotRecovered,
-                    if m.is_held() {
-                        "every link is up again".to_string()
-                    } else {
-                        "every link is up again: the mission goes on".to_string()
-                    },
-                ));
-            }
-            (Some(old), false) if *old != reason => m.fault = Some(reason),
-            _ => {}
-        }
-        m.update_hold();
+        let event = if !ok {
+            let message = format!("robot stopped, waiting for it: {reason}");
+            m.hold
+                .set_fault(reason, &mut m.drive)
+                .then_some((EventKind::RobotFault, message))
+        } else if m.hold.clear_fault(&mut m.drive) {
+            let message = if m.hold.is_held() {
+                "every link is up again"
+            } else {
+                "every link is up again: the mission goes on"
+            };
+            Some((EventKind::RobotRecovered, message.to_string()))
+        } else {
+            None
+        };
         if let Some((kind, message)) = event {
             self.event(kind, message);
             self.publish(true);
