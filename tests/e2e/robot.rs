@@ -21,7 +21,7 @@ use drivers::{Pose2, RobotFile, SimConfig, Simulator, World};
 use serde_json::Value;
 use server::serve::{RealRobot, Server};
 
-use crate::server::{assert_error, call, config};
+use crate::server::{assert_error, call, config, hello_config, robot_shape};
 use crate::support::temp_dir;
 
 /// A 4 m x 3 m room with a chair: a mission takes about a minute of real time.
@@ -405,6 +405,45 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
         &String::from_utf8_lossy(&yaml),
         Pose2::new(1.0, 1.5, 0.0),
     );
+}
+
+/// Under `serve --robot`, the page draws the robot of the file, not the simulator's.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_gets_the_robot_file_s_radius_and_camera() {
+    let peer = SimPeer::start(simulator(false), PeerConfig::default()).unwrap();
+    let file = RobotFile::parse(&format!(
+        "name: wide\n\
+         rosbridge:\n  \
+           url: '{}'\n  \
+           radius_m: 0.31\n  \
+           camera: {{hfov_rad: 1.1, perception_max_m: 4.5}}\n",
+        peer.url()
+    ))
+    .unwrap();
+    let driver = file.connect().unwrap();
+    let spec = driver.spec().clone();
+    assert_eq!(
+        (
+            spec.radius_m,
+            spec.camera.hfov_rad,
+            spec.camera.perception_max_m
+        ),
+        (0.31, 1.1, 4.5),
+        "the file's values, not the defaults"
+    );
+    let robot = RealRobot {
+        name: file.name.clone(),
+        driver_kind: file.kind().name(),
+        driver,
+    };
+    let mut server = Server::start_with_robot(
+        config(server::serve::speed::Speed::Factor(1.0)),
+        None,
+        Some(robot),
+    )
+    .unwrap();
+    assert_eq!(hello_config(&server).await["robot"], robot_shape(&spec));
+    server.stop();
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -12,6 +12,7 @@ use serde_json::Value;
 use server::serve::setup::Defaults;
 use server::serve::speed::Speed;
 use server::serve::{app, ServeConfig, Server};
+use server::snapshot::scene::{FRONTIER_GOAL, VISION};
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message as WsMessage;
 use tower::ServiceExt;
@@ -377,7 +378,7 @@ async fn token_and_origin_are_enforced() {
 
 /// Serves the server's router on a loopback socket; returns its address.
 /// The server on a real socket, through its own accept loop and limits.
-async fn spawn_socket(server: &Server) -> SocketAddr {
+pub(crate) async fn spawn_socket(server: &Server) -> SocketAddr {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     tokio::spawn(server::serve::run::serve_until(
@@ -403,12 +404,53 @@ async fn next_message(ws: &mut Ws) -> WsMessage {
         .expect("valid frame")
 }
 
-async fn next_json(ws: &mut Ws) -> Value {
+pub(crate) async fn next_json(ws: &mut Ws) -> Value {
     loop {
         if let WsMessage::Text(t) = next_message(ws).await {
             return serde_json::from_str(t.as_str()).expect("JSON message");
         }
     }
+}
+
+/// The `hello` a client gets on connecting to `server`: its `config`.
+pub(crate) async fn hello_config(server: &Server) -> Value {
+    let addr = spawn_socket(server).await;
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
+        .await
+        .unwrap();
+    let hello = next_json(&mut ws).await;
+    assert_eq!(hello["type"], "hello", "{hello}");
+    hello["config"].clone()
+}
+
+/// `config.robot` as the page reads it, for a robot of `spec`.
+pub(crate) fn robot_shape(spec: &drivers::RobotSpec) -> Value {
+    serde_json::json!({
+        "radius_m": spec.radius_m,
+        "camera_hfov_rad": spec.camera.hfov_rad,
+        "camera_range_m": spec.camera.perception_max_m,
+    })
+}
+
+/// The page copies nothing: the presets are the engine's, the robot the simulator's, and
+/// the candidates' colours the PNG snapshots' goal colours.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_hello_gives_the_page_the_engine_presets_the_robot_and_the_png_palette() {
+    let mut server = Server::start(config(Speed::Factor(1.0)), None).unwrap();
+    let config = hello_config(&server).await;
+    let presets: Vec<Value> = engine::Strategy::PRESETS
+        .iter()
+        .map(|s| serde_json::json!({"name": s.name(), "weights": s.weights()}))
+        .collect();
+    assert_eq!(config["presets"], Value::from(presets), "{config}");
+    assert_eq!(config["default_strategy"], "combined");
+    let sim_robot = drivers::SimConfig::default().robot;
+    assert_eq!(config["robot"], robot_shape(&sim_robot), "{config}");
+    assert_eq!(
+        config["palette"]["dominant"],
+        serde_json::json!({"vision": VISION.to_hex(), "frontier": FRONTIER_GOAL.to_hex()}),
+    );
+    server.stop();
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

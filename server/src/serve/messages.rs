@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use super::page_config::PageConfig;
 use super::status::MissionStatus;
 use crate::export::semantic_map::ObjectExport;
 use crate::runner::SeriesSample;
@@ -103,6 +104,7 @@ pub enum Message<'a> {
     Hello {
         protocol: u32,
         server: &'a str,
+        config: &'a PageConfig,
     },
     Snapshot {
         mission: &'a MissionStatus,
@@ -196,9 +198,11 @@ mod tests {
     fn messages_are_tagged_json() {
         let json = Message::Pong.to_json();
         assert_eq!(json, r#"{"type":"pong"}"#);
+        let config = PageConfig::new(&drivers::RobotSpec::default());
         let json = Message::Hello {
             protocol: PROTOCOL,
             server: "x",
+            config: &config,
         }
         .to_json();
         assert!(json.contains(r#""type":"hello""#) && json.contains(r#""protocol":1"#));

@@ -18,6 +18,7 @@ pub mod map_reads;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
+pub mod page_config;
 mod publish;
 mod reserved;
 mod rooms_worker;
@@ -122,6 +123,8 @@ pub struct AppState {
     pub robot: Option<String>,
     /// `GET /api/map`'s last build.
     pub map_cache: map_reads::MapCache,
+    /// What the stream's `hello` tells the page about this server's robot and strategies.
+    pub page_config: page_config::PageConfig,
 }
 
 /// The running mission thread and the state the router needs.
@@ -170,6 +173,13 @@ impl Server {
         let estop = Arc::new(drivers::EstopLatch::new());
         let robot_name = robot.as_ref().map(|r| r.name.clone());
         let stop_handle = robot.as_ref().and_then(|r| r.driver.stop_handle());
+        // The robot every mission of this server drives: the real one, or the simulator's
+        // (served missions keep `SimConfig`'s robot).
+        let page_config = page_config::PageConfig::new(
+            robot
+                .as_ref()
+                .map_or(&drivers::SimConfig::default().robot, |r| r.driver.spec()),
+        );
         let thread = MissionThread::new(
             controls_rx,
             live_tx,
@@ -199,6 +209,7 @@ impl Server {
             stop_handle,
             robot: robot_name,
             map_cache: map_reads::MapCache::default(),
+            page_config,
         });
         Ok(Server {
             state,

@@ -31,6 +31,9 @@ pub struct PatchRequest {
     pub speed: Option<SpeedJson>,
 }
 
+/// The strategy of a start request that names none.
+pub const DEFAULT_STRATEGY: Strategy = Strategy::Combined;
+
 /// A checked mission to start.
 #[derive(Debug, Clone)]
 pub struct MissionSetup {
@@ -85,7 +88,7 @@ impl StartRequest {
                 )))
             }
         };
-        let strategy_name = self.strategy.as_deref().unwrap_or("combined");
+        let strategy_name = self.strategy.as_deref().unwrap_or(DEFAULT_STRATEGY.name());
         let strategy = Strategy::parse(strategy_name).ok_or_else(|| {
             ApiError::bad_request(format!(
                 "strategy: unknown strategy {strategy_name:?} (expected vision, frontier, combined, custom, nearest-frontier or explore-lite)"

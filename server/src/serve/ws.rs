@@ -76,6 +76,7 @@ pub async fn serve_client(socket: WebSocket, state: Arc<AppState>) {
     let _ = out.text(&Message::Hello {
         protocol: PROTOCOL,
         server: concat!("mission-control ", env!("CARGO_PKG_VERSION")),
+        config: &state.page_config,
     });
     let mut sent = Sent::default();
     let mut behind = true; // the first "resync" is the initial snapshot

@@ -40,7 +40,8 @@ const I_FREE: u8 = 1;
 const I_OCCUPIED: u8 = 2;
 const I_FRONTIER: u8 = 3;
 
-fn goal_colour(kind: GoalKind) -> Rgba {
+/// Also the page's colour of candidates by `dominant` (sent in the stream's `hello`).
+pub fn goal_colour(kind: GoalKind) -> Rgba {
     match kind {
         GoalKind::Vision => VISION,
         GoalKind::Frontier => FRONTIER_GOAL,
