@@ -12,11 +12,6 @@ const token = new URLSearchParams(location.search).get("token");
 
 const ACTIVE = new Set(["exploring", "improving", "paused", "estopped", "faulted"]);
 const RUNNING = new Set(["exploring", "improving"]);
-const PRESETS = {
-  vision: { lambda_obj: 1, lambda_map: 0, lambda_dist: 0.6 },
-  frontier: { lambda_obj: 0, lambda_map: 1, lambda_dist: 0.6 },
-  combined: { lambda_obj: 1, lambda_map: 1, lambda_dist: 0.6 },
-};
 const WEIGHTS = [
   ["lambda_obj", "lambda-obj"],
   ["lambda_map", "lambda-map"],
@@ -41,6 +36,9 @@ const app = {
   resync: false,
   missionId: null,
   selected: null,
+  // The strategy presets by name, from the server's hello; null before the first.
+  presets: null,
+  strategyTouched: false,
 };
 
 // ---- errors ------------------------------------------------------------------------------
@@ -213,6 +211,10 @@ function startMission() {
     toast("No world to start in: the world list has not loaded.");
     return;
   }
+  if (!$("strategy").value) {
+    toast("No strategy to start with: the server has not sent its presets yet.");
+    return;
+  }
   action("/api/mission/start", {
     world,
     strategy: $("strategy").value,
@@ -256,7 +258,8 @@ function installControls() {
     app.worldTouched = true;
   });
   $("strategy").addEventListener("change", () => {
-    const preset = PRESETS[$("strategy").value];
+    app.strategyTouched = true;
+    const preset = app.presets && app.presets[$("strategy").value];
     if (preset) setSliders(preset);
   });
   for (const [, id] of WEIGHTS) {
@@ -384,7 +387,7 @@ function onMission(m) {
     }
   }
   if (ACTIVE.has(app.state)) {
-    if (typeof m.strategy === "string" && PRESETS[m.strategy]) $("strategy").value = m.strategy;
+    if (typeof m.strategy === "string" && app.presets && app.presets[m.strategy]) $("strategy").value = m.strategy;
     if (finite(m.seed)) $("seed").value = String(m.seed);
     if (w && now > app.weightsHeldUntil) setSliders(w);
   }
@@ -503,6 +506,9 @@ function addEvent(m) {
 // ---- the stream --------------------------------------------------------------------------
 
 const handlers = {
+  hello(m) {
+    applyConfig(m.config);
+  },
   snapshot(m) {
     // A snapshot replaces everything. The same mission again (a resync, a reconnection)
     // keeps the operator's view; a new mission, or a first connection, frames the new map.
@@ -571,6 +577,44 @@ function onConnection(state, detail) {
   $("connection-text").textContent = text;
   $("connection").title = detail && detail.server ? `Live stream from ${detail.server}` : "Live stream";
   if (state === "live" && !app.worldsLoaded) loadWorlds();
+}
+
+// ---- the server's config ---------------------------------------------------------------
+
+// What the server says about itself in the stream's hello: the strategy presets (the
+// engine's), the robot's size and camera, the colours it shares with the PNG snapshots.
+function applyConfig(c) {
+  if (!c || typeof c !== "object") {
+    console.warn("hello without a config", c);
+    return;
+  }
+  const first = app.presets === null;
+  const presets = {};
+  for (const p of Array.isArray(c.presets) ? c.presets : []) {
+    if (p && typeof p.name === "string" && p.weights && typeof p.weights === "object") {
+      presets[p.name] = p.weights;
+    }
+  }
+  app.presets = presets;
+  const sel = $("strategy");
+  const current = sel.value;
+  sel.replaceChildren();
+  for (const name of Object.keys(presets)) {
+    const o = document.createElement("option");
+    o.value = name;
+    o.textContent = name;
+    sel.append(o);
+  }
+  // A reconnection keeps the operator's pick; a mission's own comes with its snapshot.
+  const want = app.strategyTouched && presets[current] ? current : c.default_strategy;
+  if (presets[want]) sel.value = want;
+  if (first && !ACTIVE.has(app.state) && presets[sel.value]) setSliders(presets[sel.value]);
+  map.setConfig(c);
+  const colours = (c.palette && c.palette.dominant) || {};
+  for (const el of document.querySelectorAll(".legend [data-dominant]")) {
+    const colour = colours[el.dataset.dominant];
+    if (typeof colour === "string") el.style.borderColor = colour;
+  }
 }
 
 // ---- start -------------------------------------------------------------------------------

@@ -19,12 +19,9 @@ const PATH = "#3ddc84";
 const GOAL = "#3ddc84";
 const ROBOT = "#00e5ff";
 const OBJECT = "#ffd600";
-const VISION = "#ff4d4d";
-const FRONTIER_DOM = "#4d8dff";
+// A candidate whose `dominant` the server gave no colour for.
+const NO_DOMINANT = "#888";
 
-const ROBOT_RADIUS_M = 0.25;
-const CAMERA_HFOV_RAD = (50 * Math.PI) / 180;
-const CAMERA_RANGE_M = 3;
 const MIN_SCALE = 2; // px per metre
 const MAX_SCALE = 2000;
 
@@ -65,6 +62,10 @@ export class MapView {
     this.view = { cx: 0, cy: 0, scale: 40 };
     this.userMoved = false;
     this.selectedObject = null;
+    // From the server (the stream's hello): the robot's size and camera, and the colours of
+    // candidates by dominant criterion. No robot is drawn before it.
+    this.robot = null;
+    this.dominantColours = {};
     this.dirty = true;
     this.reset();
     this.installInput();
@@ -218,6 +219,19 @@ export class MapView {
     if ((name === "grid" || name === "viewmap") && this.geom) {
       this.recolor(0, 0, this.geom.width, this.geom.height);
     }
+    this.dirty = true;
+  }
+
+  /** The server's config (hello): `robot` and `palette`; a bad field leaves what was there. */
+  setConfig(c) {
+    const r = c && c.robot;
+    if (r && r.radius_m > 0 && r.camera_hfov_rad > 0 && r.camera_range_m > 0) {
+      this.robot = { radiusM: r.radius_m, hfovRad: r.camera_hfov_rad, rangeM: r.camera_range_m };
+    } else {
+      console.warn("robot shape ignored", r);
+    }
+    const d = c && c.palette && c.palette.dominant;
+    if (d && typeof d === "object") this.dominantColours = { ...d };
     this.dirty = true;
   }
 
@@ -566,7 +580,7 @@ export class MapView {
       ctx.fill();
       // The dominant criterion as the ring's colour (paper, Fig. 4).
       ctx.lineWidth = 1.8;
-      ctx.strokeStyle = c.dominant === "vision" ? VISION : c.dominant === "frontier" ? FRONTIER_DOM : "#888";
+      ctx.strokeStyle = this.dominantColours[c.dominant] || NO_DOMINANT;
       ctx.stroke();
     }
     const ch = d.chosen;
@@ -654,17 +668,18 @@ export class MapView {
 
   drawRobot() {
     const p = this.pose;
-    if (!p) return;
+    const robot = this.robot;
+    if (!p || !robot) return;
     const ctx = this.ctx;
     const s = this.view.scale;
     const [sx, sy] = this.toScreen(p.x, p.y);
     ctx.save();
     // Camera field of view: pan is relative to the heading; screen angles go clockwise.
     const a = p.theta + p.pan;
-    const half = CAMERA_HFOV_RAD / 2;
+    const half = robot.hfovRad / 2;
     ctx.beginPath();
     ctx.moveTo(sx, sy);
-    ctx.arc(sx, sy, CAMERA_RANGE_M * s, -(a + half), -(a - half));
+    ctx.arc(sx, sy, robot.rangeM * s, -(a + half), -(a - half));
     ctx.closePath();
     ctx.fillStyle = "rgba(255,230,120,0.16)";
     ctx.fill();
@@ -672,7 +687,7 @@ export class MapView {
     ctx.lineWidth = 1;
     ctx.stroke();
 
-    const r = Math.max(5, ROBOT_RADIUS_M * s);
+    const r = Math.max(5, robot.radiusM * s);
     ctx.beginPath();
     ctx.arc(sx, sy, r, 0, 2 * Math.PI);
     ctx.fillStyle = "rgba(0,229,255,0.35)";

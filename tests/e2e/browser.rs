@@ -299,6 +299,35 @@ async fn the_page_shows_a_mission_started_from_it() {
     )
     .await;
 
+    // The strategies and the candidates' ring colours are the server's: the engine's
+    // presets, the PNG snapshots' colours (in the legend as the page draws them).
+    let css = |c: renderer::Rgba| {
+        let [r, g, b, _] = c.0;
+        format!("rgb({r}, {g}, {b})")
+    };
+    let want = json!({
+        "strategies": engine::Strategy::PRESETS.map(|s| s.name()),
+        "selected": "combined",
+        "vision": css(server::snapshot::scene::VISION),
+        "frontier": css(server::snapshot::scene::FRONTIER_GOAL),
+    });
+    let got = wait_for(
+        &mut cdp,
+        s,
+        "the page taking the server's presets and palette",
+        r##"JSON.stringify({
+              strategies: [...document.querySelectorAll("#strategy option")].map((o) => o.value),
+              selected: document.querySelector("#strategy").value,
+              vision: getComputedStyle(document.querySelector('[data-dominant="vision"]')).borderTopColor,
+              frontier: getComputedStyle(document.querySelector('[data-dominant="frontier"]')).borderTopColor,
+            })"##,
+        crate::support::PATIENCE,
+        |v| status(v) == want,
+        &server,
+    )
+    .await;
+    eprintln!("page config: {}", status(&got));
+
     // Start is enabled once the page knows the mission is idle.
     wait_for(
         &mut cdp,
