@@ -182,7 +182,7 @@ impl Hold {
         self.paused = false;
         let sent = drive.stop_robot();
         self.sync(drive);
-        Ok(sent?)
+        sent.map_err(HoldError::Robot)
     }
 
     /// The server is shutting down: an active mission ends stopped.
