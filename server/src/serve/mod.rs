@@ -3,7 +3,7 @@
 //! `export`) knows JSON and WebSocket; the engine stays sans-IO.
 //!
 //! - [`mission_thread`]: the thread that owns the robot (simulator or real) and the engine;
-//!   `served`: one mission and why it is held; `drive`: the simulator or a real driver.
+//!   `served`: one mission; `hold`: why it is held; `drive`: the simulator or a real driver.
 //! - [`live`]: what it publishes; [`ws`]: the stream diffing it per client.
 //! - [`api`]: REST handlers; [`setup`]: request validation; [`auth`]: token and Origin.
 
@@ -11,12 +11,14 @@ pub mod api;
 pub mod auth;
 mod drive;
 pub mod error;
+mod hold;
 pub mod listener;
 pub mod live;
 pub mod map_reads;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
+pub mod page_config;
 mod publish;
 mod reserved;
 mod rooms_worker;
@@ -26,6 +28,8 @@ pub mod setup;
 pub mod snapshot;
 pub mod speed;
 pub mod status;
+#[cfg(test)]
+mod test_robot;
 pub mod web;
 pub mod ws;
 
@@ -119,6 +123,8 @@ pub struct AppState {
     pub robot: Option<String>,
     /// `GET /api/map`'s last build.
     pub map_cache: map_reads::MapCache,
+    /// What the stream's `hello` tells the page about this server's robot and strategies.
+    pub page_config: page_config::PageConfig,
 }
 
 /// The running mission thread and the state the router needs.
@@ -167,6 +173,13 @@ impl Server {
         let estop = Arc::new(drivers::EstopLatch::new());
         let robot_name = robot.as_ref().map(|r| r.name.clone());
         let stop_handle = robot.as_ref().and_then(|r| r.driver.stop_handle());
+        // The robot every mission of this server drives: the real one, or the simulator's
+        // (served missions keep `SimConfig`'s robot).
+        let page_config = page_config::PageConfig::new(
+            robot
+                .as_ref()
+                .map_or(&drivers::SimConfig::default().robot, |r| r.driver.spec()),
+        );
         let thread = MissionThread::new(
             controls_rx,
             live_tx,
@@ -196,6 +209,7 @@ impl Server {
             stop_handle,
             robot: robot_name,
             map_cache: map_reads::MapCache::default(),
+            page_config,
         });
         Ok(Server {
             state,
