@@ -43,7 +43,7 @@ pub struct Detections {
     pub stamp_s: f64,
     /// Pose of the head's pan axis in the odometry frame when the image was taken (the
     /// robot's pose composed with `CameraSpec::head_in_robot`).
-    pub odom_pose: Pose2,
+    pub pose_in_odom: Pose2,
     /// Pan angle of the head for this image, relative to the robot's heading.
     pub pan_rad: f64,
     pub detections: Vec<Detection>,

@@ -40,7 +40,7 @@ pub struct CameraSpec {
     pub perception_max_m: f64,
     /// Where the head's pan axis sits on the robot (`robot_from_head`; its heading is the
     /// camera's direction at pan 0). Default at the centre, facing forward. Drivers report
-    /// camera poses through it (`CameraState::odom_pose`, `Detections::odom_pose`).
+    /// camera poses through it (`CameraState::pose_in_odom`, `Detections::pose_in_odom`).
     pub head_in_robot: Pose2,
 }
 

@@ -79,7 +79,7 @@ pub struct LaserScan {
     pub stamp_s: f64,
     /// Robot pose in the odometry frame at `stamp_s` (drivers interpolate odometry to the scan
     /// time, as CARMEN logs do), so the engine never has to synchronise two streams.
-    pub odom_pose: Pose2,
+    pub pose_in_odom: Pose2,
     /// Mounting pose of the scanner on the robot (`robot_from_laser`).
     pub laser_in_robot: Pose2,
     /// Angle of the first beam in the laser frame.
@@ -116,7 +116,7 @@ pub struct CameraState {
     /// Pose of the head's pan axis in the odometry frame when the head was at this angle:
     /// the robot's pose composed with `CameraSpec::head_in_robot` (the robot's own pose for
     /// a head at the centre).
-    pub odom_pose: Pose2,
+    pub pose_in_odom: Pose2,
 }
 
 /// Everything a driver reports.

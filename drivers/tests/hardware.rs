@@ -184,7 +184,7 @@ fn handshake_completes_and_valid_frames_flow_in_both_dialects() {
                     assert_eq!(s.ranges_m.len(), 361);
                     assert_eq!(s.laser_in_robot, Pose2::new(0.1, 0.0, 0.0));
                     assert!((s.angle_min_rad + std::f64::consts::FRAC_PI_2).abs() < 1e-9);
-                    assert!(s.odom_pose.is_finite() && s.odom_pose.x.abs() < 1e-3);
+                    assert!(s.pose_in_odom.is_finite() && s.pose_in_odom.x.abs() < 1e-3);
                     // Walls 5 m away: straight ahead hits the wall at x = 10.
                     assert!((s.ranges_m[180] - 5.0).abs() < 0.1, "{}", s.ranges_m[180]);
                 }
@@ -282,7 +282,7 @@ fn pan_is_clamped_to_the_head_range_and_reported_with_the_pose() {
         &mut frames,
         |_| {},
         |_, f| {
-            f.iter().any(|x| matches!(x, SensorFrame::Camera(c) if (c.pan_rad - half_pi).abs() < 0.01 && c.odom_pose.is_finite()))
+            f.iter().any(|x| matches!(x, SensorFrame::Camera(c) if (c.pan_rad - half_pi).abs() < 0.01 && c.pose_in_odom.is_finite()))
         },
     );
     assert!(ok, "head never reached the clamped pan");
@@ -299,7 +299,7 @@ fn pan_is_clamped_to_the_head_range_and_reported_with_the_pose() {
         .iter()
         .rev()
         .find_map(|f| match f {
-            SensorFrame::Camera(c) => Some(c.odom_pose),
+            SensorFrame::Camera(c) => Some(c.pose_in_odom),
             _ => None,
         })
         .unwrap();
@@ -436,7 +436,7 @@ fn garbage_corrupt_and_split_packets_are_counted_and_never_delivered() {
     for f in &frames {
         if let SensorFrame::Laser(s) = f {
             assert_eq!(s.ranges_m.len(), 361);
-            assert!(s.ranges_m.iter().all(|r| !r.is_nan()) && s.odom_pose.is_finite());
+            assert!(s.ranges_m.iter().all(|r| !r.is_nan()) && s.pose_in_odom.is_finite());
         }
     }
 }
@@ -644,7 +644,7 @@ mod camera {
         for d in detections(&frames) {
             assert!(d.pan_rad.abs() < 0.01, "{}", d.pan_rad);
             assert!(d.detections.is_empty(), "{:?}", d.detections);
-            assert!(d.odom_pose.is_finite() && d.stamp_s <= robot.now_s());
+            assert!(d.pose_in_odom.is_finite() && d.stamp_s <= robot.now_s());
         }
         robot.send(&ActuatorCommand::Pan { pan_rad: 0.6 }).unwrap();
         frames.clear();
@@ -666,7 +666,7 @@ mod camera {
             }
             for x in &d.detections {
                 assert_eq!(x.label, "chair");
-                let bearing = d.odom_pose.theta + d.pan_rad + x.bearing_rad;
+                let bearing = d.pose_in_odom.theta + d.pan_rad + x.bearing_rad;
                 assert!(
                     (bearing - std::f64::consts::FRAC_PI_4).abs() < 0.05,
                     "{bearing}"

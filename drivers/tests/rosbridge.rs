@@ -82,7 +82,7 @@ fn check_frames(frames: &[SensorFrame]) {
         assert!(f.stamp_s().is_finite() && f.stamp_s() >= 0.0, "{f:?}");
         if let SensorFrame::Laser(scan) = f {
             assert_eq!(scan.ranges_m.len(), 361);
-            assert!(scan.odom_pose.is_finite());
+            assert!(scan.pose_in_odom.is_finite());
             assert!(scan.angle_increment_rad > 0.0);
         }
     }
@@ -112,7 +112,7 @@ fn subscribes_and_frames_arrive() {
             _ => None,
         })
         .unwrap();
-    assert!(scan.odom_pose.distance_to(&Pose2::new(3.0, 3.0, 0.0)) < 0.01);
+    assert!(scan.pose_in_odom.distance_to(&Pose2::new(3.0, 3.0, 0.0)) < 0.01);
     assert_eq!(scan.laser_in_robot, Pose2::new(0.1, 0.0, 0.0));
     // Stamps are on the driver clock: not after now.
     assert!(frames.iter().all(|f| f.stamp_s() <= robot.now_s()));

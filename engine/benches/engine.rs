@@ -110,7 +110,7 @@ fn kernels(c: &mut Criterion) {
             b.iter_batched(
                 || s.engine.grid().clone(),
                 |mut grid| {
-                    grid.integrate_scan(&s.scan, &s.scan.odom_pose)
+                    grid.integrate_scan(&s.scan, &s.scan.pose_in_odom)
                         .expect("the office fits the grid");
                     black_box(grid)
                 },
@@ -123,7 +123,7 @@ fn kernels(c: &mut Criterion) {
                 || s.engine.view_map().clone(),
                 |mut view| {
                     let fan =
-                        ViewMap::camera_fan(&spec.camera, &s.camera.odom_pose, s.camera.pan_rad);
+                        ViewMap::camera_fan(&spec.camera, &s.camera.pose_in_odom, s.camera.pan_rad);
                     black_box(view.observe(s.engine.grid(), &fan))
                 },
                 BatchSize::LargeInput,
@@ -135,7 +135,7 @@ fn kernels(c: &mut Criterion) {
         // One scan matched against the map from a prior 6 cm and 0.02 rad off, as after a
         // stretch of drift (the matcher's buffers kept between iterations, as in the engine).
         let localizer = s.engine.localization();
-        let p = localizer.pose_in_map(&s.scan.odom_pose);
+        let p = localizer.pose_in_map(&s.scan.pose_in_odom);
         let prior = drivers::Pose2::new(p.x + 0.05, p.y - 0.03, p.theta + 0.02);
         let mut matcher = ScanMatcher::default();
         c.bench_function(&format!("{}/scan_match", s.name), |b| {

@@ -187,7 +187,7 @@ impl<D: RobotDriver> WithCamera<D> {
                         c.stamp_s,
                         HeadSample {
                             pan_rad: c.pan_rad,
-                            pose_in_odom: c.odom_pose,
+                            pose_in_odom: c.pose_in_odom,
                         },
                     );
                 }

@@ -108,7 +108,7 @@ fn head(stamp_s: f64, pan_rad: f64, x: f64, theta: f64) -> SensorFrame {
         stamp_s,
         pan_rad,
         tilt_rad: 0.0,
-        odom_pose: Pose2::new(x, 0.0, theta),
+        pose_in_odom: Pose2::new(x, 0.0, theta),
     })
 }
 
@@ -238,9 +238,9 @@ fn an_image_gets_the_head_angle_at_its_stamp_and_waits_for_it() {
         d.pan_rad
     );
     assert!(
-        (d.odom_pose.x - d.stamp_s + 9.0).abs() < 1e-6,
+        (d.pose_in_odom.x - d.stamp_s + 9.0).abs() < 1e-6,
         "{:?}",
-        d.odom_pose
+        d.pose_in_odom
     );
     // The driver's own frames came through too. The detections may come in the same poll
     // (then first, being older) or a later one (then after): the recogniser is a thread.
@@ -307,9 +307,9 @@ fn without_a_head_images_get_pan_zero_and_the_odometry_pose() {
     let d = d[0];
     assert_eq!(d.pan_rad, 0.0);
     assert!(
-        (d.odom_pose.x - 0.5).abs() < 0.05 && d.odom_pose.theta == 0.5,
+        (d.pose_in_odom.x - 0.5).abs() < 0.05 && d.pose_in_odom.theta == 0.5,
         "{:?}",
-        d.odom_pose
+        d.pose_in_odom
     );
 }
 
@@ -514,7 +514,11 @@ fn a_ros_robot_with_the_camera_sees_the_object_ahead() {
     assert!(chair(&frames) >= 2, "{:?}", robot.health());
     for d in detections(&frames) {
         assert_eq!(d.pan_rad, 0.0);
-        assert!((d.odom_pose.x - 2.0).abs() < 0.01, "{:?}", d.odom_pose);
+        assert!(
+            (d.pose_in_odom.x - 2.0).abs() < 0.01,
+            "{:?}",
+            d.pose_in_odom
+        );
         for x in &d.detections {
             assert_eq!(x.label, "chair");
             assert!(

@@ -41,7 +41,7 @@ impl Default for Clock {
 #[derive(Debug, Clone)]
 pub enum Event {
     Odometry(Odometry),
-    /// A valid scan, stamped; its `odom_pose` is filled by the driver.
+    /// A valid scan, stamped; its `pose_in_odom` is filled by the driver.
     Scan(LaserScan),
     Head {
         stamp_s: f64,

@@ -202,11 +202,11 @@ impl HardwareRobot {
             };
             frames.push(match p {
                 Pending::Scan(mut s) => {
-                    s.odom_pose = pose;
+                    s.pose_in_odom = pose;
                     SensorFrame::Laser(s)
                 }
                 Pending::Head(mut c) => {
-                    c.odom_pose = pose.compose(&self.spec.camera.head_in_robot);
+                    c.pose_in_odom = pose.compose(&self.spec.camera.head_in_robot);
                     SensorFrame::Camera(c)
                 }
             });
@@ -269,7 +269,7 @@ impl RobotDriver for HardwareRobot {
                     stamp_s,
                     pan_rad,
                     tilt_rad,
-                    odom_pose: Default::default(),
+                    pose_in_odom: Default::default(),
                 })),
             }
         }

@@ -210,7 +210,7 @@ impl RosbridgeRobot {
             if !covered && !waited_out {
                 break;
             }
-            let odom_pose = match self.history.at(scan.stamp_s) {
+            let pose_in_odom = match self.history.at(scan.stamp_s) {
                 Ok(pose) => pose,
                 // No odometry near it (none yet, or a dropout): a scan without a pose, or at
                 // a stale one, is no use to the engine.
@@ -228,7 +228,7 @@ impl RosbridgeRobot {
             }
             frames.push(SensorFrame::Laser(LaserScan {
                 stamp_s: scan.stamp_s,
-                odom_pose,
+                pose_in_odom,
                 laser_in_robot,
                 angle_min_rad: scan.angle_min_rad,
                 angle_increment_rad: scan.angle_increment_rad,
@@ -250,12 +250,12 @@ impl RosbridgeRobot {
     }
 }
 
-fn camera(stamp_s: f64, pan_rad: f64, odom_pose: Pose2) -> SensorFrame {
+fn camera(stamp_s: f64, pan_rad: f64, pose_in_odom: Pose2) -> SensorFrame {
     SensorFrame::Camera(CameraState {
         stamp_s,
         pan_rad,
         tilt_rad: 0.0,
-        odom_pose,
+        pose_in_odom,
     })
 }
 

@@ -76,7 +76,11 @@ fn scans_get_the_interpolated_pose_at_their_stamp() {
     let SensorFrame::Laser(l) = &frames[2] else {
         panic!("not a scan");
     };
-    assert!((l.odom_pose.x - 0.1).abs() < 1e-9, "{:?}", l.odom_pose);
+    assert!(
+        (l.pose_in_odom.x - 0.1).abs() < 1e-9,
+        "{:?}",
+        l.pose_in_odom
+    );
     assert_eq!(l.laser_in_robot, Pose2::default());
     // The geometry is learned from that first scan.
     let laser = &robot.spec().laser;
@@ -102,7 +106,7 @@ fn a_scan_waits_for_odometry_after_its_stamp() {
         panic!("no scan after the odometry: {frames:?}");
     };
     assert!((l.stamp_s - (a + 5.0)).abs() < 1e-9);
-    assert!((l.odom_pose.x - 0.5).abs() < 1e-9);
+    assert!((l.pose_in_odom.x - 0.5).abs() < 1e-9);
 }
 
 #[test]
@@ -118,7 +122,7 @@ fn a_scan_past_its_hold_takes_the_newest_pose_and_without_odometry_is_dropped() 
     let SensorFrame::Laser(l) = frames.last().unwrap() else {
         panic!("no scan: {frames:?}");
     };
-    assert_eq!(l.odom_pose.x, 3.0);
+    assert_eq!(l.pose_in_odom.x, 3.0);
 }
 
 #[test]
@@ -165,5 +169,5 @@ fn rosbridge_scan_after_an_odometry_dropout_is_not_placed_at_a_stale_pose() {
     let Some(SensorFrame::Laser(l)) = frames.last() else {
         panic!("no scan once odometry is back: {frames:?}");
     };
-    assert_eq!(l.odom_pose.x, 5.0);
+    assert_eq!(l.pose_in_odom.x, 5.0);
 }

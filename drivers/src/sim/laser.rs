@@ -8,12 +8,12 @@ use super::scene::Scene;
 use crate::spec::LaserSpec;
 use crate::types::{LaserScan, Pose2};
 
-/// Casts one scan from `robot_pose` (true pose; the scan reports `odom_pose`).
+/// Casts one scan from `robot_pose` (true pose; the scan reports `pose_in_odom`).
 pub(crate) fn scan(
     scene: &Scene,
     spec: &LaserSpec,
     robot_pose: Pose2,
-    odom_pose: Pose2,
+    pose_in_odom: Pose2,
     stamp_s: f64,
     noise: &Normal<f64>,
     rng: &mut ChaCha8Rng,
@@ -54,7 +54,7 @@ pub(crate) fn scan(
         .collect();
     LaserScan {
         stamp_s,
-        odom_pose,
+        pose_in_odom,
         laser_in_robot: spec.laser_in_robot,
         angle_min_rad,
         angle_increment_rad: spec.angle_increment_rad,

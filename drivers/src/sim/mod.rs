@@ -9,7 +9,7 @@
 //!   episode (the episode ends once the robot is clear again by a small margin).
 //! - Odometry: every step, the true motion of the step distorted by the drift model of
 //!   [`OdometryNoise`](crate::OdometryNoise) (on by default) and added up; every frame's
-//!   `odom_pose` is that drifting pose. The true pose is for metrics only ([`Simulator::true_pose`]).
+//!   `pose_in_odom` is that drifting pose. The true pose is for metrics only ([`Simulator::true_pose`]).
 //! - Camera: every step, the head's pan angle (tilt 0); the head turns toward its target at
 //!   `pan_rate_rad_s`.
 //! - Laser: every `laser_period_s`, from t = 0; ray cast against walls and objects, Gaussian
@@ -88,7 +88,7 @@ pub struct Simulator {
     detection_frames: u64,
     pose: Pose2,
     /// The drifting pose odometry reports.
-    odom_pose: Pose2,
+    pose_in_odom: Pose2,
     odom_rng: ChaCha8Rng,
     command: VelocityCommand,
     velocity: VelocityCommand,
@@ -175,7 +175,7 @@ impl Simulator {
             scans: 0,
             detection_frames: 0,
             pose: start,
-            odom_pose: start,
+            pose_in_odom: start,
             odom_rng,
             command: VelocityCommand::STOP,
             velocity: VelocityCommand::STOP,
@@ -239,8 +239,8 @@ impl Simulator {
             .config
             .odometry
             .distort(&true_delta, &mut self.odom_rng);
-        self.odom_pose = if self.config.odometry.enabled {
-            let p = self.odom_pose.compose(&odom_delta);
+        self.pose_in_odom = if self.config.odometry.enabled {
+            let p = self.pose_in_odom.compose(&odom_delta);
             Pose2::new(p.x, p.y, crate::wrap_angle(p.theta))
         } else {
             // Bit for bit the true pose, not the same up to rounding.
@@ -270,13 +270,13 @@ impl Simulator {
 
     fn emit_frames(&mut self) {
         let stamp_s = self.time_s();
-        let odom_pose = self.odom_pose;
+        let pose_in_odom = self.pose_in_odom;
         // The camera sits on the head's pan axis, wherever it is mounted.
         let head_in_robot = self.config.robot.camera.head_in_robot;
-        let head_in_odom = odom_pose.compose(&head_in_robot);
+        let head_in_odom = pose_in_odom.compose(&head_in_robot);
         self.queue.push(SensorFrame::Odometry(Odometry {
             stamp_s,
-            pose: odom_pose,
+            pose: pose_in_odom,
             linear_m_s: self.velocity.linear_m_s,
             angular_rad_s: self.velocity.angular_rad_s,
         }));
@@ -284,7 +284,7 @@ impl Simulator {
             stamp_s,
             pan_rad: self.pan_rad,
             tilt_rad: 0.0,
-            odom_pose: head_in_odom,
+            pose_in_odom: head_in_odom,
         }));
         // Scan n is due at n * period; the half-step slack absorbs rounding in the times.
         let due_s = self.scans as f64 * self.config.laser_period_s;
@@ -293,7 +293,7 @@ impl Simulator {
                 &self.scene,
                 &self.config.robot.laser,
                 self.pose,
-                odom_pose,
+                pose_in_odom,
                 stamp_s,
                 &self.noise,
                 &mut self.rng,
@@ -313,7 +313,7 @@ impl Simulator {
             if let Some(detections) = self.detect(shot) {
                 self.queue.push(SensorFrame::Detections(Detections {
                     stamp_s,
-                    odom_pose: head_in_odom,
+                    pose_in_odom: head_in_odom,
                     pan_rad: self.pan_rad,
                     detections,
                 }));
@@ -382,8 +382,8 @@ impl Simulator {
     }
 
     /// The drifting pose odometry reports now.
-    pub fn odom_pose(&self) -> Pose2 {
-        self.odom_pose
+    pub fn pose_in_odom(&self) -> Pose2 {
+        self.pose_in_odom
     }
 
     /// Contact events so far, counted on entering contact.

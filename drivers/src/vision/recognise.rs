@@ -177,13 +177,13 @@ impl Recogniser {
         self.stats.skipped_frames += 1;
     }
 
-    /// A [`Detections`] frame for an image taken at `stamp_s` from `odom_pose` with the head
+    /// A [`Detections`] frame for an image taken at `stamp_s` from `pose_in_odom` with the head
     /// at `pan_rad`; the bearings are in the camera frame, as the engine expects.
     pub fn detect_frame(
         &mut self,
         frame: &Mat,
         stamp_s: f64,
-        odom_pose: Pose2,
+        pose_in_odom: Pose2,
         pan_rad: f64,
     ) -> Result<Detections, VisionError> {
         let detections = self
@@ -193,7 +193,7 @@ impl Recogniser {
             .collect();
         Ok(Detections {
             stamp_s,
-            odom_pose,
+            pose_in_odom,
             pan_rad,
             detections,
         })

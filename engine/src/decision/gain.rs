@@ -52,14 +52,14 @@ impl<'a> GainEvaluator<'a> {
     pub fn laser_gain(&mut self, pose: &Pose2) -> usize {
         let (cells, geometry) = (self.cells, self.cells.geometry());
         let blocks = cells.laser_blocks();
-        let laser_pose = pose.compose(&self.laser.laser_in_robot);
-        if !blocks.any_around(geometry, laser_pose.position(), self.laser.range_max_m) {
+        let laser_in_map = pose.compose(&self.laser.laser_in_robot);
+        if !blocks.any_around(geometry, laser_in_map.position(), self.laser.range_max_m) {
             return 0;
         }
         let fan = Fan {
-            origin: laser_pose.position(),
-            start_rad: laser_pose.theta - self.laser.fov_rad / 2.0,
-            end_rad: laser_pose.theta + self.laser.fov_rad / 2.0,
+            origin: laser_in_map.position(),
+            start_rad: laser_in_map.theta - self.laser.fov_rad / 2.0,
+            end_rad: laser_in_map.theta + self.laser.fov_rad / 2.0,
             range_min_m: 0.0,
             range_max_m: self.laser.range_max_m,
         };

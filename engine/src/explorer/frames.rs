@@ -20,7 +20,7 @@ pub(super) fn frame_is_finite(frame: &SensorFrame) -> bool {
         }
         SensorFrame::Laser(l) => {
             l.stamp_s.is_finite()
-                && pose_ok(&l.odom_pose)
+                && pose_ok(&l.pose_in_odom)
                 && pose_ok(&l.laser_in_robot)
                 && l.angle_min_rad.is_finite()
                 && l.angle_increment_rad.is_finite()
@@ -33,11 +33,11 @@ pub(super) fn frame_is_finite(frame: &SensorFrame) -> bool {
             c.stamp_s.is_finite()
                 && c.pan_rad.is_finite()
                 && c.tilt_rad.is_finite()
-                && pose_ok(&c.odom_pose)
+                && pose_ok(&c.pose_in_odom)
         }
         // Each detection is checked (and counted) by the object map.
         SensorFrame::Detections(d) => {
-            d.stamp_s.is_finite() && d.pan_rad.is_finite() && pose_ok(&d.odom_pose)
+            d.stamp_s.is_finite() && d.pan_rad.is_finite() && pose_ok(&d.pose_in_odom)
         }
     }
 }

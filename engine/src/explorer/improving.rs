@@ -70,7 +70,7 @@ impl Engine {
     pub(super) fn observe_detections(&mut self, frame: &Detections) {
         // The image's pose in the map, and its uncertainty added to every measurement's.
         let frame = Detections {
-            odom_pose: self.map.localizer.pose_in_map(&frame.odom_pose),
+            pose_in_odom: self.map.localizer.pose_in_map(&frame.pose_in_odom),
             ..frame.clone()
         };
         let frame = &frame;

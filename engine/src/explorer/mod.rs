@@ -378,7 +378,7 @@ impl Engine {
         if self.map.scans == 0 {
             return;
         }
-        let pose = self.map.localizer.pose_in_map(&camera.odom_pose);
+        let pose = self.map.localizer.pose_in_map(&camera.pose_in_odom);
         if let Some((last, last_pan)) = self.map.last_view_update {
             let moved = last.distance_to(&pose) >= VIEW_UPDATE_MOVE_M
                 || drivers::wrap_angle(last.theta - pose.theta).abs() >= VIEW_UPDATE_TURN_RAD

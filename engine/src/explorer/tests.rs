@@ -65,7 +65,7 @@ fn frames_with_non_finite_values_are_rejected_and_change_nothing() {
 fn laser(t: f64, pose: Pose2) -> SensorFrame {
     SensorFrame::Laser(drivers::LaserScan {
         stamp_s: t,
-        odom_pose: pose,
+        pose_in_odom: pose,
         laser_in_robot: Pose2::default(),
         angle_min_rad: -1.0,
         angle_increment_rad: 0.1,
@@ -216,10 +216,10 @@ fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
         if !injected && sim.time_s() > 5.0 {
             // A "plant" 2 m ahead of the robot, wherever it is looking now.
             // Frames carry odometry poses (the engine maps them through its correction).
-            let pose = sim.odom_pose();
+            let pose = sim.pose_in_odom();
             frames.push(SensorFrame::Detections(drivers::Detections {
                 stamp_s: sim.time_s(),
-                odom_pose: pose,
+                pose_in_odom: pose,
                 pan_rad: sim.pan_rad(),
                 detections: vec![drivers::Detection {
                     label: "plant".into(),
@@ -296,7 +296,7 @@ fn nan_detections_never_reach_a_filter() {
     engine.handle(&odometry(0.0, Pose2::new(1.0, 1.0, 0.0)));
     let frame = SensorFrame::Detections(drivers::Detections {
         stamp_s: 0.1,
-        odom_pose: Pose2::new(1.0, 1.0, 0.0),
+        pose_in_odom: Pose2::new(1.0, 1.0, 0.0),
         pan_rad: 0.0,
         detections: vec![drivers::Detection {
             label: "box".into(),
@@ -313,7 +313,7 @@ fn nan_detections_never_reach_a_filter() {
     assert_eq!(engine.objects().stats().rejected_invalid, 1);
     let bad_pose = SensorFrame::Detections(drivers::Detections {
         stamp_s: 0.2,
-        odom_pose: Pose2::new(f64::NAN, 1.0, 0.0),
+        pose_in_odom: Pose2::new(f64::NAN, 1.0, 0.0),
         pan_rad: 0.0,
         detections: vec![],
     });

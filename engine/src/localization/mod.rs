@@ -1,6 +1,6 @@
 //! The engine's own localisation: each laser scan is matched against the occupancy grid
 //! before it is integrated, seeded by odometry, and the correction is kept as `map_from_odom`
-//! so that every pose the engine uses is `pose_in_map = map_from_odom ∘ odom_pose`.
+//! so that every pose the engine uses is `pose_in_map = map_from_odom ∘ pose_in_odom`.
 //!
 //! - `points.rs`: a scan's beam ends in the robot frame;
 //! - `walls.rs`: the map's walls as points (where beams ended in each occupied cell) with
@@ -282,13 +282,13 @@ impl Localizer {
         &self.params
     }
 
-    /// The correction odometry needs: `pose_in_map = map_from_odom ∘ odom_pose`.
+    /// The correction odometry needs: `pose_in_map = map_from_odom ∘ pose_in_odom`.
     pub fn map_from_odom(&self) -> Pose2 {
         self.map_from_odom
     }
 
-    pub fn pose_in_map(&self, odom_pose: &Pose2) -> Pose2 {
-        let p = self.map_from_odom.compose(odom_pose);
+    pub fn pose_in_map(&self, pose_in_odom: &Pose2) -> Pose2 {
+        let p = self.map_from_odom.compose(pose_in_odom);
         Pose2::new(p.x, p.y, drivers::wrap_angle(p.theta))
     }
 
@@ -334,11 +334,11 @@ impl Localizer {
 
     /// Grows the pose covariance by the odometry increment since the last call:
     /// `Σ ← F Σ Fᵀ + Q`, `F` the Jacobian of composing the increment, `Q` its noise.
-    pub fn observe_odometry(&mut self, odom_pose: &Pose2) {
-        let Some(last) = self.last_odom.replace(*odom_pose) else {
+    pub fn observe_odometry(&mut self, pose_in_odom: &Pose2) {
+        let Some(last) = self.last_odom.replace(*pose_in_odom) else {
             return;
         };
-        let delta = relative_pose(&last, odom_pose);
+        let delta = relative_pose(&last, pose_in_odom);
         let d = delta.x.hypot(delta.y);
         if d.is_finite() {
             self.travelled_m += d;
@@ -358,13 +358,13 @@ impl Localizer {
         }
     }
 
-    /// Standard deviations (x and y, θ) of the odometry prediction at `odom_pose`: the
+    /// Standard deviations (x and y, θ) of the odometry prediction at `pose_in_odom`: the
     /// odometry model over the motion since the last good match, plus the floors.
-    fn prior_sigma(&self, odom_pose: &Pose2) -> [f64; 2] {
+    fn prior_sigma(&self, pose_in_odom: &Pose2) -> [f64; 2] {
         let p = &self.params;
         let (d, turn) = match &self.matched_odom {
             Some(last) => {
-                let delta = relative_pose(last, odom_pose);
+                let delta = relative_pose(last, pose_in_odom);
                 (delta.x.hypot(delta.y), delta.theta.abs())
             }
             None => (0.0, 0.0),
@@ -381,23 +381,24 @@ impl Localizer {
     /// scan-matching mode (updating `map_from_odom` when the match is good), odometry's
     /// otherwise.
     pub fn localize(&mut self, scan: &LaserScan, grid: &OccupancyGrid) -> Pose2 {
-        self.observe_odometry(&scan.odom_pose);
-        let prior = self.pose_in_map(&scan.odom_pose);
+        self.observe_odometry(&scan.pose_in_odom);
+        let prior = self.pose_in_map(&scan.pose_in_odom);
         self.stats.scans += 1;
         // The first scan makes the map: nothing to match against yet.
         if self.params.mode == LocalizationMode::Odometry || grid.geometry().is_empty() {
             return prior;
         }
-        let prior_sigma = self.prior_sigma(&scan.odom_pose);
+        let prior_sigma = self.prior_sigma(&scan.pose_in_odom);
         match self
             .matcher
             .match_scan(&self.params, grid, scan, &prior, prior_sigma)
         {
             Ok(m) => {
-                self.matched_odom = Some(scan.odom_pose);
+                self.matched_odom = Some(scan.pose_in_odom);
                 self.stats.matched += 1;
                 self.failing = false;
-                let map_from_odom = m.pose.to_isometry() * scan.odom_pose.to_isometry().inverse();
+                let map_from_odom =
+                    m.pose.to_isometry() * scan.pose_in_odom.to_isometry().inverse();
                 self.map_from_odom = Pose2::from_isometry(&map_from_odom);
                 self.covariance = m.covariance;
                 self.last_match = Some(m);

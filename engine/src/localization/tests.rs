@@ -44,7 +44,7 @@ fn scan_at(segments: &[Segment], pose: &Pose2) -> LaserScan {
         .collect();
     LaserScan {
         stamp_s: 0.0,
-        odom_pose: *pose,
+        pose_in_odom: *pose,
         laser_in_robot: Pose2::default(),
         angle_min_rad: angle_min,
         angle_increment_rad: increment,
@@ -178,8 +178,8 @@ fn a_scan_of_somewhere_else_is_a_failed_match() {
     // A scan of somewhere else (a corridor) placed in the room.
     let elsewhere = vec![[[-50.0, 3.0], [50.0, 3.0]], [[-50.0, -3.0], [50.0, -3.0]]];
     let mut scan = scan_at(&elsewhere, &Pose2::new(0.0, 0.0, 0.7));
-    scan.odom_pose = Pose2::new(3.0, 1.5, 0.3);
-    let result = matcher.match_scan(&params, &grid, &scan, &scan.odom_pose, LOOSE_PRIOR);
+    scan.pose_in_odom = Pose2::new(3.0, 1.5, 0.3);
+    let result = matcher.match_scan(&params, &grid, &scan, &scan.pose_in_odom, LOOSE_PRIOR);
     assert!(result.is_err(), "{result:?}");
     // Too few beams with a return.
     let mut empty = scan_at(&segments, &Pose2::new(3.0, 1.5, 0.3));
@@ -222,7 +222,7 @@ fn the_localizer_corrects_drift_and_records_failures_once_per_run() {
             odom = odom.compose(&odom_step);
         }
         let mut scan = scan_at(&segments, &truth);
-        scan.odom_pose = odom;
+        scan.pose_in_odom = odom;
         scan.stamp_s = k as f64 * 0.1;
         let pose = localizer.localize(&scan, &grid);
         grid.integrate_scan(&scan, &pose).unwrap();
@@ -244,7 +244,7 @@ fn the_localizer_corrects_drift_and_records_failures_once_per_run() {
     for k in 0..3 {
         let mut scan = scan_at(&segments, &truth);
         scan.ranges_m.iter_mut().for_each(|r| *r = f32::INFINITY);
-        scan.odom_pose = odom;
+        scan.pose_in_odom = odom;
         scan.stamp_s = 3.0 + k as f64 * 0.1;
         localizer.localize(&scan, &grid);
     }
@@ -271,9 +271,9 @@ fn odometry_mode_never_corrects_and_the_covariance_grows() {
             odom = odom.compose(&Pose2::new(0.1, 0.0, 0.05));
         }
         let mut scan = scan_at(&segments, &odom);
-        scan.odom_pose = Pose2::new(odom.x + 0.1, odom.y, odom.theta);
+        scan.pose_in_odom = Pose2::new(odom.x + 0.1, odom.y, odom.theta);
         let pose = localizer.localize(&scan, &grid);
-        assert_eq!(pose, localizer.pose_in_map(&scan.odom_pose));
+        assert_eq!(pose, localizer.pose_in_map(&scan.pose_in_odom));
         grid.integrate_scan(&scan, &pose).unwrap();
         let trace = localizer.covariance().trace();
         assert!(trace >= last_trace);

@@ -202,8 +202,8 @@ impl OccupancyGrid {
         scan: &LaserScan,
         robot_pose: &Pose2,
     ) -> Result<(), GrowthRefused> {
-        let laser_pose = robot_pose.compose(&scan.laser_in_robot);
-        let origin = laser_pose.position();
+        let laser_in_map = robot_pose.compose(&scan.laser_in_robot);
+        let origin = laser_in_map.position();
         // Grow only to what the beams reach, not to a disc of the sensor's range: indoors most
         // beams end at a wall, and a tight grid keeps every per-decision pass small.
         // Each beam's end, worked out once for both passes (the trigonometry is most of it).
@@ -215,7 +215,7 @@ impl OccupancyGrid {
             .filter_map(|(i, &range)| {
                 let full_m = beam_length(range, scan)?;
                 let length = full_m.min(cap_m);
-                let angle = laser_pose.theta + scan.beam_angle_rad(i);
+                let angle = laser_in_map.theta + scan.beam_angle_rad(i);
                 let end = Point2::new(
                     origin.x + length * angle.cos(),
                     origin.y + length * angle.sin(),
@@ -345,7 +345,7 @@ pub(crate) mod tests {
     pub(crate) fn scan_from(angle_min: f64, increment: f64, ranges: Vec<f32>) -> LaserScan {
         LaserScan {
             stamp_s: 0.0,
-            odom_pose: Pose2::default(),
+            pose_in_odom: Pose2::default(),
             laser_in_robot: Pose2::default(),
             angle_min_rad: angle_min,
             angle_increment_rad: increment,

@@ -181,7 +181,7 @@ impl ObjectMap {
             grid,
             camera,
             &self.params.sight_margins(),
-            &frame.odom_pose,
+            &frame.pose_in_odom,
             frame.pan_rad,
             track.mean(),
         )
@@ -213,7 +213,7 @@ impl ObjectMap {
         camera: &CameraSpec,
     ) -> FrameOutcome {
         self.stats.frames += 1;
-        let camera_at = frame.odom_pose.position();
+        let camera_at = frame.pose_in_odom.position();
         let mut measurements: Vec<(usize, WorldMeasurement)> = Vec::new();
         for (i, d) in frame.detections.iter().enumerate() {
             self.stats.detections += 1;
@@ -225,7 +225,7 @@ impl ObjectMap {
                 self.stats.rejected_low_confidence += 1;
                 continue;
             }
-            let bearing_in_world = frame.odom_pose.theta + frame.pan_rad + d.bearing_rad;
+            let bearing_in_world = frame.pose_in_odom.theta + frame.pan_rad + d.bearing_rad;
             let mut m = measurement_in_world(
                 camera_at,
                 bearing_in_world,

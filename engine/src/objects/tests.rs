@@ -43,7 +43,7 @@ fn detection(label: &str, bearing_rad: f64, range_m: f64) -> Detection {
 fn frame(stamp_s: f64, pose: Pose2, detections: Vec<Detection>) -> Detections {
     Detections {
         stamp_s,
-        odom_pose: pose,
+        pose_in_odom: pose,
         pan_rad: 0.0,
         detections,
     }

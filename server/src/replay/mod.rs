@@ -84,11 +84,11 @@ fn replay_params(mode: LocalizationMode) -> LocalizationParams {
     }
 }
 
-fn laser_scan(log: &LogScan, odom_pose: Pose2) -> LaserScan {
+fn laser_scan(log: &LogScan, pose_in_odom: Pose2) -> LaserScan {
     let n = log.ranges_m.len().max(1);
     LaserScan {
         stamp_s: log.stamp_s,
-        odom_pose,
+        pose_in_odom,
         laser_in_robot: Pose2::default(),
         angle_min_rad: -std::f64::consts::FRAC_PI_2,
         angle_increment_rad: std::f64::consts::PI / n as f64,

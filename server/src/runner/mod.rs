@@ -144,7 +144,7 @@ fn run_full(
         observe(sim, engine);
         if let Some(estimate) = engine.pose() {
             ate.add(&estimate, &sim.true_pose());
-            odometry_ate.add(&sim.odom_pose(), &sim.true_pose());
+            odometry_ate.add(&sim.pose_in_odom(), &sim.true_pose());
         }
         if exploration_ended {
             before_improvement = Some((sim.time_s(), sim.distance_travelled_m()));

@@ -276,7 +276,7 @@ mod tests {
             stamp_s: 6.0,
             pan_rad: 0.7,
             tilt_rad: 0.0,
-            odom_pose: Pose2::default(),
+            pose_in_odom: Pose2::default(),
         });
         assert!(clock.admit(&mut c));
         assert!((clock.pan_rad - 0.7).abs() < 1e-12);

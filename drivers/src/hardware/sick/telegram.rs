@@ -254,7 +254,7 @@ impl ScanTelegram {
             .collect();
         Ok(LaserScan {
             stamp_s: 0.0,
-            odom_pose: Pose2::default(),
+            pose_in_odom: Pose2::default(),
             laser_in_robot,
             angle_min_rad: start_deg.to_radians(),
             angle_increment_rad: step_deg.to_radians(),

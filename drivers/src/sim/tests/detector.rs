@@ -272,7 +272,7 @@ fn in_view_stats(turn_rad_s: f64) -> (f64, f64, f64, f64, usize) {
     let in_view: Vec<&Detections> = frames
         .iter()
         .filter(|f| {
-            let axis = f.odom_pose.theta + f.pan_rad;
+            let axis = f.pose_in_odom.theta + f.pan_rad;
             crate::wrap_angle(0.0 - axis).abs() < half_fov
         })
         .collect();
@@ -437,7 +437,10 @@ fn a_frame_every_period_including_empty_ones() {
             _ => None,
         });
         let camera = camera.unwrap();
-        assert_eq!((camera.odom_pose, camera.pan_rad), (d.odom_pose, d.pan_rad));
+        assert_eq!(
+            (camera.pose_in_odom, camera.pan_rad),
+            (d.pose_in_odom, d.pan_rad)
+        );
     }
     assert!(frames.windows(2).all(|w| w[0].stamp_s() <= w[1].stamp_s()));
 
@@ -537,10 +540,10 @@ fn a_head_mounted_ahead_reports_its_own_pose_and_sees_from_there() {
             _ => None,
         })
         .unwrap();
-    assert!(camera.odom_pose.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9);
+    assert!(camera.pose_in_odom.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9);
     let ranges: Vec<f64> = frames
         .iter()
-        .inspect(|f| assert!(f.odom_pose.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9))
+        .inspect(|f| assert!(f.pose_in_odom.distance_to(&Pose2::new(2.3, 3.0, 0.0)) < 1e-9))
         .flat_map(|f| f.detections.iter().map(|d| d.range_m))
         .collect();
     assert!(ranges.len() > 10, "{}", ranges.len());

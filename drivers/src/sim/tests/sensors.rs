@@ -95,7 +95,7 @@ fn exact_odometry_is_the_true_pose() {
     else {
         panic!("no camera frame");
     };
-    assert_eq!(c.odom_pose, s.true_pose());
+    assert_eq!(c.pose_in_odom, s.true_pose());
     let odo = frames.iter().rev().find_map(|f| match f {
         SensorFrame::Odometry(o) => Some(*o),
         _ => None,
@@ -161,13 +161,19 @@ fn same_seed_same_frames_other_seed_other_ranges() {
     let (sa, sc) = (scans(&a), scans(&c));
     assert!(sa.iter().zip(&sc).any(|(x, y)| x.ranges_m != y.ranges_m));
     // The drift is seeded too: odometry differs between seeds.
-    assert!(sa.iter().zip(&sc).any(|(x, y)| x.odom_pose != y.odom_pose));
+    assert!(sa
+        .iter()
+        .zip(&sc)
+        .any(|(x, y)| x.pose_in_odom != y.pose_in_odom));
     // Without drift only the range noise differs, and the drift has its own stream: turning
     // it off leaves the laser noise as it was.
     let exact = laser_ranges(7, crate::OdometryNoise::EXACT);
     let exact_other = laser_ranges(8, crate::OdometryNoise::EXACT);
     let (se, so) = (scans(&exact), scans(&exact_other));
-    assert!(se.iter().zip(&so).all(|(x, y)| x.odom_pose == y.odom_pose));
+    assert!(se
+        .iter()
+        .zip(&so)
+        .all(|(x, y)| x.pose_in_odom == y.pose_in_odom));
     assert!(se.iter().zip(&sa).all(|(x, y)| x.ranges_m == y.ranges_m));
 }
 
@@ -177,7 +183,7 @@ fn default_odometry_drifts_from_the_true_pose_by_a_plausible_amount() {
     // Circles of radius 1 m for 60 s: about 18 m driven.
     drive(&mut s, 0.3, 0.3);
     run_for(&mut s, 60.0);
-    let (odom, truth) = (s.odom_pose(), s.true_pose());
+    let (odom, truth) = (s.pose_in_odom(), s.true_pose());
     let error_m = odom.distance_to(&truth);
     assert!(error_m > 0.005, "odometry should drift, error {error_m}");
     assert!(
