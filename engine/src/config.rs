@@ -125,6 +125,38 @@ impl Strategy {
     }
 }
 
+/// Which layer chooses the next goal of the sampling strategies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Planner {
+    /// The paper's greedy choice: the best of the samples ahead, else the best far sample.
+    /// Kept exactly, so the paper's results reproduce for the same seed.
+    Paper,
+    /// The paper's score inside a local window and the tour's current region, with a global
+    /// tour through the building's remaining regions (`decision/tour`), and sweeps only where
+    /// they still gain (docs/engine.md).
+    Tour,
+}
+
+impl Planner {
+    pub const ALL: [Planner; 2] = [Planner::Paper, Planner::Tour];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Tour => "tour",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "paper" => Some(Self::Paper),
+            "tour" => Some(Self::Tour),
+            _ => None,
+        }
+    }
+}
+
 /// When the camera is swept left to right at a reached goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -218,6 +250,8 @@ pub struct EngineConfig {
     pub initial_spin: bool,
     /// The paper's sampling, or a classical baseline.
     pub selection: GoalSelection,
+    /// For the sampling strategies: the paper's greedy choice or the global tour.
+    pub planner: Planner,
     /// Object tracks: association, merging, misses.
     pub objects: ObjectParams,
     /// The uncertainty-reduction phase after exploration.
@@ -252,6 +286,7 @@ impl Default for EngineConfig {
             sweep: SweepPolicy::WhenLooking,
             initial_spin: true,
             selection: GoalSelection::Sampling,
+            planner: Planner::Tour,
             objects: ObjectParams::default(),
             improvement: ImprovementParams::default(),
             rooms: RoomParams::default(),

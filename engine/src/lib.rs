@@ -28,7 +28,7 @@ pub mod seed;
 #[cfg(any(test, feature = "test-support"))]
 pub mod testgrid;
 
-pub use config::{EngineConfig, GoalSelection, Strategy, SweepPolicy, Weights};
+pub use config::{EngineConfig, GoalSelection, Planner, Strategy, SweepPolicy, Weights};
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
     Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoalOutcome,
