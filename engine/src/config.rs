@@ -157,6 +157,64 @@ impl Planner {
     }
 }
 
+/// The global layer's settings (`Planner::Tour`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TourParams {
+    /// Side of the square tiles the remaining work is cut into: about a room's size, so that
+    /// a region is one place to go.
+    pub tile_m: f64,
+    /// Unseen floor smaller than this is not a stop of the tour: the camera sees such
+    /// leftovers on the way (the camera goal is 95 %, not all).
+    pub min_unseen_m2: f64,
+    /// Frontier pieces with fewer cells are not a stop.
+    pub min_frontier_cells: usize,
+    /// Stops of the tour, from its start, whose regions are sampled when nothing near the
+    /// robot is worth it.
+    pub lookahead_stops: usize,
+    /// A sweep is made where its sectors together would show at least this much unseen
+    /// floor, each gaining sector a quarter of it.
+    pub sweep_min_gain_m2: f64,
+}
+
+impl Default for TourParams {
+    fn default() -> Self {
+        Self {
+            tile_m: 5.0,
+            min_unseen_m2: 0.5,
+            min_frontier_cells: 6,
+            lookahead_stops: 3,
+            sweep_min_gain_m2: 0.4,
+        }
+    }
+}
+
+impl TourParams {
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("tour.tile_m", self.tile_m),
+            ("tour.min_unseen_m2", self.min_unseen_m2),
+            ("tour.sweep_min_gain_m2", self.sweep_min_gain_m2),
+        ] {
+            if !v.is_finite() || !(0.0..=1e4).contains(&v) {
+                return Err(format!("{name} must be a number in [0, 10000], got {v}"));
+            }
+        }
+        if !(0.5..=100.0).contains(&self.tile_m) {
+            return Err(format!(
+                "tour.tile_m must be in [0.5, 100] m, got {}",
+                self.tile_m
+            ));
+        }
+        if !(1..=50).contains(&self.lookahead_stops) {
+            return Err(format!(
+                "tour.lookahead_stops must be in [1, 50], got {}",
+                self.lookahead_stops
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// When the camera is swept left to right at a reached goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -169,6 +227,11 @@ pub enum SweepPolicy {
     WhenLooking,
     /// Never: the camera only looks ahead.
     Never,
+    /// Over the directions whose view still gains unseen floor, and not at all where none
+    /// does (`decision::sweep_plan`): the camera saw the rest on the way.
+    WhereGaining,
+    /// The planner's own: `WhenLooking` for the paper's, `WhereGaining` for the tour.
+    Auto,
 }
 
 impl SweepPolicy {
@@ -177,6 +240,8 @@ impl SweepPolicy {
             "always" => Some(Self::Always),
             "when-looking" => Some(Self::WhenLooking),
             "never" => Some(Self::Never),
+            "where-gaining" => Some(Self::WhereGaining),
+            "auto" => Some(Self::Auto),
             _ => None,
         }
     }
@@ -252,6 +317,8 @@ pub struct EngineConfig {
     pub selection: GoalSelection,
     /// For the sampling strategies: the paper's greedy choice or the global tour.
     pub planner: Planner,
+    /// The global tour's settings.
+    pub tour: TourParams,
     /// Object tracks: association, merging, misses.
     pub objects: ObjectParams,
     /// The uncertainty-reduction phase after exploration.
@@ -283,10 +350,11 @@ impl Default for EngineConfig {
             blacklist_radius_m: 0.6,
             max_consecutive_failures: 8,
             lookahead_m: 0.45,
-            sweep: SweepPolicy::WhenLooking,
+            sweep: SweepPolicy::Auto,
             initial_spin: true,
             selection: GoalSelection::Sampling,
             planner: Planner::Tour,
+            tour: TourParams::default(),
             objects: ObjectParams::default(),
             improvement: ImprovementParams::default(),
             rooms: RoomParams::default(),

@@ -5,5 +5,8 @@
 pub mod frontier;
 pub mod gain;
 pub mod improve;
+pub mod regions;
 pub mod sampling;
 pub mod scoring;
+pub mod sweep_plan;
+pub mod tour;

@@ -8,7 +8,7 @@ use super::{
     Decision, Engine, EngineEvent, GoalOutcome, GoalRecord, Navigation, Outcome, Purpose, State,
     ESCAPE_RADIUS_M,
 };
-use crate::config::Weights;
+use crate::config::{Planner, Weights};
 use crate::decision::gain::GainEvaluator;
 use crate::decision::sampling::{SampledPose, Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
@@ -36,11 +36,7 @@ impl Engine {
         }
         let w = configured;
         self.record.stats.decisions += 1;
-        let plan = if self.setup.config.selection.is_baseline() {
-            self.decide_frontier(pose)
-        } else {
-            self.decide(pose, &w, camera_done)
-        };
+        let plan = self.plan(pose, &w, camera_done);
         self.push_decision(plan.as_ref().map(|(c, _, _)| c));
         let Some((candidate, path, evaluated)) = plan else {
             // A baseline is done when no frontier is left: that is its definition. Frontiers
@@ -126,12 +122,24 @@ impl Engine {
             .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
         let camera_done = self.camera_done();
         let w = self.setup.config.weights;
-        let plan = if self.setup.config.selection.is_baseline() {
-            self.decide_frontier(&pose)
-        } else {
-            self.decide(&pose, &w, camera_done)
-        };
+        let plan = self.plan(&pose, &w, camera_done);
         plan.map(|(candidate, _, _)| candidate)
+    }
+
+    /// The goal as the configured selection and planner choose it.
+    fn plan(
+        &mut self,
+        pose: &Pose2,
+        w: &Weights,
+        laser_only: bool,
+    ) -> Option<(Candidate, Path, usize)> {
+        if self.setup.config.selection.is_baseline() {
+            self.decide_frontier(pose)
+        } else if self.setup.config.planner == Planner::Tour {
+            self.decide_tour(pose, w, laser_only)
+        } else {
+            self.decide(pose, w, laser_only)
+        }
     }
 
     /// The costmap of the current grid (opened around the robot, see `ESCAPE_RADIUS_M`) and
@@ -256,7 +264,7 @@ impl Engine {
     }
 }
 
-fn evaluate(
+pub(super) fn evaluate(
     gains: &mut GainEvaluator<'_>,
     poses: &[SampledPose],
     source: CandidateSource,

@@ -70,8 +70,10 @@ struct Navigation {
 
 #[derive(Debug, Clone, Copy)]
 struct Sweep {
-    /// Heading to pan_min first, then to pan_max.
-    to_max: bool,
+    /// The pan angles panned to, in order: the whole range, or the part that still gains.
+    pans_rad: [f64; 2],
+    /// Heading to `pans_rad[1]` (else to `pans_rad[0]`).
+    second: bool,
     stage_started_s: f64,
 }
 
@@ -92,6 +94,7 @@ impl Engine {
         config.objects.validate().map_err(EngineError::Config)?;
         config.improvement.validate().map_err(EngineError::Config)?;
         config.rooms.validate().map_err(EngineError::Config)?;
+        config.tour.validate().map_err(EngineError::Config)?;
         config
             .localization
             .validate()
@@ -136,6 +139,7 @@ impl Engine {
                 localizer,
                 scans: 0,
                 last_view_update: None,
+                tour: Default::default(),
             },
             scratch: Scratch {
                 cells: CellFlags::default(),
@@ -144,6 +148,7 @@ impl Engine {
                 rng,
                 last_candidates: Vec::new(),
                 decision_frontiers: Vec::new(),
+                region_distances: Default::default(),
             },
             now: Now {
                 pose: None,
@@ -449,6 +454,7 @@ mod frames;
 mod parts;
 mod records;
 mod sweeping;
+mod touring;
 use frames::frame_is_finite;
 pub use frames::MAX_POSE_COORD_M;
 pub use parts::Engine;

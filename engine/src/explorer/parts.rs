@@ -54,6 +54,8 @@ pub(super) struct MapState {
     pub(super) localizer: Localizer,
     pub(super) scans: u64,
     pub(super) last_view_update: Option<(Pose2, f64)>,
+    /// The global tour through the remaining regions, kept between decisions.
+    pub(super) tour: crate::decision::tour::Tour,
 }
 
 /// Rebuilt at every decision and replan; kept between them for their buffers (and the
@@ -69,6 +71,8 @@ pub(super) struct Scratch {
     pub(super) last_candidates: Vec<Candidate>,
     /// The frontier regions of the latest decision, as it used them.
     pub(super) decision_frontiers: Vec<crate::map::components::Component>,
+    /// Path distances between the robot and the tour's regions.
+    pub(super) region_distances: crate::planning::region_distances::RegionDistances,
 }
 
 /// The robot as of the latest frame.

@@ -3,7 +3,8 @@
 use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 
 use super::{Engine, EngineEvent, State, Sweep};
-use crate::config::SweepPolicy;
+use crate::config::{Planner, SweepPolicy};
+use crate::decision::sweep_plan::worth_sweeping;
 
 impl Engine {
     pub(super) fn spin(
@@ -39,23 +40,34 @@ impl Engine {
         // every goal as it does.
         let looking = self.record.goals[goal_index].weights.lambda_obj > 0.0
             || self.setup.config.selection.is_baseline();
-        let sweep = match self.setup.config.sweep {
-            SweepPolicy::Always => true,
-            SweepPolicy::WhenLooking => looking,
-            SweepPolicy::Never => false,
+        let policy = match (self.setup.config.sweep, self.setup.config.planner) {
+            (SweepPolicy::Auto, Planner::Paper) => SweepPolicy::WhenLooking,
+            (SweepPolicy::Auto, Planner::Tour) => SweepPolicy::WhereGaining,
+            (policy, _) => policy,
         };
-        if !sweep {
+        let (pan_min_rad, pan_max_rad) = {
+            let camera = &self.setup.spec.camera;
+            (camera.pan_min_rad, camera.pan_max_rad)
+        };
+        let pans_rad = match policy {
+            SweepPolicy::Always => Some([pan_min_rad, pan_max_rad]),
+            SweepPolicy::WhenLooking if looking => Some([pan_min_rad, pan_max_rad]),
+            SweepPolicy::WhereGaining if looking => self.gaining_pans(goal_index),
+            _ => None,
+        };
+        let Some(pans_rad) = pans_rad else {
             return (
                 State::Deciding,
                 vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
             );
-        }
+        };
         self.record.stats.sweeps += 1;
         self.events.push(EngineEvent::SweepStarted {
             t_s: self.now.now_s,
         });
         let sweep = Sweep {
-            to_max: false,
+            pans_rad,
+            second: false,
             stage_started_s: self.now.now_s,
         };
         (
@@ -63,10 +75,33 @@ impl Engine {
             vec![
                 ActuatorCommand::Velocity(VelocityCommand::STOP),
                 ActuatorCommand::Pan {
-                    pan_rad: self.setup.spec.camera.pan_min_rad,
+                    pan_rad: pans_rad[0],
                 },
             ],
         )
+    }
+
+    /// The part of the pan range that still shows unseen floor from where the robot stands,
+    /// on the cells as they are now; `None` when no part is worth the time.
+    fn gaining_pans(&mut self, goal_index: usize) -> Option<[f64; 2]> {
+        let pose = self
+            .now
+            .pose
+            .unwrap_or(self.record.goals[goal_index].candidate.pose);
+        self.scratch
+            .cells
+            .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
+        let res = self.map.grid.geometry().resolution_m;
+        let total_cells = (self.setup.config.tour.sweep_min_gain_m2 / (res * res)).ceil() as usize;
+        let span = worth_sweeping(
+            &self.scratch.cells,
+            &self.setup.spec.camera,
+            &pose,
+            self.now.pan_rad,
+            total_cells.div_ceil(4),
+            total_cells,
+        )?;
+        Some([span.first_rad, span.last_rad])
     }
 
     pub(super) fn sweep(
@@ -75,11 +110,7 @@ impl Engine {
         pose: &Pose2,
     ) -> (State, Vec<ActuatorCommand>) {
         let camera = &self.setup.spec.camera;
-        let target = if sweep.to_max {
-            camera.pan_max_rad
-        } else {
-            camera.pan_min_rad
-        };
+        let target = sweep.pans_rad[usize::from(sweep.second)];
         // A head that never reports reaching its target (hardware fault) must not hold the
         // mission: give each stage twice its nominal time plus a margin.
         let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
@@ -91,11 +122,11 @@ impl Engine {
                 vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
             );
         }
-        if !sweep.to_max {
-            sweep.to_max = true;
+        if !sweep.second {
+            sweep.second = true;
             sweep.stage_started_s = self.now.now_s;
             let cmd = ActuatorCommand::Pan {
-                pan_rad: camera.pan_max_rad,
+                pan_rad: sweep.pans_rad[1],
             };
             return (State::Sweeping(sweep), vec![cmd]);
         }

@@ -7,4 +7,5 @@ pub mod bucket_queue;
 pub mod costmap;
 pub mod follower;
 pub mod path;
+pub mod region_distances;
 pub mod travel;

@@ -1,0 +1,109 @@
+//! The building's remaining work as regions: each frontier region and each unseen-floor area,
+//! cut along a square tiling of the map, so that a long corridor's frontier or a large hall's
+//! unseen floor becomes several places to go rather than one whose centre may lie anywhere.
+//! A piece keeps the connected area it came from (a wall between two rooms separates their
+//! unseen floor, so a tile holding both gives two regions), so regions follow the spaces they
+//! lie in. This is the global layer's unit of work (`decision::tour`).
+
+use std::collections::BTreeMap;
+
+use nalgebra::Point2;
+
+use crate::map::components::Component;
+use crate::map::geometry::GridGeometry;
+
+/// What a region holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum WorkKind {
+    /// Free floor the camera has not seen.
+    Unseen,
+    /// Frontier cells: free next to unknown, for the laser.
+    Frontier,
+}
+
+/// Where a region is, stable while it shrinks: its kind and its tile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct RegionKey {
+    pub kind: WorkKind,
+    pub tile: [i64; 2],
+}
+
+/// One piece of remaining work.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkRegion {
+    pub key: RegionKey,
+    /// The piece's cells (dense indices into the decision's geometry) and their centroid.
+    pub area: Component,
+}
+
+/// Cuts each component along tiles of `tile_m` (in the map frame, anchored at 0, so tiles do
+/// not move when the grid grows) and keeps the pieces of at least `min_cells`. Pieces come out
+/// in the order of their components, then of their tiles: deterministic.
+pub fn split_by_tiles(
+    geometry: &GridGeometry,
+    components: &[Component],
+    kind: WorkKind,
+    tile_m: f64,
+    min_cells: usize,
+    out: &mut Vec<WorkRegion>,
+) {
+    let tile_m = tile_m.max(geometry.resolution_m);
+    for component in components {
+        let mut pieces: BTreeMap<[i64; 2], Vec<usize>> = BTreeMap::new();
+        for &i in &component.cells {
+            let c = geometry.center_of(geometry.cell_at(i));
+            let tile = [(c.x / tile_m).floor() as i64, (c.y / tile_m).floor() as i64];
+            pieces.entry(tile).or_default().push(i);
+        }
+        for (tile, cells) in pieces {
+            if cells.len() < min_cells.max(1) {
+                continue;
+            }
+            let centroid = centroid_of(geometry, &cells);
+            out.push(WorkRegion {
+                key: RegionKey { kind, tile },
+                area: Component { cells, centroid },
+            });
+        }
+    }
+}
+
+fn centroid_of(geometry: &GridGeometry, cells: &[usize]) -> Point2<f64> {
+    let mut sum = [0.0, 0.0];
+    for &i in cells {
+        let c = geometry.center_of(geometry.cell_at(i));
+        sum[0] += c.x;
+        sum[1] += c.y;
+    }
+    let n = cells.len().max(1) as f64;
+    Point2::new(sum[0] / n, sum[1] / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::components::components;
+
+    #[test]
+    fn a_long_area_becomes_one_region_per_tile_and_small_pieces_are_dropped() {
+        // 10 m x 1 m at 10 cm, from x = 0: tiles of 4 m give pieces of 40, 40 and 20 columns.
+        let g = GridGeometry {
+            resolution_m: 0.1,
+            origin: [0, 0],
+            width: 100,
+            height: 10,
+        };
+        let mask = vec![true; g.len()];
+        let areas = components(&g, &mask, 1);
+        let mut regions = Vec::new();
+        split_by_tiles(&g, &areas, WorkKind::Unseen, 4.0, 1, &mut regions);
+        let tiles: Vec<_> = regions.iter().map(|r| r.key.tile).collect();
+        assert_eq!(tiles, vec![[0, 0], [1, 0], [2, 0]]);
+        assert_eq!(regions[0].area.len(), 400);
+        assert_eq!(regions[2].area.len(), 200);
+        assert!((regions[1].area.centroid.x - 6.0).abs() < 1e-9);
+        let mut big = Vec::new();
+        split_by_tiles(&g, &areas, WorkKind::Unseen, 4.0, 300, &mut big);
+        assert_eq!(big.len(), 2);
+    }
+}
