@@ -15,6 +15,16 @@ use crate::decision::sampling::{Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::path::Path;
+use crate::planning::travel::TravelMap;
+
+/// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
+fn nearest_travel_m(travel: &TravelMap, region: &Component) -> f32 {
+    region
+        .cells
+        .iter()
+        .map(|&i| travel.cost_at(i))
+        .fold(f32::INFINITY, f32::min)
+}
 
 impl Engine {
     /// The tour's decision: the chosen candidate, its path and how many were scored.
@@ -100,9 +110,10 @@ impl Engine {
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
         }
 
-        // Last, the paper's fallback over the whole map: leftovers too small to be stops.
+        // Last, the leftovers too small to be stops, nearest first: the paper's fallback
+        // samples them all at once and crosses the building between them.
         if chosen.is_none() {
-            let mut targets: Vec<Target<'_>> = unseen
+            let mut targets: Vec<(f32, Target<'_>)> = unseen
                 .iter()
                 .map(|region| Target {
                     region,
@@ -110,15 +121,52 @@ impl Engine {
                     distance_max_m: (camera.perception_max_m - 0.3)
                         .max(camera.perception_min_m + 0.2),
                 })
+                .chain(
+                    frontier_regions
+                        .iter()
+                        .filter(|_| w.lambda_map > 0.0)
+                        .map(|region| Target {
+                            region,
+                            distance_min_m: 0.4,
+                            distance_max_m: 2.5_f64.min(laser_range_m),
+                        }),
+                )
+                .map(|t| (nearest_travel_m(&self.scratch.travel, t.region), t))
+                .filter(|(d, _)| d.is_finite())
                 .collect();
-            if w.lambda_map > 0.0 {
-                targets.extend(frontier_regions.iter().map(|region| Target {
+            targets.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let nearest: Vec<Target<'_>> = targets
+                .iter()
+                .take(config.tour.lookahead_stops)
+                .map(|(_, t)| *t)
+                .collect();
+            let global = sampler.global(&nearest, n, rng);
+            candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
+            score_all(&mut candidates, &w);
+            chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
+        }
+        // Then everything, as the paper does, before giving up.
+        if chosen.is_none() {
+            let all: Vec<Target<'_>> = unseen
+                .iter()
+                .map(|region| Target {
                     region,
-                    distance_min_m: 0.4,
-                    distance_max_m: 2.5_f64.min(self.setup.spec.laser.range_max_m),
-                }));
-            }
-            let global = sampler.global(&targets, n, rng);
+                    distance_min_m: camera.perception_min_m + 0.1,
+                    distance_max_m: (camera.perception_max_m - 0.3)
+                        .max(camera.perception_min_m + 0.2),
+                })
+                .chain(
+                    frontier_regions
+                        .iter()
+                        .filter(|_| w.lambda_map > 0.0)
+                        .map(|region| Target {
+                            region,
+                            distance_min_m: 0.4,
+                            distance_max_m: 2.5_f64.min(laser_range_m),
+                        }),
+                )
+                .collect();
+            let global = sampler.global(&all, n, rng);
             candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
             score_all(&mut candidates, &w);
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
