@@ -2,7 +2,7 @@
 //! front of the robot with random orientations; failing that, poses placed in reachable free
 //! space so that they observe an unseen area or a frontier region anywhere on the map.
 
-use drivers::Pose2;
+use drivers::{CameraSpec, LaserSpec, Pose2};
 use nalgebra::Point2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -37,6 +37,26 @@ pub struct Target<'a> {
     pub region: &'a Component,
     pub distance_min_m: f64,
     pub distance_max_m: f64,
+}
+
+impl<'a> Target<'a> {
+    /// Unseen floor, seen from inside the camera's perception distances.
+    pub fn for_camera(region: &'a Component, camera: &CameraSpec) -> Self {
+        Self {
+            region,
+            distance_min_m: camera.perception_min_m + 0.1,
+            distance_max_m: (camera.perception_max_m - 0.3).max(camera.perception_min_m + 0.2),
+        }
+    }
+
+    /// A frontier, from close enough for the laser to see past it.
+    pub fn for_laser(region: &'a Component, laser: &LaserSpec) -> Self {
+        Self {
+            region,
+            distance_min_m: 0.4,
+            distance_max_m: 2.5_f64.min(laser.range_max_m),
+        }
+    }
 }
 
 impl Sampler<'_> {

@@ -218,19 +218,15 @@ impl Engine {
             let camera = &self.setup.spec.camera;
             let mut targets: Vec<Target<'_>> = unseen
                 .iter()
-                .map(|region| Target {
-                    region,
-                    distance_min_m: camera.perception_min_m + 0.1,
-                    distance_max_m: (camera.perception_max_m - 0.3)
-                        .max(camera.perception_min_m + 0.2),
-                })
+                .map(|region| Target::for_camera(region, camera))
                 .collect();
             if w.lambda_map > 0.0 {
-                targets.extend(frontier_regions.iter().map(|region| Target {
-                    region,
-                    distance_min_m: 0.4,
-                    distance_max_m: 2.5_f64.min(self.setup.spec.laser.range_max_m),
-                }));
+                let laser = &self.setup.spec.laser;
+                targets.extend(
+                    frontier_regions
+                        .iter()
+                        .map(|region| Target::for_laser(region, laser)),
+                );
             }
             let global = sampler.global(&targets, n, &mut self.scratch.rng);
             candidates.extend(evaluate(

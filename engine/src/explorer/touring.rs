@@ -1,10 +1,10 @@
 //! One decision of the global layer (`Planner::Tour`, docs/engine.md): the paper's sampling
 //! and score S still choose the goal, but among the samples ahead of the robot and those
-//! around the tour's current region; when none of them is worth going to, the next regions
-//! of the tour are sampled, in order, and only when the tour has nothing left worth it is the
-//! whole map sampled as the paper does.
+//! around the tour's current region. When none of them is worth going to, the next regions
+//! of the tour are sampled, then the leftovers too small to be stops, nearest first, and only
+//! then the whole map, as the paper does.
 
-use drivers::Pose2;
+use drivers::{CameraSpec, LaserSpec, Pose2};
 
 use super::deciding::evaluate;
 use super::Engine;
@@ -26,6 +26,15 @@ fn nearest_travel_m(travel: &TravelMap, region: &Component) -> f32 {
         .fold(f32::INFINITY, f32::min)
 }
 
+/// Where to stand for a region: the camera's distances for unseen floor, the laser's for a
+/// frontier.
+fn target_of<'r>(region: &'r WorkRegion, camera: &CameraSpec, laser: &LaserSpec) -> Target<'r> {
+    match region.key.kind {
+        WorkKind::Unseen => Target::for_camera(&region.area, camera),
+        WorkKind::Frontier => Target::for_laser(&region.area, laser),
+    }
+}
+
 impl Engine {
     /// The tour's decision: the chosen candidate, its path and how many were scored.
     pub(super) fn decide_tour(
@@ -35,139 +44,79 @@ impl Engine {
         laser_only: bool,
     ) -> Option<(Candidate, Path, usize)> {
         self.prepare_travel(pose);
-        let config = &self.setup.config;
-        let (w, n) = (*weights, config.candidates);
+        let (w, n) = (*weights, self.setup.config.candidates);
         let frontier_regions = self
             .scratch
             .cells
-            .frontier_regions(config.min_frontier_cells);
+            .frontier_regions(self.setup.config.min_frontier_cells);
         let unseen = if w.lambda_obj > 0.0 && !laser_only {
-            self.scratch.cells.unseen_areas(config.min_region_cells)
+            self.scratch
+                .cells
+                .unseen_areas(self.setup.config.min_region_cells)
         } else {
             Vec::new()
         };
         let regions = self.tour_regions(&unseen, &frontier_regions, &w);
         let order = self.update_tour(pose, &regions);
+        let config = &self.setup.config;
 
-        let camera = &self.setup.spec.camera;
-        fn target_of<'r>(
-            region: &'r WorkRegion,
-            camera: &drivers::CameraSpec,
-            laser_range_m: f64,
-        ) -> Target<'r> {
-            match region.key.kind {
-                WorkKind::Unseen => Target {
-                    region: &region.area,
-                    distance_min_m: camera.perception_min_m + 0.1,
-                    distance_max_m: (camera.perception_max_m - 0.3)
-                        .max(camera.perception_min_m + 0.2),
-                },
-                WorkKind::Frontier => Target {
-                    region: &region.area,
-                    distance_min_m: 0.4,
-                    distance_max_m: 2.5_f64.min(laser_range_m),
-                },
-            }
+        let (camera, laser) = (&self.setup.spec.camera, &self.setup.spec.laser);
+        let target_of = |region| target_of(region, camera, laser);
+        // Every leftover, unseen floor and (when the laser objective has weight) frontier.
+        let mut leftovers: Vec<Target<'_>> = unseen
+            .iter()
+            .map(|region| Target::for_camera(region, camera))
+            .collect();
+        if w.lambda_map > 0.0 {
+            leftovers.extend(
+                frontier_regions
+                    .iter()
+                    .map(|region| Target::for_laser(region, laser)),
+            );
         }
-        let laser_range_m = self.setup.spec.laser.range_max_m;
+        let travel = &self.scratch.travel;
+        let mut nearest: Vec<(f32, Target<'_>)> = leftovers
+            .iter()
+            .map(|t| (nearest_travel_m(travel, t.region), *t))
+            .filter(|(d, _)| d.is_finite())
+            .collect();
+        nearest.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let stops = config.tour.lookahead_stops;
+        let current: Vec<Target<'_>> = order
+            .iter()
+            .take(1)
+            .map(|&k| target_of(&regions[k]))
+            .collect();
+        let ahead: Vec<Target<'_>> = order
+            .iter()
+            .take(stops)
+            .map(|&k| target_of(&regions[k]))
+            .collect();
+        let nearest: Vec<Target<'_>> = nearest.iter().take(stops).map(|(_, t)| *t).collect();
+
         let sampler = Sampler {
             costmap: &self.scratch.costmap,
-            travel: &self.scratch.travel,
+            travel,
             blacklist: &self.map.blacklist,
         };
         let rng = &mut self.scratch.rng;
-        let mut gains = GainEvaluator::new(
-            &self.scratch.cells,
-            &self.setup.spec.camera,
-            &self.setup.spec.laser,
-        );
-        let config = &self.setup.config;
+        let mut gains = GainEvaluator::new(&self.scratch.cells, camera, laser);
 
         // Near first: the paper's half-disc ahead and the tour's current region, together.
         let local = sampler.local(pose, config.local_radius_m, n.div_ceil(2), rng);
         let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
-        if let Some(&current) = order.first() {
-            let around = sampler.global(
-                &[target_of(&regions[current], camera, laser_range_m)],
-                n / 2,
-                rng,
-            );
-            candidates.extend(evaluate(&mut gains, &around, CandidateSource::Global, &w));
-        }
+        let around = sampler.global(&current, n / 2, rng);
+        candidates.extend(evaluate(&mut gains, &around, CandidateSource::Global, &w));
         score_all(&mut candidates, &w);
         let mut chosen = best(&candidates, &w, config.local_min_gain_cells, laser_only);
-
-        // Then along the tour, as far as its look-ahead.
-        if chosen.is_none() && !order.is_empty() {
-            let ahead: Vec<Target<'_>> = order
-                .iter()
-                .take(config.tour.lookahead_stops)
-                .map(|&k| target_of(&regions[k], camera, laser_range_m))
-                .collect();
-            let along = sampler.global(&ahead, n, rng);
-            candidates.extend(evaluate(&mut gains, &along, CandidateSource::Global, &w));
-            score_all(&mut candidates, &w);
-            chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
-        }
-
-        // Last, the leftovers too small to be stops, nearest first: the paper's fallback
-        // samples them all at once and crosses the building between them.
-        if chosen.is_none() {
-            let mut targets: Vec<(f32, Target<'_>)> = unseen
-                .iter()
-                .map(|region| Target {
-                    region,
-                    distance_min_m: camera.perception_min_m + 0.1,
-                    distance_max_m: (camera.perception_max_m - 0.3)
-                        .max(camera.perception_min_m + 0.2),
-                })
-                .chain(
-                    frontier_regions
-                        .iter()
-                        .filter(|_| w.lambda_map > 0.0)
-                        .map(|region| Target {
-                            region,
-                            distance_min_m: 0.4,
-                            distance_max_m: 2.5_f64.min(laser_range_m),
-                        }),
-                )
-                .map(|t| (nearest_travel_m(&self.scratch.travel, t.region), t))
-                .filter(|(d, _)| d.is_finite())
-                .collect();
-            targets.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let nearest: Vec<Target<'_>> = targets
-                .iter()
-                .take(config.tour.lookahead_stops)
-                .map(|(_, t)| *t)
-                .collect();
-            let global = sampler.global(&nearest, n, rng);
-            candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
-            score_all(&mut candidates, &w);
-            chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
-        }
-        // Then everything, as the paper does, before giving up.
-        if chosen.is_none() {
-            let all: Vec<Target<'_>> = unseen
-                .iter()
-                .map(|region| Target {
-                    region,
-                    distance_min_m: camera.perception_min_m + 0.1,
-                    distance_max_m: (camera.perception_max_m - 0.3)
-                        .max(camera.perception_min_m + 0.2),
-                })
-                .chain(
-                    frontier_regions
-                        .iter()
-                        .filter(|_| w.lambda_map > 0.0)
-                        .map(|region| Target {
-                            region,
-                            distance_min_m: 0.4,
-                            distance_max_m: 2.5_f64.min(laser_range_m),
-                        }),
-                )
-                .collect();
-            let global = sampler.global(&all, n, rng);
-            candidates.extend(evaluate(&mut gains, &global, CandidateSource::Global, &w));
+        // Then, each only when the one before found nothing worth it: the tour's next stops,
+        // the nearest leftovers, everything.
+        for targets in [&ahead, &nearest, &leftovers] {
+            if chosen.is_some() || targets.is_empty() {
+                continue;
+            }
+            let more = sampler.global(targets, n, rng);
+            candidates.extend(evaluate(&mut gains, &more, CandidateSource::Global, &w));
             score_all(&mut candidates, &w);
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
         }
@@ -175,7 +124,7 @@ impl Engine {
         let evaluated = candidates.len();
         let result = chosen.and_then(|i| {
             let c = candidates[i].clone();
-            let cells = self.scratch.travel.path_to(c.pose.position())?;
+            let cells = travel.path_to(c.pose.position())?;
             let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
             Some((c, path, evaluated))
         });
