@@ -14,6 +14,7 @@ const SEEN_ALONE = [110, 175, 230, 150]; // view-map shown without the grid unde
 const CLEAR = [0, 0, 0, 0];
 
 const FRONTIER = "#e040fb";
+const TOUR = "#ff9800";
 const TRAJECTORY = "#ffb347";
 const PATH = "#3ddc84";
 const GOAL = "#3ddc84";
@@ -44,6 +45,7 @@ export const LAYERS = [
   "grid",
   "viewmap",
   "frontiers",
+  "tour",
   "rooms",
   "trajectory",
   "path",
@@ -277,7 +279,8 @@ export class MapView {
       : null;
     const goal = d.goal && finite(d.goal.x) && finite(d.goal.y) ? d.goal : null;
     const frontiers = (Array.isArray(d.frontiers) ? d.frontiers : []).map(points);
-    this.decision = { cands, lo, hi, chosen, goal, frontiers };
+    const tour = points(Array.isArray(d.tour) ? d.tour : []);
+    this.decision = { cands, lo, hi, chosen, goal, frontiers, tour };
     this.dirty = true;
   }
 
@@ -445,6 +448,7 @@ export class MapView {
 
     if (this.layers.rooms) this.drawRooms();
     if (this.layers.frontiers) this.drawFrontiers();
+    if (this.layers.tour) this.drawTour();
     if (this.layers.trajectory) this.drawPolyline(this.trail, TRAJECTORY, 1.6, []);
     if (this.layers.path) this.drawPolyline(this.path, PATH, 2, [6, 4]);
     if (this.layers.candidates) this.drawCandidates();
@@ -554,6 +558,36 @@ export class MapView {
         ctx.fillRect(sx - size / 2, sy - size / 2, size, size);
       }
     }
+    ctx.restore();
+  }
+
+  // The global tour: a dashed line from the robot through the stops, the first one larger.
+  drawTour() {
+    const d = this.decision;
+    if (!d || !d.tour.length) return;
+    const ctx = this.ctx;
+    ctx.save();
+    ctx.strokeStyle = TOUR;
+    ctx.fillStyle = TOUR;
+    ctx.lineWidth = 1.5;
+    ctx.setLineDash([6, 4]);
+    ctx.beginPath();
+    if (this.pose) {
+      const [rx, ry] = this.toScreen(this.pose.x, this.pose.y);
+      ctx.moveTo(rx, ry);
+    }
+    for (const [x, y] of d.tour) {
+      const [sx, sy] = this.toScreen(x, y);
+      ctx.lineTo(sx, sy);
+    }
+    ctx.stroke();
+    ctx.setLineDash([]);
+    d.tour.forEach(([x, y], i) => {
+      const [sx, sy] = this.toScreen(x, y);
+      ctx.beginPath();
+      ctx.arc(sx, sy, i === 0 ? 5 : 3, 0, 2 * Math.PI);
+      ctx.fill();
+    });
     ctx.restore();
   }
 

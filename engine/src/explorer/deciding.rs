@@ -109,6 +109,7 @@ impl Engine {
             chosen,
             goal: None,
             frontiers_in_map,
+            tour_in_map: std::mem::take(&mut self.scratch.last_tour),
         })));
     }
 

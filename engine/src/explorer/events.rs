@@ -130,6 +130,9 @@ pub struct Decision {
     pub goal: Option<usize>,
     /// The frontier regions the decision used, as the centres of their cells (metres, map).
     pub frontiers_in_map: Vec<Vec<[f64; 2]>>,
+    /// The global tour as the decision left it (`Planner::Tour`): the centroids of its
+    /// regions in the order it visits them (metres, map); empty for the paper's planner.
+    pub tour_in_map: Vec<[f64; 2]>,
 }
 
 /// The engine's bounded, ordered event queue.

@@ -149,6 +149,7 @@ impl Engine {
                 last_candidates: Vec::new(),
                 decision_frontiers: Vec::new(),
                 region_distances: Default::default(),
+                last_tour: Vec::new(),
             },
             now: Now {
                 pose: None,

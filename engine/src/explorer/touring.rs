@@ -58,6 +58,13 @@ impl Engine {
         };
         let regions = self.tour_regions(&unseen, &frontier_regions, &w);
         let order = self.update_tour(pose, &regions);
+        self.scratch.last_tour = order
+            .iter()
+            .map(|&k| {
+                let c = regions[k].area.centroid;
+                [c.x, c.y]
+            })
+            .collect();
         let config = &self.setup.config;
 
         let (camera, laser) = (&self.setup.spec.camera, &self.setup.spec.laser);

@@ -50,6 +50,8 @@ pub struct DecisionMsg {
     pub chosen: Option<usize>,
     pub goal: Option<PoseXy>,
     pub frontiers: Vec<Vec<[f64; 2]>>,
+    /// The global tour's stops in order (region centroids, metres); empty for `--planner paper`.
+    pub tour: Vec<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

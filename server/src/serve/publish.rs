@@ -140,6 +140,7 @@ fn decision_msg(engine: &engine::Engine, t: f64, decision: &Decision) -> Decisio
             theta: g.candidate.pose.theta,
         }),
         frontiers: decision.frontiers_in_map.clone(),
+        tour: decision.tour_in_map.clone(),
     }
 }
 
