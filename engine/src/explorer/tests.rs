@@ -9,7 +9,7 @@ use drivers::{
 };
 
 use super::*;
-use crate::config::Strategy;
+use crate::config::{Planner, Strategy};
 use crate::decision::scoring::Dominant;
 use crate::map::grid::Occupancy;
 
@@ -19,11 +19,15 @@ fn world(json: &str) -> World {
 
 /// Runs engine and simulator together until the engine finishes or `max_s` passes.
 fn run(world: World, max_s: f64) -> (Engine, Simulator) {
-    let mut sim = Simulator::new(world, SimConfig::default()).expect("simulator");
     let config = EngineConfig {
         weights: Strategy::Combined.weights(),
         ..EngineConfig::default()
     };
+    run_with(world, config, max_s)
+}
+
+fn run_with(world: World, config: EngineConfig, max_s: f64) -> (Engine, Simulator) {
+    let mut sim = Simulator::new(world, SimConfig::default()).expect("simulator");
     let mut engine = Engine::new(config, sim.spec().clone()).expect("engine");
     let mut frames = Vec::new();
     while engine.outcome().is_none() && sim.time_s() < max_s {
@@ -157,6 +161,55 @@ fn a_small_room_is_explored_to_completion() {
     assert!(seen as f64 >= 0.95 * free as f64, "{seen} of {free}");
     assert!(engine.stats().goals_reached >= 1);
     assert!(engine.current_path().is_none());
+}
+
+/// Four rooms off a corridor, 1 m doors. Both planners finish it; the tour's decisions carry
+/// the tour, whose stops are all in the building, and it sweeps only where sweeping gains.
+#[test]
+fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
+    let json = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+                      [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+                      [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+                  "start": {"x": 1, "y": 1, "theta": 0}}"#;
+    let mut path_m = Vec::new();
+    for planner in Planner::ALL {
+        let config = EngineConfig {
+            planner,
+            ..EngineConfig::default()
+        };
+        let (mut engine, sim) = run_with(world(json), config, 2400.0);
+        assert_eq!(engine.outcome(), Some(Outcome::Complete), "{planner:?}");
+        assert_eq!(sim.collisions(), 0, "{planner:?}");
+        let (seen, free) = engine.camera_coverage_counts();
+        assert!(seen as f64 >= 0.95 * free as f64, "{planner:?}: {seen} of {free}");
+        let decisions: Vec<Decision> = engine
+            .drain_events()
+            .filter_map(|e| match e {
+                EngineEvent::Decided(d) => Some(*d),
+                _ => None,
+            })
+            .collect();
+        let toured = decisions.iter().filter(|d| !d.tour_in_map.is_empty()).count();
+        match planner {
+            Planner::Paper => assert_eq!(toured, 0),
+            Planner::Tour => {
+                assert!(toured >= 1, "no decision carried a tour");
+                for d in &decisions {
+                    for [x, y] in &d.tour_in_map {
+                        assert!((0.0..=12.0).contains(x) && (0.0..=6.0).contains(y));
+                    }
+                }
+                assert!(engine.stats().sweeps <= engine.stats().goals_reached);
+            }
+        }
+        let t = engine.trajectory();
+        path_m.push(
+            t.windows(2)
+                .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+                .sum::<f64>(),
+        );
+    }
+    println!("path paper {:.1} m, tour {:.1} m", path_m[0], path_m[1]);
 }
 
 /// Regression: the laser sees a second room through a slot too narrow for the robot. Its
