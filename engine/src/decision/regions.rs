@@ -7,9 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::Point2;
-
-use crate::map::components::Component;
+use crate::map::components::{components_of, Component, Labelling};
 use crate::map::geometry::GridGeometry;
 
 /// What a region holds.
@@ -55,28 +53,42 @@ pub fn split_by_tiles(
             let tile = [(c.x / tile_m).floor() as i64, (c.y / tile_m).floor() as i64];
             pieces.entry(tile).or_default().push(i);
         }
-        for (tile, cells) in pieces {
+        for (tile, mut cells) in pieces {
             if cells.len() < min_cells.max(1) {
                 continue;
             }
-            let centroid = centroid_of(geometry, &cells);
-            out.push(WorkRegion {
+            // Within the tile, the piece may fall apart: two rooms' unseen floor joined only
+            // through a door outside the tile. Each part is a region of its own.
+            cells.sort_unstable();
+            let mut set = Piece {
+                taken: vec![false; cells.len()],
+                cells: &cells,
+            };
+            let parts = components_of(geometry, cells.iter().copied(), &mut set, min_cells.max(1));
+            out.extend(parts.into_iter().map(|area| WorkRegion {
                 key: RegionKey { kind, tile },
-                area: Component { cells, centroid },
-            });
+                area,
+            }));
         }
     }
 }
 
-fn centroid_of(geometry: &GridGeometry, cells: &[usize]) -> Point2<f64> {
-    let mut sum = [0.0, 0.0];
-    for &i in cells {
-        let c = geometry.center_of(geometry.cell_at(i));
-        sum[0] += c.x;
-        sum[1] += c.y;
+/// The cells of one piece (sorted), for labelling its connected parts.
+struct Piece<'a> {
+    cells: &'a [usize],
+    taken: Vec<bool>,
+}
+
+impl Labelling for Piece<'_> {
+    fn take(&mut self, index: usize) -> bool {
+        match self.cells.binary_search(&index) {
+            Ok(k) if !self.taken[k] => {
+                self.taken[k] = true;
+                true
+            }
+            _ => false,
+        }
     }
-    let n = cells.len().max(1) as f64;
-    Point2::new(sum[0] / n, sum[1] / n)
 }
 
 #[cfg(test)]
@@ -105,5 +117,29 @@ mod tests {
         let mut big = Vec::new();
         split_by_tiles(&g, &areas, WorkKind::Unseen, 4.0, 300, &mut big);
         assert_eq!(big.len(), 2);
+    }
+
+    #[test]
+    fn two_parts_of_one_area_in_a_tile_are_two_regions() {
+        // A U-shaped area: two arms joined below y = 0.5 m; with tiles of 4 m anchored at
+        // y = 0.5 (origin row 5), the tile above holds the arms apart.
+        let g = GridGeometry {
+            resolution_m: 0.1,
+            origin: [0, -5],
+            width: 30,
+            height: 45,
+        };
+        let mut mask = vec![false; g.len()];
+        for i in 0..g.len() {
+            let [x, y] = g.cell_at(i);
+            mask[i] = y < 0 || !(10..20).contains(&x);
+        }
+        let areas = components(&g, &mask, 1);
+        assert_eq!(areas.len(), 1);
+        let mut regions = Vec::new();
+        split_by_tiles(&g, &areas, WorkKind::Unseen, 4.0, 1, &mut regions);
+        let above: Vec<_> = regions.iter().filter(|r| r.key.tile == [0, 0]).collect();
+        assert_eq!(above.len(), 2, "{regions:?}");
+        assert!(above.iter().all(|r| r.area.len() == 400));
     }
 }

@@ -181,7 +181,10 @@ fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
         assert_eq!(engine.outcome(), Some(Outcome::Complete), "{planner:?}");
         assert_eq!(sim.collisions(), 0, "{planner:?}");
         let (seen, free) = engine.camera_coverage_counts();
-        assert!(seen as f64 >= 0.95 * free as f64, "{planner:?}: {seen} of {free}");
+        assert!(
+            seen as f64 >= 0.95 * free as f64,
+            "{planner:?}: {seen} of {free}"
+        );
         let decisions: Vec<Decision> = engine
             .drain_events()
             .filter_map(|e| match e {
@@ -189,7 +192,10 @@ fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
                 _ => None,
             })
             .collect();
-        let toured = decisions.iter().filter(|d| !d.tour_in_map.is_empty()).count();
+        let toured = decisions
+            .iter()
+            .filter(|d| !d.tour_in_map.is_empty())
+            .count();
         match planner {
             Planner::Paper => assert_eq!(toured, 0),
             Planner::Tour => {
@@ -498,4 +504,53 @@ fn the_events_tell_the_same_mission(
         }
     }
     assert_eq!(goal, engine.goals().len());
+}
+
+#[test]
+fn zz_debug_corridor() {
+    let json = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+                      [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+                      [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+                  "start": {"x": 1, "y": 1, "theta": 0}}"#;
+    for planner in Planner::ALL {
+        for sweep in [
+            crate::config::SweepPolicy::Auto,
+            crate::config::SweepPolicy::WhenLooking,
+        ] {
+            let config = EngineConfig {
+                planner,
+                sweep,
+                ..EngineConfig::default()
+            };
+            let (mut engine, sim) = run_with(world(json), config, 2400.0);
+            println!(
+                "== {planner:?} {sweep:?} t {:.0} sweeps {}",
+                sim.time_s(),
+                engine.stats().sweeps
+            );
+            for e in engine.drain_events() {
+                if let EngineEvent::Decided(d) = e {
+                    let t: Vec<String> = d
+                        .tour_in_map
+                        .iter()
+                        .map(|p| format!("({:.1},{:.1})", p[0], p[1]))
+                        .collect();
+                    println!("  tour at {:.1}: {}", d.t_s, t.join(" "));
+                }
+            }
+            for g in engine.goals() {
+                println!(
+                    "  {:6.1} ({:5.2},{:5.2}) {:?} obj {} map {} travel {:.1} {:?}",
+                    g.decided_at_s,
+                    g.candidate.pose.x,
+                    g.candidate.pose.y,
+                    g.candidate.source,
+                    g.candidate.obj_cells,
+                    g.candidate.map_cells,
+                    g.candidate.travel_m,
+                    g.outcome
+                );
+            }
+        }
+    }
 }

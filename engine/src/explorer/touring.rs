@@ -15,6 +15,7 @@ use crate::decision::sampling::{Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::path::Path;
+use crate::planning::region_distances::viewpoint;
 use crate::planning::travel::TravelMap;
 
 /// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
@@ -180,9 +181,13 @@ impl Engine {
         let Some(robot) = g.index(g.cell_of(pose.position())) else {
             return Vec::new();
         };
-        let cells: Vec<&[usize]> = regions.iter().map(|r| r.area.cells.as_slice()).collect();
+        let costmap = &self.scratch.costmap;
+        let viewpoints: Vec<Option<usize>> = regions
+            .iter()
+            .map(|r| viewpoint(costmap, &r.area.cells, r.area.centroid))
+            .collect();
         let distances = &mut self.scratch.region_distances;
-        distances.compute(&self.scratch.costmap, robot, &cells);
+        distances.compute(costmap, robot, &viewpoints);
         let distances = &*distances;
         self.map
             .tour

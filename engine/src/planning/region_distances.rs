@@ -1,13 +1,17 @@
 //! Path distances between the robot and every region of remaining work, from one Dijkstra
-//! pass: all regions grow at once over the costmap (a multi-source Dijkstra, each cell
-//! owned by the source that reaches it first), and where two owners meet, the cheapest
-//! crossing is an edge between them. Shortest paths over that small graph give each pair's
-//! distance. A pair whose shortest path crosses a third region's territory is measured
-//! through that region's cells, which a tour visits on the way anyway; that overestimate is
-//! the price of one pass instead of one per region.
+//! pass. Each region stands for one viewpoint: its passable cell nearest its centroid (or,
+//! for a region with none, the nearest passable cell around it). All viewpoints grow at once
+//! over the costmap (a multi-source Dijkstra, each cell owned by the source that reaches it
+//! first), and where two owners meet, the cheapest crossing is an edge between them.
+//! Shortest paths over that small graph give each pair's distance. A pair whose shortest path
+//! crosses a third region's territory is measured through that region's viewpoint, which a
+//! tour visits on the way anyway; that overestimate is the price of one pass instead of one
+//! per region.
 
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
+
+use nalgebra::Point2;
 
 use crate::planning::costmap::{padded_index, Costmap};
 
@@ -40,45 +44,45 @@ impl RegionDistances {
         f64::from(self.distance_m[a * self.nodes + b])
     }
 
-    /// Recomputes for the robot's cell `robot` and the regions' cells (dense indices).
-    pub fn compute(&mut self, costmap: &Costmap, robot: usize, regions: &[&[usize]]) {
+    /// Recomputes for the robot's cell `robot` and the regions' viewpoints (dense indices,
+    /// see [`viewpoint`]; `None`: the region has no passable cell near it, and is unreachable).
+    pub fn compute(&mut self, costmap: &Costmap, robot: usize, viewpoints: &[Option<usize>]) {
         let g = *costmap.geometry();
         let factor = costmap.padded_factors();
         let pw = g.width + 2;
-        self.nodes = regions.len() + 1;
+        self.nodes = viewpoints.len() + 1;
         self.cost_m.clear();
         self.cost_m.resize(factor.len(), f32::INFINITY);
         self.owner.clear();
         self.owner.resize(factor.len(), NO_OWNER);
         self.settled.clear();
         self.settled.resize(factor.len(), false);
-        self.heap.clear();
-        let mut seed = |p: usize, node: u32, heap: &mut BinaryHeap<Reverse<(u32, u32)>>| {
-            if factor[p].is_finite() && self.owner[p] == NO_OWNER {
-                self.cost_m[p] = 0.0;
-                self.owner[p] = node;
-                heap.push(Reverse((0, p as u32)));
-            }
-        };
         let mut heap = std::mem::take(&mut self.heap);
-        if robot < g.len() {
-            seed(padded_index(robot, g.width), 0, &mut heap);
-        }
-        for (k, cells) in regions.iter().enumerate() {
-            let node = (k + 1) as u32;
-            let before = heap.len();
-            for &i in cells.iter().filter(|&&i| i < g.len()) {
-                seed(padded_index(i, g.width), node, &mut heap);
+        heap.clear();
+        let mut edges: BTreeMap<(u32, u32), f32> = BTreeMap::new();
+        let sources = std::iter::once(Some(robot)).chain(viewpoints.iter().copied());
+        for (node, cell) in sources.enumerate() {
+            let Some(i) = cell.filter(|&i| i < g.len()) else {
+                continue;
+            };
+            let (p, node) = (padded_index(i, g.width), node as u32);
+            if !factor[p].is_finite() {
+                continue;
             }
-            if heap.len() == before {
-                for p in access_cells(costmap, cells) {
-                    seed(p, node, &mut heap);
+            match self.owner[p] {
+                NO_OWNER => {
+                    self.cost_m[p] = 0.0;
+                    self.owner[p] = node;
+                    heap.push(Reverse((0, p as u32)));
+                }
+                // Two viewpoints on one cell: the first keeps it, the second is joined to it.
+                first => {
+                    edges.insert((first.min(node), first.max(node)), 0.0);
                 }
             }
         }
         let res = g.resolution_m;
         let tight = costmap.params().tight_factor;
-        let mut edges: BTreeMap<(u32, u32), f32> = BTreeMap::new();
         while let Some(Reverse((bits, p))) = heap.pop() {
             let (cost, i) = (f32::from_bits(bits), p as usize);
             if self.settled[i] || cost > self.cost_m[i] {
@@ -170,38 +174,43 @@ fn corner_free(factor: &[f32], i: usize, j: usize, pw: usize) -> bool {
     factor[yi * pw + xj].is_finite() && factor[yj * pw + xi].is_finite()
 }
 
-/// Passable cells near a region that has none of its own (padded indices), nearest rings
-/// first, at most one ring's worth past the first found.
-fn access_cells(costmap: &Costmap, cells: &[usize]) -> Vec<usize> {
+/// The cell a region is reached at: its passable cell nearest its centroid, or, when it has
+/// none (frontier cells along a wall lie inside the inflation), the passable cell nearest the
+/// centroid within [`ACCESS_REACH_CELLS`] of the region. `None` when there is none.
+pub fn viewpoint(costmap: &Costmap, cells: &[usize], centroid: Point2<f64>) -> Option<usize> {
     let g = costmap.geometry();
     let factor = costmap.padded_factors();
-    let mut found = Vec::new();
+    let passable = |i: usize| factor[padded_index(i, g.width)].is_finite();
+    let distance = |i: usize| (g.center_of(g.cell_at(i)) - centroid).norm_squared();
+    let nearest = |found: &mut dyn Iterator<Item = usize>| {
+        found.min_by(|&a, &b| distance(a).total_cmp(&distance(b)).then(a.cmp(&b)))
+    };
+    let own = nearest(
+        &mut cells
+            .iter()
+            .copied()
+            .filter(|&i| i < g.len() && passable(i)),
+    );
+    if own.is_some() {
+        return own;
+    }
     // A sample of the region is enough to find its surroundings; the cap bounds the work.
     let step = (cells.len() / 64).max(1);
     for reach in 1..=ACCESS_REACH_CELLS {
-        for &i in cells.iter().step_by(step) {
+        let ring = cells.iter().step_by(step).flat_map(|&i| {
             let c = g.cell_at(i);
-            for dy in -reach..=reach {
-                for dx in -reach..=reach {
-                    if dx.abs() != reach && dy.abs() != reach {
-                        continue;
-                    }
-                    if let Some(j) = g.index([c[0] + dx, c[1] + dy]) {
-                        let p = padded_index(j, g.width);
-                        if factor[p].is_finite() {
-                            found.push(p);
-                        }
-                    }
-                }
-            }
-        }
-        if !found.is_empty() {
-            found.sort_unstable();
-            found.dedup();
+            (-reach..=reach).flat_map(move |dy| {
+                (-reach..=reach)
+                    .filter(move |dx| dx.abs() == reach || dy.abs() == reach)
+                    .map(move |dx| [c[0] + dx, c[1] + dy])
+            })
+        });
+        let found = nearest(&mut ring.filter_map(|c| g.index(c)).filter(|&i| passable(i)));
+        if found.is_some() {
             return found;
         }
     }
-    found
+    None
 }
 
 #[cfg(test)]
@@ -245,7 +254,7 @@ mod tests {
         let left = cell(&cm, g.origin_m()[0] + 0.6, top);
         let right = cell(&cm, g.origin_m()[0] + 2.6, top);
         let mut d = RegionDistances::default();
-        d.compute(&cm, left, &[&[right][..]]);
+        d.compute(&cm, left, &[Some(right)]);
         let around = d.between(0, 1);
         // Straight line 2 m; around the wall about 11 m, weighted by the cost factors of a 1 m
         // wide arm.
@@ -274,9 +283,26 @@ mod tests {
         let near = cell(&cm, o[0] + 1.6, o[1] + 1.0);
         let sealed = cell(&cm, o[0] + 5.0, o[1] + 1.0);
         let mut d = RegionDistances::default();
-        d.compute(&cm, robot, &[&[near][..], &[sealed][..]]);
+        d.compute(&cm, robot, &[Some(near), Some(sealed), None]);
         assert!((d.between(0, 1) - 1.0).abs() < 0.3, "{}", d.between(0, 1));
         assert!(d.between(0, 2).is_infinite());
         assert!(d.between(1, 2).is_infinite());
+        assert!(d.between(0, 3).is_infinite());
+    }
+
+    #[test]
+    fn a_region_inside_the_inflation_is_reached_at_the_nearest_passable_cell() {
+        let cm = u_shape();
+        let g = *cm.geometry();
+        let o = g.origin_m();
+        // A frontier-like strip along the left wall, inside the inflation.
+        let strip: Vec<usize> = (10..30)
+            .map(|k| cell(&cm, o[0] + 0.15, o[1] + 0.1 * k as f64))
+            .collect();
+        let centroid = nalgebra::Point2::new(o[0] + 0.15, o[1] + 2.0);
+        let at = viewpoint(&cm, &strip, centroid).expect("a passable cell near the strip");
+        let p = g.center_of(g.cell_at(at));
+        assert!((p - centroid).norm() < 0.6, "{p:?}");
+        assert!(cm.padded_factors()[padded_index(at, g.width)].is_finite());
     }
 }
