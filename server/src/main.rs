@@ -43,6 +43,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => cli::run::run(args),
         Some(Command::Experiment(args)) => server::experiment::run(args),
         Some(Command::Worlds) => cli::list_worlds(),
+        Some(Command::GenerateWorld(args)) => cli::generate_world::run(args),
         Some(Command::ReplayLog(args)) => server::replay::run(args),
         Some(Command::Recognise(args)) => server::cli::recognise::run(args),
     };

@@ -8,6 +8,7 @@
 mod builtin;
 mod contour;
 mod error;
+pub mod generate;
 pub(crate) mod geometry;
 mod image;
 mod json;

@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod generate_world;
 pub mod recognise;
 pub mod run;
 pub mod serve;
@@ -34,6 +35,9 @@ pub enum Command {
     Experiment(Box<crate::experiment::ExperimentArgs>),
     /// List the built-in worlds.
     Worlds,
+    /// Generate an office-like building of a given floor area from a seed, as a world JSON
+    /// file (docs/worlds.md, "Generated buildings").
+    GenerateWorld(Box<generate_world::GenerateWorldArgs>),
     /// Replay a CARMEN laser log with drifting odometry through the engine's localisation
     /// and mapping: trajectory error with and without scan matching (JSON on stdout).
     ReplayLog(Box<crate::replay::ReplayArgs>),
