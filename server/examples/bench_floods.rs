@@ -199,6 +199,7 @@ fn main() -> anyhow::Result<()> {
         defaults: Defaults {
             world: "office".into(),
             speed,
+            planner: engine::EngineConfig::default().planner,
         },
         ..ServeConfig::default()
     };

@@ -66,6 +66,7 @@ fn main() -> anyhow::Result<()> {
                 defaults: Defaults {
                     world: "office".into(),
                     speed: Speed::Factor(speed),
+                    planner: engine::EngineConfig::default().planner,
                 },
                 ..ServeConfig::default()
             };

@@ -140,15 +140,20 @@ fn a_small_experiment_writes_results_csv_summary_and_plots() {
     assert_eq!(rows.len(), 4, "{csv}");
     let keys: Vec<String> = rows
         .iter()
-        .map(|r| format!("{}-{}-{}", r["world"], r["strategy"], r["seed"]))
+        .map(|r| {
+            format!(
+                "{}-{}-{}-{}",
+                r["world"], r["strategy"], r["planner"], r["seed"]
+            )
+        })
         .collect();
     let expected = [
-        "pacom-frontier-1",
-        "pacom-frontier-2",
-        "pacom-vision-1",
-        "pacom-vision-2",
+        "pacom-frontier-tour-1",
+        "pacom-frontier-tour-2",
+        "pacom-vision-tour-1",
+        "pacom-vision-tour-2",
     ];
-    assert_eq!(keys, expected, "sorted by world, strategy, seed");
+    assert_eq!(keys, expected, "sorted by world, strategy, planner, seed");
     for (row, key) in rows.iter().zip(&keys) {
         let result: Value =
             serde_json::from_str(&read(&dir.join(format!("results/{key}.json")))).expect("JSON");
@@ -174,19 +179,19 @@ fn a_small_experiment_writes_results_csv_summary_and_plots() {
     assert!(summary.contains("## pacom"), "{summary}");
     let table_header: Vec<&str> = summary
         .lines()
-        .find(|l| l.starts_with("| strategy |"))
+        .find(|l| l.starts_with("| planner | strategy |"))
         .expect("table header")
         .split(" | ")
         .collect();
     for strategy in ["vision", "frontier"] {
         let cells: Vec<&str> = summary
             .lines()
-            .find(|l| l.starts_with(&format!("| {strategy} |")))
+            .find(|l| l.starts_with(&format!("| tour | {strategy} |")))
             .unwrap_or_else(|| panic!("no {strategy} row: {summary}"))
             .split(" | ")
             .collect();
         assert_eq!(cells.len(), table_header.len());
-        assert_eq!(cells[1], "2");
+        assert_eq!(cells[2], "2");
         for (title, column) in [
             ("laser coverage", "laser_coverage"),
             ("camera coverage", "camera_coverage"),
@@ -213,8 +218,8 @@ fn a_small_experiment_writes_results_csv_summary_and_plots() {
 
     for name in [
         "coverage-pacom.png",
-        "trajectory-pacom-vision.png",
-        "trajectory-pacom-frontier.png",
+        "trajectory-pacom-vision-tour.png",
+        "trajectory-pacom-frontier-tour.png",
     ] {
         assert_png(&dir.join(name));
     }

@@ -1,15 +1,15 @@
 //! The result JSON of each built-in world, pinned: refactors must not change a mission.
 //!
-//! `tests/golden/results/<world>-<strategy>-<seed>.json` holds the result of a mission, timings
-//! stripped. A change that is meant to change missions rewrites them with
+//! `tests/golden/results/<world>-<strategy>-<seed>.json` holds the result of a mission with the
+//! paper's planner (`--planner paper`), timings stripped. A change that is meant to change missions rewrites them with
 //! `UPDATE_GOLDEN=1 cargo test --release -p server --test e2e golden_results`; review the diff.
 
 use std::path::PathBuf;
 
-use engine::Strategy;
+use engine::{Planner, Strategy};
 use serde_json::Value;
 
-use crate::support::run_builtin;
+use crate::support::run_builtin_with;
 
 /// Wall-clock figures: the only fields that differ between two runs of one seed.
 const TIMING_FIELDS: [&str; 2] = ["wall_time_s", "decision_ms"];
@@ -71,7 +71,8 @@ fn first_difference(expected: &Value, actual: &Value, path: &str) -> Option<Stri
 }
 
 fn check(world: &str, strategy: Strategy, seed: u64) -> server::runner::MissionResult {
-    let result = run_builtin(world, strategy, seed);
+    // The golden files are the paper planner's: named here, not left to the default.
+    let result = run_builtin_with(world, strategy, seed, Planner::Paper);
     println!("{}", result.summary_line());
     let name = format!("{world}-{}-{seed}", result.strategy);
     let path = golden_path(&name);

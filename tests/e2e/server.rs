@@ -24,6 +24,7 @@ pub(crate) fn config(speed: Speed) -> ServeConfig {
         defaults: Defaults {
             world: "pacom".into(),
             speed,
+            planner: engine::EngineConfig::default().planner,
         },
         ..ServeConfig::default()
     }

@@ -8,10 +8,26 @@ use engine::Strategy;
 use server::runner::{self, MissionResult, MissionSpec};
 
 pub fn run_builtin(world: &str, strategy: Strategy, seed: u64) -> MissionResult {
+    run_builtin_with(
+        world,
+        strategy,
+        seed,
+        engine::EngineConfig::default().planner,
+    )
+}
+
+/// [`run_builtin`] with the given planner.
+pub fn run_builtin_with(
+    world: &str,
+    strategy: Strategy,
+    seed: u64,
+    planner: engine::Planner,
+) -> MissionResult {
     let world = World::builtin(world)
         .expect("built-in world")
         .expect("valid world");
-    let spec = MissionSpec::new(world, strategy, seed);
+    let mut spec = MissionSpec::new(world, strategy, seed);
+    spec.engine.planner = planner;
     runner::run(&spec).expect("mission runs")
 }
 

@@ -9,7 +9,9 @@ pub mod run;
 pub mod serve;
 mod usage;
 
-pub use run::{list_worlds, mission_spec, parse_odometry_noise, snapshot_request, RunArgs};
+pub use run::{
+    list_worlds, mission_spec, parse_odometry_noise, parse_planner, snapshot_request, RunArgs,
+};
 pub use usage::UsageError;
 
 #[derive(Debug, Parser)]

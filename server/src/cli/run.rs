@@ -12,7 +12,7 @@ use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
 use engine::localization::LocalizationMode;
-use engine::{Strategy, SweepPolicy, Weights};
+use engine::{Planner, Strategy, SweepPolicy, Weights};
 
 #[derive(Debug, Args, Clone)]
 pub struct RunArgs {
@@ -23,6 +23,10 @@ pub struct RunArgs {
     /// and explore-lite.
     #[arg(long, default_value = "combined")]
     pub strategy: String,
+    /// How the sampling strategies choose goals: tour (the default) or paper (the paper's
+    /// greedy choice, which the golden results pin).
+    #[arg(long, default_value = "tour")]
+    pub planner: String,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Override the strategy's weight of S_obj.
@@ -90,6 +94,7 @@ impl Default for RunArgs {
         Self {
             world: "pacom".into(),
             strategy: "combined".into(),
+            planner: "tour".into(),
             seed: 1,
             lambda_obj: None,
             lambda_map: None,
@@ -173,6 +178,7 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
         spec.strategy_name = Strategy::Custom.name().to_string();
     }
     spec.max_sim_time_s = args.max_sim_time;
+    spec.engine.planner = parse_planner("--planner", &args.planner)?;
     spec.engine.sweep = sweep;
     spec.engine.improvement.enabled = !args.no_improvement;
     spec.engine.localization.mode =
@@ -203,6 +209,17 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
         }
     }
     Ok(spec)
+}
+
+/// `paper` or `tour`; `flag` names the flag in the error.
+pub fn parse_planner(flag: &str, name: &str) -> Result<Planner, UsageError> {
+    Planner::parse(name).ok_or_else(|| {
+        let names: Vec<&str> = Planner::ALL.iter().map(|p| p.name()).collect();
+        UsageError(format!(
+            "{flag}: unknown planner {name:?} (expected {})",
+            names.join(" or ")
+        ))
+    })
 }
 
 /// `default`, `none`, or a non-negative factor on the default drift.
@@ -390,6 +407,18 @@ mod tests {
                 "{bad}"
             );
         }
+        assert_eq!(spec.engine.planner, Planner::Tour);
+        let paper = RunArgs {
+            planner: "paper".into(),
+            ..RunArgs::default()
+        };
+        assert_eq!(mission_spec(&paper).unwrap().engine.planner, Planner::Paper);
+        let bad = RunArgs {
+            planner: "greedy".into(),
+            ..RunArgs::default()
+        };
+        let e = mission_spec(&bad).unwrap_err().0;
+        assert!(e.contains("--planner") && e.contains("greedy"), "{e}");
         let bad = RunArgs {
             localization: "slam".into(),
             ..RunArgs::default()

@@ -45,6 +45,10 @@ pub struct ServeArgs {
     pub idle: bool,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// How the sampling strategies choose goals, for every mission of this server: tour (the
+    /// default) or paper.
+    #[arg(long, default_value = "tour")]
+    pub planner: String,
     /// Drive a real robot instead of the simulator: a robot file (YAML, docs/robot-file.md)
     /// naming its driver and wiring. Missions then start only from the page or the API.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["world", "speed"])]
@@ -63,6 +67,7 @@ impl Default for ServeArgs {
             max_connections: None,
             idle: false,
             seed: 1,
+            planner: "tour".into(),
             robot: None,
         }
     }
@@ -109,6 +114,7 @@ pub fn config(
     }
     let speed = Speed::parse(&args.speed).map_err(|e| UsageError(format!("--speed: {e}")))?;
     let world = World::resolve(&args.world, None).map_err(|e| UsageError(e.to_string()))?;
+    let planner = super::parse_planner("--planner", &args.planner)?;
     let mut config = ServeConfig {
         token,
         allowed_origins: args.allow_origin.clone(),
@@ -123,11 +129,13 @@ pub fn config(
             "pacom".into()
         },
         speed,
+        planner,
     };
     // A real robot never drives off at launch: the operator starts the mission.
     let initial = (!args.idle && args.robot.is_none()).then(|| {
         let mut spec = MissionSpec::new(world, Strategy::Combined, args.seed);
         spec.max_sim_time_s = f64::MAX;
+        spec.engine.planner = planner;
         MissionSetup { spec, speed }
     });
     Ok((addr, config, initial))

@@ -1,15 +1,15 @@
-//! `results.csv`: one row per run with its result's scalar figures, sorted by world, strategy
-//! and seed. Numbers are written in Rust's shortest round-trip form, so they parse back to the
+//! `results.csv`: one row per run with its result's scalar figures, sorted by world, strategy,
+//! planner and seed. Numbers are written in Rust's shortest round-trip form, so they parse back to the
 //! result JSON's values exactly; a missing value (no error without true positives, a level
 //! never reached, a failed run's figures) is an empty field.
 
 use super::milestones::Milestones;
+use super::record::Record;
 use super::Run;
-use crate::runner::MissionResult;
 
-type Figure = fn(&MissionResult, &Milestones) -> String;
+type Figure = fn(&Record, &Milestones) -> String;
 
-/// The columns after `world, strategy, seed, outcome`; `error` comes last.
+/// The columns after `world, strategy, planner, seed, outcome`; `error` comes last.
 const FIGURES: &[(&str, Figure)] = &[
     ("sim_time_s", |r, _| num(r.sim_time_s)),
     ("path_length_m", |r, _| num(r.path_length_m)),
@@ -52,7 +52,7 @@ const FIGURES: &[(&str, Figure)] = &[
 
 /// The column names, in order.
 pub fn header() -> Vec<&'static str> {
-    let mut names = vec!["world", "strategy", "seed", "outcome"];
+    let mut names = vec!["world", "strategy", "planner", "seed", "outcome"];
     names.extend(FIGURES.iter().map(|(name, _)| *name));
     names.push("error");
     names
@@ -60,7 +60,14 @@ pub fn header() -> Vec<&'static str> {
 
 pub fn render(runs: &[Run]) -> String {
     let mut sorted: Vec<&Run> = runs.iter().collect();
-    sorted.sort_by(|a, b| (&a.world, &a.strategy, a.seed).cmp(&(&b.world, &b.strategy, b.seed)));
+    sorted.sort_by(|a, b| {
+        (&a.world, &a.strategy, &a.planner, a.seed).cmp(&(
+            &b.world,
+            &b.strategy,
+            &b.planner,
+            b.seed,
+        ))
+    });
     let mut text = header().join(",") + "\n";
     for run in sorted {
         text += &row(run).join(",");
@@ -73,6 +80,7 @@ fn row(run: &Run) -> Vec<String> {
     let mut fields = vec![
         field(&run.world),
         field(&run.strategy),
+        field(&run.planner),
         run.seed.to_string(),
     ];
     match &run.result {
@@ -116,8 +124,10 @@ mod tests {
         Run {
             world: world.into(),
             strategy: strategy.into(),
+            planner: "tour".into(),
             seed,
             result: Err(message.into()),
+            json: None,
             wall_time_s: 0.1,
             trajectory: None,
         }
@@ -137,18 +147,18 @@ mod tests {
         assert_eq!(lines[0], header().join(","));
         let keys: Vec<String> = lines[1..]
             .iter()
-            .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(" "))
+            .map(|l| l.split(',').take(4).collect::<Vec<_>>().join(" "))
             .collect();
         assert_eq!(
             keys,
             [
-                "office vision 1",
-                "pacom frontier 1",
-                "pacom vision 2",
-                "pacom vision 10"
+                "office vision tour 1",
+                "pacom frontier tour 1",
+                "pacom vision tour 2",
+                "pacom vision tour 10"
             ]
         );
-        assert!(lines[4].starts_with("pacom,vision,10,error,,"));
+        assert!(lines[4].starts_with("pacom,vision,tour,10,error,,"));
         assert!(lines[4].ends_with(",\"simulator: boom, \"\"bad\"\"\""));
         assert_eq!(lines[2].split(',').count(), header().len());
     }

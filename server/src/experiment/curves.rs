@@ -1,6 +1,7 @@
 //! Coverage against distance travelled, averaged over seeds on a common distance grid.
 
-use crate::runner::{MissionResult, SeriesSample};
+use super::record::Record;
+use crate::runner::SeriesSample;
 
 /// Points of the distance grid a mean curve is sampled on.
 pub const GRID_POINTS: usize = 200;
@@ -30,7 +31,7 @@ pub fn at(series: &[SeriesSample], distance_m: f64, coverage: fn(&SeriesSample) 
 }
 
 /// The mean curve of `runs` on [`GRID_POINTS`] distances from 0 to the longest path.
-pub fn mean(runs: &[&MissionResult]) -> MeanCurve {
+pub fn mean(runs: &[&Record]) -> MeanCurve {
     let longest_m = runs
         .iter()
         .filter_map(|r| r.series.last().map(|s| s.distance_m))

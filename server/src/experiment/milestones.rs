@@ -1,6 +1,7 @@
 //! When a mission reached a coverage level: the first sample of its `series` at or above it.
 
-use crate::runner::{MissionResult, SeriesSample};
+use super::record::Record;
+use crate::runner::SeriesSample;
 
 /// The camera level of the paper's stopping rule, and the laser level counted as a full map.
 pub const CAMERA_LEVEL: f64 = 0.95;
@@ -21,7 +22,7 @@ pub struct Milestones {
 }
 
 impl Milestones {
-    pub fn of(result: &MissionResult) -> Self {
+    pub fn of(result: &Record) -> Self {
         Self {
             camera: first_at_or_above(&result.series, CAMERA_LEVEL, |s| s.camera_coverage),
             laser: first_at_or_above(&result.series, LASER_LEVEL, |s| s.laser_coverage),

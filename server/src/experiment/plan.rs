@@ -1,13 +1,18 @@
 //! What an experiment runs, from its flags, every flag checked before anything runs.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use drivers::World;
 
+use super::manifest::Manifest;
+use super::shard::Shard;
 use super::ExperimentArgs;
 use crate::cli::UsageError;
-use engine::Strategy;
+use engine::{Planner, Strategy};
+
+/// Largest world list file (`--worlds @FILE`), bytes.
+const MAX_LIST_FILE_BYTES: u64 = 1 << 20;
 
 /// The strategies an experiment may compare: the paper's presets and the classical baselines.
 pub const STRATEGY_NAMES: [&str; 5] = [
@@ -25,11 +30,16 @@ pub const MAX_RUNS: usize = 100_000;
 pub struct Plan {
     /// In the order given; names unique (they name the output files).
     pub worlds: Vec<World>,
+    /// Where each world came from: its built-in name or its file's absolute path.
+    pub world_sources: Vec<String>,
     pub strategies: Vec<Strategy>,
+    pub planners: Vec<Planner>,
     pub seeds: Vec<u64>,
     pub out: PathBuf,
     pub jobs: usize,
     pub max_sim_time_s: f64,
+    /// The slice of the tasks this run does ([`Shard::WHOLE`]: all of them).
+    pub shard: Shard,
 }
 
 /// One mission of the experiment, by index into the plan's lists.
@@ -37,6 +47,7 @@ pub struct Plan {
 pub struct Task {
     pub world: usize,
     pub strategy: usize,
+    pub planner: usize,
     pub seed: u64,
 }
 
@@ -46,31 +57,99 @@ impl Plan {
             .into_iter()
             .map(parse_strategy)
             .collect::<Result<Vec<_>, _>>()?;
+        let planners = list("--planners", &args.planners)?
+            .into_iter()
+            .map(|p| crate::cli::parse_planner("--planners", p))
+            .collect::<Result<Vec<_>, _>>()?;
         let seeds = parse_seeds(&args.seeds).map_err(|e| UsageError(format!("--seeds: {e}")))?;
-        if !(args.max_sim_time.is_finite() && args.max_sim_time > 0.0) {
-            return Err(UsageError(format!(
-                "--max-sim-time: must be a positive number of seconds, got {}",
-                args.max_sim_time
-            )));
-        }
         let jobs = match args.jobs {
             Some(0) => return Err(UsageError("--jobs: must be at least 1".into())),
             Some(n) => n,
             None => std::thread::available_parallelism().map_or(1, usize::from),
         };
+        let shard = match &args.shard {
+            Some(text) => Shard::parse(text).map_err(|e| UsageError(format!("--shard: {e}")))?,
+            None => Shard::WHOLE,
+        };
+        let out = args
+            .out
+            .clone()
+            .ok_or_else(|| UsageError("--out: the output folder is required".into()))?;
+        let sources = world_items(&args.worlds)?;
+        let mut plan = Self::build(
+            &sources,
+            "--worlds",
+            strategies,
+            planners,
+            seeds,
+            args.max_sim_time,
+        )?;
+        plan.out = out;
+        plan.jobs = jobs;
+        plan.shard = shard;
+        Ok(plan)
+    }
+
+    /// The whole plan a shard's `plan.json` describes (worlds loaded again); `label` names the
+    /// file in errors.
+    pub fn from_manifest(manifest: &Manifest, label: &str) -> Result<Self, UsageError> {
+        let strategies = manifest
+            .strategies
+            .iter()
+            .map(|s| parse_strategy(s))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| UsageError(format!("{label}: {}", e.0)))?;
+        let planners = manifest
+            .planners
+            .iter()
+            .map(|p| crate::cli::parse_planner("planners", p))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| UsageError(format!("{label}: {}", e.0)))?;
+        Self::build(
+            &manifest.worlds,
+            label,
+            strategies,
+            planners,
+            manifest.seeds.clone(),
+            manifest.max_sim_time_s,
+        )
+    }
+
+    fn build(
+        sources: &[String],
+        label: &str,
+        strategies: Vec<Strategy>,
+        planners: Vec<Planner>,
+        seeds: Vec<u64>,
+        max_sim_time_s: f64,
+    ) -> Result<Self, UsageError> {
+        if !(max_sim_time_s.is_finite() && max_sim_time_s > 0.0) {
+            return Err(UsageError(format!(
+                "--max-sim-time: must be a positive number of seconds, got {max_sim_time_s}"
+            )));
+        }
         let mut worlds = Vec::new();
-        for name in list("--worlds", &args.worlds)? {
+        let mut world_sources = Vec::new();
+        for name in sources {
             let world =
-                World::resolve(name, None).map_err(|e| UsageError(format!("--worlds: {e}")))?;
+                World::resolve(name, None).map_err(|e| UsageError(format!("{label}: {e}")))?;
             if worlds.iter().any(|w: &World| w.name == world.name) {
                 return Err(UsageError(format!(
-                    "--worlds: two worlds named {:?} (their names name the output files)",
+                    "{label}: two worlds named {:?} (their names name the output files)",
                     world.name
                 )));
             }
+            // A file by its absolute path, so that `experiment merge` finds it from anywhere.
+            let source = if World::builtin_names().contains(&name.as_str()) {
+                name.clone()
+            } else {
+                std::fs::canonicalize(name)
+                    .map_or_else(|_| name.clone(), |p| p.display().to_string())
+            };
             worlds.push(world);
+            world_sources.push(source);
         }
-        let runs = worlds.len() * strategies.len() * seeds.len();
+        let runs = worlds.len() * strategies.len() * planners.len() * seeds.len();
         if runs > MAX_RUNS {
             return Err(UsageError(format!(
                 "--seeds: {runs} runs in all, more than {MAX_RUNS}"
@@ -78,30 +157,81 @@ impl Plan {
         }
         Ok(Self {
             worlds,
+            world_sources,
             strategies,
+            planners,
             seeds,
-            out: args.out.clone(),
-            jobs,
-            max_sim_time_s: args.max_sim_time,
+            out: PathBuf::new(),
+            jobs: 1,
+            max_sim_time_s,
+            shard: Shard::WHOLE,
         })
     }
 
-    /// Every (world, strategy, seed), worlds outermost, in the order given.
+    /// Every (world, strategy, planner, seed), worlds outermost, in the order given.
     pub fn tasks(&self) -> Vec<Task> {
         let mut tasks = Vec::new();
         for world in 0..self.worlds.len() {
             for strategy in 0..self.strategies.len() {
-                for &seed in &self.seeds {
-                    tasks.push(Task {
-                        world,
-                        strategy,
-                        seed,
-                    });
+                for planner in 0..self.planners.len() {
+                    for &seed in &self.seeds {
+                        tasks.push(Task {
+                            world,
+                            strategy,
+                            planner,
+                            seed,
+                        });
+                    }
                 }
             }
         }
         tasks
     }
+
+    /// The tasks of this run's shard, in the plan's order.
+    pub fn shard_tasks(&self) -> Vec<Task> {
+        let shard = self.shard;
+        self.tasks()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| shard.contains(*i))
+            .map(|(_, t)| t)
+            .collect()
+    }
+}
+
+/// `--worlds`: names and files, where an item `@FILE` stands for the worlds listed in FILE
+/// (one per line; blank lines and `#` comments skipped; relative paths from FILE's folder).
+fn world_items(text: &str) -> Result<Vec<String>, UsageError> {
+    let mut out = Vec::new();
+    for item in list("--worlds", text)? {
+        let Some(file) = item.strip_prefix('@') else {
+            out.push(item.to_string());
+            continue;
+        };
+        let path = Path::new(file);
+        let listed = drivers::input::read_text_bounded(path, MAX_LIST_FILE_BYTES)
+            .map_err(|e| UsageError(format!("--worlds: world list {file}: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new(""));
+        let before = out.len();
+        for line in listed.lines() {
+            let entry = line.split('#').next().unwrap_or("").trim();
+            if entry.is_empty() {
+                continue;
+            }
+            if World::builtin_names().contains(&entry) || Path::new(entry).is_absolute() {
+                out.push(entry.to_string());
+            } else {
+                out.push(base.join(entry).display().to_string());
+            }
+        }
+        if out.len() == before {
+            return Err(UsageError(format!(
+                "--worlds: world list {file} lists no world"
+            )));
+        }
+    }
+    Ok(out)
 }
 
 /// A comma-separated list without empty items, none repeated.
@@ -208,6 +338,37 @@ mod tests {
             .find(|a| a.get_id() == "strategies")
             .and_then(|a| a.get_default_values().first()?.to_str().map(String::from));
         assert_eq!(default, Some(STRATEGY_NAMES.join(",")));
+    }
+
+    #[test]
+    fn world_lists_are_read_relative_to_their_folder() {
+        let dir = std::env::temp_dir().join(format!("mc-world-list-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("suite.txt");
+        std::fs::write(
+            &file,
+            "# a suite\npacom\n\nmaps/a.json  # generated\n/abs/b.json\n",
+        )
+        .unwrap();
+        let items = world_items(&format!("office,@{}", file.display())).unwrap();
+        assert_eq!(
+            items,
+            [
+                "office".to_string(),
+                "pacom".to_string(),
+                dir.join("maps/a.json").display().to_string(),
+                "/abs/b.json".to_string()
+            ]
+        );
+        std::fs::write(&file, "# nothing\n").unwrap();
+        let e = world_items(&format!("@{}", file.display())).unwrap_err().0;
+        assert!(e.contains("lists no world"), "{e}");
+        let e = world_items("@/nonexistent/suite.txt").unwrap_err().0;
+        assert!(
+            e.contains("--worlds") && e.contains("/nonexistent/suite.txt"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

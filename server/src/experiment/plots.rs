@@ -2,9 +2,10 @@
 //! Text uses DejaVu Sans, shipped in assets/fonts (no system font library needed).
 //!
 //! - `coverage-<world>.png`: laser and camera coverage against distance travelled, one line
-//!   per strategy (mean over its seeds, [`curves::mean`]).
-//! - `trajectory-<world>-<strategy>.png`: the first seed's path and goals over the world's
-//!   walls ([`trajectory_plot`]).
+//!   per strategy and planner (mean over its seeds, [`curves::mean`]; the paper's planner
+//!   dashed).
+//! - `trajectory-<world>-<strategy>-<planner>.png`: the first seed's path and goals over the
+//!   world's walls ([`trajectory_plot`]).
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -16,8 +17,8 @@ use plotters::prelude::*;
 
 use super::curves::{self, MeanCurve};
 use super::milestones::{CAMERA_LEVEL, LASER_LEVEL};
+use super::record::Record;
 use super::{file_safe, trajectory_plot, Plan, Run};
-use crate::runner::MissionResult;
 
 static FONT: &[u8] = include_bytes!(concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -44,10 +45,14 @@ pub fn write_all(plan: &Plan, runs: &[Run], dir: &Path) -> anyhow::Result<()> {
     register_font()?;
     for world in &plan.worlds {
         let mut lines = Vec::new();
-        for strategy in &plan.strategies {
+        let pairs = plan
+            .strategies
+            .iter()
+            .flat_map(|s| plan.planners.iter().map(move |p| (s.name(), p.name())));
+        for (strategy, planner) in pairs {
             let of_strategy: Vec<&Run> = runs
                 .iter()
-                .filter(|r| r.world == world.name && r.strategy == strategy.name())
+                .filter(|r| r.world == world.name && r.strategy == strategy && r.planner == planner)
                 .collect();
             // The plan's first seed, or the first that did not fail.
             let Some((first, result)) = of_strategy
@@ -57,18 +62,22 @@ pub fn write_all(plan: &Plan, runs: &[Run], dir: &Path) -> anyhow::Result<()> {
                 continue;
             };
             let name = format!(
-                "trajectory-{}-{}.png",
-                file_safe(&world.name),
-                strategy.name()
+                "trajectory-{}-{strategy}-{planner}.png",
+                file_safe(&world.name)
             );
             save_png(&dir.join(name), trajectory_plot::size(world), |root| {
                 trajectory_plot::draw(root, world, result, first.trajectory.as_deref())
             })?;
-            let ok: Vec<&MissionResult> = of_strategy
+            let ok: Vec<&Record> = of_strategy
                 .iter()
                 .filter_map(|r| r.result.as_deref().ok())
                 .collect();
-            lines.push((strategy.name(), ok.len(), curves::mean(&ok)));
+            lines.push(CoverageLine {
+                strategy,
+                planner,
+                runs: ok.len(),
+                curve: curves::mean(&ok),
+            });
         }
         let name = format!("coverage-{}.png", file_safe(&world.name));
         save_png(&dir.join(name), (1200, 520), |root| {
@@ -119,14 +128,22 @@ fn save_png(
 /// Which coverage of a mean curve a panel shows.
 type Coverage = fn(&MeanCurve) -> &[f64];
 
-fn draw_coverage(root: &Area<'_>, world: &str, lines: &[(&str, usize, MeanCurve)]) -> DrawResult {
+/// One line of a coverage figure: a strategy and planner's mean over its runs.
+struct CoverageLine {
+    strategy: &'static str,
+    planner: &'static str,
+    runs: usize,
+    curve: MeanCurve,
+}
+
+fn draw_coverage(root: &Area<'_>, world: &str, lines: &[CoverageLine]) -> DrawResult {
     let root = root.titled(
         &format!("{world}: coverage against distance travelled (mean over seeds)"),
         ("sans-serif", 22),
     )?;
     let longest_m = lines
         .iter()
-        .filter_map(|(_, _, c)| c.distance_m.last().copied())
+        .filter_map(|l| l.curve.distance_m.last().copied())
         .fold(1.0, f64::max);
     let panels = root.split_evenly((1, 2));
     let kinds: [(&str, f64, Coverage); 2] = [
@@ -155,19 +172,25 @@ fn draw_coverage(root: &Area<'_>, world: &str, lines: &[(&str, usize, MeanCurve)
             ))?
             .label(format!("{:.0} %", 100.0 * level))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], grey));
-        for (strategy, runs, curve) in lines {
-            let colour = strategy_colour(strategy);
-            let points = curve
+        for line in lines {
+            let colour = strategy_colour(line.strategy);
+            let points: Vec<(f64, f64)> = line
+                .curve
                 .distance_m
                 .iter()
                 .copied()
-                .zip(values(curve).iter().copied());
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-                .label(format!("{strategy} ({runs} runs)"))
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .zip(values(&line.curve).iter().copied())
+                .collect();
+            let label = format!("{} {} ({} runs)", line.strategy, line.planner, line.runs);
+            // The paper's planner dashed, so that both planners of a strategy share its colour.
+            let series = if line.planner == engine::Planner::Paper.name() {
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?
+            } else {
+                chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+            };
+            series.label(label).legend(move |(x, y)| {
+                PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
         }
         chart
             .configure_series_labels()

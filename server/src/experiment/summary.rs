@@ -1,26 +1,37 @@
-//! `summary.md`: per world, one markdown table with a row per strategy: means and sample
-//! standard deviations over the runs that did not fail.
+//! `summary.md`: per world, one markdown table with a row per planner and strategy, grouped by
+//! planner: means and sample standard deviations over the runs that did not fail.
 
 use std::fmt::Write as _;
 
 use super::milestones::{Milestone, Milestones, CAMERA_LEVEL, LASER_LEVEL};
+use super::record::Record;
 use super::{Plan, Run};
-use crate::runner::MissionResult;
 
-const HEADER: &str = "| strategy | runs | outcomes | laser coverage | camera coverage \
+const HEADER: &str = "| planner | strategy | runs | outcomes | laser coverage | camera coverage \
     | camera 95 %: path m | camera 95 %: sim time s | laser 99 %: path m | laser 99 %: sim time s \
     | decisions | object recall | object precision | object mean error mm | decision ms median |";
 
 pub fn render(plan: &Plan, runs: &[Run]) -> String {
     let mut text = String::from("# Experiment summary\n\n");
     let strategies: Vec<&str> = plan.strategies.iter().map(|s| s.name()).collect();
+    let planners: Vec<&str> = plan.planners.iter().map(|p| p.name()).collect();
     let _ = writeln!(
         text,
-        "Strategies {}; seeds {}; at most {} s simulated per mission.\n",
+        "Strategies {}; planners {}; seeds {}; at most {} s simulated per mission.\n",
         strategies.join(", "),
+        planners.join(", "),
         seed_ranges(&plan.seeds),
         plan.max_sim_time_s
     );
+    if plan.shard != super::Shard::WHOLE {
+        let _ = writeln!(
+            text,
+            "Shard {} of the plan: {} of its {} runs (`experiment merge` combines the shards).\n",
+            plan.shard,
+            runs.len(),
+            plan.tasks().len()
+        );
+    }
     let _ = writeln!(
         text,
         "Each cell: mean ± sample standard deviation over the runs that did not fail. \
@@ -34,24 +45,28 @@ pub fn render(plan: &Plan, runs: &[Run]) -> String {
         let _ = write!(text, "\n## {}\n\n{HEADER}\n", world.name);
         text += &"|---".repeat(HEADER.matches(" | ").count() + 1);
         text += "|\n";
-        for strategy in &strategies {
-            let of_row: Vec<&Run> = runs
-                .iter()
-                .filter(|r| r.world == world.name && r.strategy == *strategy)
-                .collect();
-            text += &row(strategy, &of_row);
-            text.push('\n');
+        for planner in &planners {
+            for strategy in &strategies {
+                let of_row: Vec<&Run> = runs
+                    .iter()
+                    .filter(|r| {
+                        r.world == world.name && r.strategy == *strategy && r.planner == *planner
+                    })
+                    .collect();
+                text += &row(planner, strategy, &of_row);
+                text.push('\n');
+            }
         }
     }
     text
 }
 
-fn row(strategy: &str, runs: &[&Run]) -> String {
-    let ok: Vec<&MissionResult> = runs
+fn row(planner: &str, strategy: &str, runs: &[&Run]) -> String {
+    let ok: Vec<&Record> = runs
         .iter()
         .filter_map(|r| r.result.as_deref().ok())
         .collect();
-    let figure = |f: fn(&MissionResult) -> f64, decimals| {
+    let figure = |f: fn(&Record) -> f64, decimals| {
         mean_sd(&ok.iter().map(|r| f(r)).collect::<Vec<_>>(), decimals)
     };
     let milestones: Vec<Milestones> = ok.iter().map(|r| Milestones::of(r)).collect();
@@ -80,6 +95,7 @@ fn row(strategy: &str, runs: &[&Run]) -> String {
         .get(medians.len() / 2)
         .map_or("-".to_string(), |m| format!("{m:.2}"));
     let cells = [
+        planner.to_string(),
         strategy.to_string(),
         runs.len().to_string(),
         outcomes(runs),

@@ -1,4 +1,4 @@
-//! `trajectory-<world>-<strategy>.png`, in the style of the paper's figures 2-4: the world's
+//! `trajectory-<world>-<strategy>-<planner>.png`, in the style of the paper's figures 2-4: the world's
 //! walls, the robot's path, and the goals numbered in order, red where vision dominated their
 //! choice and blue where the frontier did. Without a recorded path the goals are joined in
 //! order from the start.
@@ -7,9 +7,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plots::{Area, DrawResult, FRONTIER_COLOUR, VISION_COLOUR};
-use crate::runner::MissionResult;
+use super::record::{Dominant, Record};
 use drivers::World;
-use engine::Dominant;
 
 /// The longer side of the world is this many pixels (at most [`MAX_PX_PER_M`] per metre).
 const WORLD_PX: f64 = 800.0;
@@ -46,16 +45,17 @@ pub fn size(world: &World) -> (u32, u32) {
 pub fn draw(
     root: &Area<'_>,
     world: &World,
-    result: &MissionResult,
+    result: &Record,
     path: Option<&[[f64; 2]]>,
 ) -> DrawResult {
     let (min, max, _) = frame(world);
     let (_, height) = root.dim_in_pixel();
     let (plot, legend) = root.split_vertically(height.saturating_sub(LEGEND_PX));
     let caption = format!(
-        "{}: {}, seed {} ({} goals, {:.0} m, {})",
+        "{}: {} ({} planner), seed {} ({} goals, {:.0} m, {})",
         result.world,
         result.strategy,
+        result.planner,
         result.seed,
         result.goals.len(),
         result.path_length_m,

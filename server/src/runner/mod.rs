@@ -240,6 +240,7 @@ fn run_full(
     let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
+        planner: spec.engine.planner,
         lambdas: spec.weights,
         sweep: spec.engine.sweep,
         seed: spec.seed,

@@ -3,13 +3,15 @@
 //! two runs with the same seed and arguments.
 
 use drivers::Pose2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::objects_score::ObjectScores;
 use engine::objects::ObjectStats;
-use engine::{CandidateSource, Dominant, EngineStats, GoalOutcome, Outcome, SweepPolicy, Weights};
+use engine::{
+    CandidateSource, Dominant, EngineStats, GoalOutcome, Outcome, Planner, SweepPolicy, Weights,
+};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MissionOutcome {
     Complete,
@@ -29,7 +31,7 @@ impl MissionOutcome {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DecisionTimes {
     pub median: f64,
     pub p95: f64,
@@ -55,7 +57,7 @@ impl DecisionTimes {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SeriesSample {
     pub t: f64,
     pub distance_m: f64,
@@ -83,6 +85,9 @@ pub struct GoalSummary {
 pub struct MissionResult {
     pub world: String,
     pub strategy: String,
+    /// How the sampling strategies chose their goals: `paper` or `tour` (baselines record the
+    /// config's planner, which they do not use).
+    pub planner: Planner,
     pub lambdas: Weights,
     /// When the camera was swept at reached goals.
     pub sweep: SweepPolicy,

@@ -97,6 +97,7 @@ impl Default for ServeConfig {
             defaults: Defaults {
                 world: "pacom".into(),
                 speed: Speed::Factor(1.0),
+                planner: engine::EngineConfig::default().planner,
             },
         }
     }

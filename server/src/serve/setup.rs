@@ -46,6 +46,8 @@ pub struct MissionSetup {
 pub struct Defaults {
     pub world: String,
     pub speed: Speed,
+    /// `serve --planner`: every mission's planner (the API does not choose it).
+    pub planner: engine::Planner,
 }
 
 pub fn world_names() -> &'static [&'static str] {
@@ -122,6 +124,7 @@ impl StartRequest {
         }
         // A served mission runs until the operator stops it.
         spec.max_sim_time_s = f64::MAX;
+        spec.engine.planner = defaults.planner;
         Ok(MissionSetup { spec, speed })
     }
 }
@@ -186,6 +189,7 @@ mod tests {
         let defaults = Defaults {
             world: world_names()[0].to_string(),
             speed: Speed::Factor(1.0),
+            planner: engine::Planner::Paper,
         };
         assert!(start.to_setup(&defaults, None).is_err());
         for ok in ["0.1", "\"0.1x\"", "1000", "\"max\""] {
@@ -308,7 +312,11 @@ mod fuzz_tests {
                 let Ok(request) = body::<StartRequest>(&text) else {
                     return Ok(());
                 };
-                let defaults = Defaults { world: world_names()[0].to_string(), speed: Speed::Max };
+                let defaults = Defaults {
+                    world: world_names()[0].to_string(),
+                    speed: Speed::Max,
+                    planner: engine::Planner::Paper,
+                };
                 match request.to_setup(&defaults, real.then_some("pioneer")) {
                     Ok(setup) => {
                         check_speed(setup.speed)?;
