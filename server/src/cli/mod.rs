@@ -3,12 +3,15 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod generate_world;
 pub mod recognise;
 pub mod run;
 pub mod serve;
 mod usage;
 
-pub use run::{list_worlds, mission_spec, parse_odometry_noise, snapshot_request, RunArgs};
+pub use run::{
+    list_worlds, mission_spec, parse_odometry_noise, parse_planner, snapshot_request, RunArgs,
+};
 pub use usage::UsageError;
 
 #[derive(Debug, Parser)]
@@ -34,6 +37,9 @@ pub enum Command {
     Experiment(Box<crate::experiment::ExperimentArgs>),
     /// List the built-in worlds.
     Worlds,
+    /// Generate an office-like building of a given floor area from a seed, as a world JSON
+    /// file (docs/worlds.md, "Generated buildings").
+    GenerateWorld(Box<generate_world::GenerateWorldArgs>),
     /// Replay a CARMEN laser log with drifting odometry through the engine's localisation
     /// and mapping: trajectory error with and without scan matching (JSON on stdout).
     ReplayLog(Box<crate::replay::ReplayArgs>),
