@@ -329,6 +329,20 @@ pub struct EngineConfig {
     pub localization: LocalizationParams,
 }
 
+impl EngineConfig {
+    /// The sweep policy in force: `Auto` resolved for the planner (the baselines sweep as the
+    /// paper's method does).
+    pub fn sweep_policy(&self) -> SweepPolicy {
+        match (self.sweep, self.planner) {
+            (SweepPolicy::Auto, Planner::Tour) if !self.selection.is_baseline() => {
+                SweepPolicy::WhereGaining
+            }
+            (SweepPolicy::Auto, _) => SweepPolicy::WhenLooking,
+            (policy, _) => policy,
+        }
+    }
+}
+
 impl Default for EngineConfig {
     fn default() -> Self {
         Self {

@@ -3,7 +3,7 @@
 use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 
 use super::{Engine, EngineEvent, State, Sweep};
-use crate::config::{Planner, SweepPolicy};
+use crate::config::SweepPolicy;
 use crate::decision::sweep_plan::worth_sweeping;
 
 impl Engine {
@@ -40,11 +40,7 @@ impl Engine {
         // every goal as it does.
         let looking = self.record.goals[goal_index].weights.lambda_obj > 0.0
             || self.setup.config.selection.is_baseline();
-        let policy = match (self.setup.config.sweep, self.setup.config.planner) {
-            (SweepPolicy::Auto, Planner::Paper) => SweepPolicy::WhenLooking,
-            (SweepPolicy::Auto, Planner::Tour) => SweepPolicy::WhereGaining,
-            (policy, _) => policy,
-        };
+        let policy = self.setup.config.sweep_policy();
         let (pan_min_rad, pan_max_rad) = {
             let camera = &self.setup.spec.camera;
             (camera.pan_min_rad, camera.pan_max_rad)

@@ -18,6 +18,9 @@ use crate::planning::path::Path;
 use crate::planning::region_distances::viewpoint;
 use crate::planning::travel::TravelMap;
 
+/// A local sample counts as near when its path is at most this many times the local radius.
+const LOCAL_DETOUR: f64 = 2.0;
+
 /// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
 fn nearest_travel_m(travel: &TravelMap, region: &Component) -> f32 {
     region
@@ -111,7 +114,9 @@ impl Engine {
         let mut gains = GainEvaluator::new(&self.scratch.cells, camera, laser);
 
         // Near first: the paper's half-disc ahead and the tour's current region, together.
-        let local = sampler.local(pose, config.local_radius_m, n.div_ceil(2), rng);
+        // A sample a few metres away but far by path (behind a wall) is not near.
+        let mut local = sampler.local(pose, config.local_radius_m, n.div_ceil(2), rng);
+        local.retain(|s| s.travel_m <= LOCAL_DETOUR * config.local_radius_m);
         let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
         let around = sampler.global(&current, n / 2, rng);
         candidates.extend(evaluate(&mut gains, &around, CandidateSource::Global, &w));

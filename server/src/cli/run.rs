@@ -41,9 +41,11 @@ pub struct RunArgs {
     /// Simulated seconds after which the mission stops with outcome `timeout`.
     #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub max_sim_time: f64,
-    /// When to sweep the camera at a reached goal: always, when-looking (goals chosen while the
-    /// camera objective has weight; the paper's frontier runs do not sweep) or never.
-    #[arg(long, default_value = "when-looking")]
+    /// When to sweep the camera at a reached goal: auto (the planner's own: when-looking for
+    /// paper, where-gaining for tour), always, when-looking (goals chosen while the camera
+    /// objective has weight; the paper's frontier runs do not sweep), where-gaining (only the
+    /// directions that still show unseen floor) or never.
+    #[arg(long, default_value = "auto")]
     pub sweep: String,
     /// Start pose `x,y,theta` (metres, radians), for worlds without one.
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
@@ -100,7 +102,7 @@ impl Default for RunArgs {
             lambda_map: None,
             lambda_dist: None,
             max_sim_time: 3600.0,
-            sweep: "when-looking".into(),
+            sweep: "auto".into(),
             start: None,
             no_improvement: false,
             localization: "scan-matching".into(),
@@ -167,7 +169,7 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     }
     let sweep = SweepPolicy::parse(&args.sweep).ok_or_else(|| {
         UsageError(format!(
-            "--sweep: unknown policy {:?} (expected always, when-looking or never)",
+            "--sweep: unknown policy {:?} (expected auto, always, when-looking, where-gaining or never)",
             args.sweep
         ))
     })?;

@@ -242,7 +242,7 @@ fn run_full(
         strategy: spec.strategy_name.clone(),
         planner: spec.engine.planner,
         lambdas: spec.weights,
-        sweep: spec.engine.sweep,
+        sweep: spec.engine.sweep_policy(),
         seed: spec.seed,
         outcome,
         sim_time_s: sim.time_s(),
