@@ -16,6 +16,9 @@ use crate::decision::regions::{RegionKey, WorkRegion};
 /// Improvement passes at most; each is O(n^2). The tour is kept between decisions, so a few
 /// passes per decision converge over a mission.
 const MAX_PASSES: usize = 8;
+/// Move evaluations per improvement at most, so that a tour of hundreds of stops costs a
+/// bounded time per decision (at least one pass is always made).
+const MAX_MOVES: usize = 2_000_000;
 
 /// A stop of the kept tour: the region it was, to find it again after the map changed.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,25 +101,15 @@ pub fn length(order: &[usize], d: &dyn Fn(Option<usize>, usize) -> f64) -> f64 {
     total
 }
 
-/// Repeatedly takes the missing stop nearest to the tour (or the robot) and puts it where it
-/// adds least.
+/// Puts each missing stop, nearest to the robot first, where it adds least to the tour.
+/// O(missing x tour): a whole wing appearing at once stays cheap.
 fn insert_cheapest(
     order: &mut Vec<usize>,
     missing: &mut Vec<usize>,
     d: &dyn Fn(Option<usize>, usize) -> f64,
 ) {
-    while !missing.is_empty() {
-        let mut nearest = (f64::INFINITY, 0);
-        for (m, &k) in missing.iter().enumerate() {
-            let near = order
-                .iter()
-                .map(|&t| d(Some(t), k))
-                .fold(d(None, k), f64::min);
-            if near < nearest.0 {
-                nearest = (near, m);
-            }
-        }
-        let k = missing.remove(nearest.1);
+    missing.sort_by(|&a, &b| d(None, a).total_cmp(&d(None, b)).then(a.cmp(&b)));
+    for k in missing.drain(..) {
         let mut best = (f64::INFINITY, order.len());
         for position in 0..=order.len() {
             let before = position.checked_sub(1).map(|p| order[p]);
@@ -157,7 +150,8 @@ fn improve(order: &mut Vec<usize>, d: &dyn Fn(Option<usize>, usize) -> f64) {
     if n < 2 {
         return;
     }
-    for _ in 0..MAX_PASSES {
+    let passes = (MAX_MOVES / (2 * n * n)).clamp(1, MAX_PASSES);
+    for _ in 0..passes {
         let mut better = false;
         for i in 0..n {
             for j in i + 1..n {
