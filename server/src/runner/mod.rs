@@ -4,6 +4,7 @@
 pub mod coverage;
 pub mod localization_score;
 pub mod objects_score;
+pub mod reachable;
 pub mod result;
 pub mod rooms_score;
 pub mod stepper;
@@ -121,6 +122,11 @@ fn run_full(
     let mut stepper = Stepper::new(spec)?;
     let resolution_m = stepper.engine.grid().params().resolution_m;
     let truth = spec.world.truth_grid(resolution_m);
+    let reachable = reachable::reachable_floor(
+        &truth,
+        drivers::RobotDriver::spec(&stepper.sim).radius_m,
+        [spec.world.start.x, spec.world.start.y],
+    );
 
     let mut decision_ms = Vec::new();
     let mut series = Vec::new();
@@ -169,6 +175,7 @@ fn run_full(
     };
     let (sim, engine) = (&stepper.sim, &stepper.engine);
     let last = sample(sim, engine, &truth);
+    let reached = coverage::measure(&reachable, engine.grid(), engine.view_map());
     if series.last().map(|s: &SeriesSample| s.t) != Some(last.t) {
         series.push(last);
     }
@@ -257,6 +264,9 @@ fn run_full(
             0.0
         },
         free_area_m2: truth.free_count() as f64 * resolution_m * resolution_m,
+        laser_coverage_reachable: reached.laser,
+        camera_coverage_reachable: reached.camera,
+        reachable_area_m2: reachable.free_area_m2(),
         wall_time_s: wall_start.elapsed().as_secs_f64(),
         decision_ms: DecisionTimes::from_ms(decision_ms),
         engine: engine.stats(),

@@ -102,6 +102,11 @@ pub struct MissionResult {
     /// The engine's own estimate: camera-seen share of the free area it knows.
     pub camera_coverage_of_known: f64,
     pub free_area_m2: f64,
+    /// The same coverages of the floor the robot can reach (`runner::reachable`): its
+    /// footprint can cover it, driving from the start; and that floor's area.
+    pub laser_coverage_reachable: f64,
+    pub camera_coverage_reachable: f64,
+    pub reachable_area_m2: f64,
     pub wall_time_s: f64,
     pub decision_ms: DecisionTimes,
     pub engine: EngineStats,
