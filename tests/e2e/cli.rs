@@ -57,6 +57,7 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     for key in [
         "world",
         "strategy",
+        "planner",
         "lambdas",
         "seed",
         "outcome",
@@ -73,6 +74,7 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     ] {
         assert!(v.get(key).is_some(), "result JSON lacks {key}");
     }
+    assert_eq!(v["planner"], "tour", "the default planner");
     for key in ["median", "p95", "max"] {
         assert!(v["decision_ms"][key].as_f64().is_some());
     }

@@ -151,10 +151,13 @@ impl Doors {
     }
 }
 
-/// A small room (under 20 m²), if there is one.
+/// A small room (under 20 m²) at random, else the smallest: every building has one.
 fn pick_unreachable(rooms: &[Room], rng: &mut ChaCha8Rng) -> Option<usize> {
     let small: Vec<usize> = (0..rooms.len())
         .filter(|&i| rooms[i].rect.area_m2() < 20.0)
         .collect();
-    (!small.is_empty()).then(|| small[rng.random_range(0..small.len())])
+    if small.is_empty() {
+        return (0..rooms.len()).min_by_key(|&i| rooms[i].rect.width() * rooms[i].rect.height());
+    }
+    Some(small[rng.random_range(0..small.len())])
 }

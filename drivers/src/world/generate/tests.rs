@@ -189,7 +189,14 @@ fn buildings_have_the_area_corridors_rooms_and_objects_asked_for() {
 #[test]
 fn the_robot_reaches_every_room_but_the_one_behind_the_narrow_door() {
     let radius = RobotSpec::default().radius_m + 0.05;
-    for (area, seed) in [(200.0, 11), (600.0, 12), (1500.0, 13), (2500.0, 14)] {
+    // 200 m² seed 5 has no room under 20 m²: the smallest gets the narrow door.
+    for (area, seed) in [
+        (200.0, 5),
+        (200.0, 11),
+        (600.0, 12),
+        (1500.0, 13),
+        (2500.0, 14),
+    ] {
         let g = generate(area, seed).unwrap();
         let reached = reachable_rooms(&g.world, radius);
         for (room, reached) in g.world.rooms.iter().zip(reached) {
