@@ -356,6 +356,7 @@ fn serve_refuses_unsafe_or_bad_settings() {
     assert_usage_error(&["serve", "--addr", "localhost"], &["--addr", "localhost"]);
     assert_usage_error(&["serve", "--speed", "warp"], &["--speed", "warp"]);
     assert_usage_error(&["serve", "--world", "atlantis"], &["atlantis"]);
+    assert_usage_error(&["serve", "--planner", "greedy"], &["--planner", "greedy"]);
     // A robot file is checked, and named, before anything connects.
     assert_usage_error(
         &["serve", "--robot", "/nonexistent/robot.yaml"],
