@@ -144,6 +144,13 @@ fn two_shards_merged_give_the_files_of_one_run() {
         &["s1/plan.json", "shard 1/2 again", "overlapping"],
     );
     refused(&[&s1], &["shard 2/2 missing"]);
+    let o = merge(&[&s1, &s2], &s2);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
+    assert!(
+        stderr_of(&o).contains("is one of the shards' folders"),
+        "{}",
+        stderr_of(&o)
+    );
     refused(
         &[&whole, &s1],
         &["s1/plan.json", "shard 1/2", "whole/plan.json"],

@@ -30,6 +30,20 @@ pub struct MergeArgs {
 }
 
 pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
+    // Merging into a shard's own folder would overwrite the plan.json it is read by.
+    let out = std::fs::canonicalize(&args.out).ok();
+    if let Some(dir) = args
+        .dirs
+        .iter()
+        .find(|d| out.is_some() && std::fs::canonicalize(d).ok() == out)
+    {
+        return Err(UsageError(format!(
+            "--out {}: is one of the shards' folders ({}); merge into a new folder",
+            args.out.display(),
+            dir.display()
+        ))
+        .into());
+    }
     let (mut plan, runs) = read_shards(&args.dirs)?;
     plan.out = args.out.clone();
     for dir in [RESULTS_DIR, ERRORS_DIR, TRAJECTORIES_DIR] {
