@@ -57,6 +57,7 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     for key in [
         "world",
         "strategy",
+        "planner",
         "lambdas",
         "seed",
         "outcome",
@@ -73,6 +74,7 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     ] {
         assert!(v.get(key).is_some(), "result JSON lacks {key}");
     }
+    assert_eq!(v["planner"], "tour", "the default planner");
     for key in ["median", "p95", "max"] {
         assert!(v["decision_ms"][key].as_f64().is_some());
     }
@@ -354,6 +356,7 @@ fn serve_refuses_unsafe_or_bad_settings() {
     assert_usage_error(&["serve", "--addr", "localhost"], &["--addr", "localhost"]);
     assert_usage_error(&["serve", "--speed", "warp"], &["--speed", "warp"]);
     assert_usage_error(&["serve", "--world", "atlantis"], &["atlantis"]);
+    assert_usage_error(&["serve", "--planner", "greedy"], &["--planner", "greedy"]);
     // A robot file is checked, and named, before anything connects.
     assert_usage_error(
         &["serve", "--robot", "/nonexistent/robot.yaml"],
