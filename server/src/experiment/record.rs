@@ -21,6 +21,13 @@ pub struct Record {
     pub laser_coverage: f64,
     pub camera_coverage: f64,
     pub free_area_m2: f64,
+    /// Absent from results written before the reachable floor was measured.
+    #[serde(default)]
+    pub laser_coverage_reachable: f64,
+    #[serde(default)]
+    pub camera_coverage_reachable: f64,
+    #[serde(default)]
+    pub reachable_area_m2: f64,
     pub wall_time_s: f64,
     pub decision_ms: DecisionTimes,
     pub series: Vec<SeriesSample>,
