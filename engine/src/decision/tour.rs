@@ -9,6 +9,8 @@
 //! regions are ours (`decision::regions`), and so are the distances (one multi-source
 //! Dijkstra, `planning::region_distances`).
 
+use std::collections::BTreeMap;
+
 use nalgebra::Point2;
 
 use crate::decision::regions::{RegionKey, WorkRegion};
@@ -46,11 +48,11 @@ impl Tour {
             .collect();
         let d = |a: Option<usize>, b: usize| distance(a.map_or(0, |a| a + 1), b + 1);
         let mut order = self.matched(regions, &reachable);
-        let mut missing: Vec<usize> = reachable
-            .iter()
-            .copied()
-            .filter(|k| !order.contains(k))
-            .collect();
+        let mut placed = vec![false; regions.len()];
+        for &k in &order {
+            placed[k] = true;
+        }
+        let mut missing: Vec<usize> = reachable.iter().copied().filter(|&k| !placed[k]).collect();
         insert_cheapest(&mut order, &mut missing, &d);
         improve(&mut order, &d);
         let mut fresh = nearest_neighbour(&reachable, &d);
@@ -71,18 +73,27 @@ impl Tour {
     /// The kept stops found again among `regions`, in the kept order: the same key, the
     /// nearest centroid, each region used once.
     fn matched(&self, regions: &[WorkRegion], reachable: &[usize]) -> Vec<usize> {
+        let mut by_key: BTreeMap<RegionKey, Vec<usize>> = BTreeMap::new();
+        for &k in reachable {
+            by_key.entry(regions[k].key).or_default().push(k);
+        }
+        let mut used = vec![false; regions.len()];
         let mut order = Vec::with_capacity(reachable.len());
         for stop in &self.stops {
-            let found = reachable
+            let Some(same_key) = by_key.get(&stop.key) else {
+                continue;
+            };
+            let found = same_key
                 .iter()
                 .copied()
-                .filter(|&k| regions[k].key == stop.key && !order.contains(&k))
+                .filter(|&k| !used[k])
                 .min_by(|&a, &b| {
                     let da = (regions[a].area.centroid - stop.centroid).norm();
                     let db = (regions[b].area.centroid - stop.centroid).norm();
                     da.total_cmp(&db)
                 });
             if let Some(k) = found {
+                used[k] = true;
                 order.push(k);
             }
         }
