@@ -443,6 +443,12 @@ fn check_world(world: &World) -> Result<(), SimError> {
     {
         return Err(bad("a wall coordinate is not finite".into()));
     }
+    if !(world.wall_thickness_m.is_finite() && world.wall_thickness_m >= 0.0) {
+        return Err(bad(format!(
+            "wall thickness {} m is not finite and non-negative",
+            world.wall_thickness_m
+        )));
+    }
     for o in &world.objects {
         if !(o.x.is_finite() && o.y.is_finite() && o.radius.is_finite() && o.radius > 0.0) {
             return Err(bad(format!(

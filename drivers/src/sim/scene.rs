@@ -1,12 +1,14 @@
 //! The simulator's geometry: wall segments in a parry2d [`Bvh`] (keeps ray casts and contact
 //! queries logarithmic in the wall count; willow has ~20k segments) plus object discs.
-//! Segments themselves are tested exactly, in f64.
+//! Segments themselves are tested exactly, in f64. Walls have the world's thickness: each is
+//! the capsule of points within half of it from its segment, so beams end on the near face and
+//! the robot stops at the face.
 
 use parry2d::bounding_volume::Aabb;
 use parry2d::math::Vector;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 
-use crate::world::geometry::{point_segment_distance, ray_circle, ray_segment};
+use crate::world::geometry::{point_segment_distance, ray_capsule, ray_circle};
 use crate::world::World;
 
 /// A cylinder on the floor, seen from above.
@@ -19,7 +21,10 @@ pub(crate) struct Disc {
 pub(crate) struct Scene {
     /// Exact wall segments, indexed like the polyline's segments.
     walls: Vec<[[f64; 2]; 2]>,
-    /// parry BVH over the walls' boxes, leaf `i` = `walls[i]`; `None` when there are no walls.
+    /// Half the walls' thickness, metres (0: bare segments).
+    half_thickness_m: f64,
+    /// parry BVH over the walls' boxes (grown by the half thickness), leaf `i` = `walls[i]`;
+    /// `None` when there are no walls.
     bvh: Option<Bvh>,
     discs: Vec<Disc>,
 }
@@ -58,10 +63,12 @@ fn split_long(walls: &[[[f64; 2]; 2]]) -> Vec<[[f64; 2]; 2]> {
 impl Scene {
     pub fn new(world: &World) -> Self {
         let walls = split_long(&world.walls);
+        let half_thickness_m = world.wall_half_thickness_m();
+        let grow = Vector::splat(half_thickness_m as f32);
         let bvh = (!walls.is_empty()).then(|| {
             let boxes = walls.iter().map(|s| {
                 let (a, b) = (v(s[0]), v(s[1]));
-                Aabb::new(a.min(b), a.max(b))
+                Aabb::new(a.min(b) - grow, a.max(b) + grow)
             });
             Bvh::from_iter(BvhBuildStrategy::Binned, boxes.enumerate())
         });
@@ -73,7 +80,12 @@ impl Scene {
                 radius_m: o.radius,
             })
             .collect();
-        Self { walls, bvh, discs }
+        Self {
+            walls,
+            half_thickness_m,
+            bvh,
+            discs,
+        }
     }
 
     pub fn discs(&self) -> &[Disc] {
@@ -133,28 +145,30 @@ impl Scene {
                 f32::MAX
             }
         };
+        let half = self.half_thickness_m;
         let hit = bvh.find_best(max_m as f32 + pad, entry, |leaf, _| {
             let s = self.walls.get(leaf as usize)?;
-            ray_segment(origin, dir, s[0], s[1]).map(|t| t as f32)
+            ray_capsule(origin, dir, s[0], s[1], half).map(|t| t as f32)
         });
         let (leaf, _) = hit?;
         let s = self.walls.get(leaf as usize)?;
-        ray_segment(origin, dir, s[0], s[1]).filter(|&t| t <= max_m)
+        ray_capsule(origin, dir, s[0], s[1], half).filter(|&t| t <= max_m)
     }
 
-    /// Distance from `p` to the nearest wall or disc surface, capped at `max_m`
-    /// (negative inside a disc).
+    /// Distance from `p` to the nearest wall face or disc surface, capped at `max_m`
+    /// (negative inside a wall or disc).
     pub fn clearance_m(&self, p: [f64; 2], max_m: f64) -> f64 {
         let mut best = max_m;
+        let half = self.half_thickness_m;
         if let Some(bvh) = &self.bvh {
-            let pad = max_m as f32 + 1e-3;
+            let pad = (max_m + half) as f32 + 1e-3;
             let aabb = Aabb::new(
                 Vector::new(p[0] as f32 - pad, p[1] as f32 - pad),
                 Vector::new(p[0] as f32 + pad, p[1] as f32 + pad),
             );
             for i in bvh.intersect_aabb(&aabb) {
                 if let Some(s) = self.walls.get(i as usize) {
-                    best = best.min(point_segment_distance(p, s[0], s[1]));
+                    best = best.min(point_segment_distance(p, s[0], s[1]) - half);
                 }
             }
         }
@@ -168,7 +182,7 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::geometry::ray_segment;
+    use crate::world::geometry::ray_capsule;
     use rand::{Rng, SeedableRng};
 
     /// The BVH ray cast must find the same nearest wall as trying every wall.
@@ -176,8 +190,21 @@ mod tests {
     fn bvh_ray_cast_matches_brute_force_on_willow() {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/maps/willow.json");
-        let world = World::load(&path, None).unwrap();
-        let scene = Scene::new(&world);
+        matches_brute_force(&World::load(&path, None).unwrap());
+    }
+
+    /// The same with thick walls (the BVH's boxes grown by the half thickness).
+    #[test]
+    fn bvh_ray_cast_matches_brute_force_with_thick_walls() {
+        let mut world = World::builtin("office").unwrap().unwrap();
+        for thickness_m in [0.1, 0.4] {
+            world.wall_thickness_m = thickness_m;
+            matches_brute_force(&world);
+        }
+    }
+
+    fn matches_brute_force(world: &World) {
+        let scene = Scene::new(world);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let (lo, hi) = world.bounds();
         let mut mismatches = Vec::new();
@@ -191,7 +218,7 @@ mod tests {
             let brute = scene
                 .walls
                 .iter()
-                .filter_map(|s| ray_segment(o, dir, s[0], s[1]))
+                .filter_map(|s| ray_capsule(o, dir, s[0], s[1], scene.half_thickness_m))
                 .filter(|&t| t <= 8.0)
                 .fold(None, |b: Option<f64>, t| Some(b.map_or(t, |b| b.min(t))));
             let fast = scene.cast_walls(o, dir, 8.0);

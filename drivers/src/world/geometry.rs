@@ -108,6 +108,57 @@ pub(crate) fn ray_segment(
     (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
+/// Distance between the closed segments `p`-`q` and `a`-`b` (0 when they touch or cross).
+pub(crate) fn segment_segment_distance(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    if segments_intersect(p, q, a, b) {
+        return 0.0;
+    }
+    point_segment_distance(p, a, b)
+        .min(point_segment_distance(q, a, b))
+        .min(point_segment_distance(a, p, q))
+        .min(point_segment_distance(b, p, q))
+}
+
+/// Distance along the ray `origin + t * dir` (`dir` unit length) to a wall of thickness
+/// `2 * half_m` centred on the segment `a`-`b` (a capsule: the points within `half_m` of it),
+/// if hit at t >= 0. With `half_m` = 0 this is [`ray_segment`].
+pub(crate) fn ray_capsule(
+    origin: [f64; 2],
+    dir: [f64; 2],
+    a: [f64; 2],
+    b: [f64; 2],
+    half_m: f64,
+) -> Option<f64> {
+    if half_m <= 0.0 {
+        return ray_segment(origin, dir, a, b);
+    }
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    let mut best: Option<f64> = None;
+    let mut keep = |t: Option<f64>| {
+        if let Some(t) = t {
+            best = Some(best.map_or(t, |b: f64| b.min(t)));
+        }
+    };
+    if len > 0.0 {
+        // The two faces: the centre line shifted by half the thickness either way.
+        let (nx, ny) = (-dy / len * half_m, dx / len * half_m);
+        for s in [1.0, -1.0] {
+            let (ox, oy) = (s * nx, s * ny);
+            keep(ray_segment(
+                origin,
+                dir,
+                [a[0] + ox, a[1] + oy],
+                [b[0] + ox, b[1] + oy],
+            ));
+        }
+    }
+    // The round ends (and joints, where the next segment's end covers the same circle).
+    keep(ray_circle(origin, dir, a, half_m));
+    keep(ray_circle(origin, dir, b, half_m));
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -164,6 +215,33 @@ mod tests {
         assert_eq!(
             ray_segment([0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [5.0, 0.0]),
             Some(2.0)
+        );
+    }
+
+    #[test]
+    fn thick_walls_are_hit_on_their_near_face_and_round_ends() {
+        // A wall 0.2 m thick along x = 3, y in [-1, 1].
+        let t = ray_capsule([0.0, 0.0], [1.0, 0.0], [3.0, -1.0], [3.0, 1.0], 0.1);
+        assert!(t.is_some_and(|t| (t - 2.9).abs() < 1e-12), "{t:?}");
+        // Along its face, just outside: no hit; just inside: the round end at (3, -1).
+        assert_eq!(
+            ray_capsule([3.11, -5.0], [0.0, 1.0], [3.0, -1.0], [3.0, 1.0], 0.1),
+            None
+        );
+        let t = ray_capsule([3.0, -5.0], [0.0, 1.0], [3.0, -1.0], [3.0, 1.0], 0.1);
+        assert!(t.is_some_and(|t| (t - 3.9).abs() < 1e-12), "{t:?}");
+        // Zero thickness is the bare segment.
+        assert_eq!(
+            ray_capsule([0.0, 0.0], [1.0, 0.0], [3.0, -1.0], [3.0, 1.0], 0.0),
+            ray_segment([0.0, 0.0], [1.0, 0.0], [3.0, -1.0], [3.0, 1.0])
+        );
+        assert!(
+            (segment_segment_distance([0.0, 0.0], [1.0, 0.0], [2.0, -1.0], [2.0, 1.0]) - 1.0).abs()
+                < 1e-12
+        );
+        assert_eq!(
+            segment_segment_distance([0.0, 0.0], [3.0, 0.0], [2.0, -1.0], [2.0, 1.0]),
+            0.0
         );
     }
 }

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use super::contour::{wall_segments, SIMPLIFY_TOLERANCE_PX};
 use super::mapserver::load_map;
 use super::pixels::PixelGrid;
-use super::{start, validate, World, WorldError, WorldObject, WorldRoom};
+use super::{start, validate, World, WorldError, WorldObject, WorldRoom, DEFAULT_WALL_THICKNESS_M};
 use crate::types::Pose2;
 
 #[derive(Debug, Deserialize)]
@@ -16,6 +16,8 @@ struct WorldFile {
     /// Defaults to the file name.
     name: Option<String>,
     walls: Option<Vec<Vec<[f64; 2]>>>,
+    /// With `walls` only; defaults to [`DEFAULT_WALL_THICKNESS_M`].
+    wall_thickness_m: Option<f64>,
     map: Option<String>,
     #[serde(default)]
     objects: Vec<WorldObject>,
@@ -76,6 +78,15 @@ pub(crate) fn from_json_str(
     let file_start = file.start.map(|s| Pose2::new(s.x, s.y, s.theta));
     let start = start_override.or(file_start);
     let name = file.name.unwrap_or_else(|| stem(label));
+    if let Some(t) = file.wall_thickness_m {
+        validate::check_wall_thickness(t).map_err(err)?;
+        if file.map.is_some() {
+            return Err(err(
+                "wall_thickness_m: applies to `walls` only; a map's walls are its solid pixels"
+                    .into(),
+            ));
+        }
+    }
     let world = match (file.walls, file.map) {
         (Some(_), Some(_)) => return Err(err("has both `walls` and `map`; give one".into())),
         (None, None) => return Err(err("has neither `walls` nor `map`; give one".into())),
@@ -87,6 +98,7 @@ pub(crate) fn from_json_str(
                     .iter()
                     .flat_map(|line| line.windows(2).map(|w| [w[0], w[1]]))
                     .collect(),
+                wall_thickness_m: file.wall_thickness_m.unwrap_or(DEFAULT_WALL_THICKNESS_M),
                 objects: file.objects,
                 rooms: file.rooms,
                 start,
@@ -152,6 +164,7 @@ fn map_world(
     Ok(World {
         name,
         walls,
+        wall_thickness_m: 0.0,
         objects,
         rooms,
         start,

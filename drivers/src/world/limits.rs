@@ -30,6 +30,10 @@ pub const MAX_EXTENT_M: f64 = 250.0;
 pub const MIN_RESOLUTION_M: f64 = 0.01;
 pub const MAX_RESOLUTION_M: f64 = 1.0;
 
+/// Thickest wall a JSON world may give (`wall_thickness_m`), metres: the thickest masonry is
+/// about 0.6 m; past 1 m a "wall" is a block of building better drawn as a polygon.
+pub const MAX_WALL_THICKNESS_M: f64 = 1.0;
+
 /// Most wall segments in a world: JSON polylines' segments, or those traced from a map
 /// (the Willow Garage map traces to about 19,000).
 pub const MAX_WALL_SEGMENTS: usize = 200_000;

@@ -40,6 +40,11 @@ use pixels::PixelGrid;
 /// this much clearance.
 pub const ROBOT_RADIUS_M: f64 = 0.25;
 
+/// Thickness of a JSON world's walls when the file does not say (`wall_thickness_m`): an
+/// interior partition is about 0.1 m, and a wall of no thickness lets a laser beam graze along
+/// it, which no real wall does.
+pub const DEFAULT_WALL_THICKNESS_M: f64 = 0.10;
+
 /// A cylinder standing on the floor; it blocks the laser, the camera and the robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,9 +68,13 @@ pub struct WorldRoom {
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
     pub name: String,
-    /// Zero-thickness wall segments, in metres. For map worlds: the boundary of the floor
-    /// reachable from the start, traced from the map's pixels.
+    /// Wall centre lines, in metres; each wall is `wall_thickness_m` thick, centred on its
+    /// segment (the points within half of it, so ends and joints are round). For map worlds:
+    /// the boundary of the floor reachable from the start, traced from the map's pixels.
     pub walls: Vec<[[f64; 2]; 2]>,
+    /// Thickness of every wall, metres (0: the bare segments). Map worlds' walls are the edges
+    /// of their solid pixels, already thick: 0 there.
+    pub wall_thickness_m: f64,
     pub objects: Vec<WorldObject>,
     pub rooms: Vec<WorldRoom>,
     pub start: Pose2,
@@ -148,6 +157,17 @@ impl World {
                 [max[0].max(p[0]), max[1].max(p[1])],
             )
         })
+    }
+
+    /// Half the walls' thickness: the distance from a wall's centre line to its faces.
+    pub fn wall_half_thickness_m(&self) -> f64 {
+        self.wall_thickness_m / 2.0
+    }
+
+    /// Distance from `p` to the nearest wall face (negative inside a wall; infinite when there
+    /// are no walls).
+    pub(crate) fn distance_to_walls(&self, p: [f64; 2]) -> f64 {
+        geometry::distance_to_segments(p, &self.walls) - self.wall_half_thickness_m()
     }
 
     /// Reachable free floor in square metres, from the truth raster at `resolution_m`.

@@ -1,6 +1,6 @@
 //! Geometric questions about a world, for scoring and tests.
 
-use super::geometry::{point_in_polygon, segments_intersect};
+use super::geometry::{point_in_polygon, segment_segment_distance, segments_intersect};
 use super::{World, WorldRoom};
 
 impl World {
@@ -16,12 +16,17 @@ impl World {
             .position(|r| point_in_polygon(p, &r.polygon))
     }
 
-    /// Whether the straight segment `a`-`b` crosses or touches no wall (objects are ignored).
-    /// Checks every wall: meant for evaluation and tests, not per-beam use.
+    /// Whether the straight segment `a`-`b` crosses or touches no wall, thickness included
+    /// (objects are ignored). Checks every wall: meant for evaluation and tests, not per-beam
+    /// use.
     pub fn line_of_sight(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        !self
-            .walls
-            .iter()
-            .any(|w| segments_intersect(a, b, w[0], w[1]))
+        let half = self.wall_half_thickness_m();
+        !self.walls.iter().any(|w| {
+            if half > 0.0 {
+                segment_segment_distance(a, b, w[0], w[1]) <= half
+            } else {
+                segments_intersect(a, b, w[0], w[1])
+            }
+        })
     }
 }

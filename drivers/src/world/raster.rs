@@ -1,5 +1,6 @@
 //! Rasterises a world into a [`TruthGrid`]: blocked cells, then a flood fill from the start.
 
+use super::geometry::{point_in_polygon, segment_segment_distance};
 use super::limits::MAX_TRUTH_CELLS;
 use super::pixels::PixelGrid;
 use super::{TruthGrid, World};
@@ -115,6 +116,46 @@ fn mark_segment(blocked: &mut Blocked, a: [f64; 2], b: [f64; 2], res: f64) {
     }
 }
 
+/// Blocks every cell that comes closer than `half_m` to the segment: the cells a wall of
+/// thickness `2 * half_m` centred on it covers. A face lying on a cell edge (a wall 0.1 m thick
+/// on a line of the 5 cm grid) blocks neither neighbour of that edge: the cell outside is all
+/// floor, as for a wall of no thickness. Works in cell units, where cell edges are integers.
+fn mark_capsule(blocked: &mut Blocked, a: [f64; 2], b: [f64; 2], half_m: f64, res: f64) {
+    let (a, b) = (
+        [units(a[0], res), units(a[1], res)],
+        [units(b[0], res), units(b[1], res)],
+    );
+    let half = half_m / res;
+    // Clamped to the grid so that no wall can mean an absurd loop.
+    let (ox, oy) = (blocked.origin[0], blocked.origin[1]);
+    let (ex, ey) = (ox + blocked.width as i64, oy + blocked.height as i64);
+    let cols = ((a[0].min(b[0]) - half).floor() as i64).max(ox)
+        ..=((a[0].max(b[0]) + half).ceil() as i64).min(ex);
+    let rows = ((a[1].min(b[1]) - half).floor() as i64).max(oy)
+        ..=((a[1].max(b[1]) + half).ceil() as i64).min(ey);
+    for row in rows {
+        for col in cols.clone() {
+            let (x0, y0) = (col as f64, row as f64);
+            let corners = [
+                [x0, y0],
+                [x0 + 1.0, y0],
+                [x0 + 1.0, y0 + 1.0],
+                [x0, y0 + 1.0],
+            ];
+            let d = if point_in_polygon(a, &corners) {
+                0.0
+            } else {
+                (0..4)
+                    .map(|k| segment_segment_distance(a, b, corners[k], corners[(k + 1) % 4]))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            if d < half - 1e-9 {
+                blocked.mark([col, row]);
+            }
+        }
+    }
+}
+
 fn mark_pixels(blocked: &mut Blocked, pixels: &PixelGrid, res: f64) {
     let integral = pixels.integral();
     let (pres, o) = (pixels.resolution_m, pixels.origin_m);
@@ -165,10 +206,11 @@ fn extent(world: &World) -> ([f64; 2], [f64; 2]) {
     }
     let s = [world.start.x, world.start.y];
     let (mut min, mut max) = (s, s);
+    let half = world.wall_half_thickness_m();
     for p in world.walls.iter().flatten() {
         for k in 0..2 {
-            min[k] = min[k].min(p[k]);
-            max[k] = max[k].max(p[k]);
+            min[k] = min[k].min(p[k] - half);
+            max[k] = max[k].max(p[k] + half);
         }
     }
     (min, max)
@@ -208,8 +250,12 @@ pub(crate) fn truth_grid(world: &World, res: f64) -> Result<TruthGrid, String> {
     match &world.pixels {
         Some(pixels) => mark_pixels(&mut blocked, pixels, res),
         None => {
+            let half = world.wall_half_thickness_m();
             for w in &world.walls {
                 mark_segment(&mut blocked, w[0], w[1], res);
+                if half > 0.0 {
+                    mark_capsule(&mut blocked, w[0], w[1], half, res);
+                }
             }
         }
     }

@@ -1,10 +1,9 @@
 //! The rules a world must satisfy. Errors are reasons only; callers add the file name.
 
 use super::error::num;
-use super::geometry::distance_to_segments;
 use super::limits::{
     MAX_COORD_M, MAX_EXTENT_M, MAX_NAME_CHARS, MAX_OBJECTS, MAX_OBJECT_RADIUS_M, MAX_ROOMS,
-    MAX_ROOM_CORNERS, MAX_WALL_SEGMENTS,
+    MAX_ROOM_CORNERS, MAX_WALL_SEGMENTS, MAX_WALL_THICKNESS_M,
 };
 use super::{World, WorldObject, WorldRoom, ROBOT_RADIUS_M};
 use crate::types::Pose2;
@@ -26,6 +25,18 @@ fn check_count(field: &str, count: usize, max: usize) -> Result<(), String> {
         return Err(format!("{field}: {count} is more than the limit of {max}"));
     }
     Ok(())
+}
+
+/// `wall_thickness_m`: finite, in [0, [`MAX_WALL_THICKNESS_M`]].
+pub(crate) fn check_wall_thickness(thickness_m: f64) -> Result<(), String> {
+    if (0.0..=MAX_WALL_THICKNESS_M).contains(&thickness_m) {
+        Ok(())
+    } else {
+        Err(format!(
+            "wall_thickness_m: must be in [0, {MAX_WALL_THICKNESS_M}] m, got {}",
+            num(thickness_m)
+        ))
+    }
 }
 
 /// A name or label: not blank, at most [`MAX_NAME_CHARS`] characters.
@@ -165,7 +176,7 @@ fn check_objects(world: &World) -> Result<(), String> {
     for (i, o) in world.objects.iter().enumerate() {
         let overlaps = match &world.pixels {
             Some(p) => p.clearance_m([o.x, o.y], o.radius) < o.radius,
-            None => distance_to_segments([o.x, o.y], &world.walls) < o.radius,
+            None => world.distance_to_walls([o.x, o.y]) < o.radius,
         };
         if overlaps {
             return Err(format!(
@@ -180,7 +191,7 @@ fn check_objects(world: &World) -> Result<(), String> {
 fn check_start_clearance(world: &World) -> Result<(), String> {
     let s = world.start;
     let at = format!("start ({:.2}, {:.2})", s.x, s.y);
-    let d = distance_to_segments([s.x, s.y], &world.walls);
+    let d = world.distance_to_walls([s.x, s.y]);
     if d < 1e-9 {
         return Err(format!("{at} is inside a wall"));
     }
@@ -207,6 +218,7 @@ fn check_start_clearance(world: &World) -> Result<(), String> {
 /// Geometric checks on a built world: objects clear of walls, a safe start, closed free space.
 pub(crate) fn check_world(world: &World) -> Result<(), String> {
     check_start_finite(&world.start)?;
+    check_wall_thickness(world.wall_thickness_m)?;
     check_extent(world)?;
     check_objects(world)?;
     check_start_clearance(world)?;

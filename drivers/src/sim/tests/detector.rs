@@ -365,7 +365,10 @@ fn labels_are_confused_at_the_configured_rate() {
 }
 
 fn run_pacom(config: SimConfig) -> Vec<SensorFrame> {
-    let world = World::builtin("pacom").unwrap().unwrap();
+    // The walls of no thickness this test was written for: the bump-and-turn path, and so the
+    // count of detections checked below, depends on where the walls' faces are.
+    let mut world = World::builtin("pacom").unwrap().unwrap();
+    world.wall_thickness_m = 0.0;
     let mut s = Simulator::new(world, config).unwrap();
     let mut frames = drain(&mut s);
     let mut wander = Wanderer::default();

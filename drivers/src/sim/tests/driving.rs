@@ -11,8 +11,10 @@ fn driving_into_a_wall_stops_short_and_counts_one_collision() {
     let mut s = sim(room(4.0, 4.0, "", Pose2::new(2.0, 2.0, 0.0)));
     drive(&mut s, 0.4, 0.0);
     run_for(&mut s, 20.0);
+    // The wall's face: 0.1 m thick (the default), centred on x = 4.
+    let face = 4.0 - 0.05;
     let x = s.true_pose().x;
-    assert!(x <= 4.0 - 0.25 && x > 4.0 - 0.25 - 0.03, "stopped at {x}");
+    assert!(x <= face - 0.25 && x > face - 0.25 - 0.03, "stopped at {x}");
     assert_eq!(s.collisions(), 1);
     assert!(s.in_contact());
     // Back off, then hit the wall again: a second episode.
@@ -66,6 +68,8 @@ fn velocities_are_clamped_and_acceleration_limited() {
 fn never_inside_walls_while_wandering() {
     let world = World::builtin("pacom").unwrap().unwrap();
     let walls = world.walls.clone();
+    let half = world.wall_half_thickness_m();
+    assert!(half > 0.0);
     let mut s = sim(world);
     let mut wander = Wanderer::default();
     for i in 0..6000 {
@@ -73,7 +77,7 @@ fn never_inside_walls_while_wandering() {
         s.step();
         let p = s.true_pose();
         assert!(
-            distance_to_segments([p.x, p.y], &walls) >= 0.25 - 1e-9,
+            distance_to_segments([p.x, p.y], &walls) - half >= 0.25 - 1e-9,
             "step {i}: {p:?}"
         );
         if i % 100 == 0 {

@@ -73,9 +73,13 @@ pub(crate) struct Wanderer {
 impl Wanderer {
     pub fn act(&mut self, sim: &mut Simulator) {
         self.step += 1;
-        if sim.collisions() > self.seen_collisions {
+        // A new contact, or a command that went nowhere while in contact (the arc of a
+        // command into a wall is blocked, turn and all): reverse what it was doing. Backing
+        // only after a new contact left a robot that backed into a wall pressed against it.
+        let pinned = sim.in_contact() && sim.velocity() == VelocityCommand::STOP;
+        if sim.collisions() > self.seen_collisions || pinned {
             self.seen_collisions = sim.collisions();
-            self.backing_steps = 30;
+            self.backing_steps = if self.backing_steps > 0 { 0 } else { 30 };
         }
         if self.backing_steps > 0 {
             self.backing_steps -= 1;

@@ -18,11 +18,13 @@ fn beams_hit_known_walls() {
         let r = f64::from(scan.ranges_m[i]);
         assert!((r - want).abs() < 0.05, "beam {i}: {r} vs {want}");
     };
-    near(FORWARD, 5.0);
-    near(0, 2.0);
-    near(360, 2.0);
-    // 45 degrees left: the top wall 2 m up, 2 * sqrt(2) m away.
-    near(270, 2.0 * std::f64::consts::SQRT_2);
+    // The walls are 0.1 m thick (the default), centred on the room's outline: the beams end
+    // on their near faces, 0.05 m short of it.
+    near(FORWARD, 4.95);
+    near(0, 1.95);
+    near(360, 1.95);
+    // 45 degrees left: the top wall's face 1.95 m up, 1.95 * sqrt(2) m away.
+    near(270, 1.95 * std::f64::consts::SQRT_2);
 }
 
 #[test]
@@ -50,7 +52,7 @@ fn noise_has_the_configured_spread() {
     let frames = drain(&mut s);
     let errors: Vec<f64> = scans(&frames)
         .iter()
-        .map(|l| f64::from(l.ranges_m[FORWARD]) - 5.0)
+        .map(|l| f64::from(l.ranges_m[FORWARD]) - 4.95)
         .collect();
     let n = errors.len() as f64;
     let mean = errors.iter().sum::<f64>() / n;

@@ -70,6 +70,34 @@ fn walls_xor_map() {
 }
 
 #[test]
+fn wall_thickness_defaults_is_bounded_and_only_for_walls() {
+    let w = parse(&square_room(START)).unwrap();
+    assert_eq!(w.wall_thickness_m, crate::world::DEFAULT_WALL_THICKNESS_M);
+    let with = |t: &str| {
+        parse(&square_room(&format!(
+            r#""wall_thickness_m": {t}, {START}"#
+        )))
+    };
+    assert_eq!(with("0").unwrap().wall_thickness_m, 0.0);
+    assert_eq!(with("0.25").unwrap().wall_thickness_m, 0.25);
+    assert_error(
+        with("-0.1"),
+        &["world file foo.json: wall_thickness_m: must be in [0, 1] m, got -0.1"],
+    );
+    assert_error(
+        with("1.5"),
+        &["world file foo.json: wall_thickness_m: must be in [0, 1] m, got 1.5"],
+    );
+    assert_error(with(r#""thick""#), &["foo.json", "wall_thickness_m"]);
+    assert_error(
+        parse(&format!(
+            r#"{{"map": "m.yaml", "wall_thickness_m": 0.1, {START}}}"#
+        )),
+        &["wall_thickness_m: applies to `walls` only"],
+    );
+}
+
+#[test]
 fn non_finite_numbers() {
     assert_error(
         parse(&square_room(r#""start": {"x": 1e999, "y": 2}"#)),
@@ -139,7 +167,12 @@ fn bad_start_poses() {
         at(0.0, 2.0),
         &["world file foo.json: start (0.00, 2.00) is inside a wall"],
     );
-    assert_error(at(0.1, 2.0), &["start (0.10, 2.00) is 0.10 m from a wall"]);
+    // The wall at x = 0 is 0.1 m thick: its face is at x = 0.05.
+    assert_error(at(0.1, 2.0), &["start (0.10, 2.00) is 0.05 m from a wall"]);
+    assert_error(
+        at(0.03, 2.0),
+        &["world file foo.json: start (0.03, 2.00) is inside a wall"],
+    );
     assert_error(at(6.0, 2.0), &["start (6.00, 2.00) is not enclosed"]);
     let object = |y: f64| {
         let o = format!(r#""objects": [{{"label": "box", "x": 2, "y": {y}, "radius": 0.3}}]"#);

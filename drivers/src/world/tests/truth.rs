@@ -4,12 +4,58 @@ use std::path::Path;
 
 use crate::{Pose2, World};
 
+/// Walls of no thickness: most tests here are about where a bare segment's cells and cell
+/// edges are.
 fn world(walls: &str, objects: &str, start: [f64; 2]) -> World {
+    thick_world(walls, 0.0, objects, start)
+}
+
+fn thick_world(walls: &str, thickness_m: f64, objects: &str, start: [f64; 2]) -> World {
     let text = format!(
-        r#"{{"name": "t", "walls": {walls}, "objects": [{objects}], "start": {{"x": {}, "y": {}}}}}"#,
+        r#"{{"name": "t", "walls": {walls}, "wall_thickness_m": {thickness_m}, "objects": [{objects}], "start": {{"x": {}, "y": {}}}}}"#,
         start[0], start[1]
     );
     World::from_json_str(&text, Path::new("."), "t.json", None).unwrap()
+}
+
+#[test]
+fn thick_walls_take_their_area_from_the_floor() {
+    // 0.1 m walls centred on the square's outline: the floor is [0.05, 1.95]^2, whose edges
+    // are cell edges at 0.05 m (the cells outside a face are floor) but not at 0.1 m.
+    let w = thick_world(SQUARE, 0.1, "", [1.0, 1.0]);
+    let t = w.truth_grid(0.05);
+    assert!(t.is_closed());
+    assert!(
+        (t.free_area_m2() - 1.9 * 1.9).abs() < 1e-9,
+        "{}",
+        t.free_area_m2()
+    );
+    assert!(!t.is_free_cell([0, 10]) && t.is_free_cell([1, 10]) && !t.is_free_cell([39, 10]));
+    let t = w.truth_grid(0.1);
+    assert!(
+        (t.free_area_m2() - 1.8 * 1.8).abs() < 1e-9,
+        "{}",
+        t.free_area_m2()
+    );
+    // A diagonal wall 0.3 m thick covers about its area, round ends included.
+    let diamond = "[[[2, 0], [4, 2], [2, 4], [0, 2], [2, 0]]]";
+    let thin = world(diamond, "", [2.0, 2.0])
+        .truth_grid(0.02)
+        .free_area_m2();
+    let thick = thick_world(diamond, 0.3, "", [2.0, 2.0])
+        .truth_grid(0.02)
+        .free_area_m2();
+    // Inside a square of side 2 sqrt 2, the walls take 0.15 m of each side; the cells a
+    // diagonal edge cuts are blocked, which costs the bare diamond 8 - `thin` too.
+    let side = 2.0 * std::f64::consts::SQRT_2;
+    let want = (side - 0.3) * (side - 0.3) - (8.0 - thin);
+    assert!(
+        (thick - want).abs() < 0.06,
+        "{thick} vs {want} (bare {thin})"
+    );
+    // The line of sight stops at a thick wall's face, not its centre line.
+    assert!(!w.line_of_sight([1.0, 1.0], [1.0, 1.96]));
+    assert!(w.line_of_sight([1.0, 1.0], [1.0, 1.94]));
 }
 
 const SQUARE: &str = "[[[0, 0], [2, 0], [2, 2], [0, 2], [0, 0]]]";
