@@ -4,6 +4,7 @@ use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
 use crate::map::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
+use crate::map::graze::only_grazes;
 use crate::map::raycast::walk;
 
 /// What the map believes about a cell.
@@ -267,9 +268,18 @@ impl OccupancyGrid {
                 }
             }
         }
+        let occupied = self.params.occupied_threshold;
         for &(end, _) in &beams {
-            walk(&geometry, origin, end, |index, _, _| {
+            walk(&geometry, origin, end, |index, local, _| {
                 if stamp[index] != scan_id {
+                    // A beam that passes an occupied cell beside the surface seen in it, not
+                    // through it, says nothing against it (graze.rs); it is not stamped, so a
+                    // beam of this scan that does cross the surface still counts.
+                    if cells[index] > occupied
+                        && only_grazes(&geometry, cells, sums, occupied, local, origin, end)
+                    {
+                        return true;
+                    }
                     stamp[index] = scan_id;
                     cells[index] = (cells[index] + miss).clamp(lo_limit, hi_limit);
                 }
@@ -443,6 +453,77 @@ pub(crate) mod tests {
                 Occupancy::Occupied,
                 "wall cell at x = {x}"
             );
+        }
+    }
+
+    /// A wall along y = 0 (on a cell edge, hits just above it) seen head-on by one scan from
+    /// above, for its x 2-3 m.
+    fn wall_seen_from_above(grid: &mut OccupancyGrid) {
+        let pose = Pose2::new(2.5, 1.0, 0.0);
+        let (first, last) = ((-1.0f64).atan2(-0.5), (-1.0f64).atan2(0.5));
+        let increment = 0.005;
+        let beams = ((last - first) / increment) as usize + 1;
+        let ranges: Vec<f32> = (0..beams)
+            .map(|k| (0.9999 / (-(first + increment * k as f64).sin())) as f32)
+            .collect();
+        grid.integrate_scan(&scan_from(first, increment, ranges), &pose)
+            .unwrap();
+    }
+
+    fn wall_cells_occupied(grid: &OccupancyGrid) -> Vec<(f64, Occupancy)> {
+        [2.02, 2.25, 2.5, 2.75, 2.98]
+            .iter()
+            .map(|&x| {
+                (
+                    x,
+                    grid.state(grid.geometry().cell_of(Point2::new(x, 0.001))),
+                )
+            })
+            .filter(|(_, s)| *s != Occupancy::Occupied)
+            .collect()
+    }
+
+    /// Regression (issue 18, rooms merging across erased walls): a wall mapped once, then
+    /// passed by the beams of later scans at a grazing angle on their way to a farther part of
+    /// the same wall line. Each scan's misses lowered its cells until the wall was gone.
+    #[test]
+    fn a_wall_grazed_by_later_scans_stays_occupied() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        wall_seen_from_above(&mut grid);
+        assert_eq!(wall_cells_occupied(&grid), vec![]);
+        // From far west, 0.1 m above the line: beams ending on it at x 3.5-5 m pass the
+        // mapped stretch within a cell of it.
+        let pose = Pose2::new(-4.0, 0.1, 0.0);
+        let (first, last) = ((-0.1f64).atan2(7.5), (-0.1f64).atan2(9.0));
+        let increment = 0.00002;
+        let beams = ((last - first) / increment) as usize + 1;
+        let ranges: Vec<f32> = (0..beams)
+            .map(|k| (0.0999 / (-(first + increment * k as f64).sin())) as f32)
+            .collect();
+        let mut scan = scan_from(first, increment, ranges);
+        scan.range_max_m = 20.0;
+        for _ in 0..10 {
+            grid.integrate_scan(&scan, &pose).unwrap();
+        }
+        assert_eq!(wall_cells_occupied(&grid), vec![]);
+    }
+
+    /// Beams that cross the surface (a door opened, a person gone) still clear it.
+    #[test]
+    fn a_wall_crossed_by_later_beams_is_cleared() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        wall_seen_from_above(&mut grid);
+        let pose = Pose2::new(2.5, 1.0, 0.0);
+        let (first, last) = ((-1.0f64).atan2(-0.5), (-1.0f64).atan2(0.5));
+        let increment = 0.005;
+        let beams = ((last - first) / increment) as usize + 1;
+        let scan = scan_from(first, increment, vec![2.5; beams]);
+        for _ in 0..4 {
+            grid.integrate_scan(&scan, &pose).unwrap();
+        }
+        for x in [2.02, 2.5, 2.98] {
+            let cell = grid.geometry().cell_of(Point2::new(x, 0.001));
+            assert_eq!(grid.state(cell), Occupancy::Free, "x = {x}");
         }
     }
 

@@ -7,6 +7,7 @@ pub mod cellflags;
 pub mod components;
 pub mod distance;
 pub mod geometry;
+mod graze;
 pub mod grid;
 pub mod integral;
 pub mod raycast;

@@ -664,8 +664,9 @@ fn the_pacom_world_has_four_rooms() {
     ] {
         assert!(pairs.contains(&want), "{want:?} in {pairs:?}");
     }
+    // 1.1-1.2 m between the walls' centre lines, 1.0-1.1 m between their 0.1 m faces.
     for door in &map.doors {
-        assert!(close(door.width_m, 1.15, 0.15), "{door:?}");
+        assert!(close(door.width_m, 1.05, 0.1), "{door:?}");
     }
     for (name, _, share) in match_named_rooms(&world, &map) {
         assert!(share > 0.9, "{name}: {share}");
