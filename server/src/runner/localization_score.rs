@@ -88,8 +88,9 @@ pub struct LocalizationReport {
 /// Events listed in the result JSON.
 pub const MAX_REPORTED_EVENTS: usize = 50;
 
-/// World cells the walls and object outlines pass through (both cells where a wall lies on
-/// a cell edge).
+/// World cells the walls' surfaces and object outlines pass through (both cells where one
+/// lies on a cell edge). A thick wall's surfaces are its two faces and round ends, half its
+/// thickness from the centre line: the laser sees those, not the line.
 pub fn true_wall_cells(world: &World, resolution_m: f64) -> HashSet<Cell> {
     let mut cells = HashSet::new();
     let step = resolution_m / 4.0;
@@ -102,6 +103,14 @@ pub fn true_wall_cells(world: &World, resolution_m: f64) -> HashSet<Cell> {
             ]);
         }
     };
+    let circle = |mark: &mut dyn FnMut(f64, f64), x: f64, y: f64, radius: f64| {
+        let n = ((std::f64::consts::TAU * radius / step).ceil()).clamp(8.0, 1e6) as usize;
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            mark(x + radius * a.cos(), y + radius * a.sin());
+        }
+    };
+    let half = world.wall_half_thickness_m();
     for [a, b] in &world.walls {
         let length = (b[0] - a[0]).hypot(b[1] - a[1]);
         // A degenerate or absurd segment (bad input) is marked at its ends only.
@@ -110,17 +119,27 @@ pub fn true_wall_cells(world: &World, resolution_m: f64) -> HashSet<Cell> {
         } else {
             0
         };
-        for k in 0..=n {
-            let f = if n == 0 { 0.0 } else { k as f64 / n as f64 };
-            mark(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
+        let (nx, ny) = if half > 0.0 && length > 0.0 && length.is_finite() {
+            ((a[1] - b[1]) / length * half, (b[0] - a[0]) / length * half)
+        } else {
+            (0.0, 0.0)
+        };
+        for side in if half > 0.0 { [-1.0, 1.0] } else { [0.0, 0.0] } {
+            for k in 0..=n {
+                let f = if n == 0 { 0.0 } else { k as f64 / n as f64 };
+                mark(
+                    a[0] + f * (b[0] - a[0]) + side * nx,
+                    a[1] + f * (b[1] - a[1]) + side * ny,
+                );
+            }
+        }
+        if half > 0.0 {
+            circle(&mut mark, a[0], a[1], half);
+            circle(&mut mark, b[0], b[1], half);
         }
     }
     for o in &world.objects {
-        let n = ((std::f64::consts::TAU * o.radius / step).ceil()).clamp(8.0, 1e6) as usize;
-        for k in 0..n {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            mark(o.x + o.radius * a.cos(), o.y + o.radius * a.sin());
-        }
+        circle(&mut mark, o.x, o.y, o.radius);
     }
     cells
 }
@@ -181,9 +200,27 @@ mod tests {
 
     #[test]
     fn a_map_shifted_by_two_cells_misses_the_walls() {
-        let world = World::builtin("pacom").unwrap().unwrap();
+        let mut world = World::builtin("pacom").unwrap().unwrap();
+        // Thick walls: a perfect map of their faces matches.
+        assert!(world.wall_thickness_m > 0.0);
+        let exact = perfect_map_accuracy(&world, 0);
+        assert!(exact.occupied_near_true_wall > 0.999, "{exact:?}");
+        assert!(exact.true_walls_matched > 0.95, "{exact:?}");
+        // Bare walls, whose surfaces are not two cells apart as a 0.1 m wall's faces are (a
+        // shift of three cells would put one face beside the other).
+        world.wall_thickness_m = 0.0;
+        let exact = perfect_map_accuracy(&world, 0);
+        assert!(exact.occupied_near_true_wall > 0.999, "{exact:?}");
+        assert!(exact.true_walls_matched > 0.95, "{exact:?}");
+        let shifted = perfect_map_accuracy(&world, 3);
+        assert!(shifted.occupied_near_true_wall < 0.6, "{shifted:?}");
+    }
+
+    /// The accuracy of a perfect map of `world` (truth free cells free, wall cells occupied)
+    /// shifted by `shift` cells along x.
+    fn perfect_map_accuracy(world: &World, shift: i64) -> MapAccuracy {
         let res = 0.05;
-        let walls = true_wall_cells(&world, res);
+        let walls = true_wall_cells(world, res);
         let truth = world.truth_grid(res);
         // A perfect map: truth free cells free, wall cells occupied.
         let build = |shift: i64| {
@@ -217,10 +254,6 @@ mod tests {
             grid.set_from_states(&geometry, &states);
             map_accuracy(&walls, &grid)
         };
-        let exact = build(0);
-        assert!(exact.occupied_near_true_wall > 0.999, "{exact:?}");
-        assert!(exact.true_walls_matched > 0.95, "{exact:?}");
-        let shifted = build(3);
-        assert!(shifted.occupied_near_true_wall < 0.6, "{shifted:?}");
+        build(shift)
     }
 }
