@@ -1,6 +1,6 @@
-//! The engine's kernels at three map scales (`cargo bench -p engine --bench engine`):
-//! pacom (62 m²), a generated office of 40 x 30 m, and willow.json (58 x 47 m, from
-//! ../shared/maps). Each state is a real mission's, stopped part-way: one whole decision
+//! The engine's kernels at four map scales (`cargo bench -p engine --bench engine`):
+//! pacom (62 m²), a generated office of 40 x 30 m, willow.json (58 x 47 m, from
+//! ../shared/maps) and a generated floor of 60 x 50 m (3,000 m²). Each state is a real mission's, stopped part-way: one whole decision
 //! (cells, costmap, Dijkstra, sampling and scoring of 50 candidates), laser integration of one
 //! scan, one view-map update, frontier extraction, one scan matched against the map.
 
@@ -53,6 +53,68 @@ fn large_office() -> World {
     .expect("the generated office is a valid world")
 }
 
+/// A 60 x 50 m floor (3,000 m²): two 2 m corridors across it (y 15-17 and 33-35) joined by a
+/// 2 m corridor up the middle (x 29-31), rooms on both sides of each corridor through 1.2 m
+/// doors: 6 m wide along the outer walls, 5 m wide (the last 4 m) in the middle band.
+fn big_floor() -> World {
+    let mut walls = vec![vec![
+        [0.0, 0.0],
+        [60.0, 0.0],
+        [60.0, 50.0],
+        [0.0, 50.0],
+        [0.0, 0.0],
+    ]];
+    // Rooms along a door wall at `door_y`, reaching to `far_y`, between x `from` and `to`.
+    let mut rooms = |from: f64, to: f64, width: f64, door_y: f64, far_y: f64| {
+        let mut x0 = from;
+        while x0 < to - 1e-9 {
+            let x1 = (x0 + width).min(to);
+            let mid = (x0 + x1) / 2.0;
+            walls.push(vec![[x0, door_y], [mid - 0.6, door_y]]);
+            walls.push(vec![[mid + 0.6, door_y], [x1, door_y]]);
+            if x1 < to - 1e-9 {
+                walls.push(vec![[x1, door_y], [x1, far_y]]);
+            }
+            x0 = x1;
+        }
+    };
+    rooms(0.0, 60.0, 6.0, 15.0, 0.0);
+    rooms(0.0, 60.0, 6.0, 35.0, 50.0);
+    for (from, to) in [(0.0, 29.0), (31.0, 60.0)] {
+        rooms(from, to, 5.0, 17.0, 25.0);
+        rooms(from, to, 5.0, 33.0, 25.0);
+    }
+    walls.push(vec![[0.0, 25.0], [29.0, 25.0]]);
+    walls.push(vec![[31.0, 25.0], [60.0, 25.0]]);
+    walls.push(vec![[29.0, 17.0], [29.0, 33.0]]);
+    walls.push(vec![[31.0, 17.0], [31.0, 33.0]]);
+    let json = serde_json::json!({
+        "name": "big-floor",
+        "walls": walls,
+        "start": {"x": 2.0, "y": 16.0, "theta": 0.0}
+    });
+    World::from_json_str(
+        &json.to_string(),
+        std::path::Path::new("."),
+        "big-floor",
+        None,
+    )
+    .expect("the generated floor is a valid world")
+}
+
+/// Whether the bench's name filter (its first argument that is not an option) can match a
+/// bench of scenario `name`: building a scenario's state runs a mission, minutes on the big
+/// ones, so a filtered run builds only what it measures.
+fn wanted(name: &str) -> bool {
+    let Some(filter) = std::env::args().skip(1).find(|a| !a.starts_with('-')) else {
+        return true;
+    };
+    let named = |n: &str| filter.contains(n);
+    !SCENARIOS.iter().any(|n| named(n)) || named(name)
+}
+
+const SCENARIOS: [&str; 4] = ["pacom", "large-office", "willow", "big-floor"];
+
 struct State {
     name: &'static str,
     engine: Engine,
@@ -82,19 +144,27 @@ fn mission_state(name: &'static str, world: World, sim_s: f64) -> State {
     }
 }
 
+/// Simulated seconds of the big floor's mission before its state is taken.
+const BIG_FLOOR_SIM_S: f64 = 2500.0;
+
 fn kernels(c: &mut Criterion) {
     let willow_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/maps/willow.json");
-    let mut states = vec![
-        mission_state(
-            "pacom",
-            World::builtin("pacom").expect("built in").expect("valid"),
-            120.0,
-        ),
-        mission_state("large-office", large_office(), 1500.0),
-    ];
-    match World::load(std::path::Path::new(willow_path), None) {
-        Ok(w) => states.push(mission_state("willow", w, 5000.0)),
-        Err(e) => eprintln!("willow skipped: {e}"),
+    let mut states = Vec::new();
+    if wanted("pacom") {
+        let pacom = World::builtin("pacom").expect("built in").expect("valid");
+        states.push(mission_state("pacom", pacom, 120.0));
+    }
+    if wanted("large-office") {
+        states.push(mission_state("large-office", large_office(), 1500.0));
+    }
+    if wanted("willow") {
+        match World::load(std::path::Path::new(willow_path), None) {
+            Ok(w) => states.push(mission_state("willow", w, 5000.0)),
+            Err(e) => eprintln!("willow skipped: {e}"),
+        }
+    }
+    if wanted("big-floor") {
+        states.push(mission_state("big-floor", big_floor(), BIG_FLOOR_SIM_S));
     }
     for s in &states {
         let g = s.engine.grid().geometry();

@@ -145,7 +145,7 @@ impl Engine {
     /// The costmap of the current grid (opened around the robot, see `ESCAPE_RADIUS_M`) and
     /// travel distances from the robot over it: what every goal choice starts from.
     pub(super) fn prepare_travel(&mut self, pose: &Pose2) {
-        self.scratch.costmap.rebuild(&self.map.grid);
+        self.scratch.costmap.update(&self.map.grid);
         self.scratch.costmap.open_escape(
             &self.map.grid,
             pose.position(),

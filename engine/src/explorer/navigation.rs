@@ -280,7 +280,7 @@ impl Engine {
     fn replan(&mut self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
         let costmap = &mut self.scratch.costmap;
-        costmap.rebuild(&self.map.grid);
+        costmap.update(&self.map.grid);
         costmap.open_escape(
             &self.map.grid,
             pose.position(),

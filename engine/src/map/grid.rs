@@ -3,6 +3,7 @@
 use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
+use crate::map::changes::{ChangeStamp, ChangeTiles, Changed};
 use crate::map::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
 use crate::map::raycast::walk;
 
@@ -75,6 +76,10 @@ pub struct OccupancyGrid {
     hit_sums: Layer<[f32; 3]>,
     /// Bumped whenever the geometry changes, so dependent layers know to follow.
     generation: u64,
+    /// Where a cell's state ([`OccupancyGrid::classify`]) changed, for the layers derived from
+    /// the states to update only there. Log-odds changes that keep the state are not marked:
+    /// nothing derived reads them.
+    changes: ChangeTiles,
 }
 
 impl OccupancyGrid {
@@ -92,6 +97,7 @@ impl OccupancyGrid {
             scans: 0,
             hit_sums: Layer::new(geometry, [0.0; 3]),
             generation: 0,
+            changes: ChangeTiles::default(),
         }
     }
 
@@ -105,6 +111,27 @@ impl OccupancyGrid {
 
     pub fn generation(&self) -> u64 {
         self.generation
+    }
+
+    /// Where the grid stands now, for a derived layer to ask [`OccupancyGrid::changed_since`]
+    /// at its next update.
+    pub fn change_stamp(&self) -> ChangeStamp {
+        ChangeStamp {
+            generation: self.generation,
+            tick: self.changes.tick(),
+        }
+    }
+
+    /// Which cells may have changed state since `stamp` was taken: a window of them (whole
+    /// tiles), or everything when the geometry changed since.
+    pub fn changed_since(&self, stamp: &ChangeStamp) -> Changed {
+        if stamp.generation != self.generation || stamp.tick > self.changes.tick() {
+            return Changed::Everything;
+        }
+        match self.changes.since(stamp.tick) {
+            None => Changed::Nothing,
+            Some(window) => Changed::Window(window),
+        }
     }
 
     pub fn log_odds(&self) -> &[f32] {
@@ -157,6 +184,7 @@ impl OccupancyGrid {
         };
         self.log_odds.resize_to(grown);
         self.hit_sums.resize_to(grown);
+        self.changes.reset(grown.width, grown.height);
         self.generation += 1;
         Ok(())
     }
@@ -178,12 +206,18 @@ impl OccupancyGrid {
             g.cell_of(Point2::new(center.x + r, center.y + r)),
         );
         let free = self.params.log_odds_miss;
+        self.changes.begin();
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
                 let c = g.center_of([cx, cy]);
                 if (c - center).norm() <= r && self.state([cx, cy]) == Occupancy::Unknown {
                     if let Some(v) = self.log_odds.get_mut([cx, cy]) {
                         *v = free;
+                    }
+                    if self.state([cx, cy]) != Occupancy::Unknown {
+                        if let Some(i) = g.index([cx, cy]) {
+                            self.changes.mark_index(i);
+                        }
                     }
                 }
             }
@@ -239,6 +273,18 @@ impl OccupancyGrid {
         }
         self.scans += 1;
         let scan_id = self.scans;
+        let (occupied_above, free_below) =
+            (self.params.occupied_threshold, self.params.free_threshold);
+        // The states of `classify`, as numbers.
+        let state = move |lo: f32| {
+            if lo > occupied_above {
+                2u8
+            } else {
+                u8::from(lo < free_below)
+            }
+        };
+        self.changes.begin();
+        let changes = &mut self.changes;
         let cells = self.log_odds.as_mut_slice();
         let stamp = self.scan_stamp.as_mut_slice();
         let sums = self.hit_sums.as_mut_slice();
@@ -263,7 +309,11 @@ impl OccupancyGrid {
                 ];
                 if stamp[index] != scan_id {
                     stamp[index] = scan_id;
-                    cells[index] = (cells[index] + hit).clamp(lo_limit, hi_limit);
+                    let before = cells[index];
+                    cells[index] = (before + hit).clamp(lo_limit, hi_limit);
+                    if state(before) != state(cells[index]) {
+                        changes.mark_index(index);
+                    }
                 }
             }
         }
@@ -271,7 +321,11 @@ impl OccupancyGrid {
             walk(&geometry, origin, end, |index, _, _| {
                 if stamp[index] != scan_id {
                     stamp[index] = scan_id;
-                    cells[index] = (cells[index] + miss).clamp(lo_limit, hi_limit);
+                    let before = cells[index];
+                    cells[index] = (before + miss).clamp(lo_limit, hi_limit);
+                    if state(before) != state(cells[index]) {
+                        changes.mark_index(index);
+                    }
                 }
                 true
             });
@@ -284,6 +338,7 @@ impl OccupancyGrid {
         let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);
         self.log_odds.reset(*geometry);
         self.hit_sums.reset(*geometry);
+        self.changes.reset(geometry.width, geometry.height);
         for (v, s) in self.log_odds.as_mut_slice().iter_mut().zip(states) {
             *v = match s {
                 Occupancy::Free => free,

@@ -4,11 +4,14 @@
 //! components they are built with.
 
 pub mod cellflags;
+pub mod changes;
 pub mod components;
 pub mod distance;
 pub mod geometry;
 pub mod grid;
 pub mod integral;
+#[cfg(test)]
+pub(crate) mod random_scans;
 pub mod raycast;
 pub mod viewmap;
 pub mod visibility;

@@ -1,6 +1,7 @@
 //! Clearance from obstacles and what it means for a circular robot: where it may stand, where it
 //! may pass only carefully, and how much each cell costs to cross.
 
+use crate::map::changes::{CellWindow, ChangeStamp, Changed};
 use crate::map::distance::{DistanceTransform, BEYOND};
 use crate::map::geometry::GridGeometry;
 use crate::map::grid::{Occupancy, OccupancyGrid};
@@ -78,6 +79,10 @@ pub struct Costmap {
     factor_range: (f32, f32),
     /// Working memory of the distance transform, kept for the next rebuild.
     transform: DistanceTransform,
+    /// The grid as of the cells' last computation, for [`Costmap::update`].
+    synced: ChangeStamp,
+    /// Cells [`Costmap::open_escape`] changed since, which an update puts back.
+    escaped: Option<CellWindow>,
 }
 
 impl Costmap {
@@ -99,6 +104,8 @@ impl Costmap {
             factor: Vec::new(),
             factor_range: (f32::INFINITY, f32::NEG_INFINITY),
             transform: DistanceTransform::default(),
+            synced: ChangeStamp::NEVER,
+            escaped: None,
         }
     }
 
@@ -107,48 +114,110 @@ impl Costmap {
         let geometry = *grid.geometry();
         let n = geometry.len();
         self.geometry = geometry;
+        self.synced = grid.change_stamp();
+        self.escaped = None;
         self.clearance_m.resize(n, 0.0);
         self.traversal.resize(n, Traversal::Blocked);
         let (w, h) = (geometry.width, geometry.height);
         let padded = if n == 0 { 0 } else { (w + 2) * (h + 2) };
         self.factor.resize(padded, f32::INFINITY);
-        if n > 0 {
-            // The ring; the cells inside are all written below.
-            let pw = w + 2;
-            self.factor[..pw].fill(f32::INFINITY);
-            self.factor[(h + 1) * pw..].fill(f32::INFINITY);
-            for y in 1..=h {
-                self.factor[y * pw] = f32::INFINITY;
-                self.factor[y * pw + w + 1] = f32::INFINITY;
-            }
+        if n == 0 {
+            return;
         }
-        let res = geometry.resolution_m;
-        let params = self.params;
-        // Distances are exact up to one cell more than any threshold needs, so rounding can not
-        // carry a cell beyond the cap across a threshold (see `max_clearance_m`).
-        let cap_cells = (params.max_clearance_m() / res).ceil();
-        let cap_cells = if cap_cells.is_finite() && cap_cells >= 0.0 {
+        // The ring; the cells inside are all written below.
+        let pw = w + 2;
+        self.factor[..pw].fill(f32::INFINITY);
+        self.factor[(h + 1) * pw..].fill(f32::INFINITY);
+        for y in 1..=h {
+            self.factor[y * pw] = f32::INFINITY;
+            self.factor[y * pw + w + 1] = f32::INFINITY;
+        }
+        let all = CellWindow {
+            x0: 0,
+            y0: 0,
+            x1: w - 1,
+            y1: h - 1,
+        };
+        self.recompute(grid, all, all);
+    }
+
+    /// Brings the cells up to date with `grid`, the grid of the previous
+    /// [`Costmap::rebuild`] or update, recomputing only near the cells whose state changed
+    /// since (a distance transform within the largest clearance any threshold reads, around
+    /// them) and undoing [`Costmap::open_escape`]; the same cells as a rebuild, bit for bit.
+    /// Rebuilds when the grid's geometry changed.
+    pub fn update(&mut self, grid: &OccupancyGrid) {
+        let changed = if *grid.geometry() == self.geometry {
+            grid.changed_since(&self.synced)
+        } else {
+            Changed::Everything
+        };
+        let g = self.geometry;
+        let reach = self.cap_cells().min(g.width + g.height);
+        let out = match changed {
+            Changed::Everything => return self.rebuild(grid),
+            Changed::Nothing => self.escaped,
+            Changed::Window(window) => {
+                let near = window.grown(reach, g.width, g.height);
+                Some(self.escaped.map_or(near, |e| e.union(near)))
+            }
+        };
+        self.synced = grid.change_stamp();
+        self.escaped = None;
+        let Some(out) = out else { return };
+        // Every obstacle within the cap of a cell written lies in the transform's window.
+        let input = out.grown(reach, g.width, g.height);
+        self.recompute(grid, input, out);
+    }
+
+    /// Distances exact up to one cell more than any threshold needs, so rounding can not
+    /// carry a cell beyond the cap across a threshold (see `max_clearance_m`).
+    fn cap_cells(&self) -> usize {
+        let cap_cells = (self.params.max_clearance_m() / self.geometry.resolution_m).ceil();
+        if cap_cells.is_finite() && cap_cells >= 0.0 {
             cap_cells as usize + 1
         } else {
             usize::MAX
-        };
+        }
+    }
+
+    /// Recomputes the cells of `out` from the obstacles in `input`, which must hold every
+    /// cell within the cap of `out` that lies on the grid.
+    fn recompute(&mut self, grid: &OccupancyGrid, input: CellWindow, out: CellWindow) {
+        let geometry = self.geometry;
+        let w = geometry.width;
+        let res = geometry.resolution_m;
+        let params = self.params;
+        let cap_cells = self.cap_cells();
         let log_odds = grid.log_odds();
         let free = FreeCells::new(&params, res, cap_cells);
         self.factor_range = free.factor_range;
         let (clearance, traversal, factor) =
             (&mut self.clearance_m, &mut self.traversal, &mut self.factor);
+        let iw = input.width();
+        let global = |i: usize| (input.y0 + i / iw) * w + input.x0 + i % iw;
+        let (cols, from) = (out.x0..out.x1 + 1, out.x0 - input.x0);
         self.transform.run(
-            w,
-            h,
+            iw,
+            input.height(),
             cap_cells,
-            |i| grid.classify(log_odds[i]) == Occupancy::Occupied,
-            |y, squared| {
-                let row = y * w..(y + 1) * w;
-                let cells = squared
+            |i| grid.classify(log_odds[global(i)]) == Occupancy::Occupied,
+            |sy, squared| {
+                let y = input.y0 + sy;
+                if y < out.y0 || y > out.y1 {
+                    return;
+                }
+                let row = y * w + cols.start..y * w + cols.end;
+                let padded = padded_row(y, w);
+                let cells = squared[from..from + cols.len()]
                     .iter()
                     .zip(&log_odds[row.clone()])
                     .zip(&mut clearance[row.clone()])
-                    .zip(traversal[row].iter_mut().zip(&mut factor[padded_row(y, w)]));
+                    .zip(
+                        traversal[row]
+                            .iter_mut()
+                            .zip(&mut factor[padded.start + cols.start..padded.start + cols.end]),
+                    );
                 for (((&d2, &lo), c), (t, f)) in cells {
                     let cell = free.at(d2);
                     *c = cell.clearance_m;
@@ -202,6 +271,16 @@ impl Costmap {
         let r = escape_radius_m.max(robot_radius_m);
         let lo = g.cell_of(center - nalgebra::Vector2::new(r, r));
         let hi = g.cell_of(center + nalgebra::Vector2::new(r, r));
+        // What an update must put back: the box, clipped to the grid (it holds `here`).
+        let local =
+            |c: i64, origin: i64, size: usize| (c - origin).clamp(0, size as i64 - 1) as usize;
+        let boxed = CellWindow {
+            x0: local(lo[0], g.origin[0], g.width),
+            y0: local(lo[1], g.origin[1], g.height),
+            x1: local(hi[0], g.origin[0], g.width),
+            y1: local(hi[1], g.origin[1], g.height),
+        };
+        self.escaped = Some(self.escaped.map_or(boxed, |e| e.union(boxed)));
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
                 let Some(i) = g.index([cx, cy]) else { continue };
@@ -437,6 +516,48 @@ mod tests {
         assert_eq!(cm.traversal(at(4)), Traversal::Squeeze);
         assert_eq!(cm.traversal(at(5)), Traversal::Squeeze);
         assert_eq!(cm.traversal(at(3)), Traversal::Blocked);
+    }
+
+    /// Every cell of `a` and `b`, bit for bit.
+    fn assert_identical(a: &Costmap, b: &Costmap, step: usize) {
+        assert_eq!(a.geometry, b.geometry, "step {step}");
+        assert_eq!(a.traversal, b.traversal, "step {step}");
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert!(bits(&a.clearance_m) == bits(&b.clearance_m), "step {step}");
+        assert!(bits(&a.factor) == bits(&b.factor), "step {step}");
+        assert_eq!(a.factor_range, b.factor_range, "step {step}");
+    }
+
+    #[test]
+    fn incremental_update_matches_a_full_rebuild_after_random_scans() {
+        use crate::map::grid::{OccupancyGrid, OccupancyParams};
+        use crate::map::random_scans::integrate_random_scans;
+        use rand::Rng;
+        let params = CostmapParams::for_robot(0.2);
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let mut incremental = Costmap::new(params);
+        let (mut windows, mut escapes) = (0, 0);
+        integrate_random_scans(&mut grid, 18, 200, |grid, step, rng| {
+            let small = matches!(
+                grid.changed_since(&incremental.synced),
+                Changed::Window(w) if w.cells() < grid.geometry().len()
+            );
+            windows += usize::from(small);
+            incremental.update(grid);
+            let mut full = Costmap::build(grid, params);
+            assert_identical(&incremental, &full, step);
+            // The decision opens an escape around the robot; the next update undoes it.
+            if rng.random_bool(0.3) {
+                escapes += 1;
+                let at =
+                    nalgebra::Point2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+                incremental.open_escape(grid, at, 0.2, 0.6);
+                full.open_escape(grid, at, 0.2, 0.6);
+                assert_identical(&incremental, &full, step);
+            }
+        });
+        assert!(windows > 100, "only {windows} updates were windowed");
+        assert!(escapes > 20);
     }
 
     #[test]

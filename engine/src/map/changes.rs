@@ -1,0 +1,194 @@
+//! Where a layer changed, by tile, for the layers derived from it (costmap, cell flags) to
+//! update only there instead of rebuilding the whole map each decision.
+//!
+//! Each tile keeps the tick of its last change rather than a dirty bit: a layer has several
+//! consumers (and an engine is cloned for benchmarks and tools), so no one of them may clear
+//! it. A consumer keeps the [`ChangeStamp`] it last synced at and asks what changed since;
+//! synced is then simply taking a new stamp.
+
+/// Tiles are `1 << TILE_SHIFT` cells on a side: small enough that a scan's changes stay a
+/// small window, large enough that a whole-map scan of the tiles is a few thousand entries.
+const TILE_SHIFT: u32 = 4;
+
+/// A box of cells, grid-local and inclusive: `[x0, x1] x [y0, y1]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CellWindow {
+    pub x0: usize,
+    pub y0: usize,
+    pub x1: usize,
+    pub y1: usize,
+}
+
+impl CellWindow {
+    /// The smallest window holding both.
+    pub fn union(self, other: CellWindow) -> CellWindow {
+        CellWindow {
+            x0: self.x0.min(other.x0),
+            y0: self.y0.min(other.y0),
+            x1: self.x1.max(other.x1),
+            y1: self.y1.max(other.y1),
+        }
+    }
+
+    /// Grown by `cells` on every side, clipped to a `width x height` grid (which must not be
+    /// empty).
+    pub fn grown(self, cells: usize, width: usize, height: usize) -> CellWindow {
+        CellWindow {
+            x0: self.x0.saturating_sub(cells),
+            y0: self.y0.saturating_sub(cells),
+            x1: self.x1.saturating_add(cells).min(width - 1),
+            y1: self.y1.saturating_add(cells).min(height - 1),
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.x1 - self.x0 + 1
+    }
+
+    pub fn height(&self) -> usize {
+        self.y1 - self.y0 + 1
+    }
+
+    pub fn cells(&self) -> usize {
+        self.width() * self.height()
+    }
+}
+
+/// When a consumer last synced with a layer: the layer's geometry generation and its change
+/// tick then.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChangeStamp {
+    pub generation: u64,
+    pub tick: u64,
+}
+
+impl ChangeStamp {
+    /// A stamp no layer ever matches: its first sync is a full rebuild.
+    pub const NEVER: ChangeStamp = ChangeStamp {
+        generation: u64::MAX,
+        tick: 0,
+    };
+}
+
+/// What changed since a [`ChangeStamp`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Changed {
+    Nothing,
+    /// Only cells inside this window.
+    Window(CellWindow),
+    /// The geometry (or the stamp is another layer's): rebuild everything.
+    Everything,
+}
+
+/// Per tile, the tick of its latest change.
+#[derive(Debug, Clone, Default)]
+pub struct ChangeTiles {
+    width: usize,
+    height: usize,
+    tiles_x: usize,
+    tick: u64,
+    stamps: Vec<u64>,
+}
+
+impl ChangeTiles {
+    /// Forgets every change, for a grid of `width x height` cells (after a geometry change,
+    /// which consumers see through the generation).
+    pub fn reset(&mut self, width: usize, height: usize) {
+        self.width = width;
+        self.height = height;
+        self.tiles_x = width.div_ceil(1 << TILE_SHIFT);
+        let tiles_y = height.div_ceil(1 << TILE_SHIFT);
+        self.stamps.clear();
+        self.stamps.resize(self.tiles_x * tiles_y, 0);
+    }
+
+    /// Starts a new batch of changes (one scan, one footprint): the marks that follow are
+    /// newer than any stamp taken before.
+    pub fn begin(&mut self) {
+        self.tick += 1;
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// The cell at dense row-major `index` changed.
+    #[inline]
+    pub fn mark_index(&mut self, index: usize) {
+        let (x, y) = (index % self.width, index / self.width);
+        self.stamps[(y >> TILE_SHIFT) * self.tiles_x + (x >> TILE_SHIFT)] = self.tick;
+    }
+
+    /// The cells of tiles changed after `tick`, as one window; `None` when none did.
+    pub fn since(&self, tick: u64) -> Option<CellWindow> {
+        let mut window: Option<CellWindow> = None;
+        for (t, _) in self.stamps.iter().enumerate().filter(|(_, &s)| s > tick) {
+            let (tx, ty) = (t % self.tiles_x, t / self.tiles_x);
+            let tile = CellWindow {
+                x0: tx << TILE_SHIFT,
+                y0: ty << TILE_SHIFT,
+                x1: (((tx + 1) << TILE_SHIFT) - 1).min(self.width - 1),
+                y1: (((ty + 1) << TILE_SHIFT) - 1).min(self.height - 1),
+            };
+            window = Some(window.map_or(tile, |w| w.union(tile)));
+        }
+        window
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn changes_are_reported_by_tile_after_the_stamp_only() {
+        let mut tiles = ChangeTiles::default();
+        tiles.reset(40, 20);
+        assert_eq!(tiles.since(0), None);
+        tiles.begin();
+        tiles.mark_index(5 * 40 + 3);
+        let first = tiles.tick();
+        assert_eq!(
+            tiles.since(0),
+            Some(CellWindow {
+                x0: 0,
+                y0: 0,
+                x1: 15,
+                y1: 15
+            })
+        );
+        assert_eq!(tiles.since(first), None);
+        tiles.begin();
+        tiles.mark_index(19 * 40 + 39);
+        assert_eq!(
+            tiles.since(first),
+            Some(CellWindow {
+                x0: 32,
+                y0: 16,
+                x1: 39,
+                y1: 19
+            }),
+            "the last tiles are clipped to the grid"
+        );
+        assert_eq!(tiles.since(0).map(|w| w.cells()), Some(40 * 20));
+    }
+
+    #[test]
+    fn a_grown_window_stays_on_the_grid() {
+        let w = CellWindow {
+            x0: 2,
+            y0: 5,
+            x1: 7,
+            y1: 8,
+        };
+        assert_eq!(
+            w.grown(4, 10, 10),
+            CellWindow {
+                x0: 0,
+                y0: 1,
+                x1: 9,
+                y1: 9
+            }
+        );
+    }
+}
