@@ -11,7 +11,25 @@ use std::collections::{BTreeMap, BinaryHeap};
 
 use crate::planning::costmap::{padded_index, Costmap};
 
-const NO_OWNER: u32 = u32::MAX;
+/// A cell's owner before any source reached it.
+const NO_OWNER: u32 = 0x7fff_ffff;
+/// Set in a slot's owner once the cell is settled.
+const SETTLED: u32 = 0x8000_0000;
+
+/// What the pass knows of one cell, together: a step reads and writes a neighbour's cost,
+/// owner and settledness at once, and on a large map each separate array was a cache miss
+/// of its own (this pass is memory-bound).
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    cost_m: f32,
+    /// The node that reached the cell first ([`NO_OWNER`] before), and [`SETTLED`].
+    owner: u32,
+}
+
+const UNREACHED: Slot = Slot {
+    cost_m: f32::INFINITY,
+    owner: NO_OWNER,
+};
 
 /// How far (in cells) a region without a passable cell looks for one around it: frontier
 /// cells along a wall lie inside the inflation.
@@ -24,9 +42,7 @@ pub struct RegionDistances {
     /// `nodes * nodes`, metres, infinite when not connected.
     distance_m: Vec<f32>,
     // Working memory, kept for the next computation.
-    cost_m: Vec<f32>,
-    owner: Vec<u32>,
-    settled: Vec<bool>,
+    slots: Vec<Slot>,
     heap: BinaryHeap<Reverse<(u32, u32)>>,
 }
 
@@ -46,17 +62,15 @@ impl RegionDistances {
         let factor = costmap.padded_factors();
         let pw = g.width + 2;
         self.nodes = regions.len() + 1;
-        self.cost_m.clear();
-        self.cost_m.resize(factor.len(), f32::INFINITY);
-        self.owner.clear();
-        self.owner.resize(factor.len(), NO_OWNER);
-        self.settled.clear();
-        self.settled.resize(factor.len(), false);
+        self.slots.clear();
+        self.slots.resize(factor.len(), UNREACHED);
         self.heap.clear();
         let mut seed = |p: usize, node: u32, heap: &mut BinaryHeap<Reverse<(u32, u32)>>| {
-            if factor[p].is_finite() && self.owner[p] == NO_OWNER {
-                self.cost_m[p] = 0.0;
-                self.owner[p] = node;
+            if factor[p].is_finite() && self.slots[p].owner == NO_OWNER {
+                self.slots[p] = Slot {
+                    cost_m: 0.0,
+                    owner: node,
+                };
                 heap.push(Reverse((0, p as u32)));
             }
         };
@@ -81,11 +95,12 @@ impl RegionDistances {
         let mut edges: BTreeMap<(u32, u32), f32> = BTreeMap::new();
         while let Some(Reverse((bits, p))) = heap.pop() {
             let (cost, i) = (f32::from_bits(bits), p as usize);
-            if self.settled[i] || cost > self.cost_m[i] {
+            let slot = self.slots[i];
+            if slot.owner & SETTLED != 0 || cost > slot.cost_m {
                 continue;
             }
-            self.settled[i] = true;
-            let me = self.owner[i];
+            self.slots[i].owner |= SETTLED;
+            let me = slot.owner;
             let here = f64::from(factor[i]).min(tight);
             for (j, length) in neighbours(i, pw) {
                 let f = factor[j];
@@ -93,20 +108,23 @@ impl RegionDistances {
                     continue;
                 }
                 let step = (0.5 * length * res * (here + f64::from(f))) as f32;
-                if self.settled[j] {
-                    let other = self.owner[j];
+                let there = self.slots[j];
+                if there.owner & SETTLED != 0 {
+                    let other = there.owner & !SETTLED;
                     if other != me {
                         let pair = (me.min(other), me.max(other));
-                        let d = cost + step + self.cost_m[j];
+                        let d = cost + step + there.cost_m;
                         let e = edges.entry(pair).or_insert(f32::INFINITY);
                         *e = e.min(d);
                     }
                     continue;
                 }
                 let next = cost + step;
-                if next < self.cost_m[j] {
-                    self.cost_m[j] = next;
-                    self.owner[j] = me;
+                if next < there.cost_m {
+                    self.slots[j] = Slot {
+                        cost_m: next,
+                        owner: me,
+                    };
                     heap.push(Reverse((next.to_bits(), j as u32)));
                 }
             }
