@@ -1,8 +1,10 @@
 //! The engine's kernels at four map scales (`cargo bench -p engine --bench engine`):
 //! pacom (62 m²), a generated office of 40 x 30 m, willow.json (58 x 47 m, from
-//! ../shared/maps) and a generated floor of 60 x 50 m (3,000 m²). Each state is a real mission's, stopped part-way: one whole decision
-//! (cells, costmap, Dijkstra, sampling and scoring of 50 candidates), laser integration of one
-//! scan, one view-map update, frontier extraction, one scan matched against the map.
+//! ../shared/maps) and a generated floor of 60 x 50 m (3,000 m²). Each state is a real
+//! mission's, stopped part-way: one whole decision (cells, costmap, Dijkstra, sampling and
+//! scoring of 50 candidates), the costmap after one more scan rebuilt and updated, laser
+//! integration of one scan, one view-map update, frontier extraction, one scan matched against
+//! the map. A name filter builds only the states it names (`-- big-floor/decision`).
 
 // A benchmark: a failed expectation in its setup is a failed run.
 #![allow(clippy::expect_used)]
@@ -15,6 +17,7 @@ mod sim_mission;
 use drivers::{CameraState, LaserScan, SensorFrame, World};
 use engine::decision::frontier::find_frontiers;
 use engine::localization::ScanMatcher;
+use engine::planning::costmap::{Costmap, CostmapParams};
 use engine::{Engine, Strategy, ViewMap};
 use sim_mission::SimMission;
 
@@ -173,6 +176,34 @@ fn kernels(c: &mut Criterion) {
             b.iter_batched(
                 || s.engine.clone(),
                 |mut e| black_box(e.decide_once()),
+                BatchSize::LargeInput,
+            )
+        });
+        // The costmap after one more scan, rebuilt and updated (only near what the scan
+        // changed), in the same conditions: what `Costmap::update` saves a decision.
+        let params = CostmapParams::for_robot(drivers::RobotSpec::default().radius_m);
+        let synced = Costmap::build(s.engine.grid(), params);
+        let mut scanned = s.engine.grid().clone();
+        scanned
+            .integrate_scan(&s.scan, &s.scan.pose_in_odom)
+            .expect("the scan fits the grid");
+        c.bench_function(&format!("{}/costmap_rebuild", s.name), |b| {
+            b.iter_batched(
+                || synced.clone(),
+                |mut costmap| {
+                    costmap.rebuild(&scanned);
+                    black_box(costmap)
+                },
+                BatchSize::LargeInput,
+            )
+        });
+        c.bench_function(&format!("{}/costmap_update", s.name), |b| {
+            b.iter_batched(
+                || synced.clone(),
+                |mut costmap| {
+                    costmap.update(&scanned);
+                    black_box(costmap)
+                },
                 BatchSize::LargeInput,
             )
         });

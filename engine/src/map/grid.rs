@@ -411,6 +411,41 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn state_changes_are_recorded_where_they_happen_and_same_state_updates_are_not() {
+        use crate::map::changes::Changed;
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let scan = scan_from(0.0, 0.0, vec![1.2]);
+        let pose = Pose2::new(0.02, 0.02, 0.0);
+        grid.integrate_scan(&scan, &pose).unwrap();
+        let first = grid.change_stamp();
+        // The same beam again: the cells' log-odds move on, their states do not.
+        grid.integrate_scan(&scan, &pose).unwrap();
+        assert_eq!(grid.changed_since(&first), Changed::Nothing);
+        let second = grid.change_stamp();
+        // Something appears on the beam's way: only its tile changed.
+        for _ in 0..2 {
+            grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &pose)
+                .unwrap();
+        }
+        let g = *grid.geometry();
+        let wall = g.cell_of(nalgebra::Point2::new(1.02, 0.02));
+        assert_eq!(grid.state(wall), Occupancy::Occupied);
+        let Changed::Window(w) = grid.changed_since(&second) else {
+            panic!("a window changed");
+        };
+        let (x, y) = (
+            (wall[0] - g.origin[0]) as usize,
+            (wall[1] - g.origin[1]) as usize,
+        );
+        assert!(w.x0 <= x && x <= w.x1 && w.y0 <= y && y <= w.y1);
+        assert!(w.cells() < g.len(), "{w:?} is not the whole grid");
+        // Growing the grid changes everything.
+        grid.integrate_scan(&scan, &Pose2::new(-3.0, -3.0, 0.0))
+            .unwrap();
+        assert_eq!(grid.changed_since(&second), Changed::Everything);
+    }
+
+    #[test]
     fn a_beam_frees_its_path_and_marks_its_hit() {
         let mut grid = OccupancyGrid::new(OccupancyParams::default());
         let scan = scan_from(0.0, 0.0, vec![1.0]);
