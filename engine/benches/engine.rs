@@ -183,10 +183,16 @@ fn kernels(c: &mut Criterion) {
         // changed), in the same conditions: what `Costmap::update` saves a decision.
         let params = CostmapParams::for_robot(drivers::RobotSpec::default().radius_m);
         let synced = Costmap::build(s.engine.grid(), params);
+        // At the corrected pose, as the engine integrates it (the odometry pose has drifted:
+        // the scan would draw new walls across the map, and might grow the grid).
         let mut scanned = s.engine.grid().clone();
+        let corrected = s.engine.localization().pose_in_map(&s.scan.pose_in_odom);
         scanned
-            .integrate_scan(&s.scan, &s.scan.pose_in_odom)
+            .integrate_scan(&s.scan, &corrected)
             .expect("the scan fits the grid");
+        if scanned.geometry() != s.engine.grid().geometry() {
+            eprintln!("{}: the scan grew the grid; the update rebuilds", s.name);
+        }
         c.bench_function(&format!("{}/costmap_rebuild", s.name), |b| {
             b.iter_batched(
                 || synced.clone(),
