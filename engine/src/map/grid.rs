@@ -3,6 +3,7 @@
 use drivers::{LaserScan, Pose2};
 use nalgebra::Point2;
 
+use crate::map::changes::{ChangeStamp, ChangeTiles, Changed};
 use crate::map::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
 use crate::map::graze::only_grazes;
 use crate::map::raycast::walk;
@@ -76,6 +77,10 @@ pub struct OccupancyGrid {
     hit_sums: Layer<[f32; 3]>,
     /// Bumped whenever the geometry changes, so dependent layers know to follow.
     generation: u64,
+    /// Where a cell's state ([`OccupancyGrid::classify`]) changed, for the layers derived from
+    /// the states to update only there. Log-odds changes that keep the state are not marked:
+    /// nothing derived reads them.
+    changes: ChangeTiles,
 }
 
 impl OccupancyGrid {
@@ -93,6 +98,7 @@ impl OccupancyGrid {
             scans: 0,
             hit_sums: Layer::new(geometry, [0.0; 3]),
             generation: 0,
+            changes: ChangeTiles::default(),
         }
     }
 
@@ -106,6 +112,27 @@ impl OccupancyGrid {
 
     pub fn generation(&self) -> u64 {
         self.generation
+    }
+
+    /// Where the grid stands now, for a derived layer to ask [`OccupancyGrid::changed_since`]
+    /// at its next update.
+    pub fn change_stamp(&self) -> ChangeStamp {
+        ChangeStamp {
+            generation: self.generation,
+            tick: self.changes.tick(),
+        }
+    }
+
+    /// Which cells may have changed state since `stamp` was taken: a window of them (whole
+    /// tiles), or everything when the geometry changed since.
+    pub fn changed_since(&self, stamp: &ChangeStamp) -> Changed {
+        if stamp.generation != self.generation || stamp.tick > self.changes.tick() {
+            return Changed::Everything;
+        }
+        match self.changes.since(stamp.tick) {
+            None => Changed::Nothing,
+            Some(window) => Changed::Window(window),
+        }
     }
 
     pub fn log_odds(&self) -> &[f32] {
@@ -158,6 +185,7 @@ impl OccupancyGrid {
         };
         self.log_odds.resize_to(grown);
         self.hit_sums.resize_to(grown);
+        self.changes.reset(grown.width, grown.height);
         self.generation += 1;
         Ok(())
     }
@@ -179,12 +207,18 @@ impl OccupancyGrid {
             g.cell_of(Point2::new(center.x + r, center.y + r)),
         );
         let free = self.params.log_odds_miss;
+        self.changes.begin();
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
                 let c = g.center_of([cx, cy]);
                 if (c - center).norm() <= r && self.state([cx, cy]) == Occupancy::Unknown {
                     if let Some(v) = self.log_odds.get_mut([cx, cy]) {
                         *v = free;
+                    }
+                    if self.state([cx, cy]) != Occupancy::Unknown {
+                        if let Some(i) = g.index([cx, cy]) {
+                            self.changes.mark_index(i);
+                        }
                     }
                 }
             }
@@ -240,6 +274,18 @@ impl OccupancyGrid {
         }
         self.scans += 1;
         let scan_id = self.scans;
+        let (occupied_above, free_below) =
+            (self.params.occupied_threshold, self.params.free_threshold);
+        // The states of `classify`, as numbers.
+        let state = move |lo: f32| {
+            if lo > occupied_above {
+                2u8
+            } else {
+                u8::from(lo < free_below)
+            }
+        };
+        self.changes.begin();
+        let changes = &mut self.changes;
         let cells = self.log_odds.as_mut_slice();
         let stamp = self.scan_stamp.as_mut_slice();
         let sums = self.hit_sums.as_mut_slice();
@@ -264,7 +310,11 @@ impl OccupancyGrid {
                 ];
                 if stamp[index] != scan_id {
                     stamp[index] = scan_id;
-                    cells[index] = (cells[index] + hit).clamp(lo_limit, hi_limit);
+                    let before = cells[index];
+                    cells[index] = (before + hit).clamp(lo_limit, hi_limit);
+                    if state(before) != state(cells[index]) {
+                        changes.mark_index(index);
+                    }
                 }
             }
         }
@@ -281,7 +331,11 @@ impl OccupancyGrid {
                         return true;
                     }
                     stamp[index] = scan_id;
-                    cells[index] = (cells[index] + miss).clamp(lo_limit, hi_limit);
+                    let before = cells[index];
+                    cells[index] = (before + miss).clamp(lo_limit, hi_limit);
+                    if state(before) != state(cells[index]) {
+                        changes.mark_index(index);
+                    }
                 }
                 true
             });
@@ -294,6 +348,7 @@ impl OccupancyGrid {
         let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);
         self.log_odds.reset(*geometry);
         self.hit_sums.reset(*geometry);
+        self.changes.reset(geometry.width, geometry.height);
         for (v, s) in self.log_odds.as_mut_slice().iter_mut().zip(states) {
             *v = match s {
                 Occupancy::Free => free,
@@ -363,6 +418,41 @@ pub(crate) mod tests {
             range_max_m: 8.0,
             ranges_m: ranges,
         }
+    }
+
+    #[test]
+    fn state_changes_are_recorded_where_they_happen_and_same_state_updates_are_not() {
+        use crate::map::changes::Changed;
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let scan = scan_from(0.0, 0.0, vec![1.2]);
+        let pose = Pose2::new(0.02, 0.02, 0.0);
+        grid.integrate_scan(&scan, &pose).unwrap();
+        let first = grid.change_stamp();
+        // The same beam again: the cells' log-odds move on, their states do not.
+        grid.integrate_scan(&scan, &pose).unwrap();
+        assert_eq!(grid.changed_since(&first), Changed::Nothing);
+        let second = grid.change_stamp();
+        // Something appears on the beam's way: only its tile changed.
+        for _ in 0..2 {
+            grid.integrate_scan(&scan_from(0.0, 0.0, vec![1.0]), &pose)
+                .unwrap();
+        }
+        let g = *grid.geometry();
+        let wall = g.cell_of(nalgebra::Point2::new(1.02, 0.02));
+        assert_eq!(grid.state(wall), Occupancy::Occupied);
+        let Changed::Window(w) = grid.changed_since(&second) else {
+            panic!("a window changed");
+        };
+        let (x, y) = (
+            (wall[0] - g.origin[0]) as usize,
+            (wall[1] - g.origin[1]) as usize,
+        );
+        assert!(w.x0 <= x && x <= w.x1 && w.y0 <= y && y <= w.y1);
+        assert!(w.cells() < g.len(), "{w:?} is not the whole grid");
+        // Growing the grid changes everything.
+        grid.integrate_scan(&scan, &Pose2::new(-3.0, -3.0, 0.0))
+            .unwrap();
+        assert_eq!(grid.changed_since(&second), Changed::Everything);
     }
 
     #[test]

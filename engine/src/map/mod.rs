@@ -4,12 +4,15 @@
 //! components they are built with.
 
 pub mod cellflags;
+pub mod changes;
 pub mod components;
 pub mod distance;
 pub mod geometry;
 mod graze;
 pub mod grid;
 pub mod integral;
+#[cfg(test)]
+pub(crate) mod random_scans;
 pub mod raycast;
 pub mod viewmap;
 pub mod visibility;
