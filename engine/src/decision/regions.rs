@@ -60,10 +60,7 @@ pub fn split_by_tiles(
             // Within the tile, the piece may fall apart: two rooms' unseen floor joined only
             // through a door outside the tile. Each part is a region of its own.
             cells.sort_unstable();
-            let mut set = Piece {
-                taken: vec![false; cells.len()],
-                cells: &cells,
-            };
+            let mut set = Piece::new(geometry.width, &cells);
             let parts = components_of(geometry, cells.iter().copied(), &mut set, min_cells.max(1));
             out.extend(parts.into_iter().map(|area| WorkRegion {
                 key: RegionKey { kind, tile },
@@ -73,21 +70,48 @@ pub fn split_by_tiles(
     }
 }
 
-/// The cells of one piece (sorted), for labelling its connected parts.
-struct Piece<'a> {
-    cells: &'a [usize],
-    taken: Vec<bool>,
+/// The cells of one piece as a mask over their bounding box, for labelling its connected
+/// parts: a lookup per neighbour, whatever the piece's size.
+struct Piece {
+    grid_width: usize,
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+    /// In the piece and not yet taken.
+    open: Vec<bool>,
 }
 
-impl Labelling for Piece<'_> {
-    fn take(&mut self, index: usize) -> bool {
-        match self.cells.binary_search(&index) {
-            Ok(k) if !self.taken[k] => {
-                self.taken[k] = true;
-                true
-            }
-            _ => false,
+impl Piece {
+    fn new(grid_width: usize, cells: &[usize]) -> Self {
+        let xs = cells.iter().map(|&i| i % grid_width);
+        let ys = cells.iter().map(|&i| i / grid_width);
+        let (x0, x1) = (xs.clone().min().unwrap_or(0), xs.max().unwrap_or(0));
+        let (y0, y1) = (ys.clone().min().unwrap_or(0), ys.max().unwrap_or(0));
+        let (width, height) = (x1 + 1 - x0, y1 + 1 - y0);
+        let mut open = vec![false; width * height];
+        for &i in cells {
+            open[(i / grid_width - y0) * width + i % grid_width - x0] = true;
         }
+        Self {
+            grid_width,
+            x0,
+            y0,
+            width,
+            height,
+            open,
+        }
+    }
+}
+
+impl Labelling for Piece {
+    fn take(&mut self, index: usize) -> bool {
+        let (x, y) = (index % self.grid_width, index / self.grid_width);
+        if x < self.x0 || y < self.y0 || x - self.x0 >= self.width || y - self.y0 >= self.height {
+            return false;
+        }
+        let k = (y - self.y0) * self.width + x - self.x0;
+        std::mem::replace(&mut self.open[k], false)
     }
 }
 

@@ -156,6 +156,8 @@ impl Engine {
                 now_s: 0.0,
                 pan_rad: 0.0,
                 clear_ahead_m: f64::INFINITY,
+                scan_target_rad: 0.0,
+                scan_started_s: f64::NEG_INFINITY,
                 path_check_needed: false,
             },
             state: State::Starting,
@@ -432,7 +434,17 @@ impl Engine {
                 self.spin(pose.theta, turned, started_s, &pose)
             }
             State::Starting | State::Deciding => self.decide_and_go(&pose),
-            State::Navigating(nav) => self.navigate(nav, &pose),
+            State::Navigating(nav) => {
+                let (state, mut commands) = self.navigate(nav, &pose);
+                if let State::Navigating(Navigation {
+                    purpose: Purpose::Explore(_),
+                    ..
+                }) = state
+                {
+                    commands.extend(self.look_while_driving());
+                }
+                (state, commands)
+            }
             State::Sweeping(sweep) => self.sweep(sweep, &pose),
             State::Looking(look) => self.look(look, &pose),
             State::Finished(o) => (State::Finished(o), Vec::new()),

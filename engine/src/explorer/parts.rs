@@ -86,6 +86,10 @@ pub(super) struct Now {
     /// Free distance in front of the footprint along the robot's heading, from the latest scan.
     pub(super) clear_ahead_m: f64,
     pub(super) path_check_needed: bool,
+    /// The pan the head scans towards while the robot drives (`SweepPolicy::WhereGaining`),
+    /// and since when.
+    pub(super) scan_target_rad: f64,
+    pub(super) scan_started_s: f64,
 }
 
 /// What the mission has done so far: its goals, visits, trajectory and counts.

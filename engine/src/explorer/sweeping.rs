@@ -77,6 +77,31 @@ impl Engine {
         )
     }
 
+    /// Under `where-gaining`, the head scans side to side while the robot drives to an
+    /// exploration goal: the camera sees both sides of a corridor and into the rooms it
+    /// passes, so fewer goals need a sweep. A pan command when the head reaches one end (or
+    /// has taken twice its nominal time, a head that never gets there must not stop it).
+    pub(super) fn look_while_driving(&mut self) -> Option<ActuatorCommand> {
+        if self.setup.config.sweep_policy() != SweepPolicy::WhereGaining {
+            return None;
+        }
+        let camera = &self.setup.spec.camera;
+        let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
+        let there = (self.now.pan_rad - self.now.scan_target_rad).abs() < 0.05;
+        let late = self.now.now_s - self.now.scan_started_s > 2.0 * nominal_s + 1.0;
+        if !(there || late) {
+            return None;
+        }
+        let next = if self.now.scan_target_rad >= 0.0 {
+            camera.pan_min_rad
+        } else {
+            camera.pan_max_rad
+        };
+        self.now.scan_target_rad = next;
+        self.now.scan_started_s = self.now.now_s;
+        Some(ActuatorCommand::Pan { pan_rad: next })
+    }
+
     /// The part of the pan range that still shows unseen floor from where the robot stands,
     /// on the cells as they are now; `None` when no part is worth the time.
     fn gaining_pans(&mut self, goal_index: usize) -> Option<[f64; 2]> {

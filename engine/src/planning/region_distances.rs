@@ -9,7 +9,7 @@
 //! per region.
 
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::BinaryHeap;
 
 use nalgebra::Point2;
 
@@ -30,7 +30,6 @@ pub struct RegionDistances {
     // Working memory, kept for the next computation.
     cost_m: Vec<f32>,
     owner: Vec<u32>,
-    settled: Vec<bool>,
     heap: BinaryHeap<Reverse<(u32, u32)>>,
 }
 
@@ -55,11 +54,9 @@ impl RegionDistances {
         self.cost_m.resize(factor.len(), f32::INFINITY);
         self.owner.clear();
         self.owner.resize(factor.len(), NO_OWNER);
-        self.settled.clear();
-        self.settled.resize(factor.len(), false);
         let mut heap = std::mem::take(&mut self.heap);
         heap.clear();
-        let mut edges: BTreeMap<(u32, u32), f32> = BTreeMap::new();
+        let mut edges: Vec<(u32, u32, f32)> = Vec::new();
         let sources = std::iter::once(Some(robot)).chain(viewpoints.iter().copied());
         for (node, cell) in sources.enumerate() {
             let Some(i) = cell.filter(|&i| i < g.len()) else {
@@ -76,38 +73,22 @@ impl RegionDistances {
                     heap.push(Reverse((0, p as u32)));
                 }
                 // Two viewpoints on one cell: the first keeps it, the second is joined to it.
-                first => {
-                    edges.insert((first.min(node), first.max(node)), 0.0);
-                }
+                first => edges.push((first.min(node), first.max(node), 0.0)),
             }
         }
-        let res = g.resolution_m;
-        let tight = costmap.params().tight_factor;
+        let step = Steps {
+            straight: 0.5 * g.resolution_m,
+            diagonal: 0.5 * std::f64::consts::SQRT_2 * g.resolution_m,
+            tight: costmap.params().tight_factor,
+        };
         while let Some(Reverse((bits, p))) = heap.pop() {
             let (cost, i) = (f32::from_bits(bits), p as usize);
-            if self.settled[i] || cost > self.cost_m[i] {
+            if cost > self.cost_m[i] {
                 continue;
             }
-            self.settled[i] = true;
             let me = self.owner[i];
-            let here = f64::from(factor[i]).min(tight);
-            for (j, length) in neighbours(i, pw) {
-                let f = factor[j];
-                if !f.is_finite() || (length > 1.0 && !corner_free(factor, i, j, pw)) {
-                    continue;
-                }
-                let step = (0.5 * length * res * (here + f64::from(f))) as f32;
-                if self.settled[j] {
-                    let other = self.owner[j];
-                    if other != me {
-                        let pair = (me.min(other), me.max(other));
-                        let d = cost + step + self.cost_m[j];
-                        let e = edges.entry(pair).or_insert(f32::INFINITY);
-                        *e = e.min(d);
-                    }
-                    continue;
-                }
-                let next = cost + step;
+            for (j, length) in passable_neighbours(factor, i, pw) {
+                let next = cost + step.cost(length, factor[i], factor[j]);
                 if next < self.cost_m[j] {
                     self.cost_m[j] = next;
                     self.owner[j] = me;
@@ -116,14 +97,31 @@ impl RegionDistances {
             }
         }
         self.heap = heap;
+        // Where two territories meet, with every cost final: the cheapest crossing per pair.
+        for i in 0..factor.len() {
+            let me = self.owner[i];
+            if me == NO_OWNER {
+                continue;
+            }
+            for (j, length) in passable_neighbours(factor, i, pw) {
+                let other = self.owner[j];
+                if other != me && other != NO_OWNER {
+                    let d =
+                        self.cost_m[i] + step.cost(length, factor[i], factor[j]) + self.cost_m[j];
+                    edges.push((me.min(other), me.max(other), d));
+                }
+            }
+        }
+        edges.sort_unstable_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+        edges.dedup_by(|later, first| (later.0, later.1) == (first.0, first.1));
         self.all_pairs(&edges);
     }
 
     /// Shortest paths over the owners' graph, from every node.
-    fn all_pairs(&mut self, edges: &BTreeMap<(u32, u32), f32>) {
+    fn all_pairs(&mut self, edges: &[(u32, u32, f32)]) {
         let n = self.nodes;
         let mut adjacency: Vec<Vec<(usize, f32)>> = vec![Vec::new(); n];
-        for (&(a, b), &d) in edges {
+        for &(a, b, d) in edges {
             adjacency[a as usize].push((b as usize, d));
             adjacency[b as usize].push((a as usize, d));
         }
@@ -151,27 +149,51 @@ impl RegionDistances {
     }
 }
 
-/// The 8 neighbours of padded index `i` and their step lengths in cells. Grid cells are never
-/// on the padding ring, so all of them are in the slice.
-fn neighbours(i: usize, pw: usize) -> [(usize, f64); 8] {
-    let d = std::f64::consts::SQRT_2;
-    [
-        (i + 1, 1.0),
-        (i - 1, 1.0),
-        (i + pw, 1.0),
-        (i - pw, 1.0),
-        (i + pw + 1, d),
-        (i + pw - 1, d),
-        (i - pw + 1, d),
-        (i - pw - 1, d),
-    ]
+/// What a step costs: its length times the mean of its two cells' factors, the cell left
+/// counting at most `tight` (as the travel map counts it).
+struct Steps {
+    straight: f64,
+    diagonal: f64,
+    tight: f64,
 }
 
-/// A diagonal step needs both cells beside it passable: no cutting corners.
-fn corner_free(factor: &[f32], i: usize, j: usize, pw: usize) -> bool {
-    let (xi, yi) = (i % pw, i / pw);
-    let (xj, yj) = (j % pw, j / pw);
-    factor[yi * pw + xj].is_finite() && factor[yj * pw + xi].is_finite()
+impl Steps {
+    #[inline]
+    fn cost(&self, diagonal: bool, from: f32, to: f32) -> f32 {
+        let half_length = if diagonal {
+            self.diagonal
+        } else {
+            self.straight
+        };
+        (half_length * (f64::from(from).min(self.tight) + f64::from(to))) as f32
+    }
+}
+
+/// The passable 8-neighbours of padded index `i` (grid cells are never on the padding ring, so
+/// all of them are in the slice), and whether the step is diagonal; a diagonal step needs
+/// both cells beside it passable: no cutting corners.
+#[inline]
+fn passable_neighbours(
+    factor: &[f32],
+    i: usize,
+    pw: usize,
+) -> impl Iterator<Item = (usize, bool)> + '_ {
+    let (e, w, n, s) = (i + 1, i - 1, i + pw, i - pw);
+    let ok = |j: usize| factor[j].is_finite();
+    let (oe, ow, on, os) = (ok(e), ok(w), ok(n), ok(s));
+    [
+        (e, false, oe),
+        (w, false, ow),
+        (n, false, on),
+        (s, false, os),
+        (n + 1, true, oe && on && ok(n + 1)),
+        (n - 1, true, ow && on && ok(n - 1)),
+        (s + 1, true, oe && os && ok(s + 1)),
+        (s - 1, true, ow && os && ok(s - 1)),
+    ]
+    .into_iter()
+    .filter(|&(_, _, passable)| passable)
+    .map(|(j, diagonal, _)| (j, diagonal))
 }
 
 /// The cell a region is reached at: its passable cell nearest its centroid, or, when it has
