@@ -174,6 +174,8 @@ pub struct TourParams {
     /// A sweep is made where its sectors together would show at least this much unseen
     /// floor, each gaining sector a quarter of it.
     pub sweep_min_gain_m2: f64,
+    /// Candidates nearer than this by path are not goals: the robot stands there already.
+    pub min_hop_m: f64,
 }
 
 impl Default for TourParams {
@@ -184,6 +186,7 @@ impl Default for TourParams {
             min_frontier_cells: 6,
             lookahead_stops: 3,
             sweep_min_gain_m2: 0.4,
+            min_hop_m: 0.5,
         }
     }
 }
@@ -194,6 +197,7 @@ impl TourParams {
             ("tour.tile_m", self.tile_m),
             ("tour.min_unseen_m2", self.min_unseen_m2),
             ("tour.sweep_min_gain_m2", self.sweep_min_gain_m2),
+            ("tour.min_hop_m", self.min_hop_m),
         ] {
             if !v.is_finite() || !(0.0..=1e4).contains(&v) {
                 return Err(format!("{name} must be a number in [0, 10000], got {v}"));

@@ -11,7 +11,7 @@ use super::Engine;
 use crate::config::Weights;
 use crate::decision::gain::GainEvaluator;
 use crate::decision::regions::{split_by_tiles, WorkKind, WorkRegion};
-use crate::decision::sampling::{Sampler, Target};
+use crate::decision::sampling::{SampledPose, Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::path::Path;
@@ -117,8 +117,15 @@ impl Engine {
         // A sample a few metres away but far by path (behind a wall) is not near.
         let mut local = sampler.local(pose, config.local_radius_m, n.div_ceil(2), rng);
         local.retain(|s| s.travel_m <= LOCAL_DETOUR * config.local_radius_m);
+        // A goal where the robot already stands shows nothing the scan did not: reaching it at
+        // once and deciding again would loop on gain that does not go away (a frontier the
+        // laser cannot resolve from here).
+        let min_hop_m = config.tour.min_hop_m;
+        let far_enough = |s: &SampledPose| s.travel_m >= min_hop_m;
+        local.retain(far_enough);
         let mut candidates = evaluate(&mut gains, &local, CandidateSource::Local, &w);
-        let around = sampler.global(&current, n / 2, rng);
+        let mut around = sampler.global(&current, n / 2, rng);
+        around.retain(far_enough);
         candidates.extend(evaluate(&mut gains, &around, CandidateSource::Global, &w));
         score_all(&mut candidates, &w);
         let mut chosen = best(&candidates, &w, config.local_min_gain_cells, laser_only);
@@ -128,7 +135,8 @@ impl Engine {
             if chosen.is_some() || targets.is_empty() {
                 continue;
             }
-            let more = sampler.global(targets, n, rng);
+            let mut more = sampler.global(targets, n, rng);
+            more.retain(far_enough);
             candidates.extend(evaluate(&mut gains, &more, CandidateSource::Global, &w));
             score_all(&mut candidates, &w);
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
