@@ -153,11 +153,12 @@ mod tests {
             width: 30,
             height: 45,
         };
-        let mut mask = vec![false; g.len()];
-        for i in 0..g.len() {
-            let [x, y] = g.cell_at(i);
-            mask[i] = y < 0 || !(10..20).contains(&x);
-        }
+        let mask: Vec<bool> = (0..g.len())
+            .map(|i| {
+                let [x, y] = g.cell_at(i);
+                y < 0 || !(10..20).contains(&x)
+            })
+            .collect();
         let areas = components(&g, &mask, 1);
         assert_eq!(areas.len(), 1);
         let mut regions = Vec::new();

@@ -18,8 +18,12 @@ const FIGURES: &[(&str, Figure)] = &[
     ("laser_coverage", |r, _| num(r.laser_coverage)),
     ("camera_coverage", |r, _| num(r.camera_coverage)),
     ("free_area_m2", |r, _| num(r.free_area_m2)),
-    ("laser_coverage_reachable", |r, _| num(r.laser_coverage_reachable)),
-    ("camera_coverage_reachable", |r, _| num(r.camera_coverage_reachable)),
+    ("laser_coverage_reachable", |r, _| {
+        num(r.laser_coverage_reachable)
+    }),
+    ("camera_coverage_reachable", |r, _| {
+        num(r.camera_coverage_reachable)
+    }),
     ("reachable_area_m2", |r, _| num(r.reachable_area_m2)),
     ("wall_time_s", |r, _| num(r.wall_time_s)),
     ("decision_ms_median", |r, _| num(r.decision_ms.median)),

@@ -23,7 +23,8 @@ pub fn reachable_floor(truth: &TruthGrid, radius_m: f64, start: [f64; 2]) -> Tru
     }
     let disc = disc_offsets(radius_m, truth.resolution_m);
     let at = |x: i64, y: i64| -> Option<usize> {
-        (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
+        (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
+            .then(|| y as usize * w + x as usize)
     };
     let fits = |i: usize| {
         let (x, y) = ((i % w) as i64, (i / w) as i64);
@@ -110,7 +111,11 @@ mod tests {
 
     #[test]
     fn a_room_behind_a_gap_narrower_than_the_robot_is_not_reachable() {
-        let beyond_the_wall = |g: &TruthGrid| (0..g.free.len()).filter(|&i| g.free[i] && i % g.width > 20).count();
+        let beyond_the_wall = |g: &TruthGrid| {
+            (0..g.free.len())
+                .filter(|&i| g.free[i] && i % g.width > 20)
+                .count()
+        };
         let narrow = two_rooms(3);
         let r = reachable_floor(&narrow, 0.2, [0.5, 1.0]);
         // The first room, but for the corners a round footprint cannot cover.
