@@ -12,6 +12,7 @@ use crate::config::{Planner, Weights};
 use crate::decision::gain::GainEvaluator;
 use crate::decision::sampling::{SampledPose, Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
+use crate::map::components::Component;
 use crate::planning::follower::Follower;
 use crate::planning::path::Path;
 
@@ -174,6 +175,26 @@ impl Engine {
         free > 0 && seen as f64 >= self.setup.config.camera_coverage_goal * free as f64
     }
 
+    /// The decision's end, whichever planner made it: the chosen candidate with its path and
+    /// the number scored, the candidates and frontiers kept for the decision event.
+    pub(super) fn conclude(
+        &mut self,
+        candidates: Vec<Candidate>,
+        chosen: Option<usize>,
+        frontier_regions: Vec<Component>,
+    ) -> Option<(Candidate, Path, usize)> {
+        let evaluated = candidates.len();
+        let result = chosen.and_then(|i| {
+            let c = candidates[i].clone();
+            let cells = self.scratch.travel.path_to(c.pose.position())?;
+            let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
+            Some((c, path, evaluated))
+        });
+        self.scratch.last_candidates = candidates;
+        self.scratch.decision_frontiers = frontier_regions;
+        result
+    }
+
     /// One decision: the best candidate, its path and how many candidates were scored.
     fn decide(
         &mut self,
@@ -257,16 +278,7 @@ impl Engine {
                 laser_only,
             );
         }
-        let evaluated = candidates.len();
-        let result = chosen.and_then(|i| {
-            let c = candidates[i].clone();
-            let cells = travel.path_to(c.pose.position())?;
-            let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
-            Some((c, path, evaluated))
-        });
-        self.scratch.last_candidates = candidates;
-        self.scratch.decision_frontiers = frontier_regions;
-        result
+        self.conclude(candidates, chosen, frontier_regions)
     }
 }
 

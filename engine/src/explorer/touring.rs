@@ -154,16 +154,7 @@ impl Engine {
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
         }
 
-        let evaluated = candidates.len();
-        let result = chosen.and_then(|i| {
-            let c = candidates[i].clone();
-            let cells = travel.path_to(c.pose.position())?;
-            let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
-            Some((c, path, evaluated))
-        });
-        self.scratch.last_candidates = candidates;
-        self.scratch.decision_frontiers = frontier_regions;
-        result
+        self.conclude(candidates, chosen, frontier_regions)
     }
 
     /// The remaining work as the tour's regions: unseen floor (when the camera objective has
