@@ -161,17 +161,8 @@ impl Engine {
 
     /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells
     /// as last rebuilt.
-    /// The tour counts only the floor the robot can reach: unseen floor it found no path to
-    /// at its latest decision (a room behind a door narrower than the robot, seen by the laser
-    /// through it) is left out of the known free area (docs/engine.md). The paper's planner
-    /// counts all known free floor, as the paper does.
     fn camera_done(&self) -> bool {
         let (seen, free) = self.scratch.cells.coverage();
-        let unreachable = match self.setup.config.planner {
-            Planner::Tour => self.scratch.unreachable_unseen_cells.min(free),
-            Planner::Paper => 0,
-        };
-        let free = free - unreachable;
         free > 0 && seen as f64 >= self.setup.config.camera_coverage_goal * free as f64
     }
 

@@ -150,7 +150,6 @@ impl Engine {
                 decision_frontiers: Vec::new(),
                 region_distances: Default::default(),
                 last_tour: Vec::new(),
-                unreachable_unseen_cells: 0,
             },
             now: Now {
                 pose: None,

@@ -71,9 +71,6 @@ pub(super) struct Scratch {
     pub(super) last_candidates: Vec<Candidate>,
     /// The frontier regions of the latest decision, as it used them.
     pub(super) decision_frontiers: Vec<crate::map::components::Component>,
-    /// Unseen free cells in regions the tour found no path to, at its latest decision that
-    /// looked for unseen floor.
-    pub(super) unreachable_unseen_cells: usize,
     /// The tour's region centroids in order, as the latest decision left them (metres, map).
     pub(super) last_tour: Vec<[f64; 2]>,
     /// Path distances between the robot and the tour's regions.

@@ -62,18 +62,6 @@ impl Engine {
         };
         let regions = self.tour_regions(&unseen, &frontier_regions, &w);
         let order = self.update_tour(pose, &regions);
-        let distances = &self.scratch.region_distances;
-        // (No distances when the robot is off the grid: nothing is known unreachable then.)
-        if w.lambda_obj > 0.0 && !laser_only && distances.nodes() == regions.len() + 1 {
-            self.scratch.unreachable_unseen_cells = regions
-                .iter()
-                .enumerate()
-                .filter(|(k, r)| {
-                    r.key.kind == WorkKind::Unseen && distances.between(0, k + 1).is_infinite()
-                })
-                .map(|(_, r)| r.area.len())
-                .sum();
-        }
         self.scratch.last_tour = order
             .iter()
             .map(|&k| {
