@@ -6,8 +6,10 @@
 //! Its parts:
 //! - [`explorer`]: [`Engine`], the mission state machine (decide, go, sweep, improve).
 //! - [`map`]: the layers (occupancy grid, view-map, per-cell flags) and the kernels over them.
-//! - [`planning`]: costmap, travel distances, paths, the path follower, the blacklist.
-//! - [`decision`]: frontiers, candidate sampling, gains and scoring, improvement viewpoints.
+//! - [`planning`]: costmap, travel distances, the distances between the tour's regions, paths,
+//!   the path follower, the blacklist.
+//! - [`decision`]: frontiers, candidate sampling, gains and scoring, improvement viewpoints;
+//!   the global layer above them: the remaining work as regions and the tour through them.
 //! - [`objects`]: the Kalman-filtered object tracks; [`rooms`]: rooms and doors from the grid;
 //!   [`localization`]: scan matching against the map.
 //! - [`config`]: every tunable; [`seed`]: one mission seed split into streams.
