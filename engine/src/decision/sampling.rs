@@ -59,6 +59,29 @@ impl<'a> Target<'a> {
     }
 }
 
+/// Every remaining area as a target: unseen floor for the camera, then, when the laser's
+/// objective has weight, frontier regions for the laser.
+pub fn all_targets<'a>(
+    unseen: &'a [Component],
+    frontier_regions: &'a [Component],
+    lambda_map: f64,
+    camera: &CameraSpec,
+    laser: &LaserSpec,
+) -> Vec<Target<'a>> {
+    let mut targets: Vec<Target<'a>> = unseen
+        .iter()
+        .map(|region| Target::for_camera(region, camera))
+        .collect();
+    if lambda_map > 0.0 {
+        targets.extend(
+            frontier_regions
+                .iter()
+                .map(|region| Target::for_laser(region, laser)),
+        );
+    }
+    targets
+}
+
 impl Sampler<'_> {
     fn geometry(&self) -> &GridGeometry {
         self.costmap.geometry()

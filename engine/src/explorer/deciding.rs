@@ -10,7 +10,7 @@ use super::{
 };
 use crate::config::{Planner, Weights};
 use crate::decision::gain::GainEvaluator;
-use crate::decision::sampling::{SampledPose, Sampler, Target};
+use crate::decision::sampling::{all_targets, SampledPose, Sampler};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::follower::Follower;
@@ -237,19 +237,13 @@ impl Engine {
             } else {
                 Vec::new()
             };
-            let camera = &self.setup.spec.camera;
-            let mut targets: Vec<Target<'_>> = unseen
-                .iter()
-                .map(|region| Target::for_camera(region, camera))
-                .collect();
-            if w.lambda_map > 0.0 {
-                let laser = &self.setup.spec.laser;
-                targets.extend(
-                    frontier_regions
-                        .iter()
-                        .map(|region| Target::for_laser(region, laser)),
-                );
-            }
+            let targets = all_targets(
+                &unseen,
+                &frontier_regions,
+                w.lambda_map,
+                &self.setup.spec.camera,
+                &self.setup.spec.laser,
+            );
             let global = sampler.global(&targets, n, &mut self.scratch.rng);
             candidates.extend(evaluate(
                 &mut GainEvaluator::new(

@@ -6,6 +6,11 @@ use super::{Engine, EngineEvent, State, Sweep};
 use crate::config::SweepPolicy;
 use crate::decision::sweep_plan::worth_sweeping;
 
+/// How long the head takes to pan over its whole range, nominally.
+fn full_pan_s(camera: &drivers::CameraSpec) -> f64 {
+    (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3)
+}
+
 impl Engine {
     pub(super) fn spin(
         &mut self,
@@ -86,7 +91,7 @@ impl Engine {
             return None;
         }
         let camera = &self.setup.spec.camera;
-        let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
+        let nominal_s = full_pan_s(camera);
         let there = (self.now.pan_rad - self.now.scan_target_rad).abs() < 0.05;
         let late = self.now.now_s - self.now.scan_started_s > 2.0 * nominal_s + 1.0;
         if !(there || late) {
@@ -134,7 +139,7 @@ impl Engine {
         let target = sweep.pans_rad[usize::from(sweep.second)];
         // A head that never reports reaching its target (hardware fault) must not hold the
         // mission: give each stage twice its nominal time plus a margin.
-        let nominal_s = (camera.pan_max_rad - camera.pan_min_rad) / camera.pan_rate_rad_s.max(1e-3);
+        let nominal_s = full_pan_s(camera);
         let timed_out = self.now.now_s - sweep.stage_started_s > 2.0 * nominal_s + 2.0;
         let there = (self.now.pan_rad - target).abs() < 0.01;
         if !(there || timed_out) {

@@ -11,7 +11,7 @@ use super::Engine;
 use crate::config::Weights;
 use crate::decision::gain::GainEvaluator;
 use crate::decision::regions::{split_by_tiles, WorkKind, WorkRegion};
-use crate::decision::sampling::{SampledPose, Sampler, Target};
+use crate::decision::sampling::{all_targets, SampledPose, Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::path::Path;
@@ -74,17 +74,7 @@ impl Engine {
         let (camera, laser) = (&self.setup.spec.camera, &self.setup.spec.laser);
         let target_of = |region| target_of(region, camera, laser);
         // Every leftover, unseen floor and (when the laser objective has weight) frontier.
-        let mut leftovers: Vec<Target<'_>> = unseen
-            .iter()
-            .map(|region| Target::for_camera(region, camera))
-            .collect();
-        if w.lambda_map > 0.0 {
-            leftovers.extend(
-                frontier_regions
-                    .iter()
-                    .map(|region| Target::for_laser(region, laser)),
-            );
-        }
+        let leftovers = all_targets(&unseen, &frontier_regions, w.lambda_map, camera, laser);
         let travel = &self.scratch.travel;
         let mut nearest: Vec<(f32, Target<'_>)> = leftovers
             .iter()
