@@ -27,6 +27,7 @@ pub mod objects;
 pub mod planning;
 pub mod rooms;
 pub mod seed;
+pub mod slam;
 #[cfg(any(test, feature = "test-support"))]
 pub mod testgrid;
 

@@ -55,8 +55,21 @@ impl ScanMatcher {
         prior: &Pose2,
         prior_sigma: [f64; 2],
     ) -> Result<ScanMatch, MatchFailure> {
-        self.last_refined = None;
         let points = scan_points(scan, params.max_range_m, params.max_points);
+        self.match_points(params, grid, &points, prior, prior_sigma)
+    }
+
+    /// Matches beam ends in the robot frame (a scan's [`scan_points`]) against `grid`: what
+    /// `match_scan` does after taking the points, and what loop closure refines with.
+    pub fn match_points(
+        &mut self,
+        params: &LocalizationParams,
+        grid: &OccupancyGrid,
+        points: &[[f64; 2]],
+        prior: &Pose2,
+        prior_sigma: [f64; 2],
+    ) -> Result<ScanMatch, MatchFailure> {
+        self.last_refined = None;
         if points.len() < params.min_points {
             return Err(MatchFailure::TooFewPoints {
                 points: points.len(),
@@ -69,7 +82,7 @@ impl ScanMatcher {
         // The window: where the points can land within the search, plus the kernel.
         let (s, c) = prior.theta.sin_cos();
         let (mut lo, mut hi) = (prior.position(), prior.position());
-        for p in &points {
+        for p in points {
             let w = Point2::new(prior.x + c * p[0] - s * p[1], prior.y + s * p[0] + c * p[1]);
             lo = Point2::new(lo.x.min(w.x), lo.y.min(w.y));
             hi = Point2::new(hi.x.max(w.x), hi.y.max(w.y));
@@ -96,11 +109,11 @@ impl ScanMatcher {
             xy_m: params.search_xy_m,
             theta_rad: params.search_theta_rad,
         };
-        let coarse = search(&self.coarse, &points, prior, window, sigma_coarse);
+        let coarse = search(&self.coarse, points, prior, window, sigma_coarse);
         // Only the points that land on the known map pull the optimiser: a wall seen for the
         // first time ends where the map's wall ends, and the field there would pull the new
         // part of the scan back onto the old (a spinning robot under-rotated every scan).
-        let on_map = on_known_map(grid, &points, &coarse.pose);
+        let on_map = on_known_map(grid, points, &coarse.pose);
         if on_map.len() < params.min_points {
             return Err(MatchFailure::TooLittleOverlap {
                 known: on_map.len(),
@@ -148,7 +161,7 @@ impl ScanMatcher {
         }
         let (s, c) = pose.theta.sin_cos();
         let (mut known, mut hits) = (0usize, 0usize);
-        for p in &points {
+        for p in points {
             let (x, y) = (pose.x + c * p[0] - s * p[1], pose.y + s * p[0] + c * p[1]);
             let value = self.fine.sample(x, y).value;
             let cell = grid.geometry().cell_of(Point2::new(x, y));
