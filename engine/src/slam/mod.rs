@@ -6,15 +6,27 @@
 //! - `ordering.rs`: the elimination order of the sparse Cholesky;
 //! - `optimize.rs`: Levenberg-Marquardt with a Huber kernel on closures;
 //! - `multires.rs`: a submap's scores at several resolutions;
-//! - `branch_bound.rs`: the wide search of a keyframe against a submap.
+//! - `branch_bound.rs`: the wide search of a keyframe against a submap;
+//! - `submaps.rs`: the local SLAM frame's submaps;
+//! - `closure.rs`: a loop-closure candidate and its checks;
+//! - `params.rs`: the settings;
+//! - `mapper.rs`: all of it, one scan at a time (`Slam`).
 
 mod branch_bound;
+mod closure;
+mod mapper;
 mod multires;
 mod optimize;
 mod ordering;
+mod params;
 mod pose_graph;
+mod submaps;
 
 pub use branch_bound::{search_wide, WideMatch, WideWindow};
+pub use closure::Candidate;
+pub use mapper::{Slam, SlamStats, SlamStep};
 pub use multires::Precomputed;
 pub use optimize::{optimize, OptimizeReport, OptimizerParams};
+pub use params::SlamParams;
 pub use pose_graph::{diagonal_information, Edge, EdgeKind, GraphError, PoseGraph};
+pub use submaps::{Submap, Submaps};

@@ -1,0 +1,155 @@
+//! Loop-closure candidates: a keyframe matched against a finished submap by the wide
+//! search, refined by the scan matcher, and the checks that decide whether it may enter the
+//! graph.
+
+use drivers::{relative_pose, Pose2};
+
+use super::branch_bound::{search_wide, WideWindow};
+use super::params::SlamParams;
+use super::pose_graph::{diagonal_information, Edge, EdgeKind};
+use super::submaps::Submaps;
+use crate::localization::{LocalizationParams, ScanMatcher};
+
+/// A verified match of keyframe `node` against submap `submap`, not yet in the graph.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub node: usize,
+    pub submap: usize,
+    /// From the submap's anchor to the node.
+    pub edge: Edge,
+    /// Where the closure puts the node in the graph's frame, and where the graph had it.
+    pub corrected: Pose2,
+    pub estimate: Pose2,
+    pub score: f64,
+}
+
+impl Candidate {
+    /// How far the closure moves its node: (metres, radians).
+    pub fn innovation(&self) -> (f64, f64) {
+        let d = relative_pose(&self.estimate, &self.corrected);
+        (d.x.hypot(d.y), drivers::wrap_angle(d.theta).abs())
+    }
+
+    /// Whether `other` moves the robot the same way: the correction this closure makes to the
+    /// graph, applied to `other`'s node, lands where `other` puts it.
+    pub fn agrees_with(&self, other: &Candidate, params: &SlamParams) -> bool {
+        // global_corrected_from_global_estimated of this closure.
+        let correction = self.corrected.compose(&inverse(&self.estimate));
+        let moved = correction.compose(&other.estimate);
+        moved.distance_to(&other.corrected) <= params.agree_xy_m
+            && drivers::wrap_angle(moved.theta - other.corrected.theta).abs()
+                <= params.agree_theta_rad
+    }
+}
+
+pub fn inverse(p: &Pose2) -> Pose2 {
+    relative_pose(p, &Pose2::default())
+}
+
+/// What the search needs of one keyframe.
+pub struct Query<'a> {
+    pub node: usize,
+    pub points: &'a [[f64; 2]],
+    /// The node's pose in the graph.
+    pub estimate: Pose2,
+}
+
+/// Why a search found no candidate (counted in the stats).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Miss {
+    /// The wide search found nothing above the score.
+    NoMatch,
+    /// The refinement failed one of the matcher's checks, or too few points hit walls.
+    Refinement,
+}
+
+/// Matches `query` against finished submap `id`, whose anchor is at `anchor_in_graph`.
+pub fn search(
+    params: &SlamParams,
+    refine_params: &LocalizationParams,
+    matcher: &mut ScanMatcher,
+    submaps: &mut Submaps,
+    id: usize,
+    anchor_in_graph: &Pose2,
+    query: &Query<'_>,
+) -> Result<Candidate, Miss> {
+    let (anchor, anchor_in_local) = match submaps.all().get(id) {
+        Some(s) => (s.anchor, s.anchor_in_local),
+        None => return Err(Miss::NoMatch),
+    };
+    // local_from_graph for this submap: its anchor's local pose against its graph pose.
+    let local_from_graph = anchor_in_local.compose(&inverse(anchor_in_graph));
+    let prior = local_from_graph.compose(&query.estimate);
+    let window = WideWindow {
+        xy_m: params.window_xy_m,
+        theta_rad: params.window_theta_rad,
+    };
+    let grids = submaps.precomputed(id).ok_or(Miss::NoMatch)?;
+    let wide =
+        search_wide(grids, query.points, &prior, window, params.min_score).ok_or(Miss::NoMatch)?;
+    let grid = &submaps.all()[id].grid;
+    // A weak prior: the wide match is the start, the walls decide.
+    let refined = matcher
+        .match_points(refine_params, grid, query.points, &wide.pose, [0.5, 0.2])
+        .map_err(|_| Miss::Refinement)?;
+    if refined.hit_fraction < params.min_hit_fraction {
+        return Err(Miss::Refinement);
+    }
+    let measurement = relative_pose(&anchor_in_local, &refined.pose);
+    Ok(Candidate {
+        node: query.node,
+        submap: id,
+        edge: Edge {
+            from: anchor,
+            to: query.node,
+            measurement,
+            information: diagonal_information(
+                params.closure_sigma_xy_m,
+                params.closure_sigma_theta_rad,
+            ),
+            kind: EdgeKind::LoopClosure,
+        },
+        corrected: anchor_in_graph.compose(&measurement),
+        estimate: query.estimate,
+        score: wide.score,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn candidate(estimate: Pose2, corrected: Pose2) -> Candidate {
+        Candidate {
+            node: 1,
+            submap: 0,
+            edge: Edge {
+                from: 0,
+                to: 1,
+                measurement: Pose2::default(),
+                information: nalgebra::Matrix3::identity(),
+                kind: EdgeKind::LoopClosure,
+            },
+            corrected,
+            estimate,
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn two_closures_of_one_drift_agree_and_a_third_does_not() {
+        let params = SlamParams::default();
+        // The graph has drifted by 0.05 rad about the origin and 0.3 m in x.
+        let drift = Pose2::new(0.3, 0.0, 0.05);
+        let truth_a = Pose2::new(10.0, 5.0, 1.0);
+        let truth_b = Pose2::new(10.4, 5.1, 1.05);
+        let a = candidate(drift.compose(&truth_a), truth_a);
+        let b = candidate(drift.compose(&truth_b), truth_b);
+        assert!(a.agrees_with(&b, &params) && b.agrees_with(&a, &params));
+        // A match one door along the corridor: 1.2 m off.
+        let wrong = candidate(drift.compose(&truth_b), Pose2::new(11.6, 5.1, 1.05));
+        assert!(!a.agrees_with(&wrong, &params));
+        let (m, rad) = a.innovation();
+        assert!(m > 0.2 && (rad - 0.05).abs() < 1e-9, "{m} {rad}");
+    }
+}

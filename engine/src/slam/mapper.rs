@@ -1,0 +1,341 @@
+//! `Slam`: one scan at a time, local SLAM against the submaps, keyframes into the pose
+//! graph, loop search against older submaps, confirmed closures into the graph, and the
+//! optimisation. Plain synchronous code, deterministic: no clock, no threads, no randomness.
+
+use drivers::{relative_pose, LaserScan, Pose2};
+use serde::Serialize;
+
+use super::closure::{self, Candidate, Miss, Query};
+use super::optimize::{optimize, OptimizeReport};
+use super::params::SlamParams;
+use super::pose_graph::{diagonal_information, Edge, EdgeKind, PoseGraph};
+use super::submaps::Submaps;
+use crate::localization::{scan_points, LocalizationParams, Localizer, ScanMatcher};
+use crate::map::grid::OccupancyParams;
+
+/// Counts over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct SlamStats {
+    pub scans: u64,
+    pub keyframes: u64,
+    pub submaps: u64,
+    /// Wide searches run, and what came of them.
+    pub searches: u64,
+    pub no_match: u64,
+    pub refinement_failed: u64,
+    pub candidates: u64,
+    /// Closures in the graph; candidates no later one confirmed; closures the optimisation
+    /// check took out again.
+    pub closures: u64,
+    pub unconfirmed: u64,
+    pub rejected_after_optimization: u64,
+    pub optimizations: u64,
+    /// Keyframes the submaps could not grow to hold.
+    pub refused_keyframes: u64,
+}
+
+/// What one scan gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlamStep {
+    /// The scan's pose in the local SLAM frame (submaps' frame).
+    pub pose_in_local: Pose2,
+    /// The scan's pose in the graph's frame, with the latest optimisation.
+    pub pose_in_map: Pose2,
+    /// The latest keyframe at or before this scan: the scan's final pose is
+    /// `node ∘ (node_in_local⁻¹ ∘ pose_in_local)` (see [`Slam::pose_in_map`]).
+    pub node: Option<usize>,
+    pub optimized: Option<OptimizeReport>,
+}
+
+#[derive(Debug, Clone)]
+struct Keyframe {
+    pose_in_local: Pose2,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Slam {
+    params: SlamParams,
+    refine_params: LocalizationParams,
+    localizer: Localizer,
+    matcher: ScanMatcher,
+    submaps: Submaps,
+    graph: PoseGraph,
+    keyframes: Vec<Keyframe>,
+    /// `map_from_local`, from the latest keyframe's graph pose.
+    map_from_local: Pose2,
+    /// Candidates waiting for a second, agreeing one.
+    pending: Vec<Candidate>,
+    stats: SlamStats,
+}
+
+/// Points kept per keyframe for the loop search.
+const KEYFRAME_POINTS: usize = 180;
+
+impl Slam {
+    pub fn new(
+        params: SlamParams,
+        localization: LocalizationParams,
+        grid: OccupancyParams,
+    ) -> Self {
+        let refine_params = LocalizationParams {
+            search_xy_m: 0.1,
+            search_theta_rad: 0.05,
+            ..localization
+        };
+        Self {
+            submaps: Submaps::new(
+                grid,
+                params.submap_keyframes,
+                params.levels,
+                params.cache_submaps,
+            ),
+            params,
+            refine_params,
+            localizer: Localizer::new(localization),
+            matcher: ScanMatcher::default(),
+            graph: PoseGraph::default(),
+            keyframes: Vec::new(),
+            map_from_local: Pose2::default(),
+            pending: Vec::new(),
+            stats: SlamStats::default(),
+        }
+    }
+
+    pub fn stats(&self) -> SlamStats {
+        self.stats
+    }
+
+    pub fn graph(&self) -> &PoseGraph {
+        &self.graph
+    }
+
+    pub fn localizer(&self) -> &Localizer {
+        &self.localizer
+    }
+
+    /// The final pose of a scan that `step` reported, with the graph as it is now.
+    pub fn pose_in_map(&self, step: &SlamStep) -> Pose2 {
+        match step
+            .node
+            .and_then(|n| Some((self.graph.nodes().get(n)?, self.keyframes.get(n)?)))
+        {
+            Some((node, keyframe)) => {
+                node.compose(&relative_pose(&keyframe.pose_in_local, &step.pose_in_local))
+            }
+            None => self.map_from_local.compose(&step.pose_in_local),
+        }
+    }
+
+    pub fn add_scan(&mut self, scan: &LaserScan) -> SlamStep {
+        self.stats.scans += 1;
+        let grid = self.submaps.matching_grid();
+        let empty = crate::map::grid::OccupancyGrid::new(OccupancyParams::default());
+        let pose_in_local = self.localizer.localize(scan, grid.unwrap_or(&empty));
+        let last = self.keyframes.last().map(|k| k.pose_in_local);
+        let is_keyframe = match last {
+            None => true,
+            Some(prev) => {
+                let d = relative_pose(&prev, &pose_in_local);
+                d.x.hypot(d.y) >= self.params.keyframe_travel_m
+                    || drivers::wrap_angle(d.theta).abs() >= self.params.keyframe_turn_rad
+            }
+        };
+        if !is_keyframe {
+            return SlamStep {
+                pose_in_local,
+                pose_in_map: self.map_from_local.compose(&pose_in_local),
+                node: self.keyframes.len().checked_sub(1),
+                optimized: None,
+            };
+        }
+        let estimate = self.map_from_local.compose(&pose_in_local);
+        let Ok(node) = self.graph.add_node(estimate) else {
+            // A non-finite pose: the scan is not a keyframe (the localizer refuses such input
+            // upstream; this keeps the graph clean whatever comes).
+            return SlamStep {
+                pose_in_local,
+                pose_in_map: estimate,
+                node: self.keyframes.len().checked_sub(1),
+                optimized: None,
+            };
+        };
+        if let Some(prev) = last {
+            let _ = self
+                .graph
+                .add_edge(self.sequential_edge(node, &prev, &pose_in_local));
+        }
+        self.stats.keyframes += 1;
+        let points = scan_points(scan, self.refine_params.max_range_m, KEYFRAME_POINTS);
+        self.keyframes.push(Keyframe {
+            pose_in_local,
+            points,
+        });
+        if self.submaps.insert(node, &pose_in_local, scan).is_err() {
+            self.stats.refused_keyframes += 1;
+        }
+        self.stats.submaps = self.submaps.all().len() as u64;
+        let found = self.search_loops(node);
+        let optimized = self.admit(found);
+        let map_pose = self.graph.nodes()[node];
+        self.map_from_local = map_pose.compose(&closure::inverse(&pose_in_local));
+        SlamStep {
+            pose_in_local,
+            pose_in_map: map_pose,
+            node: Some(node),
+            optimized,
+        }
+    }
+
+    fn sequential_edge(&self, node: usize, prev: &Pose2, now: &Pose2) -> Edge {
+        let p = &self.params;
+        let z = relative_pose(prev, now);
+        let d = z.x.hypot(z.y);
+        let turn = drivers::wrap_angle(z.theta).abs();
+        Edge {
+            from: node - 1,
+            to: node,
+            measurement: z,
+            information: diagonal_information(
+                p.sequential_sigma_xy_m + p.sequential_sigma_xy_per_m * d,
+                p.sequential_sigma_theta_rad
+                    + p.sequential_sigma_theta_per_rad * turn
+                    + p.sequential_sigma_theta_per_m * d,
+            ),
+            kind: EdgeKind::Sequential,
+        }
+    }
+
+    /// Wide searches of keyframe `node` against the nearest finished submaps that are not
+    /// its recent past.
+    fn search_loops(&mut self, node: usize) -> Vec<Candidate> {
+        let estimate = self.graph.nodes()[node];
+        let recent = 2 * self.params.submap_keyframes;
+        let mut near: Vec<(f64, usize, Pose2)> = self
+            .submaps
+            .all()
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.finished && s.last_node + recent < node)
+            .filter_map(|(id, s)| {
+                let anchor = *self.graph.nodes().get(s.anchor)?;
+                let c = s.centre_in_local();
+                let centre = anchor.compose(&relative_pose(
+                    &s.anchor_in_local,
+                    &Pose2::new(c[0], c[1], s.anchor_in_local.theta),
+                ));
+                let d = centre.distance_to(&estimate);
+                (d <= self.params.search_radius_m).then_some((d, id, anchor))
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let points = std::mem::take(&mut self.keyframes[node].points);
+        let query = Query {
+            node,
+            points: &points,
+            estimate,
+        };
+        let mut found = Vec::new();
+        for (_, id, anchor) in near.into_iter().take(self.params.max_searches) {
+            self.stats.searches += 1;
+            match closure::search(
+                &self.params,
+                &self.refine_params,
+                &mut self.matcher,
+                &mut self.submaps,
+                id,
+                &anchor,
+                &query,
+            ) {
+                Ok(c) => {
+                    self.stats.candidates += 1;
+                    found.push(c);
+                }
+                Err(Miss::NoMatch) => self.stats.no_match += 1,
+                Err(Miss::Refinement) => self.stats.refinement_failed += 1,
+            }
+        }
+        self.keyframes[node].points = points;
+        found
+    }
+
+    /// Puts confirmed candidates into the graph and optimises. A candidate is confirmed by
+    /// the graph (it hardly moves the robot) or by another candidate that agrees with it;
+    /// the rest wait a few keyframes for one.
+    fn admit(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
+        let p = self.params;
+        let newest = self.keyframes.len().saturating_sub(1);
+        let before = self.pending.len();
+        self.pending
+            .retain(|c| c.node + p.confirm_keyframes >= newest);
+        self.stats.unconfirmed += (before - self.pending.len()) as u64;
+        let mut admitted: Vec<Candidate> = Vec::new();
+        for c in found {
+            let (m, rad) = c.innovation();
+            let small = m <= p.agree_xy_m && rad <= p.agree_theta_rad;
+            let partners: Vec<usize> = (0..self.pending.len())
+                .filter(|&i| {
+                    self.pending[i].agrees_with(&c, &p) && c.agrees_with(&self.pending[i], &p)
+                })
+                .collect();
+            if small || !partners.is_empty() {
+                for &i in partners.iter().rev() {
+                    admitted.push(self.pending.remove(i));
+                }
+                admitted.push(c);
+            } else {
+                self.pending.push(c);
+            }
+        }
+        if admitted.is_empty() {
+            return None;
+        }
+        self.close(admitted)
+    }
+
+    /// Adds `closures`, optimises, and takes out any whose χ² stays above the limit (then
+    /// the graph is restored and optimised with the rest).
+    fn close(&mut self, closures: Vec<Candidate>) -> Option<OptimizeReport> {
+        let saved = self.graph.nodes().to_vec();
+        let edges_before = self.graph.edges().len();
+        for c in &closures {
+            let _ = self.graph.add_edge(c.edge);
+        }
+        self.stats.optimizations += 1;
+        let report = optimize(&mut self.graph, &self.params.optimizer);
+        let nodes = self.graph.nodes();
+        let keep: Vec<Candidate> = closures
+            .iter()
+            .filter(|c| {
+                c.edge.chi2(&nodes[c.edge.from], &nodes[c.edge.to]) <= self.params.max_closure_chi2
+            })
+            .copied()
+            .collect();
+        // Once the graph moved, waiting candidates no longer compare with it.
+        self.pending.clear();
+        if keep.len() == closures.len() && !report.failed {
+            self.stats.closures += keep.len() as u64;
+            return Some(report);
+        }
+        self.stats.rejected_after_optimization += (closures.len() - keep.len()) as u64;
+        while self.graph.edges().len() > edges_before {
+            self.graph.pop_edge();
+        }
+        self.graph.set_nodes(saved);
+        if keep.is_empty() || report.failed {
+            return None;
+        }
+        for c in &keep {
+            let _ = self.graph.add_edge(c.edge);
+        }
+        self.stats.optimizations += 1;
+        self.stats.closures += keep.len() as u64;
+        Some(optimize(&mut self.graph, &self.params.optimizer))
+    }
+
+    /// Offers a closure as if the search had found it (tests: an injected false closure).
+    #[cfg(test)]
+    pub(crate) fn offer(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
+        self.admit(found)
+    }
+}

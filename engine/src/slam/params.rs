@@ -1,0 +1,159 @@
+//! SLAM's settings and their defaults (docs/engine.md, "SLAM with loop closure").
+
+use serde::{Deserialize, Serialize};
+
+use super::optimize::OptimizerParams;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlamParams {
+    /// A scan becomes a keyframe (a node, inserted into the submaps) once the robot has moved
+    /// this far or turned this much since the last keyframe (the motion filter of
+    /// Cartographer and slam_toolbox). Defaults 0.2 m, 0.1 rad.
+    pub keyframe_travel_m: f64,
+    pub keyframe_turn_rad: f64,
+    /// A new submap starts every this many keyframes; each takes twice as many before it is
+    /// finished (two submaps are active at a time, and scans are matched against the older,
+    /// fuller one). Default 30.
+    pub submap_keyframes: usize,
+    /// The loop search: finished submaps whose keyframes' centre is within this distance of
+    /// a new keyframe's estimate are searched, nearest first, at most `max_searches` of them
+    /// per keyframe. Defaults 12 m and 3.
+    pub search_radius_m: f64,
+    pub max_searches: usize,
+    /// The branch-and-bound window around the estimate. Defaults 4 m and 0.5 rad.
+    pub window_xy_m: f64,
+    pub window_theta_rad: f64,
+    /// Lowest mean score (0-1) of a wide match, and lowest fraction of beam ends on the
+    /// submap's walls after refinement. Defaults 0.55 and 0.7.
+    pub min_score: f64,
+    pub min_hit_fraction: f64,
+    /// Levels of the precomputed submaps, and how many precomputed submaps are kept.
+    /// Defaults 7 (blocks of 64 cells) and 32.
+    pub levels: usize,
+    pub cache_submaps: usize,
+    /// A closure enters the graph only once another one, from a keyframe at most
+    /// `confirm_keyframes` later, moves the robot the same way within `agree_xy_m` and
+    /// `agree_theta_rad` (one false match cannot fold the map). Defaults 5, 0.15 m, 0.03 rad.
+    pub confirm_keyframes: usize,
+    pub agree_xy_m: f64,
+    pub agree_theta_rad: f64,
+    /// After the optimisation, a closure whose χ² is above this is taken out again and the
+    /// graph restored. Default 25 (five sigmas).
+    pub max_closure_chi2: f64,
+    /// Uncertainty of a sequential edge: a floor plus a share of the motion. Defaults 0.02 m
+    /// + 0.02 m per metre, 0.005 rad + 0.02 rad per radian and 0.005 rad per metre.
+    pub sequential_sigma_xy_m: f64,
+    pub sequential_sigma_xy_per_m: f64,
+    pub sequential_sigma_theta_rad: f64,
+    pub sequential_sigma_theta_per_rad: f64,
+    pub sequential_sigma_theta_per_m: f64,
+    /// Uncertainty of a closure. Defaults 0.05 m and 0.01 rad.
+    pub closure_sigma_xy_m: f64,
+    pub closure_sigma_theta_rad: f64,
+    pub optimizer: OptimizerParams,
+}
+
+impl Default for SlamParams {
+    fn default() -> Self {
+        Self {
+            keyframe_travel_m: 0.2,
+            keyframe_turn_rad: 0.1,
+            submap_keyframes: 30,
+            search_radius_m: 12.0,
+            max_searches: 3,
+            window_xy_m: 4.0,
+            window_theta_rad: 0.5,
+            min_score: 0.55,
+            min_hit_fraction: 0.7,
+            levels: 7,
+            cache_submaps: 32,
+            confirm_keyframes: 5,
+            agree_xy_m: 0.15,
+            agree_theta_rad: 0.03,
+            max_closure_chi2: 25.0,
+            sequential_sigma_xy_m: 0.02,
+            sequential_sigma_xy_per_m: 0.02,
+            sequential_sigma_theta_rad: 0.005,
+            sequential_sigma_theta_per_rad: 0.02,
+            sequential_sigma_theta_per_m: 0.005,
+            closure_sigma_xy_m: 0.05,
+            closure_sigma_theta_rad: 0.01,
+            optimizer: OptimizerParams::default(),
+        }
+    }
+}
+
+impl SlamParams {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("keyframe_travel_m", self.keyframe_travel_m),
+            ("keyframe_turn_rad", self.keyframe_turn_rad),
+            ("search_radius_m", self.search_radius_m),
+            ("window_xy_m", self.window_xy_m),
+            ("window_theta_rad", self.window_theta_rad),
+            ("agree_xy_m", self.agree_xy_m),
+            ("agree_theta_rad", self.agree_theta_rad),
+            ("max_closure_chi2", self.max_closure_chi2),
+            ("sequential_sigma_xy_m", self.sequential_sigma_xy_m),
+            (
+                "sequential_sigma_theta_rad",
+                self.sequential_sigma_theta_rad,
+            ),
+            ("closure_sigma_xy_m", self.closure_sigma_xy_m),
+            ("closure_sigma_theta_rad", self.closure_sigma_theta_rad),
+            ("optimizer.huber_k", self.optimizer.huber_k),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("slam.{name} must be positive, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("sequential_sigma_xy_per_m", self.sequential_sigma_xy_per_m),
+            (
+                "sequential_sigma_theta_per_rad",
+                self.sequential_sigma_theta_per_rad,
+            ),
+            (
+                "sequential_sigma_theta_per_m",
+                self.sequential_sigma_theta_per_m,
+            ),
+            (
+                "optimizer.relative_tolerance",
+                self.optimizer.relative_tolerance,
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("slam.{name} must be non-negative, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("min_score", self.min_score),
+            ("min_hit_fraction", self.min_hit_fraction),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("slam.{name} must be in [0, 1], got {v}"));
+            }
+        }
+        if self.window_xy_m > 20.0 || self.window_theta_rad > std::f64::consts::PI {
+            return Err("slam: the loop window is at most 20 m and pi rad".into());
+        }
+        if !(1..=10_000).contains(&self.submap_keyframes) {
+            return Err(format!(
+                "slam.submap_keyframes must be 1 to 10000, got {}",
+                self.submap_keyframes
+            ));
+        }
+        if !(1..=10).contains(&self.levels) || self.cache_submaps == 0 {
+            return Err("slam: levels 1 to 10, cache_submaps at least 1".into());
+        }
+        if self.max_searches > 100 || self.confirm_keyframes > 1000 {
+            return Err("slam: max_searches at most 100, confirm_keyframes at most 1000".into());
+        }
+        if self.optimizer.max_iterations > 1000 {
+            return Err("slam.optimizer.max_iterations at most 1000".into());
+        }
+        Ok(())
+    }
+}
