@@ -8,6 +8,7 @@ pub mod reachable;
 pub mod result;
 pub mod rooms_score;
 pub mod stepper;
+pub mod trajectory_metrics;
 
 use std::time::Instant;
 
