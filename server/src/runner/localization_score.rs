@@ -1,11 +1,13 @@
 //! How well the engine knew where it was, against the simulator's true pose: absolute
 //! trajectory error (ATE) of its pose estimate and of raw odometry, and the built map's walls
-//! against the world's.
+//! against the world's. The aligned and relative figures are `trajectory_metrics`'.
 
 use std::collections::HashSet;
 
 use drivers::{Pose2, World};
 use serde::Serialize;
+
+use super::trajectory_metrics::TrajectoryMetrics;
 
 use engine::localization::{LocalizationEvent, LocalizationMode, LocalizationStats};
 use engine::map::geometry::Cell;
@@ -79,6 +81,12 @@ pub struct LocalizationReport {
     pub ate: Ate,
     /// Raw odometry against the true pose over the same run: what no correction would give.
     pub odometry_ate: Ate,
+    /// The engine's pose estimate against the true pose as the SLAM literature measures it
+    /// (raw and aligned ATE, relative error over 1 m and 10 m), over samples at most 0.1 s
+    /// apart (`trajectory_samples`): its `ate_raw` is `ate` over fewer samples.
+    pub trajectory: TrajectoryMetrics,
+    /// Raw odometry against the true pose, at the same samples.
+    pub odometry_trajectory: TrajectoryMetrics,
     pub map_accuracy: MapAccuracy,
     pub stats: LocalizationStats,
     /// The first runs of failed matches (all are counted in `stats.failure_runs`).

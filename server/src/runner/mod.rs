@@ -9,6 +9,7 @@ pub mod result;
 pub mod rooms_score;
 pub mod stepper;
 pub mod trajectory_metrics;
+pub mod trajectory_samples;
 
 use std::time::Instant;
 
@@ -135,6 +136,7 @@ fn run_full(
     let mut before_improvement = None;
     let mut ate = localization_score::AteAccumulator::default();
     let mut odometry_ate = localization_score::AteAccumulator::default();
+    let mut trajectories = trajectory_samples::TrajectorySamples::default();
     let outcome = loop {
         if let Some(ms) = stepper.step()?.decision_ms {
             decision_ms.push(ms);
@@ -152,6 +154,7 @@ fn run_full(
         if let Some(estimate) = engine.pose() {
             ate.add(&estimate, &sim.true_pose());
             odometry_ate.add(&sim.pose_in_odom(), &sim.true_pose());
+            trajectories.offer(sim.time_s(), sim.true_pose(), estimate, sim.pose_in_odom());
         }
         if exploration_ended {
             before_improvement = Some((sim.time_s(), sim.distance_travelled_m()));
@@ -233,6 +236,8 @@ fn run_full(
         mode: localizer.params().mode,
         ate: ate.report(),
         odometry_ate: odometry_ate.report(),
+        trajectory: trajectories.estimate_metrics(),
+        odometry_trajectory: trajectories.odometry_metrics(),
         map_accuracy: localization_score::map_accuracy(&walls, engine.grid()),
         stats: localizer.stats(),
         events: localizer
