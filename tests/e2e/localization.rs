@@ -99,21 +99,19 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
     let odometry = noisy_odometry(&scans, &drivers::OdometryNoise::default(), 1);
     let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);
     let raw = replay(&scans, &odometry, LocalizationMode::Odometry).run;
+    let (matched_ate, raw_ate) = (matched.run.trajectory.ate_raw, raw.trajectory.ate_raw);
     println!(
         "scan matching {:?}\nodometry {:?}",
-        matched.run.ate, raw.ate
+        matched.run.trajectory, raw.trajectory
     );
     // Measured 0.202 m RMS (max 0.51 m) with seed 1 (0.316 and 0.193 m with seeds 2 and 3),
     // about the aim of 0.2 m, which needs loop closure to be met on every seed; 9.2 m for
     // odometry alone.
-    assert!(matched.run.ate.rms_m < 0.25, "{:?}", matched.run.ate);
-    assert!(
-        raw.ate.rms_m > 10.0 * matched.run.ate.rms_m,
-        "{:?}",
-        raw.ate
-    );
+    assert!(matched_ate.rms_m < 0.25, "{matched_ate:?}");
+    assert!(raw_ate.rms_m > 10.0 * matched_ate.rms_m, "{raw_ate:?}");
     assert!(matched.grid.counts().1 > 1000);
-    assert_eq!(matched.trajectory.len(), 910);
+    assert_eq!(matched.estimate.len(), 910);
+    assert_eq!(matched.truth.len(), 910);
 }
 
 /// `replay-log --png` on the log's first 60 scans: a PNG of the requested width, with walls

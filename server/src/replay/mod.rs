@@ -16,7 +16,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::runner::localization_score::{Ate, AteAccumulator};
+use crate::runner::trajectory_metrics::TrajectoryMetrics;
 use crate::snapshot::layers::Layers;
 use crate::snapshot::request::{self, SnapshotRequest};
 use crate::snapshot::MapSnapshot;
@@ -49,7 +49,9 @@ pub struct ReplayArgs {
 #[derive(Debug, Clone, Serialize)]
 pub struct ReplayRun {
     pub mode: LocalizationMode,
-    pub ate: Ate,
+    /// The estimated pose of every scan against the log's (`trajectory.ate_raw` is the
+    /// unaligned ATE this report called `ate` before).
+    pub trajectory: TrajectoryMetrics,
     pub stats: LocalizationStats,
     /// Scans the map could not grow to hold (past `engine::map::geometry::MAX_GRID_CELLS`): not
     /// integrated, as the engine rejects such frames.
@@ -113,21 +115,26 @@ pub fn noisy_odometry(scans: &[LogScan], noise: &OdometryNoise, seed: u64) -> Ve
     poses
 }
 
-/// What one replay gives: its figures, its map and its estimated trajectory.
+/// What one replay gives: its figures, its map and the trajectories they were measured on.
 #[derive(Debug, Clone)]
 pub struct Replayed {
     pub run: ReplayRun,
     pub grid: OccupancyGrid,
-    pub trajectory: Vec<[f64; 2]>,
+    /// The pose of every scan as the replay estimated it, online (each scan placed when it
+    /// arrived). The figures are computed from this and `truth` once the replay is over, so a
+    /// pass that replaces it (an optimised trajectory) is measured the same way.
+    pub estimate: Vec<Pose2>,
+    /// The log's pose of every scan.
+    pub truth: Vec<Pose2>,
 }
 
 /// Replays `scans` in one mode.
 pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> Replayed {
     let mut grid = OccupancyGrid::new(OccupancyParams::default());
     let mut localizer = Localizer::new(replay_params(mode));
-    let mut ate = AteAccumulator::default();
     let mut match_s = 0.0;
-    let mut trajectory = Vec::with_capacity(scans.len());
+    let mut estimate = Vec::with_capacity(scans.len());
+    let mut truth = Vec::with_capacity(scans.len());
     let mut rejected_scans = 0;
     // The map frame is the log's frame at the first scan: odometry starts there.
     for (log, odom) in scans.iter().zip(odometry) {
@@ -138,12 +145,12 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
         if grid.integrate_scan(&scan, &pose).is_err() {
             rejected_scans += 1;
         }
-        ate.add(&pose, &log.pose);
-        trajectory.push([pose.x, pose.y]);
+        estimate.push(pose);
+        truth.push(log.pose);
     }
     let run = ReplayRun {
         mode,
-        ate: ate.report(),
+        trajectory: TrajectoryMetrics::compute(&estimate, &truth),
         stats: localizer.stats(),
         rejected_scans,
         match_ms_mean: 1e3 * match_s / scans.len().max(1) as f64,
@@ -151,7 +158,8 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
     Replayed {
         run,
         grid,
-        trajectory,
+        estimate,
+        truth,
     }
 }
 
@@ -219,7 +227,8 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", yaml.display()))?;
     }
     if let (Some(path), Some(req), Some(r)) = (&args.png, &png_request, renderer.as_mut()) {
-        let snapshot = MapSnapshot::of_grid(&grid, matched.trajectory);
+        let points = matched.estimate.iter().map(|p| [p.x, p.y]).collect();
+        let snapshot = MapSnapshot::of_grid(&grid, points);
         let prepared = crate::snapshot::prepare(&snapshot, req).map_err(anyhow::Error::msg)?;
         let png = r
             .render_png(&prepared.scene, prepared.width_px, prepared.height_px)
