@@ -52,6 +52,7 @@ pub struct Query<'a> {
     pub points: &'a [[f64; 2]],
     /// The node's pose in the graph.
     pub estimate: Pose2,
+    pub window: WideWindow,
 }
 
 /// Why a search found no candidate (counted in the stats).
@@ -80,10 +81,7 @@ pub fn search(
     // local_from_graph for this submap: its anchor's local pose against its graph pose.
     let local_from_graph = anchor_in_local.compose(&inverse(anchor_in_graph));
     let prior = local_from_graph.compose(&query.estimate);
-    let window = WideWindow {
-        xy_m: params.window_xy_m,
-        theta_rad: params.window_theta_rad,
-    };
+    let window = query.window;
     let grids = submaps.precomputed(id).ok_or(Miss::NoMatch)?;
     let wide =
         search_wide(grids, query.points, &prior, window, params.min_score).ok_or(Miss::NoMatch)?;

@@ -66,6 +66,9 @@ pub struct Slam {
     map_from_local: Pose2,
     /// Candidates waiting for a second, agreeing one.
     pending: Vec<Candidate>,
+    /// Local-frame travel since the latest closure entered the graph: how far the estimate
+    /// may have drifted from the older submaps, which sizes the search window.
+    travel_since_closure_m: f64,
     stats: SlamStats,
 }
 
@@ -98,6 +101,7 @@ impl Slam {
             keyframes: Vec::new(),
             map_from_local: Pose2::default(),
             pending: Vec::new(),
+            travel_since_closure_m: 0.0,
             stats: SlamStats::default(),
         }
     }
@@ -234,6 +238,7 @@ impl Slam {
             node,
             points: &points,
             estimate,
+            window: self.params.window_for(self.travel_since_closure_m),
         };
         let mut found = Vec::new();
         for (_, id, anchor) in near.into_iter().take(self.params.max_searches) {
@@ -250,6 +255,8 @@ impl Slam {
                 Ok(c) => {
                     self.stats.candidates += 1;
                     found.push(c);
+                    // One closure per keyframe is enough: the next keyframes add more.
+                    break;
                 }
                 Err(Miss::NoMatch) => self.stats.no_match += 1,
                 Err(Miss::Refinement) => self.stats.refinement_failed += 1,
@@ -315,6 +322,7 @@ impl Slam {
         self.pending.clear();
         if keep.len() == closures.len() && !report.failed {
             self.stats.closures += keep.len() as u64;
+            self.travel_since_closure_m = 0.0;
             return Some(report);
         }
         self.stats.rejected_after_optimization += (closures.len() - keep.len()) as u64;
@@ -330,6 +338,7 @@ impl Slam {
         }
         self.stats.optimizations += 1;
         self.stats.closures += keep.len() as u64;
+        self.travel_since_closure_m = 0.0;
         Some(optimize(&mut self.graph, &self.params.optimizer))
     }
 

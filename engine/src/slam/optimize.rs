@@ -18,6 +18,7 @@ use super::ordering::minimum_degree;
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct OptimizerParams {
     /// Levenberg-Marquardt iterations at most. Default 20.
     pub max_iterations: usize,

@@ -2,9 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::branch_bound::WideWindow;
 use super::optimize::OptimizerParams;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SlamParams {
     /// A scan becomes a keyframe (a node, inserted into the submaps) once the robot has moved
     /// this far or turned this much since the last keyframe (the motion filter of
@@ -20,9 +22,16 @@ pub struct SlamParams {
     /// per keyframe. Defaults 12 m and 3.
     pub search_radius_m: f64,
     pub max_searches: usize,
-    /// The branch-and-bound window around the estimate. Defaults 4 m and 0.5 rad.
+    /// The branch-and-bound window around the estimate: a floor plus a share of the travel
+    /// since the latest closure (the drift local SLAM can have gathered), up to a limit.
+    /// Defaults 0.5 m + 0.05 m per metre up to 4 m; 0.1 rad + 0.01 rad per metre up to
+    /// 0.5 rad.
     pub window_xy_m: f64,
     pub window_theta_rad: f64,
+    pub window_floor_xy_m: f64,
+    pub window_xy_per_m: f64,
+    pub window_floor_theta_rad: f64,
+    pub window_theta_per_m: f64,
     /// Lowest mean score (0-1) of a wide match, and lowest fraction of beam ends on the
     /// submap's walls after refinement. Defaults 0.55 and 0.7.
     pub min_score: f64,
@@ -63,6 +72,10 @@ impl Default for SlamParams {
             max_searches: 3,
             window_xy_m: 4.0,
             window_theta_rad: 0.5,
+            window_floor_xy_m: 0.5,
+            window_xy_per_m: 0.05,
+            window_floor_theta_rad: 0.1,
+            window_theta_per_m: 0.01,
             min_score: 0.55,
             min_hit_fraction: 0.7,
             levels: 7,
@@ -84,6 +97,16 @@ impl Default for SlamParams {
 }
 
 impl SlamParams {
+    /// The wide search's window after `travel_m` of travel since the latest closure.
+    pub fn window_for(&self, travel_m: f64) -> WideWindow {
+        let t = travel_m.max(0.0);
+        WideWindow {
+            xy_m: (self.window_floor_xy_m + self.window_xy_per_m * t).min(self.window_xy_m),
+            theta_rad: (self.window_floor_theta_rad + self.window_theta_per_m * t)
+                .min(self.window_theta_rad),
+        }
+    }
+
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), String> {
         let positive = [
@@ -92,6 +115,8 @@ impl SlamParams {
             ("search_radius_m", self.search_radius_m),
             ("window_xy_m", self.window_xy_m),
             ("window_theta_rad", self.window_theta_rad),
+            ("window_floor_xy_m", self.window_floor_xy_m),
+            ("window_floor_theta_rad", self.window_floor_theta_rad),
             ("agree_xy_m", self.agree_xy_m),
             ("agree_theta_rad", self.agree_theta_rad),
             ("max_closure_chi2", self.max_closure_chi2),

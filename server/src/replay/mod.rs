@@ -5,6 +5,7 @@
 //! with odometry alone, and both trajectories are compared with the log's.
 
 pub mod carmen;
+pub mod with_slam;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -23,6 +24,7 @@ use crate::snapshot::MapSnapshot;
 use carmen::LogScan;
 use engine::localization::{LocalizationMode, LocalizationParams, LocalizationStats, Localizer};
 use engine::map::grid::{OccupancyGrid, OccupancyParams};
+use engine::slam::{SlamParams, SlamStats};
 
 #[derive(Debug, Args, Clone)]
 pub struct ReplayArgs {
@@ -43,6 +45,28 @@ pub struct ReplayArgs {
     /// Width of the PNG in pixels (its height follows the map's shape).
     #[arg(long, default_value_t = 2048)]
     pub png_width: u32,
+    /// The scan matcher alone: no submaps, no pose graph, no loop closure.
+    #[arg(long)]
+    pub no_loop_closure: bool,
+    /// SLAM settings as JSON (`engine::slam::SlamParams`; fields left out keep their
+    /// defaults, docs/engine.md lists them).
+    #[arg(long)]
+    pub slam_config: Option<PathBuf>,
+}
+
+/// The loop-closing run's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlamRun {
+    /// Every scan's pose after the last optimisation, against the log's: the figure SLAM
+    /// benchmarks report.
+    pub trajectory: TrajectoryMetrics,
+    /// Every scan's pose as it was when the scan arrived (what the robot acted on).
+    pub online_trajectory: TrajectoryMetrics,
+    pub stats: SlamStats,
+    pub rejected_scans: u64,
+    /// Mean and largest wall-clock time of one scan, loop search and optimisation included.
+    pub scan_ms_mean: f64,
+    pub scan_ms_max: f64,
 }
 
 /// One mode's figures.
@@ -69,6 +93,9 @@ pub struct ReplayReport {
     pub skipped: Vec<carmen::SkippedLine>,
     pub seed: u64,
     pub odometry_noise: OdometryNoise,
+    /// With loop closure (the default; absent under `--no-loop-closure`).
+    pub loop_closure: Option<SlamRun>,
+    /// The scan-to-map matcher alone.
     pub scan_matching: ReplayRun,
     pub odometry: ReplayRun,
 }
@@ -77,7 +104,7 @@ pub struct ReplayReport {
 /// beyond `RANGE_MAX_M` are no return (the Intel log writes 81.83 m for them).
 const RANGE_MAX_M: f64 = 80.0;
 /// Scans are up to a metre apart in the log (the simulator's 0.1 s apart): a wider window.
-fn replay_params(mode: LocalizationMode) -> LocalizationParams {
+pub(crate) fn replay_params(mode: LocalizationMode) -> LocalizationParams {
     LocalizationParams {
         mode,
         search_xy_m: 0.3,
@@ -86,7 +113,7 @@ fn replay_params(mode: LocalizationMode) -> LocalizationParams {
     }
 }
 
-fn laser_scan(log: &LogScan, pose_in_odom: Pose2) -> LaserScan {
+pub(crate) fn laser_scan(log: &LogScan, pose_in_odom: Pose2) -> LaserScan {
     let n = log.ranges_m.len().max(1);
     LaserScan {
         stamp_s: log.stamp_s,
@@ -163,6 +190,18 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
     }
 }
 
+/// A `--slam-config` file: JSON, fields left out at their defaults, checked.
+fn read_slam_params(path: &std::path::Path) -> anyhow::Result<SlamParams> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("--slam-config {}", path.display()))?;
+    let params: SlamParams = serde_json::from_str(&text)
+        .with_context(|| format!("--slam-config {}: not SLAM settings", path.display()))?;
+    params
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--slam-config {}: {e}", path.display()))?;
+    Ok(params)
+}
+
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let noise = crate::cli::parse_odometry_noise(&args.odometry_noise)?;
     let png_request = match &args.png {
@@ -194,9 +233,27 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     let scans = log.scans;
     let odometry = noisy_odometry(&scans, &noise, args.seed);
+    let slam_params = match &args.slam_config {
+        Some(path) => read_slam_params(path).map_err(|e| crate::cli::UsageError(e.to_string()))?,
+        None => SlamParams::default(),
+    };
+    let slam =
+        (!args.no_loop_closure).then(|| with_slam::replay_slam(&scans, &odometry, slam_params));
     let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);
     let odometry_run = replay(&scans, &odometry, LocalizationMode::Odometry).run;
-    let (scan_matching, grid) = (matched.run, matched.grid);
+    // The map and the drawn trajectory are the best estimate's: the loop-closed one.
+    let (grid, drawn) = match &slam {
+        Some(s) => (s.grid.clone(), s.final_poses.clone()),
+        None => (matched.grid.clone(), matched.estimate.clone()),
+    };
+    let loop_closure = slam.map(|s| SlamRun {
+        trajectory: TrajectoryMetrics::compute(&s.final_poses, &matched.truth),
+        online_trajectory: TrajectoryMetrics::compute(&s.online_poses, &matched.truth),
+        stats: s.stats,
+        rejected_scans: s.rejected_scans,
+        scan_ms_mean: s.scan_ms_mean,
+        scan_ms_max: s.scan_ms_max,
+    });
     let report = ReplayReport {
         file: args.file.display().to_string(),
         scans: scans.len(),
@@ -204,7 +261,8 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         skipped: log.skipped,
         seed: args.seed,
         odometry_noise: noise,
-        scan_matching,
+        loop_closure,
+        scan_matching: matched.run,
         odometry: odometry_run,
     };
     println!(
@@ -227,7 +285,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", yaml.display()))?;
     }
     if let (Some(path), Some(req), Some(r)) = (&args.png, &png_request, renderer.as_mut()) {
-        let points = matched.estimate.iter().map(|p| [p.x, p.y]).collect();
+        let points = drawn.iter().map(|p| [p.x, p.y]).collect();
         let snapshot = MapSnapshot::of_grid(&grid, points);
         let prepared = crate::snapshot::prepare(&snapshot, req).map_err(anyhow::Error::msg)?;
         let png = r
