@@ -242,7 +242,7 @@ mod tests {
             .unwrap();
         let grids = Precomputed::new(&grid, 7);
         // A scan of a round room of 1.2 m radius.
-        let round = scan_from(-3.14, 0.0175, vec![1.2; 360]);
+        let round = scan_from(-std::f64::consts::PI, 0.0175, vec![1.2; 360]);
         let points = scan_points(&round, 20.0, 180);
         let window = WideWindow {
             xy_m: 1.0,

@@ -21,6 +21,8 @@ mod ordering;
 mod params;
 mod pose_graph;
 mod submaps;
+#[cfg(test)]
+mod tests;
 
 pub use branch_bound::{search_wide, WideMatch, WideWindow};
 pub use closure::Candidate;
