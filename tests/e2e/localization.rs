@@ -6,7 +6,9 @@ use std::path::Path;
 use drivers::World;
 use engine::localization::LocalizationMode;
 use engine::Strategy;
+use server::replay::with_slam::replay_slam;
 use server::replay::{carmen, noisy_odometry, replay};
+use server::runner::trajectory_metrics::TrajectoryMetrics;
 use server::runner::{self, MissionSpec};
 
 fn mission_in(world: &str, mode: LocalizationMode) -> server::runner::MissionResult {
@@ -104,14 +106,39 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
         "scan matching {:?}\nodometry {:?}",
         matched.run.trajectory, raw.trajectory
     );
-    // Measured 0.202 m RMS (max 0.51 m) with seed 1 (0.316 and 0.193 m with seeds 2 and 3),
-    // about the aim of 0.2 m, which needs loop closure to be met on every seed; 9.2 m for
-    // odometry alone.
+    // Measured 0.140 m RMS (max 0.33 m) with seed 1 (0.176 and 0.229 m with seeds 2 and 3);
+    // 9.2 m for odometry alone. Loop closure is the next test.
     assert!(matched_ate.rms_m < 0.25, "{matched_ate:?}");
     assert!(raw_ate.rms_m > 10.0 * matched_ate.rms_m, "{raw_ate:?}");
     assert!(matched.grid.counts().1 > 1000);
     assert_eq!(matched.estimate.len(), 910);
     assert_eq!(matched.truth.len(), 910);
+}
+
+/// The Intel log with loop closure: the optimised trajectory beats the matcher alone, after
+/// alignment and over 1 m, and every scan keeps its pose.
+#[test]
+fn the_intel_log_with_loop_closure_is_straighter_than_the_matcher_alone() {
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/datasets/intel-corrected.log.gz"
+    ));
+    let scans = carmen::read_log(path).unwrap().scans;
+    let odometry = noisy_odometry(&scans, &drivers::OdometryNoise::default(), 1);
+    let slam = replay_slam(&scans, &odometry, engine::slam::SlamParams::default());
+    let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);
+    let closed = TrajectoryMetrics::compute(&slam.final_poses, &matched.truth);
+    let alone = &matched.run.trajectory;
+    println!("loop closure {closed:?}\nmatcher alone {alone:?}\n{:?}", slam.stats);
+    // Measured with seed 1: aligned 0.066 m RMS against 0.077 m, 1 m segments 0.027 m
+    // against 0.030 m mean; about 430 closures, none taken out by the optimisation check.
+    assert!(slam.stats.closures > 100, "{:?}", slam.stats);
+    assert!(closed.ate_aligned.rms_m < 0.08, "{closed:?}");
+    assert!(closed.ate_aligned.rms_m < alone.ate_aligned.rms_m, "{closed:?} vs {alone:?}");
+    assert!(closed.rpe_1m.translation_mean_m < 0.03, "{closed:?}");
+    assert!(closed.rpe_10m.translation_mean_m < alone.rpe_10m.translation_mean_m);
+    assert_eq!(slam.final_poses.len(), 910);
+    assert!(slam.grid.counts().1 > 1000);
 }
 
 /// `replay-log --png` on the log's first 60 scans: a PNG of the requested width, with walls
