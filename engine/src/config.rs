@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::localization::LocalizationParams;
 use super::objects::ObjectParams;
 use super::rooms::RoomParams;
+use super::slam::SlamParams;
 use crate::decision::improve::ImprovementParams;
 use crate::map::grid::OccupancyParams;
 use crate::planning::costmap::CostmapParams;
@@ -331,6 +332,8 @@ pub struct EngineConfig {
     pub rooms: RoomParams,
     /// Scan matching against the map, or odometry alone (`localization/`).
     pub localization: LocalizationParams,
+    /// SLAM with loop closure, under `localization.mode = slam` (`slam/`).
+    pub slam: SlamParams,
 }
 
 impl EngineConfig {
@@ -377,6 +380,7 @@ impl Default for EngineConfig {
             improvement: ImprovementParams::default(),
             rooms: RoomParams::default(),
             localization: LocalizationParams::default(),
+            slam: SlamParams::default(),
         }
     }
 }

@@ -129,12 +129,18 @@ fn the_intel_log_with_loop_closure_is_straighter_than_the_matcher_alone() {
     let matched = replay(&scans, &odometry, LocalizationMode::ScanMatching);
     let closed = TrajectoryMetrics::compute(&slam.final_poses, &matched.truth);
     let alone = &matched.run.trajectory;
-    println!("loop closure {closed:?}\nmatcher alone {alone:?}\n{:?}", slam.stats);
+    println!(
+        "loop closure {closed:?}\nmatcher alone {alone:?}\n{:?}",
+        slam.stats
+    );
     // Measured with seed 1: aligned 0.066 m RMS against 0.077 m, 1 m segments 0.027 m
     // against 0.030 m mean; about 430 closures, none taken out by the optimisation check.
     assert!(slam.stats.closures > 100, "{:?}", slam.stats);
     assert!(closed.ate_aligned.rms_m < 0.08, "{closed:?}");
-    assert!(closed.ate_aligned.rms_m < alone.ate_aligned.rms_m, "{closed:?} vs {alone:?}");
+    assert!(
+        closed.ate_aligned.rms_m < alone.ate_aligned.rms_m,
+        "{closed:?} vs {alone:?}"
+    );
     assert!(closed.rpe_1m.translation_mean_m < 0.03, "{closed:?}");
     assert!(closed.rpe_10m.translation_mean_m < alone.rpe_10m.translation_mean_m);
     assert_eq!(slam.final_poses.len(), 910);

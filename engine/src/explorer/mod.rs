@@ -99,6 +99,7 @@ impl Engine {
             .localization
             .validate()
             .map_err(EngineError::Config)?;
+        config.slam.validate().map_err(EngineError::Config)?;
         if config.candidates == 0 {
             return Err(EngineError::Config("candidates must be at least 1".into()));
         }
@@ -124,6 +125,8 @@ impl Engine {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let objects = ObjectMap::new(config.objects);
         let localizer = Localizer::new(config.localization);
+        let slam = (config.localization.mode == super::localization::LocalizationMode::Slam)
+            .then(|| slam_mapping::SlamMapping::new(&config));
         Ok(Self {
             setup: Setup {
                 config,
@@ -140,6 +143,7 @@ impl Engine {
                 scans: 0,
                 last_view_update: None,
                 tour: Default::default(),
+                slam,
             },
             scratch: Scratch {
                 cells: CellFlags::default(),
@@ -200,6 +204,14 @@ impl Engine {
     }
 
     /// Scan matching: the correction, the pose covariance, counts and failed matches.
+    /// The SLAM's counts and the map's rebuilds, under `localization.mode = slam`.
+    pub fn slam_stats(&self) -> Option<(crate::slam::SlamStats, u64)> {
+        self.map
+            .slam
+            .as_ref()
+            .map(|m| (m.slam().stats(), m.rebuilds))
+    }
+
     pub fn localization(&self) -> &Localizer {
         &self.map.localizer
     }
@@ -351,6 +363,10 @@ impl Engine {
     }
 
     fn integrate_scan(&mut self, scan: &LaserScan) {
+        if self.map.slam.is_some() {
+            self.integrate_scan_with_slam(scan);
+            return;
+        }
         // Matched against the map as it was before this scan, then integrated where it fits.
         let pose = self.map.localizer.localize(scan, &self.map.grid);
         if let Some(failure) = self.map.localizer.take_failure_run_started() {
@@ -359,6 +375,11 @@ impl Engine {
                 failure,
             });
         }
+        self.place_scan(scan, &pose);
+    }
+
+    /// Integrates `scan` at `pose` (in the map) and updates what depends on the latest scan.
+    fn place_scan(&mut self, scan: &LaserScan, pose: &Pose2) {
         let footprint = if self.map.scans == 0 {
             self.map
                 .grid
@@ -369,7 +390,7 @@ impl Engine {
         // A scan the map cannot grow to hold (past MAX_GRID_CELLS) is a bad frame: counted,
         // and the map stays as it was.
         if footprint
-            .and_then(|()| self.map.grid.integrate_scan(scan, &pose))
+            .and_then(|()| self.map.grid.integrate_scan(scan, pose))
             .is_err()
         {
             self.record.stats.rejected_frames += 1;
@@ -466,6 +487,7 @@ mod baseline;
 mod frames;
 mod parts;
 mod records;
+mod slam_mapping;
 mod sweeping;
 mod touring;
 use frames::frame_is_finite;

@@ -56,6 +56,8 @@ pub(super) struct MapState {
     pub(super) last_view_update: Option<(Pose2, f64)>,
     /// The global tour through the remaining regions, kept between decisions.
     pub(super) tour: crate::decision::tour::Tour,
+    /// The SLAM and the map's rebuilds, under `localization.mode = slam`.
+    pub(super) slam: Option<super::slam_mapping::SlamMapping>,
 }
 
 /// Rebuilt at every decision and replan; kept between them for their buffers (and the

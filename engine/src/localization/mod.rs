@@ -47,6 +47,9 @@ pub enum LocalizationMode {
     ScanMatching,
     /// Trust odometry (the comparison the result JSON and README report).
     Odometry,
+    /// SLAM with loop closure (`engine::slam`): scans matched against submaps, a pose
+    /// graph, and the map moved with every optimisation.
+    Slam,
 }
 
 impl LocalizationMode {
@@ -54,6 +57,7 @@ impl LocalizationMode {
         match text {
             "scan-matching" => Some(Self::ScanMatching),
             "odometry" => Some(Self::Odometry),
+            "slam" => Some(Self::Slam),
             _ => None,
         }
     }
@@ -62,6 +66,7 @@ impl LocalizationMode {
         match self {
             Self::ScanMatching => "scan-matching",
             Self::Odometry => "odometry",
+            Self::Slam => "slam",
         }
     }
 }
@@ -285,6 +290,13 @@ impl Localizer {
     /// The correction odometry needs: `pose_in_map = map_from_odom ∘ pose_in_odom`.
     pub fn map_from_odom(&self) -> Pose2 {
         self.map_from_odom
+    }
+
+    /// Sets the correction from outside (the SLAM's, which matches the scans itself).
+    pub fn set_map_from_odom(&mut self, map_from_odom: Pose2) {
+        if map_from_odom.is_finite() {
+            self.map_from_odom = map_from_odom;
+        }
     }
 
     pub fn pose_in_map(&self, pose_in_odom: &Pose2) -> Pose2 {

@@ -301,5 +301,9 @@ fn params_are_checked() {
         LocalizationMode::parse("odometry"),
         Some(LocalizationMode::Odometry)
     );
-    assert_eq!(LocalizationMode::parse("slam"), None);
+    assert_eq!(
+        LocalizationMode::parse("slam"),
+        Some(LocalizationMode::Slam)
+    );
+    assert_eq!(LocalizationMode::parse("gmapping"), None);
 }

@@ -191,19 +191,26 @@ impl<T: Copy> Layer<T> {
         self.fill
     }
 
-    /// Reallocates to `geometry` (which must contain the current one), keeping values.
+    /// Reallocates to `geometry`, keeping the values of the cells both cover (a grown map
+    /// contains the old one; a rebuilt one need not).
     pub fn resize_to(&mut self, geometry: GridGeometry) {
         if geometry == self.geometry {
             return;
         }
         let mut cells = vec![self.fill; geometry.len()];
         let old = self.geometry;
-        for row in 0..old.height {
-            let world_row = old.origin[1] + row as i64;
-            let first = [old.origin[0], world_row];
-            if let Some(dst) = geometry.index(first) {
-                let src = row * old.width;
-                cells[dst..dst + old.width].copy_from_slice(&self.cells[src..src + old.width]);
+        let x0 = old.origin[0].max(geometry.origin[0]);
+        let x1 = (old.origin[0] + old.width as i64).min(geometry.origin[0] + geometry.width as i64);
+        if x1 > x0 {
+            let run = (x1 - x0) as usize;
+            for row in 0..old.height {
+                let world_row = old.origin[1] + row as i64;
+                let (Some(dst), Some(src)) =
+                    (geometry.index([x0, world_row]), old.index([x0, world_row]))
+                else {
+                    continue;
+                };
+                cells[dst..dst + run].copy_from_slice(&self.cells[src..src + run]);
             }
         }
         self.geometry = geometry;

@@ -343,6 +343,15 @@ impl OccupancyGrid {
         Ok(())
     }
 
+    /// Replaces this map by `rebuilt` (the same scans placed again at corrected poses), with a
+    /// generation past both, so that every derived layer synced to either sees everything
+    /// as changed.
+    pub fn adopt(&mut self, rebuilt: OccupancyGrid) {
+        let generation = self.generation.max(rebuilt.generation) + 1;
+        *self = rebuilt;
+        self.generation = generation;
+    }
+
     /// Replaces the map by clear-cut states on `geometry` (hand-made maps, loaded maps).
     pub fn set_from_states(&mut self, geometry: &GridGeometry, states: &[Occupancy]) {
         let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);

@@ -24,6 +24,29 @@ impl ViewMap {
         }
     }
 
+    /// Moves every seen cell's centre by `f` (the map moved under it) onto `geometry`.
+    pub fn move_cells(
+        &mut self,
+        geometry: &GridGeometry,
+        f: impl Fn(&nalgebra::Point2<f64>) -> nalgebra::Point2<f64>,
+    ) {
+        let old = std::mem::replace(&mut self.seen, Layer::new(*geometry, false));
+        let from = *old.geometry();
+        self.seen_count = 0;
+        for (index, &seen) in old.as_slice().iter().enumerate() {
+            if !seen {
+                continue;
+            }
+            let moved = f(&from.center_of(from.cell_at(index)));
+            if let Some(slot) = self.seen.get_mut(geometry.cell_of(moved)) {
+                if !*slot {
+                    *slot = true;
+                    self.seen_count += 1;
+                }
+            }
+        }
+    }
+
     /// Follows the occupancy grid when it grows.
     pub fn fit(&mut self, geometry: &GridGeometry) {
         self.seen.resize_to(*geometry);

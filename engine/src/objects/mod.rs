@@ -16,7 +16,7 @@ pub mod sight;
 pub mod track;
 
 use drivers::{CameraSpec, Detections};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Point2};
 use serde::{Deserialize, Serialize};
 
 use crate::map::grid::OccupancyGrid;
@@ -139,6 +139,17 @@ impl ObjectMap {
             tracks: Vec::new(),
             next_id: 1,
             stats: ObjectStats::default(),
+        }
+    }
+
+    /// Moves every track by the rigid move `f` gives for its position (the map moved under
+    /// it): its mean and, turned, its covariances.
+    pub fn move_tracks(&mut self, f: impl Fn(&Point2<f64>) -> drivers::Pose2) {
+        for track in &mut self.tracks {
+            let m = f(&track.filter.mean);
+            track.filter.mean = crate::slam::apply_move(&m, &track.filter.mean);
+            track.filter.covariance = crate::slam::rotate_covariance(&m, &track.filter.covariance);
+            track.frame_covariance = crate::slam::rotate_covariance(&m, &track.frame_covariance);
         }
     }
 

@@ -2,6 +2,7 @@
 //! goal heading. Respects the robot's speed limits; knows nothing of maps.
 
 use drivers::{wrap_angle, Pose2, VelocityCommand};
+use nalgebra::Point2;
 
 use crate::planning::path::Path;
 
@@ -49,6 +50,13 @@ impl Follower {
             at_position: false,
             precise: false,
         }
+    }
+
+    /// Moves the path with the map (an optimisation corrected it) and the goal heading by
+    /// `turn_rad`; progress along it is kept.
+    pub fn move_path(&mut self, f: impl Fn(&Point2<f64>) -> Point2<f64>, turn_rad: f64) {
+        self.path = self.path.moved(f);
+        self.goal_heading_rad = drivers::wrap_angle(self.goal_heading_rad + turn_rad);
     }
 
     /// Track the path closely (after the safety check stopped the robot at a corner).

@@ -66,6 +66,10 @@ pub struct Slam {
     map_from_local: Pose2,
     /// Candidates waiting for a second, agreeing one.
     pending: Vec<Candidate>,
+    /// Confirmed closures that hardly move the graph, waiting to be optimised together.
+    batch: Vec<Candidate>,
+    /// The keyframes' poses before the latest optimisation that moved them, until taken.
+    moved_from: Option<Vec<Pose2>>,
     /// Local-frame travel since the latest closure entered the graph: how far the estimate
     /// may have drifted from the older submaps, which sizes the search window.
     travel_since_closure_m: f64,
@@ -81,6 +85,11 @@ impl Slam {
         localization: LocalizationParams,
         grid: OccupancyParams,
     ) -> Self {
+        // The SLAM's own localiser matches against the submaps whatever mode it was given.
+        let localization = LocalizationParams {
+            mode: crate::localization::LocalizationMode::ScanMatching,
+            ..localization
+        };
         let refine_params = LocalizationParams {
             search_xy_m: 0.1,
             search_theta_rad: 0.05,
@@ -101,9 +110,22 @@ impl Slam {
             keyframes: Vec::new(),
             map_from_local: Pose2::default(),
             pending: Vec::new(),
+            batch: Vec::new(),
+            moved_from: None,
             travel_since_closure_m: 0.0,
             stats: SlamStats::default(),
         }
+    }
+
+    /// The keyframes' poses before the latest optimisation (once per optimisation; with
+    /// [`graph`](Self::graph)'s nodes, what everything placed in the map must follow).
+    pub fn take_moved_from(&mut self) -> Option<Vec<Pose2>> {
+        self.moved_from.take()
+    }
+
+    /// The correction odometry needs now: `pose_in_map = map_from_odom ∘ pose_in_odom`.
+    pub fn map_from_odom(&self) -> Pose2 {
+        self.map_from_local.compose(&self.localizer.map_from_odom())
     }
 
     pub fn stats(&self) -> SlamStats {
@@ -276,7 +298,7 @@ impl Slam {
         self.pending
             .retain(|c| c.node + p.confirm_keyframes >= newest);
         self.stats.unconfirmed += (before - self.pending.len()) as u64;
-        let mut admitted: Vec<Candidate> = Vec::new();
+        let mut urgent = false;
         for c in found {
             let (m, rad) = c.innovation();
             let small = m <= p.agree_xy_m && rad <= p.agree_theta_rad;
@@ -285,19 +307,25 @@ impl Slam {
                     self.pending[i].agrees_with(&c, &p) && c.agrees_with(&self.pending[i], &p)
                 })
                 .collect();
-            if small || !partners.is_empty() {
+            if small {
+                self.batch.push(c);
+            } else if !partners.is_empty() {
                 for &i in partners.iter().rev() {
-                    admitted.push(self.pending.remove(i));
+                    self.batch.push(self.pending.remove(i));
                 }
-                admitted.push(c);
+                self.batch.push(c);
+                urgent = true;
             } else {
                 self.pending.push(c);
             }
         }
-        if admitted.is_empty() {
+        // Closures that agree with the graph change it little: they wait for company, so
+        // that the graph is optimised once per `optimize_batch` of them, not per keyframe.
+        if self.batch.is_empty() || (!urgent && self.batch.len() < p.optimize_batch) {
             return None;
         }
-        self.close(admitted)
+        let closures = std::mem::take(&mut self.batch);
+        self.close(closures)
     }
 
     /// Adds `closures`, optimises, and takes out any whose χ² stays above the limit (then
@@ -323,13 +351,14 @@ impl Slam {
         if keep.len() == closures.len() && !report.failed {
             self.stats.closures += keep.len() as u64;
             self.travel_since_closure_m = 0.0;
+            self.moved_from = Some(saved);
             return Some(report);
         }
         self.stats.rejected_after_optimization += (closures.len() - keep.len()) as u64;
         while self.graph.edges().len() > edges_before {
             self.graph.pop_edge();
         }
-        self.graph.set_nodes(saved);
+        self.graph.set_nodes(saved.clone());
         if keep.is_empty() || report.failed {
             return None;
         }
@@ -339,7 +368,19 @@ impl Slam {
         self.stats.optimizations += 1;
         self.stats.closures += keep.len() as u64;
         self.travel_since_closure_m = 0.0;
-        Some(optimize(&mut self.graph, &self.params.optimizer))
+        let report = optimize(&mut self.graph, &self.params.optimizer);
+        self.moved_from = Some(saved);
+        Some(report)
+    }
+
+    /// Optimises the closures still waiting in the batch (at the end of a run, or before
+    /// the trajectory is read).
+    pub fn flush(&mut self) -> Option<OptimizeReport> {
+        if self.batch.is_empty() {
+            return None;
+        }
+        let closures = std::mem::take(&mut self.batch);
+        self.close(closures)
     }
 
     /// Offers a closure as if the search had found it (tests: an injected false closure).

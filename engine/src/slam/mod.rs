@@ -10,10 +10,12 @@
 //! - `submaps.rs`: the local SLAM frame's submaps;
 //! - `closure.rs`: a loop-closure candidate and its checks;
 //! - `params.rs`: the settings;
-//! - `mapper.rs`: all of it, one scan at a time (`Slam`).
+//! - `mapper.rs`: all of it, one scan at a time (`Slam`);
+//! - `follow.rs`: how what is placed in the map moves with an optimisation.
 
 mod branch_bound;
 mod closure;
+mod follow;
 mod mapper;
 mod multires;
 mod optimize;
@@ -26,6 +28,7 @@ mod tests;
 
 pub use branch_bound::{search_wide, WideMatch, WideWindow};
 pub use closure::Candidate;
+pub use follow::{apply_move, rotate_covariance, Corrections};
 pub use mapper::{Slam, SlamStats, SlamStep};
 pub use multires::Precomputed;
 pub use optimize::{optimize, OptimizeReport, OptimizerParams};

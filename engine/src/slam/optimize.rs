@@ -20,21 +20,21 @@ use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OptimizerParams {
-    /// Levenberg-Marquardt iterations at most. Default 20.
+    /// Levenberg-Marquardt iterations at most. Default 10.
     pub max_iterations: usize,
     /// The Huber kernel's width on a loop closure's Mahalanobis distance. Default 1 (a
     /// closure more than one sigma off counts linearly, not quadratically).
     pub huber_k: f64,
-    /// Stop when the cost falls by less than this fraction in an iteration. Default 1e-6.
+    /// Stop when the cost falls by less than this fraction in an iteration. Default 1e-4.
     pub relative_tolerance: f64,
 }
 
 impl Default for OptimizerParams {
     fn default() -> Self {
         Self {
-            max_iterations: 20,
+            max_iterations: 10,
             huber_k: 1.0,
-            relative_tolerance: 1e-6,
+            relative_tolerance: 1e-4,
         }
     }
 }

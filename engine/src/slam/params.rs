@@ -46,11 +46,18 @@ pub struct SlamParams {
     pub confirm_keyframes: usize,
     pub agree_xy_m: f64,
     pub agree_theta_rad: f64,
+    /// Closures that agree with the graph are optimised together once this many have come
+    /// (one that moves the robot more is optimised at once). Default 10.
+    pub optimize_batch: usize,
     /// After the optimisation, a closure whose χ² is above this is taken out again and the
     /// graph restored. Default 25 (five sigmas).
     pub max_closure_chi2: f64,
-    /// Uncertainty of a sequential edge: a floor plus a share of the motion. Defaults 0.02 m
-    /// + 0.02 m per metre, 0.005 rad + 0.02 rad per radian and 0.005 rad per metre.
+    /// Uncertainty of a sequential edge: a floor plus a share of the motion. Defaults 3 mm
+    /// plus 0.01 m per metre, 0.001 rad + 0.01 rad per radian and 0.002 rad per metre: local
+    /// SLAM's relative motion over a keyframe is precise to millimetres (0.5 cm per metre in
+    /// the simulator's missions); edges five times weaker let each closure's own centimetre
+    /// of error jerk the trajectory (pacom: 1 m relative error 0.005 m without closures,
+    /// 0.019 m with them, 0.0056 m with these).
     pub sequential_sigma_xy_m: f64,
     pub sequential_sigma_xy_per_m: f64,
     pub sequential_sigma_theta_rad: f64,
@@ -83,12 +90,13 @@ impl Default for SlamParams {
             confirm_keyframes: 5,
             agree_xy_m: 0.15,
             agree_theta_rad: 0.03,
+            optimize_batch: 10,
             max_closure_chi2: 25.0,
-            sequential_sigma_xy_m: 0.02,
-            sequential_sigma_xy_per_m: 0.02,
-            sequential_sigma_theta_rad: 0.005,
-            sequential_sigma_theta_per_rad: 0.02,
-            sequential_sigma_theta_per_m: 0.005,
+            sequential_sigma_xy_m: 0.003,
+            sequential_sigma_xy_per_m: 0.01,
+            sequential_sigma_theta_rad: 0.001,
+            sequential_sigma_theta_per_rad: 0.01,
+            sequential_sigma_theta_per_m: 0.002,
             closure_sigma_xy_m: 0.05,
             closure_sigma_theta_rad: 0.01,
             optimizer: OptimizerParams::default(),
@@ -172,6 +180,12 @@ impl SlamParams {
         }
         if !(1..=10).contains(&self.levels) || self.cache_submaps == 0 {
             return Err("slam: levels 1 to 10, cache_submaps at least 1".into());
+        }
+        if !(1..=1000).contains(&self.optimize_batch) {
+            return Err(format!(
+                "slam.optimize_batch must be 1 to 1000, got {}",
+                self.optimize_batch
+            ));
         }
         if self.max_searches > 100 || self.confirm_keyframes > 1000 {
             return Err("slam: max_searches at most 100, confirm_keyframes at most 1000".into());

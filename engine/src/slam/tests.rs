@@ -159,6 +159,7 @@ fn run(params: SlamParams) -> (Slam, Vec<SlamStep>, Vec<Pose2>) {
         .zip(&odom)
         .map(|(t, o)| slam.add_scan(&scan_at(&walls, t, *o, &mut rng)))
         .collect();
+    slam.flush();
     (slam, steps, truth)
 }
 

@@ -53,9 +53,14 @@ pub struct RunArgs {
     /// Skip the uncertainty-reduction phase after exploration.
     #[arg(long)]
     pub no_improvement: bool,
-    /// scan-matching (correct odometry against the map) or odometry (trust it).
+    /// scan-matching (correct odometry against the map), odometry (trust it), or slam
+    /// (submaps, a pose graph and loop closure; docs/engine.md).
     #[arg(long, default_value = "scan-matching")]
     pub localization: String,
+    /// SLAM settings as JSON (`engine::slam::SlamParams`, fields left out at their
+    /// defaults), for `--localization slam`.
+    #[arg(long)]
+    pub slam_config: Option<std::path::PathBuf>,
     /// The simulator's odometry drift: default (docs/worlds.md), none, or a factor that
     /// scales every default value (2 is twice the drift).
     #[arg(long, default_value = "default")]
@@ -106,6 +111,7 @@ impl Default for RunArgs {
             start: None,
             no_improvement: false,
             localization: "scan-matching".into(),
+            slam_config: None,
             odometry_noise: "default".into(),
             out: None,
             map_out: None,
@@ -183,10 +189,14 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     spec.engine.planner = parse_planner("--planner", &args.planner)?;
     spec.engine.sweep = sweep;
     spec.engine.improvement.enabled = !args.no_improvement;
+    if let Some(path) = &args.slam_config {
+        spec.engine.slam = crate::replay::read_slam_params(path)
+            .map_err(|e| crate::cli::UsageError(format!("{e:#}")))?;
+    }
     spec.engine.localization.mode =
         LocalizationMode::parse(&args.localization).ok_or_else(|| {
             UsageError(format!(
-                "--localization: unknown mode {:?} (expected scan-matching or odometry)",
+                "--localization: unknown mode {:?} (expected scan-matching, odometry or slam)",
                 args.localization
             ))
         })?;

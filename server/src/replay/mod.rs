@@ -191,7 +191,7 @@ pub fn replay(scans: &[LogScan], odometry: &[Pose2], mode: LocalizationMode) -> 
 }
 
 /// A `--slam-config` file: JSON, fields left out at their defaults, checked.
-fn read_slam_params(path: &std::path::Path) -> anyhow::Result<SlamParams> {
+pub(crate) fn read_slam_params(path: &std::path::Path) -> anyhow::Result<SlamParams> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("--slam-config {}", path.display()))?;
     let params: SlamParams = serde_json::from_str(&text)

@@ -46,6 +46,7 @@ pub fn replay_slam(scans: &[LogScan], odometry: &[Pose2], params: SlamParams) ->
         steps.push(step);
         laser.push(scan);
     }
+    slam.flush();
     let final_poses: Vec<Pose2> = steps.iter().map(|s| slam.pose_in_map(s)).collect();
     let mut grid = OccupancyGrid::new(OccupancyParams::default());
     let mut rejected_scans = 0;

@@ -91,6 +91,17 @@ pub struct LocalizationReport {
     pub stats: LocalizationStats,
     /// The first runs of failed matches (all are counted in `stats.failure_runs`).
     pub events: Vec<LocalizationEvent>,
+    /// Under `--localization slam`: the SLAM's counts (docs/carmen-log.md lists them) and
+    /// how many times the map was rebuilt at corrected poses.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slam: Option<SlamReport>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlamReport {
+    #[serde(flatten)]
+    pub stats: engine::slam::SlamStats,
+    pub map_rebuilds: u64,
 }
 
 /// Events listed in the result JSON.

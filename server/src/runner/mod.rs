@@ -246,6 +246,12 @@ fn run_full(
             .take(localization_score::MAX_REPORTED_EVENTS)
             .copied()
             .collect(),
+        slam: engine
+            .slam_stats()
+            .map(|(stats, map_rebuilds)| localization_score::SlamReport {
+                stats,
+                map_rebuilds,
+            }),
     };
     let rooms = engine.rooms()?;
     let rooms_report = rooms_score::score(&spec.world, &rooms);

@@ -1,0 +1,152 @@
+//! The engine's map under SLAM (`localization.mode = slam`): each scan goes through
+//! `engine::slam::Slam`, and when an optimisation moves the keyframes the map follows.
+//!
+//! - the seen cells of the view-map, the object tracks and the path being followed move at
+//!   once, each with the keyframe nearest to it (`slam::Corrections`);
+//! - the occupancy grid is built again from the keyframes' scans at their new poses, a few
+//!   keyframes per scan so that no frame waits on it, and replaces the live grid when
+//!   complete; until then the live grid goes on as it was.
+//!
+//! Frontiers, the tour, the costmap and the rooms are derived from the grid at each decision,
+//! so they follow it. Not moved: the blacklist and the goals already recorded.
+
+use drivers::LaserScan;
+
+use super::{Engine, State};
+use crate::config::EngineConfig;
+use crate::map::grid::OccupancyGrid;
+use crate::slam::{Corrections, Slam};
+
+/// Keyframes placed again per scan while the grid is rebuilt.
+const REBUILD_KEYFRAMES_PER_SCAN: usize = 20;
+/// A correction under this (half a cell, a third of a degree) leaves the grid as it is.
+const REBUILD_MOVE_M: f64 = 0.025;
+const REBUILD_TURN_RAD: f64 = 0.006;
+
+#[derive(Debug, Clone)]
+pub(super) struct SlamMapping {
+    slam: Slam,
+    /// Each keyframe's scan, by node.
+    keyframe_scans: Vec<LaserScan>,
+    rebuild: Option<Rebuild>,
+    /// An optimisation moved the map while a rebuild was under way: another is due.
+    dirty: bool,
+    radius_m: f64,
+    pub(super) rebuilds: u64,
+}
+
+#[derive(Debug, Clone)]
+struct Rebuild {
+    grid: OccupancyGrid,
+    next: usize,
+}
+
+impl SlamMapping {
+    pub(super) fn new(config: &EngineConfig) -> Self {
+        Self {
+            slam: Slam::new(config.slam, config.localization, config.occupancy),
+            keyframe_scans: Vec::new(),
+            rebuild: None,
+            dirty: false,
+            radius_m: 0.0,
+            rebuilds: 0,
+        }
+    }
+
+    pub(super) fn slam(&self) -> &Slam {
+        &self.slam
+    }
+
+    /// Places `REBUILD_KEYFRAMES_PER_SCAN` more keyframes into the grid being rebuilt, or
+    /// starts one if due; the rebuilt grid once complete.
+    fn advance_rebuild(&mut self, template: &OccupancyGrid) -> Option<OccupancyGrid> {
+        if self.rebuild.is_none() && std::mem::take(&mut self.dirty) {
+            let mut grid = OccupancyGrid::new(*template.params());
+            if let Some(start) = self.slam.graph().nodes().first() {
+                // As the live grid did at the first scan: the robot's own disc is free.
+                let _ = grid.clear_footprint(start.position(), self.radius_m);
+            }
+            self.rebuild = Some(Rebuild { grid, next: 0 });
+        }
+        let rebuild = self.rebuild.as_mut()?;
+        let nodes = self.slam.graph().nodes();
+        let end = (rebuild.next + REBUILD_KEYFRAMES_PER_SCAN).min(self.keyframe_scans.len());
+        for i in rebuild.next..end {
+            if let Some(pose) = nodes.get(i) {
+                // A keyframe the live grid refused is refused here too: left out.
+                let _ = rebuild.grid.integrate_scan(&self.keyframe_scans[i], pose);
+            }
+        }
+        rebuild.next = end;
+        if end < self.keyframe_scans.len() {
+            return None;
+        }
+        self.rebuilds += 1;
+        self.rebuild.take().map(|r| r.grid)
+    }
+}
+
+impl Engine {
+    /// `integrate_scan` under SLAM.
+    pub(super) fn integrate_scan_with_slam(&mut self, scan: &LaserScan) {
+        let Some(mapping) = self.map.slam.as_mut() else {
+            return;
+        };
+        mapping.radius_m = self.setup.spec.radius_m;
+        let step = mapping.slam.add_scan(scan);
+        if step.node == Some(mapping.keyframe_scans.len()) {
+            mapping.keyframe_scans.push(scan.clone());
+        }
+        self.map.localizer.observe_odometry(&scan.pose_in_odom);
+        self.map
+            .localizer
+            .set_map_from_odom(mapping.slam.map_from_odom());
+        let moved = mapping
+            .slam
+            .take_moved_from()
+            .map(|before| Corrections::new(&before, mapping.slam.graph().nodes()));
+        if let Some(corrections) = moved {
+            self.follow_corrections(&corrections);
+        }
+        let pose = step.pose_in_map;
+        self.place_scan(scan, &pose);
+        let rebuilt = match self.map.slam.as_mut() {
+            Some(mapping) => mapping.advance_rebuild(&self.map.grid),
+            None => None,
+        };
+        if let Some(grid) = rebuilt {
+            // The scans since the rebuild began that were not keyframes are not in it; the
+            // latest one goes in so the robot's surroundings are current.
+            let mut grid = grid;
+            let _ = grid.integrate_scan(scan, &pose);
+            self.map.grid.adopt(grid);
+            self.map.view.fit(self.map.grid.geometry());
+            self.now.path_check_needed = true;
+        }
+    }
+
+    /// Moves what is placed in the map with the keyframes (see the module's comment).
+    fn follow_corrections(&mut self, corrections: &Corrections) {
+        if corrections.is_empty() {
+            return;
+        }
+        self.map.objects.move_tracks(|p| corrections.move_at(p));
+        if let State::Navigating(nav) = &mut self.state {
+            let robot = self.now.pose.map(|p| p.position()).unwrap_or_default();
+            let turn = corrections.move_at(&robot).theta;
+            nav.follower.move_path(|p| corrections.apply(p), turn);
+            self.now.path_check_needed = true;
+        }
+        let (m, rad) = corrections.largest();
+        if m < REBUILD_MOVE_M && rad < REBUILD_TURN_RAD {
+            return;
+        }
+        let geometry = *self.map.grid.geometry();
+        self.map
+            .view
+            .move_cells(&geometry, |p| corrections.apply(p));
+        if let Some(mapping) = self.map.slam.as_mut() {
+            mapping.dirty = true;
+        }
+    }
+}
