@@ -115,6 +115,52 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
     assert_eq!(matched.truth.len(), 910);
 }
 
+/// `--localization slam` on the office with three times the default drift: the mission
+/// completes, the map and the objects stay true, and the pose graph closed loops.
+#[test]
+fn a_slam_mission_under_three_times_the_drift_keeps_the_office_true() {
+    let world = World::builtin("office").unwrap().unwrap();
+    let mut spec = MissionSpec::new(world, Strategy::Combined, 1);
+    spec.engine.localization.mode = LocalizationMode::Slam;
+    spec.sim.odometry = server::cli::parse_odometry_noise("3").unwrap();
+    let result = runner::run(&spec).unwrap();
+    let l = &result.localization;
+    println!(
+        "{}\n{:?}\n{:?}\n{:?}",
+        result.summary_line(),
+        l.trajectory,
+        l.map_accuracy,
+        l.slam
+    );
+    assert_eq!(
+        result.outcome.name(),
+        "complete",
+        "{}",
+        result.summary_line()
+    );
+    let slam = l.slam.expect("the SLAM's counts");
+    assert!(
+        slam.stats.closures > 0 && slam.stats.keyframes > 100,
+        "{slam:?}"
+    );
+    assert!(l.trajectory.ate_aligned.rms_m < 0.05, "{:?}", l.trajectory);
+    assert!(
+        l.map_accuracy.occupied_near_true_wall >= 0.97,
+        "{:?}",
+        l.map_accuracy
+    );
+    assert!(
+        result.objects.after.precision >= 0.9,
+        "{:?}",
+        result.objects.after
+    );
+    assert!(
+        result.objects.after.recall >= 0.9,
+        "{:?}",
+        result.objects.after
+    );
+}
+
 /// The Intel log with loop closure: the optimised trajectory beats the matcher alone, after
 /// alignment and over 1 m, and every scan keeps its pose.
 #[test]
