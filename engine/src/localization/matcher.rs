@@ -38,7 +38,14 @@ pub struct ScanMatcher {
     walls: Vec<WallPoint>,
     /// The optimiser's pose for the latest scan, whether or not it passed the checks.
     last_refined: Option<Pose2>,
+    /// The map version the fields were built for and the box they cover, when the caller
+    /// names versions (`match_versioned`).
+    built_for: Option<(u64, Point2<f64>, Point2<f64>)>,
 }
+
+/// Fields built for a named map version cover this much more on every side, so that the
+/// next scans' windows, a few centimetres on, fit inside and reuse them.
+const REUSE_MARGIN_M: f64 = 1.0;
 
 impl ScanMatcher {
     /// The optimiser's pose for the latest scan, set once it ran (also for a failed match).
@@ -56,7 +63,7 @@ impl ScanMatcher {
         prior_sigma: [f64; 2],
     ) -> Result<ScanMatch, MatchFailure> {
         let points = scan_points(scan, params.max_range_m, params.max_points);
-        self.match_points(params, grid, &points, prior, prior_sigma)
+        self.match_versioned(params, grid, None, &points, prior, prior_sigma)
     }
 
     /// Matches beam ends in the robot frame (a scan's [`scan_points`]) against `grid`: what
@@ -65,6 +72,22 @@ impl ScanMatcher {
         &mut self,
         params: &LocalizationParams,
         grid: &OccupancyGrid,
+        points: &[[f64; 2]],
+        prior: &Pose2,
+        prior_sigma: [f64; 2],
+    ) -> Result<ScanMatch, MatchFailure> {
+        self.match_versioned(params, grid, None, points, prior, prior_sigma)
+    }
+
+    /// As [`match_points`](Self::match_points), for a caller that names the version of
+    /// `grid` (it changes whenever the grid does): while the version stays and the window
+    /// fits in the last one's fields, they are reused instead of rebuilt (most of a match's
+    /// time; a submap changes only at keyframes).
+    pub fn match_versioned(
+        &mut self,
+        params: &LocalizationParams,
+        grid: &OccupancyGrid,
+        version: Option<u64>,
         points: &[[f64; 2]],
         prior: &Pose2,
         prior_sigma: [f64; 2],
@@ -96,15 +119,33 @@ impl ScanMatcher {
             Point2::new(lo.x - margin, lo.y - margin),
             Point2::new(hi.x + margin, hi.y + margin),
         );
-        // Walls within the kernel's reach of the window, with the cells that give their normals.
-        let pad = Vector2::new(1.0, 1.0) * (3.0 * sigma_coarse + 4.0 * res);
-        walls::gather(grid, lo - pad, hi + pad, &mut self.walls);
-        let (coarse_res, spacing) = (res * coarse_scale as f64, res);
-        // The coarse search reads the coarse level's centre values; the fine level is sampled.
-        self.coarse
-            .rebuild(true, &self.walls, spacing, coarse_res, sigma_coarse, lo, hi);
-        self.fine
-            .rebuild(false, &self.walls, spacing, res, sigma_fine, lo, hi);
+        let reusable = match (version, self.built_for) {
+            (Some(v), Some((built, b_lo, b_hi))) => {
+                v == built && lo.x >= b_lo.x && lo.y >= b_lo.y && hi.x <= b_hi.x && hi.y <= b_hi.y
+            }
+            _ => false,
+        };
+        if !reusable {
+            let (lo, hi) = match version {
+                Some(_) => (
+                    lo - Vector2::new(REUSE_MARGIN_M, REUSE_MARGIN_M),
+                    hi + Vector2::new(REUSE_MARGIN_M, REUSE_MARGIN_M),
+                ),
+                None => (lo, hi),
+            };
+            // Walls within the kernel's reach of the window, with the cells that give their
+            // normals.
+            let pad = Vector2::new(1.0, 1.0) * (3.0 * sigma_coarse + 4.0 * res);
+            walls::gather(grid, lo - pad, hi + pad, &mut self.walls);
+            let (coarse_res, spacing) = (res * coarse_scale as f64, res);
+            // The coarse search reads the coarse level's centre values; the fine level is
+            // sampled.
+            self.coarse
+                .rebuild(true, &self.walls, spacing, coarse_res, sigma_coarse, lo, hi);
+            self.fine
+                .rebuild(false, &self.walls, spacing, res, sigma_fine, lo, hi);
+            self.built_for = version.map(|v| (v, lo, hi));
+        }
         let window = SearchWindow {
             xy_m: params.search_xy_m,
             theta_rad: params.search_theta_rad,

@@ -393,6 +393,17 @@ impl Localizer {
     /// scan-matching mode (updating `map_from_odom` when the match is good), odometry's
     /// otherwise.
     pub fn localize(&mut self, scan: &LaserScan, grid: &OccupancyGrid) -> Pose2 {
+        self.localize_versioned(scan, grid, None)
+    }
+
+    /// As [`localize`](Self::localize), with the version of `grid` named (it must change
+    /// whenever the grid does), so that the matcher can reuse its fields between scans.
+    pub fn localize_versioned(
+        &mut self,
+        scan: &LaserScan,
+        grid: &OccupancyGrid,
+        version: Option<u64>,
+    ) -> Pose2 {
         self.observe_odometry(&scan.pose_in_odom);
         let prior = self.pose_in_map(&scan.pose_in_odom);
         self.stats.scans += 1;
@@ -401,10 +412,15 @@ impl Localizer {
             return prior;
         }
         let prior_sigma = self.prior_sigma(&scan.pose_in_odom);
-        match self
-            .matcher
-            .match_scan(&self.params, grid, scan, &prior, prior_sigma)
-        {
+        let points = scan_points(scan, self.params.max_range_m, self.params.max_points);
+        match self.matcher.match_versioned(
+            &self.params,
+            grid,
+            version,
+            &points,
+            &prior,
+            prior_sigma,
+        ) {
             Ok(m) => {
                 self.matched_odom = Some(scan.pose_in_odom);
                 self.stats.matched += 1;

@@ -155,9 +155,9 @@ impl Slam {
 
     pub fn add_scan(&mut self, scan: &LaserScan) -> SlamStep {
         self.stats.scans += 1;
-        let grid = self.submaps.matching_grid();
         let empty = crate::map::grid::OccupancyGrid::new(OccupancyParams::default());
-        let pose_in_local = self.localizer.localize(scan, grid.unwrap_or(&empty));
+        let (grid, version) = self.submaps.matching_grid().unwrap_or((&empty, u64::MAX));
+        let pose_in_local = self.localizer.localize_versioned(scan, grid, Some(version));
         let last = self.keyframes.last().map(|k| k.pose_in_local);
         let is_keyframe = match last {
             None => true,

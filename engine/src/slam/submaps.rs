@@ -65,9 +65,14 @@ impl Submaps {
         &self.all
     }
 
-    /// The grid scans are matched against: the oldest active submap.
-    pub fn matching_grid(&self) -> Option<&OccupancyGrid> {
-        self.all.iter().find(|s| !s.finished).map(|s| &s.grid)
+    /// The grid scans are matched against: the oldest active submap, with its version
+    /// (which submap, and how many keyframes it holds: it changes only when one goes in).
+    pub fn matching_grid(&self) -> Option<(&OccupancyGrid, u64)> {
+        self.all
+            .iter()
+            .enumerate()
+            .find(|(_, s)| !s.finished)
+            .map(|(id, s)| (&s.grid, ((id as u64) << 32) | s.keyframes as u64))
     }
 
     /// Inserts keyframe `node`, taken at `pose_in_local`, into the active submaps (starting
