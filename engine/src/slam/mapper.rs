@@ -98,6 +98,7 @@ impl Slam {
         Self {
             submaps: Submaps::new(
                 grid,
+                params.submap_travel_m,
                 params.submap_keyframes,
                 params.levels,
                 params.cache_submaps,
@@ -236,13 +237,19 @@ impl Slam {
     /// its recent past.
     fn search_loops(&mut self, node: usize) -> Vec<Candidate> {
         let estimate = self.graph.nodes()[node];
-        let recent = 2 * self.params.submap_keyframes;
+        // The active submaps and the one finished last are the robot's recent past, what
+        // local SLAM matched against: not loops.
+        let recent_from = self
+            .submaps
+            .oldest_active()
+            .unwrap_or(self.submaps.all().len())
+            .saturating_sub(1);
         let mut near: Vec<(f64, usize, Pose2)> = self
             .submaps
             .all()
             .iter()
             .enumerate()
-            .filter(|(_, s)| s.finished && s.last_node + recent < node)
+            .filter(|(id, s)| s.finished && *id < recent_from)
             .filter_map(|(id, s)| {
                 let anchor = *self.graph.nodes().get(s.anchor)?;
                 let c = s.centre_in_local();

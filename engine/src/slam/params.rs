@@ -13,9 +13,14 @@ pub struct SlamParams {
     /// Cartographer and slam_toolbox). Defaults 0.2 m, 0.1 rad.
     pub keyframe_travel_m: f64,
     pub keyframe_turn_rad: f64,
-    /// A new submap starts every this many keyframes; each takes twice as many before it is
-    /// finished (two submaps are active at a time, and scans are matched against the older,
-    /// fuller one). Default 30.
+    /// A new submap starts once the newest has this much path or this many keyframes; each
+    /// takes twice as much before it is finished (two submaps are active at a time, and
+    /// scans are matched against the older, fuller one). Defaults 20 m and 200 (the count
+    /// bounds a robot that turns on the spot). In metres so that a log whose scans are
+    /// half a metre apart and a robot that makes a keyframe every 0.2 m get submaps of the
+    /// same extent: on willow with three times the drift, 6 m submaps let local SLAM drift
+    /// 0.3 m along a corridor before a closure could come.
+    pub submap_travel_m: f64,
     pub submap_keyframes: usize,
     /// The loop search: finished submaps whose keyframes' centre is within this distance of
     /// a new keyframe's estimate are searched, nearest first, at most `max_searches` of them
@@ -74,7 +79,8 @@ impl Default for SlamParams {
         Self {
             keyframe_travel_m: 0.2,
             keyframe_turn_rad: 0.1,
-            submap_keyframes: 30,
+            submap_travel_m: 20.0,
+            submap_keyframes: 200,
             search_radius_m: 12.0,
             max_searches: 3,
             window_xy_m: 4.0,
@@ -120,6 +126,7 @@ impl SlamParams {
         let positive = [
             ("keyframe_travel_m", self.keyframe_travel_m),
             ("keyframe_turn_rad", self.keyframe_turn_rad),
+            ("submap_travel_m", self.submap_travel_m),
             ("search_radius_m", self.search_radius_m),
             ("window_xy_m", self.window_xy_m),
             ("window_theta_rad", self.window_theta_rad),

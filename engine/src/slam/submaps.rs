@@ -22,6 +22,9 @@ pub struct Submap {
     /// The latest node inserted.
     pub last_node: usize,
     pub finished: bool,
+    /// Path length between its keyframes, local frame.
+    pub travel_m: f64,
+    last_in_local: Pose2,
     sum_xy_local: [f64; 2],
 }
 
@@ -36,6 +39,7 @@ impl Submap {
 #[derive(Debug, Clone)]
 pub struct Submaps {
     keyframes_per_submap: usize,
+    travel_per_submap_m: f64,
     grid_params: OccupancyParams,
     all: Vec<Submap>,
     /// (submap, precomputed), most recently used last.
@@ -45,14 +49,19 @@ pub struct Submaps {
 }
 
 impl Submaps {
+    /// A new submap starts once the newest has `travel_per_submap_m` of path or
+    /// `keyframes_per_submap` keyframes, whichever comes first; a submap is finished at
+    /// twice either.
     pub fn new(
         grid_params: OccupancyParams,
+        travel_per_submap_m: f64,
         keyframes_per_submap: usize,
         levels: usize,
         cache_len: usize,
     ) -> Self {
         Self {
             keyframes_per_submap: keyframes_per_submap.max(1),
+            travel_per_submap_m,
             grid_params,
             all: Vec::new(),
             cache: Vec::new(),
@@ -63,6 +72,11 @@ impl Submaps {
 
     pub fn all(&self) -> &[Submap] {
         &self.all
+    }
+
+    /// The oldest submap still active (scans go into it and the newer one).
+    pub fn oldest_active(&self) -> Option<usize> {
+        self.all.iter().position(|s| !s.finished)
     }
 
     /// The grid scans are matched against: the oldest active submap, with its version
@@ -83,10 +97,10 @@ impl Submaps {
         pose_in_local: &Pose2,
         scan: &LaserScan,
     ) -> Result<(), GrowthRefused> {
-        let n = self.keyframes_per_submap;
+        let (n, travel_m) = (self.keyframes_per_submap, self.travel_per_submap_m);
         let start = match self.all.last() {
             None => true,
-            Some(newest) => newest.keyframes >= n,
+            Some(newest) => newest.keyframes >= n || newest.travel_m >= travel_m,
         };
         if start {
             self.all.push(Submap {
@@ -96,6 +110,8 @@ impl Submaps {
                 keyframes: 0,
                 last_node: node,
                 finished: false,
+                travel_m: 0.0,
+                last_in_local: *pose_in_local,
                 sum_xy_local: [0.0; 2],
             });
         }
@@ -106,10 +122,12 @@ impl Submaps {
                 continue;
             }
             submap.keyframes += 1;
+            submap.travel_m += submap.last_in_local.distance_to(pose_in_local);
+            submap.last_in_local = *pose_in_local;
             submap.last_node = node;
             submap.sum_xy_local[0] += pose_in_local.x;
             submap.sum_xy_local[1] += pose_in_local.y;
-            if submap.keyframes >= 2 * n {
+            if submap.keyframes >= 2 * n || submap.travel_m >= 2.0 * travel_m {
                 submap.finished = true;
             }
         }

@@ -179,15 +179,24 @@ fn lap_inconsistency(estimate: &[Pose2], truth: &[Pose2]) -> f64 {
     (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt()
 }
 
+/// Submaps of 6 m, so that local SLAM cannot hold the 40 m ring in one and the laps
+/// agree only through closures.
+fn short_submaps() -> SlamParams {
+    SlamParams {
+        submap_travel_m: 6.0,
+        ..SlamParams::default()
+    }
+}
+
 #[test]
 fn a_ring_driven_twice_closes_its_loop_to_within_a_cell() {
-    let (slam, steps, truth) = run(SlamParams::default());
+    let (slam, steps, truth) = run(short_submaps());
     let stats = slam.stats();
     assert!(stats.closures > 0, "{stats:?}");
     let closed: Vec<Pose2> = steps.iter().map(|s| slam.pose_in_map(s)).collect();
     let (_, open_steps, _) = run(SlamParams {
         max_searches: 0,
-        ..SlamParams::default()
+        ..short_submaps()
     });
     let open: Vec<Pose2> = open_steps.iter().map(|s| s.pose_in_map).collect();
     let (closed_m, open_m) = (
@@ -211,7 +220,7 @@ fn a_ring_driven_twice_closes_its_loop_to_within_a_cell() {
 /// graph is as it was, node for node.
 #[test]
 fn an_injected_false_closure_is_rejected_and_the_map_stays_as_it_was() {
-    let (mut slam, _, _) = run(SlamParams::default());
+    let (mut slam, _, _) = run(short_submaps());
     let before = slam.graph().nodes().to_vec();
     let edges_before = slam.graph().edges().len();
     let rejected_before = slam.stats().rejected_after_optimization;
