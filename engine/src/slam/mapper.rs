@@ -17,6 +17,10 @@ use crate::map::grid::OccupancyParams;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct SlamStats {
     pub scans: u64,
+    /// Scans local SLAM matched against a submap, and those it placed by odometry (a
+    /// failed match).
+    pub matched: u64,
+    pub match_failed: u64,
     pub keyframes: u64,
     pub submaps: u64,
     /// Wide searches run, and what came of them.
@@ -130,7 +134,12 @@ impl Slam {
     }
 
     pub fn stats(&self) -> SlamStats {
-        self.stats
+        let local = self.localizer.stats();
+        SlamStats {
+            matched: local.matched,
+            match_failed: local.failed,
+            ..self.stats
+        }
     }
 
     pub fn graph(&self) -> &PoseGraph {
