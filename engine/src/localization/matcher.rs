@@ -41,6 +41,8 @@ pub struct ScanMatcher {
     /// The map version the fields were built for and the box they cover, when the caller
     /// names versions (`match_versioned`).
     built_for: Option<(u64, Point2<f64>, Point2<f64>)>,
+    /// The version named by the previous call.
+    last_version: Option<u64>,
 }
 
 /// Fields built for a named map version cover this much more on every side, so that the
@@ -125,13 +127,17 @@ impl ScanMatcher {
             }
             _ => false,
         };
+        // The wider fields pay only when the next scans come against the same version: where
+        // every scan changes the map (a log whose scans are all keyframes), they are not built.
+        let repeated = version.is_some() && version == self.last_version;
+        self.last_version = version;
         if !reusable {
-            let (lo, hi) = match version {
-                Some(_) => (
+            let (lo, hi) = match repeated {
+                true => (
                     lo - Vector2::new(REUSE_MARGIN_M, REUSE_MARGIN_M),
                     hi + Vector2::new(REUSE_MARGIN_M, REUSE_MARGIN_M),
                 ),
-                None => (lo, hi),
+                false => (lo, hi),
             };
             // Walls within the kernel's reach of the window, with the cells that give their
             // normals.
