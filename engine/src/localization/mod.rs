@@ -10,6 +10,8 @@
 //! - `refine.rs`: Gauss-Newton on the smoothed map;
 //! - `quality.rs`: covariance and failure detection;
 //! - `matcher.rs`: all of it for one scan;
+//! - `motion_filter.rs`: which of the engine's scans are matched (the others are placed by
+//!   odometry and the current correction);
 //! - this file: the state kept between scans (`Localizer`), the pose covariance between
 //!   scans, and the record of failed matches.
 //!
@@ -21,6 +23,7 @@
 mod correlative;
 mod field;
 mod matcher;
+mod motion_filter;
 mod points;
 mod quality;
 mod refine;
@@ -34,6 +37,7 @@ use serde::{Deserialize, Serialize};
 
 pub use field::LikelihoodField;
 pub use matcher::{ScanMatch, ScanMatcher};
+pub use motion_filter::{MotionFilter, MotionFilterStats};
 pub use points::scan_points;
 pub use quality::MatchFailure;
 
@@ -114,6 +118,16 @@ pub struct LocalizationParams {
     pub map_frame_sigma_per_sqrt_m: f64,
     pub map_frame_heading_sigma_rad: f64,
     pub map_frame_heading_sigma_per_sqrt_m: f64,
+    /// The engine's motion filter (`motion_filter.rs`): a scan is matched (and mapped) once
+    /// odometry has moved `match_travel_m` or turned `match_turn_rad` since the last matched
+    /// scan, or `match_interval_s` after it; the others are placed by odometry and the
+    /// current correction. Defaults 0.3 m, 0.3 rad, 5 s (about one scan in eight at the
+    /// built-in robot's speeds; odometry's default drift over them is under a centimetre and
+    /// 0.01 rad, far inside the search window); all zero matches every scan.
+    /// [`Localizer::localize`] itself matches every scan it is given.
+    pub match_travel_m: f64,
+    pub match_turn_rad: f64,
+    pub match_interval_s: f64,
 }
 
 impl Default for LocalizationParams {
@@ -139,6 +153,9 @@ impl Default for LocalizationParams {
             map_frame_sigma_per_sqrt_m: 0.001,
             map_frame_heading_sigma_rad: 0.003,
             map_frame_heading_sigma_per_sqrt_m: 0.0003,
+            match_travel_m: 0.3,
+            match_turn_rad: 0.3,
+            match_interval_s: 5.0,
         }
     }
 }
@@ -186,6 +203,9 @@ impl LocalizationParams {
                 "map_frame_heading_sigma_per_sqrt_m",
                 self.map_frame_heading_sigma_per_sqrt_m,
             ),
+            ("match_travel_m", self.match_travel_m),
+            ("match_turn_rad", self.match_turn_rad),
+            ("match_interval_s", self.match_interval_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("localization.{name} must be non-negative, got {v}"));
@@ -375,6 +395,14 @@ impl Localizer {
             + p.odometry_rotation_sigma_per_sqrt_rad.powi(2) * turn
             + p.odometry_rotation_sigma_per_sqrt_m.powi(2) * d;
         [var_xy.sqrt(), var_theta.sqrt()]
+    }
+
+    /// The pose in the map of a scan that is not matched (one the motion filter holds back):
+    /// odometry under the current correction. The covariance grows as for any odometry; the
+    /// stats, which count the scans given to [`localize`](Self::localize), do not change.
+    pub fn place_by_odometry(&mut self, scan: &LaserScan) -> Pose2 {
+        self.observe_odometry(&scan.pose_in_odom);
+        self.pose_in_map(&scan.pose_in_odom)
     }
 
     /// The pose in the map at which to integrate `scan`: matched against `grid` in

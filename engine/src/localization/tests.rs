@@ -297,6 +297,11 @@ fn params_are_checked() {
         ..LocalizationParams::default()
     };
     assert!(bad.validate().unwrap_err().contains("min_hit_fraction"));
+    let bad = LocalizationParams {
+        match_turn_rad: -0.1,
+        ..LocalizationParams::default()
+    };
+    assert!(bad.validate().unwrap_err().contains("match_turn_rad"));
     assert_eq!(
         LocalizationMode::parse("odometry"),
         Some(LocalizationMode::Odometry)
