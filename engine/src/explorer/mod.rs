@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::{EngineConfig, Weights};
-use super::localization::Localizer;
+use super::localization::{LocalizationMode, Localizer, MotionFilter, MotionFilterStats};
 use super::objects::ObjectMap;
 use crate::decision::scoring::Candidate;
 use crate::map::cellflags::CellFlags;
@@ -137,6 +137,7 @@ impl Engine {
                 blacklist: Blacklist::default(),
                 objects,
                 localizer,
+                motion_filter: MotionFilter::new(),
                 scans: 0,
                 last_view_update: None,
                 tour: Default::default(),
@@ -202,6 +203,12 @@ impl Engine {
     /// Scan matching: the correction, the pose covariance, counts and failed matches.
     pub fn localization(&self) -> &Localizer {
         &self.map.localizer
+    }
+
+    /// Scans the motion filter let through to the matcher and scans it placed by odometry
+    /// (both zero with odometry alone, which matches nothing).
+    pub fn motion_filter_stats(&self) -> MotionFilterStats {
+        self.map.motion_filter.stats()
     }
 
     pub fn goals(&self) -> &[GoalRecord] {
@@ -351,8 +358,28 @@ impl Engine {
     }
 
     fn integrate_scan(&mut self, scan: &LaserScan) {
-        // Matched against the map as it was before this scan, then integrated where it fits.
-        let pose = self.map.localizer.localize(scan, &self.map.grid);
+        // Matching is most of a mission's time and odometry drifts by millimetres between
+        // matches (`localization/motion_filter.rs`): only the scans the motion filter lets
+        // through are matched, against the map as it was before them, and integrated where
+        // they fit. The others are not mapped: placed by odometry, the many of them between
+        // two matches outweigh the matched ones in the cells' hit points and smear the walls
+        // the matcher relies on (pacom, house and office, seeds 1-3: mapping all of them, the
+        // ATE was 0.032 m against 0.018 m matching every scan; mapping them out to 1.5 m,
+        // 0.019 m against 0.014 m mapping none), while the matched ones, at most 0.3 m apart,
+        // keep clearing the free space around the robot. The stale-safety rule still reads
+        // every scan: the robot stops for what it has just seen, matched or not.
+        let localizer = &mut self.map.localizer;
+        let due = localizer.params().mode == LocalizationMode::Odometry
+            || self
+                .map
+                .motion_filter
+                .admit(localizer.params(), scan.stamp_s, &scan.pose_in_odom);
+        if !due {
+            localizer.place_by_odometry(scan);
+            self.scan_for_safety(scan);
+            return;
+        }
+        let pose = localizer.localize(scan, &self.map.grid);
         if let Some(failure) = self.map.localizer.take_failure_run_started() {
             self.events.push(EngineEvent::LocalizationFailed {
                 t_s: self.now.now_s,
@@ -377,6 +404,12 @@ impl Engine {
         }
         self.map.view.fit(self.map.grid.geometry());
         self.map.scans += 1;
+        self.scan_for_safety(scan);
+    }
+
+    /// The latest scan's free distance ahead, and a path check against the map at the next
+    /// tick: from every scan, matched or not.
+    fn scan_for_safety(&mut self, scan: &LaserScan) {
         self.now.clear_ahead_m = clear_ahead_m(scan, self.setup.spec.radius_m + SAFETY_MARGIN_M);
         self.now.path_check_needed = true;
     }

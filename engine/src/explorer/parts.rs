@@ -9,7 +9,7 @@ use super::{
 };
 use crate::config::EngineConfig;
 use crate::decision::scoring::Candidate;
-use crate::localization::Localizer;
+use crate::localization::{Localizer, MotionFilter};
 use crate::map::cellflags::CellFlags;
 use crate::map::grid::OccupancyGrid;
 use crate::map::viewmap::ViewMap;
@@ -52,6 +52,8 @@ pub(super) struct MapState {
     /// Odometry's correction: every pose in the engine is `pose_in_map`, never a raw
     /// odometry pose.
     pub(super) localizer: Localizer,
+    /// Which scans `localizer` matches; the others it places by odometry.
+    pub(super) motion_filter: MotionFilter,
     pub(super) scans: u64,
     pub(super) last_view_update: Option<(Pose2, f64)>,
     /// The global tour through the remaining regions, kept between decisions.

@@ -104,6 +104,56 @@ fn scans_the_map_cannot_hold_are_rejected_not_allocated() {
 }
 
 #[test]
+fn a_scan_the_motion_filter_skips_is_not_mapped_but_still_stops_the_robot() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    let counts = |e: &Engine| e.grid().counts();
+    // The first scan is always matched (against nothing) and mapped: a wall 2 m ahead.
+    engine.handle(&laser(0.0, Pose2::default()));
+    let mapped = counts(&engine);
+    assert!(mapped.1 > 0);
+    let far = engine.now.clear_ahead_m;
+    assert!(far > 1.0, "{far}");
+    // Standing still 0.1 s later, something 0.3 m ahead: not matched, not mapped, but the
+    // safety rule sees it.
+    let close = match laser(0.1, Pose2::default()) {
+        SensorFrame::Laser(mut scan) => {
+            scan.ranges_m.iter_mut().for_each(|r| *r = 0.3);
+            SensorFrame::Laser(scan)
+        }
+        _ => unreachable!(),
+    };
+    engine.now.path_check_needed = false;
+    engine.handle(&close);
+    assert!(
+        engine.now.clear_ahead_m < 0.3,
+        "{}",
+        engine.now.clear_ahead_m
+    );
+    assert!(engine.now.path_check_needed);
+    assert_eq!(counts(&engine), mapped);
+    let stats = engine.motion_filter_stats();
+    assert_eq!((stats.matched, stats.skipped), (1, 1));
+    assert_eq!(engine.localization().stats().scans, 1);
+    // Past the travel threshold: matched and mapped again.
+    let travel_m = engine.config().localization.match_travel_m;
+    engine.handle(&laser(0.2, Pose2::new(travel_m + 0.01, 0.0, 0.0)));
+    assert_eq!(engine.motion_filter_stats().matched, 2);
+    assert_ne!(counts(&engine), mapped);
+}
+
+#[test]
+fn with_odometry_alone_every_scan_is_mapped() {
+    let mut config = EngineConfig::default();
+    config.localization.mode = crate::localization::LocalizationMode::Odometry;
+    let mut engine = Engine::new(config, RobotSpec::default()).expect("engine");
+    for k in 0..3 {
+        engine.handle(&laser(0.1 * k as f64, Pose2::default()));
+    }
+    assert_eq!(engine.localization().stats().scans, 3);
+    assert_eq!(engine.motion_filter_stats(), Default::default());
+}
+
+#[test]
 fn invalid_weights_are_refused() {
     let config = EngineConfig {
         weights: Weights {
