@@ -9,7 +9,9 @@ use serde::Serialize;
 
 use super::trajectory_metrics::TrajectoryMetrics;
 
-use engine::localization::{LocalizationEvent, LocalizationMode, LocalizationStats};
+use engine::localization::{
+    LocalizationEvent, LocalizationMode, LocalizationStats, MotionFilterStats,
+};
 use engine::map::geometry::Cell;
 use engine::map::grid::{Occupancy, OccupancyGrid};
 
@@ -89,6 +91,10 @@ pub struct LocalizationReport {
     pub odometry_trajectory: TrajectoryMetrics,
     pub map_accuracy: MapAccuracy,
     pub stats: LocalizationStats,
+    /// The engine's motion filter: scans let through to the matcher (`stats` counts what
+    /// became of them) and scans placed by odometry and the current correction. Zero with
+    /// odometry alone.
+    pub motion_filter: MotionFilterStats,
     /// The first runs of failed matches (all are counted in `stats.failure_runs`).
     pub events: Vec<LocalizationEvent>,
 }

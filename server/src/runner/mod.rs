@@ -240,6 +240,7 @@ fn run_full(
         odometry_trajectory: trajectories.odometry_metrics(),
         map_accuracy: localization_score::map_accuracy(&walls, engine.grid()),
         stats: localizer.stats(),
+        motion_filter: engine.motion_filter_stats(),
         events: localizer
             .events()
             .iter()
