@@ -14,17 +14,30 @@ pub struct SimMission {
 
 impl SimMission {
     pub fn new(world: World, strategy: Strategy, mission_seed: u64) -> anyhow::Result<Self> {
-        let sim_config = SimConfig {
+        Self::with_configs(world, strategy, mission_seed, |_, _| {})
+    }
+
+    /// As [`new`](Self::new), with the simulator's and the engine's settings changed by
+    /// `adjust` before either starts (odometry drift, localisation mode).
+    #[allow(dead_code)] // Not every tool that includes this file changes settings.
+    pub fn with_configs(
+        world: World,
+        strategy: Strategy,
+        mission_seed: u64,
+        adjust: impl FnOnce(&mut SimConfig, &mut EngineConfig),
+    ) -> anyhow::Result<Self> {
+        let mut sim_config = SimConfig {
             seed: seed::derive(mission_seed, seed::SIMULATOR),
             ..SimConfig::default()
         };
-        let sim = Simulator::new(world, sim_config)?;
-        let engine_config = EngineConfig {
+        let mut engine_config = EngineConfig {
             weights: strategy.weights(),
             selection: strategy.selection(),
             seed: seed::derive(mission_seed, seed::ENGINE),
             ..EngineConfig::default()
         };
+        adjust(&mut sim_config, &mut engine_config);
+        let sim = Simulator::new(world, sim_config)?;
         let engine = Engine::new(engine_config, sim.spec().clone())?;
         Ok(Self {
             sim,
