@@ -431,10 +431,41 @@ mod tests {
         };
         let e = mission_spec(&bad).unwrap_err().0;
         assert!(e.contains("--planner") && e.contains("greedy"), "{e}");
-        let bad = RunArgs {
+        let slam = RunArgs {
             localization: "slam".into(),
             ..RunArgs::default()
         };
+        assert_eq!(
+            mission_spec(&slam).expect("valid").engine.localization.mode,
+            LocalizationMode::Slam
+        );
+        let bad = RunArgs {
+            localization: "gmapping".into(),
+            ..RunArgs::default()
+        };
         assert!(mission_spec(&bad).unwrap_err().0.contains("--localization"));
+        let dir = std::env::temp_dir().join(format!("slam-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("bad.json");
+        std::fs::write(&file, r#"{"window_xy_m": -1}"#).unwrap();
+        let bad = RunArgs {
+            slam_config: Some(file.clone()),
+            ..RunArgs::default()
+        };
+        let e = mission_spec(&bad).unwrap_err().0;
+        assert!(e.contains("window_xy_m") && e.contains("bad.json"), "{e}");
+        std::fs::write(&file, r#"{"submap_travel_m": 12}"#).unwrap();
+        let ok = RunArgs {
+            slam_config: Some(file),
+            ..RunArgs::default()
+        };
+        assert_eq!(
+            mission_spec(&ok)
+                .expect("valid")
+                .engine
+                .slam
+                .submap_travel_m,
+            12.0
+        );
     }
 }
