@@ -36,16 +36,7 @@ impl Path {
 
     /// The same path with every point moved by `f` (the map moved under it).
     pub fn moved(&self, f: impl Fn(&Point2<f64>) -> Point2<f64>) -> Self {
-        let points: Vec<Point2<f64>> = self.points.iter().map(f).collect();
-        let mut along_m = Vec::with_capacity(points.len());
-        let mut total = 0.0;
-        for (i, p) in points.iter().enumerate() {
-            if i > 0 {
-                total += (p - points[i - 1]).norm();
-            }
-            along_m.push(total);
-        }
-        Self { points, along_m }
+        Self::from_points(self.points.iter().map(f).collect())
     }
 
     pub fn points(&self) -> &[Point2<f64>] {
