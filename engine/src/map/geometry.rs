@@ -281,4 +281,27 @@ mod tests {
         assert_eq!(layer.get([35, 0]), Some(0));
         assert_eq!(layer.as_slice().iter().filter(|&&v| v == 7).count(), 1);
     }
+
+    /// A grid rebuilt at corrected poses need not contain the old one: the overlap is
+    /// kept, the rest dropped (resize_to used to index past its buffer here).
+    #[test]
+    fn resize_to_a_geometry_that_does_not_contain_the_old_keeps_the_overlap() {
+        let mut layer = Layer::new(geom(), 0u8);
+        *layer.get_mut([-9, 0]).expect("inside") = 3;
+        *layer.get_mut([5, 5]).expect("inside") = 9;
+        let shifted = GridGeometry {
+            resolution_m: 0.05,
+            origin: [0, -2],
+            width: 30,
+            height: 4,
+        };
+        layer.resize_to(shifted);
+        assert_eq!(layer.get([-9, 0]), None);
+        assert_eq!(layer.get([5, 5]), None);
+        assert_eq!(layer.as_slice().iter().filter(|&&v| v != 0).count(), 0);
+        let mut layer = Layer::new(geom(), 0u8);
+        *layer.get_mut([5, 1]).expect("inside") = 9;
+        layer.resize_to(shifted);
+        assert_eq!(layer.get([5, 1]), Some(9));
+    }
 }

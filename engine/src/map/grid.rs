@@ -430,6 +430,26 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn an_adopted_grid_makes_derived_layers_see_everything_changed() {
+        use crate::map::changes::Changed;
+        let mut live = OccupancyGrid::new(OccupancyParams::default());
+        live.integrate_scan(&scan_from(0.0, 0.01, vec![1.0; 10]), &Pose2::default())
+            .unwrap();
+        let stamp = live.change_stamp();
+        let mut rebuilt = OccupancyGrid::new(OccupancyParams::default());
+        rebuilt
+            .integrate_scan(
+                &scan_from(0.0, 0.01, vec![1.0; 10]),
+                &Pose2::new(0.1, 0.0, 0.0),
+            )
+            .unwrap();
+        let before = live.generation().max(rebuilt.generation());
+        live.adopt(rebuilt);
+        assert!(live.generation() > before);
+        assert_eq!(live.changed_since(&stamp), Changed::Everything);
+    }
+
+    #[test]
     fn state_changes_are_recorded_where_they_happen_and_same_state_updates_are_not() {
         use crate::map::changes::Changed;
         let mut grid = OccupancyGrid::new(OccupancyParams::default());

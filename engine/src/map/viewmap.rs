@@ -174,4 +174,24 @@ mod tests {
         assert_eq!(seen, s);
         assert_eq!(free, 80 * 40);
     }
+
+    #[test]
+    fn seen_cells_move_with_the_map() {
+        let geometry = GridGeometry {
+            resolution_m: 0.05,
+            origin: [0, 0],
+            width: 20,
+            height: 20,
+        };
+        let mut view = ViewMap::new(geometry);
+        *view.seen.get_mut([2, 3]).expect("inside") = true;
+        view.seen_count = 1;
+        view.move_cells(&geometry, |p| nalgebra::Point2::new(p.x + 0.1, p.y));
+        assert_eq!(view.seen_count(), 1);
+        assert_eq!(view.layer().get([4, 3]), Some(true));
+        assert_eq!(view.layer().get([2, 3]), Some(false));
+        // Moved off the map: dropped, not counted.
+        view.move_cells(&geometry, |p| nalgebra::Point2::new(p.x + 5.0, p.y));
+        assert_eq!(view.seen_count(), 0);
+    }
 }
