@@ -8,7 +8,8 @@
 //!   complete; until then the live grid goes on as it was.
 //!
 //! Frontiers, the tour, the costmap and the rooms are derived from the grid at each decision,
-//! so they follow it. Not moved: the blacklist and the goals already recorded.
+//! so they follow it. The blacklist's areas move too. Not moved: the goals already
+//! recorded (history) and the targets of a sweep or a look under way.
 
 use drivers::LaserScan;
 
@@ -131,6 +132,7 @@ impl Engine {
             return;
         }
         self.map.objects.move_tracks(|p| corrections.move_at(p));
+        self.map.blacklist.move_areas(|p| corrections.apply(p));
         if let State::Navigating(nav) = &mut self.state {
             let robot = self.now.pose.map(|p| p.position()).unwrap_or_default();
             let turn = corrections.move_at(&robot).theta;

@@ -27,6 +27,14 @@ impl Blacklist {
         });
     }
 
+    /// Moves every area's centre by `f` (the map moved under it).
+    pub fn move_areas(&mut self, f: impl Fn(&Point2<f64>) -> Point2<f64>) {
+        for a in &mut self.areas {
+            let moved = f(&Point2::new(a.x, a.y));
+            (a.x, a.y) = (moved.x, moved.y);
+        }
+    }
+
     pub fn areas(&self) -> &[BlacklistedArea] {
         &self.areas
     }
@@ -84,5 +92,15 @@ mod tests {
         assert!((24..=32).contains(&n), "{n}");
         assert!(b.contains(Point2::new(1.2, 1.0)));
         assert!(!b.contains(Point2::new(1.4, 1.0)));
+    }
+
+    #[test]
+    fn areas_move_with_the_map() {
+        let mut b = Blacklist::default();
+        b.add(Point2::new(1.0, 2.0), 0.5);
+        b.move_areas(|p| Point2::new(p.x + 0.3, p.y - 0.1));
+        assert!(b.contains(Point2::new(1.3, 1.9)));
+        assert!(!b.contains(Point2::new(0.6, 2.0)));
+        assert_eq!(b.areas()[0].radius_m, 0.5);
     }
 }
