@@ -9,13 +9,13 @@ use engine::Strategy;
 use server::replay::with_slam::replay_slam;
 use server::replay::{carmen, noisy_odometry, replay};
 use server::runner::trajectory_metrics::TrajectoryMetrics;
-use server::runner::MissionSpec;
+use server::runner::{self, MissionSpec};
 
 fn mission_in(world: &str, mode: LocalizationMode) -> server::runner::MissionResult {
     let world = World::builtin(world).unwrap().unwrap();
     let mut spec = MissionSpec::new(world, Strategy::Combined, 1);
     spec.engine.localization.mode = mode;
-    crate::support::run_mission(&spec)
+    runner::run(&spec).unwrap()
 }
 
 /// The figures with the default drift, seed 1: scan matching under 0.1 m RMS and map
@@ -123,7 +123,7 @@ fn a_slam_mission_under_three_times_the_drift_keeps_the_office_true() {
     let mut spec = MissionSpec::new(world, Strategy::Combined, 1);
     spec.engine.localization.mode = LocalizationMode::Slam;
     spec.sim.odometry = server::cli::parse_odometry_noise("3").unwrap();
-    let result = crate::support::run_mission(&spec);
+    let result = runner::run(&spec).unwrap();
     let l = &result.localization;
     println!(
         "{}\n{:?}\n{:?}\n{:?}",

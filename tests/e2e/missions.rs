@@ -2,7 +2,7 @@
 
 use drivers::World;
 use engine::Strategy;
-use server::runner::MissionSpec;
+use server::runner::{self, MissionSpec};
 
 use crate::support::run_builtin;
 
@@ -56,7 +56,7 @@ fn presets_behave_as_section_5_says_on_pacom() {
             // sweeps. The tour (which also scans while driving) maps 99 % of pacom with
             // vision alone on seed 2.
             spec.engine.planner = engine::Planner::Paper;
-            crate::support::run_mission(&spec)
+            runner::run(&spec).unwrap()
         };
         let vision = run(Strategy::Vision);
         let frontier = run(Strategy::Frontier);

@@ -257,9 +257,6 @@ fn is_over(v: &Value) -> bool {
 
 #[test]
 fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a_silent_laser() {
-    // In real time, with every camera frame recognised as it comes: batch missions beside
-    // it on a loaded machine left the recogniser no time to find the chair.
-    let _alone = crate::support::cpu_alone();
     let sim = Arc::new(SimRobot::new(simulator(true)));
     let base = P2osPeer::spawn(sim.clone(), BaseModel::P3dx).unwrap();
     let laser = SickPeer::spawn(sim.clone(), Dialect::ColaB).unwrap();

@@ -28,24 +28,7 @@ pub fn run_builtin_with(
         .expect("valid world");
     let mut spec = MissionSpec::new(world, strategy, seed);
     spec.engine.planner = planner;
-    run_mission(&spec)
-}
-
-/// Tests that run a whole mission as fast as the CPU allows hold this shared; a test that
-/// runs in real time and needs the CPU on time (a served robot whose camera frames are
-/// recognised as they come) holds it alone. On CI's 2 cores, missions beside it starved
-/// the recogniser: the chair got no detection at all.
-static CPU: std::sync::RwLock<()> = std::sync::RwLock::new(());
-
-/// A whole simulated mission, sharing the CPU with the other batch tests.
-pub fn run_mission(spec: &MissionSpec) -> MissionResult {
-    let _shared = CPU.read().unwrap_or_else(|e| e.into_inner());
-    runner::run(spec).expect("mission runs")
-}
-
-/// Held by a real-time test for as long as it runs: no batch mission runs meanwhile.
-pub fn cpu_alone() -> std::sync::RwLockWriteGuard<'static, ()> {
-    CPU.write().unwrap_or_else(|e| e.into_inner())
+    runner::run(&spec).expect("mission runs")
 }
 
 /// A fresh empty directory under the system temp dir.
