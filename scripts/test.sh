@@ -8,3 +8,5 @@ bash scripts/setup.sh test
 # renderer's tests draw off-screen (mission-control sets the same for itself).
 export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
 cargo test --release --workspace --locked
+# The real-time robot test whose OpenCV recogniser needs the CPU to itself (tests/e2e/robot.rs).
+cargo test --release --locked -p server --test e2e -- --ignored robot::a_pioneer
