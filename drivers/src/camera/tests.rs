@@ -428,7 +428,13 @@ fn the_camera_peer_is_an_mjpeg_stream_opencv_reads() {
         let image = source.grab().unwrap().unwrap();
         assert_eq!((image.cols(), image.rows()), (W as i32, H as i32));
     }
-    assert!(peer.frames_served() >= 3);
+    // The peer counts a frame once its write returned, which can be after the reader has
+    // it (a race seen in a fresh-clone run): wait for the count rather than read it once.
+    let start = std::time::Instant::now();
+    while peer.frames_served() < 3 && start.elapsed() < PATIENCE {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(peer.frames_served() >= 3, "{}", peer.frames_served());
     // OpenCV may try GStreamer before FFmpeg, and each may connect: at least one did.
     let first = peer.faults().connections();
     assert!(first >= 1, "{first}");
