@@ -9,4 +9,5 @@ bash scripts/setup.sh test
 export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
 cargo test --release --workspace --locked
 # The real-time robot test whose OpenCV recogniser needs the CPU to itself (tests/e2e/robot.rs).
-cargo test --release --locked -p server --test e2e -- --ignored robot::a_pioneer
+# --workspace keeps the features of the run above: no rebuild.
+cargo test --release --workspace --locked --test e2e -- --ignored robot::a_pioneer

@@ -258,7 +258,7 @@ fn is_over(v: &Value) -> bool {
 // In real time, with every camera frame recognised by OpenCV as it comes: beside the other
 // e2e tests on CI's 2 cores the recogniser got no time and the chair no detection (three
 // fresh-clone runs failed so; alone it gets 5). `scripts/test.sh` runs it on its own after
-// the suite: `cargo test --release -p server --test e2e -- --ignored robot::a_pioneer`.
+// the suite: `cargo test --release --workspace --test e2e -- --ignored robot::a_pioneer`.
 #[test]
 #[ignore = "needs the CPU alone: scripts/test.sh runs it after the suite"]
 fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a_silent_laser() {
