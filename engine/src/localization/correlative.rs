@@ -62,15 +62,18 @@ pub fn search(
         let theta = prior.theta + dt;
         let (s, c) = theta.sin_cos();
         for (r, p) in rotated.iter_mut().zip(points) {
-            *r = [prior.x + c * p[0] - s * p[1], prior.y + s * p[0] + c * p[1]];
+            *r = field.to_cells(prior.x + c * p[0] - s * p[1], prior.y + s * p[0] + c * p[1]);
         }
+        let cells_per_m = 1.0 / field.resolution_m();
         for kx in ordered(n_xy) {
             let dx = kx as f64 * res;
+            let du = dx * cells_per_m;
             for ky in ordered(n_xy) {
                 let dy = ky as f64 * res;
+                let dv = dy * cells_per_m;
                 let score: f64 = rotated
                     .iter()
-                    .map(|r| field.nearest(r[0] + dx, r[1] + dy))
+                    .map(|r| field.nearest_in_cells(r[0] + du, r[1] + dv))
                     .sum::<f64>()
                     / n
                     - penalty(dx, dy, dt);

@@ -33,7 +33,7 @@ pub struct LikelihoodField {
     /// Per cell, the wall point nearest its centre (none within reach: `NO_WALL`) and its
     /// squared distance to the centre.
     nearest: Vec<u32>,
-    nearest_d2: Vec<f64>,
+    nearest_d2: Vec<f32>,
     walls: Vec<WallPoint>,
 }
 
@@ -103,7 +103,8 @@ impl LikelihoodField {
         // beside a wall is at most the slack along it from the wall's nearest point).
         let reach_m = 3.0 * sigma + 0.5 * res.max(self.along_slack_m);
         self.nearest_d2.clear();
-        self.nearest_d2.resize(cells, reach_m * reach_m);
+        let reach2 = reach_m * reach_m;
+        self.nearest_d2.resize(cells, reach2 as f32);
         self.walls.clear();
         if cells == 0 || walls.len() >= NO_WALL as usize {
             return;
@@ -120,10 +121,17 @@ impl LikelihoodField {
             );
             for y in (py - radius).max(0)..=(py + radius).min(h - 1) {
                 let cy = (y + lo[1]) as f64 * res + 0.5 * res - p[1];
+                let left2 = reach2 - cy * cy;
+                if left2 <= 0.0 {
+                    continue;
+                }
+                // Only the cells whose centre is within reach on this row (a disc, not the
+                // square around it: a third fewer cells), one cell of slack each side.
+                let half = (left2.sqrt() / res).ceil() as i64 + 1;
                 let row = y as usize * width;
-                for x in (px - radius).max(0)..=(px + radius).min(w - 1) {
+                for x in (px - half.min(radius)).max(0)..=(px + half.min(radius)).min(w - 1) {
                     let cx = (x + lo[0]) as f64 * res + 0.5 * res - p[0];
-                    let d2 = cx * cx + cy * cy;
+                    let d2 = (cx * cx + cy * cy) as f32;
                     let slot = row + x as usize;
                     if d2 < self.nearest_d2[slot] {
                         self.nearest_d2[slot] = d2;
@@ -158,10 +166,13 @@ impl LikelihoodField {
 
     #[inline]
     fn slot(&self, x_m: f64, y_m: f64) -> Option<usize> {
-        let x = (x_m / self.resolution_m).floor() as i64 - self.origin[0];
-        let y = (y_m / self.resolution_m).floor() as i64 - self.origin[1];
-        (x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64)
-            .then(|| y as usize * self.width + x as usize)
+        let [u, v] = self.to_cells(x_m, y_m);
+        // Truncation is the floor for the non-negative; the negative are off the field.
+        if !(u >= 0.0 && v >= 0.0) {
+            return None;
+        }
+        let (x, y) = (u as usize, v as usize);
+        (x < self.width && y < self.height).then(|| y * self.width + x)
     }
 
     /// The value at `(x, y)` from the wall point of cell `slot`: the Gaussian of the distance
@@ -210,6 +221,33 @@ impl LikelihoodField {
     #[inline]
     pub fn nearest(&self, x_m: f64, y_m: f64) -> f64 {
         self.slot(x_m, y_m).map_or(0.0, |i| self.values[i] as f64)
+    }
+
+    /// `(x, y)` in this level's cell units from its first column and row: cell `(i, j)`
+    /// holds `[i, i + 1) x [j, j + 1)`. For [`nearest_in_cells`](Self::nearest_in_cells),
+    /// which a search that visits many offsets of one point calls without a division.
+    #[inline]
+    pub fn to_cells(&self, x_m: f64, y_m: f64) -> [f64; 2] {
+        [
+            x_m / self.resolution_m - self.origin[0] as f64,
+            y_m / self.resolution_m - self.origin[1] as f64,
+        ]
+    }
+
+    /// [`nearest`](Self::nearest) at a point given in cell units ([`to_cells`](Self::to_cells)).
+    #[inline]
+    pub fn nearest_in_cells(&self, u: f64, v: f64) -> f64 {
+        // Truncation is the floor for the non-negative; the negative are off the field (a
+        // library `floor` call per lookup was a tenth of a log replay's time).
+        if !(u >= 0.0 && v >= 0.0) {
+            return 0.0;
+        }
+        let (x, y) = (u as usize, v as usize);
+        if x < self.width && y < self.height {
+            self.values[y * self.width + x] as f64
+        } else {
+            0.0
+        }
     }
 
     /// The value at `p`, with its gradient.

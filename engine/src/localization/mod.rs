@@ -24,6 +24,7 @@ mod correlative;
 mod field;
 mod matcher;
 mod motion_filter;
+mod odometry_scale;
 mod points;
 mod quality;
 mod refine;
@@ -38,6 +39,7 @@ use serde::{Deserialize, Serialize};
 pub use field::LikelihoodField;
 pub use matcher::{ScanMatch, ScanMatcher};
 pub use motion_filter::{MotionFilter, MotionFilterStats};
+pub use odometry_scale::OdometryScale;
 pub use points::scan_points;
 pub use quality::MatchFailure;
 
@@ -133,6 +135,11 @@ pub struct LocalizationParams {
     pub match_travel_m: f64,
     pub match_turn_rad: f64,
     pub match_interval_s: f64,
+    /// Online calibration of odometry's distance scale (`odometry_scale.rs`): the prior's
+    /// standard deviation on the scale (how far off a base's calibration may be; 0 turns it
+    /// off) and the travel over which old evidence fades. Defaults 0.01 and 200 m.
+    pub odometry_scale_prior_sigma: f64,
+    pub odometry_scale_memory_m: f64,
 }
 
 impl Default for LocalizationParams {
@@ -161,6 +168,8 @@ impl Default for LocalizationParams {
             match_travel_m: 0.3,
             match_turn_rad: 0.3,
             match_interval_s: 5.0,
+            odometry_scale_prior_sigma: 0.01,
+            odometry_scale_memory_m: 200.0,
         }
     }
 }
@@ -211,6 +220,11 @@ impl LocalizationParams {
             ("match_travel_m", self.match_travel_m),
             ("match_turn_rad", self.match_turn_rad),
             ("match_interval_s", self.match_interval_s),
+            (
+                "odometry_scale_prior_sigma",
+                self.odometry_scale_prior_sigma,
+            ),
+            ("odometry_scale_memory_m", self.odometry_scale_memory_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("localization.{name} must be non-negative, got {v}"));
@@ -282,6 +296,10 @@ pub struct Localizer {
     /// The first failure of a run that began at the latest scan, until taken.
     run_started: Option<MatchFailure>,
     last_match: Option<ScanMatch>,
+    odometry_scale: OdometryScale,
+    /// The latest good match's odometry pose and pose in the map: the start of the next
+    /// scan's prediction. Cleared when the map frame is set from outside.
+    anchor: Option<(Pose2, Pose2)>,
 }
 
 impl Localizer {
@@ -300,7 +318,17 @@ impl Localizer {
             run_recorded: false,
             run_started: None,
             last_match: None,
+            odometry_scale: OdometryScale::new(
+                params.odometry_scale_prior_sigma,
+                params.odometry_scale_memory_m,
+            ),
+            anchor: None,
         }
+    }
+
+    /// Matched metres per odometry metre, as calibrated so far (1 with the calibration off).
+    pub fn odometry_scale(&self) -> f64 {
+        self.odometry_scale.factor()
     }
 
     pub fn params(&self) -> &LocalizationParams {
@@ -316,6 +344,8 @@ impl Localizer {
     pub fn set_map_from_odom(&mut self, map_from_odom: Pose2) {
         if map_from_odom.is_finite() {
             self.map_from_odom = map_from_odom;
+            self.anchor = None;
+            self.odometry_scale.reset_anchor();
         }
     }
 
@@ -433,7 +463,18 @@ impl Localizer {
         version: Option<u64>,
     ) -> Pose2 {
         self.observe_odometry(&scan.pose_in_odom);
-        let prior = self.pose_in_map(&scan.pose_in_odom);
+        // From the latest match, the odometry increment since, its distance calibrated.
+        let prior = match &self.anchor {
+            Some((odom, pose)) => {
+                let p = pose.compose(
+                    &self
+                        .odometry_scale
+                        .correct(&relative_pose(odom, &scan.pose_in_odom)),
+                );
+                Pose2::new(p.x, p.y, drivers::wrap_angle(p.theta))
+            }
+            None => self.pose_in_map(&scan.pose_in_odom),
+        };
         self.stats.scans += 1;
         // The first scan makes the map: nothing to match against yet.
         if self.params.mode == LocalizationMode::Odometry || grid.geometry().is_empty() {
@@ -457,6 +498,13 @@ impl Localizer {
                     m.pose.to_isometry() * scan.pose_in_odom.to_isometry().inverse();
                 self.map_from_odom = Pose2::from_isometry(&map_from_odom);
                 self.covariance = m.covariance;
+                self.odometry_scale.observe_match(
+                    &scan.pose_in_odom,
+                    &m.pose,
+                    &m.covariance,
+                    self.params.odometry_translation_sigma_per_sqrt_m,
+                );
+                self.anchor = Some((scan.pose_in_odom, m.pose));
                 self.last_match = Some(m);
                 m.pose
             }

@@ -256,6 +256,40 @@ fn the_localizer_corrects_drift_and_records_failures_once_per_run() {
 }
 
 #[test]
+fn the_localizer_learns_a_long_odometry_in_a_room_and_not_with_the_calibration_off() {
+    let segments = room();
+    let run = |prior_sigma: f64| {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let mut localizer = Localizer::new(LocalizationParams {
+            odometry_scale_prior_sigma: prior_sigma,
+            ..LocalizationParams::default()
+        });
+        // Back and forth along the room's length, a match every 0.3 m (the engine's motion
+        // filter); odometry says 1.02 m per metre.
+        let (mut truth, mut odom) = (Pose2::new(1.0, 1.5, 0.0), Pose2::new(1.0, 1.5, 0.0));
+        for k in 0..200 {
+            let forward = (k / 12) % 2 == 0;
+            let true_step = Pose2::new(if forward { 0.3 } else { -0.3 }, 0.0, 0.0);
+            if k > 0 {
+                truth = truth.compose(&true_step);
+                odom = odom.compose(&Pose2::new(true_step.x * 1.02, 0.0, 0.0));
+            }
+            let mut scan = scan_at(&segments, &truth);
+            scan.pose_in_odom = odom;
+            scan.stamp_s = k as f64 * 0.1;
+            let pose = localizer.localize(&scan, &grid);
+            if k < 3 {
+                grid.integrate_scan(&scan, &pose).unwrap();
+            }
+        }
+        localizer.odometry_scale()
+    };
+    let learned = run(0.01);
+    assert!((learned - 1.0 / 1.02).abs() < 0.004, "{learned}");
+    assert_eq!(run(0.0), 1.0);
+}
+
+#[test]
 fn odometry_mode_never_corrects_and_the_covariance_grows() {
     let segments = room();
     let mut grid = OccupancyGrid::new(OccupancyParams::default());

@@ -64,28 +64,59 @@ pub enum Miss {
     Refinement,
 }
 
-/// Matches `query` against finished submap `id`, whose anchor is at `anchor_in_graph`.
+/// The keyframes a submap was built from: node `first + i` was taken at `poses_in_local[i]`
+/// (local SLAM frame), and `graph` holds every node's pose in the graph.
+pub struct SubmapKeyframes<'a> {
+    pub first: usize,
+    pub poses_in_local: &'a [Pose2],
+    pub graph: &'a [Pose2],
+}
+
+impl SubmapKeyframes<'_> {
+    /// The submap's keyframe nearest to `p` (local frame): its node, local pose and graph
+    /// pose.
+    fn nearest(&self, p: &Pose2) -> Option<(usize, Pose2, Pose2)> {
+        let (i, local) = self
+            .poses_in_local
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.distance_to(p).total_cmp(&b.1.distance_to(p)))?;
+        let node = self.first + i;
+        Some((node, *local, *self.graph.get(node)?))
+    }
+}
+
+/// Matches `query` against finished submap `id`. The closure is tied to the submap's
+/// keyframe nearest to the match, not to its first one: a submap is rigid in the graph only
+/// as far as local SLAM kept it straight, so over its tens of metres its far end can sit
+/// centimetres off where its first keyframe's pose puts it, while next to its own keyframe
+/// it is as right as that keyframe (Cartographer ties closures to the submap's own pose
+/// node, which its intra-submap constraints hold to every keyframe it was built from).
 pub fn search(
     params: &SlamParams,
     refine_params: &LocalizationParams,
     matcher: &mut ScanMatcher,
     submaps: &mut Submaps,
     id: usize,
-    anchor_in_graph: &Pose2,
+    keyframes: &SubmapKeyframes<'_>,
     query: &Query<'_>,
 ) -> Result<Candidate, Miss> {
-    let (anchor, anchor_in_local) = match submaps.all().get(id) {
-        Some(s) => (s.anchor, s.anchor_in_local),
-        None => return Err(Miss::NoMatch),
-    };
-    // local_from_graph for this submap: its anchor's local pose against its graph pose.
-    let local_from_graph = anchor_in_local.compose(&inverse(anchor_in_graph));
-    let prior = local_from_graph.compose(&query.estimate);
+    // local_from_graph near the submap's keyframe `k`: its local pose against its graph pose.
+    let local_from_graph = |k: &(usize, Pose2, Pose2)| k.1.compose(&inverse(&k.2));
+    let first = keyframes
+        .poses_in_local
+        .first()
+        .zip(keyframes.graph.get(keyframes.first))
+        .map(|(local, graph)| (keyframes.first, *local, *graph))
+        .ok_or(Miss::NoMatch)?;
+    let rough = local_from_graph(&first).compose(&query.estimate);
+    let near = keyframes.nearest(&rough).ok_or(Miss::NoMatch)?;
+    let prior = local_from_graph(&near).compose(&query.estimate);
     let window = query.window;
     let grids = submaps.precomputed(id).ok_or(Miss::NoMatch)?;
     let wide =
         search_wide(grids, query.points, &prior, window, params.min_score).ok_or(Miss::NoMatch)?;
-    let grid = &submaps.all()[id].grid;
+    let grid = &submaps.all().get(id).ok_or(Miss::NoMatch)?.grid;
     // A weak prior: the wide match is the start, the walls decide.
     let refined = matcher
         .match_points(refine_params, grid, query.points, &wide.pose, [0.5, 0.2])
@@ -93,12 +124,14 @@ pub fn search(
     if refined.hit_fraction < params.min_hit_fraction {
         return Err(Miss::Refinement);
     }
-    let measurement = relative_pose(&anchor_in_local, &refined.pose);
+    let (from, from_in_local, from_in_graph) =
+        keyframes.nearest(&refined.pose).ok_or(Miss::NoMatch)?;
+    let measurement = relative_pose(&from_in_local, &refined.pose);
     Ok(Candidate {
         node: query.node,
         submap: id,
         edge: Edge {
-            from: anchor,
+            from,
             to: query.node,
             measurement,
             information: diagonal_information(
@@ -107,7 +140,7 @@ pub fn search(
             ),
             kind: EdgeKind::LoopClosure,
         },
-        corrected: anchor_in_graph.compose(&measurement),
+        corrected: from_in_graph.compose(&measurement),
         estimate: query.estimate,
         score: wide.score,
     })

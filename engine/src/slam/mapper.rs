@@ -5,7 +5,7 @@
 use drivers::{relative_pose, LaserScan, Pose2};
 use serde::Serialize;
 
-use super::closure::{self, Candidate, Miss, Query};
+use super::closure::{self, Candidate, Miss, Query, SubmapKeyframes};
 use super::optimize::{optimize, OptimizeReport};
 use super::params::SlamParams;
 use super::pose_graph::{diagonal_information, Edge, EdgeKind, PoseGraph};
@@ -166,7 +166,10 @@ impl Slam {
     pub fn add_scan(&mut self, scan: &LaserScan) -> SlamStep {
         self.stats.scans += 1;
         let empty = crate::map::grid::OccupancyGrid::new(OccupancyParams::default());
-        let (grid, version) = self.submaps.matching_grid().unwrap_or((&empty, u64::MAX));
+        let (grid, version) = self
+            .submaps
+            .matching_grid(self.params.match_map_refresh_keyframes)
+            .unwrap_or((&empty, u64::MAX));
         let pose_in_local = self.localizer.localize_versioned(scan, grid, Some(version));
         let last = self.keyframes.last().map(|k| k.pose_in_local);
         let is_keyframe = match last {
@@ -253,7 +256,7 @@ impl Slam {
             .oldest_active()
             .unwrap_or(self.submaps.all().len())
             .saturating_sub(1);
-        let mut near: Vec<(f64, usize, Pose2)> = self
+        let mut near: Vec<(f64, usize)> = self
             .submaps
             .all()
             .iter()
@@ -267,7 +270,7 @@ impl Slam {
                     &Pose2::new(c[0], c[1], s.anchor_in_local.theta),
                 ));
                 let d = centre.distance_to(&estimate);
-                (d <= self.params.search_radius_m).then_some((d, id, anchor))
+                (d <= self.params.search_radius_m).then_some((d, id))
             })
             .collect();
         near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -279,22 +282,36 @@ impl Slam {
             window: self.params.window_for(self.travel_since_closure_m),
         };
         let mut found = Vec::new();
-        for (_, id, anchor) in near.into_iter().take(self.params.max_searches) {
+        for (_, id) in near.into_iter().take(self.params.max_searches) {
             self.stats.searches += 1;
+            let Some(submap) = self.submaps.all().get(id) else {
+                continue;
+            };
+            let (first, last) = (submap.anchor, submap.last_node.min(node));
+            let poses_in_local: Vec<Pose2> = self.keyframes[first..=last.max(first)]
+                .iter()
+                .map(|k| k.pose_in_local)
+                .collect();
+            let keyframes = SubmapKeyframes {
+                first,
+                poses_in_local: &poses_in_local,
+                graph: self.graph.nodes(),
+            };
             match closure::search(
                 &self.params,
                 &self.refine_params,
                 &mut self.matcher,
                 &mut self.submaps,
                 id,
-                &anchor,
+                &keyframes,
                 &query,
             ) {
                 Ok(c) => {
                     self.stats.candidates += 1;
                     found.push(c);
-                    // One closure per keyframe is enough: the next keyframes add more.
-                    break;
+                    if found.len() >= self.params.closures_per_keyframe {
+                        break;
+                    }
                 }
                 Err(Miss::NoMatch) => self.stats.no_match += 1,
                 Err(Miss::Refinement) => self.stats.refinement_failed += 1,

@@ -22,11 +22,17 @@ pub struct SlamParams {
     /// 0.3 m along a corridor before a closure could come.
     pub submap_travel_m: f64,
     pub submap_keyframes: usize,
+    /// Local SLAM matches scans against the older active submap as it was at most this many
+    /// keyframes ago (its fields are rebuilt once per this many). Default 1 (every keyframe).
+    pub match_map_refresh_keyframes: usize,
     /// The loop search: finished submaps whose keyframes' centre is within this distance of
     /// a new keyframe's estimate are searched, nearest first, at most `max_searches` of them
     /// per keyframe. Defaults 12 m and 3.
     pub search_radius_m: f64,
     pub max_searches: usize,
+    /// The search of a keyframe stops once it found this many closures (each against its
+    /// own submap). Default 1.
+    pub closures_per_keyframe: usize,
     /// The branch-and-bound window around the estimate: a floor plus a share of the travel
     /// since the latest closure (the drift local SLAM can have gathered), up to a limit.
     /// Defaults 0.5 m + 0.05 m per metre up to 4 m; 0.1 rad + 0.01 rad per metre up to
@@ -81,8 +87,10 @@ impl Default for SlamParams {
             keyframe_turn_rad: 0.1,
             submap_travel_m: 20.0,
             submap_keyframes: 200,
+            match_map_refresh_keyframes: 1,
             search_radius_m: 12.0,
             max_searches: 3,
+            closures_per_keyframe: 1,
             window_xy_m: 4.0,
             window_theta_rad: 0.5,
             window_floor_xy_m: 0.5,
@@ -183,6 +191,18 @@ impl SlamParams {
             return Err(format!(
                 "slam.submap_keyframes must be 1 to 10000, got {}",
                 self.submap_keyframes
+            ));
+        }
+        if !(1..=100).contains(&self.closures_per_keyframe) {
+            return Err(format!(
+                "slam.closures_per_keyframe must be 1 to 100, got {}",
+                self.closures_per_keyframe
+            ));
+        }
+        if !(1..=100).contains(&self.match_map_refresh_keyframes) {
+            return Err(format!(
+                "slam.match_map_refresh_keyframes must be 1 to 100, got {}",
+                self.match_map_refresh_keyframes
             ));
         }
         if !(1..=10).contains(&self.levels) || self.cache_submaps == 0 {

@@ -80,13 +80,18 @@ impl Submaps {
     }
 
     /// The grid scans are matched against: the oldest active submap, with its version
-    /// (which submap, and how many keyframes it holds: it changes only when one goes in).
-    pub fn matching_grid(&self) -> Option<(&OccupancyGrid, u64)> {
+    /// (which submap, and how many keyframes it holds in steps of `refresh_keyframes`). The
+    /// matcher rebuilds its fields only when the version changes, so it matches against the
+    /// submap as it was up to `refresh_keyframes - 1` keyframes ago: the older active submap
+    /// holds at least `N` keyframes of walls, which the last few hardly change, while
+    /// rebuilding the fields for every keyframe was a third of a log replay's time.
+    pub fn matching_grid(&self, refresh_keyframes: usize) -> Option<(&OccupancyGrid, u64)> {
+        let step = refresh_keyframes.max(1);
         self.all
             .iter()
             .enumerate()
             .find(|(_, s)| !s.finished)
-            .map(|(id, s)| (&s.grid, ((id as u64) << 32) | s.keyframes as u64))
+            .map(|(id, s)| (&s.grid, ((id as u64) << 32) | (s.keyframes / step) as u64))
     }
 
     /// Inserts keyframe `node`, taken at `pose_in_local`, into the active submaps (starting

@@ -25,6 +25,8 @@ pub struct SlamReplayed {
     pub scan_ms_mean: f64,
     /// The longest one scan took, milliseconds.
     pub scan_ms_max: f64,
+    /// Matched metres per odometry metre, as local SLAM calibrated it by the end.
+    pub odometry_scale: f64,
 }
 
 pub fn replay_slam(scans: &[LogScan], odometry: &[Pose2], params: SlamParams) -> SlamReplayed {
@@ -63,5 +65,6 @@ pub fn replay_slam(scans: &[LogScan], odometry: &[Pose2], params: SlamParams) ->
         rejected_scans,
         scan_ms_mean: 1e3 * total_s / scans.len().max(1) as f64,
         scan_ms_max: 1e3 * max_s,
+        odometry_scale: slam.localizer().odometry_scale(),
     }
 }
