@@ -542,6 +542,9 @@ const handlers = {
   trail(m) {
     map.appendTrail(m.points);
   },
+  trail_moved(m) {
+    map.setTrail(m.points);
+  },
   decision(m) {
     map.setDecision(m);
   },

@@ -213,6 +213,13 @@ impl Engine {
             .map(|m| (m.slam().stats(), m.rebuilds))
     }
 
+    /// How many times an optimisation moved what is placed in the map (the trajectory, the
+    /// goals, the objects) since the start: a reader that copies them copies them again when
+    /// it changes. 0 without SLAM.
+    pub fn map_moves(&self) -> u64 {
+        self.map.slam.as_ref().map_or(0, |m| m.moves)
+    }
+
     pub fn localization(&self) -> &Localizer {
         &self.map.localizer
     }

@@ -8,10 +8,11 @@
 //!   complete; until then the live grid goes on as it was.
 //!
 //! Frontiers, the tour, the costmap and the rooms are derived from the grid at each decision,
-//! so they follow it. The blacklist's areas move too. Not moved: the goals already
-//! recorded (history) and the targets of a sweep or a look under way.
+//! so they follow it. The blacklist's areas, the goals and viewing positions recorded so far,
+//! the trajectory and the heading wanted at the current goal move too; the pan targets of a
+//! sweep or a look are relative to the robot, which moved with the map.
 
-use drivers::LaserScan;
+use drivers::{LaserScan, Pose2};
 
 use super::{Engine, State};
 use crate::config::EngineConfig;
@@ -34,6 +35,8 @@ pub(super) struct SlamMapping {
     dirty: bool,
     radius_m: f64,
     pub(super) rebuilds: u64,
+    /// Optimisations that moved what is placed in the map.
+    pub(super) moves: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -51,6 +54,7 @@ impl SlamMapping {
             dirty: false,
             radius_m: 0.0,
             rebuilds: 0,
+            moves: 0,
         }
     }
 
@@ -131,11 +135,39 @@ impl Engine {
         if corrections.is_empty() {
             return;
         }
+        if let Some(mapping) = self.map.slam.as_mut() {
+            mapping.moves += 1;
+        }
         self.map.objects.move_tracks(|p| corrections.move_at(p));
         self.map.blacklist.move_areas(|p| corrections.apply(p));
+        let move_pose = |pose: &Pose2| {
+            let m = corrections.move_at(&pose.position());
+            let p = m.compose(pose);
+            Pose2::new(p.x, p.y, drivers::wrap_angle(p.theta))
+        };
+        for goal in &mut self.record.goals {
+            goal.candidate.pose = move_pose(&goal.candidate.pose);
+        }
+        for visit in &mut self.record.visits {
+            visit.pose = move_pose(&visit.pose);
+        }
+        for point in &mut self.record.trajectory {
+            let moved = move_pose(&Pose2::new(point.x, point.y, point.theta));
+            (point.x, point.y, point.theta) = (moved.x, moved.y, moved.theta);
+        }
         if let State::Navigating(nav) = &mut self.state {
             let robot = self.now.pose.map(|p| p.position()).unwrap_or_default();
             let turn = corrections.move_at(&robot).theta;
+            // The heading wanted at the goal turns with the goal, as the path's end moves.
+            let goal = nav
+                .follower
+                .path()
+                .points()
+                .last()
+                .copied()
+                .unwrap_or(robot);
+            nav.heading_rad =
+                drivers::wrap_angle(nav.heading_rad + corrections.move_at(&goal).theta);
             nav.follower.move_path(|p| corrections.apply(p), turn);
             self.now.path_check_needed = true;
         }
@@ -150,5 +182,68 @@ impl Engine {
         if let Some(mapping) = self.map.slam.as_mut() {
             mapping.dirty = true;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::decision::scoring::{Candidate, CandidateSource, Dominant};
+    use crate::explorer::records::{GoalOutcome, GoalRecord, TrajectoryPoint};
+    use crate::localization::LocalizationMode;
+    use drivers::RobotSpec;
+
+    #[test]
+    fn a_correction_moves_the_recorded_goals_and_the_trajectory_with_the_map() {
+        let mut config = EngineConfig::default();
+        config.localization.mode = LocalizationMode::Slam;
+        let weights = config.weights;
+        let mut engine = Engine::new(config, RobotSpec::default()).expect("engine");
+        engine.record.goals.push(GoalRecord {
+            decided_at_s: 1.0,
+            candidate: Candidate {
+                pose: Pose2::new(5.0, 0.0, 0.0),
+                source: CandidateSource::Local,
+                obj_cells: 0,
+                map_cells: 0,
+                travel_m: 5.0,
+                s_obj: 0.0,
+                s_map: 0.0,
+                s_dist: 0.0,
+                score: 0.0,
+            },
+            dominant: Dominant::Frontier,
+            weights,
+            candidates_evaluated: 1,
+            outcome: GoalOutcome::Reached,
+        });
+        engine.record.trajectory.push(TrajectoryPoint {
+            t: 0.0,
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        });
+        engine.record.trajectory.push(TrajectoryPoint {
+            t: 1.0,
+            x: 5.0,
+            y: 0.0,
+            theta: 0.0,
+        });
+        // Two keyframes: the first stays, the second (beside the goal) moves 0.2 m in y and
+        // turns 0.05 rad.
+        let before = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(5.0, 0.0, 0.0)];
+        let after = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(5.0, 0.2, 0.05)];
+        assert_eq!(engine.map_moves(), 0);
+        engine.follow_corrections(&Corrections::new(&before, &after));
+        assert_eq!(engine.map_moves(), 1);
+        let goal = engine.goals()[0].candidate.pose;
+        assert!(
+            goal.distance_to(&Pose2::new(5.0, 0.2, 0.05)) < 1e-9,
+            "{goal:?}"
+        );
+        assert!((goal.theta - 0.05).abs() < 1e-9);
+        let t = engine.trajectory();
+        assert!(t[0].x.abs() < 1e-9 && t[0].y.abs() < 1e-9);
+        assert!((t[1].y - 0.2).abs() < 1e-9 && (t[1].theta - 0.05).abs() < 1e-9);
     }
 }

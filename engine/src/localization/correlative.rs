@@ -25,6 +25,10 @@ pub struct CoarseResult {
 /// Angle steps are bounded so that a scan of close points cannot make the search huge.
 const MIN_ANGLE_STEP_RAD: f64 = 0.002;
 const MAX_ANGLE_STEP_RAD: f64 = 0.05;
+/// The angle step moves the farthest point by this many lattice steps: the refinement that
+/// follows starts on the wide field, whose basin (its σ, one step) holds a point half a step
+/// off. (Half a step, as before, spent twice the time for the same matches.)
+const ANGLE_STEP_CELLS: f64 = 1.0;
 /// Score given up at the window's edge (a mean field value, so 0.05 is 5 % of the points).
 const PRIOR_PENALTY: f64 = 0.05;
 
@@ -41,7 +45,8 @@ pub fn search(
         .map(|p| p[0].hypot(p[1]))
         .fold(0.0_f64, f64::max)
         .max(res);
-    let angle_step = (0.5 * res / reach_m).clamp(MIN_ANGLE_STEP_RAD, MAX_ANGLE_STEP_RAD);
+    let angle_step =
+        (ANGLE_STEP_CELLS * res / reach_m).clamp(MIN_ANGLE_STEP_RAD, MAX_ANGLE_STEP_RAD);
     let n_theta = (window.theta_rad / angle_step).ceil().max(0.0) as i64;
     let n_xy = (window.xy_m / res).round().max(0.0) as i64;
     let n = points.len().max(1) as f64;

@@ -126,8 +126,9 @@ impl LikelihoodField {
                     continue;
                 }
                 // Only the cells whose centre is within reach on this row (a disc, not the
-                // square around it: a third fewer cells), one cell of slack each side.
-                let half = (left2.sqrt() / res).ceil() as i64 + 1;
+                // square around it: a third fewer cells), with a cell of slack each side (truncation
+                // for the ceiling: no library call in this loop).
+                let half = (left2.sqrt() / res) as i64 + 2;
                 let row = y as usize * width;
                 for x in (px - half.min(radius)).max(0)..=(px + half.min(radius)).min(w - 1) {
                     let cx = (x + lo[0]) as f64 * res + 0.5 * res - p[0];

@@ -121,6 +121,7 @@ impl ScanMatcher {
             Point2::new(lo.x - margin, lo.y - margin),
             Point2::new(hi.x + margin, hi.y + margin),
         );
+        let mut fine_due = false;
         let reusable = match (version, self.built_for) {
             (Some(v), Some((built, b_lo, b_hi))) => {
                 v == built && lo.x >= b_lo.x && lo.y >= b_lo.y && hi.x <= b_hi.x && hi.y <= b_hi.y
@@ -148,9 +149,18 @@ impl ScanMatcher {
             // sampled.
             self.coarse
                 .rebuild(true, &self.walls, spacing, coarse_res, sigma_coarse, lo, hi);
-            self.fine
-                .rebuild(false, &self.walls, spacing, res, sigma_fine, lo, hi);
-            self.built_for = version.map(|v| (v, lo, hi));
+            if repeated || version.is_none() {
+                self.fine
+                    .rebuild(false, &self.walls, spacing, res, sigma_fine, lo, hi);
+                self.built_for = version.map(|v| (v, lo, hi));
+                fine_due = false;
+            } else {
+                // A map that changed since the last scan (a keyframe per scan): the fine field
+                // is built after the coarse stage, over where the points can still land, not
+                // over every rotation of the window (a third of its cells), and never reused.
+                self.built_for = None;
+                fine_due = true;
+            }
         }
         let window = SearchWindow {
             xy_m: params.search_xy_m,
@@ -182,6 +192,31 @@ impl ScanMatcher {
             &pull(sigma_coarse),
             ITERATIONS,
         );
+        if fine_due {
+            // Where the points land at the coarse stage's pose, with room for the fine stage
+            // to move (the coarse field's σ, three times over) and the kernel.
+            let (s, c) = mid.pose.theta.sin_cos();
+            let (mut lo, mut hi) = (mid.pose.position(), mid.pose.position());
+            for p in points {
+                let w = Point2::new(
+                    mid.pose.x + c * p[0] - s * p[1],
+                    mid.pose.y + s * p[0] + c * p[1],
+                );
+                lo = Point2::new(lo.x.min(w.x), lo.y.min(w.y));
+                hi = Point2::new(hi.x.max(w.x), hi.y.max(w.y));
+            }
+            let margin =
+                Vector2::new(1.0, 1.0) * (3.0 * sigma_coarse + 3.0 * sigma_fine + 2.0 * res);
+            self.fine.rebuild(
+                false,
+                &self.walls,
+                res,
+                res,
+                sigma_fine,
+                lo - margin,
+                hi + margin,
+            );
+        }
         let fine = refine(
             &self.fine,
             &on_map,

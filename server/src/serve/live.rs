@@ -153,6 +153,8 @@ pub struct Live {
     pub pose: Option<PoseMsg>,
     pub grid: Arc<GridLayers>,
     pub trail: Arc<Vec<[f64; 2]>>,
+    /// Changes when the trail was moved rather than extended (the engine's `map_moves`).
+    pub trail_seq: u64,
     pub decision: Option<Arc<DecisionMsg>>,
     pub path: Arc<Vec<[f64; 2]>>,
     pub path_seq: u64,

@@ -137,6 +137,10 @@ pub enum Message<'a> {
     Trail {
         points: &'a [[f64; 2]],
     },
+    /// The whole trail again: an optimisation of the map moved it (replaces the trail).
+    TrailMoved {
+        points: &'a [[f64; 2]],
+    },
     Decision(&'a DecisionMsg),
     Path {
         points: &'a [[f64; 2]],

@@ -38,7 +38,9 @@ impl Mission {
                 .next(*engine.grid().geometry(), occupancy, view, version),
         );
         let trajectory = engine.trajectory();
-        if trajectory.len() != next.trail.len() {
+        let moved = engine.map_moves() != next.trail_seq;
+        if moved || trajectory.len() != next.trail.len() {
+            next.trail_seq = engine.map_moves();
             next.trail = Arc::new(trajectory.iter().map(|p| [p.x, p.y]).collect());
             next.export.trajectory = Arc::new(trajectory.to_vec());
         }
@@ -69,7 +71,7 @@ impl Mission {
             next.path_seq += 1;
         }
         let goals = engine.goals().len() + engine.improvement_visits().len();
-        if goals != next.goals.len() {
+        if moved || goals != next.goals.len() {
             next.goals = Arc::new(crate::snapshot::goal_marks(engine));
         }
         let tracks = engine.objects().tracks();

@@ -23,6 +23,7 @@ struct Sent {
     geometry_seq: u64,
     versions: [Vec<u64>; 2],
     trail_len: usize,
+    trail_seq: u64,
     decision_seq: u64,
     path_seq: u64,
     objects_seq: u64,
@@ -172,6 +173,7 @@ fn snapshot(out: &Out, live: &Live, sent: &mut Sent) -> Push {
         geometry_seq: grid.geometry_seq,
         versions: [Vec::new(), Vec::new()],
         trail_len: live.trail.len(),
+        trail_seq: live.trail_seq,
         decision_seq: live.decision.as_ref().map_or(0, |d| d.seq),
         path_seq: live.path_seq,
         objects_seq: live.objects_seq,
@@ -243,7 +245,12 @@ fn delta(out: &Out, live: &Live, sent: &mut Sent) -> Push {
         sent.versions = [Vec::new(), Vec::new()];
     }
     pushes.push(tiles(out, live, sent, false));
-    if live.trail.len() > sent.trail_len {
+    if live.trail_seq != sent.trail_seq {
+        pushes.push(out.text(&Message::TrailMoved {
+            points: &live.trail,
+        }));
+        sent.trail_seq = live.trail_seq;
+    } else if live.trail.len() > sent.trail_len {
         pushes.push(out.text(&Message::Trail {
             points: &live.trail[sent.trail_len..],
         }));
@@ -291,6 +298,58 @@ fn is_ping(text: &str) -> bool {
     text.len() <= MAX_CLIENT_TEXT
         && serde_json::from_str::<serde_json::Value>(text)
             .is_ok_and(|v| v.get("type").and_then(|t| t.as_str()) == Some("ping"))
+}
+
+#[cfg(test)]
+mod trail_tests {
+    use super::*;
+
+    /// The text messages `delta` queued, as JSON.
+    fn sent_texts(live: &Live, sent: &mut Sent) -> Vec<serde_json::Value> {
+        let (tx, mut rx) = mpsc::channel(64);
+        let out = Out { tx };
+        assert!(matches!(delta(&out, live, sent), Push::Ok));
+        let mut texts = Vec::new();
+        while let Ok(m) = rx.try_recv() {
+            if let WsMessage::Text(t) = m {
+                texts.push(serde_json::from_str(t.as_str()).expect("JSON"));
+            }
+        }
+        texts
+    }
+
+    #[test]
+    fn a_moved_trail_is_sent_whole_and_an_extended_one_as_its_new_points() {
+        let mut live = Live {
+            trail: Arc::new(vec![[0.0, 0.0], [1.0, 0.0]]),
+            ..Live::default()
+        };
+        let mut sent = Sent {
+            trail_len: 2,
+            ..Sent::default()
+        };
+        live.trail = Arc::new(vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]);
+        let texts = sent_texts(&live, &mut sent);
+        let trail: Vec<_> = texts.iter().filter(|m| m["type"] == "trail").collect();
+        assert_eq!(trail.len(), 1);
+        assert_eq!(trail[0]["points"], serde_json::json!([[2.0, 0.0]]));
+        // An optimisation moved the whole trail (same length).
+        live.trail = Arc::new(vec![[0.0, 0.0], [1.0, 0.1], [2.0, 0.2]]);
+        live.trail_seq = 1;
+        let texts = sent_texts(&live, &mut sent);
+        let moved: Vec<_> = texts
+            .iter()
+            .filter(|m| m["type"] == "trail_moved")
+            .collect();
+        assert_eq!(moved.len(), 1, "{texts:?}");
+        assert_eq!(moved[0]["points"][2], serde_json::json!([2.0, 0.2]));
+        assert!(texts.iter().all(|m| m["type"] != "trail"));
+        // Nothing new: nothing about the trail.
+        let texts = sent_texts(&live, &mut sent);
+        assert!(texts
+            .iter()
+            .all(|m| m["type"] != "trail" && m["type"] != "trail_moved"));
+    }
 }
 
 #[cfg(test)]
