@@ -113,12 +113,16 @@ impl LikelihoodField {
         // Each wall point claims the cells within reach whose centre it is nearest to.
         let radius = (reach_m / res).ceil() as i64;
         let (w, h) = (width as i64, height as i64);
+        let inv_res = 1.0 / res;
         for (k, wall) in walls.iter().enumerate() {
             let p = wall.position;
             let (px, py) = (
-                (p[0] / res).floor() as i64 - lo[0],
-                (p[1] / res).floor() as i64 - lo[1],
+                floor_i64(p[0] * inv_res) - lo[0],
+                floor_i64(p[1] * inv_res) - lo[1],
             );
+            if px < -radius || py < -radius || px > w - 1 + radius || py > h - 1 + radius {
+                continue;
+            }
             for y in (py - radius).max(0)..=(py + radius).min(h - 1) {
                 let cy = (y + lo[1]) as f64 * res + 0.5 * res - p[1];
                 let left2 = reach2 - cy * cy;
@@ -126,18 +130,27 @@ impl LikelihoodField {
                     continue;
                 }
                 // Only the cells whose centre is within reach on this row (a disc, not the
-                // square around it: a third fewer cells), with a cell of slack each side (truncation
-                // for the ceiling: no library call in this loop).
-                let half = (left2.sqrt() / res) as i64 + 2;
+                // square around it: a third fewer cells), with a cell of slack each side
+                // (truncation for the ceiling: no library call in this loop).
+                let half = ((left2.sqrt() * inv_res) as i64 + 2).min(radius);
+                let (x0, x1) = ((px - half).max(0), (px + half).min(w - 1));
+                if x0 > x1 {
+                    continue;
+                }
                 let row = y as usize * width;
-                for x in (px - half.min(radius)).max(0)..=(px + half.min(radius)).min(w - 1) {
-                    let cx = (x + lo[0]) as f64 * res + 0.5 * res - p[0];
-                    let d2 = (cx * cx + cy * cy) as f32;
-                    let slot = row + x as usize;
-                    if d2 < self.nearest_d2[slot] {
-                        self.nearest_d2[slot] = d2;
-                        self.nearest[slot] = k as u32;
+                let span = row + x0 as usize..=row + x1 as usize;
+                let mut cx = (x0 + lo[0]) as f64 * res + 0.5 * res - p[0];
+                let cy2 = cy * cy;
+                for (best_d2, best) in self.nearest_d2[span.clone()]
+                    .iter_mut()
+                    .zip(&mut self.nearest[span])
+                {
+                    let d2 = (cx * cx + cy2) as f32;
+                    if d2 < *best_d2 {
+                        *best_d2 = d2;
+                        *best = k as u32;
                     }
+                    cx += res;
                 }
             }
         }
@@ -256,6 +269,17 @@ impl LikelihoodField {
     pub fn sample(&self, x_m: f64, y_m: f64) -> Sample {
         self.slot(x_m, y_m)
             .map_or(NONE, |slot| self.evaluate(slot, x_m, y_m))
+    }
+}
+
+/// `v.floor() as i64` without the library call (`floor` is one on x86-64 without SSE4.1).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
     }
 }
 
