@@ -118,8 +118,17 @@ pub fn search(
         search_wide(grids, query.points, &prior, window, params.min_score).ok_or(Miss::NoMatch)?;
     let grid = &submaps.all().get(id).ok_or(Miss::NoMatch)?.grid;
     // A weak prior: the wide match is the start, the walls decide.
+    // A finished submap never changes: its id is its version, so that the searches of the
+    // next keyframes against the same submap reuse the matcher's fields.
     let refined = matcher
-        .match_points(refine_params, grid, query.points, &wide.pose, [0.5, 0.2])
+        .match_versioned(
+            refine_params,
+            grid,
+            Some(id as u64),
+            query.points,
+            &wide.pose,
+            [0.5, 0.2],
+        )
         .map_err(|_| Miss::Refinement)?;
     if refined.hit_fraction < params.min_hit_fraction {
         return Err(Miss::Refinement);

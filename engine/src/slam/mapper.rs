@@ -62,7 +62,10 @@ pub struct Slam {
     params: SlamParams,
     refine_params: LocalizationParams,
     localizer: Localizer,
-    matcher: ScanMatcher,
+    /// The refinement's matchers, one per submap searched lately (most recent last): a
+    /// finished submap never changes, so the next keyframes' searches against it reuse its
+    /// fields, also when each keyframe searches several submaps in turn.
+    matchers: Vec<(usize, ScanMatcher)>,
     submaps: Submaps,
     graph: PoseGraph,
     keyframes: Vec<Keyframe>,
@@ -110,7 +113,7 @@ impl Slam {
             params,
             refine_params,
             localizer: Localizer::new(localization),
-            matcher: ScanMatcher::default(),
+            matchers: Vec::new(),
             graph: PoseGraph::default(),
             keyframes: Vec::new(),
             map_from_local: Pose2::default(),
@@ -300,7 +303,7 @@ impl Slam {
             match closure::search(
                 &self.params,
                 &self.refine_params,
-                &mut self.matcher,
+                matcher_for(&mut self.matchers, id, self.params.max_searches),
                 &mut self.submaps,
                 id,
                 &keyframes,
@@ -421,4 +424,25 @@ impl Slam {
     pub(crate) fn offer(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
         self.admit(found)
     }
+}
+
+/// The matcher kept for submap `id`, made (dropping the least recently used past `keep`) if
+/// there is none.
+fn matcher_for(
+    matchers: &mut Vec<(usize, ScanMatcher)>,
+    id: usize,
+    keep: usize,
+) -> &mut ScanMatcher {
+    let entry = match matchers.iter().position(|(s, _)| *s == id) {
+        Some(at) => matchers.remove(at),
+        None => {
+            if matchers.len() >= keep.max(1) {
+                matchers.remove(0);
+            }
+            (id, ScanMatcher::default())
+        }
+    };
+    matchers.push(entry);
+    let last = matchers.len() - 1;
+    &mut matchers[last].1
 }
