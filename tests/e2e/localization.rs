@@ -99,9 +99,8 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
     let scans = carmen::read_log(path).unwrap().scans;
     assert_eq!(scans.len(), 910);
     // One seed's matcher alone is at the mercy of one bent match (with odometry's scale
-    // calibrated, seed 1 went from 0.140 m to 0.261 m and seed 3 from 0.229 m to 0.117 m,
-    // then 0.179 and 0.164 m with the coarser angle step): the bound is on the mean of
-    // three, and each stays under 0.3 m.
+    // calibrated, seed 1 went from 0.140 m to 0.261 m and seed 3 from 0.229 m to 0.117 m):
+    // the bound is on the mean of three, and each stays under 0.3 m.
     let mut sum_m = 0.0;
     let mut first = None;
     for seed in 1..=3 {
@@ -118,7 +117,7 @@ fn the_intel_log_replayed_with_drift_stays_within_0_25_m() {
         sum_m += matched_ate.rms_m;
         first.get_or_insert(matched);
     }
-    // Measured 0.179, 0.178 and 0.164 m RMS; 9.2 m for odometry alone with seed 1.
+    // Measured 0.261, 0.178 and 0.117 m RMS; 9.2 m for odometry alone with seed 1.
     assert!(sum_m / 3.0 < 0.25, "mean {}", sum_m / 3.0);
     let matched = first.expect("three seeds ran");
     assert!(matched.grid.counts().1 > 1000);

@@ -25,10 +25,11 @@ pub struct CoarseResult {
 /// Angle steps are bounded so that a scan of close points cannot make the search huge.
 const MIN_ANGLE_STEP_RAD: f64 = 0.002;
 const MAX_ANGLE_STEP_RAD: f64 = 0.05;
-/// The angle step moves the farthest point by this many lattice steps: the refinement that
-/// follows starts on the wide field, whose basin (its σ, one step) holds a point half a step
-/// off. (Half a step, as before, spent twice the time for the same matches.)
-const ANGLE_STEP_CELLS: f64 = 1.0;
+/// The angle step moves the farthest point by this many lattice steps. (A whole step halved
+/// the search's time and gave the same Intel trajectories, but on willow.json the default
+/// mission ended `exhausted` at 592 s and 1436 s, against a timeout at 8000 s with 95 % of
+/// the floor mapped at half a step: a doorway closed by a slightly wrong match.)
+const ANGLE_STEP_CELLS: f64 = 0.5;
 /// Score given up at the window's edge (a mean field value, so 0.05 is 5 % of the points).
 const PRIOR_PENALTY: f64 = 0.05;
 

@@ -137,7 +137,10 @@ pub struct LocalizationParams {
     pub match_interval_s: f64,
     /// Online calibration of odometry's distance scale (`odometry_scale.rs`): the prior's
     /// standard deviation on the scale (how far off a base's calibration may be; 0 turns it
-    /// off) and the travel over which old evidence fades. Defaults 0.01 and 200 m.
+    /// off) and the travel over which old evidence fades. Defaults 0 (off) and 200 m; the
+    /// log replay uses 0.01. Off in missions: on willow.json with it the default mission
+    /// ended `exhausted` at 20 % of the floor on seed 2 (793 s) and mapped worse on seed 1,
+    /// which I have not explained.
     pub odometry_scale_prior_sigma: f64,
     pub odometry_scale_memory_m: f64,
 }
@@ -168,7 +171,7 @@ impl Default for LocalizationParams {
             match_travel_m: 0.3,
             match_turn_rad: 0.3,
             match_interval_s: 5.0,
-            odometry_scale_prior_sigma: 0.01,
+            odometry_scale_prior_sigma: 0.0,
             odometry_scale_memory_m: 200.0,
         }
     }

@@ -109,6 +109,9 @@ pub(crate) fn replay_params(mode: LocalizationMode) -> LocalizationParams {
         mode,
         search_xy_m: 0.3,
         search_theta_rad: 0.25,
+        // Odometry's distance scale calibrated online (docs/engine.md, "Localisation"):
+        // the Intel log's aligned ATE with loop closure 0.061 / 0.055 / 0.050 m without it.
+        odometry_scale_prior_sigma: 0.01,
         ..LocalizationParams::default()
     }
 }
