@@ -290,7 +290,12 @@ impl Slam {
             let Some(submap) = self.submaps.all().get(id) else {
                 continue;
             };
-            let (first, last) = (submap.anchor, submap.last_node.min(node));
+            // The submap's keyframes a closure may be tied to: all of them, or its anchor.
+            let last = match self.params.closure_from_nearest_keyframe {
+                true => submap.last_node.min(node),
+                false => submap.anchor,
+            };
+            let first = submap.anchor;
             let poses_in_local: Vec<Pose2> = self.keyframes[first..=last.max(first)]
                 .iter()
                 .map(|k| k.pose_in_local)
@@ -417,6 +422,11 @@ impl Slam {
         }
         let closures = std::mem::take(&mut self.batch);
         self.close(closures)
+    }
+
+    #[cfg(test)]
+    pub(crate) fn submaps(&self) -> &Submaps {
+        &self.submaps
     }
 
     /// Offers a closure as if the search had found it (tests: an injected false closure).

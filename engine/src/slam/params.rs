@@ -33,6 +33,11 @@ pub struct SlamParams {
     /// The search of a keyframe stops once it found this many closures (each against its
     /// own submap). Default 1.
     pub closures_per_keyframe: usize,
+    /// Tie a closure to the submap's keyframe nearest to the match instead of to the
+    /// submap's first keyframe (its anchor). Default false: on the Intel log it gave 0.043 /
+    /// 0.053 / 0.042 m aligned ATE against 0.046 / 0.047 / 0.051 m (seeds 1-3, calibrated
+    /// odometry), but the office mission at three times the drift went from 0.032 to 0.051 m.
+    pub closure_from_nearest_keyframe: bool,
     /// The branch-and-bound window around the estimate: a floor plus a share of the travel
     /// since the latest closure (the drift local SLAM can have gathered), up to a limit.
     /// Defaults 0.5 m + 0.05 m per metre up to 4 m; 0.1 rad + 0.01 rad per metre up to
@@ -91,6 +96,7 @@ impl Default for SlamParams {
             search_radius_m: 12.0,
             max_searches: 3,
             closures_per_keyframe: 1,
+            closure_from_nearest_keyframe: false,
             window_xy_m: 4.0,
             window_theta_rad: 0.5,
             window_floor_xy_m: 0.5,

@@ -215,6 +215,29 @@ fn a_ring_driven_twice_closes_its_loop_to_within_a_cell() {
     assert!(rms(&closed, &truth) <= rms(&open, &truth) + 0.005);
 }
 
+#[test]
+fn closures_tied_to_the_nearest_keyframe_close_the_ring_too() {
+    let params = SlamParams {
+        closure_from_nearest_keyframe: true,
+        ..short_submaps()
+    };
+    let (slam, steps, truth) = run(params);
+    let stats = slam.stats();
+    assert!(stats.closures > 0, "{stats:?}");
+    // Some closure starts at a keyframe that is not its submap's first.
+    let anchors: Vec<usize> = slam.submaps().all().iter().map(|s| s.anchor).collect();
+    assert!(
+        slam.graph()
+            .edges()
+            .iter()
+            .any(|e| e.kind == EdgeKind::LoopClosure && !anchors.contains(&e.from)),
+        "every closure came from an anchor"
+    );
+    let closed: Vec<Pose2> = steps.iter().map(|s| slam.pose_in_map(s)).collect();
+    let laps_m = lap_inconsistency(&closed, &truth);
+    assert!(laps_m < 0.05, "laps {laps_m} m apart, {stats:?}");
+}
+
 /// A closure that puts the robot 1.5 m from where it is, twice so that the two confirm
 /// each other, after the loop has closed: the optimisation check takes them out and the
 /// graph is as it was, node for node.
