@@ -105,13 +105,7 @@ impl ScanMatcher {
         let sigma_fine = params.sigma_cells * res;
         let sigma_coarse = sigma_fine * coarse_scale as f64;
         // The window: where the points can land within the search, plus the kernel.
-        let (s, c) = prior.theta.sin_cos();
-        let (mut lo, mut hi) = (prior.position(), prior.position());
-        for p in points {
-            let w = Point2::new(prior.x + c * p[0] - s * p[1], prior.y + s * p[0] + c * p[1]);
-            lo = Point2::new(lo.x.min(w.x), lo.y.min(w.y));
-            hi = Point2::new(hi.x.max(w.x), hi.y.max(w.y));
-        }
+        let (lo, hi) = points_box(points, prior);
         let reach = points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
         let margin = params.search_xy_m
             + reach * params.search_theta_rad.min(1.0)
@@ -153,7 +147,6 @@ impl ScanMatcher {
                 self.fine
                     .rebuild(false, &self.walls, spacing, res, sigma_fine, lo, hi);
                 self.built_for = version.map(|v| (v, lo, hi));
-                fine_due = false;
             } else {
                 // A map that changed since the last scan (a keyframe per scan): the fine field
                 // is built after the coarse stage, over where the points can still land, not
@@ -195,16 +188,7 @@ impl ScanMatcher {
         if fine_due {
             // Where the points land at the coarse stage's pose, with room for the fine stage
             // to move (the coarse field's σ, three times over) and the kernel.
-            let (s, c) = mid.pose.theta.sin_cos();
-            let (mut lo, mut hi) = (mid.pose.position(), mid.pose.position());
-            for p in points {
-                let w = Point2::new(
-                    mid.pose.x + c * p[0] - s * p[1],
-                    mid.pose.y + s * p[0] + c * p[1],
-                );
-                lo = Point2::new(lo.x.min(w.x), lo.y.min(w.y));
-                hi = Point2::new(hi.x.max(w.x), hi.y.max(w.y));
-            }
+            let (lo, hi) = points_box(points, &mid.pose);
             let margin =
                 Vector2::new(1.0, 1.0) * (3.0 * sigma_coarse + 3.0 * sigma_fine + 2.0 * res);
             self.fine.rebuild(
@@ -280,6 +264,18 @@ impl ScanMatcher {
             points: points.len(),
         })
     }
+}
+
+/// The box holding `pose`'s position and `points` placed at `pose`.
+fn points_box(points: &[[f64; 2]], pose: &Pose2) -> (Point2<f64>, Point2<f64>) {
+    let (s, c) = pose.theta.sin_cos();
+    let (mut lo, mut hi) = (pose.position(), pose.position());
+    for p in points {
+        let w = Point2::new(pose.x + c * p[0] - s * p[1], pose.y + s * p[0] + c * p[1]);
+        lo = Point2::new(lo.x.min(w.x), lo.y.min(w.y));
+        hi = Point2::new(hi.x.max(w.x), hi.y.max(w.y));
+    }
+    (lo, hi)
 }
 
 /// The points whose cell, placed at `pose`, the map knows (free or occupied).

@@ -86,12 +86,12 @@ impl SubmapKeyframes<'_> {
     }
 }
 
-/// Matches `query` against finished submap `id`. The closure is tied to the submap's
-/// keyframe nearest to the match, not to its first one: a submap is rigid in the graph only
-/// as far as local SLAM kept it straight, so over its tens of metres its far end can sit
-/// centimetres off where its first keyframe's pose puts it, while next to its own keyframe
-/// it is as right as that keyframe (Cartographer ties closures to the submap's own pose
-/// node, which its intra-submap constraints hold to every keyframe it was built from).
+/// Matches `query` against finished submap `id`. The closure is tied to the one of
+/// `keyframes` nearest to the match: the submap's anchor alone by default, or all its
+/// keyframes under `closure_from_nearest_keyframe` (a submap is rigid in the graph only as
+/// far as local SLAM kept it straight, so its far end can sit centimetres off where its
+/// anchor puts it; Cartographer ties closures to a submap pose node that intra-submap
+/// constraints hold to every keyframe it was built from).
 pub fn search(
     params: &SlamParams,
     refine_params: &LocalizationParams,
@@ -117,9 +117,9 @@ pub fn search(
     let wide =
         search_wide(grids, query.points, &prior, window, params.min_score).ok_or(Miss::NoMatch)?;
     let grid = &submaps.all().get(id).ok_or(Miss::NoMatch)?.grid;
-    // A weak prior: the wide match is the start, the walls decide.
-    // A finished submap never changes: its id is its version, so that the searches of the
-    // next keyframes against the same submap reuse the matcher's fields.
+    // A weak prior: the wide match is the start, the walls decide. A finished submap never
+    // changes: its id is its version, so that the next keyframes' searches against the same
+    // submap reuse the matcher's fields.
     let refined = matcher
         .match_versioned(
             refine_params,
