@@ -27,6 +27,22 @@ pub struct DeviceHealth {
     pub reconnect_attempts: u32,
     /// Faults seen since the driver started (dropped links, corrupt packets, silences).
     pub faults: u64,
+    /// For a device whose frames are processed on their way in (the camera's recogniser):
+    /// how many arrived, were used and were dropped, so that an operator can see a
+    /// recogniser that cannot keep up.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<FrameCounts>,
+}
+
+/// Frames of one device since it was attached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FrameCounts {
+    pub received: u64,
+    pub used: u64,
+    /// Left out by design (a configured rate).
+    pub skipped: u64,
+    /// Lost: the processing was busy, the frame could not be placed, or it failed.
+    pub dropped: u64,
 }
 
 impl DeviceHealth {
@@ -37,6 +53,7 @@ impl DeviceHealth {
             last_error: None,
             reconnect_attempts: 0,
             faults: 0,
+            frames: None,
         }
     }
 }

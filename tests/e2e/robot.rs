@@ -164,15 +164,20 @@ fn assert_map_true_to_room(pgm: &[u8], yaml: &str, odom_in_world: Pose2) {
 struct Served {
     child: Child,
     addr: String,
+    /// The server's log (stderr), beside the robot file: its journal explains a failure.
+    log: std::path::PathBuf,
 }
 
 impl Served {
     fn spawn(robot_file: &Path) -> Self {
+        let log = robot_file.with_extension("log");
+        let stderr = std::fs::File::create(&log).unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
             .args(["serve", "--addr", "127.0.0.1:0", "--robot"])
             .arg(robot_file)
+            .env("RUST_LOG", "info")
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(stderr)
             .spawn()
             .expect("start the server");
         let mut first = String::new();
@@ -184,11 +189,22 @@ impl Served {
             .strip_prefix("listening on http://")
             .unwrap_or_else(|| panic!("{first:?}"))
             .to_string();
-        Self { child, addr }
+        Self { child, addr, log }
     }
 
     fn mission(&self) -> Value {
         http(&self.addr, "GET", "/api/mission").1
+    }
+
+    /// The mission's journal and the camera's frame counts, for a failure message.
+    fn diagnosis(&self) -> String {
+        let log = std::fs::read_to_string(&self.log).unwrap_or_default();
+        let journal: Vec<&str> = log.lines().filter(|l| l.contains("kind=")).collect();
+        let camera = self.mission()["robot"]["devices"]
+            .as_array()
+            .and_then(|d| d.iter().find(|d| d["device"] == "camera").cloned())
+            .unwrap_or_default();
+        format!("camera: {camera}\njournal:\n{}", journal.join("\n"))
     }
 }
 
@@ -266,7 +282,9 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
     let base = P2osPeer::spawn(sim.clone(), BaseModel::P3dx).unwrap();
     let laser = SickPeer::spawn(sim.clone(), Dialect::ColaB).unwrap();
     let head = ViscaPeer::spawn(sim.clone(), HeadModel::EviD70, 1).unwrap();
-    // An IP camera: the simulator's synthetic images as an MJPEG stream over HTTP.
+    // An IP camera: the simulator's synthetic images as an MJPEG stream over HTTP. It is
+    // recognised at 5 Hz, not the default 2 Hz: the room is seen in about 30 s, and at 2 Hz
+    // a run once ended (on CI) before a frame with the chair sharp enough came through.
     let camera = CameraPeer::spawn(sim.clone(), 10.0).unwrap();
     let dir = temp_dir("robot-hardware");
     let file = dir.join("pioneer.yaml");
@@ -283,7 +301,7 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
                  laser_in_robot: {{x: 0.0, y: 0.0, theta: 0.0}}\n  \
                head: {{link: {{type: tcp, address: '{}'}}, model: evi_d70}}\n  \
                backoff: {{initial_s: 0.05, max_s: 0.5}}\n\
-             camera: {{source: '{}', image_width_px: 640, image_height_px: 480}}\n",
+             camera: {{source: '{}', image_width_px: 640, image_height_px: 480, recognise_period_s: 0.2}}\n",
             base.address(),
             laser.address(),
             head.address(),
@@ -383,6 +401,8 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
         end["figures"]["camera_coverage_of_known"].as_f64().unwrap() >= 0.95,
         "{end}"
     );
+    let camera = &end["robot"]["devices"][3];
+    assert!(camera["frames"]["used"].as_u64().unwrap() > 0, "{camera}");
     let (_, _, pgm) = http(&served.addr, "GET", "/api/map.pgm");
     let (_, _, yaml) = http(&served.addr, "GET", "/api/map.yaml");
     // The camera's frames, tagged with the head's angle, found the chair where it is.
@@ -393,7 +413,13 @@ fn a_pioneer_over_p2os_sick_visca_and_an_ip_camera_completes_a_mission_through_a
         .iter()
         .filter(|o| o["label"] == "chair")
         .collect();
-    assert_eq!(chairs.len(), 1, "{}", map["objects"]);
+    assert_eq!(
+        chairs.len(),
+        1,
+        "{}\n{}",
+        map["objects"],
+        served.diagnosis()
+    );
     let mean = &chairs[0]["mean"];
     let in_room = Pose2::new(1.0, 1.5, 0.0).compose(&Pose2::new(
         mean[0].as_f64().unwrap(),

@@ -99,6 +99,7 @@ impl LinkCell {
                 last_error: s.last_error.clone(),
                 reconnect_attempts: s.reconnect_attempts,
                 faults: s.faults,
+                frames: None,
             }
         })
     }

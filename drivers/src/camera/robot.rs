@@ -300,7 +300,9 @@ impl<D: RobotDriver> RobotDriver for WithCamera<D> {
 
     fn health(&self) -> DriverHealth {
         let mut health = self.inner.health();
-        health.devices.push(self.link.health(Instant::now()));
+        let mut camera = self.link.health(Instant::now());
+        camera.frames = Some(self.stats().frame_counts());
+        health.devices.push(camera);
         health
     }
 

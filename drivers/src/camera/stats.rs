@@ -4,6 +4,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::{Deserialize, Serialize};
 
+use crate::health::FrameCounts;
+
 /// Frame counts since the camera was attached. Every grabbed frame ends in exactly one of
 /// `recognised` or a `dropped_*` count, or is still on its way (at most a few).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -32,6 +34,26 @@ pub struct CameraStats {
     pub dropped_unpolled: u64,
     /// Times the source was (re)opened after an error or the end of a file.
     pub reopened: u64,
+}
+
+impl CameraStats {
+    /// The summary the camera's health carries: every drop but the rate's thinning is a
+    /// frame lost.
+    pub fn frame_counts(&self) -> FrameCounts {
+        FrameCounts {
+            received: self.grabbed,
+            used: self.recognised,
+            skipped: self.dropped_rate,
+            dropped: self.dropped_wrong_size
+                + self.dropped_superseded
+                + self.dropped_too_old
+                + self.dropped_gap
+                + self.dropped_unbracketed
+                + self.dropped_busy
+                + self.dropped_failed
+                + self.dropped_unpolled,
+        }
+    }
 }
 
 /// The same, shared between the threads.

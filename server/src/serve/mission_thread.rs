@@ -219,6 +219,8 @@ impl MissionThread {
 
     fn event(&self, kind: EventKind, message: String) {
         let t = self.mission.as_ref().map_or(0.0, |m| m.drive.time_s());
+        // The mission's journal goes to the server's log too, for whoever reads it later.
+        tracing::info!(t_s = t, kind = ?kind, "{message}");
         // No receiver is not an error: nobody is watching.
         let _ = self.events.send(Arc::new(EventMsg { t, kind, message }));
     }
@@ -255,7 +257,7 @@ impl MissionThread {
         if force
             || status.state != previous.status.state
             || status.mission_id != previous.mission_id
-            || status.robot != previous.status.robot
+            || !status.robot.same_links(&previous.status.robot)
             || status.estop != previous.status.estop
         {
             next.status_seq = previous.status_seq + 1;

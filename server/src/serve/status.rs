@@ -118,6 +118,27 @@ pub struct RobotStatus {
     pub devices: Vec<DeviceHealth>,
 }
 
+impl RobotStatus {
+    /// The same links in the same states: frame counts, which move with every frame, are
+    /// left out, so that they alone do not resend the status to every stream each tick
+    /// (`/api/mission` reads them fresh).
+    pub fn same_links(&self, other: &Self) -> bool {
+        let link = |d: &DeviceHealth| DeviceHealth {
+            frames: None,
+            ..d.clone()
+        };
+        self.driver == other.driver
+            && self.name == other.name
+            && self.ok == other.ok
+            && self.devices.len() == other.devices.len()
+            && self
+                .devices
+                .iter()
+                .zip(&other.devices)
+                .all(|(a, b)| link(a) == link(b))
+    }
+}
+
 impl Default for RobotStatus {
     fn default() -> Self {
         Self {
