@@ -46,7 +46,16 @@ pub struct ObjectParams {
     pub miss_fov_margin_rad: f64,
     pub miss_range_margin_m: f64,
     pub miss_stop_short_m: f64,
+    /// An image taken while the camera turned faster than this (base and head together,
+    /// measured between successive detection frames) gives no misses: it is smeared, and a
+    /// recogniser that found nothing in it says nothing about what is there. 0.35 rad/s
+    /// (20°/s) smears a 640 px, 50° image by about 8 px in a 33 ms exposure, where the
+    /// OpenCV recogniser still finds 11 of its 12 objects.
+    pub miss_max_camera_rate_rad_s: f64,
 }
+
+/// Detection frames further apart than this give no camera rate: the image counts as steady.
+const RATE_GAP_S: f64 = 2.0;
 
 impl Default for ObjectParams {
     fn default() -> Self {
@@ -59,6 +68,7 @@ impl Default for ObjectParams {
             miss_fov_margin_rad: 5.0_f64.to_radians(),
             miss_range_margin_m: 0.2,
             miss_stop_short_m: 0.4,
+            miss_max_camera_rate_rad_s: 0.35,
         }
     }
 }
@@ -73,6 +83,7 @@ impl ObjectParams {
             ("miss_fov_margin_rad", self.miss_fov_margin_rad),
             ("miss_range_margin_m", self.miss_range_margin_m),
             ("miss_stop_short_m", self.miss_stop_short_m),
+            ("miss_max_camera_rate_rad_s", self.miss_max_camera_rate_rad_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("objects.{name} must be finite and >= 0, got {v}"));
@@ -109,6 +120,9 @@ pub struct ObjectStats {
     pub tracks_created: u64,
     pub tracks_merged: u64,
     pub tracks_removed: u64,
+    /// Images that gave no misses because the camera turned too fast
+    /// (`miss_max_camera_rate_rad_s`).
+    pub frames_too_fast_for_misses: u64,
 }
 
 /// What one detection frame did.
@@ -130,6 +144,8 @@ pub struct ObjectMap {
     tracks: Vec<Track>,
     next_id: TrackId,
     stats: ObjectStats,
+    /// The stamp and camera axis (heading + pan) of the last detection frame.
+    last_axis: Option<(f64, f64)>,
 }
 
 impl ObjectMap {
@@ -139,6 +155,7 @@ impl ObjectMap {
             tracks: Vec::new(),
             next_id: 1,
             stats: ObjectStats::default(),
+            last_axis: None,
         }
     }
 
@@ -196,6 +213,21 @@ impl ObjectMap {
             frame.pan_rad,
             track.mean(),
         )
+    }
+
+    /// Whether the camera turned at most `miss_max_camera_rate_rad_s` since the last
+    /// detection frame (unknown counts as steady); remembers this frame's axis.
+    fn camera_steady(&mut self, frame: &Detections) -> bool {
+        let axis_rad = frame.pose_in_odom.theta + frame.pan_rad;
+        let steady = match self.last_axis {
+            Some((t_s, last_rad)) if frame.stamp_s > t_s && frame.stamp_s - t_s <= RATE_GAP_S => {
+                let rate = drivers::wrap_angle(axis_rad - last_rad).abs() / (frame.stamp_s - t_s);
+                rate <= self.params.miss_max_camera_rate_rad_s
+            }
+            _ => true,
+        };
+        self.last_axis = Some((frame.stamp_s, axis_rad));
+        steady
     }
 
     /// Integrates one detection frame (the caller has checked the frame's pose and stamp are
@@ -299,9 +331,18 @@ impl ObjectMap {
                 outcome.detected.push(track.id);
             }
         }
-        // Misses, before new tracks exist (a new track was seen by definition).
+        // Misses, before new tracks exist (a new track was seen by definition), and only
+        // from a steady camera.
+        let steady = self.camera_steady(frame);
+        if !steady {
+            self.stats.frames_too_fast_for_misses += 1;
+        }
         let missed: Vec<usize> = (0..self.tracks.len())
-            .filter(|&t| !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t]))
+            .filter(|&t| {
+                steady
+                    && !track_used[t]
+                    && self.should_see(grid, camera, frame, &self.tracks[t])
+            })
             .collect();
         for t in missed {
             self.tracks[t].misses += 1;

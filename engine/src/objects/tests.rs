@@ -119,6 +119,38 @@ fn a_track_in_view_that_is_not_detected_gets_a_miss() {
     assert_eq!(map.tracks()[0].misses, 1);
 }
 
+/// The real-time Pioneer e2e test once lost its only chair: images smeared by the head's
+/// sweep, in which the OpenCV recogniser finds nothing, counted as misses and disproved it.
+#[test]
+fn images_smeared_by_a_fast_turn_give_no_misses_and_disprove_nothing() {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    // Every 0.2 s, the head 0.3 rad further along (1.5 rad/s), the chair always in view.
+    for k in 1..=30 {
+        let mut f = frame(0.2 * k as f64, pose, vec![]);
+        f.pan_rad = if k % 2 == 0 { 0.15 } else { -0.15 };
+        let out = map.integrate(&f, &g, &camera());
+        assert!(out.missed.is_empty(), "frame {k}");
+    }
+    assert_eq!(map.tracks()[0].misses, 0);
+    assert_eq!(map.stats().frames_too_fast_for_misses, 30);
+    // The head still (as at a goal, or looking at the object on a visit): misses again.
+    let still = |t_s: f64| {
+        let mut f = frame(t_s, pose, vec![]);
+        f.pan_rad = 0.15;
+        f
+    };
+    map.integrate(&still(6.2), &g, &camera());
+    let out = map.integrate(&still(6.4), &g, &camera());
+    assert_eq!(out.missed, vec![map.tracks()[0].id]);
+}
+
 #[test]
 fn nan_detections_are_rejected_counted_and_never_touch_a_filter() {
     let g = grid();
