@@ -92,7 +92,10 @@ async fn progress_over(addr: SocketAddr, wall: Duration) -> f64 {
     sim_time(addr).await - t0
 }
 
-/// A mission as fast as the machine allows on a large built-in world.
+/// A mission on a large built-in world at 100 times real time, or as fast as the machine
+/// allows where that is less: at `max` a fast machine finished the office (about 1,200 s
+/// simulated) in under 4 s, before the test's e-stop, and its resume found no mission; at
+/// 100x it lasts at least 10 s anywhere.
 async fn running(cfg: ServeConfig) -> (Server, SocketAddr) {
     let (server, addr) = serve(cfg).await;
     let (code, v) = request(
@@ -100,7 +103,7 @@ async fn running(cfg: ServeConfig) -> (Server, SocketAddr) {
         "POST",
         "/api/mission/start",
         &[("Content-Type", "application/json")],
-        r#"{"world": "office", "speed": "max"}"#,
+        r#"{"world": "office", "speed": "100x"}"#,
     )
     .await;
     assert_eq!(code, 200, "{v}");

@@ -83,7 +83,10 @@ impl ObjectParams {
             ("miss_fov_margin_rad", self.miss_fov_margin_rad),
             ("miss_range_margin_m", self.miss_range_margin_m),
             ("miss_stop_short_m", self.miss_stop_short_m),
-            ("miss_max_camera_rate_rad_s", self.miss_max_camera_rate_rad_s),
+            (
+                "miss_max_camera_rate_rad_s",
+                self.miss_max_camera_rate_rad_s,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("objects.{name} must be finite and >= 0, got {v}"));
@@ -339,9 +342,7 @@ impl ObjectMap {
         }
         let missed: Vec<usize> = (0..self.tracks.len())
             .filter(|&t| {
-                steady
-                    && !track_used[t]
-                    && self.should_see(grid, camera, frame, &self.tracks[t])
+                steady && !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t])
             })
             .collect();
         for t in missed {
