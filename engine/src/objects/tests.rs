@@ -49,6 +49,19 @@ fn frame(stamp_s: f64, pose: Pose2, detections: Vec<Detection>) -> Detections {
     }
 }
 
+/// The grid, a map with one chair seen 2 m ahead at t = 0, and the pose it was seen from.
+fn one_chair_seen() -> (OccupancyGrid, ObjectMap, Pose2) {
+    let g = grid();
+    let mut map = ObjectMap::new(ObjectParams::default());
+    let pose = Pose2::new(1.0, 3.0, 0.0);
+    map.integrate(
+        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
+        &g,
+        &camera(),
+    );
+    (g, map, pose)
+}
+
 #[test]
 fn repeated_detections_make_one_track_with_hits() {
     let g = grid();
@@ -71,14 +84,7 @@ fn repeated_detections_make_one_track_with_hits() {
 
 #[test]
 fn the_gate_rejects_far_detections_and_labels_never_mix() {
-    let g = grid();
-    let mut map = ObjectMap::new(ObjectParams::default());
-    let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(
-        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
-        &g,
-        &camera(),
-    );
+    let (g, mut map, pose) = one_chair_seen();
     // 0.6 m farther along the ray: ten range sigmas away.
     map.integrate(
         &frame(1.0, pose, vec![detection("chair", 0.0, 2.6)]),
@@ -102,14 +108,7 @@ fn the_gate_rejects_far_detections_and_labels_never_mix() {
 
 #[test]
 fn a_track_in_view_that_is_not_detected_gets_a_miss() {
-    let g = grid();
-    let mut map = ObjectMap::new(ObjectParams::default());
-    let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(
-        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
-        &g,
-        &camera(),
-    );
+    let (g, mut map, pose) = one_chair_seen();
     let out = map.integrate(&frame(1.0, pose, vec![]), &g, &camera());
     assert_eq!(out.missed, vec![map.tracks()[0].id]);
     // Looking the other way: no miss.
@@ -123,14 +122,7 @@ fn a_track_in_view_that_is_not_detected_gets_a_miss() {
 /// sweep, in which the OpenCV recogniser finds nothing, counted as misses and disproved it.
 #[test]
 fn images_smeared_by_a_fast_turn_give_no_misses_and_disprove_nothing() {
-    let g = grid();
-    let mut map = ObjectMap::new(ObjectParams::default());
-    let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(
-        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
-        &g,
-        &camera(),
-    );
+    let (g, mut map, pose) = one_chair_seen();
     // Every 0.2 s, the head 0.3 rad further along (1.5 rad/s), the chair always in view.
     for k in 1..=30 {
         let mut f = frame(0.2 * k as f64, pose, vec![]);
@@ -153,14 +145,7 @@ fn images_smeared_by_a_fast_turn_give_no_misses_and_disprove_nothing() {
 
 #[test]
 fn nan_detections_are_rejected_counted_and_never_touch_a_filter() {
-    let g = grid();
-    let mut map = ObjectMap::new(ObjectParams::default());
-    let pose = Pose2::new(1.0, 3.0, 0.0);
-    map.integrate(
-        &frame(0.0, pose, vec![detection("chair", 0.0, 2.0)]),
-        &g,
-        &camera(),
-    );
+    let (g, mut map, pose) = one_chair_seen();
     let before = map.tracks()[0].clone();
     let mut bad = vec![
         detection("chair", f64::NAN, 2.0),
