@@ -3,12 +3,14 @@
 //! closures, so its time is the delay it adds to that step and to a decision waiting on it.
 //!
 //! The graph is a robot's run around a 50 x 30 m corridor loop, one keyframe per 0.2 m (800
-//! per lap; 2 laps are about a 1,600 m² floor's exploration, 6 laps 5,000 m² worth of
-//! keyframes), with odometry that drifts 1 % in heading per metre, sequential edges as
+//! per lap; 2, 6 and 12 laps: 1,600, 4,800 and 9,600 keyframes, 320 m to 1.9 km of path,
+//! what willow.json's 2 km missions make), with odometry that drifts 1 % in heading per metre, sequential edges as
 //! `SlamParams` weighs them, and closures from every tenth keyframe of a lap after the first
 //! to the same place on the first lap. The graph is optimised once; the bench then adds a
 //! batch of 10 new closures at the newest keyframes (`SlamParams::optimize_batch`, what a
-//! mission sees) and times the optimisation.
+//! mission sees) and times the optimisation: its 10 Levenberg-Marquardt iterations, the cap
+//! (`OptimizerParams::max_iterations`), since the drift is large enough that none of the
+//! three converges sooner.
 
 // A benchmark: a failed expectation in its setup is a failed run.
 #![allow(clippy::expect_used)]
@@ -97,7 +99,7 @@ fn optimisation(c: &mut Criterion) {
     let lap = keyframes_per_lap();
     let mut group = c.benchmark_group("slam-optimise");
     group.sample_size(10);
-    for laps in [2, 6] {
+    for laps in [2, 6, 12] {
         let (base, truth) = graph(laps);
         let n = base.nodes().len();
         let mut with_batch = base.clone();

@@ -13,6 +13,7 @@
 //! - `mapper.rs`: all of it, one scan at a time (`Slam`);
 //! - `follow.rs`: how what is placed in the map moves with an optimisation.
 
+mod block_cholesky;
 mod branch_bound;
 mod closure;
 mod follow;

@@ -1,17 +1,17 @@
 //! Sparse nonlinear least squares on the pose graph: Levenberg-Marquardt over (x, y, θ) of
 //! every node but the first (the gauge), loop closures under a Huber kernel (iteratively
-//! reweighted), the normal equations factored by `nalgebra-sparse`'s Cholesky in a
-//! minimum-degree order (`ordering.rs`).
+//! reweighted), the normal equations factored by a sparse Cholesky over the poses' 3×3
+//! blocks (`block_cholesky.rs`) in a minimum-degree order (`ordering.rs`).
 //!
-//! Why our own Levenberg-Marquardt over nalgebra-sparse and not a factor-graph crate:
-//! `factrs` and `tiny-solver` bring `faer` and its build time (CI has 2 cores and a budget),
-//! while a planar pose graph needs one residual type whose Jacobians fit in twenty lines;
-//! nalgebra is already the engine's linear algebra, and `nalgebra-sparse` adds little.
+//! Why our own Levenberg-Marquardt and not a factor-graph crate: `factrs` and `tiny-solver`
+//! bring `faer` and its build time (CI has 2 cores and a budget), while a planar pose graph
+//! needs one residual type whose Jacobians fit in twenty lines; nalgebra is already the
+//! engine's linear algebra.
 
 use drivers::Pose2;
-use nalgebra::{DMatrix, Matrix2x3, Matrix3};
-use nalgebra_sparse::factorization::CscCholesky;
-use nalgebra_sparse::{CooMatrix, CscMatrix};
+use nalgebra::{Matrix2x3, Matrix3, Vector3};
+
+use super::block_cholesky::{BlockCholesky, BlockMatrix, BlockPattern};
 use serde::{Deserialize, Serialize};
 
 use super::ordering::minimum_degree;
@@ -122,62 +122,75 @@ pub fn optimize(graph: &mut PoseGraph, params: &OptimizerParams) -> OptimizeRepo
     for (p, &v) in order.iter().enumerate() {
         position[v] = p;
     }
-    let block = |node: usize| -> Option<usize> { (node > 0).then(|| 3 * position[node - 1]) };
-    let dim = 3 * (n - 1);
+    let block = |node: usize| -> Option<usize> { (node > 0).then(|| position[node - 1]) };
+    let blocks = n - 1;
+    // The structure of H, and so of its factor, is the same at every iteration and damping.
+    let mut structure: Vec<Vec<usize>> = vec![Vec::new(); blocks];
+    for e in &edges {
+        if let (Some(i), Some(j)) = (block(e.from), block(e.to)) {
+            structure[i.min(j)].push(i.max(j));
+        }
+    }
+    let pattern = BlockPattern::new(&structure);
     let mut lambda = 1e-4;
     let mut current = initial_cost;
     for _ in 0..params.max_iterations {
         report.iterations += 1;
         // Normal equations H Δ = -g at the current poses, with the closures' IRLS weights.
         let mut diagonal = vec![Matrix3::<f64>::zeros(); n];
-        let mut coo = CooMatrix::<f64>::new(dim, dim);
-        let mut gradient = DMatrix::<f64>::zeros(dim, 1);
+        let mut lower: Vec<Vec<(usize, Matrix3<f64>)>> = vec![Vec::new(); blocks];
+        let mut gradient = vec![Vector3::<f64>::zeros(); blocks];
         for e in &edges {
             let (from, to) = (&nodes[e.from], &nodes[e.to]);
             let r = e.residual(from, to);
-            let (_, w) = robust(e, e.chi2(from, to), k);
+            let chi2 = (r.transpose() * e.information * r)[(0, 0)];
+            let (_, w) = robust(e, chi2, k);
             let omega = e.information * w;
             let (a, b) = jacobians(e, from, to);
             let (at_o, bt_o) = (a.transpose() * omega, b.transpose() * omega);
             diagonal[e.from] += at_o * a;
             diagonal[e.to] += bt_o * b;
             if let (Some(i), Some(j)) = (block(e.from), block(e.to)) {
-                coo.push_matrix(i, j, &(at_o * b));
-                coo.push_matrix(j, i, &(bt_o * a));
+                // The lower triangle's block (row > column): H_ij = Aᵀ Ω B.
+                if i > j {
+                    lower[j].push((i, at_o * b));
+                } else {
+                    lower[i].push((j, bt_o * a));
+                }
             }
             for (node, g) in [(e.from, at_o * r), (e.to, bt_o * r)] {
                 if let Some(i) = block(node) {
-                    for c in 0..3 {
-                        gradient[(i + c, 0)] += g[c];
-                    }
+                    gradient[i] += g;
                 }
             }
         }
         let mut accepted = false;
         // Raise the damping until a step lowers the cost (a few tries, then stop).
         for _ in 0..8 {
-            let mut h = coo.clone();
+            let mut h = BlockMatrix {
+                diagonal: vec![Matrix3::zeros(); blocks],
+                lower: lower.clone(),
+            };
             for (node, d) in diagonal.iter().enumerate().skip(1) {
-                let i = block(node).unwrap_or(0);
                 let mut damped = *d;
                 for c in 0..3 {
                     damped[(c, c)] += lambda * d[(c, c)] + 1e-9;
                 }
-                h.push_matrix(i, i, &damped);
+                h.diagonal[position[node - 1]] = damped;
             }
-            let csc = CscMatrix::from(&h);
-            let Ok(cholesky) = CscCholesky::factor(&csc) else {
+            let Some(cholesky) = BlockCholesky::factor(&pattern, &h) else {
                 report.failed = true;
                 lambda *= 10.0;
                 continue;
             };
-            let step = cholesky.solve(&(-&gradient));
+            let mut step: Vec<Vector3<f64>> = gradient.iter().map(|g| -g).collect();
+            cholesky.solve(&mut step);
             let mut trial = nodes.clone();
             for (node, pose) in trial.iter_mut().enumerate().skip(1) {
-                let i = block(node).unwrap_or(0);
-                pose.x += step[(i, 0)];
-                pose.y += step[(i + 1, 0)];
-                pose.theta = drivers::wrap_angle(pose.theta + step[(i + 2, 0)]);
+                let d = step[position[node - 1]];
+                pose.x += d.x;
+                pose.y += d.y;
+                pose.theta = drivers::wrap_angle(pose.theta + d.z);
             }
             let trial_cost = cost(&trial, &edges, k);
             if trial_cost.is_finite() && trial_cost <= current {

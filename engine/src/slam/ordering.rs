@@ -1,5 +1,5 @@
 //! A fill-reducing elimination order for the optimiser's sparse Cholesky: minimum degree on
-//! the graph of poses (one vertex per 3×3 block). `nalgebra-sparse` factors in the order it
+//! the graph of poses (one vertex per 3×3 block). The block Cholesky factors in the order it
 //! is given; a pose graph in time order with loop closures fills in along every loop, and
 //! eliminating the least-connected pose first keeps the factor close to the graph's size.
 
