@@ -10,7 +10,8 @@
 //! batch of 10 new closures at the newest keyframes (`SlamParams::optimize_batch`, what a
 //! mission sees) and times the optimisation: its 10 Levenberg-Marquardt iterations, the cap
 //! (`OptimizerParams::max_iterations`), since the drift is large enough that none of the
-//! three converges sooner.
+//! three converges sooner; and the first step of the same optimisation spread over scans
+//! (`SlamParams::optimize_iterations_per_scan`), the most any one scan pays for it.
 
 // A benchmark: a failed expectation in its setup is a failed run.
 #![allow(clippy::expect_used)]
@@ -19,7 +20,9 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use drivers::{relative_pose, Pose2};
-use engine::slam::{diagonal_information, optimize, Edge, EdgeKind, PoseGraph, SlamParams};
+use engine::slam::{
+    diagonal_information, optimize, Edge, EdgeKind, Levenberg, PoseGraph, SlamParams,
+};
 
 const STEP_M: f64 = 0.2;
 const LOOP_X_M: f64 = 50.0;
@@ -114,6 +117,22 @@ fn optimisation(c: &mut Criterion) {
             b.iter_batched(
                 || with_batch.clone(),
                 |mut g| black_box(optimize(&mut g, &p.optimizer)),
+                BatchSize::LargeInput,
+            );
+        });
+        // What a mission's step pays with the optimisation spread over scans
+        // (`optimize_iterations_per_scan`): the dearest step, the run's first, which orders
+        // the poses and finds the factor's structure too.
+        group.bench_function(format!("{n}-keyframes/first-step-of-a-spread-run"), |b| {
+            b.iter_batched(
+                || (with_batch.nodes().to_vec(), with_batch.edges().to_vec()),
+                |(nodes, edges)| {
+                    let mut run = Levenberg::new(nodes, edges, &p.optimizer);
+                    for _ in 0..p.optimize_iterations_per_scan {
+                        run.iterate();
+                    }
+                    black_box(run)
+                },
                 BatchSize::LargeInput,
             );
         });

@@ -6,7 +6,7 @@ use drivers::{relative_pose, LaserScan, Pose2};
 use serde::Serialize;
 
 use super::closure::{self, Candidate, Miss, Query, SubmapKeyframes};
-use super::optimize::{optimize, OptimizeReport};
+use super::optimize::{Levenberg, OptimizeReport};
 use super::params::SlamParams;
 use super::pose_graph::{diagonal_information, Edge, EdgeKind, PoseGraph};
 use super::submaps::Submaps;
@@ -75,12 +75,27 @@ pub struct Slam {
     pending: Vec<Candidate>,
     /// Confirmed closures that hardly move the graph, waiting to be optimised together.
     batch: Vec<Candidate>,
+    /// A confirmed closure in the batch moves the robot more: optimise at once.
+    batch_urgent: bool,
+    /// The optimisation under way, a few iterations per scan.
+    running: Option<Running>,
     /// The keyframes' poses before the latest optimisation that moved them, until taken.
     moved_from: Option<Vec<Pose2>>,
     /// Local-frame travel since the latest closure entered the graph: how far the estimate
     /// may have drifted from the older submaps, which sizes the search window.
     travel_since_closure_m: f64,
     stats: SlamStats,
+}
+
+/// An optimisation under way: its run over the graph as it was when it began (the closures
+/// included), the closures it tries, where their edges sit in the graph, and whether it is
+/// the second try with the closures the first one kept.
+#[derive(Debug, Clone)]
+struct Running {
+    run: Levenberg,
+    closures: Vec<Candidate>,
+    edges_from: usize,
+    retry: bool,
 }
 
 /// Points kept per keyframe for the loop search.
@@ -119,6 +134,8 @@ impl Slam {
             map_from_local: Pose2::default(),
             pending: Vec::new(),
             batch: Vec::new(),
+            batch_urgent: false,
+            running: None,
             moved_from: None,
             travel_since_closure_m: 0.0,
             stats: SlamStats::default(),
@@ -184,11 +201,12 @@ impl Slam {
             }
         };
         if !is_keyframe {
+            let optimized = self.advance();
             return SlamStep {
                 pose_in_local,
                 pose_in_map: self.map_from_local.compose(&pose_in_local),
                 node: self.keyframes.len().checked_sub(1),
-                optimized: None,
+                optimized,
             };
         }
         let estimate = self.map_from_local.compose(&pose_in_local);
@@ -218,7 +236,8 @@ impl Slam {
         }
         self.stats.submaps = self.submaps.all().len() as u64;
         let found = self.search_loops(node);
-        let optimized = self.admit(found);
+        self.admit(found);
+        let optimized = self.advance();
         let map_pose = self.graph.nodes()[node];
         self.map_from_local = map_pose.compose(&closure::inverse(&pose_in_local));
         SlamStep {
@@ -332,7 +351,7 @@ impl Slam {
     /// Puts confirmed candidates into the graph and optimises. A candidate is confirmed by
     /// the graph (it hardly moves the robot) or by another candidate that agrees with it;
     /// the rest wait a few keyframes for one.
-    fn admit(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
+    fn admit(&mut self, found: Vec<Candidate>) {
         let p = self.params;
         let newest = self.keyframes.len().saturating_sub(1);
         let before = self.pending.len();
@@ -360,68 +379,146 @@ impl Slam {
                 self.pending.push(c);
             }
         }
-        // Closures that agree with the graph change it little: they wait for company, so
-        // that the graph is optimised once per `optimize_batch` of them, not per keyframe.
-        if self.batch.is_empty() || (!urgent && self.batch.len() < p.optimize_batch) {
-            return None;
-        }
-        let closures = std::mem::take(&mut self.batch);
-        self.close(closures)
+        self.batch_urgent |= urgent;
+        self.start_if_due();
     }
 
-    /// Adds `closures`, optimises, and takes out any whose χ² stays above the limit (then
-    /// the graph is restored and optimised with the rest).
-    fn close(&mut self, closures: Vec<Candidate>) -> Option<OptimizeReport> {
-        let saved = self.graph.nodes().to_vec();
-        let edges_before = self.graph.edges().len();
+    /// Starts optimising the batch when it is due and no optimisation is under way.
+    /// Closures that agree with the graph change it little: they wait for company, so that
+    /// the graph is optimised once per `optimize_batch` of them, not per keyframe.
+    fn start_if_due(&mut self) {
+        let due = !self.batch.is_empty()
+            && (self.batch_urgent || self.batch.len() >= self.params.optimize_batch);
+        if self.running.is_some() || !due {
+            return;
+        }
+        self.batch_urgent = false;
+        let closures = std::mem::take(&mut self.batch);
+        self.start(closures, false);
+    }
+
+    /// Adds `closures` to the graph and starts optimising it.
+    fn start(&mut self, closures: Vec<Candidate>, retry: bool) {
+        let edges_from = self.graph.edges().len();
         for c in &closures {
             let _ = self.graph.add_edge(c.edge);
         }
         self.stats.optimizations += 1;
-        let report = optimize(&mut self.graph, &self.params.optimizer);
-        let nodes = self.graph.nodes();
+        self.running = Some(Running {
+            run: Levenberg::new(
+                self.graph.nodes().to_vec(),
+                self.graph.edges().to_vec(),
+                &self.params.optimizer,
+            ),
+            closures,
+            edges_from,
+            retry,
+        });
+    }
+
+    /// Spends this scan's iterations (`optimize_iterations_per_scan`) on the optimisation
+    /// under way, and puts its result into the graph once it is done.
+    fn advance(&mut self) -> Option<OptimizeReport> {
+        let mut budget = match self.params.optimize_iterations_per_scan {
+            0 => usize::MAX,
+            n => n,
+        };
+        let mut report = None;
+        while let Some(running) = self.running.as_mut() {
+            if !running.run.is_done() {
+                if budget == 0 {
+                    break;
+                }
+                budget -= 1;
+                running.run.iterate();
+                continue;
+            }
+            if let Some(r) = self.conclude() {
+                report = Some(r);
+            }
+        }
+        if self.running.is_none() {
+            self.start_if_due();
+        }
+        report
+    }
+
+    /// Runs the optimisation under way and any it leads to to the end.
+    fn finish_running(&mut self) -> Option<OptimizeReport> {
+        let mut report = None;
+        while let Some(running) = self.running.as_mut() {
+            while running.run.iterate() {}
+            if let Some(r) = self.conclude() {
+                report = Some(r);
+            }
+        }
+        report
+    }
+
+    /// A finished run: takes out any closure whose χ² stays above the limit (then the graph,
+    /// never changed by the run, is optimised again with the rest), or moves the graph's
+    /// nodes to the run's; nodes added since it began follow the last one it knew.
+    fn conclude(&mut self) -> Option<OptimizeReport> {
+        let Running {
+            run,
+            closures,
+            edges_from,
+            retry,
+        } = self.running.take()?;
+        let (optimized, report) = run.finish();
+        // Once the graph moved or was tried, waiting candidates no longer compare with it.
+        self.pending.clear();
         let keep: Vec<Candidate> = closures
             .iter()
             .filter(|c| {
-                c.edge.chi2(&nodes[c.edge.from], &nodes[c.edge.to]) <= self.params.max_closure_chi2
+                retry
+                    || c.edge.chi2(&optimized[c.edge.from], &optimized[c.edge.to])
+                        <= self.params.max_closure_chi2
             })
             .copied()
             .collect();
-        // Once the graph moved, waiting candidates no longer compare with it.
-        self.pending.clear();
-        if keep.len() == closures.len() && !report.failed {
-            self.stats.closures += keep.len() as u64;
-            self.travel_since_closure_m = 0.0;
-            self.moved_from = Some(saved);
-            return Some(report);
-        }
-        self.stats.rejected_after_optimization += (closures.len() - keep.len()) as u64;
-        while self.graph.edges().len() > edges_before {
-            self.graph.pop_edge();
-        }
-        self.graph.set_nodes(saved.clone());
-        if keep.is_empty() || report.failed {
+        if keep.len() < closures.len() || report.failed {
+            self.stats.rejected_after_optimization += (closures.len() - keep.len()) as u64;
+            self.graph
+                .remove_edges(edges_from..edges_from + closures.len());
+            if !keep.is_empty() && !report.failed && !retry {
+                self.start(keep, true);
+            }
             return None;
         }
-        for c in &keep {
-            let _ = self.graph.add_edge(c.edge);
-        }
-        self.stats.optimizations += 1;
         self.stats.closures += keep.len() as u64;
         self.travel_since_closure_m = 0.0;
-        let report = optimize(&mut self.graph, &self.params.optimizer);
-        self.moved_from = Some(saved);
+        let before = self.graph.nodes().to_vec();
+        let known = optimized.len();
+        let mut after = optimized;
+        if let (Some(old_last), Some(new_last)) = (before.get(known.wrapping_sub(1)), after.last())
+        {
+            let new_last = *new_last;
+            after.extend(
+                before[known..]
+                    .iter()
+                    .map(|p| new_last.compose(&relative_pose(old_last, p))),
+            );
+        }
+        self.graph.set_nodes(after);
+        if let (Some(node), Some(keyframe)) = (self.graph.nodes().last(), self.keyframes.last()) {
+            self.map_from_local = node.compose(&closure::inverse(&keyframe.pose_in_local));
+        }
+        self.moved_from = Some(before);
         Some(report)
     }
 
-    /// Optimises the closures still waiting in the batch (at the end of a run, or before
-    /// the trajectory is read).
+    /// Finishes the optimisation under way and optimises the closures still waiting in the
+    /// batch (at the end of a run, or before the trajectory is read).
     pub fn flush(&mut self) -> Option<OptimizeReport> {
-        if self.batch.is_empty() {
-            return None;
+        let mut report = self.finish_running();
+        if !self.batch.is_empty() {
+            self.batch_urgent = false;
+            let closures = std::mem::take(&mut self.batch);
+            self.start(closures, false);
+            report = self.finish_running().or(report);
         }
-        let closures = std::mem::take(&mut self.batch);
-        self.close(closures)
+        report
     }
 
     #[cfg(test)]
@@ -432,7 +529,8 @@ impl Slam {
     /// Offers a closure as if the search had found it (tests: an injected false closure).
     #[cfg(test)]
     pub(crate) fn offer(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
-        self.admit(found)
+        self.admit(found);
+        self.finish_running()
     }
 }
 

@@ -32,7 +32,7 @@ pub use closure::Candidate;
 pub use follow::{apply_move, rotate_covariance, Corrections};
 pub use mapper::{Slam, SlamStats, SlamStep};
 pub use multires::Precomputed;
-pub use optimize::{optimize, OptimizeReport, OptimizerParams};
+pub use optimize::{optimize, Levenberg, OptimizeReport, OptimizerParams};
 pub use params::SlamParams;
 pub use pose_graph::{diagonal_information, Edge, EdgeKind, GraphError, PoseGraph};
 pub use submaps::{Submap, Submaps};

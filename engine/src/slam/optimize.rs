@@ -96,52 +96,94 @@ fn jacobians(edge: &Edge, from: &Pose2, to: &Pose2) -> (Matrix3<f64>, Matrix3<f6
 
 /// Optimises `graph`'s node poses in place.
 pub fn optimize(graph: &mut PoseGraph, params: &OptimizerParams) -> OptimizeReport {
-    let n = graph.nodes().len();
-    let edges = graph.edges().to_vec();
-    let k = params.huber_k;
-    let mut nodes = graph.nodes().to_vec();
-    let initial_cost = cost(&nodes, &edges, k);
-    let mut report = OptimizeReport {
-        iterations: 0,
-        initial_cost,
-        final_cost: initial_cost,
-        failed: false,
-    };
-    if n < 2 || edges.is_empty() {
-        return report;
-    }
-    // Variables are nodes 1..n; `position[v]` is variable v's block in elimination order.
-    let order = minimum_degree(
-        n - 1,
-        edges
-            .iter()
-            .filter(|e| e.from > 0 && e.to > 0)
-            .map(|e| (e.from - 1, e.to - 1)),
-    );
-    let mut position = vec![0usize; n - 1];
-    for (p, &v) in order.iter().enumerate() {
-        position[v] = p;
-    }
-    let block = |node: usize| -> Option<usize> { (node > 0).then(|| position[node - 1]) };
-    let blocks = n - 1;
-    // The structure of H, and so of its factor, is the same at every iteration and damping.
-    let mut structure: Vec<Vec<usize>> = vec![Vec::new(); blocks];
-    for e in &edges {
-        if let (Some(i), Some(j)) = (block(e.from), block(e.to)) {
-            structure[i.min(j)].push(i.max(j));
+    let mut run = Levenberg::new(graph.nodes().to_vec(), graph.edges().to_vec(), params);
+    while run.iterate() {}
+    let (nodes, report) = run.finish();
+    graph.set_nodes(nodes);
+    report
+}
+
+/// A Levenberg-Marquardt run that can be taken one iteration at a time, so that a large
+/// graph's optimisation can be spread over several steps of the caller (`Slam`): the nodes
+/// and edges are its own copies, and the graph is changed only by whoever reads
+/// [`finish`](Self::finish).
+#[derive(Debug, Clone)]
+pub struct Levenberg {
+    nodes: Vec<Pose2>,
+    edges: Vec<Edge>,
+    params: OptimizerParams,
+    /// `position[v]` is variable v's (node v + 1's) block in elimination order.
+    position: Vec<usize>,
+    pattern: BlockPattern,
+    lambda: f64,
+    current: f64,
+    report: OptimizeReport,
+    done: bool,
+}
+
+impl Levenberg {
+    /// Orders the variables and finds the factor's structure (the same at every iteration).
+    pub fn new(nodes: Vec<Pose2>, edges: Vec<Edge>, params: &OptimizerParams) -> Self {
+        let n = nodes.len();
+        let initial_cost = cost(&nodes, &edges, params.huber_k);
+        let report = OptimizeReport {
+            iterations: 0,
+            initial_cost,
+            final_cost: initial_cost,
+            failed: false,
+        };
+        let variables = n.saturating_sub(1);
+        let order = minimum_degree(
+            variables,
+            edges
+                .iter()
+                .filter(|e| e.from > 0 && e.to > 0)
+                .map(|e| (e.from - 1, e.to - 1)),
+        );
+        let mut position = vec![0usize; variables];
+        for (p, &v) in order.iter().enumerate() {
+            position[v] = p;
+        }
+        let mut structure: Vec<Vec<usize>> = vec![Vec::new(); variables];
+        for e in &edges {
+            if e.from > 0 && e.to > 0 && e.from < n && e.to < n {
+                let (i, j) = (position[e.from - 1], position[e.to - 1]);
+                structure[i.min(j)].push(i.max(j));
+            }
+        }
+        Self {
+            done: n < 2 || edges.is_empty() || params.max_iterations == 0,
+            pattern: BlockPattern::new(&structure),
+            nodes,
+            edges,
+            params: *params,
+            position,
+            lambda: 1e-4,
+            current: initial_cost,
+            report,
         }
     }
-    let pattern = BlockPattern::new(&structure);
-    let mut lambda = 1e-4;
-    let mut current = initial_cost;
-    for _ in 0..params.max_iterations {
-        report.iterations += 1;
+
+    /// Node `node`'s block, none for the gauge.
+    fn block(&self, node: usize) -> Option<usize> {
+        (node > 0).then(|| self.position[node - 1])
+    }
+
+    /// One iteration; whether another is due.
+    pub fn iterate(&mut self) -> bool {
+        if self.done {
+            return false;
+        }
+        self.report.iterations += 1;
+        let k = self.params.huber_k;
+        let n = self.nodes.len();
+        let blocks = n - 1;
         // Normal equations H Δ = -g at the current poses, with the closures' IRLS weights.
         let mut diagonal = vec![Matrix3::<f64>::zeros(); n];
         let mut lower: Vec<Vec<(usize, Matrix3<f64>)>> = vec![Vec::new(); blocks];
         let mut gradient = vec![Vector3::<f64>::zeros(); blocks];
-        for e in &edges {
-            let (from, to) = (&nodes[e.from], &nodes[e.to]);
+        for e in &self.edges {
+            let (from, to) = (&self.nodes[e.from], &self.nodes[e.to]);
             let r = e.residual(from, to);
             let chi2 = (r.transpose() * e.information * r)[(0, 0)];
             let (_, w) = robust(e, chi2, k);
@@ -150,7 +192,7 @@ pub fn optimize(graph: &mut PoseGraph, params: &OptimizerParams) -> OptimizeRepo
             let (at_o, bt_o) = (a.transpose() * omega, b.transpose() * omega);
             diagonal[e.from] += at_o * a;
             diagonal[e.to] += bt_o * b;
-            if let (Some(i), Some(j)) = (block(e.from), block(e.to)) {
+            if let (Some(i), Some(j)) = (self.block(e.from), self.block(e.to)) {
                 // The lower triangle's block (row > column): H_ij = Aᵀ Ω B.
                 if i > j {
                     lower[j].push((i, at_o * b));
@@ -159,7 +201,7 @@ pub fn optimize(graph: &mut PoseGraph, params: &OptimizerParams) -> OptimizeRepo
                 }
             }
             for (node, g) in [(e.from, at_o * r), (e.to, bt_o * r)] {
-                if let Some(i) = block(node) {
+                if let Some(i) = self.block(node) {
                     gradient[i] += g;
                 }
             }
@@ -174,43 +216,50 @@ pub fn optimize(graph: &mut PoseGraph, params: &OptimizerParams) -> OptimizeRepo
             for (node, d) in diagonal.iter().enumerate().skip(1) {
                 let mut damped = *d;
                 for c in 0..3 {
-                    damped[(c, c)] += lambda * d[(c, c)] + 1e-9;
+                    damped[(c, c)] += self.lambda * d[(c, c)] + 1e-9;
                 }
-                h.diagonal[position[node - 1]] = damped;
+                h.diagonal[self.position[node - 1]] = damped;
             }
-            let Some(cholesky) = BlockCholesky::factor(&pattern, &h) else {
-                report.failed = true;
-                lambda *= 10.0;
+            let Some(cholesky) = BlockCholesky::factor(&self.pattern, &h) else {
+                self.report.failed = true;
+                self.lambda *= 10.0;
                 continue;
             };
             let mut step: Vec<Vector3<f64>> = gradient.iter().map(|g| -g).collect();
             cholesky.solve(&mut step);
-            let mut trial = nodes.clone();
+            let mut trial = self.nodes.clone();
             for (node, pose) in trial.iter_mut().enumerate().skip(1) {
-                let d = step[position[node - 1]];
+                let d = step[self.position[node - 1]];
                 pose.x += d.x;
                 pose.y += d.y;
                 pose.theta = drivers::wrap_angle(pose.theta + d.z);
             }
-            let trial_cost = cost(&trial, &edges, k);
-            if trial_cost.is_finite() && trial_cost <= current {
-                report.failed = false;
-                let gain = (current - trial_cost) / current.max(1e-12);
-                nodes = trial;
-                current = trial_cost;
-                lambda = (lambda * 0.3).max(1e-9);
-                accepted = gain > params.relative_tolerance;
+            let trial_cost = cost(&trial, &self.edges, k);
+            if trial_cost.is_finite() && trial_cost <= self.current {
+                self.report.failed = false;
+                let gain = (self.current - trial_cost) / self.current.max(1e-12);
+                self.nodes = trial;
+                self.current = trial_cost;
+                self.lambda = (self.lambda * 0.3).max(1e-9);
+                accepted = gain > self.params.relative_tolerance;
                 break;
             }
-            lambda *= 10.0;
+            self.lambda *= 10.0;
         }
-        if !accepted {
-            break;
-        }
+        self.done = !accepted || self.report.iterations >= self.params.max_iterations;
+        !self.done
     }
-    report.final_cost = current;
-    graph.set_nodes(nodes);
-    report
+
+    /// Whether no iteration is due any more.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The optimised poses (as many as were given) and the report.
+    pub fn finish(mut self) -> (Vec<Pose2>, OptimizeReport) {
+        self.report.final_cost = self.current;
+        (self.nodes, self.report)
+    }
 }
 
 #[cfg(test)]

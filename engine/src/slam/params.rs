@@ -65,6 +65,13 @@ pub struct SlamParams {
     /// Closures that agree with the graph are optimised together once this many have come
     /// (one that moves the robot more is optimised at once). Default 10.
     pub optimize_batch: usize,
+    /// An optimisation runs at most this many Levenberg-Marquardt iterations per scan and
+    /// goes on at the next scans, on its own copy of the graph; the corrected poses replace
+    /// the graph's when it converged (keyframes added meanwhile follow the last one it
+    /// knew). So a step never pays for a whole optimisation of a large graph. 0: all at
+    /// once. Default 2 (`cargo bench -p engine --bench slam`: an iteration on 9,600
+    /// keyframes costs about 3.6 ms).
+    pub optimize_iterations_per_scan: usize,
     /// After the optimisation, a closure whose χ² is above this is taken out again and the
     /// graph restored. Default 25 (five sigmas).
     pub max_closure_chi2: f64,
@@ -111,6 +118,7 @@ impl Default for SlamParams {
             agree_xy_m: 0.15,
             agree_theta_rad: 0.03,
             optimize_batch: 10,
+            optimize_iterations_per_scan: 2,
             max_closure_chi2: 25.0,
             sequential_sigma_xy_m: 0.003,
             sequential_sigma_xy_per_m: 0.01,
@@ -225,6 +233,12 @@ impl SlamParams {
         }
         if self.optimizer.max_iterations > 1000 {
             return Err("slam.optimizer.max_iterations at most 1000".into());
+        }
+        if self.optimize_iterations_per_scan > 1000 {
+            return Err(format!(
+                "slam.optimize_iterations_per_scan must be 0 (all at once) to 1000, got {}",
+                self.optimize_iterations_per_scan
+            ));
         }
         Ok(())
     }

@@ -112,9 +112,12 @@ impl PoseGraph {
         Ok(())
     }
 
-    /// Takes back the latest edge (a closure the optimiser's check refused).
-    pub fn pop_edge(&mut self) -> Option<Edge> {
-        self.edges.pop()
+    /// Takes back the edges at `range` (closures the optimiser's check refused); the rest
+    /// keep their order.
+    pub fn remove_edges(&mut self, range: std::ops::Range<usize>) {
+        let end = range.end.min(self.edges.len());
+        let start = range.start.min(end);
+        self.edges.drain(start..end);
     }
 
     pub fn set_nodes(&mut self, nodes: Vec<Pose2>) {

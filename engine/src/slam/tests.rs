@@ -238,6 +238,53 @@ fn closures_tied_to_the_nearest_keyframe_close_the_ring_too() {
     assert!(laps_m < 0.05, "laps {laps_m} m apart, {stats:?}");
 }
 
+/// An optimisation spread over scans, one iteration each, closes the ring as one run at
+/// once does: no scan pays for more than one iteration, and the keyframes added while it ran
+/// follow the corrected ones.
+#[test]
+fn an_optimisation_spread_over_scans_closes_the_ring_as_one_at_once_does() {
+    let at_once = SlamParams {
+        optimize_iterations_per_scan: 0,
+        ..short_submaps()
+    };
+    let spread = SlamParams {
+        optimize_iterations_per_scan: 1,
+        ..short_submaps()
+    };
+    let (slam_once, steps_once, truth) = run(at_once);
+    let (slam, steps, _) = run(spread);
+    let once: Vec<Pose2> = steps_once
+        .iter()
+        .map(|s| slam_once.pose_in_map(s))
+        .collect();
+    let closed: Vec<Pose2> = steps.iter().map(|s| slam.pose_in_map(s)).collect();
+    let (once_m, spread_m) = (
+        lap_inconsistency(&once, &truth),
+        lap_inconsistency(&closed, &truth),
+    );
+    assert!(slam.stats().closures > 0, "{:?}", slam.stats());
+    assert!(
+        spread_m < 0.05,
+        "laps {spread_m} m apart (at once {once_m} m)"
+    );
+    // Some optimisation ran over several scans: a report of more iterations than a scan may
+    // spend came out of a step.
+    assert!(
+        steps
+            .iter()
+            .filter_map(|s| s.optimized)
+            .any(|r| r.iterations > 1),
+        "every optimisation converged within one scan"
+    );
+    // Online, each scan's pose comes from the graph as corrected so far: never a jump of
+    // more than the robot's step plus a correction (no keyframe left behind at its old pose).
+    let worst_m = steps
+        .windows(2)
+        .map(|w| w[0].pose_in_map.distance_to(&w[1].pose_in_map))
+        .fold(0.0_f64, f64::max);
+    assert!(worst_m < 1.0, "an online pose jumped {worst_m} m");
+}
+
 /// A closure that puts the robot 1.5 m from where it is, twice so that the two confirm
 /// each other, after the loop has closed: the optimisation check takes them out and the
 /// graph is as it was, node for node.
