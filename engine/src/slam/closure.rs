@@ -8,7 +8,9 @@ use super::branch_bound::{search_wide, WideWindow};
 use super::params::SlamParams;
 use super::pose_graph::{diagonal_information, Edge, EdgeKind};
 use super::submaps::Submaps;
-use crate::localization::{LocalizationParams, ScanMatcher};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::localization::{LocalizationParams, ScanMatch, ScanMatcher};
 
 /// A verified match of keyframe `node` against submap `submap`, not yet in the graph.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,16 +145,44 @@ pub fn search(
             from,
             to: query.node,
             measurement,
-            information: diagonal_information(
-                params.closure_sigma_xy_m,
-                params.closure_sigma_theta_rad,
-            ),
+            information: closure_information(params, &refined, from_in_local.theta),
             kind: EdgeKind::LoopClosure,
         },
         corrected: from_in_graph.compose(&measurement),
         estimate: query.estimate,
         score: wide.score,
     })
+}
+
+/// A closure's information in the frame of the keyframe it starts from: the fixed closure
+/// uncertainty (`closure_sigma_*`: the submaps' own inconsistency) plus, with
+/// `closure_covariance_from_match`, the refinement's covariance times its number of points.
+/// The refinement's covariance treats its n beam ends as independent, which they are not:
+/// they lie on the same few walls of the same submap, so a shared error of the map moves
+/// them together, and n of them know little more than one. Scaled back by n, a closure along
+/// a corridor, whose match hardly fixes the position along it, pulls little that way.
+fn closure_information(
+    params: &SlamParams,
+    refined: &ScanMatch,
+    from_theta_rad: f64,
+) -> Matrix3<f64> {
+    let fixed = diagonal_information(params.closure_sigma_xy_m, params.closure_sigma_theta_rad);
+    if !params.closure_covariance_from_match {
+        return fixed;
+    }
+    // The covariance is in the submap's frame; the edge's in the keyframe's.
+    let (s, c) = from_theta_rad.sin_cos();
+    let to_from = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+    let from_match = to_from * refined.covariance * to_from.transpose() * refined.points as f64;
+    let (xy, theta) = (
+        params.closure_sigma_xy_m.powi(2),
+        params.closure_sigma_theta_rad.powi(2),
+    );
+    let total = from_match + Matrix3::from_diagonal(&Vector3::new(xy, xy, theta));
+    total
+        .try_inverse()
+        .filter(|m| m.iter().all(|v| v.is_finite()))
+        .unwrap_or(fixed)
 }
 
 #[cfg(test)]

@@ -89,6 +89,11 @@ pub struct SlamParams {
     /// Uncertainty of a closure. Defaults 0.05 m and 0.01 rad.
     pub closure_sigma_xy_m: f64,
     pub closure_sigma_theta_rad: f64,
+    /// A closure's uncertainty is `closure_sigma_*` plus its match's covariance times the
+    /// match's number of points (`closure.rs`: the points' errors are correlated through
+    /// the map), so that a closure pulls little where its match is weak (along a
+    /// corridor). Default true; false: `closure_sigma_*` alone, in every direction.
+    pub closure_covariance_from_match: bool,
     pub optimizer: OptimizerParams,
 }
 
@@ -127,6 +132,7 @@ impl Default for SlamParams {
             sequential_sigma_theta_per_m: 0.002,
             closure_sigma_xy_m: 0.05,
             closure_sigma_theta_rad: 0.01,
+            closure_covariance_from_match: true,
             optimizer: OptimizerParams::default(),
         }
     }
