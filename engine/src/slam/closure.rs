@@ -222,4 +222,29 @@ mod tests {
         let (m, rad) = a.innovation();
         assert!(m > 0.2 && (rad - 0.05).abs() < 1e-9, "{m} {rad}");
     }
+
+    /// A match along a corridor that runs along the submap's y axis fixes x well and y
+    /// hardly; from a keyframe facing +y (θ = π/2) that corridor is the keyframe's x axis.
+    #[test]
+    fn a_closure_pulls_little_along_the_corridor_its_match_could_not_fix() {
+        let params = SlamParams::default();
+        let refined = ScanMatch {
+            pose: Pose2::default(),
+            covariance: Matrix3::from_diagonal(&Vector3::new(1e-6, 1e-3, 1e-6)),
+            coarse_score: 1.0,
+            hit_fraction: 1.0,
+            points: 100,
+        };
+        let info = closure_information(&params, &refined, std::f64::consts::FRAC_PI_2);
+        let fixed = diagonal_information(params.closure_sigma_xy_m, params.closure_sigma_theta_rad);
+        // Along the corridor (the keyframe's x): 0.1 m² from the match, against 0.0025.
+        assert!(info[(0, 0)] < 0.05 * fixed[(0, 0)], "{info}");
+        // Across it (the keyframe's y): hardly less than the fixed closure alone.
+        assert!(info[(1, 1)] > 0.9 * fixed[(1, 1)], "{info}");
+        let off = SlamParams {
+            closure_covariance_from_match: false,
+            ..params
+        };
+        assert_eq!(closure_information(&off, &refined, 0.3), fixed);
+    }
 }
