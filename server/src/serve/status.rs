@@ -149,3 +149,33 @@ impl Default for RobotStatus {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drivers::{FrameCounts, LinkState};
+
+    /// The camera's counts change with every frame; resending the status to every stream
+    /// each tick for them alone would flood the clients.
+    #[test]
+    fn frame_counts_alone_are_the_same_links_and_a_state_change_is_not() {
+        let camera = |received: u64, state: LinkState| DeviceHealth {
+            state,
+            frames: Some(FrameCounts {
+                received,
+                ..FrameCounts::default()
+            }),
+            ..DeviceHealth::up("camera")
+        };
+        let status = |d: DeviceHealth| RobotStatus {
+            driver: "hardware",
+            name: "pioneer".into(),
+            ok: true,
+            devices: vec![d],
+        };
+        let before = status(camera(10, LinkState::Up));
+        assert!(before.same_links(&status(camera(11, LinkState::Up))));
+        assert!(!before.same_links(&status(camera(11, LinkState::Silent))));
+        assert!(!before.same_links(&RobotStatus::default()));
+    }
+}
