@@ -119,8 +119,7 @@ mod tests {
                 adjacent[b].insert(a);
             }
         }
-        let mut queue: BTreeSet<(usize, usize)> =
-            (0..n).map(|v| (adjacent[v].len(), v)).collect();
+        let mut queue: BTreeSet<(usize, usize)> = (0..n).map(|v| (adjacent[v].len(), v)).collect();
         let mut order = Vec::new();
         while let Some((_, v)) = queue.pop_first() {
             order.push(v);
@@ -143,7 +142,9 @@ mod tests {
     fn the_order_is_the_set_based_elimination_s_on_pose_graphs() {
         let mut seed = 3u64;
         let mut next = |m: usize| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 33) as usize) % m
         };
         for n in [2, 8, 40, 300] {
@@ -154,7 +155,11 @@ mod tests {
                 edges.push((a, b));
                 edges.push((b, a));
             }
-            assert_eq!(minimum_degree(n, edges.clone()), reference(n, &edges), "n = {n}");
+            assert_eq!(
+                minimum_degree(n, edges.clone()),
+                reference(n, &edges),
+                "n = {n}"
+            );
         }
     }
 }
