@@ -417,12 +417,23 @@ impl Slam {
     }
 
     /// Spends this scan's iterations (`optimize_iterations_per_scan`) on the optimisation
-    /// under way, and puts its result into the graph once it is done.
+    /// under way, puts its result into the graph once it is done, and starts the next when
+    /// the batch is due.
     fn advance(&mut self) -> Option<OptimizeReport> {
-        let mut budget = match self.params.optimize_iterations_per_scan {
+        let budget = match self.params.optimize_iterations_per_scan {
             0 => usize::MAX,
             n => n,
         };
+        let report = self.spend(budget);
+        if self.running.is_none() {
+            self.start_if_due();
+        }
+        report
+    }
+
+    /// Runs the optimisation under way and any retry it leads to, at most `budget`
+    /// iterations in all; the report of the last one concluded.
+    fn spend(&mut self, mut budget: usize) -> Option<OptimizeReport> {
         let mut report = None;
         while let Some(running) = self.running.as_mut() {
             if !running.run.is_done() {
@@ -433,21 +444,6 @@ impl Slam {
                 running.run.iterate();
                 continue;
             }
-            if let Some(r) = self.conclude() {
-                report = Some(r);
-            }
-        }
-        if self.running.is_none() {
-            self.start_if_due();
-        }
-        report
-    }
-
-    /// Runs the optimisation under way and any it leads to to the end.
-    fn finish_running(&mut self) -> Option<OptimizeReport> {
-        let mut report = None;
-        while let Some(running) = self.running.as_mut() {
-            while running.run.iterate() {}
             if let Some(r) = self.conclude() {
                 report = Some(r);
             }
@@ -511,14 +507,11 @@ impl Slam {
     /// Finishes the optimisation under way and optimises the closures still waiting in the
     /// batch (at the end of a run, or before the trajectory is read).
     pub fn flush(&mut self) -> Option<OptimizeReport> {
-        let mut report = self.finish_running();
-        if !self.batch.is_empty() {
-            self.batch_urgent = false;
-            let closures = std::mem::take(&mut self.batch);
-            self.start(closures, false);
-            report = self.finish_running().or(report);
-        }
-        report
+        let report = self.spend(usize::MAX);
+        // Whatever waits in the batch is due now.
+        self.batch_urgent = !self.batch.is_empty();
+        self.start_if_due();
+        self.spend(usize::MAX).or(report)
     }
 
     #[cfg(test)]
@@ -530,7 +523,7 @@ impl Slam {
     #[cfg(test)]
     pub(crate) fn offer(&mut self, found: Vec<Candidate>) -> Option<OptimizeReport> {
         self.admit(found);
-        self.finish_running()
+        self.spend(usize::MAX)
     }
 }
 

@@ -10,10 +10,9 @@
 
 use drivers::Pose2;
 use nalgebra::{Matrix2x3, Matrix3, Vector3};
-
-use super::block_cholesky::{BlockCholesky, BlockMatrix, BlockPattern};
 use serde::{Deserialize, Serialize};
 
+use super::block_cholesky::{BlockCholesky, BlockMatrix, BlockPattern};
 use super::ordering::minimum_degree;
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 
