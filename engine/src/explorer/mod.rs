@@ -430,6 +430,7 @@ impl Engine {
             self.record.stats.rejected_frames += 1;
             return;
         }
+        self.map.grid.tread(pose.position());
         self.map.view.fit(self.map.grid.geometry());
         self.map.scans += 1;
         self.scan_for_safety(scan);

@@ -28,6 +28,8 @@ const BACKUP_DURATION_S: f64 = 2.0;
 const BACKUP_SPEED_M_S: f64 = 0.1;
 /// How far ahead of the footprint the map-based safety check looks.
 const MAP_SAFETY_LOOKAHEAD_M: f64 = 0.5;
+/// How far off a trodden path the follower may drive before the map-based stop holds it.
+const TRODDEN_TRACKING_M: f64 = 0.02;
 /// After a safety stop, follow the path closely for this long.
 const PRECISE_FOR_S: f64 = 6.0;
 
@@ -96,6 +98,7 @@ impl Engine {
                         let since = *nav.blocked_since_s.get_or_insert(self.now.now_s);
                         if self.now.now_s - since > BACKUP_AFTER_S {
                             nav.backing_until_s = Some(self.now.now_s + BACKUP_DURATION_S);
+                            self.forget_trodden_ahead(pose);
                         }
                     }
                 } else {
@@ -211,6 +214,13 @@ impl Engine {
             } else {
                 lethal
             };
+            // Where the robot has been, the planner lets the footprint between occupied cell
+            // centres (trodden.rs), and so does this check.
+            let radius = if self.is_trodden(points[i]) {
+                radius.min(self.setup.costmap_params.trodden_radius_m)
+            } else {
+                radius
+            };
             if self.occupied_within(points[i], radius)
                 || self.map.grid.state(g.cell_of(points[i])) == Occupancy::Occupied
             {
@@ -218,6 +228,23 @@ impl Engine {
             }
         }
         PathCheck::Fine
+    }
+
+    /// The robot is held where it once passed: what it passed then is no longer there for it
+    /// (the map has drifted since, or something moved in). The cells ahead lose their
+    /// trodden marks, so the planner holds them to its usual clearance again.
+    fn forget_trodden_ahead(&mut self, pose: &Pose2) {
+        let r = self.setup.spec.radius_m;
+        let ahead = Point2::new(pose.x + r * pose.theta.cos(), pose.y + r * pose.theta.sin());
+        if self.map.grid.untread_within(ahead, 2.0 * r) {
+            self.record.stats.trodden_forgotten += 1;
+        }
+    }
+
+    fn is_trodden(&self, p: Point2<f64>) -> bool {
+        let g = self.map.grid.geometry();
+        g.index(g.cell_of(p))
+            .is_some_and(|i| self.map.grid.is_trodden_index(i))
     }
 
     fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
@@ -242,8 +269,14 @@ impl Engine {
         let g = *self.map.grid.geometry();
         let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
         // Exactly the contact bound, no margin: the planner's squeeze class lets paths pass
-        // occupied cell centres at just over this, and the check must not veto them.
-        let half_width_m = self.setup.spec.radius_m + half_diagonal_m;
+        // occupied cell centres at just over this, and the check must not veto them. Where
+        // the robot has been, the planner lets it pass them at its radius (trodden.rs): the
+        // check then allows the follower's tracking error inside that.
+        let half_width_m = if self.is_trodden(pose.position()) {
+            self.setup.costmap_params.trodden_radius_m - TRODDEN_TRACKING_M
+        } else {
+            self.setup.spec.radius_m + half_diagonal_m
+        };
         let reach_m = half_width_m + MAP_SAFETY_LOOKAHEAD_M;
         let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
         let r = nalgebra::Vector2::new(reach_m, reach_m);

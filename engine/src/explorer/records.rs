@@ -61,6 +61,9 @@ pub struct EngineStats {
     pub goals_abandoned: u64,
     pub replans: u64,
     pub safety_stops: u64,
+    /// Times a safety stop held the robot where it had passed before, and the trodden marks
+    /// ahead of it were forgotten (map/trodden.rs).
+    pub trodden_forgotten: u64,
     pub sweeps: u64,
     /// Frames with non-finite values or poses beyond `MAX_POSE_COORD_M`, and scans the map
     /// cannot grow to hold (`geometry::MAX_GRID_CELLS`): ignored.

@@ -80,6 +80,8 @@ impl SlamMapping {
             if let Some(pose) = nodes.get(i) {
                 // A keyframe the live grid refused is refused here too: left out.
                 let _ = rebuild.grid.integrate_scan(&self.keyframe_scans[i], pose);
+                // Where the robot went, at the corrected poses (between keyframes: straight).
+                rebuild.grid.tread(pose.position());
             }
         }
         rebuild.next = end;
@@ -124,6 +126,7 @@ impl Engine {
             // latest one goes in so the robot's surroundings are current.
             let mut grid = grid;
             let _ = grid.integrate_scan(scan, &pose);
+            grid.tread(pose.position());
             self.map.grid.adopt(grid);
             self.map.view.fit(self.map.grid.geometry());
             self.now.path_check_needed = true;

@@ -7,6 +7,7 @@ use crate::map::changes::{ChangeStamp, ChangeTiles, Changed};
 use crate::map::geometry::{Cell, GridGeometry, GrowthRefused, Layer};
 use crate::map::graze::only_grazes;
 use crate::map::raycast::walk;
+use crate::map::trodden::TroddenCells;
 
 /// What the map believes about a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,6 +82,9 @@ pub struct OccupancyGrid {
     /// the states to update only there. Log-odds changes that keep the state are not marked:
     /// nothing derived reads them.
     changes: ChangeTiles,
+    /// Where the robot's centre has been (trodden.rs); a cell newly trodden counts as a change
+    /// for the derived layers, which read it (the costmap).
+    trodden: TroddenCells,
 }
 
 impl OccupancyGrid {
@@ -99,6 +103,7 @@ impl OccupancyGrid {
             hit_sums: Layer::new(geometry, [0.0; 3]),
             generation: 0,
             changes: ChangeTiles::default(),
+            trodden: TroddenCells::new(geometry),
         }
     }
 
@@ -185,6 +190,7 @@ impl OccupancyGrid {
         };
         self.log_odds.resize_to(grown);
         self.hit_sums.resize_to(grown);
+        self.trodden.resize_to(grown);
         self.changes.reset(grown.width, grown.height);
         self.generation += 1;
         Ok(())
@@ -224,6 +230,46 @@ impl OccupancyGrid {
             }
         }
         Ok(())
+    }
+
+    /// Records that the robot's centre went from where it last trod to `center` (see
+    /// trodden.rs). Cells off the grid are not marked; the grid does not grow for this.
+    pub fn tread(&mut self, center: Point2<f64>) {
+        self.changes.begin();
+        let (changes, log_odds) = (&mut self.changes, self.log_odds.as_slice());
+        let free_below = self.params.free_threshold;
+        self.trodden.tread(center, |index| {
+            // Only a free cell's class reads the mark.
+            if log_odds[index] < free_below {
+                changes.mark_index(index);
+            }
+        });
+    }
+
+    /// Forgets the trodden marks within `radius_m` of `center`; whether there were any.
+    pub fn untread_within(&mut self, center: Point2<f64>, radius_m: f64) -> bool {
+        self.changes.begin();
+        let (changes, log_odds) = (&mut self.changes, self.log_odds.as_slice());
+        let free_below = self.params.free_threshold;
+        let mut any = false;
+        self.trodden.forget_within(center, radius_m, |index| {
+            any = true;
+            if log_odds[index] < free_below {
+                changes.mark_index(index);
+            }
+        });
+        any
+    }
+
+    /// Whether the robot's centre has crossed the cell at `index` (or one beside it).
+    #[inline]
+    pub fn is_trodden_index(&self, index: usize) -> bool {
+        self.trodden.contains_index(index)
+    }
+
+    /// The trodden marks, row-major like [`OccupancyGrid::log_odds`].
+    pub fn trodden(&self) -> &[bool] {
+        self.trodden.as_slice()
     }
 
     /// Integrates one scan taken at `robot_pose` (odometry frame, or corrected pose).
@@ -357,6 +403,7 @@ impl OccupancyGrid {
         let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);
         self.log_odds.reset(*geometry);
         self.hit_sums.reset(*geometry);
+        self.trodden.reset(*geometry);
         self.changes.reset(geometry.width, geometry.height);
         for (v, s) in self.log_odds.as_mut_slice().iter_mut().zip(states) {
             *v = match s {

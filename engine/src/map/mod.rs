@@ -1,6 +1,6 @@
 //! The map's layers and the kernels over them: where cells are ([`geometry`]), the laser's
 //! occupancy [`grid`], the camera's [`viewmap`], what a decision knows of each cell
-//! ([`cellflags`]), and the ray casts, line of sight, distance transforms and connected
+//! ([`cellflags`]), where the robot has been ([`trodden`]), and the ray casts, line of sight, distance transforms and connected
 //! components they are built with.
 
 pub mod cellflags;
@@ -14,5 +14,6 @@ pub mod integral;
 #[cfg(test)]
 pub(crate) mod random_scans;
 pub mod raycast;
+pub mod trodden;
 pub mod viewmap;
 pub mod visibility;

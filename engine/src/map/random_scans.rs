@@ -1,6 +1,6 @@
 //! Random scan integrations for the tests that compare incremental layers against a full
 //! rebuild: deterministic (seeded), with hits and misses disagreeing so that walls appear and
-//! vanish, footprints cleared, and now and then a growth of the grid.
+//! vanish, footprints cleared and trodden, and now and then a growth of the grid.
 
 use drivers::{LaserScan, Pose2};
 use rand::{Rng, SeedableRng};
@@ -60,6 +60,8 @@ pub fn integrate_random_scans(
         };
         // The scans are short: they stay inside the grid, changing a window of it.
         grid.integrate_scan(&scan, &pose).expect("inside the grid");
+        // The robot went there (a jump when far from the last pose, a stretch when near).
+        grid.tread(pose.position());
         after(grid, step, &mut rng);
     }
 }

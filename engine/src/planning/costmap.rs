@@ -25,6 +25,10 @@ pub struct CostmapParams {
     /// Closer than this (cell centre to occupied cell centre) the footprint could touch the
     /// obstacle: a wall surface lies anywhere in its cell, up to half a cell diagonal away.
     pub squeeze_radius_m: f64,
+    /// On a cell the robot's centre has crossed (trodden.rs), [`Traversal::Squeeze`] down to
+    /// this clearance: the robot was there, so the footprint fits between the occupied cells'
+    /// centres even where the map drew them a little too close.
+    pub trodden_radius_m: f64,
     /// Closer than this to an obstacle the planner avoids the cell unless it must.
     pub lethal_radius_m: f64,
     /// Cells farther than this from obstacles are [`Traversal::Clear`].
@@ -54,6 +58,9 @@ impl CostmapParams {
             // A wall seen by the laser lies anywhere in its cell: half a cell of margin for
             // that, plus a little for the follower's tracking error.
             squeeze_radius_m: radius_m + 0.036,
+            // The footprint and the laser stop's margin (`SAFETY_MARGIN_M`): where the map
+            // leaves this much, the laser lets the robot pass too, unless the map is off.
+            trodden_radius_m: radius_m + 0.015,
             lethal_radius_m: radius_m + 0.06,
             inflation_radius_m: radius_m + 0.17,
             proximity_band_m: 0.3,
@@ -190,6 +197,7 @@ impl Costmap {
         let params = self.params;
         let cap_cells = self.cap_cells();
         let log_odds = grid.log_odds();
+        let trodden = grid.trodden();
         let free = FreeCells::new(&params, res, cap_cells);
         self.factor_range = free.factor_range;
         let (clearance, traversal, factor) =
@@ -211,20 +219,22 @@ impl Costmap {
                 let padded = padded_row(y, w);
                 let cells = squared[from..from + cols.len()]
                     .iter()
-                    .zip(&log_odds[row.clone()])
+                    .zip(log_odds[row.clone()].iter().zip(&trodden[row.clone()]))
                     .zip(&mut clearance[row.clone()])
                     .zip(
                         traversal[row]
                             .iter_mut()
                             .zip(&mut factor[padded.start + cols.start..padded.start + cols.end]),
                     );
-                for (((&d2, &lo), c), (t, f)) in cells {
+                for (((&d2, (&lo, &trod)), c), (t, f)) in cells {
                     let cell = free.at(d2);
                     *c = cell.clearance_m;
-                    (*t, *f) = if grid.classify(lo) == Occupancy::Free {
-                        (cell.traversal, cell.factor)
-                    } else {
+                    (*t, *f) = if grid.classify(lo) != Occupancy::Free {
                         (Traversal::Blocked, f32::INFINITY)
+                    } else if trod {
+                        cell.trodden
+                    } else {
+                        (cell.traversal, cell.factor)
                     };
                 }
             },
@@ -344,6 +354,8 @@ struct FreeCell {
     clearance_m: f32,
     traversal: Traversal,
     factor: f32,
+    /// Class and factor of the cell when the robot has crossed it.
+    trodden: (Traversal, f32),
 }
 
 impl FreeCell {
@@ -354,10 +366,20 @@ impl FreeCell {
             (f64::from(squared_cells).sqrt() * res) as f32
         };
         let traversal = classify(clearance_m as f64, params);
+        let trodden = match traversal {
+            Traversal::Blocked if clearance_m as f64 >= params.trodden_radius_m => {
+                Traversal::Squeeze
+            }
+            other => other,
+        };
         Self {
             clearance_m,
             traversal,
             factor: factor_of(traversal, clearance_m as f64, params) as f32,
+            trodden: (
+                trodden,
+                factor_of(trodden, clearance_m as f64, params) as f32,
+            ),
         }
     }
 }
@@ -558,6 +580,62 @@ mod tests {
         });
         assert!(windows > 100, "only {windows} updates were windowed");
         assert!(escapes > 20);
+    }
+
+    /// A doorway 11 cells wide: its middle cells are 5 cells (0.25 m) from each jamb's
+    /// centre, under the squeeze radius of a 0.23 m robot (0.266 m).
+    fn narrow_doorway() -> OccupancyGrid {
+        let wall = format!("{}{}{}", "#".repeat(10), ".".repeat(10), "#".repeat(10));
+        let mut rows = vec![".".repeat(30); 10];
+        rows.push(wall);
+        rows.extend(vec![".".repeat(30); 10]);
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        TestGrid::from_ascii(0.05, &refs).to_occupancy()
+    }
+
+    #[test]
+    fn a_doorway_drawn_narrower_than_the_robot_after_it_passed_stays_open_to_it() {
+        let params = CostmapParams::for_robot(0.23);
+        let mut grid = narrow_doorway();
+        let mut cm = Costmap::build(&grid, params);
+        let g = *cm.geometry();
+        let door = g.index([14, 10]).expect("inside");
+        assert_eq!(cm.traversal(door), Traversal::Blocked);
+        let through = |cm: &Costmap| {
+            let t = crate::planning::travel::TravelMap::compute(
+                cm,
+                nalgebra::Point2::new(0.725, 0.125),
+            );
+            t.cost_at(g.index([14, 19]).expect("inside")).is_finite()
+        };
+        assert!(
+            !through(&cm),
+            "the planner keeps the footprint off the jambs"
+        );
+        // The robot drove through (it fits in the true doorway).
+        grid.tread(nalgebra::Point2::new(0.725, 0.025));
+        grid.tread(nalgebra::Point2::new(0.725, 1.025));
+        cm.update(&grid);
+        assert_eq!(cm.traversal(door), Traversal::Squeeze);
+        assert!(through(&cm));
+        let beside = g.index([12, 10]).expect("inside");
+        assert_eq!(
+            cm.traversal(beside),
+            Traversal::Blocked,
+            "off the trodden strip the doorway is as narrow as drawn"
+        );
+        assert_identical(&cm, &Costmap::build(&grid, params), 0);
+    }
+
+    #[test]
+    fn a_trodden_cell_closer_to_an_obstacle_than_the_robot_radius_stays_blocked() {
+        let params = CostmapParams::for_robot(0.3);
+        let mut grid = narrow_doorway();
+        grid.tread(nalgebra::Point2::new(0.725, 0.025));
+        grid.tread(nalgebra::Point2::new(0.725, 1.025));
+        let cm = Costmap::build(&grid, params);
+        let door = cm.geometry().index([14, 10]).expect("inside");
+        assert_eq!(cm.traversal(door), Traversal::Blocked);
     }
 
     #[test]

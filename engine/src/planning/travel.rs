@@ -353,6 +353,7 @@ mod tests {
         let grid = TestGrid::from_ascii(1.0, rows).to_occupancy();
         let params = CostmapParams {
             squeeze_radius_m: 0.5,
+            trodden_radius_m: 0.5,
             squeeze_factor: 5.0,
             lethal_radius_m: 0.5,
             inflation_radius_m: 0.5,
