@@ -108,6 +108,10 @@ impl Engine {
         self.map
             .localizer
             .set_map_from_odom(mapping.slam.map_from_odom());
+        // What the sightings' gates read: without it the covariance grew with every metre of
+        // odometry (nothing here matches), and after a kilometre a sighting's gate held the
+        // tracks of its label metres away (willow.json: 9 of 40 objects found).
+        self.map.localizer.set_covariance(mapping.slam.covariance());
         let moved = mapping
             .slam
             .take_moved_from()

@@ -213,6 +213,42 @@ fn a_small_room_is_explored_to_completion() {
     assert!(engine.current_path().is_none());
 }
 
+/// Regression: under SLAM nothing matched in the engine's own localizer, so the pose
+/// covariance the sightings' gates read grew with every metre of odometry (σ = 0.45 m after
+/// 2 km on willow.json, where 9 of 40 objects were found). It is the front end's now.
+#[test]
+fn under_slam_the_pose_covariance_comes_from_the_matches_not_the_distance_driven() {
+    let mut config = EngineConfig {
+        weights: Strategy::Combined.weights(),
+        ..EngineConfig::default()
+    };
+    config.localization.mode = crate::localization::LocalizationMode::Slam;
+    let per_sqrt_m = config.localization.odometry_translation_sigma_per_sqrt_m;
+    let (engine, _) = run_with(
+        world(
+            r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+                  [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+                  [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+                  "start": {"x": 1, "y": 1, "theta": 0}}"#,
+        ),
+        config,
+        2400.0,
+    );
+    let trajectory = engine.trajectory();
+    let driven_m: f64 = trajectory
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .sum();
+    let odometry_sigma_m = per_sqrt_m * driven_m.sqrt();
+    let c = engine.map.localizer.covariance();
+    let sigma_m = c[(0, 0)].max(c[(1, 1)]).sqrt();
+    assert!(driven_m > 10.0, "drove {driven_m} m");
+    assert!(
+        sigma_m < 0.5 * odometry_sigma_m,
+        "σ {sigma_m} m after {driven_m} m (odometry alone: {odometry_sigma_m} m)"
+    );
+}
+
 /// Four rooms off a corridor, 1 m doors. Both planners finish it; the tour's decisions carry
 /// the tour, whose stops are all in the building, and it sweeps only where sweeping gains.
 #[test]

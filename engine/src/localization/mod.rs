@@ -363,6 +363,14 @@ impl Localizer {
         self.covariance
     }
 
+    /// Takes the latest pose's covariance from elsewhere (SLAM's front end, which matches in
+    /// this localizer's place and whose matches it never sees); non-finite values are ignored.
+    pub fn set_covariance(&mut self, covariance: Matrix3<f64>) {
+        if covariance.iter().all(|v| v.is_finite()) {
+            self.covariance = covariance;
+        }
+    }
+
     /// Covariance of the map frame against the building's (x, y, θ), shared by every pose
     /// and so by every sighting: an object seen a hundred times is no better known in the
     /// building than the map around it. With odometry alone the map frame is the odometry

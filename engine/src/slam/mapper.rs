@@ -3,6 +3,7 @@
 //! optimisation. Plain synchronous code, deterministic: no clock, no threads, no randomness.
 
 use drivers::{relative_pose, LaserScan, Pose2};
+use nalgebra::Matrix3;
 use serde::Serialize;
 
 use super::closure::{self, Candidate, Miss, Query, SubmapKeyframes};
@@ -151,6 +152,16 @@ impl Slam {
     /// The correction odometry needs now: `pose_in_map = map_from_odom ∘ pose_in_odom`.
     pub fn map_from_odom(&self) -> Pose2 {
         self.map_from_local.compose(&self.localizer.map_from_odom())
+    }
+
+    /// Covariance (x, y, θ) of the latest pose against the map around it: the front end's,
+    /// from its last match against the submaps (and odometry since), turned into the graph's
+    /// frame. Not the pose's uncertainty in the building, which the pose graph bounds.
+    pub fn covariance(&self) -> Matrix3<f64> {
+        let local = self.localizer.covariance();
+        let (s, c) = self.map_from_local.theta.sin_cos();
+        let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        r * local * r.transpose()
     }
 
     pub fn stats(&self) -> SlamStats {
