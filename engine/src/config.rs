@@ -177,6 +177,12 @@ pub struct TourParams {
     pub sweep_min_gain_m2: f64,
     /// Candidates nearer than this by path are not goals: the robot stands there already.
     pub min_hop_m: f64,
+    /// A frontier cell in line of sight within this distance of a reached goal counts a
+    /// look (decision/dormant.rs).
+    pub dormant_look_radius_m: f64,
+    /// After this many looks a frontier cell is dormant: no work for the decisions. 0 turns
+    /// the rule off.
+    pub dormant_after_looks: u8,
 }
 
 impl Default for TourParams {
@@ -188,6 +194,8 @@ impl Default for TourParams {
             lookahead_stops: 3,
             sweep_min_gain_m2: 0.4,
             min_hop_m: 0.5,
+            dormant_look_radius_m: 2.0,
+            dormant_after_looks: 2,
         }
     }
 }
@@ -199,6 +207,7 @@ impl TourParams {
             ("tour.min_unseen_m2", self.min_unseen_m2),
             ("tour.sweep_min_gain_m2", self.sweep_min_gain_m2),
             ("tour.min_hop_m", self.min_hop_m),
+            ("tour.dormant_look_radius_m", self.dormant_look_radius_m),
         ] {
             if !v.is_finite() || !(0.0..=1e4).contains(&v) {
                 return Err(format!("{name} must be a number in [0, 10000], got {v}"));

@@ -1,7 +1,9 @@
 //! The decision (paper, section 4): [`frontier`] regions, candidate poses ([`sampling`]),
 //! their gains ([`gain`]) and score S = l_obj S_obj + l_map S_map + l_dist S_dist
-//! ([`scoring`]), and the viewing positions that revisit uncertain objects ([`improve`]).
+//! ([`scoring`]), the viewing positions that revisit uncertain objects ([`improve`]), and the tour's global
+//! layer ([`tour`], [`regions`], [`dormant`] frontiers).
 
+pub mod dormant;
 pub mod frontier;
 pub mod gain;
 pub mod improve;

@@ -27,6 +27,7 @@ impl Engine {
         self.scratch
             .cells
             .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
+        self.put_dormant_frontiers_to_sleep();
         let camera_done = self.camera_done();
         let configured = self.setup.config.weights;
         if camera_done && configured.lambda_map == 0.0 {
@@ -161,6 +162,24 @@ impl Engine {
 
     /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells
     /// as last rebuilt.
+    /// The tour's rule (decision/dormant.rs): the look from the goal reached last counted,
+    /// frontier cells looked at often enough are no work. Baselines and the paper's planner
+    /// keep every frontier.
+    fn put_dormant_frontiers_to_sleep(&mut self) {
+        let config = &self.setup.config;
+        let after = config.tour.dormant_after_looks;
+        if config.selection.is_baseline() || config.planner != Planner::Tour || after == 0 {
+            return;
+        }
+        let (grid, cells, looks) = (
+            &self.map.grid,
+            &mut self.scratch.cells,
+            &mut self.map.frontier_looks,
+        );
+        looks.look_if_pending(grid, cells, config.tour.dormant_look_radius_m);
+        cells.put_to_sleep(|i| looks.is_dormant(grid, i, after));
+    }
+
     fn camera_done(&self) -> bool {
         let (seen, free) = self.scratch.cells.coverage();
         free > 0 && seen as f64 >= self.setup.config.camera_coverage_goal * free as f64

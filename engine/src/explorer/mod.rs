@@ -144,6 +144,7 @@ impl Engine {
                 scans: 0,
                 last_view_update: None,
                 tour: Default::default(),
+                frontier_looks: Default::default(),
                 slam,
             },
             scratch: Scratch {

@@ -115,6 +115,7 @@ impl Engine {
                     });
                     self.record.stats.goals_reached += 1;
                     self.record.consecutive_failures = 0;
+                    self.map.frontier_looks.arrived_at(pose.position());
                     self.start_sweep(index)
                 }
                 Purpose::Improve(index) => self.start_look(index, pose),

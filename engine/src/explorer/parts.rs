@@ -58,6 +58,8 @@ pub(super) struct MapState {
     pub(super) last_view_update: Option<(Pose2, f64)>,
     /// The global tour through the remaining regions, kept between decisions.
     pub(super) tour: crate::decision::tour::Tour,
+    /// Looks at frontier cells from reached goals, for the tour's dormant frontiers.
+    pub(super) frontier_looks: crate::decision::dormant::FrontierLooks,
     /// The SLAM and the map's rebuilds, under `localization.mode = slam`.
     pub(super) slam: Option<super::slam_mapping::SlamMapping>,
 }

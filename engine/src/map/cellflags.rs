@@ -177,6 +177,23 @@ impl CellFlags {
         (self.seen_free, self.free)
     }
 
+    /// The frontier cells, in increasing index order.
+    pub fn frontier_cells(&self) -> &[usize] {
+        &self.frontier
+    }
+
+    /// Takes the frontier cells `dormant` names out of the frontier (decision/dormant.rs).
+    pub fn put_to_sleep(&mut self, dormant: impl Fn(usize) -> bool) {
+        let flags = &mut self.flags;
+        self.frontier.retain(|&i| {
+            let asleep = dormant(i);
+            if asleep {
+                flags[i] &= !FRONTIER;
+            }
+            !asleep
+        });
+    }
+
     /// Frontier cells.
     pub fn frontier_count(&self) -> usize {
         self.frontier.len()
