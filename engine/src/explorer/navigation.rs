@@ -235,9 +235,16 @@ impl Engine {
     /// (the map has drifted since, or something moved in). The cells ahead lose their
     /// trodden marks, so the planner holds them to its usual clearance again.
     fn forget_trodden_ahead(&mut self, pose: &Pose2) {
+        // Where the centre would have to be for the footprint to reach the return that holds
+        // it: a disc of the robot's radius about that return, straight ahead. Nothing behind
+        // the robot: that is the way it came, and its way back.
         let r = self.setup.spec.radius_m;
-        let ahead = Point2::new(pose.x + r * pose.theta.cos(), pose.y + r * pose.theta.sin());
-        if self.map.grid.untread_within(ahead, 2.0 * r) {
+        let reach_m = r + self.now.clear_ahead_m.clamp(0.0, r);
+        let contact = Point2::new(
+            pose.x + reach_m * pose.theta.cos(),
+            pose.y + reach_m * pose.theta.sin(),
+        );
+        if self.map.grid.untread_within(contact, r) {
             self.record.stats.trodden_forgotten += 1;
         }
     }
@@ -271,8 +278,8 @@ impl Engine {
         let half_diagonal_m = g.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
         // Exactly the contact bound, no margin: the planner's squeeze class lets paths pass
         // occupied cell centres at just over this, and the check must not veto them. Where
-        // the robot has been, the planner lets it pass them at its radius (trodden.rs): the
-        // check then allows the follower's tracking error inside that.
+        // the robot has been, the planner lets it pass them closer (trodden.rs): the check
+        // then allows the follower's tracking error inside that, and the laser guards.
         let half_width_m = if self.is_trodden(pose.position()) {
             self.setup.costmap_params.trodden_radius_m - TRODDEN_TRACKING_M
         } else {

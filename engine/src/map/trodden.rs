@@ -6,8 +6,8 @@
 //! occupied cell's centre, then shuts the robot in the room it came through that door into:
 //! a mission ended `exhausted` in a 10 m² office on willow.json this way. Where the robot has
 //! been, its passage is better evidence than those cells: the costmap lets it back through
-//! wherever the footprint fits between occupied cell centres (`Costmap`'s trodden class), and
-//! the path check and the map-based safety stop agree. A cell that is occupied now (a door
+//! wherever the map is off by less than half the robot's radius (`Costmap`'s trodden class),
+//! and the path check and the map-based safety stop agree. A cell that is occupied now (a door
 //! that closed, a chair moved into the way) stays blocked, and the laser's own stop still
 //! guards against what the map does not hold.
 

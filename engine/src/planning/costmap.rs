@@ -26,8 +26,8 @@ pub struct CostmapParams {
     /// obstacle: a wall surface lies anywhere in its cell, up to half a cell diagonal away.
     pub squeeze_radius_m: f64,
     /// On a cell the robot's centre has crossed (trodden.rs), [`Traversal::Squeeze`] down to
-    /// this clearance: the robot was there, so the footprint fits between the occupied cells'
-    /// centres even where the map drew them a little too close.
+    /// this clearance: the robot was there, so it fits even where the map has since drawn the
+    /// occupied cells too close.
     pub trodden_radius_m: f64,
     /// Closer than this to an obstacle the planner avoids the cell unless it must.
     pub lethal_radius_m: f64,
@@ -58,9 +58,10 @@ impl CostmapParams {
             // A wall seen by the laser lies anywhere in its cell: half a cell of margin for
             // that, plus a little for the follower's tracking error.
             squeeze_radius_m: radius_m + 0.036,
-            // The footprint and the laser stop's margin (`SAFETY_MARGIN_M`): where the map
-            // leaves this much, the laser lets the robot pass too, unless the map is off.
-            trodden_radius_m: radius_m + 0.015,
+            // Where the robot has been, the map may be off by up to half its radius before
+            // it shuts the robot out (a willow.json nook was drawn 0.2 m narrower than the
+            // robot had found it, with 0.16 m of pose error); the laser stop guards the rest.
+            trodden_radius_m: 0.5 * radius_m,
             lethal_radius_m: radius_m + 0.06,
             inflation_radius_m: radius_m + 0.17,
             proximity_band_m: 0.3,
@@ -583,7 +584,8 @@ mod tests {
     }
 
     /// A doorway 11 cells wide: its middle cells are 5 cells (0.25 m) from each jamb's
-    /// centre, under the squeeze radius of a 0.23 m robot (0.266 m).
+    /// centre, under the squeeze radius of a 0.23 m robot (0.266 m); the cells beside them
+    /// are 0.2 m from a jamb.
     fn narrow_doorway() -> OccupancyGrid {
         let wall = format!("{}{}{}", "#".repeat(10), ".".repeat(10), "#".repeat(10));
         let mut rows = vec![".".repeat(30); 10];
@@ -618,7 +620,7 @@ mod tests {
         cm.update(&grid);
         assert_eq!(cm.traversal(door), Traversal::Squeeze);
         assert!(through(&cm));
-        let beside = g.index([12, 10]).expect("inside");
+        let beside = g.index([11, 10]).expect("inside");
         assert_eq!(
             cm.traversal(beside),
             Traversal::Blocked,
@@ -628,8 +630,8 @@ mod tests {
     }
 
     #[test]
-    fn a_trodden_cell_closer_to_an_obstacle_than_the_robot_radius_stays_blocked() {
-        let params = CostmapParams::for_robot(0.3);
+    fn a_trodden_cell_closer_to_an_obstacle_than_half_the_robot_radius_stays_blocked() {
+        let params = CostmapParams::for_robot(0.6);
         let mut grid = narrow_doorway();
         grid.tread(nalgebra::Point2::new(0.725, 0.025));
         grid.tread(nalgebra::Point2::new(0.725, 1.025));
