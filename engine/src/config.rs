@@ -195,7 +195,7 @@ impl Default for TourParams {
             sweep_min_gain_m2: 0.4,
             min_hop_m: 0.5,
             dormant_look_radius_m: 2.0,
-            dormant_after_looks: 2,
+            dormant_after_looks: 3,
         }
     }
 }
