@@ -16,6 +16,10 @@ use crate::map::components::Component;
 use crate::planning::follower::Follower;
 use crate::planning::path::Path;
 
+/// When no goal is left and the robot reaches less than this share of the cells it could
+/// stand on in its own map, it is shut in: the mission is `exhausted`, not `complete`.
+const SHUT_IN_SHARE: f64 = 0.5;
+
 impl Engine {
     /// The mission is complete when every objective with a weight is met: the camera's when it
     /// has seen `camera_coverage_goal` of the known free area (paper, section 4), the laser's
@@ -49,7 +53,10 @@ impl Engine {
                     .cells
                     .frontier_regions(self.setup.config.min_frontier_cells)
                     .is_empty();
-            let outcome = if camera_done || baseline_done {
+            // A robot shut in by its own map (a doorway it came through closed in it) has not
+            // completed anything, whatever its camera has seen so far.
+            let shut_in = self.scratch.travel.reached_share(&self.scratch.costmap) < SHUT_IN_SHARE;
+            let outcome = if baseline_done || (camera_done && !shut_in) {
                 Outcome::Complete
             } else {
                 Outcome::Exhausted

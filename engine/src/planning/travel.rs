@@ -9,7 +9,7 @@ use nalgebra::Point2;
 
 use crate::map::geometry::{Cell, GridGeometry};
 use crate::planning::bucket_queue::BucketQueue;
-use crate::planning::costmap::{padded_index, Costmap};
+use crate::planning::costmap::{padded_index, Costmap, Traversal};
 
 const NO_PARENT: u32 = u32::MAX;
 
@@ -159,6 +159,28 @@ impl TravelMap {
     #[inline]
     pub fn cost_at(&self, index: usize) -> f32 {
         self.cost_m[padded_index(index, self.geometry.width)]
+    }
+
+    /// The share of the cells the costmap lets the robot stand on that this pass reached
+    /// (1 on an empty map). Far under 1 the robot is shut in by its own map: a doorway it
+    /// came through has closed in it.
+    pub fn reached_share(&self, costmap: &Costmap) -> f64 {
+        let g = *costmap.geometry();
+        if g != self.geometry {
+            return 1.0;
+        }
+        let (mut passable, mut reached) = (0usize, 0usize);
+        for i in 0..g.len() {
+            if costmap.traversal(i) != Traversal::Blocked {
+                passable += 1;
+                reached += usize::from(self.cost_at(i).is_finite());
+            }
+        }
+        if passable == 0 {
+            1.0
+        } else {
+            reached as f64 / passable as f64
+        }
     }
 
     /// Cell path from the start to the cell containing `goal`, start first.
@@ -362,6 +384,30 @@ mod tests {
             tight_factor: 5.0,
         };
         Costmap::build(&grid, params)
+    }
+
+    #[test]
+    fn a_robot_behind_a_closed_door_reaches_only_its_room() {
+        let rooms = [
+            ".....#..........",
+            ".....#..........",
+            ".....#..........",
+            ".....#..........",
+        ];
+        let cm = costmap(&rooms);
+        let shut = TravelMap::compute(&cm, Point2::new(1.5, 1.5));
+        let share = shut.reached_share(&cm);
+        assert!((share - 5.0 / 15.0).abs() < 1e-9, "{share}");
+        let open = [
+            ".....#..........",
+            ".....#..........",
+            "................",
+            ".....#..........",
+        ];
+        let cm = costmap(&open);
+        assert!(
+            (TravelMap::compute(&cm, Point2::new(1.5, 1.5)).reached_share(&cm) - 1.0).abs() < 1e-9
+        );
     }
 
     #[test]
