@@ -14,8 +14,8 @@ use nalgebra::Point2;
 
 use crate::map::cellflags::CellFlags;
 use crate::map::geometry::Layer;
-use crate::map::grid::{Occupancy, OccupancyGrid};
-use crate::map::raycast::walk;
+use crate::map::grid::OccupancyGrid;
+use crate::objects::sight::blocked_by_wall;
 
 #[derive(Debug, Clone)]
 pub struct FrontierLooks {
@@ -64,14 +64,7 @@ impl FrontierLooks {
             if (target - from).norm() > radius_m {
                 continue;
             }
-            let mut clear = true;
-            walk(&geometry, from, target, |i, _, last| {
-                if !last && grid.state_at_index(i) == Occupancy::Occupied {
-                    clear = false;
-                }
-                clear
-            });
-            if clear {
+            if !blocked_by_wall(grid, from, target, 0.0) {
                 if let Some(count) = looks.get_mut(index) {
                     *count = count.saturating_add(1);
                 }

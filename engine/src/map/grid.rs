@@ -235,30 +235,32 @@ impl OccupancyGrid {
     /// Records that the robot's centre went from where it last trod to `center` (see
     /// trodden.rs). Cells off the grid are not marked; the grid does not grow for this.
     pub fn tread(&mut self, center: Point2<f64>) {
-        self.changes.begin();
-        let (changes, log_odds) = (&mut self.changes, self.log_odds.as_slice());
-        let free_below = self.params.free_threshold;
-        self.trodden.tread(center, |index| {
-            // Only a free cell's class reads the mark.
-            if log_odds[index] < free_below {
-                changes.mark_index(index);
-            }
-        });
+        self.change_trodden(|trodden, changed| trodden.tread(center, changed));
     }
 
     /// Forgets the trodden marks within `radius_m` of `center`; whether there were any.
     pub fn untread_within(&mut self, center: Point2<f64>, radius_m: f64) -> bool {
+        self.change_trodden(|trodden, changed| trodden.forget_within(center, radius_m, changed)) > 0
+    }
+
+    /// Runs `change` on the trodden marks and records each cell it reports as a change for
+    /// the derived layers (a free one only: only a free cell's class reads the mark); how
+    /// many it reported.
+    fn change_trodden(
+        &mut self,
+        change: impl FnOnce(&mut TroddenCells, &mut dyn FnMut(usize)),
+    ) -> usize {
         self.changes.begin();
         let (changes, log_odds) = (&mut self.changes, self.log_odds.as_slice());
         let free_below = self.params.free_threshold;
-        let mut any = false;
-        self.trodden.forget_within(center, radius_m, |index| {
-            any = true;
+        let mut reported = 0;
+        change(&mut self.trodden, &mut |index| {
+            reported += 1;
             if log_odds[index] < free_below {
                 changes.mark_index(index);
             }
         });
-        any
+        reported
     }
 
     /// Whether the robot's centre has crossed the cell at `index` (or one beside it).
