@@ -172,11 +172,21 @@ fn kernels(c: &mut Criterion) {
     for s in &states {
         let g = s.engine.grid().geometry();
         eprintln!("{}: {} x {} cells", s.name, g.width, g.height);
+        // As a mission pays for a decision: its buffers warm from the decision before (a
+        // clone's are not: its queues have no capacity, its fresh pages fault), and the
+        // engine not torn down after it (criterion drops a routine's output untimed).
         c.bench_function(&format!("{}/decision", s.name), |b| {
             b.iter_batched(
-                || s.engine.clone(),
-                |mut e| black_box(e.decide_once()),
-                BatchSize::LargeInput,
+                || {
+                    let mut warm = s.engine.clone();
+                    black_box(warm.decide_once());
+                    warm
+                },
+                |mut e| {
+                    black_box(e.decide_once());
+                    e
+                },
+                BatchSize::PerIteration,
             )
         });
         // The costmap after one more scan, rebuilt and updated (only near what the scan

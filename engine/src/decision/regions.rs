@@ -5,8 +5,6 @@
 //! unseen floor, so a tile holding both gives two regions), so regions follow the spaces they
 //! lie in. This is the global layer's unit of work (`decision::tour`).
 
-use std::collections::BTreeMap;
-
 use crate::map::components::{components_of, Component, Labelling};
 use crate::map::geometry::GridGeometry;
 
@@ -46,17 +44,45 @@ pub fn split_by_tiles(
     out: &mut Vec<WorkRegion>,
 ) {
     let tile_m = tile_m.max(geometry.resolution_m);
+    let g = geometry;
+    if g.width == 0 || g.height == 0 {
+        return;
+    }
+    // A cell's tile is its column's and its row's: found once per column and row, not per
+    // cell, and the cells sorted into one bucket per tile (a whole map's unseen floor is
+    // hundreds of thousands of cells).
+    let tile = |c: f64| (c / tile_m).floor() as i64;
+    let column_tile: Vec<i64> = (0..g.width)
+        .map(|x| tile(g.center_of([g.origin[0] + x as i64, g.origin[1]]).x))
+        .collect();
+    let row_tile: Vec<i64> = (0..g.height)
+        .map(|y| tile(g.center_of([g.origin[0], g.origin[1] + y as i64]).y))
+        .collect();
+    let (tx0, ty0) = (column_tile[0], row_tile[0]);
+    let tiles_across = (column_tile[g.width - 1] - tx0 + 1) as usize;
+    let tiles_up = (row_tile[g.height - 1] - ty0 + 1) as usize;
+    let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); tiles_across * tiles_up];
+    let mut touched: Vec<usize> = Vec::new();
     for component in components {
-        let mut pieces: BTreeMap<[i64; 2], Vec<usize>> = BTreeMap::new();
-        for &i in &component.cells {
-            let c = geometry.center_of(geometry.cell_at(i));
-            let tile = [(c.x / tile_m).floor() as i64, (c.y / tile_m).floor() as i64];
-            pieces.entry(tile).or_default().push(i);
+        for &i in component.cells.iter().filter(|&&i| i < g.len()) {
+            let (x, y) = (i % g.width, i / g.width);
+            let b = (row_tile[y] - ty0) as usize * tiles_across + (column_tile[x] - tx0) as usize;
+            if buckets[b].is_empty() {
+                touched.push(b);
+            }
+            buckets[b].push(i);
         }
-        for (tile, mut cells) in pieces {
+        // In the order of the tiles' keys, x first.
+        touched.sort_unstable_by_key(|&b| (b % tiles_across, b / tiles_across));
+        for b in touched.drain(..) {
+            let mut cells = std::mem::take(&mut buckets[b]);
             if cells.len() < min_cells.max(1) {
                 continue;
             }
+            let tile = [
+                tx0 + (b % tiles_across) as i64,
+                ty0 + (b / tiles_across) as i64,
+            ];
             // Within the tile, the piece may fall apart: two rooms' unseen floor joined only
             // through a door outside the tile. Each part is a region of its own.
             cells.sort_unstable();
@@ -166,5 +192,59 @@ mod tests {
         let above: Vec<_> = regions.iter().filter(|r| r.key.tile == [0, 0]).collect();
         assert_eq!(above.len(), 2, "{regions:?}");
         assert!(above.iter().all(|r| r.area.len() == 400));
+    }
+
+    /// The tiling as a per-cell map of tiles does it: the buckets must give the same pieces
+    /// in the same order.
+    #[test]
+    fn the_tile_buckets_give_the_pieces_a_map_of_tiles_gives() {
+        let g = GridGeometry {
+            resolution_m: 0.05,
+            origin: [-37, 11],
+            width: 173,
+            height: 121,
+        };
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(7);
+        let mask: Vec<bool> = (0..g.len())
+            .map(|_| rand::Rng::random_bool(&mut rng, 0.55))
+            .collect();
+        let areas = components(&g, &mask, 1);
+        for (tile_m, min_cells) in [(1.3, 1), (2.0, 5), (0.7, 2)] {
+            let mut regions = Vec::new();
+            split_by_tiles(
+                &g,
+                &areas,
+                WorkKind::Frontier,
+                tile_m,
+                min_cells,
+                &mut regions,
+            );
+            let mut expected = Vec::new();
+            for area in &areas {
+                let mut pieces: std::collections::BTreeMap<[i64; 2], Vec<usize>> =
+                    Default::default();
+                for &i in &area.cells {
+                    let c = g.center_of(g.cell_at(i));
+                    let tile = [(c.x / tile_m).floor() as i64, (c.y / tile_m).floor() as i64];
+                    pieces.entry(tile).or_default().push(i);
+                }
+                for (tile, mut cells) in pieces {
+                    if cells.len() < min_cells {
+                        continue;
+                    }
+                    cells.sort_unstable();
+                    let mut set = Piece::new(g.width, &cells);
+                    for area in components_of(&g, cells.iter().copied(), &mut set, min_cells) {
+                        expected.push((tile, area.cells));
+                    }
+                }
+            }
+            let got: Vec<_> = regions
+                .into_iter()
+                .map(|r| (r.key.tile, r.area.cells))
+                .collect();
+            assert!(expected.len() > 20);
+            assert_eq!(got, expected, "tile {tile_m} m");
+        }
     }
 }

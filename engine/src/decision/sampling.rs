@@ -11,7 +11,7 @@ use crate::map::components::Component;
 use crate::map::geometry::GridGeometry;
 use crate::planning::blacklist::Blacklist;
 use crate::planning::costmap::{Costmap, Traversal};
-use crate::planning::travel::TravelMap;
+use crate::planning::travel_costs::TravelCosts;
 
 /// Draws per wanted candidate before giving up on a region of the map.
 const ATTEMPTS_PER_CANDIDATE: usize = 30;
@@ -27,7 +27,7 @@ pub struct SampledPose {
 #[derive(Debug)]
 pub struct Sampler<'a> {
     pub costmap: &'a Costmap,
-    pub travel: &'a TravelMap,
+    pub travel: &'a dyn TravelCosts,
     pub blacklist: &'a Blacklist,
 }
 
@@ -95,7 +95,8 @@ impl Sampler<'_> {
         if self.costmap.traversal(i) != Traversal::Clear || self.blacklist.contains(position) {
             return None;
         }
-        self.travel.cost_to(position)
+        let cost = self.travel.cost_at(i);
+        cost.is_finite().then_some(f64::from(cost))
     }
 
     /// Up to `count` poses uniformly in the half-disc of `radius_m` in front of `robot`, with
@@ -171,6 +172,7 @@ mod tests {
     use super::*;
     use crate::map::components::components;
     use crate::planning::costmap::CostmapParams;
+    use crate::planning::travel::TravelMap;
     use crate::testgrid::TestGrid;
     use rand::SeedableRng;
 

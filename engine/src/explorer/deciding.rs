@@ -54,7 +54,13 @@ impl Engine {
                     .frontier_regions(self.setup.config.min_frontier_cells)
                     .is_empty();
             // A robot shut in by its own map (a doorway it came through closed in it) has not
-            // completed anything, whatever its camera has seen so far.
+            // completed anything, whatever its camera has seen so far. (The tour searched
+            // the travel map only near the robot.)
+            if !self.scratch.travel.is_complete() {
+                self.scratch
+                    .travel
+                    .recompute(&self.scratch.costmap, pose.position());
+            }
             let shut_in = self.scratch.travel.reached_share(&self.scratch.costmap) < SHUT_IN_SHARE;
             let outcome = if baseline_done || (camera_done && !shut_in) {
                 Outcome::Complete
@@ -155,6 +161,14 @@ impl Engine {
     /// The costmap of the current grid (opened around the robot, see `ESCAPE_RADIUS_M`) and
     /// travel distances from the robot over it: what every goal choice starts from.
     pub(super) fn prepare_travel(&mut self, pose: &Pose2) {
+        self.prepare_costmap(pose);
+        self.scratch
+            .travel
+            .recompute(&self.scratch.costmap, pose.position());
+    }
+
+    /// The costmap from the grid as it is, with the robot's escape opened.
+    pub(super) fn prepare_costmap(&mut self, pose: &Pose2) {
         self.scratch.costmap.update(&self.map.grid);
         self.scratch.costmap.open_escape(
             &self.map.grid,
@@ -162,9 +176,6 @@ impl Engine {
             self.setup.spec.radius_m,
             ESCAPE_RADIUS_M,
         );
-        self.scratch
-            .travel
-            .recompute(&self.scratch.costmap, pose.position());
     }
 
     /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells

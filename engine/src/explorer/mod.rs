@@ -154,7 +154,7 @@ impl Engine {
                 rng,
                 last_candidates: Vec::new(),
                 decision_frontiers: Vec::new(),
-                region_distances: Default::default(),
+                global: Default::default(),
                 last_tour: Vec::new(),
             },
             now: Now {

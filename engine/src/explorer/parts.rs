@@ -79,8 +79,8 @@ pub(super) struct Scratch {
     pub(super) decision_frontiers: Vec<crate::map::components::Component>,
     /// The tour's region centroids in order, as the latest decision left them (metres, map).
     pub(super) last_tour: Vec<[f64; 2]>,
-    /// Path distances between the robot and the tour's regions.
-    pub(super) region_distances: crate::planning::region_distances::RegionDistances,
+    /// The global tour's coarse travel and distances between regions.
+    pub(super) global: super::touring::GlobalScratch,
 }
 
 /// The robot as of the latest frame.

@@ -304,6 +304,39 @@ fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
     println!("path paper {:.1} m, tour {:.1} m", path_m[0], path_m[1]);
 }
 
+/// The tour searches the travel map exactly only near the robot (three local radii) and
+/// scores goals beyond on the coarse copy's costs; a goal chosen there must still get its
+/// exact path, and the mission must end as it would.
+#[test]
+fn the_tour_goes_beyond_its_exact_travel_map_on_exact_paths() {
+    let json = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+                      [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+                      [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+                  "start": {"x": 1, "y": 1, "theta": 0}}"#;
+    let config = EngineConfig {
+        planner: Planner::Tour,
+        local_radius_m: 1.0,
+        ..EngineConfig::default()
+    };
+    let reach_m = 3.0 * config.local_radius_m;
+    let (engine, sim) = run_with(world(json), config, 2400.0);
+    assert_eq!(engine.outcome(), Some(Outcome::Complete));
+    assert_eq!(sim.collisions(), 0);
+    let far: Vec<f64> = engine
+        .goals()
+        .iter()
+        .map(|g| g.candidate.travel_m)
+        .filter(|&d| d > reach_m)
+        .collect();
+    assert!(!far.is_empty(), "no goal beyond {reach_m} m");
+    let reached = engine
+        .goals()
+        .iter()
+        .filter(|g| g.candidate.travel_m > reach_m && g.outcome == GoalOutcome::Reached)
+        .count();
+    assert!(reached > 0, "none of {} far goals reached", far.len());
+}
+
 /// Regression: the laser sees a second room through a slot too narrow for the robot. Its
 /// frontier is unreachable; the mission must end instead of trying for it forever.
 #[test]

@@ -14,15 +14,31 @@ use crate::decision::regions::{split_by_tiles, WorkKind, WorkRegion};
 use crate::decision::sampling::{all_targets, SampledPose, Sampler, Target};
 use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
+use crate::planning::coarse_grid::CoarseGrid;
+use crate::planning::coarse_travel::CoarseTravel;
 use crate::planning::path::Path;
-use crate::planning::region_distances::viewpoint;
-use crate::planning::travel::TravelMap;
+use crate::planning::region_distances::{viewpoint, RegionDistances};
+use crate::planning::travel_costs::{NearExactFarCoarse, TravelCosts};
 
 /// A local sample counts as near when its path is at most this many times the local radius.
 const LOCAL_DETOUR: f64 = 2.0;
 
+/// The exact travel map reaches this many times the local radius (beyond the local samples'
+/// detour); past it the coarse copy's costs stand in, and a goal chosen there gets its
+/// exact path when it is chosen. On a large floor that is most of the map not searched
+/// cell by cell at every decision.
+const EXACT_REACH: f64 = 3.0;
+
+/// The global layer's working memory, kept between decisions for its buffers.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct GlobalScratch {
+    coarse: CoarseGrid,
+    coarse_travel: CoarseTravel,
+    region_distances: RegionDistances,
+}
+
 /// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
-fn nearest_travel_m(travel: &TravelMap, region: &Component) -> f32 {
+fn nearest_travel_m(travel: &dyn TravelCosts, region: &Component) -> f32 {
     region
         .cells
         .iter()
@@ -47,7 +63,31 @@ impl Engine {
         weights: &Weights,
         laser_only: bool,
     ) -> Option<(Candidate, Path, usize)> {
-        self.prepare_travel(pose);
+        self.prepare_tour_travel(pose);
+        if let Some(decided) = self.choose_on_tour(pose, weights, laser_only) {
+            return decided;
+        }
+        // The goal chosen on the coarse costs has no exact path (the coarse copy joined what
+        // the costmap does not): decide again on the whole exact travel map, where every
+        // sample's cost is exact. Rare; it costs one more decision.
+        self.record.stats.coarse_misses += 1;
+        if !self.scratch.travel.is_complete() {
+            self.scratch
+                .travel
+                .recompute(&self.scratch.costmap, pose.position());
+        }
+        self.choose_on_tour(pose, weights, laser_only)
+            .unwrap_or_default()
+    }
+
+    /// One pass of the tour's choice on the travel costs as they are; `None` when its goal,
+    /// scored on a coarse cost, turned out to have no exact path.
+    fn choose_on_tour(
+        &mut self,
+        pose: &Pose2,
+        weights: &Weights,
+        laser_only: bool,
+    ) -> Option<Option<(Candidate, Path, usize)>> {
         let (w, n) = (*weights, self.setup.config.candidates);
         let frontier_regions = self
             .scratch
@@ -75,10 +115,14 @@ impl Engine {
         let target_of = |region| target_of(region, camera, laser);
         // Every leftover, unseen floor and (when the laser objective has weight) frontier.
         let leftovers = all_targets(&unseen, &frontier_regions, w.lambda_map, camera, laser);
-        let travel = &self.scratch.travel;
+        let travel = NearExactFarCoarse {
+            exact: &self.scratch.travel,
+            grid: &self.scratch.global.coarse,
+            coarse: &self.scratch.global.coarse_travel,
+        };
         let mut nearest: Vec<(f32, Target<'_>)> = leftovers
             .iter()
-            .map(|t| (nearest_travel_m(travel, t.region), *t))
+            .map(|t| (nearest_travel_m(&travel, t.region), *t))
             .filter(|(d, _)| d.is_finite())
             .collect();
         nearest.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -97,7 +141,7 @@ impl Engine {
 
         let sampler = Sampler {
             costmap: &self.scratch.costmap,
-            travel,
+            travel: &travel,
             blacklist: &self.map.blacklist,
         };
         let rng = &mut self.scratch.rng;
@@ -132,7 +176,39 @@ impl Engine {
             chosen = best(&candidates, &w, config.min_gain_cells, laser_only);
         }
 
-        self.conclude(candidates, chosen, frontier_regions)
+        if !self.has_exact_path(pose, chosen.map(|i| &candidates[i])) {
+            return None;
+        }
+        Some(self.conclude(candidates, chosen, frontier_regions))
+    }
+
+    /// The exact travel map near the robot, the coarse copy and its travel for the rest.
+    fn prepare_tour_travel(&mut self, pose: &Pose2) {
+        self.prepare_costmap(pose);
+        let limit_m = (EXACT_REACH * self.setup.config.local_radius_m) as f32;
+        let costmap = &self.scratch.costmap;
+        self.scratch
+            .travel
+            .recompute_within(costmap, pose.position(), limit_m);
+        let global = &mut self.scratch.global;
+        global.coarse.rebuild(costmap);
+        global
+            .coarse_travel
+            .compute(&global.coarse, &self.scratch.travel);
+    }
+
+    /// Whether the travel map has an exact path to `chosen` (or nothing was chosen): a goal
+    /// beyond the exact map's reach was scored on its coarse cost, and the map is searched
+    /// as far as it.
+    fn has_exact_path(&mut self, pose: &Pose2, chosen: Option<&Candidate>) -> bool {
+        let Some(goal) = chosen.map(|c| c.pose.position()) else {
+            return true;
+        };
+        let (costmap, travel) = (&self.scratch.costmap, &mut self.scratch.travel);
+        if travel.cost_to(goal).is_none() && !travel.is_complete() {
+            travel.recompute_to(costmap, pose.position(), goal);
+        }
+        travel.cost_to(goal).is_some()
     }
 
     /// The remaining work as the tour's regions: unseen floor (when the camera objective has
@@ -170,6 +246,8 @@ impl Engine {
     }
 
     /// Path distances from the robot and between the regions, and the tour through them.
+    /// From the robot, the travel costs the sampler will find; between regions, the coarse
+    /// pass's.
     fn update_tour(&mut self, pose: &Pose2, regions: &[WorkRegion]) -> Vec<usize> {
         let g = *self.scratch.costmap.geometry();
         let Some(robot) = g.index(g.cell_of(pose.position())) else {
@@ -180,11 +258,35 @@ impl Engine {
             .iter()
             .map(|r| viewpoint(costmap, &r.area.cells, r.area.centroid))
             .collect();
-        let distances = &mut self.scratch.region_distances;
-        distances.compute(costmap, robot, &viewpoints);
+        let global = &mut self.scratch.global;
+        let travel = NearExactFarCoarse {
+            exact: &self.scratch.travel,
+            grid: &global.coarse,
+            coarse: &global.coarse_travel,
+        };
+        let from_robot: Vec<f64> = std::iter::once(0.0)
+            .chain(
+                viewpoints
+                    .iter()
+                    .map(|v| v.map_or(f64::INFINITY, |i| f64::from(travel.cost_at(i)))),
+            )
+            .collect();
+        let distances = &mut global.region_distances;
+        distances.compute(&global.coarse, robot, &viewpoints);
         let distances = &*distances;
-        self.map
-            .tour
-            .update(regions, &|a, b| distances.between(a, b))
+        let between = |a: usize, b: usize| {
+            if a == 0 || b == 0 {
+                return from_robot[a.max(b)];
+            }
+            let coarse = distances.between(a, b);
+            // Two regions the robot reaches are joined through it at worst: a link the
+            // coarse copy missed (a diagonal between blocks) does not cut the tour.
+            if coarse.is_finite() {
+                coarse
+            } else {
+                from_robot[a] + from_robot[b]
+            }
+        };
+        self.map.tour.update(regions, &between)
     }
 }

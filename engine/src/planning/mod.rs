@@ -4,8 +4,11 @@
 
 pub mod blacklist;
 pub mod bucket_queue;
+pub mod coarse_grid;
+pub mod coarse_travel;
 pub mod costmap;
 pub mod follower;
 pub mod path;
 pub mod region_distances;
 pub mod travel;
+pub mod travel_costs;

@@ -1,5 +1,5 @@
 //! Path distances between the robot and every region of remaining work, from one Dijkstra
-//! pass. Each region stands for one viewpoint: its passable cell nearest its centroid (or,
+//! pass over the costmap's coarse copy. Each region stands for one viewpoint: its passable cell nearest its centroid (or,
 //! for a region with none, the nearest passable cell around it). All viewpoints grow at once
 //! over the costmap (a multi-source Dijkstra, each cell owned by the source that reaches it
 //! first), and where two owners meet, the cheapest crossing is an edge between them.
@@ -13,6 +13,7 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Point2;
 
+use crate::planning::coarse_grid::{queue_key, CoarseGrid};
 use crate::planning::costmap::{padded_index, Costmap};
 
 const NO_OWNER: u32 = u32::MAX;
@@ -30,7 +31,7 @@ pub struct RegionDistances {
     // Working memory, kept for the next computation.
     cost_m: Vec<f32>,
     owner: Vec<u32>,
-    heap: BinaryHeap<Reverse<(u32, u32)>>,
+    heap: BinaryHeap<Reverse<u64>>,
 }
 
 impl RegionDistances {
@@ -44,11 +45,12 @@ impl RegionDistances {
     }
 
     /// Recomputes for the robot's cell `robot` and the regions' viewpoints (dense indices,
-    /// see [`viewpoint`]; `None`: the region has no passable cell near it, and is unreachable).
-    pub fn compute(&mut self, costmap: &Costmap, robot: usize, viewpoints: &[Option<usize>]) {
-        let g = *costmap.geometry();
-        let factor = costmap.padded_factors();
-        let pw = g.width + 2;
+    /// see [`viewpoint`]; `None`: the region has no passable cell near it, and is unreachable),
+    /// over the costmap's coarse copy ([`CoarseGrid`]): a tour's order needs distances to
+    /// a block, not to a cell, and a block of 3 x 3 cells is a ninth of the work.
+    /// `coarse` must be the copy of the costmap the indices are on, as rebuilt last.
+    pub fn compute(&mut self, coarse: &CoarseGrid, robot: usize, viewpoints: &[Option<usize>]) {
+        let factor = coarse.factors();
         self.nodes = viewpoints.len() + 1;
         self.cost_m.clear();
         self.cost_m.resize(factor.len(), f32::INFINITY);
@@ -59,10 +61,10 @@ impl RegionDistances {
         let mut edges: Vec<(u32, u32, f32)> = Vec::new();
         let sources = std::iter::once(Some(robot)).chain(viewpoints.iter().copied());
         for (node, cell) in sources.enumerate() {
-            let Some(i) = cell.filter(|&i| i < g.len()) else {
+            let Some(p) = cell.and_then(|i| coarse.index_of(i)) else {
                 continue;
             };
-            let (p, node) = (padded_index(i, g.width), node as u32);
+            let node = node as u32;
             if !factor[p].is_finite() {
                 continue;
             }
@@ -70,32 +72,13 @@ impl RegionDistances {
                 NO_OWNER => {
                     self.cost_m[p] = 0.0;
                     self.owner[p] = node;
-                    heap.push(Reverse((0, p as u32)));
+                    heap.push(Reverse(queue_key(0.0, p)));
                 }
-                // Two viewpoints on one cell: the first keeps it, the second is joined to it.
+                // Two viewpoints in one block: the first keeps it, the second is joined to it.
                 first => edges.push((first.min(node), first.max(node), 0.0)),
             }
         }
-        let step = Steps {
-            straight: 0.5 * g.resolution_m,
-            diagonal: 0.5 * std::f64::consts::SQRT_2 * g.resolution_m,
-            tight: costmap.params().tight_factor,
-        };
-        while let Some(Reverse((bits, p))) = heap.pop() {
-            let (cost, i) = (f32::from_bits(bits), p as usize);
-            if cost > self.cost_m[i] {
-                continue;
-            }
-            let me = self.owner[i];
-            for (j, length) in passable_neighbours(factor, i, pw) {
-                let next = cost + step.cost(length, factor[i], factor[j]);
-                if next < self.cost_m[j] {
-                    self.cost_m[j] = next;
-                    self.owner[j] = me;
-                    heap.push(Reverse((next.to_bits(), j as u32)));
-                }
-            }
-        }
+        coarse.expand(&mut heap, &mut self.cost_m, Some(&mut self.owner));
         self.heap = heap;
         // Where two territories meet, with every cost final: the cheapest crossing per pair.
         for i in 0..factor.len() {
@@ -103,11 +86,10 @@ impl RegionDistances {
             if me == NO_OWNER {
                 continue;
             }
-            for (j, length) in passable_neighbours(factor, i, pw) {
+            for (j, diagonal) in coarse.neighbours(i) {
                 let other = self.owner[j];
                 if other != me && other != NO_OWNER {
-                    let d =
-                        self.cost_m[i] + step.cost(length, factor[i], factor[j]) + self.cost_m[j];
+                    let d = self.cost_m[i] + coarse.step_cost(diagonal, i, j) + self.cost_m[j];
                     edges.push((me.min(other), me.max(other), d));
                 }
             }
@@ -147,53 +129,6 @@ impl RegionDistances {
             }
         }
     }
-}
-
-/// What a step costs: its length times the mean of its two cells' factors, the cell left
-/// counting at most `tight` (as the travel map counts it).
-struct Steps {
-    straight: f64,
-    diagonal: f64,
-    tight: f64,
-}
-
-impl Steps {
-    #[inline]
-    fn cost(&self, diagonal: bool, from: f32, to: f32) -> f32 {
-        let half_length = if diagonal {
-            self.diagonal
-        } else {
-            self.straight
-        };
-        (half_length * (f64::from(from).min(self.tight) + f64::from(to))) as f32
-    }
-}
-
-/// The passable 8-neighbours of padded index `i` (grid cells are never on the padding ring, so
-/// all of them are in the slice), and whether the step is diagonal; a diagonal step needs
-/// both cells beside it passable: no cutting corners.
-#[inline]
-fn passable_neighbours(
-    factor: &[f32],
-    i: usize,
-    pw: usize,
-) -> impl Iterator<Item = (usize, bool)> + '_ {
-    let (e, w, n, s) = (i + 1, i - 1, i + pw, i - pw);
-    let ok = |j: usize| factor[j].is_finite();
-    let (oe, ow, on, os) = (ok(e), ok(w), ok(n), ok(s));
-    [
-        (e, false, oe),
-        (w, false, ow),
-        (n, false, on),
-        (s, false, os),
-        (n + 1, true, oe && on && ok(n + 1)),
-        (n - 1, true, ow && on && ok(n - 1)),
-        (s + 1, true, oe && os && ok(s + 1)),
-        (s - 1, true, ow && os && ok(s - 1)),
-    ]
-    .into_iter()
-    .filter(|&(_, _, passable)| passable)
-    .map(|(j, diagonal, _)| (j, diagonal))
 }
 
 /// The cell a region is reached at: its passable cell nearest its centroid, or, when it has
@@ -261,6 +196,12 @@ mod tests {
         Costmap::build(&grid, CostmapParams::for_robot(0.2))
     }
 
+    fn coarse(costmap: &Costmap) -> CoarseGrid {
+        let mut coarse = CoarseGrid::default();
+        coarse.rebuild(costmap);
+        coarse
+    }
+
     fn cell(costmap: &Costmap, x: f64, y: f64) -> usize {
         let g = costmap.geometry();
         g.index(g.cell_of(nalgebra::Point2::new(x, y)))
@@ -276,7 +217,7 @@ mod tests {
         let left = cell(&cm, g.origin_m()[0] + 0.6, top);
         let right = cell(&cm, g.origin_m()[0] + 2.6, top);
         let mut d = RegionDistances::default();
-        d.compute(&cm, left, &[Some(right)]);
+        d.compute(&coarse(&cm), left, &[Some(right)]);
         let around = d.between(0, 1);
         // Straight line 2 m; around the wall about 11 m, weighted by the cost factors of a 1 m
         // wide arm.
@@ -305,7 +246,7 @@ mod tests {
         let near = cell(&cm, o[0] + 1.6, o[1] + 1.0);
         let sealed = cell(&cm, o[0] + 5.0, o[1] + 1.0);
         let mut d = RegionDistances::default();
-        d.compute(&cm, robot, &[Some(near), Some(sealed), None]);
+        d.compute(&coarse(&cm), robot, &[Some(near), Some(sealed), None]);
         assert!((d.between(0, 1) - 1.0).abs() < 0.3, "{}", d.between(0, 1));
         assert!(d.between(0, 2).is_infinite());
         assert!(d.between(1, 2).is_infinite());

@@ -22,6 +22,10 @@ pub struct TravelMap {
     /// padded layout of [`Costmap::padded_factors`], as are the parents.
     cost_m: Vec<f32>,
     parent: Vec<u32>,
+    /// Every cell this cheap or cheaper has its final cost, and the others are unreached;
+    /// infinite after a whole pass (see [`TravelMap::recompute_within`] and
+    /// [`TravelMap::recompute_to`]).
+    complete_to_m: f32,
     /// The queues' memory, kept for the next computation.
     buckets: BucketQueue,
     heap: BinaryHeap<Reverse<u64>>,
@@ -57,6 +61,7 @@ impl TravelMap {
             start: None,
             cost_m: Vec::new(),
             parent: Vec::new(),
+            complete_to_m: f32::INFINITY,
             buckets: BucketQueue::default(),
             heap: BinaryHeap::new(),
         }
@@ -64,18 +69,42 @@ impl TravelMap {
 
     /// [`TravelMap::compute`] into this map's buffers.
     pub fn recompute(&mut self, costmap: &Costmap, start: Point2<f64>) {
-        self.compute_into(costmap, start, None);
+        self.compute_into(costmap, start, None, f32::INFINITY);
+    }
+
+    /// [`TravelMap::recompute`], but only as far as `limit_m`: the cells that cost at most
+    /// that have the whole map's costs and paths, the others are unreached (see
+    /// [`TravelMap::is_complete`]). A decision that looks near first needs nothing more.
+    pub fn recompute_within(&mut self, costmap: &Costmap, start: Point2<f64>, limit_m: f32) {
+        self.compute_into(costmap, start, None, limit_m);
+    }
+
+    /// Whether the last pass reached everything reachable: an unreached cell is unreachable.
+    pub fn is_complete(&self) -> bool {
+        self.complete_to_m == f32::INFINITY
+    }
+
+    /// How far the last pass's costs are complete (see [`TravelMap::recompute_within`]).
+    pub fn complete_to_m(&self) -> f32 {
+        self.complete_to_m
     }
 
     /// [`TravelMap::recompute`], but only as far as `goal`: its cost and [`TravelMap::path_to`]
     /// it are those of the whole map (every cell on the way is settled before it), other cells
     /// may be unreached. A replan needs nothing more.
     pub fn recompute_to(&mut self, costmap: &Costmap, start: Point2<f64>, goal: Point2<f64>) {
-        self.compute_into(costmap, start, Some(goal));
+        self.compute_into(costmap, start, Some(goal), f32::INFINITY);
     }
 
-    fn compute_into(&mut self, costmap: &Costmap, start: Point2<f64>, goal: Option<Point2<f64>>) {
+    fn compute_into(
+        &mut self,
+        costmap: &Costmap,
+        start: Point2<f64>,
+        goal: Option<Point2<f64>>,
+        limit_m: f32,
+    ) {
         self.geometry = *costmap.geometry();
+        self.complete_to_m = f32::INFINITY;
         self.start = self.padded_index_of(start);
         let goal = goal.and_then(|g| self.padded_index_of(g));
         let Some(s) = self.start else {
@@ -94,6 +123,7 @@ impl TravelMap {
             diagonal: std::f64::consts::SQRT_2 * res * 0.5,
             start: s,
             goal,
+            limit_m,
         };
         // Bounds on a step's cost; the start cell's own factor counts at most `tight`.
         let (least, most) = costmap.factor_range();
@@ -105,21 +135,40 @@ impl TravelMap {
             .start(f64::from(min_step), f64::from(max_step), s as u32)
         {
             let mut queue = Buckets(&mut self.buckets);
-            if expand(&space, &mut queue, &mut self.cost_m, &mut self.parent, true) {
-                return;
+            match expand(&space, &mut queue, &mut self.cost_m, &mut self.parent, true) {
+                Expanded::Refused => self.reset(space.factor.len()),
+                done => return self.finish(done),
             }
-            self.reset(space.factor.len());
         }
         let mut queue = Heap(&mut self.heap);
         queue.0.clear();
         queue.0.push(Reverse(key(0.0, s)));
-        expand(
+        let done = expand(
             &space,
             &mut queue,
             &mut self.cost_m,
             &mut self.parent,
             false,
         );
+        self.finish(done);
+    }
+
+    /// Records how far a pass settled the costs: a cell that cost more has a tentative cost,
+    /// which no lookup reads.
+    fn finish(&mut self, done: Expanded) {
+        if let Expanded::Settled(cost) = done {
+            self.complete_to_m = cost;
+        }
+    }
+
+    /// `cost` if it is final, else infinite.
+    #[inline]
+    fn settled(&self, cost: f32) -> f32 {
+        if cost <= self.complete_to_m {
+            cost
+        } else {
+            f32::INFINITY
+        }
     }
 
     fn reset(&mut self, len: usize) {
@@ -151,14 +200,22 @@ impl TravelMap {
 
     /// Travel cost in metres to the cell containing `point`, if reachable.
     pub fn cost_to(&self, point: Point2<f64>) -> Option<f64> {
-        let c = self.cost_m[self.padded_index_of(point)?];
+        let c = self.settled(self.cost_m[self.padded_index_of(point)?]);
         c.is_finite().then_some(c as f64)
     }
 
     /// Travel cost in metres to the cell of dense index `index`; infinite when unreachable.
     #[inline]
     pub fn cost_at(&self, index: usize) -> f32 {
-        self.cost_m[padded_index(index, self.geometry.width)]
+        self.settled(self.cost_m[padded_index(index, self.geometry.width)])
+    }
+
+    /// The costs of the grid's row `y`, west to east, infinite where not reached.
+    pub fn row_costs(&self, y: usize) -> impl Iterator<Item = f32> + '_ {
+        let w = self.geometry.width;
+        let start = (y + 1) * (w + 2) + 1;
+        let row = self.cost_m.get(start..start + w).unwrap_or(&[]);
+        row.iter().map(|&c| self.settled(c))
     }
 
     /// The share of the cells the costmap lets the robot stand on that this pass reached
@@ -187,7 +244,7 @@ impl TravelMap {
     pub fn path_to(&self, goal: Point2<f64>) -> Option<Vec<Cell>> {
         let start = self.start?;
         let mut i = self.padded_index_of(goal)?;
-        if !self.cost_m[i].is_finite() {
+        if !self.settled(self.cost_m[i]).is_finite() {
             return None;
         }
         let mut cells = vec![self.cell_at_padded(i)];
@@ -214,6 +271,22 @@ struct Space<'a> {
     start: usize,
     /// Stop once this cell is settled.
     goal: Option<usize>,
+    /// Stop once every cell this cheap is settled.
+    limit_m: f32,
+}
+
+/// How a pass ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Expanded {
+    /// Every reachable cell is settled.
+    Done,
+    /// Every cell up to this cost is settled, the others may not be: the goal was, or a pop
+    /// went past the limit. With either queue, a pop comes after every cell cheaper than it
+    /// (a bucket's cells all have their final costs), and a cell as cheap as the goal has
+    /// all of its way there settled.
+    Settled(f32),
+    /// The queue refused an entry; the maps are half done.
+    Refused,
 }
 
 /// Dijkstra's queue: pops the cell to expand next, as (cost, padded index).
@@ -269,8 +342,8 @@ impl Queue for Buckets<'_> {
     }
 }
 
-/// Dijkstra from `space.start` (already in `queue` at cost 0), until the queue is empty or
-/// `space.goal` is settled. False, leaving the maps half done, if the queue refused an entry.
+/// Dijkstra from `space.start` (already in `queue` at cost 0), until the queue is empty,
+/// `space.goal` is settled or a pop costs more than `space.limit_m`.
 ///
 /// The result must not depend on the queue. The costs do not: each is the cheapest over all
 /// paths, float rounding included (rounded addition is monotone). A parent does: of the
@@ -285,7 +358,7 @@ fn expand<Q: Queue>(
     cost_m: &mut [f32],
     parent: &mut [u32],
     ties: bool,
-) -> bool {
+) -> Expanded {
     let factor = space.factor;
     let pw = space.stride;
     let (straight, diagonal) = (space.straight, space.diagonal);
@@ -298,7 +371,10 @@ fn expand<Q: Queue>(
             continue;
         }
         if space.goal == Some(i) && cost < queue.settles_below() {
-            return true;
+            return Expanded::Settled(cost);
+        }
+        if cost > space.limit_m {
+            return Expanded::Settled(space.limit_m);
         }
         let here = f64::from(factor[i]).min(space.tight);
         // Grid cells are never on the padding ring, so all 8 neighbours are in the slice.
@@ -357,11 +433,11 @@ fn expand<Q: Queue>(
             cost_m[j] = costs[k];
             parent[j] = i as u32;
             if !queue.push(costs[k], j) {
-                return false;
+                return Expanded::Refused;
             }
         }
     }
-    true
+    Expanded::Done
 }
 
 #[cfg(test)]
@@ -408,6 +484,73 @@ mod tests {
         assert!(
             (TravelMap::compute(&cm, Point2::new(1.5, 1.5)).reached_share(&cm) - 1.0).abs() < 1e-9
         );
+    }
+
+    /// A maze of 1 m cells: rooms and walls enough that costs and paths have many ties.
+    fn maze() -> Costmap {
+        costmap(&[
+            "..........#.........",
+            ".######.#.#.######..",
+            ".#......#...#.......",
+            ".#.######.###.####.#",
+            "...#......#......#..",
+            "##.#.####.#.####.#..",
+            "...#....#...#....#..",
+            ".#####..#####..####.",
+            "....................",
+        ])
+    }
+
+    #[test]
+    fn a_pass_within_a_limit_has_the_whole_maps_costs_and_paths_up_to_it_and_none_past_it() {
+        let cm = maze();
+        let start = Point2::new(0.5, 0.5);
+        let whole = TravelMap::compute(&cm, start);
+        assert!(whole.is_complete());
+        let g = *cm.geometry();
+        for limit in [0.0f32, 3.0, 7.5, 12.0, 1e6] {
+            let mut near = TravelMap::new();
+            near.recompute_within(&cm, start, limit);
+            assert_eq!(near.is_complete(), limit > 100.0);
+            let (mut inside, mut outside) = (0, 0);
+            for i in 0..g.len() {
+                let all = whole.cost_at(i);
+                if all <= limit {
+                    inside += 1;
+                    assert_eq!(near.cost_at(i), all, "cell {i}, limit {limit}");
+                    let p = g.center_of(g.cell_at(i));
+                    assert_eq!(near.path_to(p), whole.path_to(p), "cell {i}");
+                } else {
+                    outside += usize::from(all.is_finite());
+                    assert!(near.cost_at(i).is_infinite(), "cell {i}, limit {limit}");
+                    assert_eq!(near.path_to(g.center_of(g.cell_at(i))), None);
+                }
+            }
+            assert!(inside > 0);
+            assert!(
+                limit > 100.0 || outside > 0,
+                "the maze is longer than {limit} m"
+            );
+        }
+    }
+
+    #[test]
+    fn a_pass_to_a_goal_reads_no_cost_it_did_not_settle() {
+        let cm = maze();
+        let (start, goal) = (Point2::new(0.5, 0.5), Point2::new(2.5, 4.5));
+        let whole = TravelMap::compute(&cm, start);
+        let mut to_goal = TravelMap::new();
+        to_goal.recompute_to(&cm, start, goal);
+        let d = to_goal.cost_to(goal).expect("reachable");
+        assert_eq!(Some(d), whole.cost_to(goal));
+        assert_eq!(to_goal.path_to(goal), whole.path_to(goal));
+        assert!(!to_goal.is_complete());
+        let g = *cm.geometry();
+        for i in 0..g.len() {
+            let c = to_goal.cost_at(i);
+            assert!(c.is_infinite() || c == whole.cost_at(i), "cell {i}");
+            assert!(c.is_infinite() || f64::from(c) <= d);
+        }
     }
 
     #[test]

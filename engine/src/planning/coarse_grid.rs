@@ -1,0 +1,317 @@
+//! A coarse copy of the costmap, for distances that need not be exact to the cell: the
+//! global tour's distances between regions (`region_distances`). A block of `b x b` cells is
+//! passable when any of its cells is, at the cheapest factor among them, and two side by side
+//! blocks are linked when a passable cell of one touches a passable cell of the other across
+//! their border. A diagonal step needs all four links around it, as a fine diagonal needs
+//! both cells beside it.
+//!
+//! The block is small enough that the passable cells inside one cannot lie on both sides of
+//! a wall: the costmap keeps passable cells at least its smallest clearance from any
+//! occupied cell, so two on either side of a wall one cell thick are farther apart than a
+//! block's diagonal. So a block is one place, and the coarse graph does not pass through walls.
+//!
+//! Costs over it are optimistic: a block counts its cheapest cell, where a path through it
+//! cannot always keep to the cheapest cells (a door's middle, a wall's far side). Through
+//! doors and along walls they come out about a tenth below the exact map's
+//! (`travel_costs` tests).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::planning::costmap::Costmap;
+
+const EAST: u8 = 1;
+const NORTH: u8 = 2;
+
+/// Blocks wider than this many cells would blur rooms into their neighbours.
+const MAX_BLOCK_CELLS: usize = 8;
+
+#[derive(Debug, Clone, Default)]
+pub struct CoarseGrid {
+    /// Cells per block side.
+    block: usize,
+    /// What a step between blocks costs: half its length, straight and diagonal, and the
+    /// most a block left counts (the travel map's rule, so the two agree).
+    half_straight_m: f64,
+    half_diagonal_m: f64,
+    tight_factor: f64,
+    /// The fine grid's width and cell count, to map its dense indices.
+    fine_width: usize,
+    fine_len: usize,
+    /// Blocks across, without the padding ring.
+    width: usize,
+    /// Cheapest cost factor per block, infinite when none of its cells is passable; with a
+    /// ring of blocked blocks around, as the costmap's factors have.
+    factor: Vec<f32>,
+    /// Per block, [`EAST`] and [`NORTH`]: linked to the block on that side.
+    links: Vec<u8>,
+}
+
+/// A queue entry for [`CoarseGrid::expand`]: the cost's bits above the block index. Costs
+/// are finite and not negative, so their bits order as the costs do: one integer compare.
+#[inline]
+pub fn queue_key(cost: f32, block: usize) -> u64 {
+    (u64::from(cost.to_bits()) << 32) | block as u64
+}
+
+/// Cells per block side for `costmap`: the largest whose diagonal between cell centres is
+/// shorter than two smallest clearances less a cell (the narrowest a wall can separate two
+/// passable cells), at least one.
+pub fn block_cells(costmap: &Costmap) -> usize {
+    let p = costmap.params();
+    let res = costmap.geometry().resolution_m;
+    let clearance = p.trodden_radius_m.min(p.squeeze_radius_m);
+    let apart = 2.0 * clearance - res;
+    if !(res > 0.0 && apart > 0.0) {
+        return 1;
+    }
+    // (b - 1) * res * sqrt(2) < apart.
+    let b = (apart / (res * std::f64::consts::SQRT_2)).ceil() as usize;
+    b.clamp(1, MAX_BLOCK_CELLS)
+}
+
+impl CoarseGrid {
+    /// Recomputes from `costmap`, reusing the buffers.
+    pub fn rebuild(&mut self, costmap: &Costmap) {
+        let g = *costmap.geometry();
+        let b = block_cells(costmap);
+        let (cw, ch) = (g.width.div_ceil(b), g.height.div_ceil(b));
+        self.block = b;
+        let block_m = b as f64 * g.resolution_m;
+        self.half_straight_m = 0.5 * block_m;
+        self.half_diagonal_m = 0.5 * std::f64::consts::SQRT_2 * block_m;
+        self.tight_factor = costmap.params().tight_factor;
+        self.fine_width = g.width;
+        self.fine_len = g.len();
+        self.width = cw;
+        let len = (cw + 2) * (ch + 2);
+        self.factor.clear();
+        self.factor.resize(len, f32::INFINITY);
+        self.links.clear();
+        self.links.resize(len, 0);
+        let fine = costmap.padded_factors();
+        let (pw, s) = (g.width + 2, cw + 2);
+        for y in 0..g.height {
+            let row = (y + 1) * pw + 1;
+            let coarse_row = (y / b + 1) * s + 1;
+            let north_edge = y % b == b - 1;
+            for bx in 0..cw {
+                let c = coarse_row + bx;
+                let (x0, x1) = (bx * b, ((bx + 1) * b).min(g.width));
+                let mut least = self.factor[c];
+                let mut north = false;
+                for x in x0..x1 {
+                    let f = fine[row + x];
+                    if f.is_finite() {
+                        least = least.min(f);
+                        // The cell above is on the padding ring past the last row: blocked.
+                        north |= north_edge && fine[row + pw + x].is_finite();
+                    }
+                }
+                self.factor[c] = least;
+                // The block's last cell and the next block's first (the padding ring past
+                // the last column: blocked).
+                let east = fine[row + x1 - 1].is_finite() && fine[row + x1].is_finite();
+                self.links[c] |= (u8::from(east) * EAST) | (u8::from(north) * NORTH);
+            }
+        }
+    }
+
+    /// What a step from block `from` to its neighbour `to` costs: its length times the mean
+    /// of their factors, the block left counting at most the tight factor (as the travel
+    /// map counts a cell).
+    #[inline]
+    pub fn step_cost(&self, diagonal: bool, from: usize, to: usize) -> f32 {
+        let half_length = if diagonal {
+            self.half_diagonal_m
+        } else {
+            self.half_straight_m
+        };
+        let (a, b) = (self.factor[from], self.factor[to]);
+        (half_length * (f64::from(a).min(self.tight_factor) + f64::from(b))) as f32
+    }
+
+    /// Dijkstra over the blocks from the entries in `heap` (made with [`queue_key`], their
+    /// costs already in `cost_m`) until it is empty. With `owner`, each block reached takes
+    /// the owner of the block it was reached from.
+    pub fn expand(
+        &self,
+        heap: &mut BinaryHeap<Reverse<u64>>,
+        cost_m: &mut [f32],
+        mut owner: Option<&mut [u32]>,
+    ) {
+        while let Some(Reverse(key)) = heap.pop() {
+            let (cost, i) = (f32::from_bits((key >> 32) as u32), key as u32 as usize);
+            if cost > cost_m[i] {
+                continue;
+            }
+            for (j, diagonal) in self.neighbours(i) {
+                let next = cost + self.step_cost(diagonal, i, j);
+                if next < cost_m[j] {
+                    cost_m[j] = next;
+                    if let Some(owner) = owner.as_deref_mut() {
+                        owner[j] = owner[i];
+                    }
+                    heap.push(Reverse(queue_key(next, j)));
+                }
+            }
+        }
+    }
+
+    /// Number of blocks, padding included: the length of per-block arrays.
+    pub fn len(&self) -> usize {
+        self.factor.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.factor.is_empty()
+    }
+
+    /// Cheapest cost factor per block, padded (see [`CoarseGrid::index_of`]).
+    pub fn factors(&self) -> &[f32] {
+        &self.factor
+    }
+
+    /// Cells per block side.
+    pub fn block_cells(&self) -> usize {
+        self.block
+    }
+
+    /// The padded index of the first block of the fine grid's row `y`.
+    pub fn block_row_start(&self, y: usize) -> usize {
+        (y / self.block + 1) * (self.width + 2) + 1
+    }
+
+    /// The padded block index of the fine grid's dense index `fine`; `None` outside it.
+    pub fn index_of(&self, fine: usize) -> Option<usize> {
+        if fine >= self.fine_len {
+            return None;
+        }
+        let (x, y) = (fine % self.fine_width, fine / self.fine_width);
+        Some((y / self.block + 1) * (self.width + 2) + x / self.block + 1)
+    }
+
+    /// The blocks linked to block `i`, and whether the step is diagonal.
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, bool)> + '_ {
+        let s = self.width + 2;
+        // Blocks on the padding ring have no links and none links to them, so every index
+        // below that a link vouches for is in the slice; the rest is never read.
+        let linked = |j: usize, bit: u8| self.links.get(j).is_some_and(|l| l & bit != 0);
+        let (e, n) = (linked(i, EAST), linked(i, NORTH));
+        let (w, so) = (
+            linked(i.wrapping_sub(1), EAST),
+            linked(i.wrapping_sub(s), NORTH),
+        );
+        let (east, west) = (i.wrapping_add(1), i.wrapping_sub(1));
+        let (north, south) = (i.wrapping_add(s), i.wrapping_sub(s));
+        [
+            (east, false, e),
+            (west, false, w),
+            (north, false, n),
+            (south, false, so),
+            (
+                north.wrapping_add(1),
+                true,
+                e && n && linked(east, NORTH) && linked(north, EAST),
+            ),
+            (
+                north.wrapping_sub(1),
+                true,
+                w && n && linked(west, NORTH) && linked(north.wrapping_sub(1), EAST),
+            ),
+            (
+                south.wrapping_add(1),
+                true,
+                e && so && linked(south, EAST) && linked(south.wrapping_add(1), NORTH),
+            ),
+            (
+                south.wrapping_sub(1),
+                true,
+                w && so
+                    && linked(south.wrapping_sub(1), EAST)
+                    && linked(south.wrapping_sub(1), NORTH),
+            ),
+        ]
+        .into_iter()
+        .filter(|&(_, _, linked)| linked)
+        .map(|(j, diagonal, _)| (j, diagonal))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::costmap::{padded_index, CostmapParams};
+    use crate::testgrid::TestGrid;
+
+    fn costmap(rows: &[&str]) -> Costmap {
+        let grid = TestGrid::from_ascii(0.05, rows).to_occupancy();
+        Costmap::build(&grid, CostmapParams::for_robot(0.25))
+    }
+
+    #[test]
+    fn a_block_is_narrower_than_what_a_wall_keeps_apart() {
+        let cm = costmap(&["...", "...", "..."]);
+        // Robot 0.25 m: passable cells keep 0.125 m from walls; two across a wall one cell
+        // (0.05 m) thick are at least 0.2 m apart, and a 3-cell block's diagonal is 0.14 m.
+        assert_eq!(block_cells(&cm), 3);
+    }
+
+    #[test]
+    fn blocks_either_side_of_a_thin_wall_are_not_linked_even_where_the_robot_went_close() {
+        // The wall at every offset against the blocks' borders.
+        for shift in 0..MAX_BLOCK_CELLS {
+            let (left_cells, right_cells) = (19 + shift, 19);
+            let mut rows = vec!["#".repeat(left_cells + right_cells + 3)];
+            for _ in 0..30 {
+                rows.push(format!(
+                    "#{}#{}#",
+                    ".".repeat(left_cells),
+                    ".".repeat(right_cells)
+                ));
+            }
+            rows.push(rows[0].clone());
+            let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+            let mut grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+            let o = grid.geometry().origin_m();
+            let p = |x: f64, y: f64| nalgebra::Point2::new(o[0] + x, o[1] + y);
+            // The wall's cells are centred at `wall` m; the robot went along it on both sides
+            // 0.15 m off, so those cells are passable (trodden) and 0.3 m apart; its path
+            // there joins the middle of each room.
+            let wall = 0.05 * (left_cells as f64 + 1.5);
+            for x in [wall - 0.25, wall - 0.15, wall + 0.15, wall + 0.25] {
+                for k in 0..=20 {
+                    grid.tread(p(x, 0.3 + 0.05 * f64::from(k)));
+                }
+            }
+            let cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+            let g = *cm.geometry();
+            let fine = |x: f64, y: f64| g.index(g.cell_of(p(x, y))).expect("inside");
+            let passable = |i: usize| cm.padded_factors()[padded_index(i, g.width)].is_finite();
+            assert!(passable(fine(wall - 0.15, 0.8)) && passable(fine(wall + 0.15, 0.8)));
+            let mut coarse = CoarseGrid::default();
+            coarse.rebuild(&cm);
+            let at = |x: f64, y: f64| coarse.index_of(fine(x, y)).expect("inside");
+            // Flood from the left room: all of it is reached, the right room never.
+            let (left, right) = (at(0.5, 0.8), at(wall + 0.5, 0.8));
+            assert!(coarse.factors()[left].is_finite() && coarse.factors()[right].is_finite());
+            let mut seen = vec![false; coarse.factors().len()];
+            let mut stack = vec![left];
+            seen[left] = true;
+            while let Some(i) = stack.pop() {
+                for (j, _) in coarse.neighbours(i) {
+                    if !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            assert!(
+                seen[at(wall - 0.15, 0.8)] && seen[at(0.5, 1.2)],
+                "shift {shift}"
+            );
+            assert!(!seen[right] && !seen[at(wall + 0.15, 0.8)], "shift {shift}");
+        }
+    }
+}
