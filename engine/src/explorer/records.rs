@@ -64,8 +64,8 @@ pub struct EngineStats {
     /// Times a safety stop held the robot where it had passed before, and the trodden marks
     /// ahead of it were forgotten (map/trodden.rs).
     pub trodden_forgotten: u64,
-    /// Tour decisions whose goal, scored on the coarse travel costs, had no exact path: the
-    /// whole travel map was searched and the choice made again (explorer/touring.rs).
+    /// Tour decisions made again on the whole exact travel map: the goal chosen on the
+    /// coarse travel costs had no exact path, or nothing was chosen (explorer/touring.rs).
     pub coarse_misses: u64,
     pub sweeps: u64,
     /// Frames with non-finite values or poses beyond `MAX_POSE_COORD_M`, and scans the map

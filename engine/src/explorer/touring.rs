@@ -68,8 +68,8 @@ impl Engine {
             return decided;
         }
         // The goal chosen on the coarse costs has no exact path (the coarse copy joined what
-        // the costmap does not): decide again on the whole exact travel map, where every
-        // sample's cost is exact. Rare; it costs one more decision.
+        // the costmap does not), or nothing was chosen: decide again on the whole exact
+        // travel map, where every sample's cost is exact. It costs one more decision.
         self.record.stats.coarse_misses += 1;
         if !self.scratch.travel.is_complete() {
             self.scratch
@@ -81,7 +81,8 @@ impl Engine {
     }
 
     /// One pass of the tour's choice on the travel costs as they are; `None` when its goal,
-    /// scored on a coarse cost, turned out to have no exact path.
+    /// scored on a coarse cost, turned out to have no exact path, or when it found nothing
+    /// before the exact map was complete.
     fn choose_on_tour(
         &mut self,
         pose: &Pose2,
@@ -197,12 +198,13 @@ impl Engine {
             .compute(&global.coarse, &self.scratch.travel);
     }
 
-    /// Whether the travel map has an exact path to `chosen` (or nothing was chosen): a goal
-    /// beyond the exact map's reach was scored on its coarse cost, and the map is searched
-    /// as far as it.
+    /// Whether the choice stands on the exact travel map: a goal beyond the exact map's
+    /// reach was scored on its coarse cost, and the map is searched as far as it; that
+    /// nothing is worth going to, only the whole exact map may say (the coarse copy may have
+    /// missed a way, and the mission would end).
     fn has_exact_path(&mut self, pose: &Pose2, chosen: Option<&Candidate>) -> bool {
         let Some(goal) = chosen.map(|c| c.pose.position()) else {
-            return true;
+            return self.scratch.travel.is_complete();
         };
         let (costmap, travel) = (&self.scratch.costmap, &mut self.scratch.travel);
         if travel.cost_to(goal).is_none() && !travel.is_complete() {

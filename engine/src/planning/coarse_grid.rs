@@ -45,6 +45,29 @@ pub struct CoarseGrid {
     factor: Vec<f32>,
     /// Per block, [`EAST`] and [`NORTH`]: linked to the block on that side.
     links: Vec<u8>,
+    /// Per block, its passable cells: bit `row * block + column`.
+    masks: Vec<u64>,
+}
+
+/// Whether the cells of `mask` (a `b x b` block, bit `row * b + column`) are 4-connected
+/// among themselves. (A fine diagonal step needs both cells beside it passable, so
+/// 8-connected passable cells are 4-connected too.)
+fn connected_within(mask: u64, b: usize) -> bool {
+    let column = |k: usize| (0..b).fold(0u64, |m, row| m | (1 << (row * b + k)));
+    let (not_first, not_last) = (!column(0), !column(b - 1));
+    let mut reached = mask & mask.wrapping_neg();
+    loop {
+        let grown = (reached
+            | ((reached << 1) & not_first)
+            | ((reached >> 1) & not_last)
+            | (reached << b)
+            | (reached >> b))
+            & mask;
+        if grown == reached {
+            return reached == mask;
+        }
+        reached = grown;
+    }
 }
 
 /// A queue entry for [`CoarseGrid::expand`]: the cost's bits above the block index. Costs
@@ -89,31 +112,59 @@ impl CoarseGrid {
         self.factor.resize(len, f32::INFINITY);
         self.links.clear();
         self.links.resize(len, 0);
+        self.masks.clear();
+        self.masks.resize(len, 0);
         let fine = costmap.padded_factors();
         let (pw, s) = (g.width + 2, cw + 2);
         for y in 0..g.height {
             let row = (y + 1) * pw + 1;
             let coarse_row = (y / b + 1) * s + 1;
             let north_edge = y % b == b - 1;
+            let row_bit = (y % b) * b;
             for bx in 0..cw {
                 let c = coarse_row + bx;
                 let (x0, x1) = (bx * b, ((bx + 1) * b).min(g.width));
                 let mut least = self.factor[c];
                 let mut north = false;
+                let mut mask = 0u64;
                 for x in x0..x1 {
                     let f = fine[row + x];
                     if f.is_finite() {
                         least = least.min(f);
+                        mask |= 1 << (row_bit + x - x0);
                         // The cell above is on the padding ring past the last row: blocked.
                         north |= north_edge && fine[row + pw + x].is_finite();
                     }
                 }
                 self.factor[c] = least;
+                self.masks[c] |= mask;
                 // The block's last cell and the next block's first (the padding ring past
                 // the last column: blocked).
                 let east = fine[row + x1 - 1].is_finite() && fine[row + x1].is_finite();
                 self.links[c] |= (u8::from(east) * EAST) | (u8::from(north) * NORTH);
             }
+        }
+        self.drop_split_blocks();
+    }
+
+    /// A block whose passable cells fall apart inside it is not one place: a line of
+    /// unknown cells across a corridor (a gap between scans) leaves free cells on both sides
+    /// that the travel map cannot cross, and such a block would join them. It is dropped,
+    /// with its links; what lies beyond is reached another way or, for the tour, by the exact
+    /// map (explorer/touring.rs confirms on it that nothing is left before it says so).
+    fn drop_split_blocks(&mut self) {
+        let (b, s) = (self.block, self.width + 2);
+        for c in 0..self.masks.len() {
+            let mask = self.masks[c];
+            if mask.count_ones() < 2 || connected_within(mask, b) {
+                continue;
+            }
+            self.factor[c] = f32::INFINITY;
+            self.links[c] = 0;
+            // Blocks on the ring are never split (they have no cells), so c - 1 and c - s
+            // are blocks.
+            self.links[c - 1] &= !EAST;
+            self.links[c - s] &= !NORTH;
         }
     }
 
@@ -242,6 +293,25 @@ impl CoarseGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_of_a_block_are_connected_only_through_its_own_cells() {
+        // 3 x 3, bit row * 3 + column.
+        let bits =
+            |cells: &[(usize, usize)]| cells.iter().fold(0u64, |m, &(r, c)| m | 1 << (r * 3 + c));
+        assert!(connected_within(bits(&[(0, 0), (0, 1), (1, 1), (2, 1)]), 3));
+        assert!(connected_within(0b111_111_111, 3));
+        // Split by a column of unknown cells.
+        assert!(!connected_within(
+            bits(&[(0, 0), (1, 0), (2, 0), (0, 2), (1, 2), (2, 2)]),
+            3
+        ));
+        // Diagonal only: not a step the travel map takes.
+        assert!(!connected_within(bits(&[(0, 0), (1, 1)]), 3));
+        // The end of one row is not beside the start of the next.
+        assert!(!connected_within(bits(&[(0, 2), (1, 0)]), 3));
+        assert!(!connected_within(bits(&[(1, 0), (0, 2)]), 3));
+    }
     use crate::planning::costmap::{padded_index, CostmapParams};
     use crate::testgrid::TestGrid;
 
@@ -312,6 +382,51 @@ mod tests {
                 "shift {shift}"
             );
             assert!(!seen[right] && !seen[at(wall + 0.15, 0.8)], "shift {shift}");
+        }
+    }
+
+    /// Regression (willow.json, tour): a line of unknown cells across a hall (a gap between
+    /// scans) left free cells on both sides in one block, the block joined them, and goals
+    /// beyond had no exact path.
+    #[test]
+    fn a_line_of_unknown_cells_across_a_hall_is_not_crossed() {
+        for shift in 0..MAX_BLOCK_CELLS {
+            let seam = 30 + shift;
+            let rows: Vec<String> = (0..40)
+                .map(|y| {
+                    (0..80)
+                        .map(|x| match (x, y) {
+                            (0 | 79, _) | (_, 0 | 39) => '#',
+                            (x, _) if x == seam => '?',
+                            _ => '.',
+                        })
+                        .collect()
+                })
+                .collect();
+            let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+            let cm = costmap(&refs);
+            let mut coarse = CoarseGrid::default();
+            coarse.rebuild(&cm);
+            let g = *cm.geometry();
+            let at = |x: usize| coarse.index_of(20 * g.width + x).expect("inside");
+            let (left, right) = (at(seam - 8), at(seam + 8));
+            assert!(coarse.factors()[left].is_finite() && coarse.factors()[right].is_finite());
+            let mut seen = vec![false; coarse.len()];
+            let mut stack = vec![left];
+            seen[left] = true;
+            while let Some(i) = stack.pop() {
+                for (j, _) in coarse.neighbours(i) {
+                    if !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            assert!(!seen[right], "seam at column {seam}");
+            assert!(
+                seen[at(seam - 3)] || seen[at(seam - 4)],
+                "seam at column {seam}"
+            );
         }
     }
 }
