@@ -47,6 +47,8 @@ pub struct CoarseGrid {
     links: Vec<u8>,
     /// Per block, its passable cells: bit `row * block + column`.
     masks: Vec<u64>,
+    /// Per block, the moves out of it (see [`CoarseGrid::neighbours`]), from the links.
+    moves: Vec<u8>,
 }
 
 /// Whether the cells of `mask` (a `b x b` block, bit `row * b + column`) are 4-connected
@@ -145,6 +147,15 @@ impl CoarseGrid {
             }
         }
         self.drop_split_blocks();
+        self.moves.clear();
+        self.moves.resize(len, 0);
+        for y in 1..=ch {
+            for c in y * s + 1..y * s + 1 + cw {
+                if self.factor[c].is_finite() {
+                    self.moves[c] = self.moves_from_links(c);
+                }
+            }
+        }
     }
 
     /// A block whose passable cells fall apart inside it is not one place: a line of
@@ -246,47 +257,53 @@ impl CoarseGrid {
     #[inline]
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, bool)> + '_ {
         let s = self.width + 2;
-        // Blocks on the padding ring have no links and none links to them, so every index
-        // below that a link vouches for is in the slice; the rest is never read.
-        let linked = |j: usize, bit: u8| self.links.get(j).is_some_and(|l| l & bit != 0);
+        let mut moves = self.moves.get(i).copied().unwrap_or(0);
+        std::iter::from_fn(move || {
+            if moves == 0 {
+                return None;
+            }
+            let k = moves.trailing_zeros() as usize;
+            moves &= moves - 1;
+            // A move is set only between blocks inside the padding ring.
+            let j = match k {
+                0 => i + 1,
+                1 => i - 1,
+                2 => i + s,
+                3 => i - s,
+                4 => i + s + 1,
+                5 => i + s - 1,
+                6 => i - s + 1,
+                _ => i - s - 1,
+            };
+            Some((j, k >= 4))
+        })
+    }
+
+    /// The moves out of block `i` as [`CoarseGrid::neighbours`] lists them (bit k: east,
+    /// west, north, south, then north-east, north-west, south-east, south-west), from the
+    /// links: a diagonal needs all four links around it.
+    fn moves_from_links(&self, i: usize) -> u8 {
+        let s = self.width + 2;
+        let l = &self.links;
+        // Only for blocks inside the padding ring: all eight neighbours are in the slice.
+        let linked = |j: usize, bit: u8| l[j] & bit != 0;
         let (e, n) = (linked(i, EAST), linked(i, NORTH));
-        let (w, so) = (
-            linked(i.wrapping_sub(1), EAST),
-            linked(i.wrapping_sub(s), NORTH),
-        );
-        let (east, west) = (i.wrapping_add(1), i.wrapping_sub(1));
-        let (north, south) = (i.wrapping_add(s), i.wrapping_sub(s));
-        [
-            (east, false, e),
-            (west, false, w),
-            (north, false, n),
-            (south, false, so),
-            (
-                north.wrapping_add(1),
-                true,
-                e && n && linked(east, NORTH) && linked(north, EAST),
-            ),
-            (
-                north.wrapping_sub(1),
-                true,
-                w && n && linked(west, NORTH) && linked(north.wrapping_sub(1), EAST),
-            ),
-            (
-                south.wrapping_add(1),
-                true,
-                e && so && linked(south, EAST) && linked(south.wrapping_add(1), NORTH),
-            ),
-            (
-                south.wrapping_sub(1),
-                true,
-                w && so
-                    && linked(south.wrapping_sub(1), EAST)
-                    && linked(south.wrapping_sub(1), NORTH),
-            ),
-        ]
-        .into_iter()
-        .filter(|&(_, _, linked)| linked)
-        .map(|(j, diagonal, _)| (j, diagonal))
+        let (w, so) = (linked(i - 1, EAST), linked(i - s, NORTH));
+        let (east, west, north, south) = (i + 1, i - 1, i + s, i - s);
+        let moves = [
+            e,
+            w,
+            n,
+            so,
+            e && n && linked(east, NORTH) && linked(north, EAST),
+            w && n && linked(west, NORTH) && linked(north - 1, EAST),
+            e && so && linked(south, EAST) && linked(south + 1, NORTH),
+            w && so && linked(south - 1, EAST) && linked(south - 1, NORTH),
+        ];
+        moves
+            .iter()
+            .enumerate()
+            .fold(0, |m, (k, &ok)| m | (u8::from(ok) << k))
     }
 }
 
