@@ -51,6 +51,32 @@ impl BucketQueue {
         true
     }
 
+    /// Empties the queue for steps of `min_step` to `max_step` from seeds of costs up to
+    /// `max_seed` (pushed with [`BucketQueue::seed`]). False, and the queue unusable, when no
+    /// bucket width fits.
+    pub fn start_seeded(&mut self, min_step: f64, max_step: f64, max_seed: f64) -> bool {
+        if !self.start(min_step, max_step + max_seed.max(0.0), 0) {
+            return false;
+        }
+        self.buckets[0].clear();
+        self.len = 0;
+        true
+    }
+
+    /// Adds a seed `index` at `cost` before the first pop; false (and nothing added) past the
+    /// ring.
+    pub fn seed(&mut self, cost: f32, index: u32) -> bool {
+        let bucket = (f64::from(cost) * self.inv_width) as u64;
+        let usable = cost.is_finite() && cost >= 0.0;
+        if !usable || bucket < self.current || bucket - self.current > self.mask {
+            return false;
+        }
+        self.buckets[(bucket & self.mask) as usize]
+            .push((u64::from(cost.to_bits()) << 32) | u64::from(index));
+        self.len += 1;
+        true
+    }
+
     /// Adds `index` at `cost`; false (and nothing added) when the cost falls in the current
     /// bucket or before it, or past the ring.
     #[inline]
@@ -121,5 +147,23 @@ mod tests {
         assert!(!q.start(1.0, f64::INFINITY, 0));
         assert!(!q.start(1e-9, 1.0, 0));
         assert!(!q.start(f64::NAN, 1.0, 0));
+    }
+
+    #[test]
+    fn seeds_go_in_at_any_cost_up_to_the_ring_and_pop_in_bucket_order() {
+        let mut q = BucketQueue::default();
+        assert!(q.start_seeded(1.0, 3.0, 10.0));
+        assert!(q.seed(0.0, 1));
+        assert!(q.seed(7.3, 2));
+        assert!(q.seed(0.2, 3));
+        assert!(!q.seed(-1.0, 4));
+        assert!(!q.seed(1e6, 5), "past the ring");
+        let mut popped = vec![];
+        while let Some((_, i)) = q.pop() {
+            popped.push(i);
+        }
+        // Bucket 0 holds 1 and 3 (in any order), then 2.
+        assert_eq!(popped.len(), 3);
+        assert_eq!(popped[2], 2);
     }
 }

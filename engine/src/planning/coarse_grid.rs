@@ -18,6 +18,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use crate::planning::bucket_queue::BucketQueue;
 use crate::planning::costmap::Costmap;
 
 const EAST: u8 = 1;
@@ -35,6 +36,8 @@ pub struct CoarseGrid {
     half_straight_m: f64,
     half_diagonal_m: f64,
     tight_factor: f64,
+    /// No block has a finite factor outside these bounds.
+    factor_range: (f64, f64),
     /// The fine grid's width and cell count, to map its dense indices.
     fine_width: usize,
     fine_len: usize,
@@ -72,10 +75,54 @@ fn connected_within(mask: u64, b: usize) -> bool {
     }
 }
 
-/// A queue entry for [`CoarseGrid::expand`]: the cost's bits above the block index. Costs
-/// are finite and not negative, so their bits order as the costs do: one integer compare.
+/// The queues of [`CoarseGrid::expand`], kept for their memory.
+#[derive(Debug, Clone, Default)]
+pub struct CoarseQueue {
+    buckets: BucketQueue,
+    heap: BinaryHeap<Reverse<u64>>,
+}
+
+/// What [`CoarseGrid::expand`] pops blocks from, as (cost, block).
+trait Frontier {
+    fn pop(&mut self) -> Option<(f32, usize)>;
+    /// False when the queue cannot keep its order with this entry.
+    fn push(&mut self, cost: f32, block: usize) -> bool;
+}
+
+struct Buckets<'a>(&'a mut BucketQueue);
+
+impl Frontier for Buckets<'_> {
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, usize)> {
+        self.0.pop().map(|(c, i)| (c, i as usize))
+    }
+
+    #[inline]
+    fn push(&mut self, cost: f32, block: usize) -> bool {
+        self.0.push(cost, block as u32)
+    }
+}
+
+struct Heap<'a>(&'a mut BinaryHeap<Reverse<u64>>);
+
+impl Frontier for Heap<'_> {
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, usize)> {
+        let Reverse(key) = self.0.pop()?;
+        Some((f32::from_bits((key >> 32) as u32), key as u32 as usize))
+    }
+
+    #[inline]
+    fn push(&mut self, cost: f32, block: usize) -> bool {
+        self.0.push(Reverse(queue_key(cost, block)));
+        true
+    }
+}
+
+/// A heap entry: the cost's bits above the block index. Costs are finite and not negative,
+/// so their bits order as the costs do: one integer compare.
 #[inline]
-pub fn queue_key(cost: f32, block: usize) -> u64 {
+fn queue_key(cost: f32, block: usize) -> u64 {
     (u64::from(cost.to_bits()) << 32) | block as u64
 }
 
@@ -106,6 +153,7 @@ impl CoarseGrid {
         self.half_straight_m = 0.5 * block_m;
         self.half_diagonal_m = 0.5 * std::f64::consts::SQRT_2 * block_m;
         self.tight_factor = costmap.params().tight_factor;
+        self.factor_range = costmap.factor_range();
         self.fine_width = g.width;
         self.fine_len = g.len();
         self.width = cw;
@@ -193,17 +241,74 @@ impl CoarseGrid {
         (half_length * (f64::from(a).min(self.tight_factor) + f64::from(b))) as f32
     }
 
-    /// Dijkstra over the blocks from the entries in `heap` (made with [`queue_key`], their
-    /// costs already in `cost_m`) until it is empty. With `owner`, each block reached takes
-    /// the owner of the block it was reached from.
+    /// Dijkstra over the blocks from `seeds` (block, cost, owner) until every block
+    /// reachable from them is settled; `cost_m` and (with it) `owner` come back per block,
+    /// each block reached taking the owner of the block it was reached from. A bucket queue
+    /// (`bucket_queue.rs`), falling back to a heap if it must refuse an entry.
     pub fn expand(
         &self,
-        heap: &mut BinaryHeap<Reverse<u64>>,
-        cost_m: &mut [f32],
-        mut owner: Option<&mut [u32]>,
+        queue: &mut CoarseQueue,
+        seeds: &[(usize, f32, u32)],
+        cost_m: &mut Vec<f32>,
+        mut owner: Option<&mut Vec<u32>>,
     ) {
-        while let Some(Reverse(key)) = heap.pop() {
-            let (cost, i) = (f32::from_bits((key >> 32) as u32), key as u32 as usize);
+        self.seed(seeds, cost_m, owner.as_deref_mut());
+        let max_seed = seeds.iter().map(|s| f64::from(s.1)).fold(0.0, f64::max);
+        let (least, most) = self.factor_range;
+        let tight = self.tight_factor;
+        let min_step = self.half_straight_m * (least.min(tight) + least);
+        let max_step = self.half_diagonal_m * (most.max(tight) + most);
+        let mut buckets = Buckets(&mut queue.buckets);
+        if buckets.0.start_seeded(min_step, max_step, max_seed)
+            && seeds
+                .iter()
+                .all(|&(b, _, _)| buckets.0.seed(cost_m[b], b as u32))
+        {
+            if self.relax_all(&mut buckets, cost_m, owner.as_deref_mut()) {
+                return;
+            }
+            self.seed(seeds, cost_m, owner.as_deref_mut());
+        }
+        let mut heap = Heap(&mut queue.heap);
+        heap.0.clear();
+        for &(b, _, _) in seeds {
+            heap.0.push(Reverse(queue_key(cost_m[b], b)));
+        }
+        self.relax_all(&mut heap, cost_m, owner);
+    }
+
+    /// `cost_m` and `owner` as the seeds make them: unreached but for the seeds.
+    fn seed(
+        &self,
+        seeds: &[(usize, f32, u32)],
+        cost_m: &mut Vec<f32>,
+        owner: Option<&mut Vec<u32>>,
+    ) {
+        cost_m.clear();
+        cost_m.resize(self.factor.len(), f32::INFINITY);
+        let mut owner = owner;
+        if let Some(owner) = owner.as_deref_mut() {
+            owner.clear();
+            owner.resize(self.factor.len(), u32::MAX);
+        }
+        for &(b, cost, who) in seeds {
+            if cost < cost_m[b] {
+                cost_m[b] = cost;
+                if let Some(owner) = owner.as_deref_mut() {
+                    owner[b] = who;
+                }
+            }
+        }
+    }
+
+    /// Dijkstra's loop over `queue`; false when it refused a push (the costs then half done).
+    fn relax_all(
+        &self,
+        queue: &mut impl Frontier,
+        cost_m: &mut [f32],
+        mut owner: Option<&mut Vec<u32>>,
+    ) -> bool {
+        while let Some((cost, i)) = queue.pop() {
             if cost > cost_m[i] {
                 continue;
             }
@@ -214,10 +319,13 @@ impl CoarseGrid {
                     if let Some(owner) = owner.as_deref_mut() {
                         owner[j] = owner[i];
                     }
-                    heap.push(Reverse(queue_key(next, j)));
+                    if !queue.push(next, j) {
+                        return false;
+                    }
                 }
             }
         }
+        true
     }
 
     /// Number of blocks, padding included: the length of per-block arrays.

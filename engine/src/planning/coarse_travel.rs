@@ -2,10 +2,7 @@
 //! where the exact travel map stopped: what the global tour uses for places beyond the exact
 //! map's reach (`travel_costs`). A block's cost stands for all of its cells.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-use crate::planning::coarse_grid::{queue_key, CoarseGrid};
+use crate::planning::coarse_grid::{CoarseGrid, CoarseQueue};
 use crate::planning::travel::TravelMap;
 
 #[derive(Debug, Clone, Default)]
@@ -13,7 +10,8 @@ pub struct CoarseTravel {
     /// Per block, padded as the coarse grid is; infinite when not reached.
     cost_m: Vec<f32>,
     /// Working memory, kept for the next computation.
-    heap: BinaryHeap<Reverse<u64>>,
+    seeds: Vec<(usize, f32, u32)>,
+    queue: CoarseQueue,
 }
 
 impl CoarseTravel {
@@ -24,7 +22,6 @@ impl CoarseTravel {
     pub fn compute(&mut self, coarse: &CoarseGrid, exact: &TravelMap) {
         self.cost_m.clear();
         self.cost_m.resize(coarse.len(), f32::INFINITY);
-        self.heap.clear();
         let g = exact.geometry();
         if g.is_empty() || coarse.is_empty() {
             return;
@@ -43,12 +40,15 @@ impl CoarseTravel {
                 }
             }
         }
-        for (block, &cost) in self.cost_m.iter().enumerate() {
-            if cost.is_finite() {
-                self.heap.push(Reverse(queue_key(cost, block)));
-            }
-        }
-        coarse.expand(&mut self.heap, &mut self.cost_m, None);
+        self.seeds.clear();
+        self.seeds.extend(
+            self.cost_m
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.is_finite())
+                .map(|(block, &cost)| (block, cost, 0)),
+        );
+        coarse.expand(&mut self.queue, &self.seeds, &mut self.cost_m, None);
     }
 
     /// Cost in metres to the block of the fine grid's dense index `fine`, on `coarse` as it

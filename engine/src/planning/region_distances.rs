@@ -13,7 +13,7 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Point2;
 
-use crate::planning::coarse_grid::{queue_key, CoarseGrid};
+use crate::planning::coarse_grid::{CoarseGrid, CoarseQueue};
 use crate::planning::costmap::{padded_index, Costmap};
 
 const NO_OWNER: u32 = u32::MAX;
@@ -31,7 +31,7 @@ pub struct RegionDistances {
     // Working memory, kept for the next computation.
     cost_m: Vec<f32>,
     owner: Vec<u32>,
-    heap: BinaryHeap<Reverse<u64>>,
+    queue: CoarseQueue,
 }
 
 impl RegionDistances {
@@ -52,13 +52,9 @@ impl RegionDistances {
     pub fn compute(&mut self, coarse: &CoarseGrid, robot: usize, viewpoints: &[Option<usize>]) {
         let factor = coarse.factors();
         self.nodes = viewpoints.len() + 1;
-        self.cost_m.clear();
-        self.cost_m.resize(factor.len(), f32::INFINITY);
-        self.owner.clear();
-        self.owner.resize(factor.len(), NO_OWNER);
-        let mut heap = std::mem::take(&mut self.heap);
-        heap.clear();
         let mut edges: Vec<(u32, u32, f32)> = Vec::new();
+        let mut seeds: Vec<(usize, f32, u32)> = Vec::with_capacity(self.nodes);
+        let mut first_in: std::collections::BTreeMap<usize, u32> = Default::default();
         let sources = std::iter::once(Some(robot)).chain(viewpoints.iter().copied());
         for (node, cell) in sources.enumerate() {
             let Some(p) = cell.and_then(|i| coarse.index_of(i)) else {
@@ -68,18 +64,24 @@ impl RegionDistances {
             if !factor[p].is_finite() {
                 continue;
             }
-            match self.owner[p] {
-                NO_OWNER => {
-                    self.cost_m[p] = 0.0;
-                    self.owner[p] = node;
-                    heap.push(Reverse(queue_key(0.0, p)));
+            match first_in.entry(p) {
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(node);
+                    seeds.push((p, 0.0, node));
                 }
                 // Two viewpoints in one block: the first keeps it, the second is joined to it.
-                first => edges.push((first.min(node), first.max(node), 0.0)),
+                std::collections::btree_map::Entry::Occupied(o) => {
+                    let first = *o.get();
+                    edges.push((first.min(node), first.max(node), 0.0));
+                }
             }
         }
-        coarse.expand(&mut heap, &mut self.cost_m, Some(&mut self.owner));
-        self.heap = heap;
+        coarse.expand(
+            &mut self.queue,
+            &seeds,
+            &mut self.cost_m,
+            Some(&mut self.owner),
+        );
         // Where two territories meet, with every cost final: the cheapest crossing per pair.
         for i in 0..factor.len() {
             let me = self.owner[i];
