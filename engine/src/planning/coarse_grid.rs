@@ -440,6 +440,22 @@ mod tests {
     use crate::planning::costmap::{padded_index, CostmapParams};
     use crate::testgrid::TestGrid;
 
+    /// The blocks reached from `from` over the coarse copy's moves.
+    fn flood(coarse: &CoarseGrid, from: usize) -> Vec<bool> {
+        let mut seen = vec![false; coarse.len()];
+        let mut stack = vec![from];
+        seen[from] = true;
+        while let Some(i) = stack.pop() {
+            for (j, _) in coarse.neighbours(i) {
+                if !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        seen
+    }
+
     fn costmap(rows: &[&str]) -> Costmap {
         let grid = TestGrid::from_ascii(0.05, rows).to_occupancy();
         Costmap::build(&grid, CostmapParams::for_robot(0.25))
@@ -491,17 +507,7 @@ mod tests {
             // Flood from the left room: all of it is reached, the right room never.
             let (left, right) = (at(0.5, 0.8), at(wall + 0.5, 0.8));
             assert!(coarse.factors()[left].is_finite() && coarse.factors()[right].is_finite());
-            let mut seen = vec![false; coarse.factors().len()];
-            let mut stack = vec![left];
-            seen[left] = true;
-            while let Some(i) = stack.pop() {
-                for (j, _) in coarse.neighbours(i) {
-                    if !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                }
-            }
+            let seen = flood(&coarse, left);
             assert!(
                 seen[at(wall - 0.15, 0.8)] && seen[at(0.5, 1.2)],
                 "shift {shift}"
@@ -536,17 +542,7 @@ mod tests {
             let at = |x: usize| coarse.index_of(20 * g.width + x).expect("inside");
             let (left, right) = (at(seam - 8), at(seam + 8));
             assert!(coarse.factors()[left].is_finite() && coarse.factors()[right].is_finite());
-            let mut seen = vec![false; coarse.len()];
-            let mut stack = vec![left];
-            seen[left] = true;
-            while let Some(i) = stack.pop() {
-                for (j, _) in coarse.neighbours(i) {
-                    if !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                }
-            }
+            let seen = flood(&coarse, left);
             assert!(!seen[right], "seam at column {seam}");
             assert!(
                 seen[at(seam - 3)] || seen[at(seam - 4)],
