@@ -192,7 +192,7 @@ impl Engine {
             .travel
             .recompute_within(costmap, pose.position(), limit_m);
         let global = &mut self.scratch.global;
-        global.coarse.rebuild(costmap);
+        global.coarse.update(costmap);
         global
             .coarse_travel
             .compute(&global.coarse, &self.scratch.travel);

@@ -119,6 +119,15 @@ impl ChangeTiles {
         self.stamps[(y >> TILE_SHIFT) * self.tiles_x + (x >> TILE_SHIFT)] = self.tick;
     }
 
+    /// Every cell of `window` changed.
+    pub fn mark_window(&mut self, window: CellWindow) {
+        for ty in window.y0 >> TILE_SHIFT..=window.y1 >> TILE_SHIFT {
+            for tx in window.x0 >> TILE_SHIFT..=window.x1 >> TILE_SHIFT {
+                self.stamps[ty * self.tiles_x + tx] = self.tick;
+            }
+        }
+    }
+
     /// The cells of tiles changed after `tick`, as one window; `None` when none did.
     pub fn since(&self, tick: u64) -> Option<CellWindow> {
         let mut window: Option<CellWindow> = None;

@@ -18,6 +18,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use crate::map::changes::{ChangeStamp, Changed};
 use crate::planning::bucket_queue::BucketQueue;
 use crate::planning::costmap::Costmap;
 
@@ -27,7 +28,7 @@ const NORTH: u8 = 2;
 /// Blocks wider than this many cells would blur rooms into their neighbours.
 const MAX_BLOCK_CELLS: usize = 8;
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct CoarseGrid {
     /// Cells per block side.
     block: usize,
@@ -41,8 +42,11 @@ pub struct CoarseGrid {
     /// The fine grid's width and cell count, to map its dense indices.
     fine_width: usize,
     fine_len: usize,
-    /// Blocks across, without the padding ring.
+    /// Blocks across and up, without the padding ring.
     width: usize,
+    height: usize,
+    /// The costmap as of the last rebuild or update, for [`CoarseGrid::update`].
+    synced: ChangeStamp,
     /// Cheapest cost factor per block, infinite when none of its cells is passable; with a
     /// ring of blocked blocks around, as the costmap's factors have.
     factor: Vec<f32>,
@@ -73,6 +77,33 @@ fn connected_within(mask: u64, b: usize) -> bool {
         }
         reached = grown;
     }
+}
+
+impl Default for CoarseGrid {
+    fn default() -> Self {
+        Self {
+            block: 1,
+            half_straight_m: 0.0,
+            half_diagonal_m: 0.0,
+            tight_factor: 1.0,
+            factor_range: (1.0, 1.0),
+            fine_width: 0,
+            fine_len: 0,
+            width: 0,
+            height: 0,
+            synced: ChangeStamp::NEVER,
+            factor: Vec::new(),
+            links: Vec::new(),
+            masks: Vec::new(),
+            moves: Vec::new(),
+        }
+    }
+}
+
+/// A box of blocks, in block columns and rows without the padding ring.
+struct Blocks {
+    x: std::ops::Range<usize>,
+    y: std::ops::Range<usize>,
 }
 
 /// The queues of [`CoarseGrid::expand`], kept for their memory.
@@ -157,6 +188,8 @@ impl CoarseGrid {
         self.fine_width = g.width;
         self.fine_len = g.len();
         self.width = cw;
+        self.height = ch;
+        self.synced = costmap.change_stamp();
         let len = (cw + 2) * (ch + 2);
         self.factor.clear();
         self.factor.resize(len, f32::INFINITY);
@@ -164,14 +197,78 @@ impl CoarseGrid {
         self.links.resize(len, 0);
         self.masks.clear();
         self.masks.resize(len, 0);
+        self.moves.clear();
+        self.moves.resize(len, 0);
+        let all = Blocks { x: 0..cw, y: 0..ch };
+        self.compute_blocks(costmap, &all);
+        self.drop_split_blocks(&all);
+        self.compute_moves(&all);
+    }
+
+    /// Brings the copy up to date with `costmap`, recomputing only the blocks near the cells
+    /// whose factors changed since the last rebuild or update: the same blocks as a
+    /// rebuild, bit for bit. Rebuilds when the costmap's geometry changed.
+    pub fn update(&mut self, costmap: &Costmap) {
+        let g = *costmap.geometry();
+        let same_shape = !self.factor.is_empty()
+            && self.block == block_cells(costmap)
+            && self.fine_width == g.width
+            && self.fine_len == g.len()
+            && self.tight_factor == costmap.params().tight_factor;
+        let changed = if same_shape {
+            costmap.changed_since(&self.synced)
+        } else {
+            Changed::Everything
+        };
+        let window = match changed {
+            Changed::Everything => return self.rebuild(costmap),
+            Changed::Nothing => None,
+            Changed::Window(window) => Some(window),
+        };
+        self.synced = costmap.change_stamp();
+        self.factor_range = costmap.factor_range();
+        let Some(w) = window else { return };
+        let (b, cw, ch) = (self.block, self.width, self.height);
+        // The blocks holding changed cells, and those west and south of them, whose links
+        // read the changed blocks' first column and row.
+        let changed = Blocks {
+            x: (w.x0 / b).saturating_sub(1)..(w.x1 / b + 1).min(cw),
+            y: (w.y0 / b).saturating_sub(1)..(w.y1 / b + 1).min(ch),
+        };
+        let s = cw + 2;
+        for by in changed.y.clone() {
+            for c in (by + 1) * s + 1 + changed.x.start..(by + 1) * s + 1 + changed.x.end {
+                self.factor[c] = f32::INFINITY;
+                self.links[c] = 0;
+                self.masks[c] = 0;
+            }
+        }
+        self.compute_blocks(costmap, &changed);
+        // A split block east or north of them takes their links to it away again.
+        self.drop_split_blocks(&Blocks {
+            x: changed.x.start..(changed.x.end + 1).min(cw),
+            y: changed.y.start..(changed.y.end + 1).min(ch),
+        });
+        // A block's moves read its neighbours' links.
+        self.compute_moves(&Blocks {
+            x: changed.x.start.saturating_sub(1)..(changed.x.end + 1).min(cw),
+            y: changed.y.start.saturating_sub(1)..(changed.y.end + 1).min(ch),
+        });
+    }
+
+    /// Factors, masks and links of the blocks of `blocks` (which hold infinite factors and
+    /// no masks or links yet), from the costmap's cells.
+    fn compute_blocks(&mut self, costmap: &Costmap, blocks: &Blocks) {
+        let g = *costmap.geometry();
+        let b = self.block;
         let fine = costmap.padded_factors();
-        let (pw, s) = (g.width + 2, cw + 2);
-        for y in 0..g.height {
+        let (pw, s) = (g.width + 2, self.width + 2);
+        for y in blocks.y.start * b..(blocks.y.end * b).min(g.height) {
             let row = (y + 1) * pw + 1;
             let coarse_row = (y / b + 1) * s + 1;
             let north_edge = y % b == b - 1;
             let row_bit = (y % b) * b;
-            for bx in 0..cw {
+            for bx in blocks.x.clone() {
                 let c = coarse_row + bx;
                 let (x0, x1) = (bx * b, ((bx + 1) * b).min(g.width));
                 let mut least = self.factor[c];
@@ -194,14 +291,18 @@ impl CoarseGrid {
                 self.links[c] |= (u8::from(east) * EAST) | (u8::from(north) * NORTH);
             }
         }
-        self.drop_split_blocks();
-        self.moves.clear();
-        self.moves.resize(len, 0);
-        for y in 1..=ch {
-            for c in y * s + 1..y * s + 1 + cw {
-                if self.factor[c].is_finite() {
-                    self.moves[c] = self.moves_from_links(c);
-                }
+    }
+
+    /// The moves out of the blocks of `blocks`, from the links.
+    fn compute_moves(&mut self, blocks: &Blocks) {
+        let s = self.width + 2;
+        for by in blocks.y.clone() {
+            for c in (by + 1) * s + 1 + blocks.x.start..(by + 1) * s + 1 + blocks.x.end {
+                self.moves[c] = if self.factor[c].is_finite() {
+                    self.moves_from_links(c)
+                } else {
+                    0
+                };
             }
         }
     }
@@ -211,19 +312,20 @@ impl CoarseGrid {
     /// that the travel map cannot cross, and such a block would join them. It is dropped,
     /// with its links; what lies beyond is reached another way or, for the tour, by the exact
     /// map (explorer/touring.rs confirms on it that nothing is left before it says so).
-    fn drop_split_blocks(&mut self) {
+    fn drop_split_blocks(&mut self, blocks: &Blocks) {
         let (b, s) = (self.block, self.width + 2);
-        for c in 0..self.masks.len() {
-            let mask = self.masks[c];
-            if mask.count_ones() < 2 || connected_within(mask, b) {
-                continue;
+        for by in blocks.y.clone() {
+            for c in (by + 1) * s + 1 + blocks.x.start..(by + 1) * s + 1 + blocks.x.end {
+                let mask = self.masks[c];
+                if mask.count_ones() < 2 || connected_within(mask, b) {
+                    continue;
+                }
+                self.factor[c] = f32::INFINITY;
+                self.links[c] = 0;
+                // Inside the padding ring, so c - 1 and c - s are blocks.
+                self.links[c - 1] &= !EAST;
+                self.links[c - s] &= !NORTH;
             }
-            self.factor[c] = f32::INFINITY;
-            self.links[c] = 0;
-            // Blocks on the ring are never split (they have no cells), so c - 1 and c - s
-            // are blocks.
-            self.links[c - 1] &= !EAST;
-            self.links[c - s] &= !NORTH;
         }
     }
 
@@ -549,5 +651,51 @@ mod tests {
                 "seam at column {seam}"
             );
         }
+    }
+
+    #[test]
+    fn an_update_gives_the_blocks_a_rebuild_gives_after_random_scans() {
+        use crate::map::grid::{OccupancyGrid, OccupancyParams};
+        use crate::map::random_scans::integrate_random_scans;
+        use rand::Rng;
+        let params = crate::planning::costmap::CostmapParams::for_robot(0.25);
+        let mut grid = OccupancyGrid::new(OccupancyParams::default());
+        let mut costmap = Costmap::new(params);
+        let mut coarse = CoarseGrid::default();
+        // 400 batches: enough that a changed window starts on a block's first column, where
+        // the block west of it must be recomputed too (a shorter run passed without it).
+        let (mut partial, mut dropped) = (0, 0);
+        let identical = |a: &CoarseGrid, b: &CoarseGrid, step: usize| {
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert!(bits(&a.factor) == bits(&b.factor), "step {step}");
+            assert_eq!(a.links, b.links, "step {step}");
+            assert_eq!(a.masks, b.masks, "step {step}");
+            assert_eq!(a.moves, b.moves, "step {step}");
+            assert_eq!(a.factor_range, b.factor_range, "step {step}");
+        };
+        integrate_random_scans(&mut grid, 7, 400, |grid, step, rng| {
+            costmap.update(grid);
+            // The decision opens an escape around the robot; the next update undoes it.
+            if rng.random_bool(0.3) {
+                let at =
+                    nalgebra::Point2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+                costmap.open_escape(grid, at, 0.25, 0.6);
+            }
+            partial += usize::from(matches!(
+                costmap.changed_since(&coarse.synced),
+                Changed::Window(w) if w.cells() < costmap.geometry().len()
+            ));
+            coarse.update(&costmap);
+            let mut fresh = CoarseGrid::default();
+            fresh.rebuild(&costmap);
+            identical(&coarse, &fresh, step);
+            dropped += fresh
+                .masks
+                .iter()
+                .filter(|&&m| m.count_ones() >= 2 && !connected_within(m, fresh.block))
+                .count();
+        });
+        assert!(partial > 100, "only {partial} updates were partial");
+        assert!(dropped > 0, "no split block was exercised");
     }
 }

@@ -1,7 +1,7 @@
 //! Clearance from obstacles and what it means for a circular robot: where it may stand, where it
 //! may pass only carefully, and how much each cell costs to cross.
 
-use crate::map::changes::{CellWindow, ChangeStamp, Changed};
+use crate::map::changes::{CellWindow, ChangeStamp, ChangeTiles, Changed};
 use crate::map::distance::{DistanceTransform, BEYOND};
 use crate::map::geometry::GridGeometry;
 use crate::map::grid::{Occupancy, OccupancyGrid};
@@ -91,6 +91,10 @@ pub struct Costmap {
     synced: ChangeStamp,
     /// Cells [`Costmap::open_escape`] changed since, which an update puts back.
     escaped: Option<CellWindow>,
+    /// Where the factors changed, for the layers derived from them (the tour's coarse
+    /// copy); the generation counts rebuilds.
+    changes: ChangeTiles,
+    generation: u64,
 }
 
 impl Costmap {
@@ -114,6 +118,29 @@ impl Costmap {
             transform: DistanceTransform::default(),
             synced: ChangeStamp::NEVER,
             escaped: None,
+            changes: ChangeTiles::default(),
+            generation: 0,
+        }
+    }
+
+    /// Where the factors stand now, for a derived layer to ask [`Costmap::changed_since`] at
+    /// its next update.
+    pub fn change_stamp(&self) -> ChangeStamp {
+        ChangeStamp {
+            generation: self.generation,
+            tick: self.changes.tick(),
+        }
+    }
+
+    /// Which cells' factors may have changed since `stamp` was taken: a window of them
+    /// (whole tiles), or everything after a rebuild.
+    pub fn changed_since(&self, stamp: &ChangeStamp) -> Changed {
+        if stamp.generation != self.generation || stamp.tick > self.changes.tick() {
+            return Changed::Everything;
+        }
+        match self.changes.since(stamp.tick) {
+            None => Changed::Nothing,
+            Some(window) => Changed::Window(window),
         }
     }
 
@@ -124,6 +151,8 @@ impl Costmap {
         self.geometry = geometry;
         self.synced = grid.change_stamp();
         self.escaped = None;
+        self.generation += 1;
+        self.changes.reset(geometry.width, geometry.height);
         self.clearance_m.resize(n, 0.0);
         self.traversal.resize(n, Traversal::Blocked);
         let (w, h) = (geometry.width, geometry.height);
@@ -173,6 +202,8 @@ impl Costmap {
         self.synced = grid.change_stamp();
         self.escaped = None;
         let Some(out) = out else { return };
+        self.changes.begin();
+        self.changes.mark_window(out);
         // Every obstacle within the cap of a cell written lies in the transform's window.
         let input = out.grown(reach, g.width, g.height);
         self.recompute(grid, input, out);
@@ -292,6 +323,8 @@ impl Costmap {
             y1: local(hi[1], g.origin[1], g.height),
         };
         self.escaped = Some(self.escaped.map_or(boxed, |e| e.union(boxed)));
+        self.changes.begin();
+        self.changes.mark_window(boxed);
         for cy in lo[1]..=hi[1] {
             for cx in lo[0]..=hi[0] {
                 let Some(i) = g.index([cx, cy]) else { continue };
