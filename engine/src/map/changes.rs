@@ -128,6 +128,27 @@ impl ChangeTiles {
         }
     }
 
+    /// Where the layer stands now, in its `generation` (which a geometry change or rebuild
+    /// advances).
+    pub fn stamp(&self, generation: u64) -> ChangeStamp {
+        ChangeStamp {
+            generation,
+            tick: self.tick,
+        }
+    }
+
+    /// What changed since `stamp` in a layer now in `generation`: a window of whole tiles,
+    /// or everything when the stamp is of another generation (or another layer's).
+    pub fn changed_since(&self, generation: u64, stamp: &ChangeStamp) -> Changed {
+        if stamp.generation != generation || stamp.tick > self.tick {
+            return Changed::Everything;
+        }
+        match self.since(stamp.tick) {
+            None => Changed::Nothing,
+            Some(window) => Changed::Window(window),
+        }
+    }
+
     /// The cells of tiles changed after `tick`, as one window; `None` when none did.
     pub fn since(&self, tick: u64) -> Option<CellWindow> {
         let mut window: Option<CellWindow> = None;

@@ -122,22 +122,13 @@ impl OccupancyGrid {
     /// Where the grid stands now, for a derived layer to ask [`OccupancyGrid::changed_since`]
     /// at its next update.
     pub fn change_stamp(&self) -> ChangeStamp {
-        ChangeStamp {
-            generation: self.generation,
-            tick: self.changes.tick(),
-        }
+        self.changes.stamp(self.generation)
     }
 
     /// Which cells may have changed state since `stamp` was taken: a window of them (whole
     /// tiles), or everything when the geometry changed since.
     pub fn changed_since(&self, stamp: &ChangeStamp) -> Changed {
-        if stamp.generation != self.generation || stamp.tick > self.changes.tick() {
-            return Changed::Everything;
-        }
-        match self.changes.since(stamp.tick) {
-            None => Changed::Nothing,
-            Some(window) => Changed::Window(window),
-        }
+        self.changes.changed_since(self.generation, stamp)
     }
 
     pub fn log_odds(&self) -> &[f32] {

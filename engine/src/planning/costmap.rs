@@ -126,22 +126,13 @@ impl Costmap {
     /// Where the factors stand now, for a derived layer to ask [`Costmap::changed_since`] at
     /// its next update.
     pub fn change_stamp(&self) -> ChangeStamp {
-        ChangeStamp {
-            generation: self.generation,
-            tick: self.changes.tick(),
-        }
+        self.changes.stamp(self.generation)
     }
 
     /// Which cells' factors may have changed since `stamp` was taken: a window of them
     /// (whole tiles), or everything after a rebuild.
     pub fn changed_since(&self, stamp: &ChangeStamp) -> Changed {
-        if stamp.generation != self.generation || stamp.tick > self.changes.tick() {
-            return Changed::Everything;
-        }
-        match self.changes.since(stamp.tick) {
-            None => Changed::Nothing,
-            Some(window) => Changed::Window(window),
-        }
+        self.changes.changed_since(self.generation, stamp)
     }
 
     /// Recomputes every cell from `grid` (whatever geometry it has now).
