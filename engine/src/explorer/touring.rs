@@ -18,6 +18,7 @@ use crate::planning::coarse_grid::CoarseGrid;
 use crate::planning::coarse_travel::CoarseTravel;
 use crate::planning::path::Path;
 use crate::planning::region_distances::{viewpoint, RegionDistances};
+use crate::planning::travel::TravelMap;
 use crate::planning::travel_costs::{NearExactFarCoarse, TravelCosts};
 
 /// A local sample counts as near when its path is at most this many times the local radius.
@@ -35,6 +36,18 @@ pub(crate) struct GlobalScratch {
     coarse: CoarseGrid,
     coarse_travel: CoarseTravel,
     region_distances: RegionDistances,
+}
+
+impl GlobalScratch {
+    /// The travel costs a tour decision reads: `exact` near the robot, the coarse pass's
+    /// beyond.
+    fn travel_costs<'a>(&'a self, exact: &'a TravelMap) -> NearExactFarCoarse<'a> {
+        NearExactFarCoarse {
+            exact,
+            grid: &self.coarse,
+            coarse: &self.coarse_travel,
+        }
+    }
 }
 
 /// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
@@ -116,11 +129,7 @@ impl Engine {
         let target_of = |region| target_of(region, camera, laser);
         // Every leftover, unseen floor and (when the laser objective has weight) frontier.
         let leftovers = all_targets(&unseen, &frontier_regions, w.lambda_map, camera, laser);
-        let travel = NearExactFarCoarse {
-            exact: &self.scratch.travel,
-            grid: &self.scratch.global.coarse,
-            coarse: &self.scratch.global.coarse_travel,
-        };
+        let travel = self.scratch.global.travel_costs(&self.scratch.travel);
         let mut nearest: Vec<(f32, Target<'_>)> = leftovers
             .iter()
             .map(|t| (nearest_travel_m(&travel, t.region), *t))
@@ -261,11 +270,7 @@ impl Engine {
             .map(|r| viewpoint(costmap, &r.area.cells, r.area.centroid))
             .collect();
         let global = &mut self.scratch.global;
-        let travel = NearExactFarCoarse {
-            exact: &self.scratch.travel,
-            grid: &global.coarse,
-            coarse: &global.coarse_travel,
-        };
+        let travel = global.travel_costs(&self.scratch.travel);
         let from_robot: Vec<f64> = std::iter::once(0.0)
             .chain(
                 viewpoints

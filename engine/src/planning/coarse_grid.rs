@@ -15,12 +15,12 @@
 //! doors and along walls they come out about a tenth below the exact map's
 //! (`travel_costs` tests).
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use crate::map::changes::{ChangeStamp, Changed};
-use crate::planning::bucket_queue::BucketQueue;
 use crate::planning::costmap::Costmap;
+use crate::planning::dijkstra_queue::{Buckets, DijkstraQueue, Heap, Queues};
+
+/// The owner of a block no seed reached (see [`CoarseGrid::expand`]).
+pub const NO_OWNER: u32 = u32::MAX;
 
 const EAST: u8 = 1;
 const NORTH: u8 = 2;
@@ -104,57 +104,6 @@ impl Default for CoarseGrid {
 struct Blocks {
     x: std::ops::Range<usize>,
     y: std::ops::Range<usize>,
-}
-
-/// The queues of [`CoarseGrid::expand`], kept for their memory.
-#[derive(Debug, Clone, Default)]
-pub struct CoarseQueue {
-    buckets: BucketQueue,
-    heap: BinaryHeap<Reverse<u64>>,
-}
-
-/// What [`CoarseGrid::expand`] pops blocks from, as (cost, block).
-trait Frontier {
-    fn pop(&mut self) -> Option<(f32, usize)>;
-    /// False when the queue cannot keep its order with this entry.
-    fn push(&mut self, cost: f32, block: usize) -> bool;
-}
-
-struct Buckets<'a>(&'a mut BucketQueue);
-
-impl Frontier for Buckets<'_> {
-    #[inline]
-    fn pop(&mut self) -> Option<(f32, usize)> {
-        self.0.pop().map(|(c, i)| (c, i as usize))
-    }
-
-    #[inline]
-    fn push(&mut self, cost: f32, block: usize) -> bool {
-        self.0.push(cost, block as u32)
-    }
-}
-
-struct Heap<'a>(&'a mut BinaryHeap<Reverse<u64>>);
-
-impl Frontier for Heap<'_> {
-    #[inline]
-    fn pop(&mut self) -> Option<(f32, usize)> {
-        let Reverse(key) = self.0.pop()?;
-        Some((f32::from_bits((key >> 32) as u32), key as u32 as usize))
-    }
-
-    #[inline]
-    fn push(&mut self, cost: f32, block: usize) -> bool {
-        self.0.push(Reverse(queue_key(cost, block)));
-        true
-    }
-}
-
-/// A heap entry: the cost's bits above the block index. Costs are finite and not negative,
-/// so their bits order as the costs do: one integer compare.
-#[inline]
-fn queue_key(cost: f32, block: usize) -> u64 {
-    (u64::from(cost.to_bits()) << 32) | block as u64
 }
 
 /// Cells per block side for `costmap`: the largest whose diagonal between cell centres is
@@ -349,7 +298,7 @@ impl CoarseGrid {
     /// (`bucket_queue.rs`), falling back to a heap if it must refuse an entry.
     pub fn expand(
         &self,
-        queue: &mut CoarseQueue,
+        queue: &mut Queues,
         seeds: &[(usize, f32, u32)],
         cost_m: &mut Vec<f32>,
         mut owner: Option<&mut Vec<u32>>,
@@ -374,7 +323,7 @@ impl CoarseGrid {
         let mut heap = Heap(&mut queue.heap);
         heap.0.clear();
         for &(b, _, _) in seeds {
-            heap.0.push(Reverse(queue_key(cost_m[b], b)));
+            heap.push(cost_m[b], b);
         }
         self.relax_all(&mut heap, cost_m, owner);
     }
@@ -384,14 +333,13 @@ impl CoarseGrid {
         &self,
         seeds: &[(usize, f32, u32)],
         cost_m: &mut Vec<f32>,
-        owner: Option<&mut Vec<u32>>,
+        mut owner: Option<&mut Vec<u32>>,
     ) {
         cost_m.clear();
         cost_m.resize(self.factor.len(), f32::INFINITY);
-        let mut owner = owner;
         if let Some(owner) = owner.as_deref_mut() {
             owner.clear();
-            owner.resize(self.factor.len(), u32::MAX);
+            owner.resize(self.factor.len(), NO_OWNER);
         }
         for &(b, cost, who) in seeds {
             if cost < cost_m[b] {
@@ -406,7 +354,7 @@ impl CoarseGrid {
     /// Dijkstra's loop over `queue`; false when it refused a push (the costs then half done).
     fn relax_all(
         &self,
-        queue: &mut impl Frontier,
+        queue: &mut impl DijkstraQueue,
         cost_m: &mut [f32],
         mut owner: Option<&mut Vec<u32>>,
     ) -> bool {

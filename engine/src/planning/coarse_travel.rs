@@ -2,7 +2,8 @@
 //! where the exact travel map stopped: what the global tour uses for places beyond the exact
 //! map's reach (`travel_costs`). A block's cost stands for all of its cells.
 
-use crate::planning::coarse_grid::{CoarseGrid, CoarseQueue};
+use crate::planning::coarse_grid::CoarseGrid;
+use crate::planning::dijkstra_queue::Queues;
 use crate::planning::travel::TravelMap;
 
 #[derive(Debug, Clone, Default)]
@@ -11,7 +12,7 @@ pub struct CoarseTravel {
     cost_m: Vec<f32>,
     /// Working memory, kept for the next computation.
     seeds: Vec<(usize, f32, u32)>,
-    queue: CoarseQueue,
+    queue: Queues,
 }
 
 impl CoarseTravel {

@@ -7,6 +7,7 @@ pub mod bucket_queue;
 pub mod coarse_grid;
 pub mod coarse_travel;
 pub mod costmap;
+pub mod dijkstra_queue;
 pub mod follower;
 pub mod path;
 pub mod region_distances;

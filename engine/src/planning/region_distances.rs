@@ -1,22 +1,21 @@
 //! Path distances between the robot and every region of remaining work, from one Dijkstra
-//! pass over the costmap's coarse copy. Each region stands for one viewpoint: its passable cell nearest its centroid (or,
-//! for a region with none, the nearest passable cell around it). All viewpoints grow at once
-//! over the costmap (a multi-source Dijkstra, each cell owned by the source that reaches it
-//! first), and where two owners meet, the cheapest crossing is an edge between them.
-//! Shortest paths over that small graph give each pair's distance. A pair whose shortest path
-//! crosses a third region's territory is measured through that region's viewpoint, which a
-//! tour visits on the way anyway; that overestimate is the price of one pass instead of one
-//! per region.
+//! pass over the costmap's coarse copy (`coarse_grid.rs`). Each region stands for one
+//! viewpoint: its passable cell nearest its centroid (or, for a region with none, the nearest
+//! passable cell around it). All viewpoints grow at once over the blocks (a multi-source
+//! Dijkstra, each block owned by the source that reaches it first), and where two owners
+//! meet, the cheapest crossing is an edge between them. Shortest paths over that small graph
+//! give each pair's distance. A pair whose shortest path crosses a third region's territory
+//! is measured through that region's viewpoint, which a tour visits on the way anyway; that
+//! overestimate is the price of one pass instead of one per region.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use nalgebra::Point2;
 
-use crate::planning::coarse_grid::{CoarseGrid, CoarseQueue};
+use crate::planning::coarse_grid::{CoarseGrid, NO_OWNER};
 use crate::planning::costmap::{padded_index, Costmap};
-
-const NO_OWNER: u32 = u32::MAX;
+use crate::planning::dijkstra_queue::Queues;
 
 /// How far (in cells) a region without a passable cell looks for one around it: frontier
 /// cells along a wall lie inside the inflation.
@@ -31,7 +30,7 @@ pub struct RegionDistances {
     // Working memory, kept for the next computation.
     cost_m: Vec<f32>,
     owner: Vec<u32>,
-    queue: CoarseQueue,
+    queue: Queues,
 }
 
 impl RegionDistances {

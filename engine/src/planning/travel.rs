@@ -10,6 +10,7 @@ use nalgebra::Point2;
 use crate::map::geometry::{Cell, GridGeometry};
 use crate::planning::bucket_queue::BucketQueue;
 use crate::planning::costmap::{padded_index, Costmap, Traversal};
+use crate::planning::dijkstra_queue::{key, Buckets, DijkstraQueue, Heap};
 
 const NO_PARENT: u32 = u32::MAX;
 
@@ -29,14 +30,6 @@ pub struct TravelMap {
     /// The queues' memory, kept for the next computation.
     buckets: BucketQueue,
     heap: BinaryHeap<Reverse<u64>>,
-}
-
-/// A queue entry: the cost's bits above the cell index. Costs are finite and not negative, so
-/// their bits order as the costs do, and the key orders by cost, then by index: a
-/// deterministic order. (Padded indices order as the grid's dense indices do.)
-#[inline]
-fn key(cost: f32, index: usize) -> u64 {
-    (u64::from(cost.to_bits()) << 32) | index as u64
 }
 
 impl Default for TravelMap {
@@ -289,59 +282,6 @@ enum Expanded {
     Refused,
 }
 
-/// Dijkstra's queue: pops the cell to expand next, as (cost, padded index).
-trait Queue {
-    /// False when the queue can not keep its order with this entry.
-    fn push(&mut self, cost: f32, index: usize) -> bool;
-    fn pop(&mut self) -> Option<(f32, usize)>;
-    /// A cell popped at a lower cost is settled: nothing popped later changes its cost or
-    /// parent, and no push before it was refused.
-    fn settles_below(&self) -> f32;
-}
-
-/// Pops in exact (cost, index) order.
-struct Heap<'a>(&'a mut BinaryHeap<Reverse<u64>>);
-
-impl Queue for Heap<'_> {
-    #[inline]
-    fn push(&mut self, cost: f32, index: usize) -> bool {
-        self.0.push(Reverse(key(cost, index)));
-        true
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<(f32, usize)> {
-        let Reverse(k) = self.0.pop()?;
-        Some((
-            f32::from_bits((k >> 32) as u32),
-            (k & u64::from(u32::MAX)) as usize,
-        ))
-    }
-
-    fn settles_below(&self) -> f32 {
-        f32::INFINITY
-    }
-}
-
-/// Pops by buckets of cost, in any order within one (see [`BucketQueue`]).
-struct Buckets<'a>(&'a mut BucketQueue);
-
-impl Queue for Buckets<'_> {
-    #[inline]
-    fn push(&mut self, cost: f32, index: usize) -> bool {
-        self.0.push(cost, index as u32)
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<(f32, usize)> {
-        self.0.pop().map(|(c, i)| (c, i as usize))
-    }
-
-    fn settles_below(&self) -> f32 {
-        self.0.exact_below() as f32
-    }
-}
-
 /// Dijkstra from `space.start` (already in `queue` at cost 0), until the queue is empty,
 /// `space.goal` is settled or a pop costs more than `space.limit_m`.
 ///
@@ -352,7 +292,7 @@ impl Queue for Buckets<'_> {
 /// goes to that neighbour explicitly, so a queue that pops in another order within equal
 /// costs' reach gives the same parents. Without it, a cell keeps the first parent found, as
 /// with an exact queue, whatever the steps cost.
-fn expand<Q: Queue>(
+fn expand<Q: DijkstraQueue>(
     space: &Space<'_>,
     queue: &mut Q,
     cost_m: &mut [f32],
