@@ -13,6 +13,13 @@ use crate::config::{Planner, Strategy};
 use crate::decision::scoring::Dominant;
 use crate::map::grid::Occupancy;
 
+/// Four rooms off a corridor along a 12 x 6 m building, 1 m doors; the robot starts in the
+/// corridor.
+const ROOMS_OFF_A_CORRIDOR: &str = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+    [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+    [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+    "start": {"x": 1, "y": 1, "theta": 0}}"#;
+
 fn world(json: &str) -> World {
     World::from_json_str(json, Path::new("."), "test.json", None).expect("valid test world")
 }
@@ -224,16 +231,7 @@ fn under_slam_the_pose_covariance_comes_from_the_matches_not_the_distance_driven
     };
     config.localization.mode = crate::localization::LocalizationMode::Slam;
     let per_sqrt_m = config.localization.odometry_translation_sigma_per_sqrt_m;
-    let (engine, _) = run_with(
-        world(
-            r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
-                  [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
-                  [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
-                  "start": {"x": 1, "y": 1, "theta": 0}}"#,
-        ),
-        config,
-        2400.0,
-    );
+    let (engine, _) = run_with(world(ROOMS_OFF_A_CORRIDOR), config, 2400.0);
     let trajectory = engine.trajectory();
     let driven_m: f64 = trajectory
         .windows(2)
@@ -253,17 +251,13 @@ fn under_slam_the_pose_covariance_comes_from_the_matches_not_the_distance_driven
 /// the tour, whose stops are all in the building, and it sweeps only where sweeping gains.
 #[test]
 fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
-    let json = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
-                      [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
-                      [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
-                  "start": {"x": 1, "y": 1, "theta": 0}}"#;
     let mut path_m = Vec::new();
     for planner in Planner::ALL {
         let config = EngineConfig {
             planner,
             ..EngineConfig::default()
         };
-        let (mut engine, sim) = run_with(world(json), config, 2400.0);
+        let (mut engine, sim) = run_with(world(ROOMS_OFF_A_CORRIDOR), config, 2400.0);
         assert_eq!(engine.outcome(), Some(Outcome::Complete), "{planner:?}");
         assert_eq!(sim.collisions(), 0, "{planner:?}");
         let (seen, free) = engine.camera_coverage_counts();
@@ -309,17 +303,13 @@ fn both_planners_explore_rooms_off_a_corridor_and_the_tour_is_told() {
 /// exact path, and the mission must end as it would.
 #[test]
 fn the_tour_goes_beyond_its_exact_travel_map_on_exact_paths() {
-    let json = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
-                      [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
-                      [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
-                  "start": {"x": 1, "y": 1, "theta": 0}}"#;
     let config = EngineConfig {
         planner: Planner::Tour,
         local_radius_m: 1.0,
         ..EngineConfig::default()
     };
     let reach_m = 3.0 * config.local_radius_m;
-    let (engine, sim) = run_with(world(json), config, 2400.0);
+    let (engine, sim) = run_with(world(ROOMS_OFF_A_CORRIDOR), config, 2400.0);
     assert_eq!(engine.outcome(), Some(Outcome::Complete));
     assert_eq!(sim.collisions(), 0);
     let far: Vec<f64> = engine
