@@ -169,6 +169,7 @@ impl Engine {
 
     /// The costmap from the grid as it is, with the robot's escape opened.
     pub(super) fn prepare_costmap(&mut self, pose: &Pose2) {
+        self.scratch.costmap.set_keepouts(&self.map.keepouts);
         self.scratch.costmap.update(&self.map.grid);
         self.scratch.costmap.open_escape(
             &self.map.grid,

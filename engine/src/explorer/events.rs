@@ -43,6 +43,14 @@ pub enum EngineEvent {
         t_s: f64,
         area: BlacklistedArea,
     },
+    /// No path may cross this disc any more, whatever the map shows: a gap there closed in
+    /// front of the robot (planning/keepout.rs).
+    PassageClosed {
+        t_s: f64,
+        x: f64,
+        y: f64,
+        radius_m: f64,
+    },
     /// The camera pans over its range at a reached goal.
     SweepStarted {
         t_s: f64,

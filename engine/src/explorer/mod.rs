@@ -138,6 +138,7 @@ impl Engine {
                 grid,
                 view,
                 blacklist: Blacklist::default(),
+                keepouts: Vec::new(),
                 objects,
                 localizer,
                 motion_filter: MotionFilter::new(),

@@ -8,10 +8,12 @@ use super::{
     events, Engine, EngineEvent, GoalOutcome, Navigation, Purpose, State, VisitOutcome,
     ESCAPE_RADIUS_M,
 };
+use crate::config::Planner;
 use crate::map::geometry::Cell;
 use crate::map::grid::Occupancy;
 use crate::planning::costmap::Traversal;
 use crate::planning::follower::{FollowStep, Follower};
+use crate::planning::keepout::{Keepout, MAX_KEEPOUTS};
 use crate::planning::path::Path;
 
 /// Obstacles within the footprint's width plus this margin count as in the robot's way. Less
@@ -51,7 +53,10 @@ impl Engine {
                         nav.best_remaining_m = nav.best_remaining_m.min(path.length_m());
                         self.follow(&mut nav, path);
                     }
-                    None => return self.abandon(nav, pose),
+                    None => {
+                        self.close_passage(&nav);
+                        return self.abandon(nav, pose);
+                    }
                 },
             }
         }
@@ -162,6 +167,43 @@ impl Engine {
                 self.events.push(event);
             }
         }
+    }
+
+    /// The path ahead crosses a cell the costmap now blocks and no other way to the goal is
+    /// left: the first such cell is a gap too narrow for the robot that looked wide enough
+    /// from afar. Under the tour it is closed to the planner (planning/keepout.rs), so later
+    /// decisions do not send the robot back to it; the paper's planner keeps its old
+    /// behaviour, goal by goal.
+    pub(super) fn close_passage(&mut self, nav: &Navigation) {
+        let config = &self.setup.config;
+        if config.selection.is_baseline() || config.planner != Planner::Tour {
+            return;
+        }
+        let path = nav.follower.path();
+        let costmap = &self.scratch.costmap;
+        let g = *costmap.geometry();
+        let ahead = &path.points()[path.index_at(nav.follower.progress_m())..];
+        let Some(&at) = ahead.iter().find(|p| {
+            g.index(g.cell_of(**p))
+                .is_some_and(|i| costmap.traversal(i) == Traversal::Blocked)
+        }) else {
+            return;
+        };
+        let keepout = Keepout {
+            center_in_map: at,
+            radius_m: self.setup.spec.radius_m,
+        };
+        let keepouts = &mut self.map.keepouts;
+        if keepouts.len() >= MAX_KEEPOUTS {
+            keepouts.remove(0);
+        }
+        keepouts.push(keepout);
+        self.events.push(EngineEvent::PassageClosed {
+            t_s: self.now.now_s,
+            x: at.x,
+            y: at.y,
+            radius_m: keepout.radius_m,
+        });
     }
 
     /// No goal may be placed around `at` any more.
@@ -320,14 +362,8 @@ impl Engine {
 
     fn replan(&mut self, nav: &Navigation, pose: &Pose2) -> Option<Path> {
         let goal = nav.follower.path().goal()?;
-        let costmap = &mut self.scratch.costmap;
-        costmap.update(&self.map.grid);
-        costmap.open_escape(
-            &self.map.grid,
-            pose.position(),
-            self.setup.spec.radius_m,
-            ESCAPE_RADIUS_M,
-        );
+        self.prepare_costmap(pose);
+        let costmap = &self.scratch.costmap;
         let g = *costmap.geometry();
         if costmap.traversal(g.index(g.cell_of(goal))?) != Traversal::Clear {
             return None;

@@ -48,6 +48,8 @@ pub(super) struct MapState {
     pub(super) grid: OccupancyGrid,
     pub(super) view: ViewMap,
     pub(super) blacklist: Blacklist,
+    /// Gaps a path closed in front of the robot (planning/keepout.rs), under the tour.
+    pub(super) keepouts: Vec<crate::planning::keepout::Keepout>,
     pub(super) objects: ObjectMap,
     /// Odometry's correction: every pose in the engine is `pose_in_map`, never a raw
     /// odometry pose.

@@ -147,6 +147,9 @@ impl Engine {
         }
         self.map.objects.move_tracks(|p| corrections.move_at(p));
         self.map.blacklist.move_areas(|p| corrections.apply(p));
+        for k in &mut self.map.keepouts {
+            k.center_in_map = corrections.apply(&k.center_in_map);
+        }
         let move_pose = |pose: &Pose2| {
             let m = corrections.move_at(&pose.position());
             let p = m.compose(pose);

@@ -614,3 +614,91 @@ fn the_events_tell_the_same_mission(
     }
     assert_eq!(goal, engine.goals().len());
 }
+
+/// A hall 3 m wide, 2 m deep, crossed at y = 1 m by a wall with a gap of `gap_cells` (5 cm)
+/// in its middle.
+fn hall_with_gap(gap_cells: usize) -> crate::map::grid::OccupancyGrid {
+    let side = (60 - gap_cells) / 2;
+    let wall = format!(
+        "{}{}{}",
+        "#".repeat(side),
+        ".".repeat(gap_cells),
+        "#".repeat(60 - side - gap_cells)
+    );
+    let mut rows = vec![".".repeat(60); 19];
+    rows.push(wall);
+    rows.extend(vec![".".repeat(60); 20]);
+    let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+    crate::testgrid::TestGrid::from_ascii(0.05, &refs).to_occupancy()
+}
+
+/// The path the robot was on, from below the wall through the gap, and the engine on the
+/// hall with a gap too narrow for it (as the laser drew it near).
+fn blocked_at_the_gap(planner: Planner) -> (Engine, Navigation, Pose2) {
+    let config = EngineConfig {
+        planner,
+        ..EngineConfig::default()
+    };
+    let mut engine = Engine::new(config, RobotSpec::default()).expect("engine");
+    engine.map.grid = hall_with_gap(8);
+    let pose = Pose2::new(1.5, 0.4, std::f64::consts::FRAC_PI_2);
+    let path = crate::planning::path::Path::from_points(vec![
+        nalgebra::Point2::new(1.5, 0.4),
+        nalgebra::Point2::new(1.5, 1.0),
+        nalgebra::Point2::new(1.5, 1.7),
+    ]);
+    let follower =
+        crate::planning::follower::Follower::new(engine.setup.follower_params, path, pose.theta);
+    let nav = Navigation {
+        follower,
+        purpose: Purpose::Explore(0),
+        heading_rad: pose.theta,
+        best_remaining_m: 1.3,
+        last_progress_s: 0.0,
+        blocked_since_s: None,
+        backing_until_s: None,
+        precise_until_s: f64::NEG_INFINITY,
+    };
+    engine.prepare_costmap(&pose);
+    (engine, nav, pose)
+}
+
+/// Regression (willow.json seed 2, perfect odometry): a gap about as wide as the robot looked
+/// open from afar and closed as the robot came near, five times over 1,600 s, each time after
+/// a drive across the building. Under the tour the gap stays closed to the planner.
+#[test]
+fn a_gap_that_closed_in_front_of_the_robot_stays_closed_to_the_tour() {
+    let (mut engine, nav, pose) = blocked_at_the_gap(Planner::Tour);
+    engine.close_passage(&nav);
+    let keepouts = engine.map.keepouts.clone();
+    assert_eq!(keepouts.len(), 1);
+    let at = keepouts[0].center_in_map;
+    assert!(
+        (at.x - 1.5).abs() < 0.05 && (0.6..=1.1).contains(&at.y),
+        "{at:?}"
+    );
+    let told = engine
+        .drain_events()
+        .filter(|e| matches!(e, EngineEvent::PassageClosed { .. }))
+        .count();
+    assert_eq!(told, 1);
+    // Seen from afar, the gap is drawn a little wider again (16 cells, 0.8 m): still closed.
+    engine.map.grid = hall_with_gap(16);
+    let beyond = nalgebra::Point2::new(1.5, 1.7);
+    let reaches = |engine: &mut Engine| {
+        engine.prepare_costmap(&pose);
+        let travel =
+            crate::planning::travel::TravelMap::compute(&engine.scratch.costmap, pose.position());
+        travel.cost_to(beyond).is_some()
+    };
+    assert!(!reaches(&mut engine), "the keepout holds the gap closed");
+    engine.map.keepouts.clear();
+    assert!(reaches(&mut engine), "without it the 0.8 m gap is open");
+}
+
+#[test]
+fn the_paper_planner_closes_no_passage() {
+    let (mut engine, nav, _) = blocked_at_the_gap(Planner::Paper);
+    engine.close_passage(&nav);
+    assert!(engine.map.keepouts.is_empty());
+}

@@ -5,6 +5,7 @@ use crate::map::changes::{CellWindow, ChangeStamp, ChangeTiles, Changed};
 use crate::map::distance::{DistanceTransform, BEYOND};
 use crate::map::geometry::GridGeometry;
 use crate::map::grid::{Occupancy, OccupancyGrid};
+use crate::planning::keepout::{self, Keepout};
 
 /// How the planner may use a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -89,8 +90,11 @@ pub struct Costmap {
     transform: DistanceTransform,
     /// The grid as of the cells' last computation, for [`Costmap::update`].
     synced: ChangeStamp,
-    /// Cells [`Costmap::open_escape`] changed since, which an update puts back.
-    escaped: Option<CellWindow>,
+    /// Cells an update recomputes though the grid did not change there: those
+    /// [`Costmap::open_escape`] opened, and those of keepouts set or lifted since.
+    stale: Option<CellWindow>,
+    /// Discs blocked whatever the map says (keepout.rs).
+    keepouts: Vec<Keepout>,
     /// Where the factors changed, for the layers derived from them (the tour's coarse
     /// copy); the generation counts rebuilds.
     changes: ChangeTiles,
@@ -117,7 +121,8 @@ impl Costmap {
             factor_range: (f32::INFINITY, f32::NEG_INFINITY),
             transform: DistanceTransform::default(),
             synced: ChangeStamp::NEVER,
-            escaped: None,
+            stale: None,
+            keepouts: Vec::new(),
             changes: ChangeTiles::default(),
             generation: 0,
         }
@@ -141,7 +146,7 @@ impl Costmap {
         let n = geometry.len();
         self.geometry = geometry;
         self.synced = grid.change_stamp();
-        self.escaped = None;
+        self.stale = None;
         self.generation += 1;
         self.changes.reset(geometry.width, geometry.height);
         self.clearance_m.resize(n, 0.0);
@@ -184,20 +189,37 @@ impl Costmap {
         let reach = self.cap_cells().min(g.width + g.height);
         let out = match changed {
             Changed::Everything => return self.rebuild(grid),
-            Changed::Nothing => self.escaped,
+            Changed::Nothing => self.stale,
             Changed::Window(window) => {
                 let near = window.grown(reach, g.width, g.height);
-                Some(self.escaped.map_or(near, |e| e.union(near)))
+                Some(self.stale.map_or(near, |e| e.union(near)))
             }
         };
         self.synced = grid.change_stamp();
-        self.escaped = None;
+        self.stale = None;
         let Some(out) = out else { return };
         self.changes.begin();
         self.changes.mark_window(out);
         // Every obstacle within the cap of a cell written lies in the transform's window.
         let input = out.grown(reach, g.width, g.height);
         self.recompute(grid, input, out);
+    }
+
+    /// Blocks `keepouts` from the next [`Costmap::update`] on, in place of the ones set
+    /// before (which that update lifts).
+    pub fn set_keepouts(&mut self, keepouts: &[Keepout]) {
+        if self.keepouts == keepouts {
+            return;
+        }
+        let g = self.geometry;
+        let old = std::mem::replace(&mut self.keepouts, keepouts.to_vec());
+        for w in old.iter().chain(keepouts).filter_map(|k| k.window(&g)) {
+            self.mark_stale(w);
+        }
+    }
+
+    fn mark_stale(&mut self, window: CellWindow) {
+        self.stale = Some(self.stale.map_or(window, |e| e.union(window)));
     }
 
     /// Distances exact up to one cell more than any threshold needs, so rounding can not
@@ -262,6 +284,14 @@ impl Costmap {
                 }
             },
         );
+        keepout::block(
+            &self.keepouts,
+            &geometry,
+            out,
+            trodden,
+            &mut self.traversal,
+            &mut self.factor,
+        );
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -313,7 +343,7 @@ impl Costmap {
             x1: local(hi[0], g.origin[0], g.width),
             y1: local(hi[1], g.origin[1], g.height),
         };
-        self.escaped = Some(self.escaped.map_or(boxed, |e| e.union(boxed)));
+        self.mark_stale(boxed);
         self.changes.begin();
         self.changes.mark_window(boxed);
         for cy in lo[1]..=hi[1] {
@@ -651,6 +681,71 @@ mod tests {
             "off the trodden strip the doorway is as narrow as drawn"
         );
         assert_identical(&cm, &Costmap::build(&grid, params), 0);
+    }
+
+    /// A doorway 0.55 m wide, passable for a 0.23 m robot (squeeze radius 0.266 m).
+    fn doorway_055() -> OccupancyGrid {
+        let wall = format!("{}{}{}", "#".repeat(10), ".".repeat(12), "#".repeat(10));
+        let mut rows = vec![".".repeat(32); 10];
+        rows.push(wall);
+        rows.extend(vec![".".repeat(32); 10]);
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        TestGrid::from_ascii(0.05, &refs).to_occupancy()
+    }
+
+    #[test]
+    fn a_keepout_closes_a_gap_until_lifted_and_updates_match_a_rebuild() {
+        let params = CostmapParams::for_robot(0.23);
+        let mut grid = doorway_055();
+        let mut cm = Costmap::build(&grid, params);
+        let g = *cm.geometry();
+        let through = |cm: &Costmap| {
+            let t = crate::planning::travel::TravelMap::compute(
+                cm,
+                nalgebra::Point2::new(0.775, 0.125),
+            );
+            t.cost_at(g.index([15, 19]).expect("inside")).is_finite()
+        };
+        assert!(through(&cm), "the doorway is open to start with");
+        let gap = Keepout {
+            center_in_map: g.center_of([15, 10]),
+            radius_m: 0.23,
+        };
+        cm.set_keepouts(&[gap]);
+        cm.update(&grid);
+        assert!(!through(&cm), "the keepout closes the doorway");
+        let mut built = Costmap::new(params);
+        built.set_keepouts(&[gap]);
+        built.rebuild(&grid);
+        assert_identical(&cm, &built, 0);
+        // A scan elsewhere: the incremental update keeps the keepout.
+        grid.tread(nalgebra::Point2::new(0.1, 0.1));
+        cm.update(&grid);
+        built.rebuild(&grid);
+        assert_identical(&cm, &built, 1);
+        cm.set_keepouts(&[]);
+        cm.update(&grid);
+        assert!(through(&cm), "lifted");
+        assert_identical(&cm, &Costmap::build(&grid, params), 2);
+    }
+
+    #[test]
+    fn a_keepout_leaves_the_cells_the_robot_crossed_open() {
+        let params = CostmapParams::for_robot(0.23);
+        let mut grid = doorway_055();
+        grid.tread(nalgebra::Point2::new(0.775, 0.025));
+        grid.tread(nalgebra::Point2::new(0.775, 1.025));
+        let mut cm = Costmap::new(params);
+        let g = *grid.geometry();
+        cm.set_keepouts(&[Keepout {
+            center_in_map: g.center_of([15, 10]),
+            radius_m: 0.23,
+        }]);
+        cm.rebuild(&grid);
+        let trodden = g.index(g.cell_of(nalgebra::Point2::new(0.775, 0.525)));
+        let beside = g.index([12, 10]).expect("inside");
+        assert_ne!(cm.traversal(trodden.expect("inside")), Traversal::Blocked);
+        assert_eq!(cm.traversal(beside), Traversal::Blocked);
     }
 
     #[test]

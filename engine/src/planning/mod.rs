@@ -9,6 +9,7 @@ pub mod coarse_travel;
 pub mod costmap;
 pub mod dijkstra_queue;
 pub mod follower;
+pub mod keepout;
 pub mod path;
 pub mod region_distances;
 pub mod travel;

@@ -78,6 +78,8 @@ pub enum EventKind {
     GoalInvalidated,
     /// No goals in an area any more (a goal there failed).
     AreaBlacklisted,
+    /// No paths through a gap any more (it closed in front of the robot).
+    PassageClosed,
     SweepStarted,
     SweepDone,
     ObjectFound,

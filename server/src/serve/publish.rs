@@ -176,6 +176,13 @@ fn event_message(engine: &engine::Engine, event: &EngineEvent) -> Option<(EventK
                 area.radius_m, area.x, area.y
             ),
         ),
+        EngineEvent::PassageClosed { x, y, radius_m, .. } => (
+            EventKind::PassageClosed,
+            format!(
+                "no paths within {radius_m:.2} m of ({x:.2}, {y:.2}) any more: the gap there \
+                 closed in front of the robot"
+            ),
+        ),
         EngineEvent::SweepStarted { .. } => (EventKind::SweepStarted, "camera sweep".into()),
         EngineEvent::SweepDone { .. } => (EventKind::SweepDone, "camera sweep done".into()),
         EngineEvent::TrackAdded { id, label, .. } => (
