@@ -62,6 +62,11 @@ impl Engine {
                     .recompute(&self.scratch.costmap, pose.position());
             }
             let shut_in = self.scratch.travel.reached_share(&self.scratch.costmap) < SHUT_IN_SHARE;
+            if shut_in && self.restore_forgotten_trodden() {
+                // Decided again with the marks back; it restores at most a few times, so
+                // this ends.
+                return self.decide_and_go(pose);
+            }
             let outcome = if baseline_done || (camera_done && !shut_in) {
                 Outcome::Complete
             } else {

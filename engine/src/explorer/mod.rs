@@ -139,6 +139,7 @@ impl Engine {
                 view,
                 blacklist: Blacklist::default(),
                 keepouts: Vec::new(),
+                forgotten_trodden: Vec::new(),
                 objects,
                 localizer,
                 motion_filter: MotionFilter::new(),

@@ -28,6 +28,11 @@ const SAFETY_STOP_M: f64 = 0.04;
 const BACKUP_AFTER_S: f64 = 2.5;
 const BACKUP_DURATION_S: f64 = 2.0;
 const BACKUP_SPEED_M_S: f64 = 0.1;
+/// Forgotten trodden cells kept for [`Engine::restore_forgotten_trodden`], the newest.
+const MAX_FORGOTTEN_TRODDEN_CELLS: usize = 4096;
+/// Times a mission gives its forgotten trodden cells back at most: each try may end with the
+/// laser stop holding the robot in the same doorway again.
+const MAX_TRODDEN_RESTORES: u64 = 3;
 /// How far ahead of the footprint the map-based safety check looks.
 const MAP_SAFETY_LOOKAHEAD_M: f64 = 0.5;
 /// How far off a trodden path the follower may drive before the map-based stop holds it.
@@ -276,7 +281,7 @@ impl Engine {
     /// The robot is held where it once passed: what it passed then is no longer there for it
     /// (the map has drifted since, or something moved in). The cells ahead lose their
     /// trodden marks, so the planner holds them to its usual clearance again.
-    fn forget_trodden_ahead(&mut self, pose: &Pose2) {
+    pub(super) fn forget_trodden_ahead(&mut self, pose: &Pose2) {
         // Where the centre would have to be for the footprint to reach the return that holds
         // it: a disc of the robot's radius about that return, straight ahead. Nothing behind
         // the robot: that is the way it came, and its way back.
@@ -286,9 +291,32 @@ impl Engine {
             pose.x + reach_m * pose.theta.cos(),
             pose.y + reach_m * pose.theta.sin(),
         );
-        if self.map.grid.untread_within(contact, r) {
+        let forgotten = self.map.grid.untread_within(contact, r);
+        if !forgotten.is_empty() {
             self.record.stats.trodden_forgotten += 1;
+            let kept = &mut self.map.forgotten_trodden;
+            kept.extend(forgotten);
+            if kept.len() > MAX_FORGOTTEN_TRODDEN_CELLS {
+                kept.drain(..kept.len() - MAX_FORGOTTEN_TRODDEN_CELLS);
+            }
         }
+    }
+
+    /// Gives the trodden marks forgotten since the last time back, at most
+    /// [`MAX_TRODDEN_RESTORES`] times a mission; whether it did. For a robot that would end
+    /// shut in: the marks it forgot where the laser stop held it may have been its only way
+    /// out (willow.json seed 2: a doorway the map had drawn 0.5 m wide, forgotten as the
+    /// robot tried to leave, ended the mission at 48 % of the floor).
+    pub(super) fn restore_forgotten_trodden(&mut self) -> bool {
+        if self.map.forgotten_trodden.is_empty()
+            || self.record.stats.trodden_restored >= MAX_TRODDEN_RESTORES
+        {
+            return false;
+        }
+        let cells = std::mem::take(&mut self.map.forgotten_trodden);
+        self.map.grid.retread(&cells);
+        self.record.stats.trodden_restored += 1;
+        true
     }
 
     fn is_trodden(&self, p: Point2<f64>) -> bool {

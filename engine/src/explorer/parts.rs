@@ -50,6 +50,9 @@ pub(super) struct MapState {
     pub(super) blacklist: Blacklist,
     /// Gaps a path closed in front of the robot (planning/keepout.rs), under the tour.
     pub(super) keepouts: Vec<crate::planning::keepout::Keepout>,
+    /// Trodden cells forgotten where the laser stop held the robot, to give back if it
+    /// would end shut in without them.
+    pub(super) forgotten_trodden: Vec<nalgebra::Point2<f64>>,
     pub(super) objects: ObjectMap,
     /// Odometry's correction: every pose in the engine is `pose_in_map`, never a raw
     /// odometry pose.

@@ -64,6 +64,9 @@ pub struct EngineStats {
     /// Times a safety stop held the robot where it had passed before, and the trodden marks
     /// ahead of it were forgotten (map/trodden.rs).
     pub trodden_forgotten: u64,
+    /// Times the forgotten trodden marks were given back, because without them the robot was
+    /// shut in (explorer/navigation.rs).
+    pub trodden_restored: u64,
     /// Tour decisions made again on the whole exact travel map: the goal chosen on the
     /// coarse travel costs had no exact path, or nothing was chosen (explorer/touring.rs).
     pub coarse_misses: u64,

@@ -150,6 +150,9 @@ impl Engine {
         for k in &mut self.map.keepouts {
             k.center_in_map = corrections.apply(&k.center_in_map);
         }
+        for p in &mut self.map.forgotten_trodden {
+            *p = corrections.apply(p);
+        }
         let move_pose = |pose: &Pose2| {
             let m = corrections.move_at(&pose.position());
             let p = m.compose(pose);

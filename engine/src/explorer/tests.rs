@@ -702,3 +702,47 @@ fn the_paper_planner_closes_no_passage() {
     engine.close_passage(&nav);
     assert!(engine.map.keepouts.is_empty());
 }
+
+/// Regression (willow.json seed 2): the robot came into a room through a doorway the map drew
+/// narrower than the robot, the laser stop held it in that doorway on the way out, and the
+/// marks forgotten there were its only way out: the mission ended `exhausted` at 48 % of the
+/// floor. Before it ends shut in, the forgotten marks come back.
+#[test]
+fn the_trodden_marks_forgotten_in_the_only_doorway_out_are_given_back() {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    // 0.5 m: closed to a 0.25 m robot unless it has been through.
+    engine.map.grid = hall_with_gap(10);
+    let mut drive = 0.4;
+    while drive <= 1.7 {
+        engine.map.grid.tread(nalgebra::Point2::new(1.5, drive));
+        drive += 0.05;
+    }
+    let (inside, beyond) = (
+        Pose2::new(1.5, 0.7, std::f64::consts::FRAC_PI_2),
+        nalgebra::Point2::new(1.5, 1.7),
+    );
+    let reaches = |engine: &mut Engine| {
+        engine.prepare_costmap(&inside);
+        let travel =
+            crate::planning::travel::TravelMap::compute(&engine.scratch.costmap, inside.position());
+        travel.cost_to(beyond).is_some()
+    };
+    assert!(reaches(&mut engine), "the robot came through");
+    // Held facing the doorway, 5 cm from what the laser sees in it.
+    engine.now.clear_ahead_m = 0.05;
+    engine.forget_trodden_ahead(&inside);
+    assert_eq!(engine.stats().trodden_forgotten, 1);
+    assert!(!reaches(&mut engine), "forgotten: shut in");
+    assert!(engine.restore_forgotten_trodden());
+    assert!(reaches(&mut engine), "given back");
+    assert_eq!(engine.stats().trodden_restored, 1);
+    assert!(
+        !engine.restore_forgotten_trodden(),
+        "nothing forgotten since"
+    );
+    for _ in 0..5 {
+        engine.forget_trodden_ahead(&inside);
+        engine.restore_forgotten_trodden();
+    }
+    assert_eq!(engine.stats().trodden_restored, 3, "at most three times");
+}

@@ -229,9 +229,27 @@ impl OccupancyGrid {
         self.change_trodden(|trodden, changed| trodden.tread(center, changed));
     }
 
-    /// Forgets the trodden marks within `radius_m` of `center`; whether there were any.
-    pub fn untread_within(&mut self, center: Point2<f64>, radius_m: f64) -> bool {
-        self.change_trodden(|trodden, changed| trodden.forget_within(center, radius_m, changed)) > 0
+    /// Forgets the trodden marks within `radius_m` of `center`; the centres of the cells that
+    /// had one.
+    pub fn untread_within(&mut self, center: Point2<f64>, radius_m: f64) -> Vec<Point2<f64>> {
+        let geometry = *self.geometry();
+        let mut forgotten = Vec::new();
+        self.change_trodden(|trodden, changed| {
+            trodden.forget_within(center, radius_m, |index| {
+                forgotten.push(geometry.center_of(geometry.cell_at(index)));
+                changed(index);
+            })
+        });
+        forgotten
+    }
+
+    /// Marks the cells holding `points` as trodden again (marks given back).
+    pub fn retread(&mut self, points: &[Point2<f64>]) {
+        self.change_trodden(|trodden, changed| {
+            for &p in points {
+                trodden.mark_at(p, &mut *changed);
+            }
+        });
     }
 
     /// Runs `change` on the trodden marks and records each cell it reports as a change for

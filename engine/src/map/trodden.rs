@@ -97,6 +97,19 @@ impl TroddenCells {
         }
     }
 
+    /// Marks the cell holding `point` alone (a mark given back, not a drive); calls
+    /// `newly(index)` when it had none.
+    pub fn mark_at(&mut self, point: Point2<f64>, mut newly: impl FnMut(usize)) {
+        let geometry = *self.cells.geometry();
+        if let Some(index) = geometry.index(geometry.cell_of(point)) {
+            let cell = &mut self.cells.as_mut_slice()[index];
+            if !*cell {
+                *cell = true;
+                newly(index);
+            }
+        }
+    }
+
     #[inline]
     pub fn contains_index(&self, index: usize) -> bool {
         self.cells.as_slice().get(index).copied().unwrap_or(false)
