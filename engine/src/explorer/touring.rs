@@ -16,6 +16,7 @@ use crate::decision::scoring::{best, score_all, Candidate, CandidateSource};
 use crate::map::components::Component;
 use crate::planning::coarse_grid::CoarseGrid;
 use crate::planning::coarse_travel::CoarseTravel;
+use crate::planning::costmap::Costmap;
 use crate::planning::path::Path;
 use crate::planning::region_distances::{viewpoint, RegionDistances};
 use crate::planning::travel::TravelMap;
@@ -50,13 +51,38 @@ impl GlobalScratch {
     }
 }
 
-/// Travel cost from the robot to the nearest cell of `region`, infinite when none is reached.
-fn nearest_travel_m(travel: &dyn TravelCosts, region: &Component) -> f32 {
-    region
+/// Travel cost from the robot to the nearest cell of `region`, or, when the robot can stand
+/// on none of them (a frontier along a wall lies inside the inflation), to the cell it is
+/// reached at; infinite when neither is reached.
+fn nearest_travel_m(travel: &dyn TravelCosts, costmap: &Costmap, region: &Component) -> f32 {
+    let own = region
         .cells
         .iter()
         .map(|&i| travel.cost_at(i))
-        .fold(f32::INFINITY, f32::min)
+        .fold(f32::INFINITY, f32::min);
+    if own.is_finite() {
+        return own;
+    }
+    viewpoint(costmap, &region.cells, region.centroid).map_or(f32::INFINITY, |i| travel.cost_at(i))
+}
+
+/// The `targets` the robot can reach, nearest first. Only these are work for the tour's
+/// fallback passes: unseen floor or frontier in a room behind a gap narrower than the robot
+/// is on the map, and counts in the gain of any goal that sees it on the way, but no goal is
+/// sampled for it (the tail of a willow.json mission was trips across the building to peer
+/// through such gaps, 50-120 m each for a few hundredths of a square metre).
+fn reachable_nearest_first<'r>(
+    targets: Vec<Target<'r>>,
+    travel: &dyn TravelCosts,
+    costmap: &Costmap,
+) -> Vec<Target<'r>> {
+    let mut by_distance: Vec<(f32, Target<'r>)> = targets
+        .into_iter()
+        .map(|t| (nearest_travel_m(travel, costmap, t.region), t))
+        .filter(|(d, _)| d.is_finite())
+        .collect();
+    by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
+    by_distance.into_iter().map(|(_, t)| t).collect()
 }
 
 /// Where to stand for a region: the camera's distances for unseen floor, the laser's for a
@@ -128,14 +154,12 @@ impl Engine {
         let (camera, laser) = (&self.setup.spec.camera, &self.setup.spec.laser);
         let target_of = |region| target_of(region, camera, laser);
         // Every leftover, unseen floor and (when the laser objective has weight) frontier.
-        let leftovers = all_targets(&unseen, &frontier_regions, w.lambda_map, camera, laser);
         let travel = self.scratch.global.travel_costs(&self.scratch.travel);
-        let mut nearest: Vec<(f32, Target<'_>)> = leftovers
-            .iter()
-            .map(|t| (nearest_travel_m(&travel, t.region), *t))
-            .filter(|(d, _)| d.is_finite())
-            .collect();
-        nearest.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let leftovers = reachable_nearest_first(
+            all_targets(&unseen, &frontier_regions, w.lambda_map, camera, laser),
+            &travel,
+            &self.scratch.costmap,
+        );
         let stops = config.tour.lookahead_stops;
         let current: Vec<Target<'_>> = order
             .iter()
@@ -147,7 +171,7 @@ impl Engine {
             .take(stops)
             .map(|&k| target_of(&regions[k]))
             .collect();
-        let nearest: Vec<Target<'_>> = nearest.iter().take(stops).map(|(_, t)| *t).collect();
+        let nearest: Vec<Target<'_>> = leftovers.iter().take(stops).copied().collect();
 
         let sampler = Sampler {
             costmap: &self.scratch.costmap,
@@ -295,5 +319,48 @@ impl Engine {
             }
         };
         self.map.tour.update(regions, &between)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::components::Component;
+    use crate::planning::costmap::CostmapParams;
+    use crate::testgrid::TestGrid;
+
+    /// A corridor (bottom) and a room (top) behind a wall with a 0.2 m slot, a 0.25 m robot.
+    #[test]
+    fn work_behind_a_slot_the_robot_does_not_fit_is_no_target_and_the_rest_comes_nearest_first() {
+        let mut rows = vec![format!("#{}#", ".".repeat(58)); 14];
+        rows.push(format!("{}....{}", "#".repeat(28), "#".repeat(28)));
+        rows.extend(vec![format!("#{}#", ".".repeat(58)); 14]);
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        let costmap = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let g = *costmap.geometry();
+        let travel = TravelMap::compute(&costmap, g.center_of([5, 7]));
+        let region = |x: i64, y: i64| {
+            let cells: Vec<usize> = (x..x + 4)
+                .flat_map(|cx| (y..y + 4).map(move |cy| [cx, cy]))
+                .filter_map(|c| g.index(c))
+                .collect();
+            Component {
+                centroid: g.center_of([x + 2, y + 2]),
+                cells,
+            }
+        };
+        let (far, behind, near) = (region(50, 5), region(28, 22), region(12, 5));
+        let targets = [&far, &behind, &near]
+            .into_iter()
+            .map(|r| Target {
+                region: r,
+                distance_min_m: 0.5,
+                distance_max_m: 3.0,
+            })
+            .collect();
+        let kept = reachable_nearest_first(targets, &travel, &costmap);
+        let centroids: Vec<_> = kept.iter().map(|t| t.region.centroid).collect();
+        assert_eq!(centroids, vec![near.centroid, far.centroid]);
     }
 }
