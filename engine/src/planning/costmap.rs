@@ -637,16 +637,36 @@ mod tests {
         assert!(escapes > 20);
     }
 
-    /// A doorway 11 cells wide: its middle cells are 5 cells (0.25 m) from each jamb's
-    /// centre, under the squeeze radius of a 0.23 m robot (0.266 m); the cells beside them
-    /// are 0.2 m from a jamb.
-    fn narrow_doorway() -> OccupancyGrid {
-        let wall = format!("{}{}{}", "#".repeat(10), ".".repeat(10), "#".repeat(10));
-        let mut rows = vec![".".repeat(30); 10];
+    /// A wall across a 21-row room with a doorway of `gap_cells` open cells in its middle
+    /// row (10 wall cells on each side).
+    fn doorway(gap_cells: usize) -> OccupancyGrid {
+        let width = 20 + gap_cells;
+        let wall = format!(
+            "{}{}{}",
+            "#".repeat(10),
+            ".".repeat(gap_cells),
+            "#".repeat(10)
+        );
+        let mut rows = vec![".".repeat(width); 10];
         rows.push(wall);
-        rows.extend(vec![".".repeat(30); 10]);
+        rows.extend(vec![".".repeat(width); 10]);
         let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
         TestGrid::from_ascii(0.05, &refs).to_occupancy()
+    }
+
+    /// A doorway 11 cells between jamb centres: its middle cells are 5 cells (0.25 m) from each
+    /// jamb's centre, under the squeeze radius of a 0.23 m robot (0.266 m); the cells beside
+    /// them are 0.2 m from a jamb.
+    fn narrow_doorway() -> OccupancyGrid {
+        doorway(10)
+    }
+
+    /// Whether the travel map from the bottom row at `x_cells` reaches the top row there.
+    fn through(cm: &Costmap, x_cells: i64) -> bool {
+        let g = *cm.geometry();
+        let t = crate::planning::travel::TravelMap::compute(cm, g.center_of([x_cells, 2]));
+        t.cost_at(g.index([x_cells, 19]).expect("inside"))
+            .is_finite()
     }
 
     #[test]
@@ -657,15 +677,8 @@ mod tests {
         let g = *cm.geometry();
         let door = g.index([14, 10]).expect("inside");
         assert_eq!(cm.traversal(door), Traversal::Blocked);
-        let through = |cm: &Costmap| {
-            let t = crate::planning::travel::TravelMap::compute(
-                cm,
-                nalgebra::Point2::new(0.725, 0.125),
-            );
-            t.cost_at(g.index([14, 19]).expect("inside")).is_finite()
-        };
         assert!(
-            !through(&cm),
+            !through(&cm, 14),
             "the planner keeps the footprint off the jambs"
         );
         // The robot drove through (it fits in the true doorway).
@@ -673,7 +686,7 @@ mod tests {
         grid.tread(nalgebra::Point2::new(0.725, 1.025));
         cm.update(&grid);
         assert_eq!(cm.traversal(door), Traversal::Squeeze);
-        assert!(through(&cm));
+        assert!(through(&cm, 14));
         let beside = g.index([11, 10]).expect("inside");
         assert_eq!(
             cm.traversal(beside),
@@ -683,37 +696,26 @@ mod tests {
         assert_identical(&cm, &Costmap::build(&grid, params), 0);
     }
 
-    /// A doorway 0.55 m wide, passable for a 0.23 m robot (squeeze radius 0.266 m).
-    fn doorway_055() -> OccupancyGrid {
-        let wall = format!("{}{}{}", "#".repeat(10), ".".repeat(12), "#".repeat(10));
-        let mut rows = vec![".".repeat(32); 10];
-        rows.push(wall);
-        rows.extend(vec![".".repeat(32); 10]);
-        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
-        TestGrid::from_ascii(0.05, &refs).to_occupancy()
+    /// A doorway 13 cells between jamb centres: its middle cell is 0.3 m from each, passable
+    /// for a 0.23 m robot (squeeze radius 0.266 m).
+    fn open_doorway() -> OccupancyGrid {
+        doorway(12)
     }
 
     #[test]
     fn a_keepout_closes_a_gap_until_lifted_and_updates_match_a_rebuild() {
         let params = CostmapParams::for_robot(0.23);
-        let mut grid = doorway_055();
+        let mut grid = open_doorway();
         let mut cm = Costmap::build(&grid, params);
         let g = *cm.geometry();
-        let through = |cm: &Costmap| {
-            let t = crate::planning::travel::TravelMap::compute(
-                cm,
-                nalgebra::Point2::new(0.775, 0.125),
-            );
-            t.cost_at(g.index([15, 19]).expect("inside")).is_finite()
-        };
-        assert!(through(&cm), "the doorway is open to start with");
+        assert!(through(&cm, 15), "the doorway is open to start with");
         let gap = Keepout {
             center_in_map: g.center_of([15, 10]),
             radius_m: 0.23,
         };
         cm.set_keepouts(&[gap]);
         cm.update(&grid);
-        assert!(!through(&cm), "the keepout closes the doorway");
+        assert!(!through(&cm, 15), "the keepout closes the doorway");
         let mut built = Costmap::new(params);
         built.set_keepouts(&[gap]);
         built.rebuild(&grid);
@@ -725,14 +727,14 @@ mod tests {
         assert_identical(&cm, &built, 1);
         cm.set_keepouts(&[]);
         cm.update(&grid);
-        assert!(through(&cm), "lifted");
+        assert!(through(&cm, 15), "lifted");
         assert_identical(&cm, &Costmap::build(&grid, params), 2);
     }
 
     #[test]
     fn a_keepout_leaves_the_cells_the_robot_crossed_open() {
         let params = CostmapParams::for_robot(0.23);
-        let mut grid = doorway_055();
+        let mut grid = open_doorway();
         grid.tread(nalgebra::Point2::new(0.775, 0.025));
         grid.tread(nalgebra::Point2::new(0.775, 1.025));
         let mut cm = Costmap::new(params);
