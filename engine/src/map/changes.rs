@@ -20,6 +20,38 @@ pub struct CellWindow {
 }
 
 impl CellWindow {
+    /// The cells of `g` within the square of half-side `radius_m` about `center` (metres),
+    /// clipped to the grid; `None` when the square lies off it (or the radius is not a
+    /// finite, non-negative number).
+    pub fn around(
+        g: &crate::map::geometry::GridGeometry,
+        center: nalgebra::Point2<f64>,
+        radius_m: f64,
+    ) -> Option<CellWindow> {
+        if g.is_empty() || !(radius_m.is_finite() && radius_m >= 0.0) {
+            return None;
+        }
+        let r = nalgebra::Vector2::new(radius_m, radius_m);
+        let (lo, hi) = (g.cell_of(center - r), g.cell_of(center + r));
+        let span = |axis: usize, size: usize| {
+            let (a, b) = (lo[axis] - g.origin[axis], hi[axis] - g.origin[axis]);
+            (b >= 0 && a < size as i64).then(|| (a.max(0) as usize, (b as usize).min(size - 1)))
+        };
+        let ((x0, x1), (y0, y1)) = (span(0, g.width)?, span(1, g.height)?);
+        Some(CellWindow { x0, y0, x1, y1 })
+    }
+
+    /// The cells both hold; `None` when they do not overlap.
+    pub fn intersection(self, other: CellWindow) -> Option<CellWindow> {
+        let w = CellWindow {
+            x0: self.x0.max(other.x0),
+            y0: self.y0.max(other.y0),
+            x1: self.x1.min(other.x1),
+            y1: self.y1.min(other.y1),
+        };
+        (w.x0 <= w.x1 && w.y0 <= w.y1).then_some(w)
+    }
+
     /// The smallest window holding both.
     pub fn union(self, other: CellWindow) -> CellWindow {
         CellWindow {

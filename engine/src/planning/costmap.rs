@@ -334,14 +334,10 @@ impl Costmap {
         let r = escape_radius_m.max(robot_radius_m);
         let lo = g.cell_of(center - nalgebra::Vector2::new(r, r));
         let hi = g.cell_of(center + nalgebra::Vector2::new(r, r));
-        // What an update must put back: the box, clipped to the grid (it holds `here`).
-        let local =
-            |c: i64, origin: i64, size: usize| (c - origin).clamp(0, size as i64 - 1) as usize;
-        let boxed = CellWindow {
-            x0: local(lo[0], g.origin[0], g.width),
-            y0: local(lo[1], g.origin[1], g.height),
-            x1: local(hi[0], g.origin[0], g.width),
-            y1: local(hi[1], g.origin[1], g.height),
+        // What an update must put back: the box, clipped to the grid (it holds `here`, so
+        // there is one unless the radius is not a number).
+        let Some(boxed) = CellWindow::around(&g, center, r) else {
+            return;
         };
         self.mark_stale(boxed);
         self.changes.begin();

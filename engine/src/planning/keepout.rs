@@ -4,7 +4,7 @@
 //! without it every later decision sends the robot back across the building to the same gap.
 //! Cells the robot has crossed stay passable: it fits there (map/trodden.rs).
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::Point2;
 
 use super::costmap::{padded_index, Traversal};
 use crate::map::changes::CellWindow;
@@ -23,20 +23,7 @@ pub struct Keepout {
 impl Keepout {
     /// The cells of `g` the disc may hold; `None` when it lies off the grid.
     pub(crate) fn window(&self, g: &GridGeometry) -> Option<CellWindow> {
-        if g.is_empty() || !(self.radius_m.is_finite() && self.radius_m >= 0.0) {
-            return None;
-        }
-        let r = Vector2::new(self.radius_m, self.radius_m);
-        let (lo, hi) = (
-            g.cell_of(self.center_in_map - r),
-            g.cell_of(self.center_in_map + r),
-        );
-        let span = |axis: usize, size: usize| {
-            let (a, b) = (lo[axis] - g.origin[axis], hi[axis] - g.origin[axis]);
-            (b >= 0 && a < size as i64).then(|| (a.max(0) as usize, (b as usize).min(size - 1)))
-        };
-        let ((x0, x1), (y0, y1)) = (span(0, g.width)?, span(1, g.height)?);
-        Some(CellWindow { x0, y0, x1, y1 })
+        CellWindow::around(g, self.center_in_map, self.radius_m)
     }
 }
 
@@ -48,7 +35,7 @@ fn cells_within<'a>(
     window: CellWindow,
 ) -> impl Iterator<Item = usize> + 'a {
     keepouts.iter().flat_map(move |k| {
-        let clipped = k.window(g).and_then(|w| intersection(w, window));
+        let clipped = k.window(g).and_then(|w| w.intersection(window));
         clipped.into_iter().flat_map(move |w| {
             (w.y0..=w.y1).flat_map(move |y| {
                 (w.x0..=w.x1).filter_map(move |x| {
@@ -59,16 +46,6 @@ fn cells_within<'a>(
             })
         })
     })
-}
-
-fn intersection(a: CellWindow, b: CellWindow) -> Option<CellWindow> {
-    let w = CellWindow {
-        x0: a.x0.max(b.x0),
-        y0: a.y0.max(b.y0),
-        x1: a.x1.min(b.x1),
-        y1: a.y1.min(b.y1),
-    };
-    (w.x0 <= w.x1 && w.y0 <= w.y1).then_some(w)
 }
 
 /// Blocks every cell of `window` inside one of `keepouts` that the robot has not crossed
