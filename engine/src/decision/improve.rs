@@ -39,11 +39,13 @@ pub struct ImprovementParams {
     pub look_images: u32,
     /// Longest look, whatever arrives.
     pub look_timeout_s: f64,
-    /// A track with at least this many misses, and more than `prune_miss_ratio` times as many
-    /// misses as hits, is removed when the phase starts and after each look: the camera has
-    /// already looked where it should be, often, and not seen it.
-    pub prune_min_misses: u32,
-    pub prune_miss_ratio: f64,
+    /// A track whose misses hold at least this many nats against it per detection
+    /// (`ObjectMap::evidence_against_nats`) is removed when the phase starts and after each
+    /// look: the camera has already looked where it should be, in images where the
+    /// recogniser finds objects, and not seen it. 3 nats lower the odds that it exists
+    /// twentyfold per detection: two or three sharp images at the recogniser's measured 0.8,
+    /// or four to six smeared ones at 0.4, against a single detection.
+    pub disprove_nats_per_hit: f64,
     /// At the end of the phase, remove tracks that still have fewer than `min_hits`
     /// detections: a sighting that could not be confirmed is not put on the map.
     pub drop_unconfirmed: bool,
@@ -67,8 +69,7 @@ impl Default for ImprovementParams {
             ],
             look_images: 4,
             look_timeout_s: 8.0,
-            prune_min_misses: 10,
-            prune_miss_ratio: 4.0,
+            disprove_nats_per_hit: 3.0,
             drop_unconfirmed: true,
         }
     }
@@ -87,7 +88,7 @@ impl ImprovementParams {
         };
         finite_pos("max_semi_major_m", self.max_semi_major_m)?;
         finite_pos("look_timeout_s", self.look_timeout_s)?;
-        finite_pos("prune_miss_ratio", self.prune_miss_ratio)?;
+        finite_pos("disprove_nats_per_hit", self.disprove_nats_per_hit)?;
         for d in self.view_distances_m {
             finite_pos("view_distances_m", d)?;
         }
@@ -107,17 +108,20 @@ impl ImprovementParams {
         Ok(())
     }
 
-    /// Whether the images already disprove a track.
-    pub fn is_disproved(&self, track: &Track) -> bool {
-        track.misses >= self.prune_min_misses
-            && f64::from(track.misses) > self.prune_miss_ratio * f64::from(track.hits)
+    /// Whether the images already disprove a track whose misses hold `evidence_against_nats`.
+    pub fn is_disproved(&self, track: &Track, evidence_against_nats: f64) -> bool {
+        evidence_against_nats >= self.disprove_nats_per_hit * f64::from(track.hits.max(1))
     }
 
     /// Whether a track needs another look.
     pub fn is_uncertain(&self, track: &Track) -> bool {
-        track.visits < self.max_visits
-            && (track.hits < self.min_hits
-                || track.map_ellipse().semi_major_m > self.max_semi_major_m)
+        track.visits < self.max_visits && self.needs_look(track)
+    }
+
+    /// Whether more images would still tell something: too few detections to believe, or an
+    /// ellipse too wide (whatever the visits so far).
+    pub fn needs_look(&self, track: &Track) -> bool {
+        track.hits < self.min_hits || track.map_ellipse().semi_major_m > self.max_semi_major_m
     }
 }
 
@@ -243,6 +247,7 @@ mod tests {
             frame_covariance: nalgebra::Matrix2::zeros(),
             hits: 1,
             misses: 0,
+            misses_by_bin: crate::objects::MissesByBin::default(),
             first_seen_s: 0.0,
             last_seen_s: 0.0,
             best_confidence: 0.8,

@@ -3,14 +3,13 @@
 //! (its filter updated by what the camera saw) or remove it if it was not seen where it
 //! should have been.
 
-use drivers::{ActuatorCommand, Detections, Pose2, VelocityCommand};
+use drivers::{ActuatorCommand, Detections, Pose2};
 use serde::Serialize;
 
 use super::{
     events, Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
 };
 use crate::decision::improve::{closest_viewing_pose, ViewingMap};
-use crate::objects::sight::bearing_and_range;
 use crate::objects::TrackId;
 use crate::planning::follower::Follower;
 use crate::planning::path::Path;
@@ -24,6 +23,9 @@ pub enum VisitOutcome {
     Confirmed,
     /// Not detected although it should have been seen: removed from the map.
     Removed,
+    /// Looked at from another object's viewing position, not detected, and not disproved
+    /// either: left for a visit of its own.
+    Undecided,
     /// Not detected, but the camera could not have seen it (out of view or occluded).
     NotVisible,
     /// The viewing position could not be reached.
@@ -53,19 +55,6 @@ pub struct ImprovementVisit {
     pub outcome: VisitOutcome,
 }
 
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Look {
-    visit: usize,
-    pan_target_rad: f64,
-    started_s: f64,
-    /// When the head reached its target; images before that do not count.
-    settled_s: Option<f64>,
-    images: u32,
-    /// Images in which the object should have been seen.
-    expected: u32,
-    detected: bool,
-}
-
 impl Engine {
     pub(super) fn observe_detections(&mut self, frame: &Detections) {
         // The image's pose in the map, and its uncertainty added to every measurement's.
@@ -82,27 +71,8 @@ impl Engine {
             &self.setup.spec.camera,
         );
         self.push_track_events(&outcome);
-        let State::Looking(look) = &mut self.state else {
-            return;
-        };
-        let Some(settled_s) = look.settled_s else {
-            return;
-        };
-        if frame.stamp_s < settled_s {
-            return;
-        }
-        let target = self.record.visits[look.visit].track;
-        look.images += 1;
-        if outcome.detected.contains(&target) {
-            look.detected = true;
-        }
-        if outcome.missed.contains(&target) {
-            look.expected += 1;
-        }
-        // A merge may have folded the target into an older track: follow it.
-        if let Some(&(kept, _)) = outcome.merged.iter().find(|(_, gone)| *gone == target) {
-            self.record.visits[look.visit].track = kept;
-            look.detected |= outcome.detected.contains(&kept);
+        if let State::Looking(look) = &mut self.state {
+            look.observe(frame.stamp_s, &outcome, &mut self.record.visits);
         }
     }
 
@@ -143,19 +113,29 @@ impl Engine {
             .objects
             .tracks()
             .iter()
-            .filter(|t| params.is_disproved(t))
+            .filter(|t| params.is_disproved(t, self.map.objects.evidence_against_nats(t)))
             .map(|t| t.id)
             .collect();
+        if std::env::var("DBG_EVIDENCE").is_ok() && self.record.visits.is_empty() {
+            for t in self.map.objects.tracks() {
+                eprintln!("EVID {} {} {:.2} {:.2} {} {} {:.1}", t.hits, t.misses, self.map.objects.evidence_against_nats(t), t.best_confidence, t.mean().x, t.mean().y, t.first_seen_s);
+            }
+        }
         for id in disproved {
             self.remove_track(id, TrackRemoval::Disproved);
             self.record.improvement_counts.pruned += 1;
         }
+        // Only what exploration found gets a trip of its own: the phase's own images hold
+        // false detections at the recogniser's rate, which would otherwise keep it going for
+        // ever. Objects first seen since are still looked at on the way and from the stops,
+        // and need `min_hits` at the end like every other.
+        let found_by_s = self.record.exploration_end.map_or(f64::INFINITY, |e| e.t_s);
         let uncertain: Vec<TrackId> = self
             .map
             .objects
             .tracks()
             .iter()
-            .filter(|t| params.is_uncertain(t))
+            .filter(|t| t.first_seen_s <= found_by_s && params.is_uncertain(t))
             .map(|t| t.id)
             .collect();
         if uncertain.is_empty() {
@@ -257,81 +237,7 @@ impl Engine {
         self.finish(outcome)
     }
 
-    /// At the viewing position: stop and turn the head onto the object.
-    pub(super) fn start_look(
-        &mut self,
-        visit: usize,
-        pose: &Pose2,
-    ) -> (State, Vec<ActuatorCommand>) {
-        let target = self.record.visits[visit].track;
-        let Some(track) = self.map.objects.get(target) else {
-            // Merged away or removed meanwhile.
-            self.record.visits[visit].outcome = VisitOutcome::NotVisible;
-            let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
-            self.events.push(event);
-            return self.improve_next(pose);
-        };
-        let (bearing, _) = bearing_and_range(pose, 0.0, track.mean());
-        let camera = &self.setup.spec.camera;
-        let pan_target_rad = bearing.clamp(camera.pan_min_rad, camera.pan_max_rad);
-        let look = Look {
-            visit,
-            pan_target_rad,
-            started_s: self.now.now_s,
-            settled_s: None,
-            images: 0,
-            expected: 0,
-            detected: false,
-        };
-        (
-            State::Looking(look),
-            vec![
-                ActuatorCommand::Velocity(VelocityCommand::STOP),
-                ActuatorCommand::Pan {
-                    pan_rad: pan_target_rad,
-                },
-            ],
-        )
-    }
-
-    pub(super) fn look(&mut self, mut look: Look, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
-        let params = self.setup.config.improvement;
-        if look.settled_s.is_none() && (self.now.pan_rad - look.pan_target_rad).abs() < 0.02 {
-            look.settled_s = Some(self.now.now_s);
-        }
-        let timed_out = self.now.now_s - look.started_s > params.look_timeout_s;
-        if look.images < params.look_images && !timed_out {
-            return (
-                State::Looking(look),
-                vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
-            );
-        }
-        let visit = &mut self.record.visits[look.visit];
-        let target = visit.track;
-        visit.outcome = if look.detected {
-            VisitOutcome::Confirmed
-        } else if look.expected > 0 {
-            VisitOutcome::Removed
-        } else {
-            VisitOutcome::NotVisible
-        };
-        if visit.outcome == VisitOutcome::Removed {
-            self.remove_track(target, TrackRemoval::NotSeenOnVisit);
-        } else {
-            visit.semi_major_after_m = self
-                .map
-                .objects
-                .get(target)
-                .map(|t| t.map_ellipse().semi_major_m);
-        }
-        let event = events::visit_done(self.now.now_s, look.visit, &self.record.visits[look.visit]);
-        self.events.push(event);
-        let (state, mut commands) = self.improve_next(pose);
-        commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
-        (state, commands)
-    }
-
-    fn remove_track(&mut self, id: TrackId, reason: TrackRemoval) {
+    pub(super) fn remove_track(&mut self, id: TrackId, reason: TrackRemoval) {
         if self.map.objects.remove(id).is_some() {
             self.events.push(EngineEvent::TrackRemoved {
                 t_s: self.now.now_s,

@@ -501,14 +501,26 @@ impl Engine {
             State::Starting | State::Deciding => self.decide_and_go(&pose),
             State::Navigating(nav) => {
                 let (state, mut commands) = self.navigate(nav, &pose);
-                if let State::Navigating(Navigation {
-                    purpose: Purpose::Explore(_),
-                    ..
-                }) = state
-                {
-                    commands.extend(self.look_while_driving());
+                match state {
+                    State::Navigating(Navigation {
+                        purpose: Purpose::Explore(_),
+                        ..
+                    }) => {
+                        commands.extend(self.look_while_driving());
+                        (state, commands)
+                    }
+                    State::Navigating(Navigation {
+                        purpose: Purpose::Improve(visit),
+                        ..
+                    }) => match self.settled_on_the_way(visit, &pose) {
+                        Some(next) => next,
+                        None => {
+                            commands.extend(self.gaze_while_driving(visit, &pose));
+                            (state, commands)
+                        }
+                    },
+                    _ => (state, commands),
                 }
-                (state, commands)
             }
             State::Sweeping(sweep) => self.sweep(sweep, &pose),
             State::Looking(look) => self.look(look, &pose),
@@ -545,9 +557,11 @@ pub use records::{
 mod deciding;
 mod events;
 pub use events::{Decision, EngineEvent, EventQueue, TrackRemoval, MAX_PENDING_EVENTS};
+mod gazing;
 mod improving;
+mod looking;
 mod navigation;
-use improving::Look;
+use looking::Look;
 pub use improving::{ImprovementCounts, ImprovementVisit, VisitOutcome};
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! estimates agree within the merge gate are fused, so that an object first seen twice from
 //! far away does not stay two objects.
 
+pub mod detection_rate;
 pub mod ellipse;
 pub mod kalman;
 pub mod sight;
@@ -20,10 +21,11 @@ use nalgebra::{Matrix3, Point2};
 use serde::{Deserialize, Serialize};
 
 use crate::map::grid::OccupancyGrid;
+use detection_rate::{DetectionRatePrior, DetectionRates, RateBin};
 use ellipse::CHI2_2DOF_95;
 use kalman::{measurement_in_world, PositionFilter, WorldMeasurement};
 use sight::{blocked_by_wall, should_see, SightMargins};
-pub use track::{Track, TrackId};
+pub use track::{MissesByBin, Track, TrackId};
 
 /// Tuning of the object layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -46,12 +48,17 @@ pub struct ObjectParams {
     pub miss_fov_margin_rad: f64,
     pub miss_range_margin_m: f64,
     pub miss_stop_short_m: f64,
-    /// An image taken while the camera turned faster than this (base and head together,
-    /// measured between successive detection frames) gives no misses: it is smeared, and a
-    /// recogniser that found nothing in it says nothing about what is there. 0.35 rad/s
-    /// (20°/s) smears a 640 px, 50° image by about 8 px in a 33 ms exposure, where the
-    /// OpenCV recogniser still finds 11 of its 12 objects.
-    pub miss_max_camera_rate_rad_s: f64,
+    /// A track with at least this many detections is taken for an object: the images in
+    /// which it should have been seen measure the recogniser's detection rate
+    /// ([`detection_rate`]), which weighs every miss.
+    pub established_hits: u32,
+    /// The detection rate assumed where no established track was expected yet, and its
+    /// weight in images; low, so that a miss counts for little until the mission has measured
+    /// what the recogniser finds.
+    pub detect_prior: f64,
+    pub detect_prior_images: f64,
+    /// The measured rate is capped here: one miss is worth at most `-ln(1 - max)` nats.
+    pub detect_max: f64,
 }
 
 /// Detection frames further apart than this give no camera rate: the image counts as steady.
@@ -68,7 +75,10 @@ impl Default for ObjectParams {
             miss_fov_margin_rad: 5.0_f64.to_radians(),
             miss_range_margin_m: 0.2,
             miss_stop_short_m: 0.4,
-            miss_max_camera_rate_rad_s: 0.35,
+            established_hits: 5,
+            detect_prior: 0.2,
+            detect_prior_images: 20.0,
+            detect_max: 0.95,
         }
     }
 }
@@ -83,22 +93,36 @@ impl ObjectParams {
             ("miss_fov_margin_rad", self.miss_fov_margin_rad),
             ("miss_range_margin_m", self.miss_range_margin_m),
             ("miss_stop_short_m", self.miss_stop_short_m),
-            (
-                "miss_max_camera_rate_rad_s",
-                self.miss_max_camera_rate_rad_s,
-            ),
+            ("detect_prior_images", self.detect_prior_images),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("objects.{name} must be finite and >= 0, got {v}"));
             }
         }
-        if !(0.0..=1.0).contains(&self.min_confidence) {
+        for (name, v) in [
+            ("min_confidence", self.min_confidence),
+            ("detect_prior", self.detect_prior),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("objects.{name} must be in [0, 1], got {v}"));
+            }
+        }
+        // Below 1, so that a miss is worth a finite number of nats.
+        if !(0.0..1.0).contains(&self.detect_max) {
             return Err(format!(
-                "objects.min_confidence must be in [0, 1], got {}",
-                self.min_confidence
+                "objects.detect_max must be in [0, 1), got {}",
+                self.detect_max
             ));
         }
         Ok(())
+    }
+
+    fn detection_prior(&self) -> DetectionRatePrior {
+        DetectionRatePrior {
+            p_detect: self.detect_prior,
+            images: self.detect_prior_images,
+            max_p_detect: self.detect_max,
+        }
     }
 
     fn sight_margins(&self) -> SightMargins {
@@ -123,9 +147,9 @@ pub struct ObjectStats {
     pub tracks_created: u64,
     pub tracks_merged: u64,
     pub tracks_removed: u64,
-    /// Images that gave no misses because the camera turned too fast
-    /// (`miss_max_camera_rate_rad_s`).
-    pub frames_too_fast_for_misses: u64,
+    /// The recogniser's measured detection rate: images in which an established track
+    /// should have been seen, and in how many it was, by camera rate and distance.
+    pub detection_rates: DetectionRates,
 }
 
 /// What one detection frame did.
@@ -135,6 +159,8 @@ pub struct FrameOutcome {
     pub detected: Vec<TrackId>,
     /// Tracks that should have been seen in this image and were not.
     pub missed: Vec<TrackId>,
+    /// Tracks that should have been seen in this image and were.
+    pub seen_as_expected: Vec<TrackId>,
     pub created: Vec<TrackId>,
     /// `(kept, merged away)` pairs.
     pub merged: Vec<(TrackId, TrackId)>,
@@ -218,19 +244,42 @@ impl ObjectMap {
         )
     }
 
-    /// Whether the camera turned at most `miss_max_camera_rate_rad_s` since the last
-    /// detection frame (unknown counts as steady); remembers this frame's axis.
-    fn camera_steady(&mut self, frame: &Detections) -> bool {
+    /// How fast the camera turned (base and head) since the last detection frame, `None`
+    /// when unknown; remembers this frame's axis.
+    fn camera_rate(&mut self, frame: &Detections) -> Option<f64> {
         let axis_rad = frame.pose_in_odom.theta + frame.pan_rad;
-        let steady = match self.last_axis {
+        let rate = match self.last_axis {
             Some((t_s, last_rad)) if frame.stamp_s > t_s && frame.stamp_s - t_s <= RATE_GAP_S => {
-                let rate = drivers::wrap_angle(axis_rad - last_rad).abs() / (frame.stamp_s - t_s);
-                rate <= self.params.miss_max_camera_rate_rad_s
+                Some(drivers::wrap_angle(axis_rad - last_rad).abs() / (frame.stamp_s - t_s))
             }
-            _ => true,
+            _ => None,
         };
         self.last_axis = Some((frame.stamp_s, axis_rad));
-        steady
+        rate
+    }
+
+    /// The bin of `track` in `frame` (for its misses and the detection rate).
+    fn rate_bin(&self, camera: &CameraSpec, frame: &Detections, rate: Option<f64>, track: &Track) -> RateBin {
+        let range_m = (track.mean() - frame.pose_in_odom.position()).norm();
+        let band_m = camera.perception_max_m - camera.perception_min_m;
+        let fraction = if band_m > 0.0 {
+            (range_m - camera.perception_min_m) / band_m
+        } else {
+            0.0
+        };
+        RateBin::of(rate, fraction)
+    }
+
+    /// The evidence the misses of `track` hold against it, in nats (natural log of the
+    /// factor by which they lower the odds that it exists), each miss weighed by the detection
+    /// rate measured so far for images of its kind.
+    pub fn evidence_against_nats(&self, track: &Track) -> f64 {
+        let prior = self.params.detection_prior();
+        track
+            .misses_by_bin
+            .iter()
+            .map(|(bin, n)| f64::from(*n) * self.stats.detection_rates.miss_nats(bin, &prior))
+            .sum()
     }
 
     /// Integrates one detection frame (the caller has checked the frame's pose and stamp are
@@ -312,6 +361,13 @@ impl ObjectMap {
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
         let mut measurement_used = vec![false; measurements.len()];
         let mut track_used = vec![false; self.tracks.len()];
+        // Before this image's detections, so that the image that makes a track established
+        // does not count towards the rate.
+        let established: Vec<bool> = self
+            .tracks
+            .iter()
+            .map(|t| t.hits >= self.params.established_hits)
+            .collect();
         let mut outcome = FrameOutcome::default();
         for (_, k, t) in pairs {
             if measurement_used[k] || track_used[t] {
@@ -334,20 +390,26 @@ impl ObjectMap {
                 outcome.detected.push(track.id);
             }
         }
-        // Misses, before new tracks exist (a new track was seen by definition), and only
-        // from a steady camera.
-        let steady = self.camera_steady(frame);
-        if !steady {
-            self.stats.frames_too_fast_for_misses += 1;
-        }
-        let missed: Vec<usize> = (0..self.tracks.len())
-            .filter(|&t| {
-                steady && !track_used[t] && self.should_see(grid, camera, frame, &self.tracks[t])
-            })
-            .collect();
-        for t in missed {
-            self.tracks[t].misses += 1;
-            outcome.missed.push(self.tracks[t].id);
+        // Misses, before new tracks exist (a new track was seen by definition). Every image
+        // counts, each miss kept with the kind of image it came from: a smeared image that
+        // finds nothing weighs little once the rate for such images is measured.
+        let rate = self.camera_rate(frame);
+        for t in 0..self.tracks.len() {
+            if !self.should_see(grid, camera, frame, &self.tracks[t]) {
+                continue;
+            }
+            let bin = self.rate_bin(camera, frame, rate, &self.tracks[t]);
+            if established[t] {
+                self.stats.detection_rates.record(bin, track_used[t]);
+            }
+            let track = &mut self.tracks[t];
+            if track_used[t] {
+                outcome.seen_as_expected.push(track.id);
+            } else {
+                track.misses += 1;
+                track.misses_by_bin.add(bin);
+                outcome.missed.push(track.id);
+            }
         }
         for (k, (i, m)) in measurements.iter().enumerate() {
             if measurement_used[k] {
@@ -364,6 +426,7 @@ impl ObjectMap {
                 frame_covariance: pose_uncertainty(m, camera_at, frame_covariance),
                 hits: 1,
                 misses: 0,
+                misses_by_bin: MissesByBin::default(),
                 first_seen_s: frame.stamp_s,
                 last_seen_s: frame.stamp_s,
                 best_confidence: d.confidence,
@@ -396,6 +459,7 @@ impl ObjectMap {
                     kept.filter = filter;
                     kept.hits += gone.hits;
                     kept.misses += gone.misses;
+                    kept.misses_by_bin.merge(&gone.misses_by_bin);
                     kept.first_seen_s = kept.first_seen_s.min(gone.first_seen_s);
                     kept.last_seen_s = kept.last_seen_s.max(gone.last_seen_s);
                     if gone.best_confidence > kept.best_confidence {

@@ -120,27 +120,57 @@ fn a_track_in_view_that_is_not_detected_gets_a_miss() {
 
 /// The real-time Pioneer e2e test once lost its only chair: images smeared by the head's
 /// sweep, in which the OpenCV recogniser finds nothing, counted as misses and disproved it.
+/// Now they count, but weigh what the recogniser's measured rate in such images says: next to
+/// nothing, while a sharp image that misses a one-off detection disproves it.
 #[test]
-fn images_smeared_by_a_fast_turn_give_no_misses_and_disprove_nothing() {
+fn images_smeared_by_a_fast_turn_that_find_nothing_disprove_nothing() {
     let (g, mut map, pose) = one_chair_seen();
-    // Every 0.2 s, the head 0.3 rad further along (1.5 rad/s), the chair always in view.
+    let improvement = crate::decision::improve::ImprovementParams::default();
+    let chair = || vec![detection("chair", 0.0, 2.0)];
+    let mut t_s = 0.0;
+    // Established, and the rate of sharp images measured: thirty more find it.
+    for _ in 0..30 {
+        t_s += 0.5;
+        map.integrate(&frame(t_s, pose, chair()), &g, &camera());
+    }
+    assert_eq!(map.tracks()[0].hits, 31);
+    // Every 0.2 s, the head 0.3 rad further along (1.5 rad/s), the chair always in view and
+    // never found.
     for k in 1..=30 {
-        let mut f = frame(0.2 * k as f64, pose, vec![]);
+        t_s += 0.2;
+        let mut f = frame(t_s, pose, vec![]);
         f.pan_rad = if k % 2 == 0 { 0.15 } else { -0.15 };
         let out = map.integrate(&f, &g, &camera());
-        assert!(out.missed.is_empty(), "frame {k}");
+        assert_eq!(out.missed, vec![map.tracks()[0].id], "frame {k}");
     }
-    assert_eq!(map.tracks()[0].misses, 0);
-    assert_eq!(map.stats().frames_too_fast_for_misses, 30);
-    // The head still (as at a goal, or looking at the object on a visit): misses again.
-    let still = |t_s: f64| {
-        let mut f = frame(t_s, pose, vec![]);
-        f.pan_rad = 0.15;
-        f
-    };
-    map.integrate(&still(6.2), &g, &camera());
-    let out = map.integrate(&still(6.4), &g, &camera());
-    assert_eq!(out.missed, vec![map.tracks()[0].id]);
+    let track = map.tracks()[0].clone();
+    assert_eq!(track.misses, 30);
+    let against = map.evidence_against_nats(&track);
+    assert!(against < 3.0, "{against} nats from 30 smeared images");
+    assert!(!improvement.is_disproved(&track, against));
+    // Sharp images find the chair again (and teach the rate of sharp images); a one-off
+    // detection of a plant beside it is found in none of them.
+    t_s += 0.5;
+    let mut with_plant = chair();
+    with_plant.push(detection("plant", 0.3, 2.0));
+    map.integrate(&frame(t_s, pose, with_plant), &g, &camera());
+    let plant = map.tracks().iter().find(|t| t.label == "plant").map(|t| t.id);
+    let plant = plant.expect("a plant track");
+    for _ in 0..4 {
+        t_s += 0.5;
+        let out = map.integrate(&frame(t_s, pose, chair()), &g, &camera());
+        assert_eq!(out.missed, vec![plant]);
+        assert_eq!(out.seen_as_expected, vec![map.tracks()[0].id]);
+    }
+    let plant = map.get(plant).expect("still tracked").clone();
+    let against = map.evidence_against_nats(&plant);
+    assert!(improvement.is_disproved(&plant, against), "{against} nats");
+    let chair = &map.tracks()[0];
+    assert!(!improvement.is_disproved(chair, map.evidence_against_nats(chair)));
+    // Counted from the image after the fifth detection on: 26 + 1 + 4 found, 30 not.
+    let rates = map.stats().detection_rates;
+    assert_eq!(rates.detected.iter().flatten().sum::<u64>(), 31);
+    assert_eq!(rates.expected.iter().flatten().sum::<u64>(), 31 + 30);
 }
 
 #[test]

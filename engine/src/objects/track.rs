@@ -3,6 +3,7 @@
 use drivers::ImageCrop;
 use nalgebra::{Matrix2, Point2};
 
+pub use super::detection_rate::MissesByBin;
 use super::ellipse::Ellipse;
 use super::kalman::PositionFilter;
 
@@ -24,6 +25,9 @@ pub struct Track {
     /// Images in which the track should have been seen (in the field of view, within the
     /// perception distances, in line of sight on the map) but was not detected.
     pub misses: u32,
+    /// The same misses by the kind of image (camera rate, distance) they came from, which
+    /// says what each is worth (`ObjectMap::evidence_against_nats`).
+    pub misses_by_bin: MissesByBin,
     pub first_seen_s: f64,
     pub last_seen_s: f64,
     pub best_confidence: f64,

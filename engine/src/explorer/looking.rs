@@ -1,0 +1,259 @@
+//! The improvement phase's stop at a viewing position: the head on the visit's object, then
+//! on each other object the camera can see from there that has too few detections to be sure
+//! of, so that one stop settles several one-off sightings instead of a drive to each.
+//!
+//! Each object is looked at until it is detected (confirmed), its misses disprove it
+//! (`ImprovementParams::is_disproved`, weighed by the recogniser's measured rate), or
+//! `look_images` images have come. The visit's own object keeps the paper's rule as well:
+//! expected in an image and never detected, removed. Another object only goes on evidence,
+//! since the stop was not chosen to see it well; if the evidence is too thin it is left for a
+//! visit of its own (`Undecided`).
+
+use drivers::{ActuatorCommand, Pose2, VelocityCommand};
+
+use super::{events, Engine, EngineEvent, ImprovementVisit, State, TrackRemoval, VisitOutcome};
+use crate::objects::sight::{bearing_and_range, line_of_sight_free};
+use crate::objects::{FrameOutcome, TrackId};
+
+/// Other objects looked at from one stop, at most: bounds the stop's time.
+const MAX_OTHER_OBJECTS: usize = 6;
+/// The line of sight to another object is checked up to this far short of it (its own cells
+/// are occupied on the map), as for viewing positions.
+const SIGHT_STOP_SHORT_M: f64 = 0.4;
+
+/// Standing at a viewing position, the head on one object after another.
+#[derive(Debug, Clone)]
+pub(super) struct Look {
+    /// The visits looked at from here, in the order the head takes them (the trip's own
+    /// first); `current` is the one under way.
+    visits: Vec<usize>,
+    current: usize,
+    target: TargetLook,
+}
+
+/// The look at one object.
+#[derive(Debug, Clone, Copy)]
+struct TargetLook {
+    pan_target_rad: f64,
+    started_s: f64,
+    /// When the head reached its target; images before that do not count.
+    settled_s: Option<f64>,
+    images: u32,
+    /// Images in which the object should have been seen.
+    expected: u32,
+    detected: bool,
+}
+
+impl Look {
+    /// What one detection frame showed of the object under the head.
+    pub(super) fn observe(
+        &mut self,
+        stamp_s: f64,
+        outcome: &FrameOutcome,
+        visits: &mut [ImprovementVisit],
+    ) {
+        let Some(visit) = self.visits.get(self.current).and_then(|&v| visits.get_mut(v)) else {
+            return;
+        };
+        let look = &mut self.target;
+        if look.settled_s.is_none_or(|settled_s| stamp_s < settled_s) {
+            return;
+        }
+        look.images += 1;
+        look.detected |= outcome.detected.contains(&visit.track);
+        if outcome.missed.contains(&visit.track) {
+            look.expected += 1;
+        }
+        // A merge may have folded the object into an older track: follow it.
+        if let Some(&(kept, _)) = outcome.merged.iter().find(|(_, gone)| *gone == visit.track) {
+            visit.track = kept;
+            look.detected |= outcome.detected.contains(&kept);
+        }
+    }
+}
+
+impl Engine {
+    /// At the viewing position of `visits[visit]`: stop, choose the other objects to look at
+    /// from here, and turn the head onto the first.
+    pub(super) fn start_look(
+        &mut self,
+        visit: usize,
+        pose: &Pose2,
+    ) -> (State, Vec<ActuatorCommand>) {
+        let primary = self.record.visits[visit].track;
+        let mut visits = vec![visit];
+        if self.map.objects.get(primary).is_some() {
+            visits.extend(self.other_objects_in_view(primary, pose));
+        }
+        let look = Look {
+            visits,
+            current: 0,
+            target: self.target_look(0.0),
+        };
+        self.aim(look, pose)
+    }
+
+    fn target_look(&self, pan_target_rad: f64) -> TargetLook {
+        TargetLook {
+            pan_target_rad,
+            started_s: self.now.now_s,
+            settled_s: None,
+            images: 0,
+            expected: 0,
+            detected: false,
+        }
+    }
+
+    /// Turns the head onto the current object, skipping those gone meanwhile (merged away or
+    /// removed); on to the next visit when none is left.
+    fn aim(&mut self, mut look: Look, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        while let Some(&visit) = look.visits.get(look.current) {
+            let target = self.record.visits[visit].track;
+            if let Some(track) = self.map.objects.get(target) {
+                let (bearing, _) = bearing_and_range(pose, 0.0, track.mean());
+                let camera = &self.setup.spec.camera;
+                let pan_rad = bearing.clamp(camera.pan_min_rad, camera.pan_max_rad);
+                look.target = self.target_look(pan_rad);
+                return (
+                    State::Looking(look),
+                    vec![
+                        ActuatorCommand::Velocity(VelocityCommand::STOP),
+                        ActuatorCommand::Pan { pan_rad },
+                    ],
+                );
+            }
+            self.record.visits[visit].outcome = VisitOutcome::NotVisible;
+            let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
+            self.events.push(event);
+            look.current += 1;
+        }
+        let (state, mut commands) = self.improve_next(pose);
+        commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
+        (state, commands)
+    }
+
+    pub(super) fn look(&mut self, mut look: Look, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        let params = self.setup.config.improvement;
+        let t = &mut look.target;
+        if t.settled_s.is_none() && (self.now.pan_rad - t.pan_target_rad).abs() < 0.02 {
+            t.settled_s = Some(self.now.now_s);
+        }
+        let t = look.target;
+        let Some(&visit) = look.visits.get(look.current) else {
+            return self.aim(look, pose);
+        };
+        let own = look.current == 0;
+        let target = self.record.visits[visit].track;
+        let track = self.map.objects.get(target);
+        let disproved = !t.detected
+            && track.is_some_and(|track| {
+                params.is_disproved(track, self.map.objects.evidence_against_nats(track))
+            });
+        // Another object's question is whether it is there: answered once it is confirmed.
+        let answered =
+            !own && t.detected && track.is_some_and(|track| track.hits >= params.min_hits);
+        let timed_out = self.now.now_s - t.started_s > params.look_timeout_s;
+        if !(disproved || answered || timed_out || t.images >= params.look_images) {
+            return (
+                State::Looking(look),
+                vec![ActuatorCommand::Velocity(VelocityCommand::STOP)],
+            );
+        }
+        let outcome = if t.detected {
+            VisitOutcome::Confirmed
+        } else if disproved || (own && t.expected > 0) {
+            VisitOutcome::Removed
+        } else if t.expected == 0 {
+            VisitOutcome::NotVisible
+        } else {
+            VisitOutcome::Undecided
+        };
+        self.record.visits[visit].outcome = outcome;
+        if outcome == VisitOutcome::Removed {
+            self.remove_track(target, TrackRemoval::NotSeenOnVisit);
+        } else {
+            self.record.visits[visit].semi_major_after_m = self
+                .map
+                .objects
+                .get(target)
+                .map(|t| t.map_ellipse().semi_major_m);
+        }
+        let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
+        self.events.push(event);
+        look.current += 1;
+        self.aim(look, pose)
+    }
+
+    /// The objects other than `primary` that still want a look to be believed (fewer than
+    /// `min_hits` detections, visits left) and that the camera can see from `pose` by turning
+    /// the head: within the perception band, within the head's reach, in line of sight on the
+    /// map. Each becomes a visit of its own, in the order a turning head meets them (nearest
+    /// turn first, from the trip's own object on).
+    fn other_objects_in_view(&mut self, primary: TrackId, pose: &Pose2) -> Vec<usize> {
+        let params = self.setup.config.improvement;
+        let camera = &self.setup.spec.camera;
+        let (band_lo_m, band_hi_m) = (
+            camera.perception_min_m + 0.15,
+            camera.perception_max_m - 0.25,
+        );
+        let (pan_min_rad, pan_max_rad) = (camera.pan_min_rad, camera.pan_max_rad);
+        let Some(primary_track) = self.map.objects.get(primary) else {
+            return Vec::new();
+        };
+        let mut pan_rad = bearing_and_range(pose, 0.0, primary_track.mean()).0;
+        let mut candidates: Vec<(TrackId, f64)> = self
+            .map
+            .objects
+            .tracks()
+            .iter()
+            .filter(|t| t.id != primary && t.hits < params.min_hits && t.visits < params.max_visits)
+            .filter_map(|t| {
+                let (bearing, range_m) = bearing_and_range(pose, 0.0, t.mean());
+                let seen = (band_lo_m..=band_hi_m).contains(&range_m)
+                    && (pan_min_rad..=pan_max_rad).contains(&bearing)
+                    && line_of_sight_free(
+                        &self.map.grid,
+                        pose.position(),
+                        t.mean(),
+                        SIGHT_STOP_SHORT_M,
+                    );
+                seen.then_some((t.id, bearing))
+            })
+            .collect();
+        let mut chosen = Vec::new();
+        while chosen.len() < MAX_OTHER_OBJECTS && !candidates.is_empty() {
+            // The nearest turn from where the head is; ties go to the older track.
+            let Some(next) = (0..candidates.len()).min_by(|&a, &b| {
+                let turn = |i: usize| (candidates[i].1 - pan_rad).abs();
+                turn(a)
+                    .total_cmp(&turn(b))
+                    .then(candidates[a].0.cmp(&candidates[b].0))
+            }) else {
+                break;
+            };
+            let (id, bearing) = candidates.swap_remove(next);
+            pan_rad = bearing;
+            let Some(track) = self.map.objects.get_mut(id) else {
+                continue;
+            };
+            track.visits += 1;
+            self.record.visits.push(ImprovementVisit {
+                decided_at_s: self.now.now_s,
+                track: id,
+                label: track.label.clone(),
+                pose: *pose,
+                travel_m: 0.0,
+                semi_major_before_m: track.map_ellipse().semi_major_m,
+                semi_major_after_m: None,
+                outcome: VisitOutcome::Pending,
+            });
+            let visit = self.record.visits.len() - 1;
+            self.events.push(EngineEvent::VisitStarted {
+                t_s: self.now.now_s,
+                visit,
+            });
+            chosen.push(visit);
+        }
+        chosen
+    }
+}
