@@ -39,13 +39,11 @@ pub struct ImprovementParams {
     pub look_images: u32,
     /// Longest look, whatever arrives.
     pub look_timeout_s: f64,
-    /// A track whose misses hold at least this many nats against it per detection
-    /// (`ObjectMap::evidence_against_nats`) is removed when the phase starts and after each
-    /// look: the camera has already looked where it should be, in images where the
-    /// recogniser finds objects, and not seen it. 3 nats lower the odds that it exists
-    /// twentyfold per detection: two or three sharp images at the recogniser's measured 0.8,
-    /// or four to six smeared ones at 0.4, against a single detection.
-    pub disprove_nats_per_hit: f64,
+    /// A track whose probability of being an object (`ObjectMap::existence_probability`) is
+    /// below this is removed when the phase starts, on the way and after each look: the
+    /// camera has looked where it should be, in images where the recogniser finds objects,
+    /// and not seen it.
+    pub disprove_below_p: f64,
     /// At the end of the phase, remove tracks that still have fewer than `min_hits`
     /// detections: a sighting that could not be confirmed is not put on the map.
     pub drop_unconfirmed: bool,
@@ -69,7 +67,7 @@ impl Default for ImprovementParams {
             ],
             look_images: 4,
             look_timeout_s: 8.0,
-            disprove_nats_per_hit: 3.0,
+            disprove_below_p: 0.05,
             drop_unconfirmed: true,
         }
     }
@@ -88,7 +86,12 @@ impl ImprovementParams {
         };
         finite_pos("max_semi_major_m", self.max_semi_major_m)?;
         finite_pos("look_timeout_s", self.look_timeout_s)?;
-        finite_pos("disprove_nats_per_hit", self.disprove_nats_per_hit)?;
+        if !(0.0..1.0).contains(&self.disprove_below_p) {
+            return Err(format!(
+                "improvement.disprove_below_p must be in [0, 1), got {}",
+                self.disprove_below_p
+            ));
+        }
         for d in self.view_distances_m {
             finite_pos("view_distances_m", d)?;
         }
@@ -108,9 +111,9 @@ impl ImprovementParams {
         Ok(())
     }
 
-    /// Whether the images already disprove a track whose misses hold `evidence_against_nats`.
-    pub fn is_disproved(&self, track: &Track, evidence_against_nats: f64) -> bool {
-        evidence_against_nats >= self.disprove_nats_per_hit * f64::from(track.hits.max(1))
+    /// Whether the images already disprove a track that exists with `existence_probability`.
+    pub fn is_disproved(&self, existence_probability: f64) -> bool {
+        existence_probability < self.disprove_below_p
     }
 
     /// Whether a track needs another look.

@@ -30,7 +30,7 @@ impl Engine {
         let target = self.record.visits[visit].track;
         let outcome = match self.map.objects.get(target) {
             None => VisitOutcome::NotVisible,
-            Some(track) if params.is_disproved(track, self.map.objects.evidence_against_nats(track)) => {
+            Some(track) if params.is_disproved(self.map.objects.existence_probability(track)) => {
                 VisitOutcome::Removed
             }
             Some(track) if !params.needs_look(track) => VisitOutcome::Confirmed,

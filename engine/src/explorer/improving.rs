@@ -113,12 +113,12 @@ impl Engine {
             .objects
             .tracks()
             .iter()
-            .filter(|t| params.is_disproved(t, self.map.objects.evidence_against_nats(t)))
+            .filter(|t| params.is_disproved(self.map.objects.existence_probability(t)))
             .map(|t| t.id)
             .collect();
         if std::env::var("DBG_EVIDENCE").is_ok() && self.record.visits.is_empty() {
             for t in self.map.objects.tracks() {
-                eprintln!("EVID {} {} {:.2} {:.2} {} {} {:.1}", t.hits, t.misses, self.map.objects.evidence_against_nats(t), t.best_confidence, t.mean().x, t.mean().y, t.first_seen_s);
+                eprintln!("EVID {} {} {:.2} {:.2} {} {} {:.1}", t.hits, t.misses, self.map.objects.existence_probability(t), t.best_confidence, t.mean().x, t.mean().y, t.first_seen_s);
             }
         }
         for id in disproved {

@@ -147,7 +147,7 @@ impl Engine {
         let track = self.map.objects.get(target);
         let disproved = !t.detected
             && track.is_some_and(|track| {
-                params.is_disproved(track, self.map.objects.evidence_against_nats(track))
+                params.is_disproved(self.map.objects.existence_probability(track))
             });
         // Another object's question is whether it is there: answered once it is confirmed.
         let answered =

@@ -565,4 +565,6 @@ use looking::Look;
 pub use improving::{ImprovementCounts, ImprovementVisit, VisitOutcome};
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]
+mod improvement_tests;
+#[cfg(test)]
 mod tests;

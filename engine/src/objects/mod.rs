@@ -59,6 +59,9 @@ pub struct ObjectParams {
     pub detect_prior_images: f64,
     /// The measured rate is capped here: one miss is worth at most `-ln(1 - max)` nats.
     pub detect_max: f64,
+    /// How much each detection after a track's first raises the odds that it exists, in
+    /// nats: a false detection rarely lands in the same gate twice. 3 nats, twentyfold.
+    pub extra_hit_nats: f64,
 }
 
 /// Detection frames further apart than this give no camera rate: the image counts as steady.
@@ -79,6 +82,7 @@ impl Default for ObjectParams {
             detect_prior: 0.2,
             detect_prior_images: 20.0,
             detect_max: 0.95,
+            extra_hit_nats: 3.0,
         }
     }
 }
@@ -94,6 +98,7 @@ impl ObjectParams {
             ("miss_range_margin_m", self.miss_range_margin_m),
             ("miss_stop_short_m", self.miss_stop_short_m),
             ("detect_prior_images", self.detect_prior_images),
+            ("extra_hit_nats", self.extra_hit_nats),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("objects.{name} must be finite and >= 0, got {v}"));
@@ -147,6 +152,9 @@ pub struct ObjectStats {
     pub tracks_created: u64,
     pub tracks_merged: u64,
     pub tracks_removed: u64,
+    /// Tracks that reached `established_hits` detections: with `tracks_created`, how often a
+    /// first sighting turns out to be an object.
+    pub tracks_established: u64,
     /// The recogniser's measured detection rate: images in which an established track
     /// should have been seen, and in how many it was, by camera rate and distance.
     pub detection_rates: DetectionRates,
@@ -282,6 +290,20 @@ impl ObjectMap {
             .sum()
     }
 
+    /// The probability that `track` is an object and not a false detection: the odds of a
+    /// first sighting as this mission has measured them (tracks that became established
+    /// against those that did not, each count plus one), raised by every further detection
+    /// (`extra_hit_nats`) and lowered by the misses (`evidence_against_nats`).
+    pub fn existence_probability(&self, track: &Track) -> f64 {
+        let established = self.stats.tracks_established as f64;
+        let others = (self.stats.tracks_created as f64 - established).max(0.0);
+        let prior_log_odds = ((established + 1.0) / (others + 1.0)).ln();
+        let log_odds = prior_log_odds
+            + f64::from(track.hits.saturating_sub(1)) * self.params.extra_hit_nats
+            - self.evidence_against_nats(track);
+        1.0 / (1.0 + (-log_odds).exp())
+    }
+
     /// Integrates one detection frame (the caller has checked the frame's pose and stamp are
     /// finite; each detection is checked here).
     pub fn integrate(
@@ -380,6 +402,9 @@ impl ObjectMap {
                 measurement_used[k] = true;
                 track_used[t] = true;
                 track.hits += 1;
+                if track.hits == self.params.established_hits {
+                    self.stats.tracks_established += 1;
+                }
                 track.last_seen_s = frame.stamp_s;
                 if d.confidence > track.best_confidence {
                     track.best_confidence = d.confidence;

@@ -147,7 +147,7 @@ fn images_smeared_by_a_fast_turn_that_find_nothing_disprove_nothing() {
     assert_eq!(track.misses, 30);
     let against = map.evidence_against_nats(&track);
     assert!(against < 3.0, "{against} nats from 30 smeared images");
-    assert!(!improvement.is_disproved(&track, against));
+    assert!(!improvement.is_disproved(map.existence_probability(&track)));
     // Sharp images find the chair again (and teach the rate of sharp images); a one-off
     // detection of a plant beside it is found in none of them.
     t_s += 0.5;
@@ -164,9 +164,10 @@ fn images_smeared_by_a_fast_turn_that_find_nothing_disprove_nothing() {
     }
     let plant = map.get(plant).expect("still tracked").clone();
     let against = map.evidence_against_nats(&plant);
-    assert!(improvement.is_disproved(&plant, against), "{against} nats");
+    let p = map.existence_probability(&plant);
+    assert!(improvement.is_disproved(p), "{against} nats, p {p}");
     let chair = &map.tracks()[0];
-    assert!(!improvement.is_disproved(chair, map.evidence_against_nats(chair)));
+    assert!(!improvement.is_disproved(map.existence_probability(chair)));
     // Counted from the image after the fifth detection on: 26 + 1 + 4 found, 30 not.
     let rates = map.stats().detection_rates;
     assert_eq!(rates.detected.iter().flatten().sum::<u64>(), 31);

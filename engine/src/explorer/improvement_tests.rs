@@ -1,0 +1,150 @@
+//! The improvement phase's stops and trips on a hand-made room: which objects one stop looks
+//! at, which get a trip, and a trip that is settled on the way.
+
+use drivers::{Detection, Detections, Pose2, RobotSpec};
+use nalgebra::Point2;
+
+use super::*;
+use crate::objects::TrackId;
+
+/// An 8 x 8 m room at 0.05 m, walls around.
+fn open_room() -> OccupancyGrid {
+    let rows: Vec<String> = (0..160)
+        .map(|r| {
+            (0..160)
+                .map(|c| {
+                    if r == 0 || c == 0 || r == 159 || c == 159 {
+                        '#'
+                    } else {
+                        '.'
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+    crate::testgrid::TestGrid::from_ascii(0.05, &rows).to_occupancy()
+}
+
+fn engine_in_the_room() -> Engine {
+    let mut engine = Engine::new(EngineConfig::default(), RobotSpec::default()).expect("engine");
+    engine.map.grid = open_room();
+    engine
+}
+
+/// One image from `from` (facing +x, head ahead) at `t_s`, with `label` detected at `at`.
+fn sighting(engine: &mut Engine, t_s: f64, from: Pose2, label: &str, at: Point2<f64>) {
+    let d = at - from.position();
+    let frame = Detections {
+        stamp_s: t_s,
+        pose_in_odom: from,
+        pan_rad: 0.0,
+        detections: vec![Detection {
+            label: label.into(),
+            bearing_rad: drivers::wrap_angle(d.y.atan2(d.x) - from.theta),
+            range_m: d.norm(),
+            bearing_sigma_rad: 0.01,
+            range_sigma_m: 0.02,
+            confidence: 0.8,
+            image: None,
+        }],
+    };
+    engine.now.now_s = t_s;
+    engine.observe_detections(&frame);
+}
+
+fn track_at(engine: &Engine, label: &str) -> TrackId {
+    let track = engine.map.objects.tracks().iter().find(|t| t.label == label);
+    track.map(|t| t.id).expect("tracked")
+}
+
+fn start_trip(engine: &mut Engine, track: TrackId, pose: Pose2) -> usize {
+    engine.record.visits.push(ImprovementVisit {
+        decided_at_s: engine.now.now_s,
+        track,
+        label: String::new(),
+        pose,
+        travel_m: 1.0,
+        semi_major_before_m: 0.1,
+        semi_major_after_m: None,
+        outcome: VisitOutcome::Pending,
+    });
+    engine.record.visits.len() - 1
+}
+
+#[test]
+fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
+    let mut engine = engine_in_the_room();
+    let from = Pose2::new(1.0, 4.0, 0.0);
+    sighting(&mut engine, 0.0, from, "box", Point2::new(3.0, 4.0));
+    // Other one-off sightings: beside the box, off to the left, behind the robot, too far.
+    sighting(&mut engine, 0.5, from, "plant", Point2::new(2.5, 5.0));
+    sighting(&mut engine, 1.0, Pose2::new(2.0, 4.0, 1.5), "cup", Point2::new(2.0, 6.0));
+    sighting(&mut engine, 1.5, Pose2::new(4.0, 4.0, 3.1), "lamp", Point2::new(1.0, 4.2));
+    sighting(&mut engine, 2.0, Pose2::new(3.0, 1.0, 0.0), "bin", Point2::new(6.0, 1.0));
+    // An object seen often is believed already.
+    for k in 0..4 {
+        sighting(&mut engine, 2.5 + f64::from(k), from, "chair", Point2::new(3.0, 3.0));
+    }
+    let stop = Pose2::new(2.0, 4.0, 0.0);
+    let box_id = track_at(&engine, "box");
+    let trip = start_trip(&mut engine, box_id, stop);
+    let (state, commands) = engine.start_look(trip, &stop);
+    let State::Looking(_) = state else {
+        panic!("looking, got {state:?}");
+    };
+    assert!(commands.contains(&ActuatorCommand::Pan { pan_rad: 0.0 }), "{commands:?}");
+    let looked_at: Vec<&str> = engine.record.visits[trip + 1..]
+        .iter()
+        .map(|v| v.label.as_str())
+        .collect();
+    // The head turns right from the box to the plant, then on to the cup at 90 degrees.
+    assert_eq!(looked_at, vec!["plant", "cup"]);
+    for v in &engine.record.visits[trip + 1..] {
+        assert_eq!((v.pose, v.travel_m), (stop, 0.0));
+    }
+    let plant = track_at(&engine, "plant");
+    assert_eq!(engine.map.objects.get(plant).map(|t| t.visits), Some(1));
+}
+
+#[test]
+fn objects_first_seen_during_the_phase_get_no_trip_and_are_dropped_unconfirmed() {
+    let mut engine = engine_in_the_room();
+    let from = Pose2::new(1.0, 4.0, 0.0);
+    engine.record.exploration_end = Some(ExplorationEnd {
+        outcome: Outcome::Complete,
+        t_s: 10.0,
+    });
+    sighting(&mut engine, 12.0, from, "plant", Point2::new(3.0, 4.0));
+    let (state, _) = engine.improve_next(&from);
+    assert!(matches!(state, State::Finished(Outcome::Complete)), "{state:?}");
+    assert!(engine.record.visits.is_empty());
+    assert!(engine.map.objects.tracks().is_empty());
+    assert_eq!(engine.record.improvement_counts.unconfirmed, 1);
+}
+
+#[test]
+fn a_trip_whose_object_is_disproved_on_the_way_ends_there() {
+    let mut engine = engine_in_the_room();
+    let from = Pose2::new(1.0, 4.0, 0.0);
+    engine.record.exploration_end = Some(ExplorationEnd {
+        outcome: Outcome::Complete,
+        t_s: 0.0,
+    });
+    sighting(&mut engine, 0.0, from, "plant", Point2::new(3.0, 4.0));
+    let plant = track_at(&engine, "plant");
+    let trip = start_trip(&mut engine, plant, Pose2::new(2.0, 4.0, 0.0));
+    assert!(engine.settled_on_the_way(trip, &from).is_none());
+    // Sharp images that show a chair beside it, again and again, and never the plant: the
+    // rate they measure makes each miss count.
+    for k in 1..=40 {
+        sighting(&mut engine, 0.5 * f64::from(k), from, "chair", Point2::new(3.0, 3.6));
+        if engine.map.objects.get(plant).is_none() {
+            break;
+        }
+    }
+    let (state, _) = engine.settled_on_the_way(trip, &from).expect("settled");
+    assert_eq!(engine.record.visits[trip].outcome, VisitOutcome::Removed);
+    assert!(engine.map.objects.get(plant).is_none());
+    assert!(!matches!(state, State::Navigating(_)), "{state:?}");
+}
