@@ -208,6 +208,7 @@ fn run_full(
         confirmed: count(VisitOutcome::Confirmed),
         removed: count(VisitOutcome::Removed),
         not_visible: count(VisitOutcome::NotVisible),
+        undecided: count(VisitOutcome::Undecided),
         unreachable: count(VisitOutcome::Unreachable),
         pruned: engine.improvement_counts().pruned,
         unconfirmed_dropped: engine.improvement_counts().unconfirmed,

@@ -141,8 +141,10 @@ pub struct ImprovementSummary {
     pub confirmed: usize,
     pub removed: usize,
     pub not_visible: usize,
+    /// Looked at from another object's stop, neither seen nor disproved.
+    pub undecided: usize,
     pub unreachable: usize,
-    /// Removed unvisited: the exploration's images had already disproved them.
+    /// Removed without a look of their own: the images had already disproved them.
     pub pruned: u32,
     /// Removed at the end: still fewer detections than `improvement.min_hits`.
     pub unconfirmed_dropped: u32,
