@@ -54,7 +54,12 @@ fn sighting(engine: &mut Engine, t_s: f64, from: Pose2, label: &str, at: Point2<
 }
 
 fn track_at(engine: &Engine, label: &str) -> TrackId {
-    let track = engine.map.objects.tracks().iter().find(|t| t.label == label);
+    let track = engine
+        .map
+        .objects
+        .tracks()
+        .iter()
+        .find(|t| t.label == label);
     track.map(|t| t.id).expect("tracked")
 }
 
@@ -79,12 +84,36 @@ fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
     sighting(&mut engine, 0.0, from, "box", Point2::new(3.0, 4.0));
     // Other one-off sightings: beside the box, off to the left, behind the robot, too far.
     sighting(&mut engine, 0.5, from, "plant", Point2::new(2.5, 5.0));
-    sighting(&mut engine, 1.0, Pose2::new(2.0, 4.0, 1.5), "cup", Point2::new(2.0, 6.0));
-    sighting(&mut engine, 1.5, Pose2::new(4.0, 4.0, 3.1), "lamp", Point2::new(1.0, 4.2));
-    sighting(&mut engine, 2.0, Pose2::new(3.0, 1.0, 0.0), "bin", Point2::new(6.0, 1.0));
+    sighting(
+        &mut engine,
+        1.0,
+        Pose2::new(2.0, 4.0, 1.5),
+        "cup",
+        Point2::new(2.0, 6.0),
+    );
+    sighting(
+        &mut engine,
+        1.5,
+        Pose2::new(4.0, 4.0, 3.1),
+        "lamp",
+        Point2::new(1.0, 4.2),
+    );
+    sighting(
+        &mut engine,
+        2.0,
+        Pose2::new(3.0, 1.0, 0.0),
+        "bin",
+        Point2::new(6.0, 1.0),
+    );
     // An object seen often is believed already.
     for k in 0..4 {
-        sighting(&mut engine, 2.5 + f64::from(k), from, "chair", Point2::new(3.0, 3.0));
+        sighting(
+            &mut engine,
+            2.5 + f64::from(k),
+            from,
+            "chair",
+            Point2::new(3.0, 3.0),
+        );
     }
     let stop = Pose2::new(2.0, 4.0, 0.0);
     let box_id = track_at(&engine, "box");
@@ -93,7 +122,10 @@ fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
     let State::Looking(_) = state else {
         panic!("looking, got {state:?}");
     };
-    assert!(commands.contains(&ActuatorCommand::Pan { pan_rad: 0.0 }), "{commands:?}");
+    assert!(
+        commands.contains(&ActuatorCommand::Pan { pan_rad: 0.0 }),
+        "{commands:?}"
+    );
     let looked_at: Vec<&str> = engine.record.visits[trip + 1..]
         .iter()
         .map(|v| v.label.as_str())
@@ -117,7 +149,10 @@ fn objects_first_seen_during_the_phase_get_no_trip_and_are_dropped_unconfirmed()
     });
     sighting(&mut engine, 12.0, from, "plant", Point2::new(3.0, 4.0));
     let (state, _) = engine.improve_next(&from);
-    assert!(matches!(state, State::Finished(Outcome::Complete)), "{state:?}");
+    assert!(
+        matches!(state, State::Finished(Outcome::Complete)),
+        "{state:?}"
+    );
     assert!(engine.record.visits.is_empty());
     assert!(engine.map.objects.tracks().is_empty());
     assert_eq!(engine.record.improvement_counts.unconfirmed, 1);
@@ -138,7 +173,13 @@ fn a_trip_whose_object_is_disproved_on_the_way_ends_there() {
     // Sharp images that show a chair beside it, again and again, and never the plant: the
     // rate they measure makes each miss count.
     for k in 1..=40 {
-        sighting(&mut engine, 0.5 * f64::from(k), from, "chair", Point2::new(3.0, 3.6));
+        sighting(
+            &mut engine,
+            0.5 * f64::from(k),
+            from,
+            "chair",
+            Point2::new(3.0, 3.6),
+        );
         if engine.map.objects.get(plant).is_none() {
             break;
         }

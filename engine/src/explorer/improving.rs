@@ -116,11 +116,6 @@ impl Engine {
             .filter(|t| params.is_disproved(self.map.objects.existence_probability(t)))
             .map(|t| t.id)
             .collect();
-        if std::env::var("DBG_EVIDENCE").is_ok() && self.record.visits.is_empty() {
-            for t in self.map.objects.tracks() {
-                eprintln!("EVID {} {} {:.2} {:.2} {} {} {:.1}", t.hits, t.misses, self.map.objects.existence_probability(t), t.best_confidence, t.mean().x, t.mean().y, t.first_seen_s);
-            }
-        }
         for id in disproved {
             self.remove_track(id, TrackRemoval::Disproved);
             self.record.improvement_counts.pruned += 1;

@@ -52,7 +52,11 @@ impl Look {
         outcome: &FrameOutcome,
         visits: &mut [ImprovementVisit],
     ) {
-        let Some(visit) = self.visits.get(self.current).and_then(|&v| visits.get_mut(v)) else {
+        let Some(visit) = self
+            .visits
+            .get(self.current)
+            .and_then(|&v| visits.get_mut(v))
+        else {
             return;
         };
         let look = &mut self.target;

@@ -561,8 +561,8 @@ mod gazing;
 mod improving;
 mod looking;
 mod navigation;
-use looking::Look;
 pub use improving::{ImprovementCounts, ImprovementVisit, VisitOutcome};
+use looking::Look;
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]
 mod improvement_tests;

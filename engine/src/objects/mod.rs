@@ -267,7 +267,13 @@ impl ObjectMap {
     }
 
     /// The bin of `track` in `frame` (for its misses and the detection rate).
-    fn rate_bin(&self, camera: &CameraSpec, frame: &Detections, rate: Option<f64>, track: &Track) -> RateBin {
+    fn rate_bin(
+        &self,
+        camera: &CameraSpec,
+        frame: &Detections,
+        rate: Option<f64>,
+        track: &Track,
+    ) -> RateBin {
         let range_m = (track.mean() - frame.pose_in_odom.position()).norm();
         let band_m = camera.perception_max_m - camera.perception_min_m;
         let fraction = if band_m > 0.0 {

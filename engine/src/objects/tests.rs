@@ -154,7 +154,11 @@ fn images_smeared_by_a_fast_turn_that_find_nothing_disprove_nothing() {
     let mut with_plant = chair();
     with_plant.push(detection("plant", 0.3, 2.0));
     map.integrate(&frame(t_s, pose, with_plant), &g, &camera());
-    let plant = map.tracks().iter().find(|t| t.label == "plant").map(|t| t.id);
+    let plant = map
+        .tracks()
+        .iter()
+        .find(|t| t.label == "plant")
+        .map(|t| t.id);
     let plant = plant.expect("a plant track");
     for _ in 0..4 {
         t_s += 0.5;
