@@ -67,7 +67,7 @@ impl Default for ImprovementParams {
             ],
             look_images: 4,
             look_timeout_s: 8.0,
-            disprove_below_p: 0.05,
+            disprove_below_p: 0.02,
             drop_unconfirmed: true,
         }
     }

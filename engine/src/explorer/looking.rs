@@ -12,14 +12,12 @@
 use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 
 use super::{events, Engine, EngineEvent, ImprovementVisit, State, TrackRemoval, VisitOutcome};
-use crate::objects::sight::{bearing_and_range, line_of_sight_free};
+use super::gazing::HeadReach;
+use crate::objects::sight::bearing_and_range;
 use crate::objects::{FrameOutcome, TrackId};
 
 /// Other objects looked at from one stop, at most: bounds the stop's time.
 const MAX_OTHER_OBJECTS: usize = 6;
-/// The line of sight to another object is checked up to this far short of it (its own cells
-/// are occupied on the map), as for viewing positions.
-const SIGHT_STOP_SHORT_M: f64 = 0.4;
 
 /// Standing at a viewing position, the head on one object after another.
 #[derive(Debug, Clone)]
@@ -165,7 +163,7 @@ impl Engine {
         }
         let outcome = if t.detected {
             VisitOutcome::Confirmed
-        } else if disproved || (own && t.expected > 0) {
+        } else if disproved {
             VisitOutcome::Removed
         } else if t.expected == 0 {
             VisitOutcome::NotVisible
@@ -195,12 +193,7 @@ impl Engine {
     /// turn first, from the trip's own object on).
     fn other_objects_in_view(&mut self, primary: TrackId, pose: &Pose2) -> Vec<usize> {
         let params = self.setup.config.improvement;
-        let camera = &self.setup.spec.camera;
-        let (band_lo_m, band_hi_m) = (
-            camera.perception_min_m + 0.15,
-            camera.perception_max_m - 0.25,
-        );
-        let (pan_min_rad, pan_max_rad) = (camera.pan_min_rad, camera.pan_max_rad);
+        let reach = HeadReach::of(&self.setup.spec.camera);
         let Some(primary_track) = self.map.objects.get(primary) else {
             return Vec::new();
         };
@@ -212,16 +205,8 @@ impl Engine {
             .iter()
             .filter(|t| t.id != primary && t.hits < params.min_hits && t.visits < params.max_visits)
             .filter_map(|t| {
-                let (bearing, range_m) = bearing_and_range(pose, 0.0, t.mean());
-                let seen = (band_lo_m..=band_hi_m).contains(&range_m)
-                    && (pan_min_rad..=pan_max_rad).contains(&bearing)
-                    && line_of_sight_free(
-                        &self.map.grid,
-                        pose.position(),
-                        t.mean(),
-                        SIGHT_STOP_SHORT_M,
-                    );
-                seen.then_some((t.id, bearing))
+                let (bearing, _) = reach.pan_to(pose, t.mean())?;
+                HeadReach::sees(&self.map.grid, pose, t.mean()).then_some((t.id, bearing))
             })
             .collect();
         let mut chosen = Vec::new();

@@ -166,6 +166,8 @@ impl Engine {
                 clear_ahead_m: f64::INFINITY,
                 scan_target_rad: 0.0,
                 scan_started_s: f64::NEG_INFINITY,
+                gaze_pan_rad: f64::NAN,
+                gaze_sent_s: f64::NEG_INFINITY,
                 path_check_needed: false,
             },
             state: State::Starting,

@@ -101,6 +101,10 @@ pub(super) struct Now {
     /// and since when.
     pub(super) scan_target_rad: f64,
     pub(super) scan_started_s: f64,
+    /// The pan last sent to hold the head on an object while driving, and when
+    /// (`gazing.rs`); NaN when none.
+    pub(super) gaze_pan_rad: f64,
+    pub(super) gaze_sent_s: f64,
 }
 
 /// What the mission has done so far: its goals, visits, trajectory and counts.
