@@ -93,7 +93,11 @@ impl Engine {
         let min_hits = self.setup.config.improvement.min_hits;
         let target = self.record.visits[visit].track;
         let pan_rad = self
-            .nearest_in_view(pose, |id, hits| id == target || hits < min_hits, Some(target))
+            .nearest_in_view(
+                pose,
+                |id, hits| id == target || hits < min_hits,
+                Some(target),
+            )
             .map_or(0.0, |(_, pan_rad)| pan_rad);
         self.aim_head(pan_rad)
     }
@@ -118,11 +122,7 @@ impl Engine {
                 Some((Some(t.id) != first, range_m, t.id, pan_rad, t.mean()))
             })
             .collect();
-        candidates.sort_by(|a, b| {
-            a.0.cmp(&b.0)
-                .then(a.1.total_cmp(&b.1))
-                .then(a.2.cmp(&b.2))
-        });
+        candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
         candidates
             .iter()
             .take(MAX_SIGHT_CHECKS)

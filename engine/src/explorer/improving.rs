@@ -233,11 +233,6 @@ impl Engine {
     }
 
     pub(super) fn remove_track(&mut self, id: TrackId, reason: TrackRemoval) {
-        if std::env::var("DBG_REMOVE").is_ok() {
-            if let Some(t) = self.map.objects.get(id) {
-                eprintln!("REMOVE {:?} {} {} {} {:.3} {:.3} {:.3} {:.1}", reason, t.label, t.hits, t.misses, self.map.objects.existence_probability(t), t.mean().x, t.mean().y, self.now.now_s);
-            }
-        }
         if self.map.objects.remove(id).is_some() {
             self.events.push(EngineEvent::TrackRemoved {
                 t_s: self.now.now_s,

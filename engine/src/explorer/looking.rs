@@ -11,8 +11,8 @@
 
 use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 
-use super::{events, Engine, EngineEvent, ImprovementVisit, State, TrackRemoval, VisitOutcome};
 use super::gazing::HeadReach;
+use super::{events, Engine, EngineEvent, ImprovementVisit, State, TrackRemoval, VisitOutcome};
 use crate::objects::sight::bearing_and_range;
 use crate::objects::{FrameOutcome, TrackId};
 
@@ -192,23 +192,11 @@ impl Engine {
     /// map. Each becomes a visit of its own, in the order a turning head meets them (nearest
     /// turn first, from the trip's own object on).
     fn other_objects_in_view(&mut self, primary: TrackId, pose: &Pose2) -> Vec<usize> {
-        let params = self.setup.config.improvement;
-        let reach = HeadReach::of(&self.setup.spec.camera);
         let Some(primary_track) = self.map.objects.get(primary) else {
             return Vec::new();
         };
         let mut pan_rad = bearing_and_range(pose, 0.0, primary_track.mean()).0;
-        let mut candidates: Vec<(TrackId, f64)> = self
-            .map
-            .objects
-            .tracks()
-            .iter()
-            .filter(|t| t.id != primary && t.hits < params.min_hits && t.visits < params.max_visits)
-            .filter_map(|t| {
-                let (bearing, _) = reach.pan_to(pose, t.mean())?;
-                HeadReach::sees(&self.map.grid, pose, t.mean()).then_some((t.id, bearing))
-            })
-            .collect();
+        let mut candidates = self.others_in_reach(primary, pose);
         let mut chosen = Vec::new();
         while chosen.len() < MAX_OTHER_OBJECTS && !candidates.is_empty() {
             // The nearest turn from where the head is; ties go to the older track.
@@ -244,5 +232,22 @@ impl Engine {
             chosen.push(visit);
         }
         chosen
+    }
+
+    /// The objects a stop at `pose` for `primary` would look at as well (see
+    /// [`Self::other_objects_in_view`]), with the pan to each, in track order.
+    fn others_in_reach(&self, primary: TrackId, pose: &Pose2) -> Vec<(TrackId, f64)> {
+        let params = self.setup.config.improvement;
+        let reach = HeadReach::of(&self.setup.spec.camera);
+        self.map
+            .objects
+            .tracks()
+            .iter()
+            .filter(|t| t.id != primary && t.hits < params.min_hits && t.visits < params.max_visits)
+            .filter_map(|t| {
+                let (bearing, _) = reach.pan_to(pose, t.mean())?;
+                HeadReach::sees(&self.map.grid, pose, t.mean()).then_some((t.id, bearing))
+            })
+            .collect()
     }
 }
