@@ -135,8 +135,10 @@ fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
     for v in &engine.record.visits[trip + 1..] {
         assert_eq!((v.pose, v.travel_m), (stop, 0.0));
     }
+    // A look in passing does not use up the plant's own trips unless it decides it.
     let plant = track_at(&engine, "plant");
-    assert_eq!(engine.map.objects.get(plant).map(|t| t.visits), Some(1));
+    assert_eq!(engine.map.objects.get(plant).map(|t| t.visits), Some(0));
+    assert_eq!(engine.record.passing_looks.get(&plant), Some(&1));
 }
 
 #[test]
@@ -156,6 +158,24 @@ fn objects_first_seen_during_the_phase_get_no_trip_and_are_dropped_unconfirmed()
     assert!(engine.record.visits.is_empty());
     assert!(engine.map.objects.tracks().is_empty());
     assert_eq!(engine.record.improvement_counts.unconfirmed, 1);
+}
+
+/// The phase's drives pass objects exploration never saw (`vision` stops early): one seen
+/// twice is more likely an object than not and gets its trip.
+#[test]
+fn an_object_first_seen_twice_during_the_phase_gets_a_trip() {
+    let mut engine = engine_in_the_room();
+    let from = Pose2::new(1.0, 4.0, 0.0);
+    engine.record.exploration_end = Some(ExplorationEnd {
+        outcome: Outcome::Complete,
+        t_s: 10.0,
+    });
+    sighting(&mut engine, 12.0, from, "plant", Point2::new(3.0, 4.0));
+    sighting(&mut engine, 12.5, from, "plant", Point2::new(3.0, 4.0));
+    let (state, _) = engine.improve_next(&from);
+    assert!(matches!(state, State::Navigating(_)), "{state:?}");
+    assert_eq!(engine.record.visits.len(), 1);
+    assert_eq!(engine.record.visits[0].label, "plant");
 }
 
 #[test]

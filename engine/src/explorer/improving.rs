@@ -10,7 +10,7 @@ use super::{
     events, Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
 };
 use crate::decision::improve::{closest_viewing_pose, ViewingMap};
-use crate::objects::TrackId;
+use crate::objects::{Track, TrackId};
 use crate::planning::follower::Follower;
 use crate::planning::path::Path;
 
@@ -120,17 +120,20 @@ impl Engine {
             self.remove_track(id, TrackRemoval::Disproved);
             self.record.improvement_counts.pruned += 1;
         }
-        // Only what exploration found gets a trip of its own: the phase's own images hold
-        // false detections at the recogniser's rate, which would otherwise keep it going for
-        // ever. Objects first seen since are still looked at on the way and from the stops,
-        // and need `min_hits` at the end like every other.
+        // What exploration found gets a trip of its own; an object first seen since only once
+        // it is more likely an object than not (a second detection): the phase's own images
+        // hold false detections at the recogniser's rate, which would otherwise keep it going
+        // for ever, but its drives also pass objects exploration never saw (`vision` stops
+        // early). The others are still looked at on the way and from the stops, and need
+        // `min_hits` at the end like every other.
         let found_by_s = self.record.exploration_end.map_or(f64::INFINITY, |e| e.t_s);
-        let uncertain: Vec<TrackId> = self
-            .map
-            .objects
+        let objects = &self.map.objects;
+        let worth_a_trip =
+            |t: &Track| t.first_seen_s <= found_by_s || objects.existence_probability(t) >= 0.5;
+        let uncertain: Vec<TrackId> = objects
             .tracks()
             .iter()
-            .filter(|t| t.first_seen_s <= found_by_s && params.is_uncertain(t))
+            .filter(|t| worth_a_trip(t) && params.is_uncertain(t))
             .map(|t| t.id)
             .collect();
         if uncertain.is_empty() {

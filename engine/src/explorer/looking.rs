@@ -18,6 +18,9 @@ use crate::objects::{FrameOutcome, TrackId};
 
 /// Other objects looked at from one stop, at most: bounds the stop's time.
 const MAX_OTHER_OBJECTS: usize = 6;
+/// Looks at an object from other objects' stops, at most: one that leaves it undecided
+/// (a poor view) does not use up its own trips, so this bounds the time spent on it.
+const MAX_PASSING_LOOKS: u32 = 2;
 
 /// Standing at a viewing position, the head on one object after another.
 #[derive(Debug, Clone)]
@@ -171,6 +174,11 @@ impl Engine {
             VisitOutcome::Undecided
         };
         self.record.visits[visit].outcome = outcome;
+        if !own && outcome == VisitOutcome::Confirmed {
+            if let Some(track) = self.map.objects.get_mut(target) {
+                track.visits += 1;
+            }
+        }
         if outcome == VisitOutcome::Removed {
             self.remove_track(target, TrackRemoval::NotSeenOnVisit);
         } else {
@@ -210,10 +218,11 @@ impl Engine {
             };
             let (id, bearing) = candidates.swap_remove(next);
             pan_rad = bearing;
-            let Some(track) = self.map.objects.get_mut(id) else {
+            let Some(track) = self.map.objects.get(id) else {
                 continue;
             };
-            track.visits += 1;
+            // Counted against the object's own trips only if the look decides it (below).
+            *self.record.passing_looks.entry(id).or_default() += 1;
             self.record.visits.push(ImprovementVisit {
                 decided_at_s: self.now.now_s,
                 track: id,
@@ -243,7 +252,13 @@ impl Engine {
             .objects
             .tracks()
             .iter()
-            .filter(|t| t.id != primary && t.hits < params.min_hits && t.visits < params.max_visits)
+            .filter(|t| {
+                t.id != primary
+                    && t.hits < params.min_hits
+                    && t.visits < params.max_visits
+                    && self.record.passing_looks.get(&t.id).copied().unwrap_or(0)
+                        < MAX_PASSING_LOOKS
+            })
             .filter_map(|t| {
                 let (bearing, _) = reach.pan_to(pose, t.mean())?;
                 HeadReach::sees(&self.map.grid, pose, t.mean()).then_some((t.id, bearing))

@@ -180,6 +180,7 @@ impl Engine {
                 improvement_counts: ImprovementCounts::default(),
                 tracks_at_exploration_end: Vec::new(),
                 trajectory: Vec::new(),
+                passing_looks: std::collections::BTreeMap::new(),
             },
             events: EventQueue::default(),
         })

@@ -120,4 +120,6 @@ pub(super) struct Record {
     /// The object tracks as exploration ended, before the improvement phase touched them.
     pub(super) tracks_at_exploration_end: Vec<crate::objects::Track>,
     pub(super) trajectory: Vec<TrajectoryPoint>,
+    /// How often each object was looked at from other objects' stops (`looking.rs`).
+    pub(super) passing_looks: std::collections::BTreeMap<crate::objects::TrackId, u32>,
 }
