@@ -37,6 +37,27 @@ impl TestGrid {
         }
     }
 
+    /// A square room of `cells` x `cells` free cells inside a one-cell wall.
+    pub fn walled_square(resolution_m: f64, cells: usize) -> Self {
+        let side = cells + 2;
+        let rows: Vec<String> = (0..side)
+            .map(|r| {
+                (0..side)
+                    .map(|c| {
+                        let edge = r == 0 || c == 0 || r == side - 1 || c == side - 1;
+                        if edge {
+                            '#'
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        Self::from_ascii(resolution_m, &rows)
+    }
+
     /// The same map as a real occupancy grid (log-odds set to clear values).
     pub fn to_occupancy(&self) -> OccupancyGrid {
         let params = OccupancyParams {

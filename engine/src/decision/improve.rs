@@ -224,21 +224,7 @@ mod tests {
 
     fn open_room() -> OccupancyGrid {
         // 8 x 8 m at 0.1 m, walls around.
-        let rows: Vec<String> = (0..80)
-            .map(|r| {
-                (0..80)
-                    .map(|c| {
-                        if r == 0 || c == 0 || r == 79 || c == 79 {
-                            '#'
-                        } else {
-                            '.'
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
-        TestGrid::from_ascii(0.1, &rows).to_occupancy()
+        TestGrid::walled_square(0.1, 78).to_occupancy()
     }
 
     fn track_seen_from_west() -> Track {

@@ -6,7 +6,7 @@
 use drivers::{ActuatorCommand, CameraSpec, Pose2};
 use nalgebra::Point2;
 
-use super::{events, Engine, State, VisitOutcome};
+use super::{Engine, State, VisitOutcome};
 use crate::map::grid::OccupancyGrid;
 use crate::objects::sight::{bearing_and_range, line_of_sight_free};
 use crate::objects::TrackId;
@@ -71,14 +71,7 @@ impl Engine {
             Some(track) if !params.needs_look(track) => VisitOutcome::Confirmed,
             Some(_) => return None,
         };
-        self.record.visits[visit].outcome = outcome;
-        self.record.visits[visit].semi_major_after_m = self
-            .map
-            .objects
-            .get(target)
-            .map(|t| t.map_ellipse().semi_major_m);
-        let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
-        self.events.push(event);
+        self.close_visit(visit, outcome);
         // `improve_next` removes the disproved track with the others.
         Some(self.improve_next(pose))
     }

@@ -9,21 +9,7 @@ use crate::objects::TrackId;
 
 /// An 8 x 8 m room at 0.05 m, walls around.
 fn open_room() -> OccupancyGrid {
-    let rows: Vec<String> = (0..160)
-        .map(|r| {
-            (0..160)
-                .map(|c| {
-                    if r == 0 || c == 0 || r == 159 || c == 159 {
-                        '#'
-                    } else {
-                        '.'
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
-    crate::testgrid::TestGrid::from_ascii(0.05, &rows).to_occupancy()
+    crate::testgrid::TestGrid::walled_square(0.05, 158).to_occupancy()
 }
 
 fn engine_in_the_room() -> Engine {
@@ -51,6 +37,16 @@ fn sighting(engine: &mut Engine, t_s: f64, from: Pose2, label: &str, at: Point2<
     };
     engine.now.now_s = t_s;
     engine.observe_detections(&frame);
+}
+
+/// The engine in the room, exploration over since `t_s`, and where the robot stands.
+fn improving_since(t_s: f64) -> (Engine, Pose2) {
+    let mut engine = engine_in_the_room();
+    engine.record.exploration_end = Some(ExplorationEnd {
+        outcome: Outcome::Complete,
+        t_s,
+    });
+    (engine, Pose2::new(1.0, 4.0, 0.0))
 }
 
 fn track_at(engine: &Engine, label: &str) -> TrackId {
@@ -83,28 +79,15 @@ fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
     let from = Pose2::new(1.0, 4.0, 0.0);
     sighting(&mut engine, 0.0, from, "box", Point2::new(3.0, 4.0));
     // Other one-off sightings: beside the box, off to the left, behind the robot, too far.
-    sighting(&mut engine, 0.5, from, "plant", Point2::new(2.5, 5.0));
-    sighting(
-        &mut engine,
-        1.0,
-        Pose2::new(2.0, 4.0, 1.5),
-        "cup",
-        Point2::new(2.0, 6.0),
-    );
-    sighting(
-        &mut engine,
-        1.5,
-        Pose2::new(4.0, 4.0, 3.1),
-        "lamp",
-        Point2::new(1.0, 4.2),
-    );
-    sighting(
-        &mut engine,
-        2.0,
-        Pose2::new(3.0, 1.0, 0.0),
-        "bin",
-        Point2::new(6.0, 1.0),
-    );
+    let others = [
+        (0.5, from, "plant", (2.5, 5.0)),
+        (1.0, Pose2::new(2.0, 4.0, 1.5), "cup", (2.0, 6.0)),
+        (1.5, Pose2::new(4.0, 4.0, 3.1), "lamp", (1.0, 4.2)),
+        (2.0, Pose2::new(3.0, 1.0, 0.0), "bin", (6.0, 1.0)),
+    ];
+    for (t_s, seen_from, label, (x, y)) in others {
+        sighting(&mut engine, t_s, seen_from, label, Point2::new(x, y));
+    }
     // An object seen often is believed already.
     for k in 0..4 {
         sighting(
@@ -142,13 +125,8 @@ fn one_stop_looks_at_the_one_off_sightings_the_head_can_reach_and_no_others() {
 }
 
 #[test]
-fn objects_first_seen_during_the_phase_get_no_trip_and_are_dropped_unconfirmed() {
-    let mut engine = engine_in_the_room();
-    let from = Pose2::new(1.0, 4.0, 0.0);
-    engine.record.exploration_end = Some(ExplorationEnd {
-        outcome: Outcome::Complete,
-        t_s: 10.0,
-    });
+fn an_object_first_seen_once_during_the_phase_gets_no_trip_and_is_dropped_unconfirmed() {
+    let (mut engine, from) = improving_since(10.0);
     sighting(&mut engine, 12.0, from, "plant", Point2::new(3.0, 4.0));
     let (state, _) = engine.improve_next(&from);
     assert!(
@@ -164,12 +142,7 @@ fn objects_first_seen_during_the_phase_get_no_trip_and_are_dropped_unconfirmed()
 /// twice is more likely an object than not and gets its trip.
 #[test]
 fn an_object_first_seen_twice_during_the_phase_gets_a_trip() {
-    let mut engine = engine_in_the_room();
-    let from = Pose2::new(1.0, 4.0, 0.0);
-    engine.record.exploration_end = Some(ExplorationEnd {
-        outcome: Outcome::Complete,
-        t_s: 10.0,
-    });
+    let (mut engine, from) = improving_since(10.0);
     sighting(&mut engine, 12.0, from, "plant", Point2::new(3.0, 4.0));
     sighting(&mut engine, 12.5, from, "plant", Point2::new(3.0, 4.0));
     let (state, _) = engine.improve_next(&from);
@@ -180,12 +153,7 @@ fn an_object_first_seen_twice_during_the_phase_gets_a_trip() {
 
 #[test]
 fn a_trip_whose_object_is_disproved_on_the_way_ends_there() {
-    let mut engine = engine_in_the_room();
-    let from = Pose2::new(1.0, 4.0, 0.0);
-    engine.record.exploration_end = Some(ExplorationEnd {
-        outcome: Outcome::Complete,
-        t_s: 0.0,
-    });
+    let (mut engine, from) = improving_since(0.0);
     sighting(&mut engine, 0.0, from, "plant", Point2::new(3.0, 4.0));
     let plant = track_at(&engine, "plant");
     let trip = start_trip(&mut engine, plant, Pose2::new(2.0, 4.0, 0.0));

@@ -173,25 +173,34 @@ impl Engine {
         } else {
             VisitOutcome::Undecided
         };
-        self.record.visits[visit].outcome = outcome;
         if !own && outcome == VisitOutcome::Confirmed {
             if let Some(track) = self.map.objects.get_mut(target) {
                 track.visits += 1;
             }
         }
+        self.close_visit(visit, outcome);
         if outcome == VisitOutcome::Removed {
             self.remove_track(target, TrackRemoval::NotSeenOnVisit);
-        } else {
-            self.record.visits[visit].semi_major_after_m = self
-                .map
-                .objects
-                .get(target)
-                .map(|t| t.map_ellipse().semi_major_m);
         }
-        let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
-        self.events.push(event);
         look.current += 1;
         self.aim(look, pose)
+    }
+
+    /// Records how `visits[visit]` ended, with its object's ellipse now (none if it goes),
+    /// and tells it.
+    pub(super) fn close_visit(&mut self, visit: usize, outcome: VisitOutcome) {
+        let target = self.record.visits[visit].track;
+        let semi_major_m = self
+            .map
+            .objects
+            .get(target)
+            .filter(|_| outcome != VisitOutcome::Removed)
+            .map(|t| t.map_ellipse().semi_major_m);
+        let v = &mut self.record.visits[visit];
+        v.outcome = outcome;
+        v.semi_major_after_m = semi_major_m;
+        let event = events::visit_done(self.now.now_s, visit, v);
+        self.events.push(event);
     }
 
     /// The objects other than `primary` that still want a look to be believed (fewer than
