@@ -448,7 +448,13 @@ function renderObjects(list) {
       [`${typeof o.label === "string" ? o.label : "?"}`, "label", `track ${o.id}`],
       [`${o.mean[0].toFixed(2)}, ${o.mean[1].toFixed(2)}`, "num", "position x, y (m)"],
       [semi === null ? "\u2014" : (1000 * semi).toFixed(0), "num", "95 % semi-major axis (mm)"],
-      [finite(o.hits) ? String(o.hits) : "\u2014", "num", "detections associated"],
+      [
+        finite(o.hits) ? String(o.hits) : "\u2014",
+        "num",
+        finite(o.existence_probability)
+          ? `detections associated; probability of being an object ${o.existence_probability.toFixed(2)}`
+          : "detections associated",
+      ],
     ];
     for (const [text, cls, title] of cells) {
       const span = document.createElement("span");

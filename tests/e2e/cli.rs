@@ -302,6 +302,11 @@ fn map_out_writes_the_semantic_map() {
         assert!(e["semi_major_m"].as_f64().unwrap() >= e["semi_minor_m"].as_f64().unwrap());
         assert_eq!(e["confidence"], 0.95);
         assert!(o["hits"].as_u64().unwrap() >= 3);
+        // Kept after the phase: confirmed, so far more likely an object than not.
+        let p = o["existence_probability"]
+            .as_f64()
+            .expect("existence_probability");
+        assert!((0.5..=1.0).contains(&p), "{p}");
     }
     let rooms = m["rooms"]["rooms"].as_array().expect("rooms");
     assert!(rooms.len() >= 4, "{} rooms", rooms.len());

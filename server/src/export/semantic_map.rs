@@ -7,7 +7,7 @@ use serde::Serialize;
 use engine::map::geometry::GridGeometry;
 use engine::map::grid::OccupancyGrid;
 use engine::objects::ellipse::Ellipse;
-use engine::objects::Track;
+use engine::objects::ObjectMap;
 use engine::rooms::RoomMap;
 use engine::{
     Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint,
@@ -63,6 +63,9 @@ pub struct ObjectExport {
     pub ellipse: Ellipse,
     pub hits: u32,
     pub misses: u32,
+    /// The probability that it is an object and not a false detection
+    /// (`ObjectMap::existence_probability`), to two decimals.
+    pub existence_probability: f64,
     pub confidence: f64,
     pub first_seen_s: f64,
     pub last_seen_s: f64,
@@ -128,8 +131,9 @@ pub fn occupancy_bytes(grid: &OccupancyGrid) -> Vec<u8> {
 }
 
 /// The objects as exported (and streamed).
-pub fn export_objects(tracks: &[Track]) -> Vec<ObjectExport> {
-    tracks
+pub fn export_objects(objects: &ObjectMap) -> Vec<ObjectExport> {
+    objects
+        .tracks()
         .iter()
         .map(|t| {
             let (c, m) = (t.covariance(), t.filter.covariance);
@@ -142,6 +146,8 @@ pub fn export_objects(tracks: &[Track]) -> Vec<ObjectExport> {
                 ellipse: t.ellipse(),
                 hits: t.hits,
                 misses: t.misses,
+                // Two decimals: the stream resends the objects only when they change.
+                existence_probability: (objects.existence_probability(t) * 100.0).round() / 100.0,
                 confidence: t.best_confidence,
                 first_seen_s: t.first_seen_s,
                 last_seen_s: t.last_seen_s,
@@ -196,7 +202,7 @@ impl SemanticMap {
     /// The engine's map now, with `rooms` segmented from it.
     pub fn from_engine(world: &str, stamp_s: f64, engine: &Engine, rooms: &RoomMap) -> Self {
         let (occupancy, viewed) = grid_layers(engine);
-        let objects = export_objects(engine.objects().tracks());
+        let objects = export_objects(engine.objects());
         let goals = export_goals(engine);
         Self::from_parts(&MapParts {
             world,

@@ -74,8 +74,7 @@ impl Mission {
         if moved || goals != next.goals.len() {
             next.goals = Arc::new(crate::snapshot::goal_marks(engine));
         }
-        let tracks = engine.objects().tracks();
-        let objects = export_objects(tracks);
+        let objects = export_objects(engine.objects());
         if objects != *next.objects {
             next.objects = Arc::new(objects);
             next.objects_seq += 1;

@@ -76,7 +76,7 @@ impl MapSnapshot {
                 .collect(),
             goals: goal_marks(engine),
             robot: engine.pose(),
-            objects: export_objects(engine.objects().tracks()),
+            objects: export_objects(engine.objects()),
         }
     }
 }
