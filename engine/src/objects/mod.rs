@@ -467,7 +467,41 @@ impl ObjectMap {
             outcome.created.push(id);
         }
         outcome.merged = self.merge_duplicates();
+        outcome.merged.extend(self.absorb_confusions());
         outcome
+    }
+
+    /// Folds into an established track every track of another label, not established itself,
+    /// whose centre lies within `merge_distance_m` of it: two objects cannot stand inside each
+    /// other, so such a sighting is the established object with its label confused (the
+    /// recogniser's label is wrong now and then; the established track's many detections say
+    /// which is right). Reported as merges, the established track kept.
+    fn absorb_confusions(&mut self) -> Vec<(TrackId, TrackId)> {
+        let n = self.params.established_hits;
+        let mut absorbed = Vec::new();
+        let mut i = 0;
+        while i < self.tracks.len() {
+            let t = &self.tracks[i];
+            let into = (t.hits < n)
+                .then(|| {
+                    self.tracks.iter().find(|e| {
+                        e.hits >= n
+                            && e.label != t.label
+                            && (e.mean() - t.mean()).norm() < self.params.merge_distance_m
+                    })
+                })
+                .flatten()
+                .map(|e| e.id);
+            match into {
+                Some(kept) => {
+                    let gone = self.tracks.remove(i);
+                    self.stats.tracks_merged += 1;
+                    absorbed.push((kept, gone.id));
+                }
+                None => i += 1,
+            }
+        }
+        absorbed
     }
 
     /// Fuses tracks of the same label that agree; the older track (smaller id) is kept.

@@ -304,3 +304,26 @@ fn the_map_frames_uncertainty_is_kept_once_and_never_averaged_away() {
     assert!(e.semi_minor_m >= 0.0979 * 0.999, "{e:?}");
     assert!(e.semi_major_m < 0.0979 * 1.2, "{e:?}");
 }
+
+/// The recogniser gives a wrong label now and then: a one-off "plant" where an established
+/// chair stands is the chair, and goes; one beside it stays.
+#[test]
+fn a_one_off_sighting_of_another_label_inside_an_established_object_is_that_object() {
+    let (g, mut map, pose) = one_chair_seen();
+    for k in 1..=4 {
+        let f = frame(0.5 * f64::from(k), pose, vec![detection("chair", 0.0, 2.0)]);
+        map.integrate(&f, &g, &camera());
+    }
+    let chair = map.tracks()[0].id;
+    assert_eq!(map.tracks()[0].hits, 5);
+    let confused = vec![detection("plant", 0.0, 2.03)];
+    let out = map.integrate(&frame(3.0, pose, confused), &g, &camera());
+    assert_eq!(out.created.len(), 1);
+    assert_eq!(out.merged, vec![(chair, out.created[0])]);
+    assert_eq!(map.tracks().len(), 1);
+    // 0.5 m to the side: another object.
+    let beside = vec![detection("plant", 0.25, 2.0)];
+    let out = map.integrate(&frame(3.5, pose, beside), &g, &camera());
+    assert!(out.merged.is_empty());
+    assert_eq!(map.tracks().len(), 2);
+}
