@@ -128,6 +128,19 @@ impl ImprovementParams {
     }
 }
 
+/// The line of sight to an object is checked up to this far short of it: its own cells are
+/// occupied on the map.
+pub const SIGHT_STOP_SHORT_M: f64 = 0.4;
+
+/// The distances an object is looked at from: the perception band off its edges, where even
+/// a good recogniser misses objects now and then.
+pub fn viewing_band_m(camera: &CameraSpec) -> (f64, f64) {
+    (
+        camera.perception_min_m + 0.15,
+        camera.perception_max_m - 0.25,
+    )
+}
+
 /// A reachable pose that looks at an object, and the travel to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ViewingPose {
@@ -156,10 +169,7 @@ pub fn closest_viewing_pose(
 ) -> Option<ViewingPose> {
     let minor = track.map_ellipse().minor_axis();
     let minor = Vector2::new(minor[0], minor[1]);
-    let band_m = (
-        camera.perception_min_m + 0.15,
-        camera.perception_max_m - 0.25,
-    );
+    let band_m = viewing_band_m(camera);
     params.view_offsets_rad.iter().find_map(|tier| {
         let directions = [1.0, -1.0]
             .into_iter()
@@ -201,7 +211,7 @@ fn closest_along(
                 continue;
             };
             if best.is_some_and(|b| b.travel_m <= travel_m)
-                || !line_of_sight_free(map.grid, at, center, 0.4)
+                || !line_of_sight_free(map.grid, at, center, SIGHT_STOP_SHORT_M)
             {
                 continue;
             }
@@ -235,7 +245,6 @@ mod tests {
             filter: PositionFilter::from_measurement(&m),
             frame_covariance: nalgebra::Matrix2::zeros(),
             hits: 1,
-            misses: 0,
             misses_by_bin: crate::objects::MissesByBin::default(),
             first_seen_s: 0.0,
             last_seen_s: 0.0,

@@ -7,6 +7,7 @@ use drivers::{ActuatorCommand, CameraSpec, Pose2};
 use nalgebra::Point2;
 
 use super::{Engine, State, VisitOutcome};
+use crate::decision::improve::{viewing_band_m, SIGHT_STOP_SHORT_M};
 use crate::map::grid::OccupancyGrid;
 use crate::objects::sight::{bearing_and_range, line_of_sight_free};
 use crate::objects::TrackId;
@@ -18,9 +19,7 @@ const REAIM_RAD: f64 = 0.05;
 const REAIM_AFTER_S: f64 = 1.0;
 /// Objects checked for line of sight per step, nearest first: bounds the step's work.
 const MAX_SIGHT_CHECKS: usize = 4;
-const SIGHT_STOP_SHORT_M: f64 = 0.4;
-/// Where the head can see from a pose: the perception band less margins (those of the viewing
-/// positions) and the pan range.
+/// Where the head can see from a pose: the viewing positions' distances and the pan range.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct HeadReach {
     band_m: (f64, f64),
@@ -30,10 +29,7 @@ pub(super) struct HeadReach {
 impl HeadReach {
     pub(super) fn of(camera: &CameraSpec) -> Self {
         Self {
-            band_m: (
-                camera.perception_min_m + 0.15,
-                camera.perception_max_m - 0.25,
-            ),
+            band_m: viewing_band_m(camera),
             pans_rad: (camera.pan_min_rad, camera.pan_max_rad),
         }
     }

@@ -7,7 +7,7 @@ use drivers::{ActuatorCommand, Detections, Pose2};
 use serde::Serialize;
 
 use super::{
-    events, Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
+    Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
 };
 use crate::decision::improve::{closest_viewing_pose, ViewingMap};
 use crate::objects::{Track, TrackId};
@@ -158,22 +158,11 @@ impl Engine {
                 Some(_) => {}
                 None => {
                     // Nowhere to look from: do not try again.
-                    if let Some(t) = self.map.objects.get_mut(id) {
-                        t.visits = params.max_visits;
-                        self.record.visits.push(ImprovementVisit {
-                            decided_at_s: self.now.now_s,
-                            track: id,
-                            label: t.label.clone(),
-                            pose: *pose,
-                            travel_m: 0.0,
-                            semi_major_before_m: t.map_ellipse().semi_major_m,
-                            semi_major_after_m: None,
-                            outcome: VisitOutcome::Unreachable,
-                        });
-                        let visit = self.record.visits.len() - 1;
-                        let event =
-                            events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
-                        self.events.push(event);
+                    if let Some(visit) = self.open_visit(id, *pose, 0.0) {
+                        if let Some(t) = self.map.objects.get_mut(id) {
+                            t.visits = params.max_visits;
+                        }
+                        self.close_visit(visit, VisitOutcome::Unreachable);
                     }
                 }
             }
@@ -184,29 +173,21 @@ impl Engine {
         let Some(cells) = self.scratch.travel.path_to(view.pose.position()) else {
             return self.finish_improvement(outcome);
         };
-        let Some(track) = self.map.objects.get_mut(id) else {
+        let Some(visit) = self.open_visit(id, view.pose, view.travel_m) else {
             return self.finish_improvement(outcome);
         };
-        track.visits += 1;
-        self.record.visits.push(ImprovementVisit {
-            decided_at_s: self.now.now_s,
-            track: id,
-            label: track.label.clone(),
-            pose: view.pose,
-            travel_m: view.travel_m,
-            semi_major_before_m: track.map_ellipse().semi_major_m,
-            semi_major_after_m: None,
-            outcome: VisitOutcome::Pending,
-        });
+        if let Some(track) = self.map.objects.get_mut(id) {
+            track.visits += 1;
+        }
         self.events.push(EngineEvent::VisitStarted {
             t_s: self.now.now_s,
-            visit: self.record.visits.len() - 1,
+            visit,
         });
         let path = Path::from_cells(self.map.grid.geometry(), &cells, view.pose.position());
         let nav = Navigation {
             best_remaining_m: path.length_m(),
             follower: Follower::new(self.setup.follower_params, path, view.pose.theta),
-            purpose: Purpose::Improve(self.record.visits.len() - 1),
+            purpose: Purpose::Improve(visit),
             heading_rad: view.pose.theta,
             last_progress_s: self.now.now_s,
             blocked_since_s: None,
@@ -214,6 +195,23 @@ impl Engine {
             precise_until_s: f64::NEG_INFINITY,
         };
         self.navigate(nav, pose)
+    }
+
+    /// Records a visit to `id`'s object from `pose`, `travel_m` away, as the object stands
+    /// now (pending); its index, or `None` if the object is gone.
+    pub(super) fn open_visit(&mut self, id: TrackId, pose: Pose2, travel_m: f64) -> Option<usize> {
+        let track = self.map.objects.get(id)?;
+        self.record.visits.push(ImprovementVisit {
+            decided_at_s: self.now.now_s,
+            track: id,
+            label: track.label.clone(),
+            pose,
+            travel_m,
+            semi_major_before_m: track.map_ellipse().semi_major_m,
+            semi_major_after_m: None,
+            outcome: VisitOutcome::Pending,
+        });
+        Some(self.record.visits.len() - 1)
     }
 
     fn finish_improvement(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {

@@ -127,9 +127,7 @@ impl Engine {
                     ],
                 );
             }
-            self.record.visits[visit].outcome = VisitOutcome::NotVisible;
-            let event = events::visit_done(self.now.now_s, visit, &self.record.visits[visit]);
-            self.events.push(event);
+            self.close_visit(visit, VisitOutcome::NotVisible);
             look.current += 1;
         }
         let (state, mut commands) = self.improve_next(pose);
@@ -186,15 +184,15 @@ impl Engine {
         self.aim(look, pose)
     }
 
-    /// Records how `visits[visit]` ended, with its object's ellipse now (none if it goes),
-    /// and tells it.
+    /// Records how `visits[visit]` ended, with its object's ellipse now (none if it goes or
+    /// was never looked at), and tells it.
     pub(super) fn close_visit(&mut self, visit: usize, outcome: VisitOutcome) {
         let target = self.record.visits[visit].track;
         let semi_major_m = self
             .map
             .objects
             .get(target)
-            .filter(|_| outcome != VisitOutcome::Removed)
+            .filter(|_| !matches!(outcome, VisitOutcome::Removed | VisitOutcome::Unreachable))
             .map(|t| t.map_ellipse().semi_major_m);
         let v = &mut self.record.visits[visit];
         v.outcome = outcome;
@@ -227,22 +225,11 @@ impl Engine {
             };
             let (id, bearing) = candidates.swap_remove(next);
             pan_rad = bearing;
-            let Some(track) = self.map.objects.get(id) else {
+            let Some(visit) = self.open_visit(id, *pose, 0.0) else {
                 continue;
             };
             // Counted against the object's own trips only if the look decides it (below).
             *self.record.passing_looks.entry(id).or_default() += 1;
-            self.record.visits.push(ImprovementVisit {
-                decided_at_s: self.now.now_s,
-                track: id,
-                label: track.label.clone(),
-                pose: *pose,
-                travel_m: 0.0,
-                semi_major_before_m: track.map_ellipse().semi_major_m,
-                semi_major_after_m: None,
-                outcome: VisitOutcome::Pending,
-            });
-            let visit = self.record.visits.len() - 1;
             self.events.push(EngineEvent::VisitStarted {
                 t_s: self.now.now_s,
                 visit,

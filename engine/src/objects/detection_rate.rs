@@ -76,6 +76,14 @@ impl MissesByBin {
         *n = n.saturating_add(1);
     }
 
+    /// Misses in every bin together.
+    pub fn total(&self) -> u32 {
+        self.0
+            .iter()
+            .flatten()
+            .fold(0u32, |sum, n| sum.saturating_add(*n))
+    }
+
     pub fn merge(&mut self, other: &Self) {
         for (row, other_row) in self.0.iter_mut().zip(&other.0) {
             for (n, m) in row.iter_mut().zip(other_row) {

@@ -437,7 +437,6 @@ impl ObjectMap {
             if track_used[t] {
                 outcome.seen_as_expected.push(track.id);
             } else {
-                track.misses += 1;
                 track.misses_by_bin.add(bin);
                 outcome.missed.push(track.id);
             }
@@ -456,7 +455,6 @@ impl ObjectMap {
                 filter: PositionFilter::from_measurement(m),
                 frame_covariance: pose_uncertainty(m, camera_at, frame_covariance),
                 hits: 1,
-                misses: 0,
                 misses_by_bin: MissesByBin::default(),
                 first_seen_s: frame.stamp_s,
                 last_seen_s: frame.stamp_s,
@@ -523,7 +521,6 @@ impl ObjectMap {
                     let kept = &mut self.tracks[a];
                     kept.filter = filter;
                     kept.hits += gone.hits;
-                    kept.misses += gone.misses;
                     kept.misses_by_bin.merge(&gone.misses_by_bin);
                     kept.first_seen_s = kept.first_seen_s.min(gone.first_seen_s);
                     kept.last_seen_s = kept.last_seen_s.max(gone.last_seen_s);

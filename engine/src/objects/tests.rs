@@ -77,7 +77,7 @@ fn repeated_detections_make_one_track_with_hits() {
     }
     assert_eq!(map.tracks().len(), 1);
     let t = &map.tracks()[0];
-    assert_eq!((t.hits, t.misses), (10, 0));
+    assert_eq!((t.hits, t.misses()), (10, 0));
     assert!((t.mean() - Point2::new(3.0, 3.0)).norm() < 0.02);
     assert_eq!(map.stats().tracks_created, 1);
 }
@@ -115,7 +115,7 @@ fn a_track_in_view_that_is_not_detected_gets_a_miss() {
     let away = Pose2::new(1.0, 3.0, std::f64::consts::PI);
     let out = map.integrate(&frame(2.0, away, vec![]), &g, &camera());
     assert!(out.missed.is_empty());
-    assert_eq!(map.tracks()[0].misses, 1);
+    assert_eq!(map.tracks()[0].misses(), 1);
 }
 
 /// The real-time Pioneer e2e test once lost its only chair: images smeared by the head's
@@ -144,7 +144,7 @@ fn images_smeared_by_a_fast_turn_that_find_nothing_disprove_nothing() {
         assert_eq!(out.missed, vec![map.tracks()[0].id], "frame {k}");
     }
     let track = map.tracks()[0].clone();
-    assert_eq!(track.misses, 30);
+    assert_eq!(track.misses(), 30);
     let against = map.evidence_against_nats(&track);
     assert!(against < 3.0, "{against} nats from 30 smeared images");
     assert!(!improvement.is_disproved(map.existence_probability(&track)));

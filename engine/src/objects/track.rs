@@ -23,10 +23,9 @@ pub struct Track {
     /// Detections associated with this track.
     pub hits: u32,
     /// Images in which the track should have been seen (in the field of view, within the
-    /// perception distances, in line of sight on the map) but was not detected.
-    pub misses: u32,
-    /// The same misses by the kind of image (camera rate, distance) they came from, which
-    /// says what each is worth (`ObjectMap::evidence_against_nats`).
+    /// perception distances, in line of sight on the map) but was not detected, by the kind
+    /// of image (camera rate, distance) they came from, which says what each is worth
+    /// (`ObjectMap::evidence_against_nats`).
     pub misses_by_bin: MissesByBin,
     pub first_seen_s: f64,
     pub last_seen_s: f64,
@@ -38,6 +37,11 @@ pub struct Track {
 }
 
 impl Track {
+    /// Images in which the track should have been seen and was not.
+    pub fn misses(&self) -> u32 {
+        self.misses_by_bin.total()
+    }
+
     pub fn mean(&self) -> Point2<f64> {
         self.filter.mean
     }

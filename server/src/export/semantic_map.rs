@@ -145,7 +145,7 @@ pub fn export_objects(objects: &ObjectMap) -> Vec<ObjectExport> {
                 map_covariance: [m[(0, 0)], m[(0, 1)], m[(1, 1)]],
                 ellipse: t.ellipse(),
                 hits: t.hits,
-                misses: t.misses,
+                misses: t.misses(),
                 // Two decimals: the stream resends the objects only when they change.
                 existence_probability: (objects.existence_probability(t) * 100.0).round() / 100.0,
                 confidence: t.best_confidence,

@@ -127,7 +127,6 @@ mod tests {
             },
             frame_covariance: Matrix2::zeros(),
             hits: 3,
-            misses: 0,
             misses_by_bin: engine::objects::MissesByBin::default(),
             first_seen_s: 0.0,
             last_seen_s: 0.0,
