@@ -1,7 +1,7 @@
 //! Detections, and the uncertainty-reduction phase after exploration (paper, section 4):
 //! go to the closest viewing position of an uncertain object, look, and keep the object
-//! (its filter updated by what the camera saw) or remove it if it was not seen where it
-//! should have been.
+//! (its filter updated by what the camera saw) or remove it if the images disprove it. The
+//! stop itself is `looking.rs`, the drive's head `gazing.rs`.
 
 use drivers::{ActuatorCommand, Detections, Pose2};
 use serde::Serialize;
@@ -21,10 +21,10 @@ pub enum VisitOutcome {
     Pending,
     /// Detected again: the filter was updated.
     Confirmed,
-    /// Not detected although it should have been seen: removed from the map.
+    /// Disproved by the images (`ImprovementParams::is_disproved`): removed from the map.
     Removed,
-    /// Looked at from another object's viewing position, not detected, and not disproved
-    /// either: left for a visit of its own.
+    /// Expected in the images, not detected, and not disproved either: left (for another
+    /// trip while it has visits left; dropped at the end with too few detections).
     Undecided,
     /// Not detected, but the camera could not have seen it (out of view or occluded).
     NotVisible,

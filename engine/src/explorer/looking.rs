@@ -4,10 +4,9 @@
 //!
 //! Each object is looked at until it is detected (confirmed), its misses disprove it
 //! (`ImprovementParams::is_disproved`, weighed by the recogniser's measured rate), or
-//! `look_images` images have come. The visit's own object keeps the paper's rule as well:
-//! expected in an image and never detected, removed. Another object only goes on evidence,
-//! since the stop was not chosen to see it well; if the evidence is too thin it is left for a
-//! visit of its own (`Undecided`).
+//! `look_images` images have come. An object goes on evidence only (the paper's rule,
+//! expected in an image and never detected, removed real objects looked at from a pose that
+//! did not show them); one the images neither confirm nor disprove is left (`Undecided`).
 
 use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 

@@ -141,7 +141,7 @@ pub struct ImprovementSummary {
     pub confirmed: usize,
     pub removed: usize,
     pub not_visible: usize,
-    /// Looked at from another object's stop, neither seen nor disproved.
+    /// Looked at, expected in the images, neither seen nor disproved.
     pub undecided: usize,
     pub unreachable: usize,
     /// Removed without a look of their own: the images had already disproved them.
