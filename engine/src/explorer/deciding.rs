@@ -221,7 +221,7 @@ impl Engine {
         let result = chosen.and_then(|i| {
             let c = candidates[i].clone();
             let cells = self.scratch.travel.path_to(c.pose.position())?;
-            let path = Path::from_cells(self.map.grid.geometry(), &cells, c.pose.position());
+            let path = self.path_along(&cells, c.pose.position());
             Some((c, path, evaluated))
         });
         self.scratch.last_candidates = candidates;

@@ -12,7 +12,6 @@ use super::{
 use crate::decision::improve::{closest_viewing_pose, ViewingMap};
 use crate::objects::{Track, TrackId};
 use crate::planning::follower::Follower;
-use crate::planning::path::Path;
 
 /// What one visit found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -183,7 +182,7 @@ impl Engine {
             t_s: self.now.now_s,
             visit,
         });
-        let path = Path::from_cells(self.map.grid.geometry(), &cells, view.pose.position());
+        let path = self.path_along(&cells, view.pose.position());
         let nav = Navigation {
             best_remaining_m: path.length_m(),
             follower: Follower::new(self.setup.follower_params, path, view.pose.theta),

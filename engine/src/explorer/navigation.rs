@@ -15,6 +15,7 @@ use crate::planning::costmap::Traversal;
 use crate::planning::follower::{FollowStep, Follower};
 use crate::planning::keepout::{Keepout, MAX_KEEPOUTS};
 use crate::planning::path::Path;
+use crate::planning::straighten::straightened_points;
 
 /// Obstacles within the footprint's width plus this margin count as in the robot's way. Less
 /// than the planner's lethal margin (a wall surface is at least 3.5 cm farther than that from
@@ -400,7 +401,19 @@ impl Engine {
             .travel
             .recompute_to(costmap, pose.position(), goal);
         let cells = self.scratch.travel.path_to(goal)?;
-        Some(Path::from_cells(&g, &cells, goal))
+        Some(self.path_along(&cells, goal))
+    }
+
+    /// The path along the planner's `cells` to `goal`: straightened for the tour
+    /// (planning/straighten.rs); the paper's planner and the baselines drive the cells as
+    /// they always did, so their missions stay as they were.
+    pub(super) fn path_along(&self, cells: &[Cell], goal: Point2<f64>) -> Path {
+        let config = &self.setup.config;
+        if config.planner == Planner::Tour && !config.selection.is_baseline() {
+            Path::from_points(straightened_points(&self.scratch.costmap, cells, goal))
+        } else {
+            Path::from_cells(self.scratch.costmap.geometry(), cells, goal)
+        }
     }
 }
 

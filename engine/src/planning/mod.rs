@@ -12,5 +12,6 @@ pub mod follower;
 pub mod keepout;
 pub mod path;
 pub mod region_distances;
+pub mod straighten;
 pub mod travel;
 pub mod travel_costs;
