@@ -101,6 +101,16 @@ impl Tour {
     }
 }
 
+/// A short open path from the robot through stops `0..stops` (`d` as for [`length`]): the
+/// nearest-neighbour order, then 2-opt and single-stop moves. For a set of stops made
+/// afresh at each use (the improvement phase's viewing poses), with no kept order to update.
+pub fn open_path(stops: usize, d: &dyn Fn(Option<usize>, usize) -> f64) -> Vec<usize> {
+    let all: Vec<usize> = (0..stops).collect();
+    let mut order = nearest_neighbour(&all, d);
+    improve(&mut order, d);
+    order
+}
+
 /// Total length of the open path from the robot through `order`.
 pub fn length(order: &[usize], d: &dyn Fn(Option<usize>, usize) -> f64) -> f64 {
     let mut total = 0.0;
@@ -263,6 +273,29 @@ mod tests {
         }
         regions.push(region(12.0, 0.0));
         (regions, Point2::new(0.0, 0.0))
+    }
+
+    /// The improvement phase's trips: on the trap, the open path leaves the near stop on the
+    /// far side for the end instead of going back for it, and is shorter than the greedy
+    /// order by that detour.
+    #[test]
+    fn an_open_path_through_fresh_stops_avoids_the_greedy_detour() {
+        let (regions, robot) = trap();
+        let e = euclid(&regions, robot);
+        let d = |a: Option<usize>, b: usize| e(a.map_or(0, |a| a + 1), b + 1);
+        let order = open_path(regions.len(), &d);
+        assert!(is_permutation(&order, regions.len()), "{order:?}");
+        let all: Vec<usize> = (0..regions.len()).collect();
+        let greedy = nearest_neighbour(&all, &d);
+        // Greedy: 1 m right, 10 m left along the line, 21 m back right: 32 m. Best: the
+        // line first (9 m), then right (21 m): 30 m.
+        assert!(
+            (length(&greedy, &d) - 32.0).abs() < 1e-9,
+            "{}",
+            length(&greedy, &d)
+        );
+        assert!((length(&order, &d) - 30.0).abs() < 1e-9, "{order:?}");
+        assert!(open_path(0, &d).is_empty());
     }
 
     #[test]

@@ -9,7 +9,8 @@ use serde::Serialize;
 use super::{
     Engine, EngineEvent, ExplorationEnd, Navigation, Outcome, Purpose, State, TrackRemoval,
 };
-use crate::decision::improve::{closest_viewing_pose, ViewingMap};
+use crate::config::Planner;
+use crate::decision::improve::{closest_viewing_pose, ViewingMap, ViewingPose};
 use crate::objects::{Track, TrackId};
 use crate::planning::follower::Follower;
 
@@ -139,7 +140,7 @@ impl Engine {
             return self.finish_improvement(outcome);
         }
         self.prepare_travel(pose);
-        let mut best: Option<(TrackId, crate::decision::improve::ViewingPose)> = None;
+        let mut views: Vec<(TrackId, ViewingPose)> = Vec::new();
         for id in uncertain {
             let Some(track) = self.map.objects.get(id) else {
                 continue;
@@ -149,12 +150,8 @@ impl Engine {
                 costmap: &self.scratch.costmap,
                 travel: &self.scratch.travel,
             };
-            let view = closest_viewing_pose(track, &params, &self.setup.spec.camera, map);
-            match view {
-                Some(v) if best.is_none_or(|(_, b)| v.travel_m < b.travel_m) => {
-                    best = Some((id, v));
-                }
-                Some(_) => {}
+            match closest_viewing_pose(track, &params, &self.setup.spec.camera, map) {
+                Some(v) => views.push((id, v)),
                 None => {
                     // Nowhere to look from: do not try again.
                     if let Some(visit) = self.open_visit(id, *pose, 0.0) {
@@ -166,7 +163,20 @@ impl Engine {
                 }
             }
         }
-        let Some((id, view)) = best else {
+        let next = if self.setup.config.planner == Planner::Tour {
+            let poses: Vec<ViewingPose> = views.iter().map(|(_, v)| *v).collect();
+            Some(self.first_on_visit_tour(pose, &poses))
+        } else {
+            // The paper's: the closest (the first of equals, in track order).
+            (0..views.len()).reduce(|b, k| {
+                if views[k].1.travel_m < views[b].1.travel_m {
+                    k
+                } else {
+                    b
+                }
+            })
+        };
+        let Some((id, view)) = next.and_then(|k| views.get(k).copied()) else {
             return self.finish_improvement(outcome);
         };
         let Some(cells) = self.scratch.travel.path_to(view.pose.position()) else {

@@ -549,6 +549,7 @@ mod records;
 mod slam_mapping;
 mod sweeping;
 mod touring;
+mod visit_tour;
 use frames::frame_is_finite;
 pub use frames::MAX_POSE_COORD_M;
 pub use parts::Engine;

@@ -34,9 +34,9 @@ const EXACT_REACH: f64 = 3.0;
 /// The global layer's working memory, kept between decisions for its buffers.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct GlobalScratch {
-    coarse: CoarseGrid,
+    pub(super) coarse: CoarseGrid,
     coarse_travel: CoarseTravel,
-    region_distances: RegionDistances,
+    pub(super) region_distances: RegionDistances,
 }
 
 impl GlobalScratch {
