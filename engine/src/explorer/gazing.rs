@@ -93,7 +93,7 @@ impl Engine {
 
     /// The object nearest the camera among those `wanted` (by id and hits) that the head can
     /// see from `pose`, `first` before any other, and the pan to it.
-    fn nearest_in_view(
+    pub(super) fn nearest_in_view(
         &self,
         pose: &Pose2,
         wanted: impl Fn(TrackId, u32) -> bool,
@@ -120,7 +120,7 @@ impl Engine {
     }
 
     /// A pan command to `pan_rad` unless the head was sent there lately (or is there).
-    fn aim_head(&mut self, pan_rad: f64) -> Option<ActuatorCommand> {
+    pub(super) fn aim_head(&mut self, pan_rad: f64) -> Option<ActuatorCommand> {
         let same_aim = (pan_rad - self.now.gaze_pan_rad).abs() <= REAIM_RAD;
         let head_there = (pan_rad - self.now.pan_rad).abs() <= REAIM_RAD;
         let lately = self.now.now_s - self.now.gaze_sent_s < REAIM_AFTER_S;

@@ -177,3 +177,46 @@ fn a_trip_whose_object_is_disproved_on_the_way_ends_there() {
     assert!(engine.map.objects.get(plant).is_none());
     assert!(!matches!(state, State::Navigating(_)), "{state:?}");
 }
+
+/// While exploring (doubt_gaze.rs): the head scans while unseen floor is within the camera's
+/// reach, rests on a one-off sighting once the floor around is seen, and goes back to the
+/// scan when the sighting has had its time.
+#[test]
+fn the_head_rests_on_a_sighting_in_doubt_only_where_the_floor_around_is_seen() {
+    let mut engine = engine_in_the_room();
+    engine.map.view = ViewMap::new(*engine.map.grid.geometry());
+    let from = Pose2::new(1.0, 4.0, 0.0);
+    let at = Point2::new(3.0, 5.0);
+    sighting(&mut engine, 0.0, from, "box", at);
+    let toward_rad = (at.y - from.y).atan2(at.x - from.x);
+    let pans = |commands: Option<ActuatorCommand>| match commands {
+        Some(ActuatorCommand::Pan { pan_rad }) => Some(pan_rad),
+        _ => None,
+    };
+    engine.now.now_s = 1.0;
+    let scanning = pans(engine.head_while_exploring(&from));
+    assert!(
+        scanning.is_none_or(|p| (p - toward_rad).abs() > 0.1),
+        "{scanning:?}"
+    );
+
+    let everywhere = crate::map::visibility::Fan {
+        origin: Point2::new(4.0, 4.0),
+        start_rad: -std::f64::consts::PI,
+        end_rad: std::f64::consts::PI,
+        range_min_m: 0.0,
+        range_max_m: 12.0,
+    };
+    let grid = engine.map.grid.clone();
+    engine.map.view.observe(&grid, &everywhere);
+    engine.now.now_s = 2.0;
+    let resting = pans(engine.head_while_exploring(&from)).expect("a pan to the sighting");
+    assert!(
+        (resting - toward_rad).abs() < 1e-6,
+        "{resting} vs {toward_rad}"
+    );
+
+    engine.now.now_s = 4.0;
+    let back = pans(engine.head_while_exploring(&from)).expect("back to the scan");
+    assert_eq!(back, engine.now.scan_target_rad);
+}

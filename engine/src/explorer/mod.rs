@@ -168,6 +168,7 @@ impl Engine {
                 scan_started_s: f64::NEG_INFINITY,
                 gaze_pan_rad: f64::NAN,
                 gaze_sent_s: f64::NEG_INFINITY,
+                doubt_gaze: Default::default(),
                 path_check_needed: false,
             },
             state: State::Starting,
@@ -509,7 +510,7 @@ impl Engine {
                         purpose: Purpose::Explore(_),
                         ..
                     }) => {
-                        commands.extend(self.look_while_driving());
+                        commands.extend(self.head_while_exploring(&pose));
                         (state, commands)
                     }
                     State::Navigating(Navigation {
@@ -543,6 +544,7 @@ impl Engine {
 }
 
 mod baseline;
+mod doubt_gaze;
 mod frames;
 mod parts;
 mod records;

@@ -105,6 +105,8 @@ pub(super) struct Now {
     /// (`gazing.rs`); NaN when none.
     pub(super) gaze_pan_rad: f64,
     pub(super) gaze_sent_s: f64,
+    /// The sighting in doubt the head rests on while exploring (`doubt_gaze.rs`).
+    pub(super) doubt_gaze: super::doubt_gaze::DoubtGaze,
 }
 
 /// What the mission has done so far: its goals, visits, trajectory and counts.
