@@ -1,9 +1,10 @@
 //! The head while the tour explores: it scans side to side (`sweeping.rs`), except that it
-//! rests on a one-off sighting in doubt within its reach, for a bounded time per sighting, so
-//! that steady images confirm or disprove it while the robot is there anyway. Otherwise such
-//! a sighting waits for a trip of its own in the improvement phase: on a 1,000 m² floor 52 of
-//! 82 trips went to disprove them, and seen in passing at the scan's 60°/s a miss weighs
-//! little (objects/detection_rate.rs).
+//! rests on an object in doubt within its reach (too few detections to believe, or an
+//! ellipse too wide: `ImprovementParams::needs_look`), for a bounded time per object, so that
+//! steady images confirm, disprove or narrow it while the robot is there anyway. Otherwise
+//! such an object waits for a trip of its own in the improvement phase: on a 1,000 m² floor
+//! 52 of 82 trips went to disprove one-off sightings, and seen in passing at the scan's 60°/s
+//! a miss weighs little (objects/detection_rate.rs).
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -14,7 +15,7 @@ use crate::config::{Planner, SweepPolicy};
 use crate::map::grid::Occupancy;
 use crate::objects::TrackId;
 
-/// Seconds the head rests on one sighting at most, over the whole exploration: a few steady
+/// Seconds the head rests on one object at most, over the whole exploration: a few steady
 /// images at the camera's rate, enough to settle it when it is false, and a true object seen
 /// again is no longer in doubt.
 const GAZE_BUDGET_S: f64 = 1.5;
@@ -75,7 +76,7 @@ impl Engine {
             .tracks()
             .iter()
             .filter(|t| {
-                t.hits < params.min_hits
+                params.needs_look(t)
                     && !params.is_disproved(objects.existence_probability(t))
                     && gaze.spent_s(t.id, now_s) < GAZE_BUDGET_S
             })

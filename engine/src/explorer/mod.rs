@@ -4,7 +4,7 @@ use drivers::{ActuatorCommand, CameraState, LaserScan, Pose2, RobotSpec, SensorF
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{EngineConfig, Weights};
+use super::config::{EngineConfig, Planner, Weights};
 use super::localization::{LocalizationMode, Localizer, MotionFilter, MotionFilterStats};
 use super::objects::ObjectMap;
 use crate::decision::scoring::Candidate;
@@ -84,6 +84,11 @@ const ESCAPE_RADIUS_M: f64 = 0.6;
 const VIEW_UPDATE_MOVE_M: f64 = 0.03;
 const VIEW_UPDATE_TURN_RAD: f64 = 0.02;
 
+/// How fast the tour's turns on the spot brake (`FollowerParams::turn_braking_rad_s2`): half
+/// the simulated base's angular acceleration limit (docs/worlds.md), a margin for a control
+/// step's delay and for real bases that brake less hard.
+const TURN_BRAKING_RAD_S2: f64 = 1.5;
+
 /// Trajectory points are kept every this far or this much turn.
 const TRAJECTORY_STEP_M: f64 = 0.1;
 const TRAJECTORY_TURN_RAD: f64 = 0.3;
@@ -119,6 +124,9 @@ impl Engine {
             goal_tolerance_m: config.goal_tolerance_m,
             heading_tolerance_rad: config.heading_tolerance_rad,
             turn_in_place_rad: 0.8,
+            turn_braking_rad_s2: (config.planner == Planner::Tour
+                && !config.selection.is_baseline())
+            .then_some(TURN_BRAKING_RAD_S2),
         };
         let grid = OccupancyGrid::new(config.occupancy);
         let view = ViewMap::new(*grid.geometry());

@@ -15,6 +15,11 @@ pub struct FollowerParams {
     pub heading_tolerance_rad: f64,
     /// Beyond this heading error towards the lookahead point, turn on the spot first.
     pub turn_in_place_rad: f64,
+    /// Turns on the spot brake at this rate (rad/s²): at full rate until the error left is
+    /// what braking needs, as a time-optimal turn does. `None`: a rate proportional to the
+    /// error, which spends the last half radian of every turn slowing down (the paper's
+    /// planner keeps it, so that its missions stay as they were).
+    pub turn_braking_rad_s2: Option<f64>,
 }
 
 /// What the follower wants now.
@@ -103,7 +108,7 @@ impl Follower {
             if error.abs() <= p.heading_tolerance_rad {
                 return FollowStep::Arrived;
             }
-            return FollowStep::Drive(turn(error, p.max_angular_rad_s));
+            return FollowStep::Drive(turn(error, &p));
         }
         let (lookahead_m, turn_in_place_rad) = if self.precise {
             (PRECISE_LOOKAHEAD_M, PRECISE_TURN_IN_PLACE_RAD)
@@ -114,7 +119,7 @@ impl Follower {
         let to_target = target - position;
         let error = wrap_angle(to_target.y.atan2(to_target.x) - pose.theta);
         if error.abs() > turn_in_place_rad {
-            return FollowStep::Drive(turn(error, p.max_angular_rad_s));
+            return FollowStep::Drive(turn(error, &p));
         }
         let distance_to_goal = (goal - position).norm();
         // Slow down in curves and when closing in on the goal, so the stop is within tolerance.
@@ -129,9 +134,14 @@ impl Follower {
     }
 }
 
-fn turn(error_rad: f64, max_angular_rad_s: f64) -> VelocityCommand {
-    // Proportional with a floor, so the last degrees do not take forever.
-    let magnitude = (2.0 * error_rad.abs()).clamp(0.25, max_angular_rad_s);
+fn turn(error_rad: f64, p: &FollowerParams) -> VelocityCommand {
+    let rate_rad_s = match p.turn_braking_rad_s2 {
+        // The rate from which braking stops the turn at the goal heading.
+        Some(braking) => (2.0 * braking.max(0.0) * error_rad.abs()).sqrt(),
+        None => 2.0 * error_rad.abs(),
+    };
+    // With a floor, so the last degrees do not take forever.
+    let magnitude = rate_rad_s.clamp(0.25, p.max_angular_rad_s);
     VelocityCommand {
         linear_m_s: 0.0,
         angular_rad_s: magnitude.copysign(error_rad),
@@ -151,6 +161,7 @@ mod tests {
             goal_tolerance_m: 0.1,
             heading_tolerance_rad: 0.1,
             turn_in_place_rad: 0.8,
+            turn_braking_rad_s2: None,
         }
     }
 
@@ -171,6 +182,40 @@ mod tests {
             }
         }
         (pose, false)
+    }
+
+    /// Steps until a quarter turn on the spot ends at the goal heading.
+    fn quarter_turn_steps(braking: Option<f64>) -> usize {
+        let mut p = params();
+        p.turn_braking_rad_s2 = braking;
+        let path = Path::from_points(vec![Point2::new(0.0, 0.0)]);
+        let mut f = Follower::new(p, path, std::f64::consts::FRAC_PI_2);
+        let mut pose = Pose2::new(0.0, 0.0, 0.0);
+        for step in 0..1000 {
+            match f.step(&pose) {
+                FollowStep::Arrived => {
+                    assert!(
+                        (pose.theta - std::f64::consts::FRAC_PI_2).abs() <= p.heading_tolerance_rad
+                    );
+                    return step;
+                }
+                FollowStep::Drive(v) => {
+                    assert!(v.angular_rad_s.abs() <= p.max_angular_rad_s + 1e-12);
+                    assert_eq!(v.linear_m_s, 0.0);
+                    pose.theta += v.angular_rad_s * 0.05;
+                }
+            }
+        }
+        panic!("the turn never ended");
+    }
+
+    #[test]
+    fn a_braked_turn_on_the_spot_is_quicker_than_a_proportional_one() {
+        let proportional = quarter_turn_steps(None);
+        let braked = quarter_turn_steps(Some(1.5));
+        // Full rate for all but the last ~0.3 rad: 1.42 rad at 1 rad/s is 28 steps.
+        assert!(braked < proportional, "{braked} vs {proportional}");
+        assert!(braked <= 33, "{braked}");
     }
 
     #[test]
