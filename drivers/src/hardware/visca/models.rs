@@ -1,9 +1,11 @@
-//! The unit table: VISCA position units per head model, from Sony's technical manuals.
+//! The unit table: VISCA position units per head model, from Sony's technical manuals and
+//! the drivers that read them (docs/hardware.md, "Sources"; the EVI-D100 row as Fawkes'
+//! `evid100p.cpp` has it: `MAX_TILT = 360` for 25°).
 //!
 //! | model      | pan range   | pan units        | tilt range   | tilt units       | max speed pan / tilt |
 //! |------------|-------------|------------------|--------------|------------------|------|
 //! | `evi_d70`  | ±170°       | 0xF725 – 0x08DB (±2267) | −30° – +90° | 0xFE70 – 0x04B0 (−400 – 1200) | 0x18 / 0x17 |
-//! | `evi_d100` | ±100°       | 0xFA60 – 0x05A0 (±1440) | ±25°        | 0xFF10 – 0x00F0 (±240)        | 0x18 / 0x14 |
+//! | `evi_d100` | ±100°       | 0xFA60 – 0x05A0 (±1440) | ±25°        | 0xFE98 – 0x0168 (±360)        | 0x18 / 0x14 |
 //! | `evi_d30`  | ±100°       | 0xFC90 – 0x0370 (±880)  | ±25°        | 0xFED4 – 0x012C (±300)        | 0x18 / 0x14 |
 //!
 //! Positions are linear in angle between the limits. Sign: Sony's positive pan turns the
@@ -40,7 +42,7 @@ impl HeadModel {
     pub fn units(self) -> HeadUnits {
         let (pan_max_deg, pan_max_units, tilt, max_tilt_speed) = match self {
             Self::EviD70 => (170.0, 2267, (-30.0, -400, 90.0, 1200), 0x17),
-            Self::EviD100 => (100.0, 1440, (-25.0, -240, 25.0, 240), 0x14),
+            Self::EviD100 => (100.0, 1440, (-25.0, -360, 25.0, 360), 0x14),
             Self::EviD30 => (100.0, 880, (-25.0, -300, 25.0, 300), 0x14),
         };
         HeadUnits {

@@ -90,6 +90,29 @@ fn units_follow_the_table_and_clamp() {
     assert_eq!(d30.pan_to_units(100f64.to_radians()), 0xFC90u16 as i16);
 }
 
+/// The EVI-D100 tilt row had ±240 units for ±25°: a reported tilt 1.5 times too large and a
+/// ±25° clamp that allowed only about ±16.7°. Expected values from Fawkes,
+/// `src/plugins/pantilt/sony/evid100p.cpp` (fawkesrobotics/fawkes): `MAX_TILT = 360`,
+/// `MIN_TILT = -359`, `MAX_TILT_DEG = 25.f`, `MAX_PAN = 1440`, `MAX_PAN_DEG = 100.f`.
+#[test]
+fn evi_d100_tilt_is_360_units_for_25_degrees() {
+    let d100 = HeadModel::EviD100.units();
+    // ±25° is 0x0168 / 0xFE98 (±360).
+    assert_eq!(d100.tilt_to_units(25f64.to_radians()), 0x0168);
+    assert_eq!(d100.tilt_to_units((-25f64).to_radians()), 0xFE98u16 as i16);
+    assert_eq!(
+        d100.tilt_to_units(1.0),
+        0x0168,
+        "clamped at +25°, not 16.7°"
+    );
+    // A reported 360 units is 25°, not 37.5°; Fawkes' 14.4 steps a degree.
+    assert!((d100.tilt_from_units(360) - 25f64.to_radians()).abs() < 1e-9);
+    assert!((d100.tilt_from_units(144) - 10f64.to_radians()).abs() < 1e-9);
+    // Pan: 1440 units for 100° (Sony's positive pan is to the right, ours to the left).
+    assert_eq!(d100.pan_to_units((-100f64).to_radians()), 0x05A0);
+    assert_eq!(d100.pan_to_units(100f64.to_radians()), 0xFA60u16 as i16);
+}
+
 #[test]
 fn decoder_resyncs_and_reassembles() {
     let wire = [
