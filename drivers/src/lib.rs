@@ -39,6 +39,7 @@ pub mod input;
 pub mod odometry_noise;
 pub mod robot_file;
 pub mod rosbridge;
+pub mod scan_guard;
 pub mod sim;
 pub mod spec;
 pub mod stamped_history;
@@ -56,6 +57,7 @@ pub use health::{DeviceHealth, DriverHealth, FrameCounts, LinkState};
 pub use odometry_noise::{relative_pose, OdometryNoise};
 pub use robot_file::{DriverKind, RobotFile, RobotFileError};
 pub use rosbridge::{RosbridgeConfig, RosbridgeRobot};
+pub use scan_guard::ScanGuard;
 pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};
 pub use types::{

@@ -87,8 +87,10 @@ pub struct LaserScan {
     pub angle_increment_rad: f64,
     pub range_min_m: f64,
     pub range_max_m: f64,
-    /// One range per beam. A value that is not finite or is `>= range_max_m` means no return:
-    /// the beam saw free space up to `range_max_m`.
+    /// One range per beam. `+inf` or a value `>= range_max_m` means no return: the beam saw
+    /// free space up to `range_max_m`. NaN (or a value below `range_min_m`) is unknown: the
+    /// beam may have been stopped by something too close to measure; it never clears cells,
+    /// and many of them ahead slow or stop the robot ([`crate::scan_guard`]).
     pub ranges_m: Vec<f32>,
 }
 

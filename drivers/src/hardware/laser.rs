@@ -64,6 +64,7 @@ fn session(ctx: &DeviceContext, config: &LaserConfig, link: &mut Link, retry: &m
         decoder: Decoder::new(config.dialect),
         time: DeviceTime::default(),
         streaming: false,
+        last_status: 0,
     };
     let result = scanner.read_loop(link, retry);
     if matches!(result, End::Stopped) {
@@ -78,6 +79,8 @@ struct Scanner<'a> {
     decoder: Decoder,
     time: DeviceTime,
     streaming: bool,
+    /// The device status of the last scan, to note a change once.
+    last_status: u16,
 }
 
 impl Scanner<'_> {
@@ -168,8 +171,12 @@ impl Scanner<'_> {
             self.config.expected_beams,
         ) {
             Ok(mut scan) => {
-                if let Some((_, meaning)) = telegram.status_problem() {
-                    self.ctx.health.note(format!("laser {link}: {meaning}"));
+                // Noted when it changes, not with every scan of a scanner that always says so.
+                if telegram.device_status != self.last_status {
+                    self.last_status = telegram.device_status;
+                    if let Some((_, meaning)) = telegram.status_problem() {
+                        self.ctx.health.note(format!("laser {link}: {meaning}"));
+                    }
                 }
                 scan.stamp_s = self.time.stamp(telegram.time_since_start_us, arrival_s);
                 silence.last_data_s = arrival_s;

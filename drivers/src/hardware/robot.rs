@@ -13,9 +13,10 @@ use super::device::{Clock, DeviceContext, Event, HealthCell};
 use super::{head, laser};
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
+use crate::scan_guard::ScanGuard;
 use crate::spec::RobotSpec;
 use crate::stamped_history::StampedHistory;
-use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame};
+use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame, VelocityCommand};
 
 /// Frames waiting for the driver; at 10 Hz odometry, 25 Hz scans and 10 Hz head, many seconds.
 const EVENT_QUEUE: usize = 1024;
@@ -68,6 +69,13 @@ pub struct HardwareRobot {
     pending: Vec<Pending>,
     max_linear_m_s: f64,
     max_angular_rad_s: f64,
+    /// Too many unknown readings ahead slow or stop the robot (drivers' shared rule).
+    guard: ScanGuard,
+    /// The last velocity asked for, clamped, and when: sent again under a tighter guard
+    /// while the base's watchdog would still follow it.
+    requested: VelocityCommand,
+    requested_at_s: f64,
+    command_timeout_s: f64,
 }
 
 impl HardwareRobot {
@@ -115,6 +123,10 @@ impl HardwareRobot {
             threads: Vec::new(),
             history: StampedHistory::with_capacity(ODOM_CAPACITY),
             pending: Vec::new(),
+            guard: ScanGuard::default(),
+            requested: VelocityCommand::STOP,
+            requested_at_s: f64::NEG_INFINITY,
+            command_timeout_s: config.command_timeout_s,
         };
         // From here on, an error drops `robot`, which stops and joins what was started.
         let spawn = |name: &'static str, f: Box<dyn FnOnce() + Send>| {
@@ -180,6 +192,25 @@ impl HardwareRobot {
         }
     }
 
+    /// Feeds a scan to the guard; a change is noted on the laser, and a tighter limit goes to
+    /// the base at once rather than with the next command (only for a request the base's
+    /// watchdog still follows: a stale one must not start the robot again).
+    fn judge(&mut self, scan: &LaserScan) -> Result<(), DriverError> {
+        let Some(ahead) = self.guard.observe(scan) else {
+            return Ok(());
+        };
+        // The laser's cell is the second (`new` pushes base, laser, then head).
+        if let Some(laser) = self.health.get(1) {
+            laser.note(format!("laser: {}", ahead.describe()));
+        }
+        let limited = self.guard.limit(self.requested);
+        let fresh = self.clock.now_s() - self.requested_at_s <= self.command_timeout_s;
+        if limited != self.requested && fresh {
+            self.send_base(BaseCommand::Velocity(limited))?;
+        }
+        Ok(())
+    }
+
     /// Moves pending frames whose pose is known (or will never be) to `frames`.
     fn release(&mut self, frames: &mut Vec<SensorFrame>) {
         let now_s = self.clock.now_s();
@@ -226,10 +257,15 @@ impl RobotDriver for HardwareRobot {
 
     fn send(&mut self, command: &ActuatorCommand) -> Result<(), DriverError> {
         match *command {
-            ActuatorCommand::Velocity(v) => self.send_base(BaseCommand::Velocity(
-                v.clamped(self.max_linear_m_s, self.max_angular_rad_s),
-            )),
-            ActuatorCommand::Stop => self.send_base(BaseCommand::Stop),
+            ActuatorCommand::Velocity(v) => {
+                self.requested = v.clamped(self.max_linear_m_s, self.max_angular_rad_s);
+                self.requested_at_s = self.clock.now_s();
+                self.send_base(BaseCommand::Velocity(self.guard.limit(self.requested)))
+            }
+            ActuatorCommand::Stop => {
+                self.requested = VelocityCommand::STOP;
+                self.send_base(BaseCommand::Stop)
+            }
             ActuatorCommand::Pan { pan_rad } => {
                 let Some((tx, min, max)) = &self.head else {
                     return Err(DriverError::Rejected("no pan-tilt head configured".into()));
@@ -260,7 +296,10 @@ impl RobotDriver for HardwareRobot {
                     self.history.push(o.stamp_s, o.pose);
                     frames.push(SensorFrame::Odometry(o));
                 }
-                Event::Scan(s) => self.pending.push(Pending::Scan(s)),
+                Event::Scan(s) => {
+                    self.judge(&s)?;
+                    self.pending.push(Pending::Scan(s));
+                }
                 Event::Head {
                     stamp_s,
                     pan_rad,

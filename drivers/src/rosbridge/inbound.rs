@@ -294,7 +294,8 @@ mod tests {
             #![proptest_config(fuzz::config())]
 
             /// A stream of messages on our topics, any field extreme: what reaches the driver
-            /// is finite and a scan's span within a turn.
+            /// is finite (a scan's ranges: NaN only for unknown) and a scan's span within a
+            /// turn.
             #[test]
             fn fuzz_rosbridge_inbound_decoder_gives_only_finite_frames(
                 tf_odom in any::<bool>(),
@@ -320,7 +321,8 @@ mod tests {
                                 let n = scan.ranges_m.len();
                                 prop_assert!(scan.angle_min_rad.is_finite() && scan.angle_increment_rad > 0.0);
                                 prop_assert!(scan.angle_increment_rad * (n - 1) as f64 <= std::f64::consts::TAU + 1e-3);
-                                prop_assert!(scan.ranges_m.iter().all(|r| !r.is_nan()));
+                                // NaN is "unknown" (a `null`); anything else is a range or no return.
+                                prop_assert!(scan.ranges_m.iter().all(|r| r.is_nan() || *r >= 0.0));
                                 prop_assert!(laser_in_robot.x.is_finite() && laser_in_robot.theta.is_finite());
                             }
                             Ok(Some(Inbound::Odom { odom, .. })) => {

@@ -146,6 +146,15 @@ impl LinkReport {
         self.rosbridge.last_error = Some(format!("rosbridge {}: {level}: {msg}{id}", self.url));
     }
 
+    /// The scan guard changed its limit ("12 of 20 readings ahead unknown: ..."), noted on
+    /// the scan topic.
+    pub fn scan_note(&mut self, text: &str) {
+        if let Some(t) = self.topic_mut(TopicKind::Scan) {
+            t.health.faults += 1;
+            t.health.last_error = Some(format!("{}: {text}", t.topic));
+        }
+    }
+
     pub fn dropped_frame(&mut self) {
         self.dropped_frames += 1;
         self.rosbridge.last_error = Some(format!(

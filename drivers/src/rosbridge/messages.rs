@@ -32,7 +32,10 @@ pub struct RosScan {
     pub angle_increment_rad: f64,
     pub range_min_m: f64,
     pub range_max_m: f64,
-    /// Infinity for no return (`null`, NaN, infinite or negative on the wire).
+    /// NaN for unknown (`null`, NaN, negative or below `range_min` on the wire: rosbridge
+    /// sends NaN, +Inf and −Inf alike as `null`, so a beam too close to measure and one with
+    /// no echo cannot be told apart, and neither may clear the map); +Inf for an infinite
+    /// value (CBOR and BSON keep it: no echo).
     pub ranges_m: Vec<f32>,
 }
 
@@ -88,14 +91,16 @@ pub fn decode_scan(msg: &Value) -> Result<RosScan, DecodeError> {
     let mut ranges_m = Vec::with_capacity(raw.len());
     for (i, r) in raw.iter().enumerate() {
         let r = match r {
-            Value::Null => f32::INFINITY,
+            // rosbridge_suite `message_conversion._from_inst`: "JSON does not support Inf and
+            // NaN. They are mapped to None and encoded as null." Too close and no echo alike:
+            // unknown.
+            Value::Null => f32::NAN,
             Value::Number(n) => match n.as_f64() {
-                Some(r) if r.is_finite() && r >= 0.0 => {
-                    // Below range_min something is there, too close to measure: keep it an
-                    // obstacle at range_min rather than let it read as free space.
-                    r.max(range_min_m) as f32
-                }
-                _ => f32::INFINITY,
+                // Below range_min something may be there, too close to measure (REP 117:
+                // not a valid reading): unknown, never free space.
+                Some(r) if r.is_finite() && r >= range_min_m => r as f32,
+                Some(r) if r == f64::INFINITY => f32::INFINITY,
+                _ => f32::NAN,
             },
             _ => return Err(f.error(&format!("ranges[{i}]"), "is not a number or null")),
         };

@@ -40,11 +40,35 @@ fn ros1_scan_with_null_ranges() {
     assert_eq!(s.frame_id, "laser");
     assert_eq!(s.angle_min_rad, -1.5707963705062866);
     assert_eq!(s.range_max_m, 8.0);
-    // null = no return; below range_min = an obstacle at range_min.
-    assert_eq!(
-        s.ranges_m,
-        vec![1.5, f32::INFINITY, 0.05, 7.25, f32::INFINITY]
-    );
+    let bits: Vec<bool> = s.ranges_m.iter().map(|r| r.is_nan()).collect();
+    assert_eq!(bits, [false, true, true, false, true]);
+    assert_eq!((s.ranges_m[0], s.ranges_m[3]), (1.5, 7.25));
+}
+
+/// rosbridge_suite serialises NaN, +Inf and -Inf alike as `null`
+/// (RobotWebTools/rosbridge_suite, `rosbridge_library/internal/message_conversion.py`,
+/// `_from_inst`: "JSON does not support Inf and NaN. They are mapped to None and encoded as
+/// null"). The driver read `null` as +inf, no return: an obstacle closer than the scanner's
+/// minimum (published as -Inf by REP 117 drivers) became free space up to range_max. A `null`
+/// is unknown (NaN, which the engine never clears cells for), as is a finite value below
+/// range_min (REP 117: not a valid reading; it was raised to range_min, clearing the cells
+/// before it). A real +Inf (CBOR, BSON) stays no return.
+#[test]
+fn null_range_from_rosbridge_never_clears_free_space() {
+    let mut v = value(ROS1_SCAN);
+    // What rosbridge publishes for ranges [-inf, nan, inf, 0.01 (below 0.05), 2.0].
+    v["ranges"] = json!([null, null, null, 0.01, 2.0]);
+    let s = decode_scan(&v).unwrap();
+    for (i, r) in s.ranges_m[..4].iter().enumerate() {
+        assert!(r.is_nan(), "beam {i}: {r} would clear cells");
+    }
+    assert_eq!(s.ranges_m[4], 2.0);
+    // A negative range is no measurement either.
+    v["ranges"] = json!([-1.0, 1e300]);
+    let s = decode_scan(&v).unwrap();
+    assert!(s.ranges_m[0].is_nan());
+    // 1e300 is finite and beyond range_max: no return (as f32 it is +inf).
+    assert!(s.ranges_m[1] > 8.0);
 }
 
 #[test]
@@ -216,9 +240,11 @@ proptest! {
             prop_assert!(close(*b, s), "{} != {}", b, s);
             *b = s;
         }
-        // A range cast to f32 at range_min may sit a hair below the f64 range_min.
+        // What rosbridge sends for +inf is `null`: unknown (NaN) on the way back. A range
+        // cast to f32 at range_min may sit a hair below the f64 range_min: unknown too.
         for (b, s) in back.ranges_m.iter_mut().zip(&scan.ranges_m) {
-            prop_assert!(*b == *s || (f64::from(*s) < range_min_m && (*b - *s).abs() < 1e-6));
+            let unknown = !s.is_finite() || f64::from(*s) < range_min_m;
+            prop_assert!(*b == *s || (unknown && b.is_nan()), "{} for {}", b, s);
             *b = *s;
         }
         prop_assert_eq!(back, scan);
@@ -259,8 +285,8 @@ fn scan_spanning_more_than_a_turn_is_refused_not_a_hung_gain() {
     assert!(decode_scan(&full).is_ok());
 }
 
-/// A decoded scan the engine can use: finite angles within a turn, beams within the cap, no
-/// NaN range, every range at least range_min or "no return".
+/// A decoded scan the engine can use: finite angles within a turn, beams within the cap,
+/// every range at least range_min, "no return" (+inf) or unknown (NaN).
 fn check_usable(s: &RosScan) -> Result<(), TestCaseError> {
     let n = s.ranges_m.len();
     prop_assert!((1..=MAX_BEAMS).contains(&n));
@@ -275,7 +301,7 @@ fn check_usable(s: &RosScan) -> Result<(), TestCaseError> {
     prop_assert!(s
         .ranges_m
         .iter()
-        .all(|r| !r.is_nan() && (*r == f32::INFINITY || *r >= s.range_min_m as f32)));
+        .all(|r| r.is_nan() || *r == f32::INFINITY || *r >= s.range_min_m as f32));
     prop_assert!(s.stamp_s.is_finite() && s.stamp_s >= 0.0);
     Ok(())
 }

@@ -15,9 +15,10 @@ use super::messages::RosScan;
 use super::watchdog::BaseCommand;
 use crate::driver::{DriverError, RobotDriver};
 use crate::health::DriverHealth;
+use crate::scan_guard::ScanGuard;
 use crate::spec::{LaserSpec, RobotSpec};
 use crate::stamped_history::StampedHistory;
-use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame};
+use crate::types::{ActuatorCommand, CameraState, LaserScan, Pose2, SensorFrame, VelocityCommand};
 
 /// Decoded messages waiting for `poll`: a few seconds of a 40 Hz scanner and 50 Hz odometry.
 const INBOUND_CAPACITY: usize = 512;
@@ -58,6 +59,10 @@ pub struct RosbridgeRobot {
     /// Frames read by [`Self::wait_for_laser`], handed out by the next `poll`.
     backlog: Vec<SensorFrame>,
     rejected_commands: u64,
+    /// Too many unknown (`null`) readings ahead slow or stop the robot (drivers' shared
+    /// rule), with the last clamped velocity asked for and when.
+    guard: ScanGuard,
+    requested: Option<(VelocityCommand, f64)>,
     // Dropped last (fields drop in order): joins the client thread, which stops the base,
     // unsubscribes and closes the WebSocket.
     _client: ClientThread,
@@ -121,6 +126,8 @@ impl RosbridgeRobot {
             pending: VecDeque::new(),
             backlog: Vec::new(),
             rejected_commands: 0,
+            guard: ScanGuard::default(),
+            requested: None,
             _client: client,
         })
     }
@@ -186,6 +193,7 @@ impl RosbridgeRobot {
                     laser_in_robot,
                     arrival_s,
                 } => {
+                    self.judge(&scan, laser_in_robot);
                     scan.stamp_s = self.mapper.map(scan.stamp_s, arrival_s);
                     if self.pending.len() == PENDING_SCANS {
                         self.pending.pop_front();
@@ -197,6 +205,28 @@ impl RosbridgeRobot {
         self.release_scans(frames);
         // Oldest first across topics (a scan may have waited for later odometry).
         frames[first_new..].sort_by(|a, b| a.stamp_s().total_cmp(&b.stamp_s()));
+    }
+
+    /// Feeds a scan to the guard; a change is noted on the scan topic, and a tighter limit
+    /// replaces the command in the mailbox (with its own send time, so that the watchdog
+    /// still times it out; a stale one is left alone).
+    fn judge(&mut self, scan: &RosScan, laser_in_robot: Pose2) {
+        let Some(ahead) = self.guard.observe_beams(
+            scan.angle_min_rad,
+            scan.angle_increment_rad,
+            laser_in_robot.theta,
+            &scan.ranges_m,
+        ) else {
+            return;
+        };
+        lock(&self.report).scan_note(&ahead.describe());
+        let Some((v, sent_s)) = self.requested else {
+            return;
+        };
+        let limited = self.guard.limit(v);
+        if limited != v && self.clock.now_s() - sent_s <= self.config.command_timeout_s {
+            lock(&self.mailbox).base = Some((BaseCommand::Velocity(limited), sent_s));
+        }
     }
 
     fn release_scans(&mut self, frames: &mut Vec<SensorFrame>) {
@@ -276,13 +306,18 @@ impl RobotDriver for RosbridgeRobot {
             // A fault upstream is a `Stop`: a zero Twist at once, and no repeats.
             ActuatorCommand::Velocity(v) if !v.is_finite() => {
                 self.rejected_commands += 1;
+                self.requested = None;
                 mail.base = Some((BaseCommand::Stop, sent_s));
             }
             ActuatorCommand::Velocity(v) => {
-                let base = BaseCommand::Velocity(v.clamped(limits.0, limits.1));
-                mail.base = Some((base, sent_s));
+                let v = v.clamped(limits.0, limits.1);
+                self.requested = Some((v, sent_s));
+                mail.base = Some((BaseCommand::Velocity(self.guard.limit(v)), sent_s));
             }
-            ActuatorCommand::Stop => mail.base = Some((BaseCommand::Stop, sent_s)),
+            ActuatorCommand::Stop => {
+                self.requested = None;
+                mail.base = Some((BaseCommand::Stop, sent_s));
+            }
             // Without a head topic the camera stays at pan 0.
             ActuatorCommand::Pan { .. } if self.config.pan_command_topic.is_none() => {}
             ActuatorCommand::Pan { pan_rad } if pan_rad.is_nan() => self.rejected_commands += 1,

@@ -171,3 +171,47 @@ fn rosbridge_scan_after_an_odometry_dropout_is_not_placed_at_a_stale_pose() {
     };
     assert_eq!(l.pose_in_odom.x, 5.0);
 }
+
+/// A scan whose beams ahead came as `null` (rosbridge's NaN, +Inf and -Inf alike, see
+/// `messages_tests::null_range_from_rosbridge_never_clears_free_space`): the command being
+/// repeated loses its forward speed at once, and the scan topic says why.
+#[test]
+fn null_ranges_ahead_stop_the_forward_command_already_sent() {
+    let (mut robot, tx) = robot();
+    let v = VelocityCommand {
+        linear_m_s: 0.3,
+        angular_rad_s: 0.2,
+    };
+    robot.send(&ActuatorCommand::Velocity(v)).unwrap();
+    let mail = |robot: &RosbridgeRobot| lock(&robot.mailbox).base.map(|(b, _)| b);
+    assert_eq!(mail(&robot), Some(BaseCommand::Velocity(v)));
+    let Inbound::Scan {
+        mut scan,
+        laser_in_robot,
+        arrival_s,
+    } = scan(10.0, 0.1)
+    else {
+        unreachable!()
+    };
+    // Beams at -1, -0.5, 0, 0.5, 1 rad: the three within ±45° unknown.
+    scan.ranges_m = vec![1.0, f32::NAN, f32::NAN, f32::NAN, 1.0];
+    tx.send(Inbound::Scan {
+        scan,
+        laser_in_robot,
+        arrival_s,
+    })
+    .unwrap();
+    poll(&mut robot);
+    let stopped = VelocityCommand {
+        linear_m_s: 0.0,
+        ..v
+    };
+    assert_eq!(mail(&robot), Some(BaseCommand::Velocity(stopped)));
+    // A new command is limited the same way until a clear scan comes.
+    robot.send(&ActuatorCommand::Velocity(v)).unwrap();
+    assert_eq!(mail(&robot), Some(BaseCommand::Velocity(stopped)));
+    let health = robot.health();
+    let scan_topic = health.devices.iter().find(|d| d.device == "laser").unwrap();
+    let note = scan_topic.last_error.as_deref().unwrap_or_default();
+    assert!(note.contains("3 of 3 readings ahead unknown"), "{note}");
+}

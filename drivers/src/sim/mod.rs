@@ -90,7 +90,10 @@ pub struct Simulator {
     /// The drifting pose odometry reports.
     pose_in_odom: Pose2,
     odom_rng: ChaCha8Rng,
+    /// The clamped command; the guard's limit is applied when it is used.
     command: VelocityCommand,
+    /// Too many unknown readings ahead slow or stop the robot (drivers' shared rule).
+    guard: crate::scan_guard::ScanGuard,
     velocity: VelocityCommand,
     pan_rad: f64,
     pan_target_rad: f64,
@@ -178,6 +181,7 @@ impl Simulator {
             pose_in_odom: start,
             odom_rng,
             command: VelocityCommand::STOP,
+            guard: Default::default(),
             velocity: VelocityCommand::STOP,
             pan_rad: 0.0,
             pan_target_rad: 0.0_f64.clamp(
@@ -202,14 +206,15 @@ impl Simulator {
     /// Advances one `dt_s` and queues that step's frames.
     pub fn step(&mut self) {
         let dt = self.config.dt_s;
+        let command = self.guard.limit(self.command);
         let linear = approach(
             self.velocity.linear_m_s,
-            self.command.linear_m_s,
+            command.linear_m_s,
             self.config.max_linear_accel_m_s2 * dt,
         );
         let angular = approach(
             self.velocity.angular_rad_s,
-            self.command.angular_rad_s,
+            command.angular_rad_s,
             self.config.max_angular_accel_rad_s2 * dt,
         );
         let next = integrate_arc(self.pose, linear, angular, dt);
@@ -298,6 +303,7 @@ impl Simulator {
                 &self.noise,
                 &mut self.rng,
             );
+            self.guard.observe(&scan);
             self.queue.push(SensorFrame::Laser(scan));
             self.scans += 1;
         }

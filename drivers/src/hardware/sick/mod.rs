@@ -17,6 +17,8 @@ pub mod telegram;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_recorded;
 
 use serde::{Deserialize, Serialize};
 
@@ -60,5 +62,5 @@ pub enum SickError {
     #[error("SICK scan rejected: {0}")]
     BadScan(String),
     #[error("SICK device status {status:#06x}: {meaning}")]
-    DeviceStatus { status: u16, meaning: &'static str },
+    DeviceStatus { status: u16, meaning: String },
 }

@@ -191,15 +191,16 @@ impl ScanTelegram {
         }
     }
 
-    /// A device status that reports a fault: `Some((usable, meaning))`. Scans with a
-    /// pollution warning are still usable; with an error they are dropped.
-    pub fn status_problem(&self) -> Option<(bool, &'static str)> {
+    /// A device status that reports a fault: `Some((usable, meaning))`. 0 is OK and 1 an
+    /// error (the scan is dropped); no source found gives other values a meaning (the
+    /// pollution warnings once read into 2 and 4 are in none), so they are reported as
+    /// "status n" and the scan is used, as sick_scan_xd does (it never reads the field; a
+    /// recorded LMS111 sends 0x0100 with good scans, see the fixture in `tests.rs`).
+    pub fn status_problem(&self) -> Option<(bool, String)> {
         match self.device_status {
             0 => None,
-            1 => Some((false, "device error")),
-            2 => Some((true, "pollution warning")),
-            4 => Some((false, "pollution error")),
-            _ => Some((false, "unknown device status")),
+            1 => Some((false, "device error".into())),
+            n => Some((true, format!("device status {n:#06x} (meaning unknown)"))),
         }
     }
 
@@ -243,12 +244,17 @@ impl ScanTelegram {
             .values
             .iter()
             .map(|&v| {
-                let mm = f64::from(v) * f64::from(c.scale) + f64::from(c.offset);
-                // 0 is the scanner's "no echo".
-                if v == 0 || mm <= 0.0 {
-                    f32::INFINITY
+                // sick_scan_xd (sick_lmd_scandata_parser.cpp, parseCommonBinaryResultTelegram,
+                // `process_dist`): range = value * scale * 0.001 + offset, the offset in
+                // metres.
+                let m = f64::from(v) * f64::from(c.scale) / 1000.0 + f64::from(c.offset);
+                // 0 is the scanner's "no measurement" (no echo, dazzled, or too close):
+                // sick_scan_xd publishes it as 0 m, below range_min, which ROS reads as
+                // invalid. Unknown: it never clears cells.
+                if v == 0 || m <= 0.0 {
+                    f32::NAN
                 } else {
-                    (mm / 1000.0) as f32
+                    m as f32
                 }
             })
             .collect();

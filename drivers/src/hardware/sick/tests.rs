@@ -44,7 +44,9 @@ fn check_scan(telegram: &ScanTelegram) {
         .unwrap();
     assert!((scan.angle_min_rad - (-135f64).to_radians()).abs() < 1e-12);
     assert!((scan.angle_increment_rad - 0.5f64.to_radians()).abs() < 1e-12);
-    assert_eq!(scan.ranges_m, vec![f32::INFINITY, 1.0, 2.0, 4.0, 8.0]);
+    // 0 is no measurement: unknown (NaN), never free space.
+    assert!(scan.ranges_m[0].is_nan());
+    assert_eq!(scan.ranges_m[1..], [1.0, 2.0, 4.0, 8.0]);
     assert_eq!(scan.range_max_m, 20.0);
     assert_eq!(scan.laser_in_robot, Pose2::new(0.1, 0.0, 0.0));
 }
@@ -365,7 +367,8 @@ fn check_named(e: &SickError) -> Result<(), TestCaseError> {
 fn check_usable(scan: &crate::types::LaserScan) -> Result<(), TestCaseError> {
     let n = scan.ranges_m.len();
     prop_assert!((2..=super::telegram::MAX_BEAMS).contains(&n));
-    prop_assert!(scan.ranges_m.iter().all(|r| !r.is_nan() && *r > 0.0));
+    // NaN is unknown (a 0, no measurement); every other range is a positive distance.
+    prop_assert!(scan.ranges_m.iter().all(|r| r.is_nan() || *r > 0.0));
     prop_assert!(scan.angle_min_rad.is_finite() && scan.angle_increment_rad > 0.0);
     prop_assert!(scan.angle_increment_rad * (n - 1) as f64 <= std::f64::consts::TAU + 1e-9);
     Ok(())
