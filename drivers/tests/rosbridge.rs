@@ -400,3 +400,79 @@ fn upside_down_laser_mount_from_static_tf() {
     );
     assert!(robot.health().is_ok(), "{:?}", robot.health());
 }
+
+/// The pieces rosbridge_suite sends for `text` at `size` bytes a piece
+/// (`rosbridge_library/capabilities/fragmentation.py`, `_fragment_generator` and
+/// `_create_fragment`: an integer `id`, `num` from 0, `total = ((len - 1) / size) + 1`).
+fn fragments(text: &str, size: usize, mid: u64) -> Vec<String> {
+    let total = (text.len() - 1) / size + 1;
+    text.as_bytes()
+        .chunks(size)
+        .enumerate()
+        .map(|(num, piece)| {
+            let data = std::str::from_utf8(piece).unwrap();
+            serde_json::json!({"op": "fragment", "id": mid, "data": data, "num": num, "total": total})
+                .to_string()
+        })
+        .collect()
+}
+
+/// A server with `max_message_size` cut a 1,081-beam scan into fragments: they were dropped
+/// unseen. Now it is reassembled and arrives as a scan; a message that lost a piece is
+/// dropped after the timeout, counted and named; a binary frame (BSON mode) is refused
+/// with a message saying so.
+#[test]
+fn fragmented_scans_are_reassembled_and_binary_frames_refused() {
+    let peer = peer(PeerConfig::default());
+    let mut robot = RosbridgeRobot::connect(config(peer.url())).unwrap();
+    frames_arrive(&mut robot);
+    let stamp_s = peer.with_sim(|s| s.time_s());
+    let ranges: Vec<f64> = vec![2.5; 1081];
+    let scan = serde_json::json!({
+        "op": "publish", "topic": "/scan",
+        "msg": {
+            "header": {"seq": 1, "stamp": {"secs": stamp_s.floor(), "nsecs": (stamp_s.fract() * 1e9).floor()}, "frame_id": "laser"},
+            "angle_min": -2.356, "angle_max": 2.356, "angle_increment": 0.004363323,
+            "time_increment": 0.0, "scan_time": 0.0, "range_min": 0.05, "range_max": 20.0,
+            "ranges": ranges, "intensities": []
+        }
+    })
+    .to_string();
+    let mut pieces = fragments(&scan, 500, 41);
+    assert!(pieces.len() > 5);
+    pieces.swap(0, 3);
+    for p in &pieces {
+        peer.send_raw(p);
+    }
+    let mut frames = Vec::new();
+    wait_until("the reassembled 1,081-beam scan", || {
+        robot.poll(&mut frames).unwrap();
+        frames
+            .iter()
+            .any(|f| matches!(f, SensorFrame::Laser(s) if s.ranges_m.len() == 1081))
+    });
+    // One piece lost: nothing comes of the rest, and after the timeout it is named.
+    let lost = fragments(&scan, 500, 42);
+    for p in &lost[1..] {
+        peer.send_raw(p);
+    }
+    wait_until("the incomplete message reported", || {
+        let bridge = robot.health().devices[0]
+            .last_error
+            .clone()
+            .unwrap_or_default();
+        bridge.contains("fragmented message dropped") && bridge.contains("still missing")
+    });
+    peer.send_binary(&[0x16, 0, 0, 0, 0x02, b'o', b'p', 0]);
+    wait_until("the binary frame reported", || {
+        let bridge = robot.health().devices[0]
+            .last_error
+            .clone()
+            .unwrap_or_default();
+        bridge.contains("binary frame of 8 bytes refused") && bridge.contains("BSON")
+    });
+    assert!(
+        robot.health().is_ok(),
+        "refused frames are faults, not a broken link"
+    );
+}

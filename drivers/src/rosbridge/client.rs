@@ -16,6 +16,7 @@ use tungstenite::Message;
 use super::clock::DriverClock;
 use super::config::RosbridgeConfig;
 use super::connection::{self, Socket};
+use super::fragments::Reassembler;
 use super::inbound::{Decoder, Inbound};
 use super::link_report::LinkReport;
 use super::messages;
@@ -93,6 +94,8 @@ struct Client {
     cx: Context,
     watchdog: Watchdog,
     decoder: Decoder,
+    /// Messages the server cut into `fragment`s, being put back together (bounded).
+    fragments: Reassembler,
     /// The head's last target, sent again on every connection.
     pan_target_rad: Option<f64>,
 }
@@ -103,6 +106,7 @@ impl Client {
         Self {
             watchdog: Watchdog::new(c.command_timeout_s, c.command_period_s),
             decoder: Decoder::new(c),
+            fragments: Reassembler::default(),
             pan_target_rad: None,
             cx,
         }
@@ -227,7 +231,13 @@ impl Client {
             if let Err(e) = self.take_commands(ws) {
                 return Ended::Failed(e);
             }
-            lock(&self.cx.report).tick(self.cx.clock.now_s());
+            let now_s = self.cx.clock.now_s();
+            let expired = self.fragments.expire(now_s);
+            let mut report = lock(&self.cx.report);
+            for e in expired {
+                report.fragment_dropped(&e.to_string());
+            }
+            report.tick(now_s);
         }
     }
 
@@ -284,7 +294,14 @@ impl Client {
                 Ok(Message::Close(frame)) => {
                     return Err(format!("closed by the server ({frame:?})"));
                 }
-                // Pings are answered by tungstenite; binary frames (CBOR) we never ask for.
+                // A server in BSON mode (`bson_only_mode`) or a CBOR subscription sends
+                // binary frames; we ask for neither and cannot read them: refused, counted
+                // and named in health rather than dropped unseen.
+                Ok(Message::Binary(bytes)) => {
+                    tracing::warn!(url = %self.cx.config.url, len = bytes.len(), "rosbridge: binary frame refused");
+                    lock(&self.cx.report).binary_frame(bytes.len());
+                }
+                // Pings are answered by tungstenite.
                 Ok(_) => {}
                 Err(e) if connection::is_timeout(&e) => return Ok(any),
                 Err(e) => return Err(e.to_string()),
@@ -294,8 +311,25 @@ impl Client {
     }
 
     fn on_text(&mut self, text: &str) {
+        self.on_operation(text, true);
+    }
+
+    /// One operation; `whole` is false for the text of reassembled fragments, which may not
+    /// be a fragment again.
+    fn on_operation(&mut self, text: &str, whole: bool) {
         let arrival_s = self.cx.clock.now_s();
         match parse_incoming(text) {
+            Ok(Incoming::Fragment(_)) if !whole => {
+                lock(&self.cx.report).fragment_dropped("a fragment inside a fragment");
+            }
+            Ok(Incoming::Fragment(f)) => match self.fragments.push(f, arrival_s) {
+                Ok(Some(message)) => self.on_operation(&message, false),
+                Ok(None) => {}
+                Err(e) => {
+                    tracing::warn!(url = %self.cx.config.url, error = %e, "rosbridge: fragments dropped");
+                    lock(&self.cx.report).fragment_dropped(&e.to_string());
+                }
+            },
             Err(e) => {
                 tracing::warn!(url = %self.cx.config.url, error = %e, "rosbridge: bad frame");
                 lock(&self.cx.report).protocol_error(&e.to_string());

@@ -46,6 +46,11 @@ pub struct LinkReport {
     pub dropped_frames: u64,
     /// Frames that were not rosbridge JSON, and messages that did not decode.
     pub malformed: u64,
+    /// Messages cut into fragments that could not be put back together (a piece lost,
+    /// late, lying, or over the bounds of `fragments.rs`).
+    pub dropped_fragmented: u64,
+    /// Binary frames (BSON or CBOR), which we cannot read.
+    pub binary_frames: u64,
 }
 
 fn connecting(device: &str) -> DeviceHealth {
@@ -78,6 +83,8 @@ impl LinkReport {
             topics,
             dropped_frames: 0,
             malformed: 0,
+            dropped_fragmented: 0,
+            binary_frames: 0,
         }
     }
 
@@ -144,6 +151,29 @@ impl LinkReport {
         }
         let id = id.map(|i| format!(" ({i})")).unwrap_or_default();
         self.rosbridge.last_error = Some(format!("rosbridge {}: {level}: {msg}{id}", self.url));
+    }
+
+    /// A message sent in fragments was dropped (`why` names it).
+    pub fn fragment_dropped(&mut self, why: &str) {
+        self.dropped_fragmented += 1;
+        self.rosbridge.faults += 1;
+        self.rosbridge.last_error = Some(format!(
+            "rosbridge {}: fragmented message dropped ({} so far): {why}",
+            self.url, self.dropped_fragmented
+        ));
+    }
+
+    /// A binary frame: the server is in BSON mode or sends CBOR, which this driver does not
+    /// read.
+    pub fn binary_frame(&mut self, len: usize) {
+        self.binary_frames += 1;
+        self.malformed += 1;
+        self.rosbridge.faults += 1;
+        self.rosbridge.last_error = Some(format!(
+            "rosbridge {}: binary frame of {len} bytes refused ({} so far): BSON or CBOR is \
+             not supported, run rosbridge_server with JSON (bson_only_mode false)",
+            self.url, self.binary_frames
+        ));
     }
 
     /// The scan guard changed its limit ("12 of 20 readings ahead unknown: ..."), noted on

@@ -19,6 +19,7 @@ mod clock;
 mod config;
 mod connection;
 mod fields;
+mod fragments;
 mod inbound;
 mod laser_mount;
 mod link_report;

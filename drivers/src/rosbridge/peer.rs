@@ -64,6 +64,8 @@ pub(super) struct Control {
     pub log: PeerLog,
     pub silent: HashSet<String>,
     pub raw: Vec<String>,
+    /// Binary frames to send (a server in BSON or CBOR mode).
+    pub raw_binary: Vec<Vec<u8>>,
     pub drop_all: bool,
     pub freeze_all: bool,
     pub refuse: bool,
@@ -151,6 +153,12 @@ impl SimPeer {
     /// Sends `text` as one text frame to every connection (malformed JSON, for instance).
     pub fn send_raw(&self, text: &str) {
         lock(&self.control).raw.push(text.into());
+    }
+
+    /// Sends `bytes` as one binary frame to every connection, as a server in BSON mode
+    /// (`bson_only_mode`) would.
+    pub fn send_binary(&self, bytes: &[u8]) {
+        lock(&self.control).raw_binary.push(bytes.to_vec());
     }
 }
 

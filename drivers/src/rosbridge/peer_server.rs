@@ -107,13 +107,14 @@ impl Server {
     }
 
     fn apply_faults(&mut self) {
-        let (drop_all, freeze_all, raw) = {
+        let (drop_all, freeze_all, raw, binary) = {
             let mut c = lock(&self.control);
             let take = std::mem::take::<bool>;
             (
                 take(&mut c.drop_all),
                 take(&mut c.freeze_all),
                 std::mem::take(&mut c.raw),
+                std::mem::take(&mut c.raw_binary),
             )
         };
         if drop_all {
@@ -125,6 +126,10 @@ impl Server {
         for text in raw {
             self.conns
                 .retain_mut(|c| c.frozen || c.ws.send(Message::text(text.clone())).is_ok());
+        }
+        for bytes in binary {
+            self.conns
+                .retain_mut(|c| c.frozen || c.ws.send(Message::binary(bytes.clone())).is_ok());
         }
     }
 

@@ -63,6 +63,8 @@ pub enum Incoming {
         msg: String,
         id: Option<String>,
     },
+    /// One piece of a message cut by the server's `max_message_size` (`fragment`).
+    Fragment(super::fragments::Fragment),
     /// An operation we have no use for (`service_response`, `png`, ...).
     Other { op: String },
 }
@@ -76,6 +78,31 @@ pub enum ProtocolError {
     NoOp,
     #[error("`{op}` without string field `{field}`")]
     MissingField { op: String, field: &'static str },
+    #[error("`fragment` field `{field}`: {problem}")]
+    BadFragment {
+        field: &'static str,
+        problem: &'static str,
+    },
+}
+
+/// A fragment's `id`: rosbridge_suite sends an integer, ROSBRIDGE_PROTOCOL.md a string.
+fn fragment_id(v: Option<Value>) -> Result<String, ProtocolError> {
+    match v {
+        Some(Value::String(s)) => Ok(s),
+        Some(Value::Number(n)) => Ok(n.to_string()),
+        _ => Err(ProtocolError::BadFragment {
+            field: "id",
+            problem: "is not a string or a number",
+        }),
+    }
+}
+
+fn fragment_count(v: Option<Value>, field: &'static str) -> Result<u64, ProtocolError> {
+    v.and_then(|v| v.as_u64())
+        .ok_or(ProtocolError::BadFragment {
+            field,
+            problem: "is not a non-negative integer",
+        })
 }
 
 fn take_string(obj: &mut serde_json::Map<String, Value>, field: &str) -> Option<String> {
@@ -119,6 +146,12 @@ pub fn parse_incoming(text: &str) -> Result<Incoming, ProtocolError> {
             },
             id: take_string(&mut obj, "id"),
         }),
+        "fragment" => Ok(Incoming::Fragment(super::fragments::Fragment {
+            id: fragment_id(obj.remove("id"))?,
+            data: take_string(&mut obj, "data").ok_or_else(|| missing("data"))?,
+            num: fragment_count(obj.remove("num"), "num")?,
+            total: fragment_count(obj.remove("total"), "total")?,
+        })),
         _ => Ok(Incoming::Other { op }),
     }
 }
@@ -289,6 +322,33 @@ mod tests {
         assert_eq!(e.to_string(), "`publish` without string field `topic`");
     }
 
+    /// The `fragment` op as ROSBRIDGE_PROTOCOL.md gives it (`id` a string) and as
+    /// rosbridge_suite's `_create_fragment` sends it (`id` an integer).
+    #[test]
+    fn fragment_op_is_read_with_either_id() {
+        use super::super::fragments::Fragment;
+        let spec = r#"{"op": "fragment", "id": "m1", "data": "{\"op\"", "num": 0, "total": 2}"#;
+        assert_eq!(
+            parse_incoming(spec),
+            Ok(Incoming::Fragment(Fragment {
+                id: "m1".into(),
+                data: "{\"op\"".into(),
+                num: 0,
+                total: 2
+            }))
+        );
+        let suite = r#"{"op": "fragment", "id": 7, "data": "x", "num": 1, "total": 2}"#;
+        assert!(matches!(parse_incoming(suite), Ok(Incoming::Fragment(f)) if f.id == "7"));
+        let bad = r#"{"op": "fragment", "id": 7, "data": "x", "num": -1, "total": 2}"#;
+        assert_eq!(
+            parse_incoming(bad),
+            Err(ProtocolError::BadFragment {
+                field: "num",
+                problem: "is not a non-negative integer"
+            })
+        );
+    }
+
     mod fuzz_tests {
         use proptest::prelude::*;
         use serde_json::{json, Value};
@@ -344,10 +404,12 @@ mod tests {
                         }
                         Ok(Incoming::Status { .. }) => prop_assert_eq!(obj.get("op"), Some(&json!("status"))),
                         Ok(Incoming::Other { op }) => prop_assert_eq!(obj.get("op"), Some(&Value::String(op))),
+                        Ok(Incoming::Fragment(_)) => prop_assert_eq!(obj.get("op"), Some(&json!("fragment"))),
+                        Err(ProtocolError::BadFragment { .. }) => prop_assert_eq!(obj.get("op"), Some(&json!("fragment"))),
                         Err(ProtocolError::NoOp) => prop_assert!(!matches!(obj.get("op"), Some(Value::String(_)))),
                         Err(ProtocolError::MissingField { op, field }) => {
-                            prop_assert_eq!(op, "publish");
-                            prop_assert!(field == "topic" || field == "msg");
+                            prop_assert!(op == "publish" || (op == "fragment" && field == "data"));
+                            prop_assert!(field == "topic" || field == "msg" || field == "data");
                             prop_assert!(!matches!(obj.get(field), Some(Value::String(_))) || field == "msg");
                         }
                         Err(ProtocolError::Json(e)) => prop_assert!(false, "valid JSON refused: {}", e),
