@@ -32,6 +32,41 @@ pub struct DeviceHealth {
     /// recogniser that cannot keep up.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frames: Option<FrameCounts>,
+    /// For a base whose firmware reports them (P2OS SIP fields of newer firmware): battery,
+    /// charge, temperature, fault flags.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub power: Option<PowerHealth>,
+}
+
+/// A base's power and faults as its firmware reports them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PowerHealth {
+    pub battery_v: f64,
+    /// Below the configured low-battery voltage (or state of charge): an operator event.
+    pub low_battery: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge_state: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_of_charge_pct: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_c: Option<f64>,
+    /// The firmware's fault flags word (0: none), where it sends one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_flags: Option<u16>,
+}
+
+impl PowerHealth {
+    /// What an operator must hear of: a low battery, fault flags set.
+    pub fn warning(&self) -> Option<String> {
+        let mut parts = Vec::new();
+        if self.low_battery {
+            parts.push(format!("battery low ({:.1} V)", self.battery_v));
+        }
+        if let Some(f) = self.fault_flags.filter(|&f| f != 0) {
+            parts.push(format!("fault flags {f:#06x}"));
+        }
+        (!parts.is_empty()).then(|| parts.join(", "))
+    }
 }
 
 /// Frames of one device since it was attached.
@@ -54,6 +89,7 @@ impl DeviceHealth {
             reconnect_attempts: 0,
             faults: 0,
             frames: None,
+            power: None,
         }
     }
 }

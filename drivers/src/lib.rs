@@ -53,7 +53,7 @@ pub mod world;
 pub use detection::{Detection, Detections, ImageCrop};
 pub use driver::{DriverError, RobotDriver};
 pub use estop::{EstopLatch, StopHandle};
-pub use health::{DeviceHealth, DriverHealth, FrameCounts, LinkState};
+pub use health::{DeviceHealth, DriverHealth, FrameCounts, LinkState, PowerHealth};
 pub use odometry_noise::{relative_pose, OdometryNoise};
 pub use robot_file::{DriverKind, RobotFile, RobotFileError};
 pub use rosbridge::{RosbridgeConfig, RosbridgeRobot};

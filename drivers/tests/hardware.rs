@@ -66,6 +66,7 @@ fn config(rig: &Rig, dialect: Dialect) -> HardwareConfig {
             model: BaseModel::P3dxSh,
             silent_timeout_s: 0.5,
             pulse_period_s: 0.2,
+            low_battery_v: 11.5,
         },
         laser: LaserConfig {
             link: tcp(rig.laser.address()),

@@ -100,6 +100,7 @@ impl LinkCell {
                 reconnect_attempts: s.reconnect_attempts,
                 faults: s.faults,
                 frames: None,
+                power: None,
             }
         })
     }

@@ -8,8 +8,9 @@ use std::sync::Arc;
 use super::config::BaseConfig;
 use super::device::{run_device, DeviceContext, End, Event, HealthCell, Retry, Silence};
 use super::link::Link;
+use super::p2os::sip_extras::charge_state_name;
 use super::p2os::{BaseModel, Command, Decoder, MotorSip, OdometryTracker, SyncReply};
-use crate::health::LinkState;
+use crate::health::{LinkState, PowerHealth};
 use crate::types::VelocityCommand;
 
 /// What the driver sends the base thread.
@@ -56,6 +57,8 @@ struct Base<'a> {
     target: VelocityCommand,
     target_at_s: f64,
     odometry: OdometryTracker,
+    /// A SIP cut inside its optional fields was noted (once a driver run).
+    noted_cut: bool,
 }
 
 pub fn run(
@@ -74,6 +77,7 @@ pub fn run(
         target: VelocityCommand::STOP,
         target_at_s: f64::NEG_INFINITY,
         odometry: OdometryTracker::new(config.model.factors()),
+        noted_cut: false,
     };
     let idle_health = ctx.health.clone();
     let idle_inbox = &inbox;
@@ -118,6 +122,30 @@ impl Base<'_> {
         } else {
             VelocityCommand::STOP
         }
+    }
+
+    /// Battery, charge, temperature and fault flags into the base's health; a SIP whose
+    /// optional fields were cut short is noted once (the fields before the cut are used).
+    fn report_power(&mut self, sip: &MotorSip) {
+        let x = &sip.extras;
+        if let Some(field) = x.cut.filter(|_| !self.noted_cut) {
+            self.noted_cut = true;
+            self.ctx.health.note(format!(
+                "base {}: SIP ends inside its {field} field; the fields before it are used",
+                self.config.link
+            ));
+        }
+        // The two-byte battery of newer firmware, else the SIP's own byte; both 0.1 V.
+        let battery_v = f64::from(x.battery_dv.unwrap_or(u16::from(sip.battery_dv))) / 10.0;
+        self.ctx.health.set_power(PowerHealth {
+            battery_v,
+            low_battery: battery_v < self.config.low_battery_v,
+            charge_state: x.charge_state.map(|c| charge_state_name(c).to_string()),
+            // ARIA takes a state of charge only once it is above 0.
+            state_of_charge_pct: x.state_of_charge_pct.filter(|&p| p > 0).map(f64::from),
+            temperature_c: x.temperature_c.map(f64::from),
+            fault_flags: x.fault_flags,
+        });
     }
 
     fn send(link: &mut Link, c: Command) -> Result<(), End> {
@@ -242,6 +270,7 @@ impl Base<'_> {
                         if self.ctx.health.state() != LinkState::Up {
                             self.ctx.health.set_up();
                         }
+                        self.report_power(&sip);
                         self.ctx
                             .emit(Event::Odometry(self.odometry.update(&sip, stamp_s)));
                     }

@@ -49,6 +49,11 @@ pub struct BaseConfig {
     /// Time between PULSE keep-alives. Default 0.5 s (P2OS's own watchdog is about 2 s).
     #[serde(default = "default_pulse_s")]
     pub pulse_period_s: f64,
+    /// Battery voltage below which the base reports a low battery (an operator event), for
+    /// firmware that sends its voltage. Default 11.5 V: our choice for a 12 V lead-acid
+    /// Pioneer, not a value from a MobileRobots source (docs/hardware.md, "Unconfirmed").
+    #[serde(default = "default_low_battery_v")]
+    pub low_battery_v: f64,
 }
 
 /// The SICK scanner.
@@ -136,6 +141,9 @@ fn default_base_silent_s() -> f64 {
 fn default_pulse_s() -> f64 {
     0.5
 }
+fn default_low_battery_v() -> f64 {
+    11.5
+}
 fn default_laser_silent_s() -> f64 {
     0.5
 }
@@ -182,6 +190,7 @@ impl HardwareConfig {
             ("command_timeout_s", self.command_timeout_s),
             ("base.silent_timeout_s", self.base.silent_timeout_s),
             ("base.pulse_period_s", self.base.pulse_period_s),
+            ("base.low_battery_v", self.base.low_battery_v),
             ("laser.silent_timeout_s", self.laser.silent_timeout_s),
             ("backoff.initial_s", self.backoff.initial_s),
             (

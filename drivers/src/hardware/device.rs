@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::config::Backoff;
-use crate::health::{DeviceHealth, LinkState};
+use crate::health::{DeviceHealth, LinkState, PowerHealth};
 use crate::types::{LaserScan, Odometry};
 
 /// Every read waits at most this long, so threads notice a stop quickly.
@@ -97,6 +97,20 @@ impl HealthCell {
     pub fn note(&self, message: String) {
         let state = self.state();
         self.fault(state, message);
+    }
+
+    /// The base's latest power report; a new warning (battery low, fault flags) is also
+    /// noted as a fault, once, so that it reaches `last_error` and the operator.
+    pub fn set_power(&self, power: PowerHealth) {
+        // What makes a warning: a low battery, the fault flags (not the voltage, which moves).
+        let key = |p: &PowerHealth| (p.low_battery, p.fault_flags.unwrap_or(0));
+        let now = key(&power);
+        let warning = power.warning();
+        let before = self.with(|h| h.power.replace(power).map(|p| key(&p)));
+        if let Some(w) = warning.filter(|_| before != Some(now)) {
+            let device = self.with(|h| h.device.clone());
+            self.note(format!("{device}: {w}"));
+        }
     }
 
     pub fn attempt(&self) {

@@ -103,6 +103,9 @@ pub enum EventKind {
     RobotFault,
     /// Every link is up again: the mission goes on.
     RobotRecovered,
+    /// A device reports what the operator must know, the robot still running: a low
+    /// battery, firmware fault flags.
+    RobotWarning,
     Resync,
 }
 

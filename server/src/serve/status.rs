@@ -119,12 +119,20 @@ pub struct RobotStatus {
 }
 
 impl RobotStatus {
-    /// The same links in the same states: frame counts, which move with every frame, are
-    /// left out, so that they alone do not resend the status to every stream each tick
-    /// (`/api/mission` reads them fresh).
+    /// The same links in the same states: frame counts and battery readings, which move with
+    /// every frame, are left out, so that they alone do not resend the status to every stream
+    /// each tick (`/api/mission` reads them fresh).
     pub fn same_links(&self, other: &Self) -> bool {
+        // The battery voltage moves with every SIP; only its being low (and the fault flags)
+        // changes the links' story.
         let link = |d: &DeviceHealth| DeviceHealth {
             frames: None,
+            power: d.power.as_ref().map(|p| drivers::PowerHealth {
+                battery_v: 0.0,
+                state_of_charge_pct: None,
+                temperature_c: None,
+                ..p.clone()
+            }),
             ..d.clone()
         };
         self.driver == other.driver
@@ -177,5 +185,19 @@ mod tests {
         assert!(before.same_links(&status(camera(11, LinkState::Up))));
         assert!(!before.same_links(&status(camera(11, LinkState::Silent))));
         assert!(!before.same_links(&RobotStatus::default()));
+        // A battery reading that moves is the same links; one gone low is not.
+        let base = |battery_v: f64| DeviceHealth {
+            power: Some(drivers::PowerHealth {
+                battery_v,
+                low_battery: battery_v < 11.5,
+                charge_state: None,
+                state_of_charge_pct: None,
+                temperature_c: None,
+                fault_flags: None,
+            }),
+            ..DeviceHealth::up("base")
+        };
+        assert!(status(base(12.5)).same_links(&status(base(12.4))));
+        assert!(!status(base(12.5)).same_links(&status(base(11.4))));
     }
 }

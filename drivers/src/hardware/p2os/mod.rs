@@ -8,15 +8,19 @@ pub mod models;
 pub mod odometry;
 pub mod packet;
 pub mod sip;
+pub mod sip_extras;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_firmware;
 
 pub use commands::{Arg, ClientPacket, Command};
 pub use models::{BaseModel, ConvFactors};
 pub use odometry::OdometryTracker;
 pub use packet::{checksum, frame, Decoder};
 pub use sip::{MotorSip, SyncReply};
+pub use sip_extras::SipExtras;
 
 /// A packet that is not what P2OS sends or accepts.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -33,4 +37,6 @@ pub enum P2osError {
     IntRange(i32),
     #[error("P2OS packet: type 0x{0:02X} is not a standard motor SIP (0x3s)")]
     NotMotorSip(u8),
+    #[error("P2OS packet: SIP type 0x{0:02X} refused (ARIA takes 0x32 and 0x33 as motor SIPs)")]
+    UnknownSipType(u8),
 }

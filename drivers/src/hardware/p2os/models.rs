@@ -11,6 +11,16 @@
 //! | `p3dx-sh` | 1.0   | 0.001534 | 1.0 | 1.0   | 0.0056 |
 //! | `p3at`    | 0.465 | 0.001534 | 1.0 | 1.0   | 0.0034 |
 //! | `p3at-sh` | 1.0   | 0.001534 | 1.0 | 1.0   | 0.0034 |
+//! | `p2at`    | 1.32  | 0.001534 | 1.0 | 0.268 | 0.0034 |
+//! | `powerbot`| 0.5813 | 0.001534 | 1.0 | 1.0  | 0.00373 |
+//! | `p2pb`    | 0.424 | 0.001534 | 1.0 | 0.268 | 0.0056 |
+//! | `peoplebot-sh` | 1.0 | 0.001534 | 1.0 | 1.0 | 0.006 |
+//!
+//! The last four rows are from reedhedges/AriaCoda `params/p2at.p`, `powerbot.p`, `p2pb.p`
+//! and `peoplebot-sh.p`, section "Conversion factors". DiffConvFactor is only used when the
+//! SIP has no rotational velocity field: newer firmware sends it (ARIA,
+//! `ArRobot::processMotorPacket`; the `.p` files say "unused in newer firmware that
+//! calculates and returns this").
 //!
 //! AngleConvFactor is 2π/4096. DiffConvFactor turns half the wheel speed difference (mm/s)
 //! into a turn rate (rad/s). VEL takes mm/s and RVEL degrees/s on every model.
@@ -26,6 +36,10 @@ pub enum BaseModel {
     P3dxSh,
     P3at,
     P3atSh,
+    P2at,
+    Powerbot,
+    P2pb,
+    PeoplebotSh,
 }
 
 /// Conversion factors of one model (see the table in this module's docs).
@@ -49,12 +63,24 @@ const fn factors(dist: f64, range: f64, diff: f64) -> ConvFactors {
 }
 
 /// The one table: model, subtype name, factors.
-const TABLE: [(BaseModel, &str, ConvFactors); 5] = [
+const TABLE: [(BaseModel, &str, ConvFactors); 9] = [
     (BaseModel::P2dx, "p2dx", factors(0.840, 0.268, 0.0056)),
     (BaseModel::P3dx, "p3dx", factors(0.485, 1.0, 0.0056)),
     (BaseModel::P3dxSh, "p3dx-sh", factors(1.0, 1.0, 0.0056)),
     (BaseModel::P3at, "p3at", factors(0.465, 1.0, 0.0034)),
     (BaseModel::P3atSh, "p3at-sh", factors(1.0, 1.0, 0.0034)),
+    (BaseModel::P2at, "p2at", factors(1.32, 0.268, 0.0034)),
+    (
+        BaseModel::Powerbot,
+        "powerbot",
+        factors(0.5813, 1.0, 0.00373),
+    ),
+    (BaseModel::P2pb, "p2pb", factors(0.424, 0.268, 0.0056)),
+    (
+        BaseModel::PeoplebotSh,
+        "peoplebot-sh",
+        factors(1.0, 1.0, 0.006),
+    ),
 ];
 
 impl BaseModel {

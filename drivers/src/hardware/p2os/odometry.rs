@@ -82,7 +82,13 @@ impl OdometryTracker {
             stamp_s,
             pose,
             linear_m_s: (left_mm_s + right_mm_s) / 2.0 / 1000.0,
-            angular_rad_s: (right_mm_s - left_mm_s) / 2.0 * f.diff_per_mm,
+            angular_rad_s: match sip.extras.rot_vel_ddeg_s {
+                // Newer firmware computes the turn rate itself (ARIA: `myRotVel =
+                // bufToByte2() / 10.0` when the field is there).
+                Some(ddeg_s) => (f64::from(ddeg_s) / 10.0).to_radians(),
+                // ARIA otherwise: half the wheel difference times DiffConvFactor.
+                None => (right_mm_s - left_mm_s) / 2.0 * f.diff_per_mm,
+            },
         }
     }
 

@@ -1,8 +1,10 @@
-//! Server information packets: the standard motor SIP (type 0x3s, sent every 100 ms once the
-//! connection is open) and the SYNC2 reply naming the robot. Integers are least significant
-//! byte first.
+//! Server information packets: the standard motor SIP (type 0x32 stopped or 0x33 moving, the
+//! two ARIA's `ArRobot::processMotorPacket` accepts; sent every 100 ms once the connection is
+//! open) and the SYNC2 reply naming the robot. Integers are least significant byte first.
+//! The fields newer firmware appends after the sonar block are [`super::sip_extras`].
 
 use super::commands::SYNC2;
+use super::sip_extras::SipExtras;
 use super::P2osError;
 
 /// Bit of `MotorSip::flags`: motors enabled.
@@ -36,6 +38,8 @@ pub struct MotorSip {
     pub compass: u8,
     /// Sonar readings that changed: (sonar number, range in sonar units).
     pub sonar: Vec<(u8, u16)>,
+    /// What newer firmware sends after the sonar block.
+    pub extras: SipExtras,
 }
 
 fn u16_at(p: &[u8], i: usize) -> u16 {
@@ -43,13 +47,17 @@ fn u16_at(p: &[u8], i: usize) -> u16 {
 }
 
 impl MotorSip {
-    /// `Ok(None)` for packets of other types (configuration, encoder, ...).
+    /// `Ok(None)` for packets of other types (configuration, encoder, ...); an error for a
+    /// SIP type (0x3s) other than 0x32 and 0x33, which ARIA does not read as a motor SIP.
     pub fn parse(payload: &[u8]) -> Result<Option<Self>, P2osError> {
         let Some(&kind) = payload.first() else {
             return Err(P2osError::Empty);
         };
         if kind & 0xF0 != 0x30 {
             return Ok(None);
+        }
+        if kind != 0x32 && kind != 0x33 {
+            return Err(P2osError::UnknownSipType(kind));
         }
         let truncated = P2osError::Truncated {
             what: "motor SIP",
@@ -81,6 +89,7 @@ impl MotorSip {
             flags: u16_at(payload, 16),
             compass: payload[18],
             sonar,
+            extras: SipExtras::parse(&payload[FIXED_LEN + 3 * count..]),
         }))
     }
 
@@ -112,6 +121,10 @@ impl MotorSip {
         for (n, r) in &self.sonar {
             p.push(*n);
             p.extend_from_slice(&r.to_le_bytes());
+        }
+        p.extend(self.extras.payload());
+        if p.len() > super::packet::MAX_PAYLOAD {
+            return Err(P2osError::TooLong { len: p.len() });
         }
         Ok(p)
     }

@@ -108,6 +108,7 @@ fn motor_sip_round_trips_and_sync_reply_names_the_robot() {
         flags: 1,
         compass: 0,
         sonar: vec![(0, 500), (7, 1200)],
+        extras: Default::default(),
     };
     let back = MotorSip::parse(&sip.payload().unwrap()).unwrap().unwrap();
     assert_eq!(back, sip);

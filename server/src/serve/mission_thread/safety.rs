@@ -78,8 +78,12 @@ impl MissionThread {
         };
         let ok = health.is_ok();
         let reason = fault_reason(&health);
+        let warnings = new_warnings(&self.robot_status.devices, &health.devices);
         self.robot_status.ok = ok;
         self.robot_status.devices = health.devices;
+        for w in warnings {
+            self.event(EventKind::RobotWarning, w);
+        }
         let Some(m) = self
             .mission
             .as_mut()
@@ -109,6 +113,27 @@ impl MissionThread {
     }
 }
 
+/// Warnings a device reports now that it did not before (a battery gone low, fault flags
+/// set): `base: battery low (11.3 V)`.
+pub(super) fn new_warnings(
+    before: &[drivers::DeviceHealth],
+    now: &[drivers::DeviceHealth],
+) -> Vec<String> {
+    let warning = |d: &drivers::DeviceHealth| d.power.as_ref().and_then(|p| p.warning());
+    let key = |d: &drivers::DeviceHealth| {
+        d.power
+            .as_ref()
+            .map(|p| (p.low_battery, p.fault_flags.unwrap_or(0)))
+    };
+    now.iter()
+        .filter_map(|d| {
+            let w = warning(d)?;
+            let old = before.iter().find(|b| b.device == d.device);
+            (old.and_then(key) != key(d)).then(|| format!("{}: {w}", d.device))
+        })
+        .collect()
+}
+
 /// The devices that are not up, for the operator: `laser: silent (no scan for 0.6 s)`.
 pub(super) fn fault_reason(health: &drivers::DriverHealth) -> String {
     let parts: Vec<String> = health
@@ -129,5 +154,41 @@ pub(super) fn fault_reason(health: &drivers::DriverHealth) -> String {
         "no device reported".into()
     } else {
         parts.join("; ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::new_warnings;
+    use drivers::{DeviceHealth, PowerHealth};
+
+    fn base(battery_v: f64, fault_flags: u16) -> DeviceHealth {
+        DeviceHealth {
+            power: Some(PowerHealth {
+                battery_v,
+                low_battery: battery_v < 11.5,
+                charge_state: None,
+                state_of_charge_pct: None,
+                temperature_c: None,
+                fault_flags: Some(fault_flags),
+            }),
+            ..DeviceHealth::up("base")
+        }
+    }
+
+    /// A low battery is an operator event, once, when it goes low (not with every SIP).
+    #[test]
+    fn a_battery_going_low_is_one_warning_event() {
+        assert!(new_warnings(&[], &[base(12.5, 0)]).is_empty());
+        assert_eq!(
+            new_warnings(&[base(12.5, 0)], &[base(11.3, 0)]),
+            ["base: battery low (11.3 V)"]
+        );
+        assert!(new_warnings(&[base(11.3, 0)], &[base(11.2, 0)]).is_empty());
+        assert_eq!(
+            new_warnings(&[base(11.2, 0)], &[base(11.2, 0x10)]),
+            ["base: battery low (11.2 V), fault flags 0x0010"]
+        );
+        assert!(new_warnings(&[base(11.2, 0x10)], &[base(12.6, 0)]).is_empty());
     }
 }
