@@ -560,6 +560,58 @@ fn the_head_works_over_visca_over_ip() {
     assert!(robot.health().is_ok(), "{:?}", robot.health());
 }
 
+/// VISCA "Network Change" (`z0 38 FF`: a device joined or left the daisy chain) is answered
+/// by setting the addresses again (libvisca `VISCA_set_address`, `88 30 01 FF`), and the
+/// camera's VISCA-over-IP "sequence number" error (`0F 01` in a control command, libvisca-ip
+/// `visca/libvisca_udp.c`) by a RESET; both are noted, neither breaks the link.
+#[test]
+fn the_head_readdresses_on_a_network_change_and_resets_on_a_sequence_error() {
+    let rig = rig(Dialect::ColaA);
+    let mut robot = HardwareRobot::new(config(&rig, Dialect::ColaA)).unwrap();
+    let mut frames = Vec::new();
+    up_and_flowing(&mut robot, &mut frames);
+    rig.head.faults().send_garbage(&[0x90, 0x38, 0xFF]);
+    let noted = |r: &HardwareRobot, what: &str| {
+        r.health().devices[2]
+            .last_error
+            .as_deref()
+            .is_some_and(|e| e.contains(what))
+    };
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |r, _| noted(r, "network change, addresses set again")
+    ));
+    assert!(robot.health().is_ok(), "{:?}", robot.health());
+
+    let ip_head = ViscaPeer::spawn_ip(rig.sim.clone(), HeadModel::EviD70, 1).unwrap();
+    let mut config = config(&rig, Dialect::ColaA);
+    config.head.as_mut().unwrap().link = LinkConfig::Udp {
+        address: ip_head.address(),
+    };
+    drop(robot);
+    let mut robot = HardwareRobot::new(config).unwrap();
+    up_and_flowing(&mut robot, &mut frames);
+    ip_head
+        .faults()
+        .send_garbage(&[0x02, 0x00, 0x00, 0x02, 0, 0, 0, 5, 0x0F, 0x01]);
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |r, _| noted(r, "sequence number error, RESET sent")
+    ));
+    // Positions keep coming after the RESET.
+    let before = count(&frames, |f| matches!(f, SensorFrame::Camera(_)));
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |_, f| count(f, |x| matches!(x, SensorFrame::Camera(_))) > before + 5
+    ));
+}
+
 /// The camera wrapper over the same peers and a simulated IP camera (feature `vision`).
 #[cfg(feature = "vision")]
 mod camera {

@@ -6,6 +6,7 @@ use std::sync::mpsc::Receiver;
 use super::config::HeadConfig;
 use super::device::{run_device, DeviceContext, End, Event, Retry, Silence};
 use super::link::Link;
+use super::visca::interface::{self, InterfaceReply};
 use super::visca::{ip, Command, Decoder, Reply, ViscaErrorCode};
 use crate::health::LinkState;
 
@@ -30,22 +31,53 @@ fn session(
     let clock = ctx.clock;
     let address = config.address;
     let sequence = std::cell::Cell::new(0u32);
-    let write = |link: &mut Link, c: Command| {
-        let message = c.encode();
+    // One message out; over IP in a datagram with its header and the next sequence number.
+    let send = |link: &mut Link, kind: ip::PayloadType, message: &[u8]| {
         let bytes = if link.is_datagram() {
-            // VISCA over IP: each message in a datagram with its header.
-            let kind = match c {
-                Command::PanTiltPosInquiry { .. } => ip::PayloadType::Inquiry,
-                Command::AbsolutePosition { .. } => ip::PayloadType::Command,
-            };
             sequence.set(sequence.get().wrapping_add(1));
-            ip::encode(kind, sequence.get(), &message).map_err(|e| End::Fault(e.to_string()))?
+            ip::encode(kind, sequence.get(), message).map_err(|e| End::Fault(e.to_string()))?
         } else {
-            message
+            message.to_vec()
         };
         link.write_all(&bytes)
             .map_err(|e| End::Fault(e.to_string()))
     };
+    let write = |link: &mut Link, c: Command| {
+        let kind = match c {
+            Command::PanTiltPosInquiry { .. } => ip::PayloadType::Inquiry,
+            Command::AbsolutePosition { .. } => ip::PayloadType::Command,
+        };
+        send(link, kind, &c.encode())
+    };
+    // VISCA over IP: RESET (sequence numbers from 0 again), as libvisca-ip does on open.
+    let reset = |link: &mut Link| {
+        sequence.set(0);
+        let d = ip::encode(ip::PayloadType::ControlCommand, 0, &ip::RESET)
+            .map_err(|e| End::Fault(e.to_string()))?;
+        link.write_all(&d).map_err(|e| End::Fault(e.to_string()))
+    };
+    // Start as libvisca does: AddressSet (on a serial chain), then IF_Clear; their replies
+    // are taken below for what they are and never mistaken for the position's.
+    let start = (|| -> Result<(), End> {
+        if link.is_datagram() {
+            reset(link)?;
+            send(
+                link,
+                ip::PayloadType::DeviceSetting,
+                &interface::if_clear(address),
+            )
+        } else {
+            send(link, ip::PayloadType::Command, &interface::address_set())?;
+            send(
+                link,
+                ip::PayloadType::Command,
+                &interface::if_clear(address),
+            )
+        }
+    })();
+    if let Err(end) = start {
+        return end;
+    }
     let mut decoder = Decoder::default();
     let mut pending_target = target_rad.is_some();
     let mut inquiry_sent_s: Option<f64> = None;
@@ -90,11 +122,50 @@ fn session(
                 decoder.push(&buf[..n]);
             } else if n > 0 {
                 match ip::decode(&buf[..n]) {
+                    Ok((ip::PayloadType::ControlCommand | ip::PayloadType::ControlReply, _, m)) => {
+                        match ip::Control::decode(m) {
+                            ip::Control::Reset => {}
+                            // The camera lost count: start the numbering again.
+                            ip::Control::SequenceError => {
+                                ctx.health.note(format!(
+                                    "head {}: VISCA over IP: sequence number error, RESET sent",
+                                    config.link
+                                ));
+                                reset(link)?;
+                            }
+                            c => ctx.health.note(format!(
+                                "head {}: VISCA over IP: {} {m:02X?}",
+                                config.link,
+                                c.name()
+                            )),
+                        }
+                    }
                     Ok((_, _, message)) => decoder.push(message),
                     Err(e) => ctx.health.note(format!("head {}: {e}", config.link)),
                 }
             }
             while let Some(m) = decoder.next_message() {
+                if let Some(r) = InterfaceReply::decode(&m) {
+                    match r {
+                        InterfaceReply::AddressSet { next_address } if address >= next_address => {
+                            ctx.health.note(format!(
+                                "head {}: AddressSet found {} camera(s); address {address} is not on the chain",
+                                config.link,
+                                next_address.saturating_sub(1)
+                            ));
+                        }
+                        // A device joined or left the chain: number the cameras again.
+                        InterfaceReply::NetworkChange { .. } if !link.is_datagram() => {
+                            ctx.health.note(format!(
+                                "head {}: VISCA network change, addresses set again",
+                                config.link
+                            ));
+                            send(link, ip::PayloadType::Command, &interface::address_set())?;
+                        }
+                        _ => {}
+                    }
+                    continue;
+                }
                 match Reply::decode(&m) {
                     Ok(Reply::PanTiltPosition { pan, tilt, .. }) => {
                         let now_s = clock.now_s();

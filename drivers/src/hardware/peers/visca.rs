@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use super::server::{Faults, PeerServer, Session, POLL};
 use super::sim_robot::SimRobot;
 use crate::driver::RobotDriver;
+use crate::hardware::visca::interface::{InterfaceCommand, InterfaceReply};
 use crate::hardware::visca::{ip, Command, Decoder, HeadModel, Reply, ViscaErrorCode};
 use crate::types::ActuatorCommand;
 
@@ -77,9 +78,23 @@ fn serve_udp(
             session = make();
         }
         if let Ok((n, from)) = socket.recv_from(&mut buf) {
-            if let Ok((_, sequence, message)) = ip::decode(&buf[..n]) {
-                client = Some((from, sequence));
-                session.on_bytes(message, &mut out);
+            match ip::decode(&buf[..n]) {
+                // RESET: acknowledged with a control reply.
+                Ok((ip::PayloadType::ControlCommand, sequence, message)) => {
+                    if ip::Control::decode(message) == ip::Control::Reset {
+                        if let Ok(d) =
+                            ip::encode(ip::PayloadType::ControlReply, sequence, &ip::RESET)
+                        {
+                            let _ = socket.send_to(&d, from);
+                        }
+                    }
+                    client = Some((from, sequence));
+                }
+                Ok((_, sequence, message)) => {
+                    client = Some((from, sequence));
+                    session.on_bytes(message, &mut out);
+                }
+                Err(_) => {}
             }
         }
         session.tick(&mut out);
@@ -122,6 +137,20 @@ impl Session for ViscaSession {
         let address = self.address;
         self.decoder.push(bytes);
         while let Some(m) = self.decoder.next_message() {
+            match InterfaceCommand::decode(&m) {
+                // One camera on the chain: it takes the first address, and the reply names the
+                // next.
+                Some(InterfaceCommand::AddressSet { first }) => {
+                    let next_address = first.saturating_add(1);
+                    out.push(InterfaceReply::AddressSet { next_address }.encode());
+                    continue;
+                }
+                Some(InterfaceCommand::IfClear { .. }) => {
+                    out.push(Reply::Completion { address, socket: 0 }.encode());
+                    continue;
+                }
+                None => {}
+            }
             match Command::decode(&m) {
                 Ok(Command::AbsolutePosition { pan, .. }) => {
                     let target = units.pan_from_units(pan);

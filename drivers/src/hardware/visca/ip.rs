@@ -11,7 +11,49 @@ pub enum PayloadType {
     Command,
     Inquiry,
     Reply,
+    /// VISCA device setting (IF_Clear, CAM_VersionInq), 0x0120.
+    DeviceSetting,
+    /// Control command (RESET, and the camera's error messages), 0x0200.
+    ControlCommand,
+    /// Control reply (the RESET's acknowledgement), 0x0201.
+    ControlReply,
     Other(u16),
+}
+
+/// RESET: the control command that restarts the sequence numbers (libvisca-ip
+/// `visca/libvisca_udp.c`, `visca_udp_control_reset`: type 0x0200, payload `01`, sequence 0).
+pub const RESET: [u8; 1] = [0x01];
+
+/// What a control message says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    /// `01`: RESET, or its acknowledgement.
+    Reset,
+    /// `0F 01`: "abnormality in the sequence number" (libvisca-ip: "sequence number").
+    SequenceError,
+    /// `0F 02`: "abnormality in the message (message type)" (libvisca-ip: "message type").
+    MessageError,
+    Other,
+}
+
+impl Control {
+    pub fn decode(payload: &[u8]) -> Self {
+        match payload {
+            [0x01] => Self::Reset,
+            [0x0F, 0x01] => Self::SequenceError,
+            [0x0F, 0x02] => Self::MessageError,
+            _ => Self::Other,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Reset => "reset",
+            Self::SequenceError => "sequence number error",
+            Self::MessageError => "message type error",
+            Self::Other => "unknown control message",
+        }
+    }
 }
 
 impl PayloadType {
@@ -20,6 +62,9 @@ impl PayloadType {
             Self::Command => 0x0100,
             Self::Inquiry => 0x0110,
             Self::Reply => 0x0111,
+            Self::DeviceSetting => 0x0120,
+            Self::ControlCommand => 0x0200,
+            Self::ControlReply => 0x0201,
             Self::Other(c) => c,
         }
     }
@@ -29,6 +74,9 @@ impl PayloadType {
             0x0100 => Self::Command,
             0x0110 => Self::Inquiry,
             0x0111 => Self::Reply,
+            0x0120 => Self::DeviceSetting,
+            0x0200 => Self::ControlCommand,
+            0x0201 => Self::ControlReply,
             other => Self::Other(other),
         }
     }

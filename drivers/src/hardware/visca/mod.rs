@@ -3,12 +3,15 @@
 //!
 //! A command is `8x ... FF` (x: camera address 1-7); replies start `y0` with y = x + 8.
 
+pub mod interface;
 pub mod ip;
 pub mod models;
 pub mod packet;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_interface;
 
 pub use models::{HeadModel, HeadUnits};
 pub use packet::{Command, Decoder, Reply, ViscaErrorCode};
