@@ -267,6 +267,45 @@ fn velocity_is_clamped_on_the_wire_and_the_watchdog_stops_the_base() {
     assert!(rig.sim.with(|s| s.true_pose().x) > 5.0);
 }
 
+/// A scanner that measures nothing ahead sends 0 for every beam (no echo, or closer than its
+/// minimum: sick_scan_xd publishes 0 m for it, below range_min). Those were +inf, free space,
+/// and the base drove on. Now they are unknown and the shared guard stops forward motion;
+/// turning still goes out, and the laser says why.
+#[test]
+fn zero_ranges_ahead_from_the_scanner_stop_forward_motion() {
+    let mut sim_config = SimConfig::default();
+    // In the middle of a 10 m room a 2 m scanner sees nothing: every beam is 0 on the wire.
+    sim_config.robot.laser.range_max_m = 2.0;
+    let rig = rig_in("[]", sim_config, Dialect::ColaB);
+    let mut robot = HardwareRobot::new(config(&rig, Dialect::ColaB)).unwrap();
+    let mut frames = Vec::new();
+    up_and_flowing(&mut robot, &mut frames);
+    assert!(frames
+        .iter()
+        .any(|f| matches!(f, SensorFrame::Laser(s) if s.ranges_m.iter().all(|r| r.is_nan()))));
+    let mut sent = drive(0.3, 0.2);
+    assert!(wait_for(&mut robot, &mut frames, &mut sent, |_, _| {
+        rig.base.velocity_commands().contains(&(RVEL, 11))
+    }));
+    let vel: Vec<i32> = rig
+        .base
+        .velocity_commands()
+        .into_iter()
+        .filter(|(c, _)| *c == VEL)
+        .map(|(_, v)| v)
+        .collect();
+    assert!(
+        vel.iter().all(|&v| v == 0),
+        "forward speed went out: {vel:?}"
+    );
+    let laser = robot.health().devices[1]
+        .last_error
+        .clone()
+        .unwrap_or_default();
+    assert!(laser.contains("readings ahead unknown"), "{laser}");
+    assert!(laser.contains("forward motion stopped"), "{laser}");
+}
+
 #[test]
 fn pan_is_clamped_to_the_head_range_and_reported_with_the_pose() {
     let rig = rig(Dialect::ColaB);
