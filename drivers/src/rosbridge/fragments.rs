@@ -22,6 +22,9 @@ pub const MAX_MESSAGE_BYTES: usize = 8 << 20;
 pub const MAX_FRAGMENTS: u64 = 100_000;
 /// Longest a message may take to arrive whole, from its first piece.
 pub const TIMEOUT_S: f64 = 2.0;
+/// What a piece costs besides its text (its slot in the map), counted against the byte
+/// bounds so that many empty pieces cannot grow the map unbounded.
+const PIECE_OVERHEAD: usize = 64;
 
 /// One `fragment` operation.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,7 +127,7 @@ impl Reassembler {
                 },
             );
         }
-        let len = f.data.len();
+        let len = f.data.len() + PIECE_OVERHEAD;
         let message_bytes = self.pending.get(&f.id).map_or(0, |p| p.bytes) + len;
         if message_bytes > MAX_MESSAGE_BYTES {
             let e = FragmentError::TooLong {
@@ -145,8 +148,8 @@ impl Reassembler {
         };
         // A repeated piece replaces the earlier one.
         if let Some(old) = p.pieces.insert(f.num, f.data) {
-            p.bytes -= old.len();
-            self.bytes -= old.len();
+            p.bytes -= old.len() + PIECE_OVERHEAD;
+            self.bytes -= old.len() + PIECE_OVERHEAD;
         }
         p.bytes += len;
         self.bytes += len;

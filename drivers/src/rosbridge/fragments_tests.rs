@@ -4,6 +4,7 @@
 //! (`{"op": "fragment", "id": mid, "data": piece, "num": n, "total": total}`, `mid` an
 //! integer from `fragmentation_seed`).
 
+use proptest::prelude::*;
 use serde_json::json;
 
 use super::*;
@@ -165,11 +166,58 @@ fn pending_messages_and_bytes_are_bounded() {
     for id in 0..6 {
         let f = Fragment {
             id: format!("n{id}"),
-            data: "y".repeat(MAX_MESSAGE_BYTES - 1),
+            data: "y".repeat(MAX_MESSAGE_BYTES - 1000),
             num: 0,
             total: 2,
         };
         let _ = r.push(f, 1.0);
         assert!(r.pending_bytes() <= MAX_PENDING_BYTES);
+    }
+}
+
+/// Many empty pieces of one message: each costs its slot, so the bounds hold them in check.
+#[test]
+fn empty_pieces_count_against_the_bounds() {
+    let mut r = Reassembler::default();
+    let mut refused = false;
+    for num in 0..MAX_FRAGMENTS {
+        let f = Fragment {
+            id: "e".into(),
+            data: String::new(),
+            num,
+            total: MAX_FRAGMENTS,
+        };
+        if r.push(f, 0.0).is_err() {
+            refused = true;
+            break;
+        }
+    }
+    assert!(refused || r.pending_bytes() <= MAX_MESSAGE_BYTES);
+    assert!(r.pending_bytes() <= MAX_PENDING_BYTES);
+}
+
+proptest! {
+    #![proptest_config(crate::test_support::fuzz::config())]
+
+    /// Pieces that lie in every way a server could (indices, totals, repeats, interleaving):
+    /// no panic, the bounds always hold, and everything pending expires.
+    #[test]
+    fn fuzz_rosbridge_fragments_stay_bounded(
+        pieces in prop::collection::vec(
+            (0u8..12, 0u64..6, 0u64..6, "[a-z]{0,40}", 0.0f64..5.0), 0..200),
+    ) {
+        let mut r = Reassembler::default();
+        let mut t = 0.0;
+        for (id, num, total, data, dt) in pieces {
+            t += dt / 10.0;
+            let f = Fragment { id: id.to_string(), data, num, total };
+            if let Ok(Some(text)) = r.push(f, t) {
+                prop_assert!(text.len() <= MAX_MESSAGE_BYTES);
+            }
+            prop_assert!(r.pending_messages() <= MAX_PENDING_MESSAGES);
+            prop_assert!(r.pending_bytes() <= MAX_PENDING_BYTES);
+        }
+        r.expire(t + TIMEOUT_S + 1.0);
+        prop_assert_eq!((r.pending_messages(), r.pending_bytes()), (0, 0));
     }
 }
