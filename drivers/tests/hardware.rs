@@ -200,6 +200,9 @@ fn handshake_completes_and_valid_frames_flow_in_both_dialects() {
             "{:?}",
             robot.health()
         );
+        // The SIP's battery byte (the peer sends 125: 12.5 V) in the base's health.
+        let power = robot.health().devices[0].power.clone().unwrap();
+        assert_eq!((power.battery_v, power.low_battery), (12.5, false));
         let wire = rig.base.received();
         assert!(
             wire.iter()
