@@ -66,6 +66,7 @@ fn config(rig: &Rig, dialect: Dialect) -> HardwareConfig {
             model: BaseModel::P3dxSh,
             silent_timeout_s: 0.5,
             pulse_period_s: 0.2,
+            low_battery_v: 11.5,
         },
         laser: LaserConfig {
             link: tcp(rig.laser.address()),
@@ -199,6 +200,9 @@ fn handshake_completes_and_valid_frames_flow_in_both_dialects() {
             "{:?}",
             robot.health()
         );
+        // The SIP's battery byte (the peer sends 125: 12.5 V) in the base's health.
+        let power = robot.health().devices[0].power.clone().unwrap();
+        assert_eq!((power.battery_v, power.low_battery), (12.5, false));
         let wire = rig.base.received();
         assert!(
             wire.iter()
@@ -264,6 +268,45 @@ fn velocity_is_clamped_on_the_wire_and_the_watchdog_stops_the_base() {
         "stopped before the timeout"
     );
     assert!(rig.sim.with(|s| s.true_pose().x) > 5.0);
+}
+
+/// A scanner that measures nothing ahead sends 0 for every beam (no echo, or closer than its
+/// minimum: sick_scan_xd publishes 0 m for it, below range_min). Those were +inf, free space,
+/// and the base drove on. Now they are unknown and the shared guard stops forward motion;
+/// turning still goes out, and the laser says why.
+#[test]
+fn zero_ranges_ahead_from_the_scanner_stop_forward_motion() {
+    let mut sim_config = SimConfig::default();
+    // In the middle of a 10 m room a 2 m scanner sees nothing: every beam is 0 on the wire.
+    sim_config.robot.laser.range_max_m = 2.0;
+    let rig = rig_in("[]", sim_config, Dialect::ColaB);
+    let mut robot = HardwareRobot::new(config(&rig, Dialect::ColaB)).unwrap();
+    let mut frames = Vec::new();
+    up_and_flowing(&mut robot, &mut frames);
+    assert!(frames
+        .iter()
+        .any(|f| matches!(f, SensorFrame::Laser(s) if s.ranges_m.iter().all(|r| r.is_nan()))));
+    let mut sent = drive(0.3, 0.2);
+    assert!(wait_for(&mut robot, &mut frames, &mut sent, |_, _| {
+        rig.base.velocity_commands().contains(&(RVEL, 11))
+    }));
+    let vel: Vec<i32> = rig
+        .base
+        .velocity_commands()
+        .into_iter()
+        .filter(|(c, _)| *c == VEL)
+        .map(|(_, v)| v)
+        .collect();
+    assert!(
+        vel.iter().all(|&v| v == 0),
+        "forward speed went out: {vel:?}"
+    );
+    let laser = robot.health().devices[1]
+        .last_error
+        .clone()
+        .unwrap_or_default();
+    assert!(laser.contains("readings ahead unknown"), "{laser}");
+    assert!(laser.contains("forward motion stopped"), "{laser}");
 }
 
 #[test]
@@ -557,6 +600,58 @@ fn the_head_works_over_visca_over_ip() {
         |r, _| r.health().devices[2].faults >= 1
     ));
     assert!(robot.health().is_ok(), "{:?}", robot.health());
+}
+
+/// VISCA "Network Change" (`z0 38 FF`: a device joined or left the daisy chain) is answered
+/// by setting the addresses again (libvisca `VISCA_set_address`, `88 30 01 FF`), and the
+/// camera's VISCA-over-IP "sequence number" error (`0F 01` in a control command, libvisca-ip
+/// `visca/libvisca_udp.c`) by a RESET; both are noted, neither breaks the link.
+#[test]
+fn the_head_readdresses_on_a_network_change_and_resets_on_a_sequence_error() {
+    let rig = rig(Dialect::ColaA);
+    let mut robot = HardwareRobot::new(config(&rig, Dialect::ColaA)).unwrap();
+    let mut frames = Vec::new();
+    up_and_flowing(&mut robot, &mut frames);
+    rig.head.faults().send_garbage(&[0x90, 0x38, 0xFF]);
+    let noted = |r: &HardwareRobot, what: &str| {
+        r.health().devices[2]
+            .last_error
+            .as_deref()
+            .is_some_and(|e| e.contains(what))
+    };
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |r, _| noted(r, "network change, addresses set again")
+    ));
+    assert!(robot.health().is_ok(), "{:?}", robot.health());
+
+    let ip_head = ViscaPeer::spawn_ip(rig.sim.clone(), HeadModel::EviD70, 1).unwrap();
+    let mut config = config(&rig, Dialect::ColaA);
+    config.head.as_mut().unwrap().link = LinkConfig::Udp {
+        address: ip_head.address(),
+    };
+    drop(robot);
+    let mut robot = HardwareRobot::new(config).unwrap();
+    up_and_flowing(&mut robot, &mut frames);
+    ip_head
+        .faults()
+        .send_garbage(&[0x02, 0x00, 0x00, 0x02, 0, 0, 0, 5, 0x0F, 0x01]);
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |r, _| noted(r, "sequence number error, RESET sent")
+    ));
+    // Positions keep coming after the RESET.
+    let before = count(&frames, |f| matches!(f, SensorFrame::Camera(_)));
+    assert!(wait_for(
+        &mut robot,
+        &mut frames,
+        |_| {},
+        |_, f| count(f, |x| matches!(x, SensorFrame::Camera(_))) > before + 5
+    ));
 }
 
 /// The camera wrapper over the same peers and a simulated IP camera (feature `vision`).
