@@ -487,6 +487,28 @@ pub(crate) mod tests {
         }
     }
 
+    /// A range the driver could not measure reaches the engine as NaN (rosbridge's `null`, a
+    /// SICK 0, a value below the scanner's minimum; drivers/src/scan_guard.rs): it must never
+    /// clear cells, where a no-return (+inf) beam clears up to the range maximum. Issue 20: an
+    /// obstacle too close to measure came as `null`, was read as +inf and became free space.
+    #[test]
+    fn null_range_from_rosbridge_never_clears_free_space() {
+        let free_cells = |range_m: f32| {
+            let mut grid = OccupancyGrid::new(OccupancyParams::default());
+            grid.integrate_scan(
+                &scan_from(-1.0, 0.01, vec![range_m; 201]),
+                &Pose2::default(),
+            )
+            .unwrap();
+            grid.counts().0
+        };
+        // The contrast that makes the test mean something: +inf does clear.
+        assert!(free_cells(f32::INFINITY) > 100);
+        assert_eq!(free_cells(f32::NAN), 0, "an unknown range cleared cells");
+        // Below range_min (too close to measure) is no information either.
+        assert_eq!(free_cells(0.01), 0);
+    }
+
     #[test]
     fn an_adopted_grid_makes_derived_layers_see_everything_changed() {
         use crate::map::changes::Changed;
