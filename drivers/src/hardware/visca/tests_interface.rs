@@ -31,7 +31,8 @@ fn address_network_change_and_clear_replies_are_read_not_taken_for_errors() {
         InterfaceReply::decode(&[0x88, 0x01, 0x00, 0x01, 0xFF]),
         Some(InterfaceReply::IfClearBroadcast)
     );
-    // Network Change from camera 1: "90 38 FF".
+    // Network Change from camera 1: "90 38 FF" (message type 0x38: Jesse Burt's Parallax Spin
+    // driver protocol.camera.visca.spin, `NET_CHANGE = $38`; docs/hardware.md, "Unconfirmed").
     assert_eq!(
         InterfaceReply::decode(&[0x90, 0x38, 0xFF]),
         Some(InterfaceReply::NetworkChange { address: 1 })
