@@ -30,7 +30,11 @@
 //!    its length), its centre where that clearance is.
 //! 6. **Pinches** (`pinch.rs`): a line wider than `door_max_width_ratio` of the wider of its
 //!    two rooms near it is no door but a pinch of rough walls: its two rooms are merged.
-//! 7. **Rooms**: area, centroid, the outline traced along cell edges and simplified
+//! 7. **Islands** (`islands.rs`): two rooms that are the only rooms beside an obstacle
+//!    standing free in the floor (larger than furniture, at most `island_max_area_m2`, not
+//!    thin like a partition: a table near a wall), and that meet, are one space around it:
+//!    merged.
+//! 8. **Rooms**: area, centroid, the outline traced along cell edges and simplified
 //!    (`outline.rs`), and a kind (see [`RoomParams::corridor_max_width_m`]).
 //!
 //! Plain synchronous code over one grid: no I/O, no clock. A 400 x 400 grid takes about
@@ -38,6 +42,7 @@
 
 mod doors;
 mod furniture;
+mod islands;
 mod narrow;
 mod opening;
 mod outline;
@@ -189,6 +194,14 @@ pub fn segment_rooms<S: CellStates + ?Sized>(
     let mut count = renumber(&mut labels);
     let mut lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
     if pinch::merge_pinches(&plane, &mut labels, &clear_sq, &lines, params) {
+        count = renumber(&mut labels);
+        lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+    }
+    let meets: Vec<[u32; 2]> = lines
+        .iter()
+        .map(|l| [l.rooms[0].min(l.rooms[1]), l.rooms[0].max(l.rooms[1])])
+        .collect();
+    if islands::merge_around_islands(&plane, &mut labels, &meets, params.island_max_area_m2) {
         count = renumber(&mut labels);
         lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
     }

@@ -32,6 +32,10 @@ pub struct RoomParams {
     /// ... and at most this long (the larger side of their bounding box): a free-standing
     /// partition wall is thin, hence small in area, but it is not furniture. Default 1.2 m.
     pub furniture_max_length_m: f64,
+    /// Obstacles standing free in the floor, larger than furniture but at most this large and
+    /// not thin (a table near a wall, a kitchen block), do not make two rooms of the space
+    /// around them (`islands.rs`). Default 8 m²; 0 turns the rule off.
+    pub island_max_area_m2: f64,
     /// A room at most this wide ... Default 2.5 m.
     ///
     /// Width here is that of a straight strip whose clearest tenth of cells is as clear as the
@@ -56,6 +60,7 @@ impl Default for RoomParams {
             min_room_area_m2: 2.0,
             furniture_max_area_m2: 0.6,
             furniture_max_length_m: 1.2,
+            island_max_area_m2: 8.0,
             corridor_max_width_m: 2.5,
             corridor_min_elongation: 3.0,
             outline_tolerance_m: 0.05,
@@ -68,7 +73,8 @@ impl RoomParams {
     pub fn validate(&self) -> Result<(), String> {
         // The upper bounds keep the distance transforms' windows, which grow with these
         // lengths in cells, from turning a typo into minutes of work.
-        let checks: [(&str, f64, f64, f64); 9] = [
+        let checks: [(&str, f64, f64, f64); 10] = [
+            ("island_max_area_m2", self.island_max_area_m2, 0.0, 1e6),
             ("door_max_width_m", self.door_max_width_m, 0.0, 10.0),
             ("door_min_width_m", self.door_min_width_m, 0.0, 10.0),
             ("door_max_width_ratio", self.door_max_width_ratio, 0.0, 10.0),

@@ -261,9 +261,11 @@ fn an_object_in_a_corridor_does_not_cut_it() {
     assert!(map.doors.is_empty());
     assert_eq!(map.rooms[0].kind, RoomKind::Corridor);
 
-    // Without the furniture rule the object leaves two gaps of 0.8 m: doorways.
+    // Without the furniture rule, nor the islands' (islands.rs), the object leaves two gaps
+    // of 0.8 m: doorways.
     let params = RoomParams {
         furniture_max_area_m2: 0.0,
+        island_max_area_m2: 0.0,
         ..RoomParams::default()
     };
     let map = segment_rooms(&plan.grid(), &params).expect("valid");
@@ -282,6 +284,34 @@ fn a_free_standing_partition_is_not_furniture() {
         .free(4.0, 4.45, 4.5, 4.55);
     let map = segment(&plan.grid());
     check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 2, "{:?}", map.rooms);
+    assert_eq!(map.doors.len(), 2, "{:?}", map.doors);
+}
+
+#[test]
+fn a_table_near_a_wall_does_not_make_a_room_of_the_strip_behind_it() {
+    // A 6 x 5 m room, a 0.6 x 2.4 m table 2 m from its left wall: the strip behind the table
+    // holds a disc of door width, the gaps at the table's ends (1.3 m) do not.
+    let mut plan = Plan::new(7.0, 6.0);
+    plan.free(0.5, 0.5, 6.5, 5.5)
+        .set(2.5, 1.8, 3.1, 4.2, Occupancy::Occupied);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 1, "{:?}", map.rooms);
+    assert!(map.doors.is_empty(), "{:?}", map.doors);
+    assert!(
+        close(map.rooms[0].area_m2, 30.0 - 1.44, 0.3),
+        "{:?}",
+        map.rooms
+    );
+
+    // Without the rule: the strip and the rest, joined by two doors.
+    let params = RoomParams {
+        island_max_area_m2: 0.0,
+        ..RoomParams::default()
+    };
+    let map = segment_rooms(&plan.grid(), &params).expect("valid");
+    check_invariants(&map, &params);
     assert_eq!(map.rooms.len(), 2, "{:?}", map.rooms);
     assert_eq!(map.doors.len(), 2, "{:?}", map.doors);
 }
