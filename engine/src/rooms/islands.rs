@@ -12,6 +12,7 @@
 //! its bounding box): a free-standing partition is thin, and the rooms on its two sides stay
 //! rooms (`tests.rs`, `a_free_standing_partition_is_not_furniture`).
 
+use super::merging::RoomMerges;
 use super::plane::Plane;
 
 /// Thinner islands are partitions (walls are 0.1-0.2 m thick), not tables or blocks.
@@ -31,10 +32,8 @@ pub(super) fn merge_around_islands(
     if max_cells == 0 {
         return false;
     }
-    let max_label = labels.iter().copied().max().unwrap_or(0) as usize;
-    let mut parent: Vec<u32> = (0..=max_label as u32).collect();
+    let mut merges = RoomMerges::new(labels);
     let mut seen = vec![false; plane.len()];
-    let mut merged = false;
     let mut stack = Vec::new();
     for start in 0..plane.len() {
         if plane.free[start] || seen[start] || plane.is_frame(start) {
@@ -80,26 +79,7 @@ pub(super) fn merge_around_islands(
         if !meets.contains(&pair) {
             continue;
         }
-        let [a, b] = pair.map(|r| find(&mut parent, r));
-        if a != b {
-            parent[a.max(b) as usize] = a.min(b);
-            merged = true;
-        }
+        merges.merge(pair[0], pair[1]);
     }
-    if merged {
-        for l in labels.iter_mut() {
-            if *l != 0 {
-                *l = find(&mut parent, *l);
-            }
-        }
-    }
-    merged
-}
-
-fn find(parent: &mut [u32], mut i: u32) -> u32 {
-    while parent[i as usize] != i {
-        parent[i as usize] = parent[parent[i as usize] as usize];
-        i = parent[i as usize];
-    }
-    i
+    merges.apply(labels)
 }

@@ -43,6 +43,7 @@
 mod doors;
 mod furniture;
 mod islands;
+mod merging;
 mod narrow;
 mod opening;
 mod outline;

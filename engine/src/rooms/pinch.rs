@@ -15,6 +15,7 @@
 //! 1.45 m corridor and a 1.6 m wide closet is one too (1.1 < 0.7 x 1.6).
 
 use super::doors::DoorLine;
+use super::merging::RoomMerges;
 use super::params::RoomParams;
 use super::plane::Plane;
 
@@ -32,9 +33,7 @@ pub(super) fn merge_pinches(
 ) -> bool {
     let res = plane.resolution_m();
     let radius_cells = NEAR_DOORS * params.door_max_width_m / res;
-    let max_label = labels.iter().copied().max().unwrap_or(0) as usize;
-    let mut parent: Vec<u32> = (0..=max_label as u32).collect();
-    let mut merged = false;
+    let mut merges = RoomMerges::new(labels);
     for line in lines {
         let widest = line
             .rooms
@@ -44,29 +43,10 @@ pub(super) fn merge_pinches(
         // `doors`); BEYOND is far wider than any door.
         let width_m = (2.0 * (widest_sq as f64).sqrt() - 0.5) * res;
         if line.width_m > params.door_max_width_ratio * width_m {
-            let [a, b] = line.rooms.map(|r| find(&mut parent, r));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-                merged = true;
-            }
+            merges.merge(line.rooms[0], line.rooms[1]);
         }
     }
-    if merged {
-        for l in labels.iter_mut() {
-            if *l != 0 {
-                *l = find(&mut parent, *l);
-            }
-        }
-    }
-    merged
-}
-
-fn find(parent: &mut [u32], mut i: u32) -> u32 {
-    while parent[i as usize] != i {
-        parent[i as usize] = parent[parent[i as usize] as usize];
-        i = parent[i as usize];
-    }
-    i
+    merges.apply(labels)
 }
 
 /// The largest squared clearance of `room`'s cells within `radius_cells` of `center_m`.
