@@ -163,18 +163,20 @@ impl Engine {
                 }
             }
         }
+        // The closest (the first of equals, in track order): the paper's choice, and the
+        // tour's where it has no tour to follow.
+        let closest = (0..views.len()).reduce(|b, k| {
+            if views[k].1.travel_m < views[b].1.travel_m {
+                k
+            } else {
+                b
+            }
+        });
         let next = if self.setup.config.planner == Planner::Tour {
             let poses: Vec<ViewingPose> = views.iter().map(|(_, v)| *v).collect();
-            Some(self.first_on_visit_tour(pose, &poses))
+            self.first_on_visit_tour(pose, &poses).or(closest)
         } else {
-            // The paper's: the closest (the first of equals, in track order).
-            (0..views.len()).reduce(|b, k| {
-                if views[k].1.travel_m < views[b].1.travel_m {
-                    k
-                } else {
-                    b
-                }
-            })
+            closest
         };
         let Some((id, view)) = next.and_then(|k| views.get(k).copied()) else {
             return self.finish_improvement(outcome);

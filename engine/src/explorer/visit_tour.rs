@@ -13,21 +13,19 @@ use crate::decision::tour::open_path;
 impl Engine {
     /// Index into `views` of the next trip: the first stop of a short open path through them
     /// all, over path distances (the robot's exact travel, the costmap's coarse copy between
-    /// poses). The closest, where the robot stands outside the map.
-    pub(super) fn first_on_visit_tour(&mut self, pose: &Pose2, views: &[ViewingPose]) -> usize {
-        let closest = || {
-            (0..views.len())
-                .min_by(|&a, &b| views[a].travel_m.total_cmp(&views[b].travel_m))
-                .unwrap_or(0)
-        };
+    /// poses). `None` where there is no order to find (fewer than three poses) or the robot
+    /// stands outside the map.
+    pub(super) fn first_on_visit_tour(
+        &mut self,
+        pose: &Pose2,
+        views: &[ViewingPose],
+    ) -> Option<usize> {
+        if views.len() < 3 {
+            return None;
+        }
         let costmap = &self.scratch.costmap;
         let g = *costmap.geometry();
-        let Some(robot) = g.index(g.cell_of(pose.position())) else {
-            return closest();
-        };
-        if views.len() < 3 {
-            return closest();
-        }
+        let robot = g.index(g.cell_of(pose.position()))?;
         let viewpoints: Vec<Option<usize>> = views
             .iter()
             .map(|v| g.index(g.cell_of(v.pose.position())))
@@ -51,6 +49,6 @@ impl Engine {
                 }
             }
         };
-        open_path(views.len(), &d).first().copied().unwrap_or(0)
+        open_path(views.len(), &d).first().copied()
     }
 }
