@@ -42,6 +42,12 @@ pub struct CostmapParams {
     pub tight_factor: f64,
     /// Cost multiplier of [`Traversal::Squeeze`] cells.
     pub squeeze_factor: f64,
+    /// On a trodden cell closer to an obstacle than the squeeze radius, the squeeze factor
+    /// grows by this many times itself from the squeeze radius down to the trodden radius:
+    /// a flat cost let the way back through a doorway the map had narrowed hug one jamb,
+    /// where the laser stop held the robot (willow.json seed 2, shut in); graded, it keeps
+    /// to the gap's middle.
+    pub trodden_depth_weight: f64,
 }
 
 impl CostmapParams {
@@ -69,6 +75,7 @@ impl CostmapParams {
             proximity_weight: 1.0,
             tight_factor: 8.0,
             squeeze_factor: 40.0,
+            trodden_depth_weight: 4.0,
         }
     }
 }
@@ -417,20 +424,19 @@ impl FreeCell {
             (f64::from(squared_cells).sqrt() * res) as f32
         };
         let traversal = classify(clearance_m as f64, params);
+        let factor = factor_of(traversal, clearance_m as f64, params) as f32;
         let trodden = match traversal {
-            Traversal::Blocked if clearance_m as f64 >= params.trodden_radius_m => {
-                Traversal::Squeeze
-            }
-            other => other,
+            Traversal::Blocked if clearance_m as f64 >= params.trodden_radius_m => (
+                Traversal::Squeeze,
+                trodden_squeeze_factor(clearance_m as f64, params) as f32,
+            ),
+            other => (other, factor),
         };
         Self {
             clearance_m,
             traversal,
-            factor: factor_of(traversal, clearance_m as f64, params) as f32,
-            trodden: (
-                trodden,
-                factor_of(trodden, clearance_m as f64, params) as f32,
-            ),
+            factor,
+            trodden,
         }
     }
 }
@@ -464,7 +470,7 @@ impl FreeCells {
         for f in table
             .iter()
             .chain([&beyond])
-            .map(|c| c.factor)
+            .flat_map(|c| [c.factor, c.trodden.1])
             .chain([params.squeeze_factor as f32])
         {
             if f.is_finite() {
@@ -508,6 +514,18 @@ fn factor_of(traversal: Traversal, clearance_m: f64, p: &CostmapParams) -> f64 {
             }
         }
     }
+}
+
+/// A trodden cell's factor where the untrodden map would block it: the squeeze factor at the
+/// squeeze radius, `1 + trodden_depth_weight` times it at the trodden radius.
+fn trodden_squeeze_factor(clearance_m: f64, p: &CostmapParams) -> f64 {
+    let band_m = p.squeeze_radius_m - p.trodden_radius_m;
+    let depth = if band_m > 0.0 {
+        ((p.squeeze_radius_m - clearance_m) / band_m).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.squeeze_factor * (1.0 + p.trodden_depth_weight * depth)
 }
 
 fn classify(clearance_m: f64, p: &CostmapParams) -> Traversal {
@@ -744,6 +762,56 @@ mod tests {
         let beside = g.index([12, 10]).expect("inside");
         assert_ne!(cm.traversal(trodden.expect("inside")), Traversal::Blocked);
         assert_eq!(cm.traversal(beside), Traversal::Blocked);
+    }
+
+    /// Regression (willow.json seed 2, `exhausted` at 1,572 s): the way back through a doorway
+    /// the map had narrowed below the robot's width (trodden, so passable) went past a cell
+    /// 0.21 m from a jamb where cells 0.25 m from it were as short a way: with one flat cost for
+    /// the whole trodden squeeze, the laser stop held the robot there until it forgot the
+    /// doorway's marks and was shut in.
+    #[test]
+    fn a_path_back_through_a_narrowed_trodden_doorway_keeps_the_most_clearance_it_can() {
+        // A doorway of 12 cells with a speck of wall two rows beyond it, left of its middle;
+        // the robot has crossed the whole doorway.
+        let mut rows: Vec<Vec<u8>> = vec![vec![b'.'; 32]; 21];
+        for (x, c) in rows[10].iter_mut().enumerate() {
+            if !(10..22).contains(&x) {
+                *c = b'#';
+            }
+        }
+        rows[12][14] = b'#';
+        let rows: Vec<String> = rows
+            .into_iter()
+            .map(|r| String::from_utf8(r).expect("ascii"))
+            .collect();
+        let refs: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let mut grid = TestGrid::from_ascii(0.05, &refs).to_occupancy();
+        for x_m in [0.575, 0.675, 0.775, 0.875, 0.975] {
+            grid.tread(nalgebra::Point2::new(x_m, 0.025));
+            grid.tread(nalgebra::Point2::new(x_m, 1.025));
+        }
+        let least_clearance_m = |depth_weight: f64| {
+            let params = CostmapParams {
+                trodden_depth_weight: depth_weight,
+                ..CostmapParams::for_robot(0.23)
+            };
+            let cm = Costmap::build(&grid, params);
+            let g = *cm.geometry();
+            let travel = crate::planning::travel::TravelMap::compute(&cm, g.center_of([15, 0]));
+            let path = travel
+                .path_to(g.center_of([15, 20]))
+                .expect("a way through");
+            path.iter()
+                .map(|&c| cm.clearance_m(g.index(c).expect("inside")))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let flat = least_clearance_m(0.0);
+        assert!(flat < 0.17, "a flat cost passes the speck at {flat} m");
+        let graded = least_clearance_m(CostmapParams::for_robot(0.23).trodden_depth_weight);
+        assert!(
+            graded > 0.199,
+            "graded, the path keeps 0.2 m from every obstacle: {graded} m"
+        );
     }
 
     #[test]

@@ -393,6 +393,7 @@ mod tests {
             squeeze_radius_m: 0.5,
             trodden_radius_m: 0.5,
             squeeze_factor: 5.0,
+            trodden_depth_weight: 0.0,
             lethal_radius_m: 0.5,
             inflation_radius_m: 0.5,
             proximity_band_m: 0.0,
