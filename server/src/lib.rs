@@ -4,6 +4,7 @@
 //! - [`runner`]: the headless runner, a mission (simulator + engine) as fast as the machine
 //!   allows, and its figures against ground truth (the result JSON).
 //! - [`serve`]: the server (REST, WebSocket, the page) hosting a mission and its robot.
+//! - [`foxglove`]: the Foxglove live view of the server's missions (channels, services).
 //! - [`experiment`]: many missions in parallel, their results as CSV, summary and plots.
 //! - [`export`]: the semantic map export (JSON) and map_server files.
 //! - [`snapshot`]: PNG snapshots of the map through the renderer.
@@ -13,6 +14,7 @@
 pub mod cli;
 pub mod experiment;
 pub mod export;
+pub mod foxglove;
 pub mod replay;
 pub mod runner;
 pub mod serve;

@@ -8,6 +8,7 @@ mod browser;
 mod cdp;
 mod cli;
 mod experiment;
+mod foxglove;
 mod generated_worlds;
 mod golden_results;
 mod localization;

@@ -1,5 +1,6 @@
 //! `mission-control serve`: the server, on loopback by default.
 
+use std::io::Write;
 use std::net::SocketAddr;
 
 use anyhow::Context;
@@ -7,6 +8,7 @@ use clap::Args;
 use drivers::World;
 
 use super::UsageError;
+use crate::foxglove::FoxgloveOptions;
 use crate::runner::MissionSpec;
 use crate::serve::auth::token_weakness;
 use crate::serve::listener::ConnectionLimits;
@@ -53,6 +55,63 @@ pub struct ServeArgs {
     /// naming its driver and wiring. Missions then start only from the page or the API.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["world", "speed"])]
     pub robot: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub foxglove: FoxgloveArgs,
+}
+
+/// The Foxglove live view (docs/foxglove.md).
+#[derive(Debug, Args, Clone)]
+pub struct FoxgloveArgs {
+    /// Address of the Foxglove WebSocket server (the protocol has no authentication: off
+    /// loopback it needs --foxglove-remote).
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    pub foxglove_addr: String,
+    /// No Foxglove server.
+    #[arg(long, conflicts_with_all = ["foxglove_addr", "foxglove_remote", "foxglove_commands"])]
+    pub no_foxglove: bool,
+    /// Serve Foxglove off loopback: anyone who can reach the port sees the mission and may
+    /// stop it, token or not (docs/security.md).
+    #[arg(long)]
+    pub foxglove_remote: bool,
+    /// Also offer the Foxglove services that set the robot moving (start, resume, release).
+    #[arg(long)]
+    pub foxglove_commands: bool,
+}
+
+impl Default for FoxgloveArgs {
+    fn default() -> Self {
+        Self {
+            foxglove_addr: "127.0.0.1:8765".into(),
+            no_foxglove: false,
+            foxglove_remote: false,
+            foxglove_commands: false,
+        }
+    }
+}
+
+/// Checks the Foxglove flags: the address, and off loopback the operator's explicit
+/// `--foxglove-remote` (the protocol carries no token, so `--token` does not guard it).
+pub fn foxglove_options(args: &FoxgloveArgs) -> Result<Option<FoxgloveOptions>, UsageError> {
+    if args.no_foxglove {
+        return Ok(None);
+    }
+    let addr: SocketAddr = args.foxglove_addr.parse().map_err(|_| {
+        UsageError(format!(
+            "--foxglove-addr: {:?} is not an address such as 127.0.0.1:8765",
+            args.foxglove_addr
+        ))
+    })?;
+    if !is_loopback(&addr) && !args.foxglove_remote {
+        return Err(UsageError(format!(
+            "--foxglove-addr {addr} is reachable from other machines, and the Foxglove protocol \
+             has no authentication (--token does not guard it): add --foxglove-remote to serve \
+             it anyway, or use --no-foxglove"
+        )));
+    }
+    Ok(Some(FoxgloveOptions {
+        addr,
+        moving_commands: args.foxglove_commands,
+    }))
 }
 
 impl Default for ServeArgs {
@@ -69,6 +128,7 @@ impl Default for ServeArgs {
             seed: 1,
             planner: "tour".into(),
             robot: None,
+            foxglove: FoxgloveArgs::default(),
         }
     }
 }
@@ -159,9 +219,39 @@ fn connect_robot(file: &drivers::RobotFile) -> Result<RealRobot, UsageError> {
     })
 }
 
+/// Starts the Foxglove live view; a failure (its port taken by another server) is a warning:
+/// the mission and the page go on without it.
+async fn start_foxglove(
+    server: &Server,
+    options: FoxgloveOptions,
+) -> Option<crate::foxglove::FoxgloveView> {
+    match crate::foxglove::start(&server.state, options, ::foxglove::Context::new()).await {
+        Ok(view) => {
+            // The second line of stdout (tests read the port here); a reader that has gone
+            // (closed the pipe after the first line) is no reason to fail.
+            let _ = writeln!(std::io::stdout(), "foxglove on ws://{}", view.local_addr);
+            if !is_loopback(&view.local_addr) {
+                tracing::warn!(
+                    "Foxglove is served off loopback on {} with no authentication: anyone who \
+                     can reach it sees the mission and may stop it (docs/security.md)",
+                    view.local_addr
+                );
+            }
+            Some(view)
+        }
+        Err(e) => {
+            tracing::warn!(
+                "no Foxglove live view: {e} (start with --foxglove-addr ADDR or --no-foxglove)"
+            );
+            None
+        }
+    }
+}
+
 /// Runs the server until Ctrl-C or SIGTERM.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let (addr, config, initial) = config(args)?;
+    let foxglove = foxglove_options(&args.foxglove)?;
     let robot_file = args.robot.as_deref().map(robot_file).transpose()?;
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -201,8 +291,16 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         }
         let server = Server::start_with_robot(config, initial, robot)
             .context("starting the mission thread")?;
-        crate::serve::run::run_until_signal(listener, server)
+        let view = match foxglove {
+            Some(options) => start_foxglove(&server, options).await,
+            None => None,
+        };
+        let served = crate::serve::run::run_until_signal(listener, server)
             .await
-            .context("serving")
+            .context("serving");
+        if let Some(view) = view {
+            view.stop().await;
+        }
+        served
     })
 }

@@ -151,6 +151,11 @@ pub struct Live {
     /// A client holding another mission id resyncs.
     pub mission_id: u64,
     pub pose: Option<PoseMsg>,
+    /// The engine's correction of odometry (`pose_in_map = map_from_odom ∘ pose_in_odom`),
+    /// for the Foxglove view's frames.
+    pub map_from_odom: drivers::Pose2,
+    /// The last laser scan the engine received (odometry frame), for the Foxglove view.
+    pub scan: Option<Arc<drivers::LaserScan>>,
     pub grid: Arc<GridLayers>,
     pub trail: Arc<Vec<[f64; 2]>>,
     /// Changes when the trail was moved rather than extended (the engine's `map_moves`).

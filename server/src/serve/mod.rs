@@ -126,6 +126,8 @@ pub struct AppState {
     pub map_cache: map_reads::MapCache,
     /// What the stream's `hello` tells the page about this server's robot and strategies.
     pub page_config: page_config::PageConfig,
+    /// The camera's mount on the served robot, for the Foxglove view's frames.
+    pub head_in_robot: drivers::Pose2,
 }
 
 /// The running mission thread and the state the router needs.
@@ -176,11 +178,10 @@ impl Server {
         let stop_handle = robot.as_ref().and_then(|r| r.driver.stop_handle());
         // The robot every mission of this server drives: the real one, or the simulator's
         // (served missions keep `SimConfig`'s robot).
-        let page_config = page_config::PageConfig::new(
-            robot
-                .as_ref()
-                .map_or(&drivers::SimConfig::default().robot, |r| r.driver.spec()),
-        );
+        let sim_robot = drivers::SimConfig::default().robot;
+        let spec = robot.as_ref().map_or(&sim_robot, |r| r.driver.spec());
+        let page_config = page_config::PageConfig::new(spec);
+        let head_in_robot = spec.camera.head_in_robot;
         let thread = MissionThread::new(
             controls_rx,
             live_tx,
@@ -211,6 +212,7 @@ impl Server {
             robot: robot_name,
             map_cache: map_reads::MapCache::default(),
             page_config,
+            head_in_robot,
         });
         Ok(Server {
             state,

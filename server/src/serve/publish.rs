@@ -32,6 +32,10 @@ impl Mission {
                 pan_rad: self.drive.pan_rad(),
             });
         }
+        next.map_from_odom = engine.localization().map_from_odom();
+        if let Some(scan) = &self.last_scan {
+            next.scan = Some(scan.clone());
+        }
         let (occupancy, view) = grid_layers(engine);
         next.grid = Arc::new(
             next.grid

@@ -37,6 +37,8 @@ pub(super) struct Mission {
     /// The segmentation of the map as it was when the mission ended has been asked for.
     pub(super) final_rooms_submitted: bool,
     pub(super) last_series_s: f64,
+    /// The last laser scan handed to the engine, published for the Foxglove view.
+    pub(super) last_scan: Option<std::sync::Arc<drivers::LaserScan>>,
 }
 
 impl Mission {
@@ -62,6 +64,7 @@ impl Mission {
             last_rooms: None,
             final_rooms_submitted: false,
             last_series_s: f64::NEG_INFINITY,
+            last_scan: None,
         }
     }
 
@@ -104,10 +107,15 @@ impl Mission {
                         result = Err(e);
                         break;
                     }
+                    remember_scan(&mut self.last_scan, &self.frames);
                 }
                 result
             }
-            Drive::Real(r) => r.step(&mut self.engine, &mut self.frames).map(|_| ()),
+            Drive::Real(r) => {
+                let step = r.step(&mut self.engine, &mut self.frames).map(|_| ());
+                remember_scan(&mut self.last_scan, &self.frames);
+                step
+            }
         };
         if let Err(e) = result {
             return Some(self.fail(format!("mission failed: {e}")));
@@ -164,6 +172,17 @@ impl Mission {
             fault: self.hold.fault().map(str::to_owned),
             ..MissionStatus::default()
         }
+    }
+}
+
+/// Keeps the last laser scan of `frames`, if there is one (one clone per step with a scan).
+fn remember_scan(last: &mut Option<std::sync::Arc<drivers::LaserScan>>, frames: &[SensorFrame]) {
+    let scan = frames.iter().rev().find_map(|f| match f {
+        SensorFrame::Laser(scan) => Some(scan),
+        _ => None,
+    });
+    if let Some(scan) = scan {
+        *last = Some(std::sync::Arc::new(scan.clone()));
     }
 }
 
