@@ -304,3 +304,28 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         served
     })
 }
+
+#[cfg(test)]
+mod foxglove_tests {
+    use super::*;
+
+    #[test]
+    fn foxglove_off_loopback_needs_the_explicit_flag() {
+        let mut args = FoxgloveArgs::default();
+        let on = foxglove_options(&args).unwrap().unwrap();
+        assert_eq!(on.addr.port(), 8765);
+        assert!(!on.moving_commands);
+        args.foxglove_addr = "0.0.0.0:8765".into();
+        let refused = foxglove_options(&args).unwrap_err();
+        assert!(refused.0.contains("--foxglove-remote"), "{}", refused.0);
+        args.foxglove_remote = true;
+        assert!(foxglove_options(&args).unwrap().is_some());
+        args.foxglove_addr = "nowhere".into();
+        assert!(foxglove_options(&args)
+            .unwrap_err()
+            .0
+            .contains("--foxglove-addr"));
+        args.no_foxglove = true;
+        assert_eq!(foxglove_options(&args).unwrap(), None);
+    }
+}

@@ -152,8 +152,8 @@ mod tests {
             s_map: 0.0,
             s_dist: 0.0,
             score,
-            dominant: Dominant::Map,
-            source: CandidateSource::Frontier,
+            dominant: Dominant::Frontier,
+            source: CandidateSource::Global,
         }
     }
 

@@ -27,6 +27,14 @@ use crate::serve::messages::EventMsg;
 /// a viewer needs it about once a second.
 pub const SLOW_PERIOD_S: f64 = 1.0;
 
+/// The first multiple of `period_s` after `t_s`: when the next one is due, so that a
+/// period is kept on average whatever the rate of the calls.
+pub fn next_multiple(t_s: f64, period_s: f64) -> f64 {
+    // The nudge keeps a `t_s` that is a multiple up to rounding (0.3 / 0.1 = 2.999...) from
+    // being due again at once.
+    ((t_s / period_s + 1e-9).floor() + 1.0) * period_s
+}
+
 /// Every topic, its schema, and when it is logged (docs/foxglove.md).
 pub const TOPICS: &[(&str, &str)] = &[
     ("/map", "foxglove.Grid"),
@@ -51,6 +59,19 @@ pub enum TimeBase {
     Wall,
     /// Mission time after a fixed epoch (a recording that must not depend on when it ran).
     Fixed(Clock),
+}
+
+#[cfg(test)]
+#[test]
+fn the_next_multiple_is_strictly_later() {
+    for k in 0..1000 {
+        let t_s = f64::from(k) * 0.05;
+        let next = next_multiple(t_s, 0.1);
+        assert!(
+            next > t_s + 0.04 && next <= t_s + 0.1 + 1e-9,
+            "{t_s} -> {next}"
+        );
+    }
 }
 
 #[derive(Debug)]
@@ -95,11 +116,11 @@ impl Channels {
 #[derive(Debug, Clone, Default)]
 struct Seen {
     mission_id: Option<u64>,
-    /// The grid's geometry sequence and its newest tile version, and when it went out.
+    /// The grid's geometry sequence and its newest tile version, and when the next may go.
     grid: Option<(u64, u64)>,
-    grid_t_s: f64,
+    grid_next_t_s: f64,
     trajectory: Option<(u64, usize)>,
-    trajectory_t_s: f64,
+    trajectory_next_t_s: f64,
     pose_t_s: Option<f64>,
     scan_stamp_s: Option<f64>,
     path_seq: Option<u64>,
@@ -193,11 +214,11 @@ impl Telemetry {
             grid.geometry_seq,
             grid.versions.iter().flatten().copied().max().unwrap_or(0),
         );
-        let grid_due = seen.grid.is_none()
-            || seen.grid != Some(grid_key) && t_s - seen.grid_t_s >= SLOW_PERIOD_S;
+        let grid_due =
+            seen.grid.is_none() || seen.grid != Some(grid_key) && t_s >= seen.grid_next_t_s;
         if grid_due && (c.map.has_sinks() || c.view_map.has_sinks()) && grid.geometry.width > 0 {
             seen.grid = Some(grid_key);
-            seen.grid_t_s = t_s;
+            seen.grid_next_t_s = next_multiple(t_s, SLOW_PERIOD_S);
             if c.map.has_sinks() {
                 c.map
                     .log_with_time(&grid_message(grid, Layer::Occupancy, stamp), log_time);
@@ -210,13 +231,13 @@ impl Telemetry {
         let trajectory_key = (live.trail_seq, live.trail.len());
         let trajectory_due = seen.trajectory.is_none()
             || seen.trajectory != Some(trajectory_key)
-                && (t_s - seen.trajectory_t_s >= SLOW_PERIOD_S
+                && (t_s >= seen.trajectory_next_t_s
                     || seen
                         .trajectory
                         .is_some_and(|(seq, _)| seq != live.trail_seq));
         if trajectory_due && c.trajectory.has_sinks() {
             seen.trajectory = Some(trajectory_key);
-            seen.trajectory_t_s = t_s;
+            seen.trajectory_next_t_s = next_multiple(t_s, SLOW_PERIOD_S);
             let line = polyline(&live.trail, 0.02, 2.0, colour([250, 120, 40], 1.0));
             c.trajectory
                 .log_with_time(&lines_update("trajectory", vec![line], stamp), log_time);

@@ -86,6 +86,11 @@ impl Stepper {
         pump(&mut self.sim, &mut self.engine, &mut self.frames, |_| true)
     }
 
+    /// The frames the last step handed to the engine (for recorders and the Foxglove feed).
+    pub fn last_frames(&self) -> &[SensorFrame] {
+        &self.frames
+    }
+
     /// Stops the robot now (the engine keeps its map).
     pub fn stop_robot(&mut self) -> Result<(), MissionError> {
         self.sim.send(&ActuatorCommand::Stop)?;

@@ -19,7 +19,7 @@ pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
 pub mod page_config;
-mod publish;
+pub(crate) mod publish;
 mod reserved;
 mod rooms_worker;
 pub mod run;

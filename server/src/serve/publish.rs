@@ -117,7 +117,7 @@ impl Mission {
     }
 }
 
-fn decision_msg(engine: &engine::Engine, t: f64, decision: &Decision) -> DecisionMsg {
+pub(crate) fn decision_msg(engine: &engine::Engine, t: f64, decision: &Decision) -> DecisionMsg {
     let weights = engine.config().weights;
     let goal = decision.goal.and_then(|i| engine.goals().get(i));
     DecisionMsg {
@@ -151,7 +151,10 @@ fn decision_msg(engine: &engine::Engine, t: f64, decision: &Decision) -> Decisio
 
 /// An engine event as the operator's event line, if it is one (track updates are not: the
 /// objects layer shows them).
-fn event_message(engine: &engine::Engine, event: &EngineEvent) -> Option<(EventKind, String)> {
+pub(crate) fn event_message(
+    engine: &engine::Engine,
+    event: &EngineEvent,
+) -> Option<(EventKind, String)> {
     let visit_label = |visit: usize| {
         engine
             .improvement_visits()
