@@ -341,7 +341,11 @@ async fn foxglove_services_command_the_mission_like_rest() {
         .call("/mission/start", r#"{"seed": 2}"#)
         .await
         .unwrap();
-    assert_eq!(started["state"], "running");
+    assert_eq!(started["state"], "exploring");
+    assert_eq!(
+        started["mission_id"],
+        mission_state(&server).await["mission_id"]
+    );
 
     crate::server::wait_for_sim_time(&server, 1.0, "the mission started through Foxglove").await;
     let paused = client.call("/mission/pause", "").await.unwrap();

@@ -16,12 +16,14 @@ use crate::serve::messages::{EventKind, EventMsg};
 /// Wall time between two full republications (for viewers that subscribed since).
 pub const REFRESH_PERIOD: Duration = Duration::from_secs(2);
 
-/// Feeds `telemetry` until `shutdown` flips or the mission thread's channels close.
+/// Feeds `telemetry` until the server's `shutdown` or the view's own `stop` flips, or the
+/// mission thread's channels close.
 pub fn spawn(
     mut telemetry: Telemetry,
     mut live: watch::Receiver<Arc<Live>>,
     mut events: broadcast::Receiver<Arc<EventMsg>>,
     mut shutdown: watch::Receiver<bool>,
+    mut stop: watch::Receiver<bool>,
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
@@ -62,8 +64,9 @@ pub fn spawn(
                             telemetry.republish(&latest);
                         }
                         _ = shutdown.changed() => break,
+                        _ = stop.changed() => break,
                     }
-                    if *shutdown.borrow() {
+                    if *shutdown.borrow() || *stop.borrow() {
                         break;
                     }
                 }

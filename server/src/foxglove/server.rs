@@ -28,6 +28,7 @@ pub struct FoxgloveOptions {
 pub struct FoxgloveView {
     handle: Option<WebSocketServerHandle>,
     feed: Option<std::thread::JoinHandle<()>>,
+    stop_feed: tokio::sync::watch::Sender<bool>,
     /// Where it listens (the port chosen when `addr` asked for 0).
     pub local_addr: SocketAddr,
     /// The context its channels are on: another sink (an MCAP writer) may be added to it.
@@ -65,24 +66,27 @@ pub async fn start(
         .await
         .map_err(|source| FoxgloveViewError::Server { addr, source })?;
     let local_addr = SocketAddr::new(addr.ip(), handle.port());
+    let (stop_feed, stop_rx) = tokio::sync::watch::channel(false);
     let feed = feed::spawn(
         telemetry,
         state.live.clone(),
         state.events.subscribe(),
         state.shutdown.clone(),
+        stop_rx,
     )?;
     Ok(FoxgloveView {
         handle: Some(handle),
         feed: Some(feed),
+        stop_feed,
         local_addr,
         context,
     })
 }
 
 impl FoxgloveView {
-    /// Closes the Foxglove clients and waits for the feed (which ends with the server's
-    /// shutdown signal).
+    /// Ends the feed, closes the Foxglove clients and waits for both.
     pub async fn stop(mut self) {
+        let _ = self.stop_feed.send(true);
         if let Some(handle) = self.handle.take() {
             handle.stop().wait().await;
         }
