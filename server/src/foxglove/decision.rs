@@ -105,10 +105,11 @@ pub fn candidates_update(decision: &DecisionMsg, timestamp: Timestamp) -> SceneU
 /// Bytes per frontier point: x, y, z as f32, then the region's index as u32.
 pub const FRONTIER_POINT_STRIDE: usize = 16;
 
-pub fn frontiers_cloud(decision: &DecisionMsg, timestamp: Timestamp) -> PointCloud {
-    let count: usize = decision.frontiers.iter().map(Vec::len).sum();
+/// The frontier regions (each its cells' centres, metres, map) as one point cloud.
+pub fn frontiers_cloud(frontiers: &[Vec<[f64; 2]>], timestamp: Timestamp) -> PointCloud {
+    let count: usize = frontiers.iter().map(Vec::len).sum();
     let mut data = Vec::with_capacity(count * FRONTIER_POINT_STRIDE);
-    for (region, cells) in decision.frontiers.iter().enumerate() {
+    for (region, cells) in frontiers.iter().enumerate() {
         let region = u32::try_from(region).unwrap_or(u32::MAX);
         for &[x, y] in cells {
             data.extend_from_slice(&(x as f32).to_le_bytes());
@@ -194,7 +195,7 @@ mod tests {
 
     #[test]
     fn frontier_cells_become_points_with_their_region() {
-        let cloud = frontiers_cloud(&decision(), Timestamp::new(1, 0));
+        let cloud = frontiers_cloud(&decision().frontiers, Timestamp::new(1, 0));
         assert_eq!(cloud.data.len(), 3 * FRONTIER_POINT_STRIDE);
         let third = &cloud.data[2 * FRONTIER_POINT_STRIDE..];
         let x = f32::from_le_bytes([third[0], third[1], third[2], third[3]]);

@@ -136,8 +136,9 @@ mod tests {
     use crate::foxglove::{TimeBase, TOPICS};
     use crate::runner::{MissionSpec, Stepper};
 
-    /// 20 s of a pacom mission without a server: every channel gets its messages at its
-    /// rate, stamped in mission time after the fixed epoch.
+    /// A minute of a pacom mission without a server: every channel gets its messages at its
+    /// rate, stamped in mission time after the fixed epoch. With `--nocapture` it prints the
+    /// bytes each channel logged (docs/foxglove.md, "Rates and sizes").
     #[test]
     fn a_headless_mission_logs_every_channel_at_its_rate() {
         let world = drivers::World::builtin("pacom").unwrap().unwrap();
@@ -154,7 +155,7 @@ mod tests {
         };
         let mut telemetry = Telemetry::new(&context, head, TimeBase::Fixed(clock));
         let mut feed = EngineFeed::new(1);
-        while stepper.sim.time_s() < 20.0 {
+        while stepper.sim.time_s() < 60.0 {
             stepper.step().unwrap();
             let events: Vec<_> = stepper.engine.drain_events().collect();
             let t_s = stepper.sim.time_s();
@@ -170,11 +171,11 @@ mod tests {
         }
         let count = |topic: &str| sink.get(topic).count;
         // 10 Hz of mission time for the pose and frames, 1 Hz for the grids.
-        assert!((195..=202).contains(&count("/tf")), "{}", count("/tf"));
+        assert!((595..=602).contains(&count("/tf")), "{}", count("/tf"));
         assert_eq!(count("/robot/pose"), count("/tf"));
-        assert!((19..=21).contains(&count("/map")), "{}", count("/map"));
+        assert!((59..=61).contains(&count("/map")), "{}", count("/map"));
         assert_eq!(count("/view_map"), count("/map"));
-        assert!(count("/scan") >= 150, "{}", count("/scan"));
+        assert!(count("/scan") >= 500, "{}", count("/scan"));
         for topic in [
             "/trajectory",
             "/events",
@@ -186,9 +187,15 @@ mod tests {
         }
         assert!(TOPICS.iter().all(|(t, _)| !t.is_empty()));
 
+        let mut total = 0;
+        for (topic, r) in sink.topics.lock().unwrap().iter() {
+            total += r.bytes;
+            eprintln!("{topic}: {} messages, {} bytes", r.count, r.bytes);
+        }
+        eprintln!("all channels: {total} bytes in 60 s of mission");
         let tf = sink.get("/tf");
         let t_ns = tf.last_log_time_ns - clock.epoch_ns;
-        assert!((t_ns as f64 * 1e-9 - 20.0).abs() < 0.2, "{t_ns}");
+        assert!((t_ns as f64 * 1e-9 - 60.0).abs() < 0.2, "{t_ns}");
         let frames = FrameTransforms::decode(tf.last.as_slice()).unwrap();
         assert_eq!(frames.transforms.len(), 3);
         let grid = Grid::decode(sink.get("/map").last.as_slice()).unwrap();

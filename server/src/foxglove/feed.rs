@@ -3,8 +3,11 @@
 //! (lagging drops and counts, never waits), on a thread of its own so that building the
 //! grids never takes a worker of the server's runtime from a request or the e-stop.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
+
+use ::foxglove::websocket::{ChannelView, Client, ServerListener};
 
 use tokio::sync::broadcast::error::RecvError;
 use tokio::sync::{broadcast, watch};
@@ -13,8 +16,19 @@ use super::telemetry::Telemetry;
 use crate::serve::live::Live;
 use crate::serve::messages::{EventKind, EventMsg};
 
-/// Wall time between two full republications (for viewers that subscribed since).
-pub const REFRESH_PERIOD: Duration = Duration::from_secs(2);
+/// How often the feed looks whether a client subscribed since (and needs everything again).
+pub const RESEND_POLL: Duration = Duration::from_millis(250);
+
+/// Set when a Foxglove client subscribes to a channel: the protocol keeps no last message,
+/// so the feed logs everything again (the map of a paused or ended mission too).
+#[derive(Debug, Default, Clone)]
+pub struct Resend(pub Arc<AtomicBool>);
+
+impl ServerListener for Resend {
+    fn on_subscribe(&self, _client: Client, _channel: ChannelView) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
 
 /// Feeds `telemetry` until the server's `shutdown` or the view's own `stop` flips, or the
 /// mission thread's channels close.
@@ -24,6 +38,7 @@ pub fn spawn(
     mut events: broadcast::Receiver<Arc<EventMsg>>,
     mut shutdown: watch::Receiver<bool>,
     mut stop: watch::Receiver<bool>,
+    resend: Resend,
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
@@ -32,8 +47,8 @@ pub fn spawn(
         .name("foxglove-feed".into())
         .spawn(move || {
             runtime.block_on(async move {
-                let mut refresh = tokio::time::interval(REFRESH_PERIOD);
-                refresh.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+                let mut poll = tokio::time::interval(RESEND_POLL);
+                poll.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
                 loop {
                     tokio::select! {
                         changed = live.changed() => {
@@ -59,9 +74,11 @@ pub fn spawn(
                             }
                             Err(RecvError::Closed) => break,
                         },
-                        _ = refresh.tick() => {
-                            let latest = live.borrow().clone();
-                            telemetry.republish(&latest);
+                        _ = poll.tick() => {
+                            if resend.0.swap(false, Ordering::Relaxed) {
+                                let latest = live.borrow().clone();
+                                telemetry.republish(&latest);
+                            }
                         }
                         _ = shutdown.changed() => break,
                         _ = stop.changed() => break,

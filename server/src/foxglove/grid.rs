@@ -124,7 +124,7 @@ mod tests {
         // Byte i's cell: row i / row_stride, column (i % row_stride) / cell_stride.
         assert_eq!(layer_values(&grid), occupancy);
         assert_eq!(
-            grid.data[CELL_STRIDE * 1 + 1..CELL_STRIDE * 2],
+            grid.data[CELL_STRIDE + 1..CELL_STRIDE * 2],
             [20, 20, 20, 255]
         );
         let p = grid.pose.and_then(|p| p.position).unwrap();

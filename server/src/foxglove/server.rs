@@ -54,8 +54,10 @@ pub async fn start(
 ) -> Result<FoxgloveView, FoxgloveViewError> {
     let telemetry = Telemetry::new(&context, state.head_in_robot, TimeBase::Wall);
     let addr = options.addr;
+    let resend = feed::Resend::default();
     let handle = WebSocketServer::new()
         .context(&context)
+        .listener(Arc::new(resend.clone()))
         .name("mission-control")
         .bind(addr.ip().to_string(), addr.port())
         .supported_encodings([ENCODING])
@@ -73,6 +75,7 @@ pub async fn start(
         state.events.subscribe(),
         state.shutdown.clone(),
         stop_rx,
+        resend,
     )?;
     Ok(FoxgloveView {
         handle: Some(handle),

@@ -6,8 +6,10 @@
 
 use std::sync::Arc;
 
+use ::foxglove::schemas::scene_entity_deletion::Type as DeletionType;
 use ::foxglove::schemas::{
-    FrameTransforms, Grid, LaserScan, Log, PointCloud, PoseInFrame, SceneUpdate,
+    FrameTransforms, Grid, LaserScan, Log, PointCloud, PoseInFrame, SceneEntityDeletion,
+    SceneUpdate,
 };
 use ::foxglove::{Channel, Context};
 use drivers::Pose2;
@@ -178,6 +180,7 @@ impl Telemetry {
             if self.time_base == TimeBase::Wall {
                 self.clock = Clock::now_at(t_s);
             }
+            self.clear_decision_and_rooms(t_s);
         }
         let stamp = self.clock.stamp(t_s);
         let log_time = self.clock.nanos(t_s);
@@ -262,7 +265,7 @@ impl Telemetry {
                 c.decision
                     .log_with_time(&candidates_update(decision, stamp), log_time);
                 c.frontiers
-                    .log_with_time(&frontiers_cloud(decision, stamp), log_time);
+                    .log_with_time(&frontiers_cloud(&decision.frontiers, stamp), log_time);
             }
         }
         if seen.rooms_seq != Some(live.rooms_seq) && c.rooms.has_sinks() {
@@ -283,6 +286,24 @@ impl Telemetry {
         };
         self.seen = keep;
         self.publish(live);
+    }
+
+    /// A new mission has made no decision and found no rooms yet: the last mission's go.
+    fn clear_decision_and_rooms(&self, t_s: f64) {
+        let stamp = self.clock.stamp(t_s);
+        let log_time = self.clock.nanos(t_s);
+        let clear = SceneUpdate {
+            deletions: vec![SceneEntityDeletion {
+                timestamp: Some(stamp),
+                r#type: DeletionType::All as i32,
+                id: String::new(),
+            }],
+            entities: Vec::new(),
+        };
+        self.channels.decision.log_with_time(&clear, log_time);
+        self.channels.rooms.log_with_time(&clear, log_time);
+        let empty = frontiers_cloud(&[], stamp);
+        self.channels.frontiers.log_with_time(&empty, log_time);
     }
 
     /// Logs one of the mission's events.

@@ -9,6 +9,7 @@ use ::foxglove::{FoxgloveError, Metadata, RawChannel, Sink, SinkId};
 #[derive(Debug, Default, Clone)]
 pub struct Received {
     pub count: usize,
+    pub bytes: usize,
     pub last: Vec<u8>,
     pub last_log_time_ns: u64,
 }
@@ -51,6 +52,7 @@ impl Sink for RecordingSink {
         let mut topics = self.topics.lock().unwrap();
         let r = topics.entry(channel.topic().to_string()).or_default();
         r.count += 1;
+        r.bytes += msg.len();
         r.last = msg.to_vec();
         r.last_log_time_ns = metadata.log_time;
         Ok(())
