@@ -39,11 +39,25 @@ impl Client {
     /// Connects with the SDK's subprotocol and reads the advertisements (every channel of
     /// [`TOPICS`] and the services).
     async fn connect(addr: SocketAddr) -> Client {
+        Self::connect_with(addr, None).await
+    }
+
+    /// With `recv_buffer_bytes`, the socket's receive buffer is that small, so that a client
+    /// that stops reading pushes back on the server at once.
+    async fn connect_with(addr: SocketAddr, recv_buffer_bytes: Option<u32>) -> Client {
         let mut request = format!("ws://{addr}/").into_client_request().unwrap();
         request
             .headers_mut()
             .insert("sec-websocket-protocol", "foxglove.sdk.v1".parse().unwrap());
-        let (ws, response) = tokio_tungstenite::connect_async(request).await.unwrap();
+        let socket = tokio::net::TcpSocket::new_v4().unwrap();
+        if let Some(bytes) = recv_buffer_bytes {
+            socket.set_recv_buffer_size(bytes).unwrap();
+        }
+        let stream = socket.connect(addr).await.unwrap();
+        let (ws, response) =
+            tokio_tungstenite::client_async(request, MaybeTlsStream::Plain(stream))
+                .await
+                .unwrap();
         assert_eq!(
             response.headers()["sec-websocket-protocol"],
             "foxglove.sdk.v1"
@@ -402,4 +416,63 @@ fn serve_runs_foxglove_on_loopback_and_refuses_it_off_loopback() {
     assert_eq!(client.services.len(), 3);
     let _ = child.kill();
     let _ = child.wait();
+}
+
+/// Foxglove clients that subscribe to every channel and never read hold neither the mission
+/// nor the emergency stop: the mission keeps its pace, and an e-stop (over REST, then over
+/// Foxglove from another client) reaches the simulated robot at once.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn foxglove_clients_that_never_read_hold_nothing() {
+    let mut server = Server::start(config(Speed::Factor(20.0)), None).unwrap();
+    let view = server::foxglove::start(
+        &server.state,
+        FoxgloveOptions {
+            addr: loopback_any_port(),
+            moving_commands: false,
+        },
+        ::foxglove::Context::new(),
+    )
+    .await
+    .unwrap();
+    let (s, _, _) = call(&server, "POST", "/api/mission/start", None).await;
+    assert_eq!(s, StatusCode::OK);
+    let all: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();
+    let mut stalled = Vec::new();
+    for _ in 0..8 {
+        let mut client = Client::connect_with(view.local_addr, Some(4096)).await;
+        client.subscribe(&all).await;
+        stalled.push(client);
+    }
+    let t0 = crate::server::sim_time_s(&server).await;
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let t1 = crate::server::sim_time_s(&server).await;
+    // 20x for 3 s is 60 s of mission; a tenth of it is slack for a loaded machine.
+    assert!(t1 - t0 > 6.0, "the mission crawled: {t0} s → {t1} s");
+
+    let (s, status, _) = call(&server, "POST", "/api/mission/estop", None).await;
+    assert_eq!((s, &status["estop"]), (StatusCode::OK, &json!(true)));
+    let deadline = Instant::now() + PATIENCE;
+    let delivered_ms = loop {
+        if let Some(ms) = mission_state(&server).await["estop_delivery_ms"].as_f64() {
+            break ms;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the e-stop never reached the robot"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    assert!(
+        delivered_ms < 500.0,
+        "{delivered_ms} ms from press to robot"
+    );
+    let (s, _, _) = call(&server, "POST", "/api/mission/release", None).await;
+    assert_eq!(s, StatusCode::OK);
+    let mut operator = Client::connect(view.local_addr).await;
+    let estop = operator.call("/mission/estop", "{}").await.unwrap();
+    assert_eq!(estop["estop"], true);
+    assert!(server.state.estop.is_engaged());
+    drop(stalled);
+    view.stop().await;
+    server.stop();
 }
