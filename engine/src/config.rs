@@ -287,7 +287,9 @@ impl Weights {
     }
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// Serialisable so that a mission log (docs/mcap.md) carries the exact configuration to
+/// rebuild the engine from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EngineConfig {
     pub weights: Weights,
     pub occupancy: OccupancyParams,

@@ -13,6 +13,7 @@
 pub mod cli;
 pub mod experiment;
 pub mod export;
+pub mod recording;
 pub mod replay;
 pub mod runner;
 pub mod serve;

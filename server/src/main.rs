@@ -46,6 +46,8 @@ fn main() -> ExitCode {
         Some(Command::GenerateWorld(args)) => cli::generate_world::run(args),
         Some(Command::ReplayLog(args)) => server::replay::run(args),
         Some(Command::Recognise(args)) => server::cli::recognise::run(args),
+        Some(Command::Replay(args)) => cli::mcap::replay(args),
+        Some(Command::McapInfo(args)) => cli::mcap::info(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

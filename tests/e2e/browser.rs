@@ -81,7 +81,15 @@ fn start_server() -> (KillOnDrop, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
         // --idle: no mission at launch, so the page starts from `idle` and Start is the
         // test's own mission; max speed keeps it short.
-        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "max", "--idle"])
+        .args([
+            "serve",
+            "--addr",
+            "127.0.0.1:0",
+            "--speed",
+            "max",
+            "--idle",
+            "--no-record",
+        ])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -11,6 +11,7 @@ mod experiment;
 mod generated_worlds;
 mod golden_results;
 mod localization;
+mod mission_logs;
 mod missions;
 mod robot;
 mod semantic;

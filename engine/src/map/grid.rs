@@ -18,7 +18,7 @@ pub enum Occupancy {
 }
 
 /// Log-odds increments and thresholds.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OccupancyParams {
     pub resolution_m: f64,
     /// Added to a cell where a beam ended (a hit).

@@ -21,7 +21,7 @@ pub enum Traversal {
     Clear,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CostmapParams {
     /// Closer than this (cell centre to occupied cell centre) the footprint could touch the
     /// obstacle: a wall surface lies anywhere in its cell, up to half a cell diagonal away.

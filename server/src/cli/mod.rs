@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod generate_world;
+pub mod mcap;
 pub mod recognise;
 pub mod run;
 pub mod serve;
@@ -43,6 +44,13 @@ pub enum Command {
     /// Replay a CARMEN laser log with drifting odometry through the engine's localisation
     /// and mapping: trajectory error with and without scan matching (JSON on stdout).
     ReplayLog(Box<crate::replay::ReplayArgs>),
+    /// Replay a mission log (MCAP, `run --mcap`, `serve --record`) through the engine and
+    /// check that it makes the same commands, decisions and map (docs/mcap.md); exit 1 at
+    /// the first divergence, 2 for a file that is not a readable mission log.
+    Replay(Box<mcap::ReplayArgs>),
+    /// Say what an MCAP file holds: channels, counts, duration, whether it ended cleanly or
+    /// was cut off and how many chunks read.
+    McapInfo(Box<mcap::McapInfoArgs>),
     /// Run the OpenCV object recogniser on a camera, stream or video file: one JSON line of
     /// detections per frame (docs/object-library.md).
     Recognise(Box<recognise::RecogniseArgs>),

@@ -90,6 +90,10 @@ pub struct RunArgs {
     /// the synthetic camera's images read by the OpenCV recogniser (docs/worlds.md).
     #[arg(long, default_value = "model")]
     pub detector: String,
+    /// Record the mission into this MCAP file (docs/mcap.md): every frame, command and
+    /// decision, the configuration and the world; `mission-control replay` reruns it.
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
     /// Object library folder for `--detector opencv` (docs/object-library.md); default: the
     /// built-in library (the pictures of assets/objects).
     #[arg(long)]
@@ -121,6 +125,7 @@ impl Default for RunArgs {
             png_layers: "default".into(),
             png_view: None,
             detector: "model".into(),
+            mcap: None,
             object_library: None,
         }
     }
@@ -304,7 +309,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let mut map = None;
     let mut snapshot = None;
-    let result = runner::run_with_end(&spec, |sim, engine, rooms| {
+    let at_end = |sim: &drivers::Simulator, engine: &engine::Engine, rooms: &engine::rooms::RoomMap| {
         if args.map_out.is_some() {
             map = Some(SemanticMap::from_engine(
                 &spec.world.name,
@@ -316,9 +321,22 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         if png_request.is_some() {
             snapshot = Some(MapSnapshot::from_engine(engine, rooms));
         }
-    })
-    .context("mission failed")?;
+    };
+    let (result, recording) = match &args.mcap {
+        None => (runner::run_with_end(&spec, at_end), None),
+        Some(path) => match runner::run_with_end_recorded(&spec, path, at_end) {
+            Ok((r, s)) => (Ok(r), Some(s)),
+            Err(e) => (Err(e), None),
+        },
+    };
+    let result = result.context("mission failed")?;
     println!("{}", result.summary_line());
+    if let Some(s) = recording {
+        println!(
+            "mission log {}: {} messages, {} bytes, {} dropped",
+            s.file, s.written, s.bytes, s.dropped
+        );
+    }
     if let Some(path) = &args.out {
         let json = serde_json::to_string_pretty(&result).context("serialising the result")?;
         std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))?;

@@ -53,6 +53,17 @@ pub struct ServeArgs {
     /// naming its driver and wiring. Missions then start only from the page or the API.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["world", "speed"])]
     pub robot: Option<std::path::PathBuf>,
+    /// Record every mission into this directory, one MCAP file each, named by date and
+    /// mission (docs/mcap.md); created if missing.
+    #[arg(long, value_name = "DIR", default_value = "recordings")]
+    pub record: std::path::PathBuf,
+    /// Do not record missions.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Show a recorded mission (an MCAP file of `run --mcap` or `serve --record`) instead of
+    /// simulating one: its frames through the engine at --speed, with pause and resume.
+    #[arg(long, value_name = "FILE.mcap", conflicts_with_all = ["robot", "world"])]
+    pub replay: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeArgs {
@@ -69,6 +80,9 @@ impl Default for ServeArgs {
             seed: 1,
             planner: "tour".into(),
             robot: None,
+            record: "recordings".into(),
+            no_record: false,
+            replay: None,
         }
     }
 }
@@ -122,6 +136,12 @@ pub fn config(
         limits,
         ..ServeConfig::default()
     };
+    config.record_dir = (!args.no_record).then(|| args.record.clone());
+    if let Some(log) = &args.replay {
+        crate::recording::source::read_setup(log)
+            .map_err(|e| UsageError(format!("--replay: {e}")))?;
+        config.replay = Some(log.clone());
+    }
     config.defaults = Defaults {
         world: if World::builtin(&args.world).is_some() {
             args.world.clone()
@@ -163,6 +183,10 @@ fn connect_robot(file: &drivers::RobotFile) -> Result<RealRobot, UsageError> {
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let (addr, config, initial) = config(args)?;
     let robot_file = args.robot.as_deref().map(robot_file).transpose()?;
+    if let Some(dir) = &config.record_dir {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| UsageError(format!("--record {}: {e}", dir.display())))?;
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

@@ -14,7 +14,7 @@ pub mod trajectory_samples;
 use std::time::Instant;
 
 use drivers::{SimConfig, Simulator, World};
-pub use stepper::{engine_for, pump, StepReport, Stepper};
+pub use stepper::{engine_for, pump, pump_recorded, StepReport, Stepper};
 
 use crate::export::SemanticMap;
 use engine::rooms::RoomMap;
@@ -69,6 +69,8 @@ pub enum MissionError {
     MaxSimTime(f64),
     #[error("internal error: the semantic map was not exported")]
     NoMap,
+    #[error("mission log: {0}")]
+    Recording(#[from] crate::recording::RecordingError),
 }
 
 /// Coverage is sampled at every decision and at least this often.
@@ -100,7 +102,24 @@ pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, |_, _| {}, at_end)
+    run_full(spec, None, |_, _| {}, at_end).map(|(result, _)| result)
+}
+
+/// [`run_with_end`], recorded into the MCAP file `mcap` (docs/mcap.md): the result, and
+/// what the recording wrote (its drops among them).
+pub fn run_with_end_recorded(
+    spec: &MissionSpec,
+    mcap: &std::path::Path,
+    at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
+) -> Result<(MissionResult, crate::recording::RecordingStatus), MissionError> {
+    let (result, status) = run_full(spec, Some(mcap), |_, _| {}, at_end)?;
+    // `run_full` finishes a recorder it was given, or fails.
+    status
+        .map(|s| (result, s))
+        .ok_or(MissionError::Recording(crate::recording::RecordingError::Writer(
+            mcap.display().to_string(),
+            "no recording".into(),
+        )))
 }
 
 /// Runs a whole mission, calling `observe` after every simulator step with the simulator and
@@ -109,19 +128,23 @@ pub fn run_observed(
     spec: &MissionSpec,
     observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, observe, |_, _, _| {})
+    run_full(spec, None, observe, |_, _, _| {}).map(|(result, _)| result)
 }
 
 fn run_full(
     spec: &MissionSpec,
+    mcap: Option<&std::path::Path>,
     mut observe: impl FnMut(&Simulator, &Engine),
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
-) -> Result<MissionResult, MissionError> {
+) -> Result<(MissionResult, Option<crate::recording::RecordingStatus>), MissionError> {
     if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
         return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
     }
     let wall_start = Instant::now();
     let mut stepper = Stepper::new(spec)?;
+    if let Some(path) = mcap {
+        stepper.recorder = Some(crate::recording::start_run(path, spec, &stepper)?);
+    }
     let resolution_m = stepper.engine.grid().params().resolution_m;
     let truth = spec.world.truth_grid(resolution_m);
     let reachable = reachable::reachable_floor(
@@ -291,7 +314,11 @@ fn run_full(
         rooms: rooms_report,
         localization,
     };
-    Ok(result)
+    let recording = match stepper.recorder.take() {
+        Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),
+        None => None,
+    };
+    Ok((result, recording))
 }
 
 fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {

@@ -7,6 +7,7 @@ use std::time::Instant;
 use drivers::{ActuatorCommand, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator};
 
 use super::{MissionError, MissionSpec};
+use crate::recording::Recorder;
 use engine::{seed, Engine, EngineConfig, EngineEvent};
 
 #[derive(Debug)]
@@ -14,6 +15,8 @@ pub struct Stepper {
     pub sim: Simulator,
     pub engine: Engine,
     frames: Vec<SensorFrame>,
+    /// The mission log (`run --mcap`), when the mission is recorded.
+    pub recorder: Option<Recorder>,
 }
 
 /// What one step did.
@@ -39,7 +42,19 @@ pub fn pump(
     driver: &mut dyn RobotDriver,
     engine: &mut Engine,
     frames: &mut Vec<SensorFrame>,
+    keep: impl FnMut(&mut SensorFrame) -> bool,
+) -> Result<StepReport, MissionError> {
+    pump_recorded(driver, engine, frames, keep, None)
+}
+
+/// [`pump`], with each frame the engine gets, its commands and its decisions in the
+/// mission log when there is one (a `try_send` each: recording never blocks the mission).
+pub fn pump_recorded(
+    driver: &mut dyn RobotDriver,
+    engine: &mut Engine,
+    frames: &mut Vec<SensorFrame>,
     mut keep: impl FnMut(&mut SensorFrame) -> bool,
+    mut recorder: Option<&mut Recorder>,
 ) -> Result<StepReport, MissionError> {
     frames.clear();
     driver.poll(frames)?;
@@ -48,15 +63,25 @@ pub fn pump(
         if !keep(frame) {
             continue;
         }
+        let seq = recorder.as_deref_mut().map(|r| r.frame(frame));
         let pending = engine.pending_event_count();
         let t0 = Instant::now();
         let commands = engine.handle(frame);
-        let decided = engine
-            .pending_events()
-            .skip(pending)
-            .any(|e| matches!(e, EngineEvent::Decided(_)));
+        let elapsed = t0.elapsed();
+        let mut decided = false;
+        for event in engine.pending_events().skip(pending) {
+            if let EngineEvent::Decided(d) = event {
+                decided = true;
+                if let (Some(r), Some(seq)) = (recorder.as_deref_mut(), seq) {
+                    r.decision(seq, d);
+                }
+            }
+        }
         if decided {
-            report.decision_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
+            report.decision_ms = Some(elapsed.as_secs_f64() * 1e3);
+        }
+        if let (Some(r), Some(seq)) = (recorder.as_deref_mut(), seq) {
+            r.commands(seq, frame.stamp_s(), &commands);
         }
         for command in &commands {
             driver.send(command)?;
@@ -78,12 +103,19 @@ impl Stepper {
             sim,
             engine,
             frames: Vec::new(),
+            recorder: None,
         })
     }
 
     pub fn step(&mut self) -> Result<StepReport, MissionError> {
         self.sim.step();
-        pump(&mut self.sim, &mut self.engine, &mut self.frames, |_| true)
+        pump_recorded(
+            &mut self.sim,
+            &mut self.engine,
+            &mut self.frames,
+            |_| true,
+            self.recorder.as_mut(),
+        )
     }
 
     /// Stops the robot now (the engine keeps its map).

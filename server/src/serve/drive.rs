@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use drivers::{ActuatorCommand, DriverError, Pose2, RobotDriver, SensorFrame, Simulator};
 
-use crate::runner::{pump, MissionError, StepReport};
+use crate::runner::{pump_recorded, MissionError, StepReport};
 use engine::Engine;
 
 /// The simulator and what only a simulator has.
@@ -123,9 +123,16 @@ impl RealDrive {
         &mut self,
         engine: &mut Engine,
         frames: &mut Vec<SensorFrame>,
+        recorder: Option<&mut crate::recording::Recorder>,
     ) -> Result<StepReport, MissionError> {
         let clock = &mut self.clock;
-        pump(self.driver.as_mut(), engine, frames, |f| clock.admit(f))
+        pump_recorded(
+            self.driver.as_mut(),
+            engine,
+            frames,
+            |f| clock.admit(f),
+            recorder,
+        )
     }
 
     /// While held or idle: what arrives is dropped, so that queues stay short.
@@ -149,11 +156,20 @@ impl RealDrive {
     }
 }
 
+/// A mission log played back (`serve --replay`), paced like the simulator.
+#[derive(Debug)]
+pub(super) struct ReplayDrive {
+    pub source: crate::recording::source::LogSource,
+    pub target_s: f64,
+    pub last_advance: Instant,
+}
+
 #[derive(Debug)]
 pub(super) enum Drive {
     /// Boxed: a simulator is large, a driver handle small.
     Sim(Box<SimDrive>),
     Real(RealDrive),
+    Replay(Box<ReplayDrive>),
 }
 
 impl Drive {
@@ -161,6 +177,7 @@ impl Drive {
         match self {
             Self::Sim(s) => s.sim.time_s(),
             Self::Real(r) => r.time_s(),
+            Self::Replay(p) => p.source.time_s(),
         }
     }
 
@@ -168,6 +185,7 @@ impl Drive {
         match self {
             Self::Sim(s) => s.sim.pan_rad(),
             Self::Real(r) => r.pan_rad(),
+            Self::Replay(p) => p.source.pan_rad(),
         }
     }
 
@@ -175,6 +193,7 @@ impl Drive {
         match self {
             Self::Sim(s) => s.sim.distance_travelled_m(),
             Self::Real(r) => r.distance_m(),
+            Self::Replay(p) => p.source.distance_m(),
         }
     }
 
@@ -182,14 +201,14 @@ impl Drive {
     pub fn collisions(&self) -> u64 {
         match self {
             Self::Sim(s) => s.sim.collisions(),
-            Self::Real(_) => 0,
+            Self::Real(_) | Self::Replay(_) => 0,
         }
     }
 
     pub fn truth(&self) -> Option<&drivers::TruthGrid> {
         match self {
             Self::Sim(s) => Some(&s.truth),
-            Self::Real(_) => None,
+            Self::Real(_) | Self::Replay(_) => None,
         }
     }
 
@@ -197,6 +216,7 @@ impl Drive {
         match self {
             Self::Sim(s) => &mut s.sim,
             Self::Real(r) => r.driver.as_mut(),
+            Self::Replay(p) => &mut p.source,
         }
     }
 
@@ -207,9 +227,16 @@ impl Drive {
     /// From now on at a new speed, without catching up on the old one. Holds are left as
     /// they are (a real robot's clock has no pace to restart).
     pub fn restart_pacing(&mut self) {
-        if let Self::Sim(s) = self {
-            s.target_s = s.sim.time_s();
-            s.last_advance = Instant::now();
+        match self {
+            Self::Sim(s) => {
+                s.target_s = s.sim.time_s();
+                s.last_advance = Instant::now();
+            }
+            Self::Replay(p) => {
+                p.target_s = p.source.time_s();
+                p.last_advance = Instant::now();
+            }
+            Self::Real(_) => {}
         }
     }
 
@@ -217,8 +244,8 @@ impl Drive {
     /// keeps running and mission time leaves the hold out.
     pub fn set_held(&mut self, held: bool) {
         match self {
-            Self::Sim(_) if !held => self.restart_pacing(),
-            Self::Sim(_) => {}
+            Self::Sim(_) | Self::Replay(_) if !held => self.restart_pacing(),
+            Self::Sim(_) | Self::Replay(_) => {}
             Self::Real(r) => r.set_held(held),
         }
     }

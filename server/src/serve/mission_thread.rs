@@ -104,6 +104,10 @@ pub struct MissionThread {
     /// the mission; this is the thread's part: acting once per press, repeating the stop.
     last_estop_stop: Option<Instant>,
     rooms: RoomsWorker,
+    /// Where each mission's log goes (`serve --record DIR`); `None`: not recorded.
+    record_dir: Option<std::path::PathBuf>,
+    /// `serve --replay FILE`: every mission plays this log back instead of simulating.
+    replay: Option<std::path::PathBuf>,
 }
 
 impl MissionThread {
@@ -141,7 +145,19 @@ impl MissionThread {
             estop_latch,
             last_estop_stop: None,
             rooms: RoomsWorker::spawn()?,
+            record_dir: None,
+            replay: None,
         })
+    }
+
+    /// Records every mission from now on into `dir` (docs/mcap.md).
+    pub fn record_into(&mut self, dir: Option<std::path::PathBuf>) {
+        self.record_dir = dir;
+    }
+
+    /// Plays `log` back in every mission from now on, instead of the simulator.
+    pub fn replay_from(&mut self, log: Option<std::path::PathBuf>) {
+        self.replay = log;
     }
 
     /// Runs until `Shutdown` or until every sender is gone; stops the robot on the way out.
@@ -184,6 +200,11 @@ impl MissionThread {
             if let Some(event) = event {
                 let _ = self.events.send(Arc::new(event));
             }
+            if let Some(m) = &mut self.mission {
+                if !m.hold.is_active() {
+                    m.close_recording("mission over");
+                }
+            }
             // Stepping ends early when the latch is engaged: stop before anything else.
             self.check_estop();
             if last_publish.elapsed() >= PUBLISH_PERIOD {
@@ -205,6 +226,7 @@ impl MissionThread {
         self.stop_robot();
         if let Some(m) = &mut self.mission {
             m.hold.shut_down(&mut m.drive);
+            m.close_recording("server shut down");
         }
         self.publish(true);
     }

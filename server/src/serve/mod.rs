@@ -20,6 +20,7 @@ pub mod mission_thread;
 pub mod openapi;
 pub mod page_config;
 mod publish;
+pub mod recordings;
 mod reserved;
 mod rooms_worker;
 pub mod run;
@@ -66,6 +67,8 @@ pub const ROUTES: &[&str] = &[
     "/api/map.yaml",
     "/api/map.png",
     "/api/openapi.json",
+    "/api/recordings",
+    "/api/recordings/{name}",
     "/ws",
 ];
 
@@ -84,6 +87,10 @@ pub struct ServeConfig {
     /// Messages queued per stream client before it counts as behind.
     pub client_queue: usize,
     pub defaults: Defaults,
+    /// `serve --record DIR`: one mission log per mission there (docs/mcap.md).
+    pub record_dir: Option<std::path::PathBuf>,
+    /// `serve --replay FILE`: missions play this log back (docs/mcap.md).
+    pub replay: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeConfig {
@@ -99,6 +106,8 @@ impl Default for ServeConfig {
                 speed: Speed::Factor(1.0),
                 planner: engine::EngineConfig::default().planner,
             },
+            record_dir: None,
+            replay: None,
         }
     }
 }
@@ -181,7 +190,7 @@ impl Server {
                 .as_ref()
                 .map_or(&drivers::SimConfig::default().robot, |r| r.driver.spec()),
         );
-        let thread = MissionThread::new(
+        let mut thread = MissionThread::new(
             controls_rx,
             live_tx,
             events.clone(),
@@ -189,6 +198,8 @@ impl Server {
             robot,
             estop.clone(),
         )?;
+        thread.record_into(config.record_dir.clone());
+        thread.replay_from(config.replay.clone());
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -285,6 +296,8 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/map.yaml", get(map_reads::map_yaml))
         .route("/api/map.png", get(snapshot::map_png))
         .route("/api/openapi.json", get(api::openapi))
+        .route("/api/recordings", get(recordings::list))
+        .route("/api/recordings/{name}", get(recordings::download))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
         .route("/ws", get(api::ws))
         .route("/", get(web::index))

@@ -37,6 +37,10 @@ pub(super) struct Mission {
     /// The segmentation of the map as it was when the mission ended has been asked for.
     pub(super) final_rooms_submitted: bool,
     pub(super) last_series_s: f64,
+    /// The mission's log (`serve --record`), until the mission ends.
+    pub(super) recorder: Option<crate::recording::Recorder>,
+    /// The log's last status, kept after it closed.
+    pub(super) recording: Option<crate::recording::RecordingStatus>,
 }
 
 impl Mission {
@@ -62,6 +66,8 @@ impl Mission {
             last_rooms: None,
             final_rooms_submitted: false,
             last_series_s: f64::NEG_INFINITY,
+            recorder: None,
+            recording: None,
         }
     }
 
@@ -74,19 +80,12 @@ impl Mission {
     pub(super) fn advance(&mut self, estop: &drivers::EstopLatch) -> Option<EventMsg> {
         let result = match &mut self.drive {
             Drive::Sim(s) => {
-                let now = Instant::now();
-                let elapsed_s = now
-                    .duration_since(s.last_advance)
-                    .as_secs_f64()
-                    .min(MAX_CATCH_UP_S);
-                s.last_advance = now;
-                let sim_now = s.sim.time_s();
-                s.target_s = match self.speed {
-                    Speed::Factor(f) => {
-                        s.target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s
-                    }
-                    Speed::Max => f64::INFINITY,
-                };
+                pace(
+                    &mut s.target_s,
+                    &mut s.last_advance,
+                    s.sim.time_s(),
+                    self.speed,
+                );
                 let started = Instant::now();
                 let mut result = Ok(());
                 // The latch is read before every step: a press waits for one step at most.
@@ -96,10 +95,13 @@ impl Mission {
                     && !estop.is_engaged()
                 {
                     s.sim.step();
-                    let step =
-                        crate::runner::pump(&mut s.sim, &mut self.engine, &mut self.frames, |_| {
-                            true
-                        });
+                    let step = crate::runner::pump_recorded(
+                        &mut s.sim,
+                        &mut self.engine,
+                        &mut self.frames,
+                        |_| true,
+                        self.recorder.as_mut(),
+                    );
                     if let Err(e) = step {
                         result = Err(e);
                         break;
@@ -107,7 +109,40 @@ impl Mission {
                 }
                 result
             }
-            Drive::Real(r) => r.step(&mut self.engine, &mut self.frames).map(|_| ()),
+            Drive::Real(r) => r
+                .step(&mut self.engine, &mut self.frames, self.recorder.as_mut())
+                .map(|_| ()),
+            Drive::Replay(p) => {
+                pace(
+                    &mut p.target_s,
+                    &mut p.last_advance,
+                    p.source.time_s(),
+                    self.speed,
+                );
+                let started = Instant::now();
+                let mut result = Ok(());
+                while p.source.time_s() < p.target_s
+                    && started.elapsed() < STEP_BUDGET
+                    && self.engine.outcome().is_none()
+                    && !estop.is_engaged()
+                    && !p.source.finished()
+                {
+                    p.source.step();
+                    let step =
+                        crate::runner::pump(&mut p.source, &mut self.engine, &mut self.frames, |_| {
+                            true
+                        });
+                    if let Err(e) = step {
+                        result = Err(e);
+                        break;
+                    }
+                }
+                if p.source.finished() && self.engine.outcome().is_none() {
+                    let t = p.source.time_s();
+                    return Some(self.fail(format!("the recording ends at t = {t:.1} s")));
+                }
+                result
+            }
         };
         if let Err(e) = result {
             return Some(self.fail(format!("mission failed: {e}")));
@@ -128,6 +163,23 @@ impl Mission {
             }
         }
         None
+    }
+
+    /// Closes the mission's log with the engine's final figures (once the mission is over,
+    /// or the server shuts down).
+    pub(super) fn close_recording(&mut self, why: &str) {
+        let Some(recorder) = self.recorder.take() else {
+            return;
+        };
+        let mut end = crate::recording::digest::engine_figures(&self.engine);
+        end.insert("closed".into(), why.into());
+        match recorder.finish(end, Vec::new()) {
+            Ok(status) => {
+                tracing::info!(file = %status.file, dropped = status.dropped, "mission log closed");
+                self.recording = Some(status);
+            }
+            Err(e) => tracing::warn!("mission log: {e}"),
+        }
     }
 
     fn fail(&mut self, message: String) -> EventMsg {
@@ -162,6 +214,11 @@ impl Mission {
             sample: None,
             error: self.hold.error().map(str::to_owned),
             fault: self.hold.fault().map(str::to_owned),
+            recording: self
+                .recorder
+                .as_ref()
+                .map(crate::recording::Recorder::status)
+                .or_else(|| self.recording.clone()),
             ..MissionStatus::default()
         }
     }
@@ -175,4 +232,19 @@ pub(super) fn known_coverage(engine: &Engine) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Moves `target_s` (the mission time to reach) on by the wall time since `last_advance`
+/// at `speed`, catching up at most [`MAX_CATCH_UP_S`] of wall time.
+fn pace(target_s: &mut f64, last_advance: &mut Instant, now_s: f64, speed: Speed) {
+    let now = Instant::now();
+    let elapsed_s = now
+        .duration_since(*last_advance)
+        .as_secs_f64()
+        .min(MAX_CATCH_UP_S);
+    *last_advance = now;
+    *target_s = match speed {
+        Speed::Factor(f) => target_s.max(now_s - f * MAX_CATCH_UP_S) + f * elapsed_s,
+        Speed::Max => f64::INFINITY,
+    };
 }

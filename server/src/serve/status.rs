@@ -76,6 +76,7 @@ impl Default for MissionStatus {
             estop: false,
             estop_delivery_ms: None,
             robot: RobotStatus::default(),
+            recording: None,
         }
     }
 }
@@ -103,6 +104,9 @@ pub struct MissionStatus {
     /// `null` before the first press, or while it has not reached it yet.
     pub estop_delivery_ms: Option<f64>,
     pub robot: RobotStatus,
+    /// The mission's log (`serve --record`): file, messages written, dropped (queue full).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recording: Option<crate::recording::RecordingStatus>,
 }
 
 /// The robot the server drives and how its links stand.

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use super::super::drive::{Drive, RealDrive, SimDrive};
+use super::super::drive::{Drive, RealDrive, ReplayDrive, SimDrive};
 use super::super::error::ApiError;
 use super::super::hold::HoldError;
 use super::super::live::Live;
@@ -124,6 +124,7 @@ impl MissionThread {
             ));
         }
         let (label, engine, drive) = match &self.robot {
+            None if self.replay.is_some() => self.start_replay()?,
             None => {
                 let stepper =
                     Stepper::new(&setup.spec).map_err(|e| ApiError::bad_request(e.to_string()))?;
@@ -145,13 +146,22 @@ impl MissionThread {
             }
         };
         self.missions_started += 1;
-        self.mission = Some(Mission::new(
-            setup,
-            label.clone(),
-            engine,
-            drive,
-            self.missions_started,
-        ));
+        // The previous mission's log, if still open, ends before the next one starts.
+        if let Some(m) = &mut self.mission {
+            m.close_recording("next mission started");
+        }
+        // A replay is not recorded again.
+        let record_dir = self.record_dir.as_deref().filter(|_| !matches!(drive, Drive::Replay(_)));
+        let recorder = record_dir.and_then(|dir| {
+            let world = matches!(drive, Drive::Sim(_)).then_some(&setup.spec.world);
+            let robot = drive_spec(&drive);
+            crate::recording::start_served(dir, self.missions_started, &label, &setup.spec, &engine, &robot, world)
+                .map_err(|e| tracing::warn!("mission {} is not recorded: {e}", self.missions_started))
+                .ok()
+        });
+        let mut mission = Mission::new(setup, label.clone(), engine, drive, self.missions_started);
+        mission.recorder = recorder;
+        self.mission = Some(mission);
         // A new mission: every client starts over from a snapshot.
         self.publication = Live::default();
         self.event(
@@ -160,6 +170,30 @@ impl MissionThread {
         );
         self.publish(true);
         Ok(self.status())
+    }
+
+    /// The mission of `serve --replay FILE`: the engine the log was recorded with, fed its
+    /// frames at the mission's speed.
+    fn start_replay(&self) -> Result<(String, engine::Engine, Drive), ApiError> {
+        let path = self
+            .replay
+            .as_deref()
+            .ok_or_else(|| ApiError::internal("no log to replay"))?;
+        let setup = crate::recording::source::read_setup(path)
+            .map_err(|e| ApiError::bad_request(e.to_string()))?;
+        let engine = engine::Engine::new(setup.config, setup.robot.clone())
+            .map_err(|e| ApiError::bad_request(format!("{}: {e}", path.display())))?;
+        let source = crate::recording::source::LogSource::open(path, setup.robot)
+            .map_err(|e| ApiError::internal(e.to_string()))?;
+        let name = path
+            .file_name()
+            .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let drive = Drive::Replay(Box::new(ReplayDrive {
+            source,
+            target_s: 0.0,
+            last_advance: Instant::now(),
+        }));
+        Ok((format!("replay of {name}"), engine, drive))
     }
 
     /// Takes the real robot's driver for a new mission; only when every link is up.
@@ -221,4 +255,13 @@ pub(super) fn patch(
         m.drive.restart_pacing();
     }
     Ok(())
+}
+
+/// The robot a drive drives, as the engine was built for it.
+fn drive_spec(drive: &Drive) -> drivers::RobotSpec {
+    match drive {
+        Drive::Sim(s) => drivers::RobotDriver::spec(&s.sim).clone(),
+        Drive::Real(r) => r.driver.spec().clone(),
+        Drive::Replay(p) => drivers::RobotDriver::spec(&p.source).clone(),
+    }
 }

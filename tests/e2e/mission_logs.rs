@@ -1,0 +1,330 @@
+//! Mission logs (docs/mcap.md): a pacom mission recorded with `run --mcap` reads back with
+//! the mcap crate's own reader and replays identically; a killed server leaves a readable
+//! file; a truncated, corrupt or foreign file is a clear error with status 2; a tampered
+//! command is found by `replay`, which names its frame.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::cli::{mission_control, stderr_of};
+use crate::support::temp_dir;
+
+/// The pacom mission's log, recorded once for the tests of this module.
+fn pacom_log() -> &'static (PathBuf, serde_json::Value) {
+    static LOG: std::sync::OnceLock<(PathBuf, serde_json::Value)> = std::sync::OnceLock::new();
+    LOG.get_or_init(|| {
+        let dir = temp_dir("mcap-pacom");
+        let mcap = dir.join("pacom.mcap");
+        let out = dir.join("result.json");
+        let o = mission_control(&[
+            "run",
+            "--world",
+            "pacom",
+            "--seed",
+            "1",
+            "--mcap",
+            mcap.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr_of(&o));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(stdout.contains("mission log"), "{stdout}");
+        assert!(stdout.contains(" 0 dropped"), "{stdout}");
+        let result = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        (mcap, result)
+    })
+}
+
+const FRAME_TOPICS: [&str; 4] = [
+    "/frames/odometry",
+    "/frames/laser",
+    "/frames/camera",
+    "/frames/detections",
+];
+
+#[test]
+fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
+    let (path, result) = pacom_log();
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let mut schemas = BTreeMap::new();
+    for c in summary.channels.values() {
+        let s = c.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(s.encoding, "jsonschema", "{}", c.topic);
+        assert_eq!(c.message_encoding, "json", "{}", c.topic);
+        let schema: serde_json::Value = serde_json::from_slice(&s.data).unwrap();
+        assert_eq!(schema["title"], s.name, "{}", c.topic);
+        schemas.insert(c.topic.clone(), s.name.clone());
+    }
+    for topic in FRAME_TOPICS
+        .iter()
+        .chain(&["/engine/commands", "/engine/decisions"])
+    {
+        assert!(schemas.contains_key(*topic), "{topic} missing: {schemas:?}");
+    }
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut seqs = Vec::new();
+    let mut last_laser_ns = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        *counts.entry(m.channel.topic.clone()).or_default() += 1;
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        if FRAME_TOPICS.contains(&m.channel.topic.as_str()) {
+            seqs.push(v["seq"].as_u64().unwrap());
+            // log time is the frame's stamp, mission time in ns.
+            let stamp_ns = (v["stamp_s"].as_f64().unwrap() * 1e9).round() as u64;
+            assert_eq!(m.log_time, stamp_ns);
+        }
+        if m.channel.topic == "/frames/laser" {
+            assert!(m.log_time >= last_laser_ns);
+            last_laser_ns = m.log_time;
+            assert!(v["ranges_m"].as_array().unwrap().len() > 100);
+        }
+    }
+    // Every frame the engine received, numbered without a gap.
+    assert_eq!(seqs, (0..seqs.len() as u64).collect::<Vec<_>>());
+    // Counts against the mission's own figures.
+    assert_eq!(counts["/engine/decisions"], result["decisions"].as_u64().unwrap());
+    let sim_time_s = result["sim_time_s"].as_f64().unwrap();
+    let scans = counts["/frames/laser"] as f64;
+    // The simulated laser runs at 10 Hz (SimConfig); odometry at least as often.
+    assert!((scans - sim_time_s * 10.0).abs() <= 2.0, "{scans} scans in {sim_time_s} s");
+    assert!(counts["/frames/odometry"] as f64 >= scans);
+    assert!(counts["/frames/camera"] > 0 && counts["/frames/detections"] > 0);
+    assert!(counts["/engine/commands"] > 0);
+    // The summary's statistics agree with the stream.
+    let stats = summary.stats.expect("statistics");
+    assert_eq!(stats.message_count, counts.values().sum::<u64>());
+    // Attachments: the configuration, the robot, the world, the result JSON.
+    let names: Vec<String> = summary.attachment_indexes.iter().map(|a| a.name.clone()).collect();
+    for name in ["engine_config.json", "robot_spec.json", "world.json", "result.json"] {
+        assert!(names.iter().any(|n| n == name), "{name} missing: {names:?}");
+    }
+    let end = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "mission_end")
+        .expect("mission_end metadata");
+    let end = mcap::read::metadata(&bytes, end).unwrap();
+    assert_eq!(end.metadata["dropped"], "0");
+    assert_eq!(end.metadata["frames"], seqs.len().to_string());
+    assert_eq!(end.metadata["engine.decisions"], result["decisions"].to_string());
+}
+
+#[test]
+fn replay_reproduces_the_pacom_mission() {
+    let (path, result) = pacom_log();
+    let o = mission_control(&["replay", path.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr_of(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report["divergence"].is_null(), "{report}");
+    assert!(report["frames"].as_u64().unwrap() > 1000);
+    assert_eq!(report["decisions"], result["decisions"]);
+    assert!(report["figures_compared"].as_u64().unwrap() >= 9, "{report}");
+    // The recorded result JSON is the run's own, timings aside.
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let index = summary
+        .attachment_indexes
+        .iter()
+        .find(|a| a.name == "result.json")
+        .unwrap();
+    let attached = mcap::read::attachment(&bytes, index).unwrap();
+    let mut attached: serde_json::Value = serde_json::from_slice(&attached.data).unwrap();
+    let mut result = result.clone();
+    for v in [&mut attached, &mut result] {
+        v["wall_time_s"] = serde_json::Value::Null;
+        v["decision_ms"] = serde_json::Value::Null;
+    }
+    assert_eq!(attached, result);
+    // mcap-info agrees.
+    let o = mission_control(&["mcap-info", path.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["complete"], true);
+    assert_eq!(info["frames"], report["frames"]);
+    assert_eq!(info["dropped"], 0);
+    assert!((info["duration_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap()).abs() < 0.2);
+}
+
+/// Rewrites `from` into `to` with every message passed through `edit` (topic, JSON).
+fn rewrite(from: &Path, to: &Path, mut edit: impl FnMut(&str, &mut serde_json::Value)) {
+    let bytes = std::fs::read(from).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(to).unwrap())).unwrap();
+    for index in &summary.metadata_indexes {
+        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+    }
+    for index in &summary.attachment_indexes {
+        w.attach(&mcap::read::attachment(&bytes, index).unwrap()).unwrap();
+    }
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let mut m = m.unwrap();
+        let mut v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        edit(&m.channel.topic, &mut v);
+        m.data = serde_json::to_vec(&v).unwrap().into();
+        w.write(&m).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn replay_finds_a_changed_command_and_names_its_frame() {
+    let (path, _) = pacom_log();
+    let dir = temp_dir("mcap-tamper");
+    let tampered = dir.join("tampered.mcap");
+    let mut n = 0;
+    let mut changed_seq = None;
+    rewrite(path, &tampered, |topic, v| {
+        if topic == "/engine/commands" {
+            n += 1;
+            if n == 200 {
+                changed_seq = v["seq"].as_u64();
+                v["commands"] = serde_json::json!([{"type": "velocity", "linear_m_s": 0.123, "angular_rad_s": 0.0}]);
+            }
+        }
+    });
+    let seq = changed_seq.expect("200 command messages");
+    let o = mission_control(&["replay", tampered.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr_of(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains(&format!("diverges at frame {seq} ")), "{stdout}");
+    assert!(stdout.contains("0.123"), "{stdout}");
+    assert!(stderr_of(&o).contains("tampered.mcap"));
+}
+
+/// Exit status 2, one line naming the file, no panic.
+fn assert_bad_file(args: &[&str], file: &Path, needle: &str) {
+    let o = mission_control(args);
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{err}");
+    assert!(err.contains(&file.display().to_string()), "{err}");
+    assert!(err.contains(needle), "{args:?}: {err:?} should say {needle:?}");
+}
+
+#[test]
+fn truncated_corrupt_and_foreign_files_are_clear_errors() {
+    let (path, _) = pacom_log();
+    let dir = temp_dir("mcap-bad");
+    let good = std::fs::read(path).unwrap();
+    let p = |name: &str| dir.join(name);
+
+    let truncated = p("truncated.mcap");
+    std::fs::write(&truncated, &good[..good.len() / 2]).unwrap();
+    assert_bad_file(&["replay", truncated.to_str().unwrap()], &truncated, "cut off");
+    // mcap-info reads what it holds; replay --partial replays it.
+    let o = mission_control(&["mcap-info", truncated.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["complete"], false);
+    assert!(info["chunks"].as_u64().unwrap() > 1 && info["frames"].as_u64().unwrap() > 100, "{info}");
+    let o = mission_control(&["replay", "--partial", truncated.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr_of(&o));
+
+    let corrupt = p("corrupt.mcap");
+    let mut bytes = good.clone();
+    let mid = bytes.len() / 3;
+    for b in &mut bytes[mid..mid + 64] {
+        *b ^= 0x5a;
+    }
+    std::fs::write(&corrupt, &bytes).unwrap();
+    assert_bad_file(&["replay", corrupt.to_str().unwrap()], &corrupt, "");
+
+    let random = p("random.mcap");
+    let noise: Vec<u8> = (0..100_000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    std::fs::write(&random, &noise).unwrap();
+    assert_bad_file(&["replay", random.to_str().unwrap()], &random, "not a readable MCAP file");
+    assert_bad_file(&["mcap-info", random.to_str().unwrap()], &random, "not a readable MCAP file");
+
+    let empty = p("empty.mcap");
+    std::fs::write(&empty, b"").unwrap();
+    assert_bad_file(&["replay", empty.to_str().unwrap()], &empty, "not a readable MCAP file");
+    let missing = p("missing.mcap");
+    assert_bad_file(&["replay", missing.to_str().unwrap()], &missing, "");
+
+    // A well-formed MCAP file of somebody else's.
+    let foreign = p("foreign.mcap");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&foreign).unwrap())).unwrap();
+    let schema = w.add_schema("std_msgs/String", "ros1msg", b"string data").unwrap();
+    let channel = w.add_channel(schema, "/chatter", "ros1", &BTreeMap::new()).unwrap();
+    w.write_to_known_channel(
+        &mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: 1, publish_time: 1 },
+        b"\x05\x00\x00\x00hello",
+    )
+    .unwrap();
+    w.finish().unwrap();
+    drop(w);
+    assert_bad_file(&["replay", foreign.to_str().unwrap()], &foreign, "not a mission log");
+    let o = mission_control(&["mcap-info", foreign.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("/chatter"));
+
+    // One of ours whose engine configuration is not one.
+    let bad_config = p("bad-config.mcap");
+    {
+        let bytes = std::fs::read(path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&bad_config).unwrap())).unwrap();
+        for index in &summary.metadata_indexes {
+            w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+        }
+        for index in &summary.attachment_indexes {
+            let mut a = mcap::read::attachment(&bytes, index).unwrap();
+            if a.name == "engine_config.json" {
+                a.data = br#"{"candidates": "many"}"#.to_vec().into();
+            }
+            w.attach(&a).unwrap();
+        }
+        for m in mcap::MessageStream::new(&bytes).unwrap().take(50) {
+            w.write(&m.unwrap()).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    assert_bad_file(&["replay", bad_config.to_str().unwrap()], &bad_config, "engine_config.json");
+}
+
+#[test]
+fn a_server_killed_mid_mission_leaves_a_readable_log() {
+    use std::io::{BufRead, BufReader};
+    let dir = temp_dir("mcap-kill");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "max", "--record", dir.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the server");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    assert!(first.starts_with("listening on"), "{first:?}");
+    // Long enough for a few chunks at full speed.
+    std::thread::sleep(Duration::from_secs(3));
+    let killed = Command::new("kill").args(["-KILL", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        assert!(start.elapsed() < crate::support::PATIENCE);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let name = files[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(name.contains("-mission-1-pacom.mcap"), "{name}");
+    let o = mission_control(&["mcap-info", files[0].to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["complete"], false, "{info}");
+    assert!(info["frames"].as_u64().unwrap() > 0, "{info}");
+    assert!(info["chunks"].as_u64().unwrap() >= 1, "{info}");
+    // What it holds replays identically as far as it goes.
+    let o = mission_control(&["replay", "--partial", files[0].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", String::from_utf8_lossy(&o.stdout), stderr_of(&o));
+}
