@@ -6,6 +6,7 @@ import { Stream } from "./stream.js";
 import { MapView, LAYERS, scaleBar } from "./map.js";
 import { CoverageChart } from "./chart.js";
 import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
+import { showRecordings } from "./recordings.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
@@ -651,6 +652,7 @@ renderObjects([]);
 chart.reset([]);
 updateButtons();
 loadWorlds();
+showRecordings($("recordings-list"), $("recordings-note"), token, authHeaders());
 
 const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${
   token ? `?token=${encodeURIComponent(token)}` : ""

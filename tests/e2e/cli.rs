@@ -383,7 +383,14 @@ fn serve_refuses_unsafe_or_bad_settings() {
 fn serve_shuts_down_cleanly_on_sigterm() {
     use std::io::{BufRead, BufReader};
     let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "10x", "--no-record"])
+        .args([
+            "serve",
+            "--addr",
+            "127.0.0.1:0",
+            "--speed",
+            "10x",
+            "--no-record",
+        ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -87,11 +87,17 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
     // Every frame the engine received, numbered without a gap.
     assert_eq!(seqs, (0..seqs.len() as u64).collect::<Vec<_>>());
     // Counts against the mission's own figures.
-    assert_eq!(counts["/engine/decisions"], result["decisions"].as_u64().unwrap());
+    assert_eq!(
+        counts["/engine/decisions"],
+        result["decisions"].as_u64().unwrap()
+    );
     let sim_time_s = result["sim_time_s"].as_f64().unwrap();
     let scans = counts["/frames/laser"] as f64;
     // The simulated laser runs at 10 Hz (SimConfig); odometry at least as often.
-    assert!((scans - sim_time_s * 10.0).abs() <= 2.0, "{scans} scans in {sim_time_s} s");
+    assert!(
+        (scans - sim_time_s * 10.0).abs() <= 2.0,
+        "{scans} scans in {sim_time_s} s"
+    );
     assert!(counts["/frames/odometry"] as f64 >= scans);
     assert!(counts["/frames/camera"] > 0 && counts["/frames/detections"] > 0);
     assert!(counts["/engine/commands"] > 0);
@@ -99,8 +105,17 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
     let stats = summary.stats.expect("statistics");
     assert_eq!(stats.message_count, counts.values().sum::<u64>());
     // Attachments: the configuration, the robot, the world, the result JSON.
-    let names: Vec<String> = summary.attachment_indexes.iter().map(|a| a.name.clone()).collect();
-    for name in ["engine_config.json", "robot_spec.json", "world.json", "result.json"] {
+    let names: Vec<String> = summary
+        .attachment_indexes
+        .iter()
+        .map(|a| a.name.clone())
+        .collect();
+    for name in [
+        "engine_config.json",
+        "robot_spec.json",
+        "world.json",
+        "result.json",
+    ] {
         assert!(names.iter().any(|n| n == name), "{name} missing: {names:?}");
     }
     let end = summary
@@ -111,7 +126,10 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
     let end = mcap::read::metadata(&bytes, end).unwrap();
     assert_eq!(end.metadata["dropped"], "0");
     assert_eq!(end.metadata["frames"], seqs.len().to_string());
-    assert_eq!(end.metadata["engine.decisions"], result["decisions"].to_string());
+    assert_eq!(
+        end.metadata["engine.decisions"],
+        result["decisions"].to_string()
+    );
 }
 
 #[test]
@@ -123,7 +141,10 @@ fn replay_reproduces_the_pacom_mission() {
     assert!(report["divergence"].is_null(), "{report}");
     assert!(report["frames"].as_u64().unwrap() > 1000);
     assert_eq!(report["decisions"], result["decisions"]);
-    assert!(report["figures_compared"].as_u64().unwrap() >= 9, "{report}");
+    assert!(
+        report["figures_compared"].as_u64().unwrap() >= 9,
+        "{report}"
+    );
     // The recorded result JSON is the run's own, timings aside.
     let bytes = std::fs::read(path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
@@ -147,19 +168,24 @@ fn replay_reproduces_the_pacom_mission() {
     assert_eq!(info["complete"], true);
     assert_eq!(info["frames"], report["frames"]);
     assert_eq!(info["dropped"], 0);
-    assert!((info["duration_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap()).abs() < 0.2);
+    assert!(
+        (info["duration_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap()).abs() < 0.2
+    );
 }
 
 /// Rewrites `from` into `to` with every message passed through `edit` (topic, JSON).
 fn rewrite(from: &Path, to: &Path, mut edit: impl FnMut(&str, &mut serde_json::Value)) {
     let bytes = std::fs::read(from).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(to).unwrap())).unwrap();
+    let mut w =
+        mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(to).unwrap())).unwrap();
     for index in &summary.metadata_indexes {
-        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap())
+            .unwrap();
     }
     for index in &summary.attachment_indexes {
-        w.attach(&mcap::read::attachment(&bytes, index).unwrap()).unwrap();
+        w.attach(&mcap::read::attachment(&bytes, index).unwrap())
+            .unwrap();
     }
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let mut m = m.unwrap();
@@ -191,7 +217,10 @@ fn replay_finds_a_changed_command_and_names_its_frame() {
     let o = mission_control(&["replay", tampered.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr_of(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains(&format!("diverges at frame {seq} ")), "{stdout}");
+    assert!(
+        stdout.contains(&format!("diverges at frame {seq} ")),
+        "{stdout}"
+    );
     assert!(stdout.contains("0.123"), "{stdout}");
     assert!(stderr_of(&o).contains("tampered.mcap"));
 }
@@ -202,9 +231,16 @@ fn assert_bad_file(args: &[&str], file: &Path, needle: &str) {
     let err = stderr_of(&o);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{err}");
+    assert_eq!(
+        err.lines().filter(|l| !l.trim().is_empty()).count(),
+        1,
+        "{err}"
+    );
     assert!(err.contains(&file.display().to_string()), "{err}");
-    assert!(err.contains(needle), "{args:?}: {err:?} should say {needle:?}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: {err:?} should say {needle:?}"
+    );
 }
 
 #[test]
@@ -216,13 +252,20 @@ fn truncated_corrupt_and_foreign_files_are_clear_errors() {
 
     let truncated = p("truncated.mcap");
     std::fs::write(&truncated, &good[..good.len() / 2]).unwrap();
-    assert_bad_file(&["replay", truncated.to_str().unwrap()], &truncated, "cut off");
+    assert_bad_file(
+        &["replay", truncated.to_str().unwrap()],
+        &truncated,
+        "cut off",
+    );
     // mcap-info reads what it holds; replay --partial replays it.
     let o = mission_control(&["mcap-info", truncated.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr_of(&o));
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(info["complete"], false);
-    assert!(info["chunks"].as_u64().unwrap() > 1 && info["frames"].as_u64().unwrap() > 100, "{info}");
+    assert!(
+        info["chunks"].as_u64().unwrap() > 1 && info["frames"].as_u64().unwrap() > 100,
+        "{info}"
+    );
     let o = mission_control(&["replay", "--partial", truncated.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr_of(&o));
 
@@ -236,30 +279,60 @@ fn truncated_corrupt_and_foreign_files_are_clear_errors() {
     assert_bad_file(&["replay", corrupt.to_str().unwrap()], &corrupt, "");
 
     let random = p("random.mcap");
-    let noise: Vec<u8> = (0..100_000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    let noise: Vec<u8> = (0..100_000u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
     std::fs::write(&random, &noise).unwrap();
-    assert_bad_file(&["replay", random.to_str().unwrap()], &random, "not a readable MCAP file");
-    assert_bad_file(&["mcap-info", random.to_str().unwrap()], &random, "not a readable MCAP file");
+    assert_bad_file(
+        &["replay", random.to_str().unwrap()],
+        &random,
+        "not a readable MCAP file",
+    );
+    assert_bad_file(
+        &["mcap-info", random.to_str().unwrap()],
+        &random,
+        "not a readable MCAP file",
+    );
 
     let empty = p("empty.mcap");
     std::fs::write(&empty, b"").unwrap();
-    assert_bad_file(&["replay", empty.to_str().unwrap()], &empty, "not a readable MCAP file");
+    assert_bad_file(
+        &["replay", empty.to_str().unwrap()],
+        &empty,
+        "not a readable MCAP file",
+    );
     let missing = p("missing.mcap");
     assert_bad_file(&["replay", missing.to_str().unwrap()], &missing, "");
 
     // A well-formed MCAP file of somebody else's.
     let foreign = p("foreign.mcap");
-    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&foreign).unwrap())).unwrap();
-    let schema = w.add_schema("std_msgs/String", "ros1msg", b"string data").unwrap();
-    let channel = w.add_channel(schema, "/chatter", "ros1", &BTreeMap::new()).unwrap();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&foreign).unwrap(),
+    ))
+    .unwrap();
+    let schema = w
+        .add_schema("std_msgs/String", "ros1msg", b"string data")
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/chatter", "ros1", &BTreeMap::new())
+        .unwrap();
     w.write_to_known_channel(
-        &mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: 1, publish_time: 1 },
+        &mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: 0,
+            log_time: 1,
+            publish_time: 1,
+        },
         b"\x05\x00\x00\x00hello",
     )
     .unwrap();
     w.finish().unwrap();
     drop(w);
-    assert_bad_file(&["replay", foreign.to_str().unwrap()], &foreign, "not a mission log");
+    assert_bad_file(
+        &["replay", foreign.to_str().unwrap()],
+        &foreign,
+        "not a mission log",
+    );
     let o = mission_control(&["mcap-info", foreign.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr_of(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("/chatter"));
@@ -269,9 +342,13 @@ fn truncated_corrupt_and_foreign_files_are_clear_errors() {
     {
         let bytes = std::fs::read(path).unwrap();
         let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-        let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&bad_config).unwrap())).unwrap();
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(
+            std::fs::File::create(&bad_config).unwrap(),
+        ))
+        .unwrap();
         for index in &summary.metadata_indexes {
-            w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+            w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap())
+                .unwrap();
         }
         for index in &summary.attachment_indexes {
             let mut a = mcap::read::attachment(&bytes, index).unwrap();
@@ -285,7 +362,11 @@ fn truncated_corrupt_and_foreign_files_are_clear_errors() {
         }
         w.finish().unwrap();
     }
-    assert_bad_file(&["replay", bad_config.to_str().unwrap()], &bad_config, "engine_config.json");
+    assert_bad_file(
+        &["replay", bad_config.to_str().unwrap()],
+        &bad_config,
+        "engine_config.json",
+    );
 }
 
 #[test]
@@ -293,17 +374,30 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
     use std::io::{BufRead, BufReader};
     let dir = temp_dir("mcap-kill");
     let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--speed", "max", "--record", dir.to_str().unwrap()])
+        .args([
+            "serve",
+            "--addr",
+            "127.0.0.1:0",
+            "--speed",
+            "max",
+            "--record",
+            dir.to_str().unwrap(),
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .expect("start the server");
     let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
     assert!(first.starts_with("listening on"), "{first:?}");
     // Long enough for a few chunks at full speed.
     std::thread::sleep(Duration::from_secs(3));
-    let killed = Command::new("kill").args(["-KILL", &child.id().to_string()]).status().unwrap();
+    let killed = Command::new("kill")
+        .args(["-KILL", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(killed.success());
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
@@ -326,5 +420,11 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
     assert!(info["chunks"].as_u64().unwrap() >= 1, "{info}");
     // What it holds replays identically as far as it goes.
     let o = mission_control(&["replay", "--partial", files[0].to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}{}", String::from_utf8_lossy(&o.stdout), stderr_of(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        stderr_of(&o)
+    );
 }

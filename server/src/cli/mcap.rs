@@ -7,9 +7,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::UsageError;
+use crate::recording::channels;
 use crate::recording::reader::{self, FileInfo, Limits};
 use crate::recording::replay::{self, ReplayReport};
-use crate::recording::channels;
 
 #[derive(Debug, Args, Clone)]
 pub struct ReplayArgs {
@@ -71,12 +71,18 @@ fn print_replay(r: &ReplayReport) {
         r.figures_compared
     );
     if r.undecodable_frames > 0 {
-        println!("{} frames did not decode and were skipped", r.undecodable_frames);
+        println!(
+            "{} frames did not decode and were skipped",
+            r.undecodable_frames
+        );
     }
     match &r.divergence {
         None => println!("identical: the same commands, decisions and final map"),
         Some(d) => {
-            println!("diverges at frame {} (t = {:.3} s): {}", d.seq, d.t_s, d.what);
+            println!(
+                "diverges at frame {} (t = {:.3} s): {}",
+                d.seq, d.t_s, d.what
+            );
             println!("  recorded: {}", d.recorded);
             println!("  replayed: {}", d.replayed);
         }
@@ -84,9 +90,13 @@ fn print_replay(r: &ReplayReport) {
 }
 
 pub fn info(args: &McapInfoArgs) -> anyhow::Result<()> {
-    let info = reader::scan(&args.file, &Limits::default()).map_err(|e| UsageError(e.to_string()))?;
+    let info =
+        reader::scan(&args.file, &Limits::default()).map_err(|e| UsageError(e.to_string()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&info_json(&args.file, &info))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&info_json(&args.file, &info))?
+        );
     } else {
         print_info(&args.file, &info);
     }

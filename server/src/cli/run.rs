@@ -309,19 +309,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let mut map = None;
     let mut snapshot = None;
-    let at_end = |sim: &drivers::Simulator, engine: &engine::Engine, rooms: &engine::rooms::RoomMap| {
-        if args.map_out.is_some() {
-            map = Some(SemanticMap::from_engine(
-                &spec.world.name,
-                sim.time_s(),
-                engine,
-                rooms,
-            ));
-        }
-        if png_request.is_some() {
-            snapshot = Some(MapSnapshot::from_engine(engine, rooms));
-        }
-    };
+    let at_end =
+        |sim: &drivers::Simulator, engine: &engine::Engine, rooms: &engine::rooms::RoomMap| {
+            if args.map_out.is_some() {
+                map = Some(SemanticMap::from_engine(
+                    &spec.world.name,
+                    sim.time_s(),
+                    engine,
+                    rooms,
+                ));
+            }
+            if png_request.is_some() {
+                snapshot = Some(MapSnapshot::from_engine(engine, rooms));
+            }
+        };
     let (result, recording) = match &args.mcap {
         None => (runner::run_with_end(&spec, at_end), None),
         Some(path) => match runner::run_with_end_recorded(&spec, path, at_end) {

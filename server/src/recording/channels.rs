@@ -151,8 +151,8 @@ mod tests {
     fn every_schema_is_json_and_titled_by_its_name() {
         assert!(serde_json::from_str::<serde_json::Value>(pose!()).is_ok());
         for c in all() {
-            let v: serde_json::Value = serde_json::from_str(c.schema)
-                .unwrap_or_else(|e| panic!("{}: {e}", c.topic));
+            let v: serde_json::Value =
+                serde_json::from_str(c.schema).unwrap_or_else(|e| panic!("{}: {e}", c.topic));
             assert_eq!(v["title"], c.schema_name, "{}", c.topic);
             assert!(v["required"].as_array().is_some_and(|r| !r.is_empty()));
         }

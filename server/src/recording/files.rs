@@ -20,7 +20,13 @@ pub fn file_name(started: SystemTime, mission_id: u64, world: &str) -> String {
         .map_or(0, |d| d.as_secs());
     let world: String = world
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .take(40)
         .collect();
     format!("{}-mission-{mission_id}-{world}.mcap", utc_stamp(secs))
@@ -100,7 +106,11 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<RecordingEntry>> {
             break;
         }
     }
-    out.sort_by(|a, b| b.modified_unix_s.cmp(&a.modified_unix_s).then(b.name.cmp(&a.name)));
+    out.sort_by(|a, b| {
+        b.modified_unix_s
+            .cmp(&a.modified_unix_s)
+            .then(b.name.cmp(&a.name))
+    });
     out.truncate(MAX_LISTED);
     Ok(out)
 }
@@ -138,7 +148,10 @@ pub fn summary_duration_s(path: &Path) -> Option<f64> {
     }
     let summary_start = u64::from_le_bytes(tail[9..17].try_into().ok()?);
     let summary_end = len - FOOTER_TAIL_BYTES;
-    if summary_start == 0 || summary_start >= summary_end || summary_end - summary_start > MAX_SUMMARY_BYTES {
+    if summary_start == 0
+        || summary_start >= summary_end
+        || summary_end - summary_start > MAX_SUMMARY_BYTES
+    {
         return None;
     }
     f.seek(SeekFrom::Start(summary_start)).ok()?;
@@ -167,7 +180,15 @@ mod tests {
         let name = file_name(t, 7, "my world/../x");
         assert_eq!(name, "2000-02-29T00-00-00Z-mission-7-my_world____x.mcap");
         assert!(valid_name(&name));
-        for bad in ["../a.mcap", "a/b.mcap", ".hidden.mcap", "a.mcap.txt", "a%2F.mcap", "", "a\0.mcap"] {
+        for bad in [
+            "../a.mcap",
+            "a/b.mcap",
+            ".hidden.mcap",
+            "a.mcap.txt",
+            "a%2F.mcap",
+            "",
+            "a\0.mcap",
+        ] {
             assert!(!valid_name(bad), "{bad:?}");
         }
         assert!(!valid_name(&format!("{}.mcap", "a".repeat(200))));

@@ -232,7 +232,13 @@ mod tests {
 
     #[test]
     fn frames_read_back_bit_for_bit_with_infinite_and_unknown_ranges() {
-        let frame = scan(vec![1.5, f32::INFINITY, f32::NAN, 0.1 + 0.2, f32::NEG_INFINITY]);
+        let frame = scan(vec![
+            1.5,
+            f32::INFINITY,
+            f32::NAN,
+            0.1 + 0.2,
+            f32::NEG_INFINITY,
+        ]);
         let bytes = encode_frame(7, &frame).unwrap();
         let text = String::from_utf8(bytes.clone()).unwrap();
         assert!(text.contains("\"inf\"") && text.contains("\"nan\"") && text.contains("\"seq\":7"));
@@ -245,7 +251,10 @@ mod tests {
         assert_eq!(bits(&a.ranges_m), bits(&b.ranges_m));
         assert_eq!(a.pose_in_odom, b.pose_in_odom);
         let bad = text.replace("\"nan\"", "\"far\"");
-        let e = FrameKind::Laser.decode(bad.as_bytes()).unwrap_err().to_string();
+        let e = FrameKind::Laser
+            .decode(bad.as_bytes())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("far"), "{e}");
     }
 
@@ -253,7 +262,9 @@ mod tests {
     #[test]
     fn random_numbers_round_trip_exactly() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let ranges: Vec<f32> = (0..20_000).map(|_| rng.random_range(0.0..80.0f32)).collect();
+        let ranges: Vec<f32> = (0..20_000)
+            .map(|_| rng.random_range(0.0..80.0f32))
+            .collect();
         let frame = scan(ranges);
         let (_, back) = FrameKind::Laser
             .decode(&encode_frame(0, &frame).unwrap())

@@ -63,8 +63,8 @@ pub fn finish_run(
     result: &crate::runner::MissionResult,
 ) -> Result<RecordingStatus, RecordingError> {
     let label = recorder.path().display().to_string();
-    let result_json =
-        serde_json::to_vec_pretty(result).map_err(|e| RecordingError::Writer(label, e.to_string()))?;
+    let result_json = serde_json::to_vec_pretty(result)
+        .map_err(|e| RecordingError::Writer(label, e.to_string()))?;
     recorder.finish(
         digest::engine_figures(engine),
         vec![(channels::ATTACH_RESULT.to_string(), result_json)],

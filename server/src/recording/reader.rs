@@ -74,7 +74,10 @@ impl FileInfo {
     }
 
     pub fn metadata(&self, name: &str) -> Option<&BTreeMap<String, String>> {
-        self.metadata.iter().find(|(n, _)| n == name).map(|(_, m)| m)
+        self.metadata
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, m)| m)
     }
 
     pub fn duration_s(&self) -> f64 {
@@ -87,7 +90,12 @@ impl FileInfo {
 
 /// What a reader does with the file's contents; each returns `Break` to stop early.
 pub trait Visitor {
-    fn message(&mut self, _channel: &ChannelInfo, _log_time_ns: u64, _data: &[u8]) -> ControlFlow<()> {
+    fn message(
+        &mut self,
+        _channel: &ChannelInfo,
+        _log_time_ns: u64,
+        _data: &[u8],
+    ) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
     fn attachment(&mut self, _name: &str, _data: &[u8]) {}
@@ -235,7 +243,8 @@ pub fn read(
             Record::Attachment { header, data, .. } => {
                 outside_chunk = true;
                 if info.attachments.len() < limits.max_kept {
-                    info.attachments.push((header.name.clone(), data.len() as u64));
+                    info.attachments
+                        .push((header.name.clone(), data.len() as u64));
                     visitor.attachment(&header.name, &data);
                 }
             }
@@ -274,7 +283,7 @@ mod tests {
     use crate::recording::{MissionHeader, Recorder};
     use drivers::{LaserScan, Pose2, SensorFrame};
 
-    fn scan(i: u64) -> SensorFrame {
+    fn laser(i: u64) -> SensorFrame {
         SensorFrame::Laser(LaserScan {
             stamp_s: i as f64 * 0.1,
             pose_in_odom: Pose2::new(i as f64 * 0.01, 0.0, 0.0),
@@ -284,7 +293,9 @@ mod tests {
             range_min_m: 0.02,
             range_max_m: 8.0,
             // Varied ranges, so that chunks do not compress to nothing.
-            ranges_m: (0..361).map(|b| ((i * 7919 + b * 104_729) % 8000) as f32 / 1000.0).collect(),
+            ranges_m: (0..361)
+                .map(|b| ((i * 7919 + b * 104_729) % 8000) as f32 / 1000.0)
+                .collect(),
         })
     }
 
@@ -292,7 +303,7 @@ mod tests {
         let path = dir.join("frames.mcap");
         let mut r = Recorder::create(&path, &MissionHeader::default()).unwrap();
         for i in 0..frames {
-            r.frame(&scan(i));
+            r.frame(&laser(i));
         }
         r.finish(BTreeMap::new(), Vec::new()).unwrap();
         path
@@ -303,9 +314,14 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("mcap-cut-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = recorded(&dir, 1500);
-        let full = scan(&path, &Limits::default()).unwrap();
+        let full = super::scan(&path, &Limits::default()).unwrap();
         assert!(full.complete && full.stopped.is_none());
-        assert_eq!(full.channel(crate::recording::channels::LASER).unwrap().messages, 1500);
+        assert_eq!(
+            full.channel(crate::recording::channels::LASER)
+                .unwrap()
+                .messages,
+            1500
+        );
         assert!(full.chunks >= 3, "{} chunks", full.chunks);
         let bytes = std::fs::read(&path).unwrap();
         let cut = dir.join("cut.mcap");
@@ -317,8 +333,12 @@ mod tests {
                 Ok(info) => {
                     assert!(!info.complete, "cut at {len}");
                     assert!(info.stopped.is_some(), "cut at {len}");
-                    // Whole chunks only: never more than the full file, never fewer than before.
-                    assert!(info.messages >= last && info.messages < 1500, "cut at {len}");
+                    // Whole chunks only: never more than the full file (a cut in the summary keeps
+                    // every message), never fewer than a shorter cut.
+                    assert!(
+                        info.messages >= last && info.messages <= 1500,
+                        "cut at {len}"
+                    );
                     assert!(info.chunks <= full.chunks);
                     last = info.messages;
                 }
@@ -343,9 +363,15 @@ mod tests {
         bytes[at + 1..at + 9].copy_from_slice(&(1u64 << 62).to_le_bytes());
         let bad = dir.join("hostile.mcap");
         std::fs::write(&bad, &bytes).unwrap();
-        let info = scan(&bad, &Limits::default()).unwrap();
+        let info = super::scan(&bad, &Limits::default()).unwrap();
         assert_eq!(info.messages, 0);
-        assert!(info.stopped.as_deref().is_some_and(|s| s.contains("too large") || s.contains("length")), "{:?}", info.stopped);
+        assert!(
+            info.stopped
+                .as_deref()
+                .is_some_and(|s| s.contains("too large") || s.contains("length")),
+            "{:?}",
+            info.stopped
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }

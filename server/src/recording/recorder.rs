@@ -39,7 +39,10 @@ pub struct RawChannelInfo {
 
 #[derive(Debug)]
 pub(super) enum Item {
-    Frame { seq: u64, frame: SensorFrame },
+    Frame {
+        seq: u64,
+        frame: SensorFrame,
+    },
     Commands(CommandsMsg),
     Decision(DecisionMsg),
     Raw(RawMessage),
@@ -189,7 +192,8 @@ impl Recorder {
 
     pub fn decision(&mut self, seq: u64, decision: &engine::Decision) {
         self.decisions += 1;
-        self.queue.offer(Item::Decision(DecisionMsg::new(seq, decision)));
+        self.queue
+            .offer(Item::Decision(DecisionMsg::new(seq, decision)));
     }
 
     /// Frames, command messages and decisions recorded (queued or dropped).

@@ -74,7 +74,9 @@ struct Replayer<'a> {
 
 impl std::fmt::Debug for Replayer<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Replayer").field("report", &self.report).finish_non_exhaustive()
+        f.debug_struct("Replayer")
+            .field("report", &self.report)
+            .finish_non_exhaustive()
     }
 }
 
@@ -88,7 +90,14 @@ impl Replayer<'_> {
         ControlFlow::Break(())
     }
 
-    fn diverge(&mut self, seq: u64, t_s: f64, what: &str, recorded: String, replayed: String) -> ControlFlow<()> {
+    fn diverge(
+        &mut self,
+        seq: u64,
+        t_s: f64,
+        what: &str,
+        recorded: String,
+        replayed: String,
+    ) -> ControlFlow<()> {
         self.report.divergence = Some(Divergence {
             seq,
             t_s,
@@ -102,7 +111,10 @@ impl Replayer<'_> {
     /// The engine, built on the first frame from the attachments before it.
     fn engine(&mut self) -> Result<&mut Engine, String> {
         if self.engine.is_none() {
-            let mission = self.mission.as_ref().ok_or("no `mission` metadata before the first frame")?;
+            let mission = self
+                .mission
+                .as_ref()
+                .ok_or("no `mission` metadata before the first frame")?;
             if mission.get("format").map(String::as_str) != Some(channels::LIBRARY) {
                 return Err("its `mission` metadata is not mission-control's".into());
             }
@@ -114,14 +126,19 @@ impl Replayer<'_> {
                 ));
             }
             let config: EngineConfig = serde_json::from_slice(
-                self.config.as_deref().ok_or("no engine_config.json attachment")?,
+                self.config
+                    .as_deref()
+                    .ok_or("no engine_config.json attachment")?,
             )
             .map_err(|e| format!("engine_config.json: {e}"))?;
             let robot: RobotSpec = serde_json::from_slice(
-                self.robot.as_deref().ok_or("no robot_spec.json attachment")?,
+                self.robot
+                    .as_deref()
+                    .ok_or("no robot_spec.json attachment")?,
             )
             .map_err(|e| format!("robot_spec.json: {e}"))?;
-            let engine = Engine::new(config, robot).map_err(|e| format!("engine_config.json: {e}"))?;
+            let engine =
+                Engine::new(config, robot).map_err(|e| format!("engine_config.json: {e}"))?;
             self.engine = Some(engine);
         }
         // Set just above.
@@ -137,7 +154,13 @@ impl Replayer<'_> {
             return self.diverge(p.seq, p.t_s, "commands", "none".into(), text(&p.commands));
         }
         if p.decisions_matched < p.decisions.len() {
-            return self.diverge(p.seq, p.t_s, "decision", "none".into(), text(&p.decisions[p.decisions_matched]));
+            return self.diverge(
+                p.seq,
+                p.t_s,
+                "decision",
+                "none".into(),
+                text(&p.decisions[p.decisions_matched]),
+            );
         }
         ControlFlow::Continue(())
     }
@@ -197,7 +220,13 @@ impl Replayer<'_> {
             _ => None,
         };
         let replayed = matched.unwrap_or_else(|| "none".into());
-        self.diverge(recorded.seq, recorded.t_s, "commands", text(&recorded.commands), replayed)
+        self.diverge(
+            recorded.seq,
+            recorded.t_s,
+            "commands",
+            text(&recorded.commands),
+            replayed,
+        )
     }
 
     fn decision(&mut self, recorded: DecisionMsg) -> ControlFlow<()> {
@@ -219,7 +248,12 @@ impl Replayer<'_> {
 }
 
 impl Visitor for Replayer<'_> {
-    fn message(&mut self, channel: &ChannelInfo, _log_time_ns: u64, data: &[u8]) -> ControlFlow<()> {
+    fn message(
+        &mut self,
+        channel: &ChannelInfo,
+        _log_time_ns: u64,
+        data: &[u8],
+    ) -> ControlFlow<()> {
         if let Some(kind) = channels::frame_kind(&channel.topic) {
             return match kind.decode(data) {
                 Ok((seq, frame)) => self.frame(seq, Some(frame)),
@@ -230,7 +264,10 @@ impl Visitor for Replayer<'_> {
                     }
                     match serde_json::from_slice::<SeqOnly>(data) {
                         Ok(s) => self.frame(s.seq, None),
-                        Err(_) => self.foreign(format!("a message on {} is not a frame: {e}", channel.topic)),
+                        Err(_) => self.foreign(format!(
+                            "a message on {} is not a frame: {e}",
+                            channel.topic
+                        )),
                     }
                 }
             };
@@ -238,11 +275,17 @@ impl Visitor for Replayer<'_> {
         match channel.topic.as_str() {
             channels::COMMANDS => match serde_json::from_slice::<CommandsMsg>(data) {
                 Ok(c) => self.commands(c),
-                Err(e) => self.foreign(format!("a message on {} does not decode: {e}", channel.topic)),
+                Err(e) => self.foreign(format!(
+                    "a message on {} does not decode: {e}",
+                    channel.topic
+                )),
             },
             channels::DECISIONS => match serde_json::from_slice::<DecisionMsg>(data) {
                 Ok(d) => self.decision(d),
-                Err(e) => self.foreign(format!("a message on {} does not decode: {e}", channel.topic)),
+                Err(e) => self.foreign(format!(
+                    "a message on {} does not decode: {e}",
+                    channel.topic
+                )),
             },
             // Other channels (the live view's) are for people, not for the engine.
             _ => ControlFlow::Continue(()),
@@ -291,7 +334,10 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
         if !partial && r.report.divergence.is_none() {
             return Err(RecordingError::NotMcap(
                 label.clone(),
-                format!("{why}; {} chunks read (see mcap-info; replay --partial replays them)", info.chunks),
+                format!(
+                    "{why}; {} chunks read (see mcap-info; replay --partial replays them)",
+                    info.chunks
+                ),
             ));
         }
     }
@@ -332,12 +378,16 @@ fn check_ours(label: &str, info: &FileInfo) -> Result<(), RecordingError> {
     if mission.and_then(|m| m.get("format")).map(String::as_str) != Some(channels::LIBRARY) {
         return Err(RecordingError::Foreign(
             label.into(),
-            "no `mission` metadata of format mission-control (an MCAP file from another tool?)".into(),
+            "no `mission` metadata of format mission-control (an MCAP file from another tool?)"
+                .into(),
         ));
     }
     for topic in [channels::ODOMETRY, channels::LASER] {
         if info.channel(topic).is_none() {
-            return Err(RecordingError::Foreign(label.into(), format!("no {topic} channel")));
+            return Err(RecordingError::Foreign(
+                label.into(),
+                format!("no {topic} channel"),
+            ));
         }
     }
     Ok(())

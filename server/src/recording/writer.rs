@@ -114,7 +114,12 @@ fn register(mcap: &mut McapWriter, def: &ChannelDef) -> mcap::McapResult<u16> {
         channels::SCHEMA_ENCODING,
         def.schema.as_bytes(),
     )?;
-    mcap.add_channel(schema, def.topic, channels::MESSAGE_ENCODING, &BTreeMap::new())
+    mcap.add_channel(
+        schema,
+        def.topic,
+        channels::MESSAGE_ENCODING,
+        &BTreeMap::new(),
+    )
 }
 
 fn attach(mcap: &mut McapWriter, name: &str, data: &[u8]) -> mcap::McapResult<()> {

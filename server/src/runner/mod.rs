@@ -114,12 +114,9 @@ pub fn run_with_end_recorded(
 ) -> Result<(MissionResult, crate::recording::RecordingStatus), MissionError> {
     let (result, status) = run_full(spec, Some(mcap), |_, _| {}, at_end)?;
     // `run_full` finishes a recorder it was given, or fails.
-    status
-        .map(|s| (result, s))
-        .ok_or(MissionError::Recording(crate::recording::RecordingError::Writer(
-            mcap.display().to_string(),
-            "no recording".into(),
-        )))
+    status.map(|s| (result, s)).ok_or(MissionError::Recording(
+        crate::recording::RecordingError::Writer(mcap.display().to_string(), "no recording".into()),
+    ))
 }
 
 /// Runs a whole mission, calling `observe` after every simulator step with the simulator and

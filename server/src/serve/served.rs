@@ -128,10 +128,12 @@ impl Mission {
                     && !p.source.finished()
                 {
                     p.source.step();
-                    let step =
-                        crate::runner::pump(&mut p.source, &mut self.engine, &mut self.frames, |_| {
-                            true
-                        });
+                    let step = crate::runner::pump(
+                        &mut p.source,
+                        &mut self.engine,
+                        &mut self.frames,
+                        |_| true,
+                    );
                     if let Err(e) = step {
                         result = Err(e);
                         break;

@@ -39,6 +39,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../../../web/stream.js"),
     ),
     (
+        "recordings.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/recordings.js"),
+    ),
+    (
         "util.js",
         "text/javascript; charset=utf-8",
         include_str!("../../../web/util.js"),

@@ -151,13 +151,24 @@ impl MissionThread {
             m.close_recording("next mission started");
         }
         // A replay is not recorded again.
-        let record_dir = self.record_dir.as_deref().filter(|_| !matches!(drive, Drive::Replay(_)));
+        let record_dir = self
+            .record_dir
+            .as_deref()
+            .filter(|_| !matches!(drive, Drive::Replay(_)));
         let recorder = record_dir.and_then(|dir| {
             let world = matches!(drive, Drive::Sim(_)).then_some(&setup.spec.world);
             let robot = drive_spec(&drive);
-            crate::recording::start_served(dir, self.missions_started, &label, &setup.spec, &engine, &robot, world)
-                .map_err(|e| tracing::warn!("mission {} is not recorded: {e}", self.missions_started))
-                .ok()
+            crate::recording::start_served(
+                dir,
+                self.missions_started,
+                &label,
+                &setup.spec,
+                &engine,
+                &robot,
+                world,
+            )
+            .map_err(|e| tracing::warn!("mission {} is not recorded: {e}", self.missions_started))
+            .ok()
         });
         let mut mission = Mission::new(setup, label.clone(), engine, drive, self.missions_started);
         mission.recorder = recorder;
@@ -185,9 +196,10 @@ impl MissionThread {
             .map_err(|e| ApiError::bad_request(format!("{}: {e}", path.display())))?;
         let source = crate::recording::source::LogSource::open(path, setup.robot)
             .map_err(|e| ApiError::internal(e.to_string()))?;
-        let name = path
-            .file_name()
-            .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
         let drive = Drive::Replay(Box::new(ReplayDrive {
             source,
             target_s: 0.0,
