@@ -428,3 +428,193 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
         stderr_of(&o)
     );
 }
+
+async fn mission_until(
+    server: &server::serve::Server,
+    done: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let deadline = Instant::now() + crate::support::PATIENCE;
+    loop {
+        let (_, status, _) = crate::server::call(server, "GET", "/api/mission", None).await;
+        if done(&status) {
+            return status;
+        }
+        assert!(Instant::now() < deadline, "timed out: {status}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+/// `serve --record`: the mission's log is listed and served, behind the token, by name only,
+/// and replays identically.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn served_missions_are_recorded_listed_and_downloaded() {
+    use axum::http::StatusCode;
+    use server::serve::speed::Speed;
+    let dir = temp_dir("mcap-served");
+    let mut cfg = crate::server::config(Speed::Max);
+    cfg.record_dir = Some(dir.clone());
+    cfg.token = Some("a-long-enough-test-token".into());
+    let mut server = server::serve::Server::start(cfg, None).unwrap();
+    let auth = [("authorization", "Bearer a-long-enough-test-token")];
+    let call = |method: &'static str, uri: String| {
+        let server = &server;
+        async move { crate::server::call_with(server, method, &uri, None, &auth).await }
+    };
+    let (s, _, _) = call("POST", "/api/mission/start".into()).await;
+    assert_eq!(s, StatusCode::OK);
+    // A few seconds of mission, then stop: the log closes with the mission.
+    let deadline = Instant::now() + crate::support::PATIENCE;
+    loop {
+        let (_, status, _) = call("GET", "/api/mission".into()).await;
+        if status["figures"]["decisions"].as_u64().unwrap_or(0) >= 3 {
+            assert!(
+                status["recording"]["written"].as_u64().unwrap() > 0,
+                "{status}"
+            );
+            break;
+        }
+        assert!(Instant::now() < deadline, "{status}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(
+        call("POST", "/api/mission/stop".into()).await.0,
+        StatusCode::OK
+    );
+    let deadline = Instant::now() + crate::support::PATIENCE;
+    let listing = loop {
+        let (s, listing, _) = call("GET", "/api/recordings".into()).await;
+        assert_eq!(s, StatusCode::OK);
+        if listing["recordings"][0]["complete"] == true {
+            break listing;
+        }
+        assert!(Instant::now() < deadline, "{listing}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let entries = listing["recordings"].as_array().unwrap();
+    assert_eq!(entries.len(), 1, "{listing}");
+    let name = entries[0]["name"].as_str().unwrap().to_string();
+    assert!(name.ends_with("-mission-1-pacom.mcap"), "{name}");
+    assert!(
+        entries[0]["duration_s"].as_f64().unwrap() > 1.0,
+        "{listing}"
+    );
+    let (s, _, bytes) = call("GET", format!("/api/recordings/{name}")).await;
+    assert_eq!(s, StatusCode::OK);
+    let on_disk = std::fs::read(dir.join(&name)).unwrap();
+    assert_eq!(
+        bytes.len() as u64,
+        entries[0]["size_bytes"].as_u64().unwrap()
+    );
+    assert_eq!(bytes, on_disk);
+    // Without the token, nothing; names are plain file names of the directory.
+    let (s, _, _) = crate::server::call(&server, "GET", "/api/recordings", None).await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+    let (s, _, _) =
+        crate::server::call(&server, "GET", &format!("/api/recordings/{name}"), None).await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+    std::fs::write(dir.parent().unwrap().join("outside.mcap"), b"secret").unwrap();
+    std::os::unix::fs::symlink(
+        dir.parent().unwrap().join("outside.mcap"),
+        dir.join("link.mcap"),
+    )
+    .unwrap();
+    for (uri, status) in [
+        ("/api/recordings/..%2Foutside.mcap", StatusCode::BAD_REQUEST),
+        ("/api/recordings/%2Fetc%2Fpasswd", StatusCode::BAD_REQUEST),
+        ("/api/recordings/.hidden.mcap", StatusCode::BAD_REQUEST),
+        ("/api/recordings/none.mcap", StatusCode::NOT_FOUND),
+        ("/api/recordings/link.mcap", StatusCode::NOT_FOUND),
+    ] {
+        let (s, body, _) = call("GET", uri.into()).await;
+        assert_eq!(s, status, "{uri}: {body}");
+        assert!(body["error"].is_string(), "{uri}: {body}");
+    }
+    server.stop();
+    // The served mission replays identically: the engine is the same whatever drives it.
+    let o = mission_control(&["replay", dir.join(&name).to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        stderr_of(&o)
+    );
+}
+
+/// `serve --replay`: the recorded pacom mission on the page again, through the same engine,
+/// with pause and resume, to the same end.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn serve_replay_shows_the_recorded_mission_again() {
+    use axum::http::StatusCode;
+    use server::serve::speed::Speed;
+    let (path, result) = pacom_log();
+    let mut cfg = crate::server::config(Speed::Factor(20.0));
+    cfg.replay = Some(path.clone());
+    let mut server = server::serve::Server::start(cfg, None).unwrap();
+    let (s, status, _) = crate::server::call(
+        &server,
+        "POST",
+        "/api/mission/start",
+        Some(r#"{"speed": 20}"#),
+    )
+    .await;
+    assert_eq!(s, StatusCode::OK, "{status}");
+    assert!(
+        status["world"]
+            .as_str()
+            .unwrap()
+            .starts_with("replay of pacom.mcap"),
+        "{status}"
+    );
+    mission_until(&server, |s| {
+        s["figures"]["decisions"].as_u64().unwrap_or(0) >= 1
+    })
+    .await;
+    let (s, paused, _) = crate::server::call(&server, "POST", "/api/mission/pause", None).await;
+    assert_eq!(
+        (s, paused["state"].as_str()),
+        (StatusCode::OK, Some("paused"))
+    );
+    let t = paused["figures"]["sim_time_s"].as_f64().unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let (_, still, _) = crate::server::call(&server, "GET", "/api/mission", None).await;
+    assert_eq!(
+        still["figures"]["sim_time_s"].as_f64().unwrap(),
+        t,
+        "time stands still while paused"
+    );
+    let (s, _, _) = crate::server::call(
+        &server,
+        "PATCH",
+        "/api/mission",
+        Some(r#"{"speed": "max"}"#),
+    )
+    .await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(
+        crate::server::call(&server, "POST", "/api/mission/resume", None)
+            .await
+            .0,
+        StatusCode::OK
+    );
+    let end = mission_until(&server, |s| {
+        s["state"] == "complete" || s["state"] == "failed"
+    })
+    .await;
+    assert_eq!(end["state"], "complete", "{end}");
+    assert_eq!(end["figures"]["decisions"], result["decisions"], "{end}");
+    assert!(
+        (end["figures"]["sim_time_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap())
+            .abs()
+            < 0.1,
+        "{end}"
+    );
+    // The map it published is the replayed engine's.
+    assert_eq!(
+        crate::server::call(&server, "GET", "/api/map", None)
+            .await
+            .0,
+        StatusCode::OK
+    );
+    server.stop();
+}
