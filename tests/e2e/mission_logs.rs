@@ -379,7 +379,7 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
             "--addr",
             "127.0.0.1:0",
             "--speed",
-            "max",
+            "20x",
             "--record",
             dir.to_str().unwrap(),
         ])
@@ -392,7 +392,7 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
         .read_line(&mut first)
         .unwrap();
     assert!(first.starts_with("listening on"), "{first:?}");
-    // Long enough for a few chunks at full speed.
+    // A few chunks (one a second at least), far from the end of the mission (400 s at 20x).
     std::thread::sleep(Duration::from_secs(3));
     let killed = Command::new("kill")
         .args(["-KILL", &child.id().to_string()])
@@ -460,8 +460,19 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         let server = &server;
         async move { crate::server::call_with(server, method, &uri, None, &auth).await }
     };
+    // Another producer's channel (the Foxglove view's), through the server's sink.
+    let context = foxglove::Context::new();
+    assert!(context.add_sink(server.state.recording_sink.clone()));
+    let events = context
+        .channel_builder("/test/events")
+        .build::<foxglove::schemas::Log>();
     let (s, _, _) = call("POST", "/api/mission/start".into()).await;
     assert_eq!(s, StatusCode::OK);
+    let log = |message: &str| foxglove::schemas::Log {
+        message: message.into(),
+        ..foxglove::schemas::Log::default()
+    };
+    events.log_with_time(&log("during the mission"), 1_000_000);
     // A few seconds of mission, then stop: the log closes with the mission.
     let deadline = Instant::now() + crate::support::PATIENCE;
     loop {
@@ -506,6 +517,20 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         entries[0]["size_bytes"].as_u64().unwrap()
     );
     assert_eq!(bytes, on_disk);
+    let foreign: Vec<String> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/test/events")
+        .map(|m| {
+            assert_eq!(m.channel.schema.as_ref().unwrap().name, "foxglove.Log");
+            <foxglove::schemas::Log as foxglove::Decode>::decode(m.data.as_ref())
+                .unwrap()
+                .message
+        })
+        .collect();
+    assert_eq!(foreign, ["during the mission"]);
+    // Between missions the sink records nothing (and does not fail).
+    events.log_with_time(&log("after the mission"), 2_000_000);
     // Without the token, nothing; names are plain file names of the directory.
     let (s, _, _) = crate::server::call(&server, "GET", "/api/recordings", None).await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);

@@ -27,7 +27,13 @@ pub fn mission_header(
     metadata.insert("strategy".into(), spec.strategy_name.clone());
     metadata.insert("planner".into(), config.planner.name().into());
     metadata.insert("seed".into(), spec.seed.to_string());
-    metadata.insert("max_sim_time_s".into(), spec.max_sim_time_s.to_string());
+    // A served mission has no time limit (f64::MAX).
+    let limit = if spec.max_sim_time_s < f64::MAX / 2.0 {
+        spec.max_sim_time_s.to_string()
+    } else {
+        "none".into()
+    };
+    metadata.insert("max_sim_time_s".into(), limit);
     metadata.insert(
         "localization".into(),
         format!("{:?}", config.localization.mode),

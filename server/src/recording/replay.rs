@@ -345,6 +345,11 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
     if r.report.divergence.is_some() {
         return Ok(r.report);
     }
+    if info.stopped.is_some() {
+        // Cut off (`--partial`): the last frame's commands may be in the chunk that was
+        // lost, and there is no `mission_end` to compare with.
+        return Ok(r.report);
+    }
     if r.settle().is_break() {
         return Ok(r.report);
     }

@@ -17,7 +17,9 @@ pub const MAX_SINK_MESSAGE_BYTES: usize = 16 * 1024 * 1024;
 #[derive(Debug)]
 pub struct McapSink {
     id: SinkId,
-    queue: Queue,
+    /// The current mission's log; `None` between recorded missions (messages are then not
+    /// recorded).
+    queue: Mutex<Option<Queue>>,
     /// Each channel's description, built once.
     channels: Mutex<HashMap<ChannelId, Arc<RawChannelInfo>>>,
 }
@@ -26,11 +28,27 @@ impl McapSink {
     /// A sink writing into the queue of a [`super::Recorder`]; add it to a context with
     /// `context.add_sink(sink)`.
     pub fn new(queue: Queue) -> Arc<Self> {
+        let sink = Self::detached();
+        sink.attach(Some(queue));
+        sink
+    }
+
+    /// A sink that records nothing until [`Self::attach`]: added to a long-lived context
+    /// once, it follows each mission's log (the server attaches every new recorder).
+    pub fn detached() -> Arc<Self> {
         Arc::new(Self {
             id: SinkId::next(),
-            queue,
+            queue: Mutex::new(None),
             channels: Mutex::new(HashMap::new()),
         })
+    }
+
+    /// From now on into `queue` (a recorder's), or nowhere.
+    pub fn attach(&self, queue: Option<Queue>) {
+        *self
+            .queue
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = queue;
     }
 
     fn info(channel: &RawChannel) -> RawChannelInfo {
@@ -55,12 +73,20 @@ impl Sink for McapSink {
         msg: &[u8],
         metadata: &Metadata,
     ) -> Result<(), FoxgloveError> {
+        // A poisoned lock only means another logger panicked; the value is still whole.
+        let Some(queue) = self
+            .queue
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone()
+        else {
+            return Ok(());
+        };
         if msg.len() > MAX_SINK_MESSAGE_BYTES {
-            self.queue.count_drop();
+            queue.count_drop();
             return Ok(());
         }
         let info = {
-            // A poisoned lock only means another logger panicked; the map is still whole.
             let mut channels = self
                 .channels
                 .lock()
@@ -71,7 +97,7 @@ impl Sink for McapSink {
                     .or_insert_with(|| Arc::new(Self::info(channel))),
             )
         };
-        self.queue.raw(RawMessage {
+        queue.raw(RawMessage {
             channel: info,
             log_time_ns: metadata.log_time,
             data: msg.to_vec(),
@@ -118,8 +144,12 @@ mod tests {
         let path = dir.join("sink.mcap");
         let recorder = Recorder::create(&path, &MissionHeader::default()).unwrap();
         let context = foxglove::Context::new();
-        assert!(context.add_sink(McapSink::new(recorder.queue())));
+        let sink = McapSink::detached();
+        assert!(context.add_sink(sink.clone()));
         let channel = context.channel_builder("/events").build::<Log>();
+        // Before a recorder is attached, and after it is detached: nothing recorded.
+        channel.log_with_time(&Log::default(), 99);
+        sink.attach(Some(recorder.queue()));
         for i in 0..3u32 {
             let log = Log {
                 timestamp: Some(Timestamp::new(i, 0)),
@@ -131,6 +161,8 @@ mod tests {
             };
             channel.log_with_time(&log, u64::from(i) * 1_000_000_000);
         }
+        sink.attach(None);
+        channel.log_with_time(&Log::default(), 98);
         recorder.finish(BTreeMap::new(), Vec::new()).unwrap();
 
         // Read back with the mcap crate's own reader: schema, encoding, messages.

@@ -108,6 +108,8 @@ pub struct MissionThread {
     record_dir: Option<std::path::PathBuf>,
     /// `serve --replay FILE`: every mission plays this log back instead of simulating.
     replay: Option<std::path::PathBuf>,
+    /// Other producers' channels (the Foxglove view's), into the current mission's log.
+    pub(super) sink: Option<Arc<crate::recording::McapSink>>,
 }
 
 impl MissionThread {
@@ -147,12 +149,18 @@ impl MissionThread {
             rooms: RoomsWorker::spawn()?,
             record_dir: None,
             replay: None,
+            sink: None,
         })
     }
 
     /// Records every mission from now on into `dir` (docs/mcap.md).
     pub fn record_into(&mut self, dir: Option<std::path::PathBuf>) {
         self.record_dir = dir;
+    }
+
+    /// `sink` follows each mission's log from now on.
+    pub fn record_sink(&mut self, sink: Arc<crate::recording::McapSink>) {
+        self.sink = Some(sink);
     }
 
     /// Plays `log` back in every mission from now on, instead of the simulator.
@@ -201,7 +209,10 @@ impl MissionThread {
                 let _ = self.events.send(Arc::new(event));
             }
             if let Some(m) = &mut self.mission {
-                if !m.hold.is_active() {
+                if !m.hold.is_active() && m.recorder.is_some() {
+                    if let Some(sink) = &self.sink {
+                        sink.attach(None);
+                    }
                     m.close_recording("mission over");
                 }
             }
@@ -226,6 +237,9 @@ impl MissionThread {
         self.stop_robot();
         if let Some(m) = &mut self.mission {
             m.hold.shut_down(&mut m.drive);
+            if let Some(sink) = &self.sink {
+                sink.attach(None);
+            }
             m.close_recording("server shut down");
         }
         self.publish(true);

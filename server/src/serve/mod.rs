@@ -135,6 +135,9 @@ pub struct AppState {
     pub map_cache: map_reads::MapCache,
     /// What the stream's `hello` tells the page about this server's robot and strategies.
     pub page_config: page_config::PageConfig,
+    /// Add to a `foxglove::Context` (`context.add_sink(...)`) to record its channels into
+    /// each mission's log (docs/mcap.md); the mission thread attaches every new recorder.
+    pub recording_sink: Arc<crate::recording::McapSink>,
 }
 
 /// The running mission thread and the state the router needs.
@@ -199,6 +202,8 @@ impl Server {
             estop.clone(),
         )?;
         thread.record_into(config.record_dir.clone());
+        let recording_sink = crate::recording::McapSink::detached();
+        thread.record_sink(recording_sink.clone());
         thread.replay_from(config.replay.clone());
         let thread = std::thread::Builder::new()
             .name("mission".into())
@@ -222,6 +227,7 @@ impl Server {
             robot: robot_name,
             map_cache: map_reads::MapCache::default(),
             page_config,
+            recording_sink,
         });
         Ok(Server {
             state,

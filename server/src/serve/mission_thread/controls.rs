@@ -170,6 +170,9 @@ impl MissionThread {
             .map_err(|e| tracing::warn!("mission {} is not recorded: {e}", self.missions_started))
             .ok()
         });
+        if let Some(sink) = &self.sink {
+            sink.attach(recorder.as_ref().map(crate::recording::Recorder::queue));
+        }
         let mut mission = Mission::new(setup, label.clone(), engine, drive, self.missions_started);
         mission.recorder = recorder;
         self.mission = Some(mission);
