@@ -397,3 +397,68 @@ fn check_ours(label: &str, info: &FileInfo) -> Result<(), RecordingError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::{MissionSpec, Stepper};
+    use rand::{Rng, SeedableRng};
+
+    /// A short pacom mission's log: 300 simulator steps.
+    fn short_log(path: &Path) {
+        let world = drivers::World::builtin("pacom").unwrap().unwrap();
+        let spec = MissionSpec::new(world, engine::Strategy::Combined, 2);
+        let mut stepper = Stepper::new(&spec).unwrap();
+        stepper.recorder = Some(crate::recording::start_run(path, &spec, &stepper).unwrap());
+        for _ in 0..300 {
+            stepper.step().unwrap();
+            stepper.engine.drain_events().for_each(drop);
+        }
+        let recorder = stepper.recorder.take().unwrap();
+        recorder
+            .finish(digest::engine_figures(&stepper.engine), Vec::new())
+            .unwrap();
+    }
+
+    #[test]
+    fn a_short_log_replays_and_mutated_ones_never_panic() {
+        let dir = std::env::temp_dir().join(format!("mcap-replay-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("short.mcap");
+        short_log(&path);
+        let report = replay(&path, &Limits::default(), false).unwrap();
+        assert!(report.identical(), "{report:?}");
+        assert!(
+            report.frames > 500 && report.command_messages > 100,
+            "{report:?}"
+        );
+        assert!(report.figures_compared >= 9);
+
+        let good = std::fs::read(&path).unwrap();
+        let bad = dir.join("mutated.mcap");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let (mut errors, mut diverged) = (0, 0);
+        for _ in 0..60 {
+            let mut bytes = good.clone();
+            for _ in 0..rng.random_range(1..8) {
+                let at = rng.random_range(0..bytes.len());
+                bytes[at] = rng.random();
+            }
+            if rng.random_bool(0.3) {
+                bytes.truncate(rng.random_range(0..bytes.len()));
+            }
+            std::fs::write(&bad, &bytes).unwrap();
+            match replay(&bad, &Limits::default(), rng.random_bool(0.5)) {
+                Ok(r) if !r.identical() => diverged += 1,
+                Ok(_) => {}
+                Err(e) => {
+                    assert!(e.to_string().contains("mutated.mcap"), "{e}");
+                    errors += 1;
+                }
+            }
+        }
+        // Most mutations break a CRC or a record: an error naming the file.
+        assert!(errors > 30, "{errors} errors, {diverged} divergences");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

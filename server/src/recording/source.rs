@@ -227,3 +227,54 @@ impl RobotDriver for LogSource {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::{MissionHeader, Recorder};
+    use drivers::{Odometry, Pose2};
+
+    #[test]
+    fn frames_come_out_at_their_time_and_then_the_log_is_finished() {
+        let dir = std::env::temp_dir().join(format!("mcap-source-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("odometry.mcap");
+        let mut r = Recorder::create(&path, &MissionHeader::default()).unwrap();
+        for i in 0..50 {
+            r.frame(&SensorFrame::Odometry(Odometry {
+                stamp_s: f64::from(i) * 0.05,
+                pose: Pose2::new(f64::from(i) * 0.01, 0.0, 0.0),
+                linear_m_s: 0.2,
+                angular_rad_s: 0.0,
+            }));
+        }
+        r.finish(BTreeMap::new(), Vec::new()).unwrap();
+        let robot = drivers::SimConfig::default().robot;
+        let mut source = LogSource::open(&path, robot).unwrap();
+        let mut frames = Vec::new();
+        let mut seen = Vec::new();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while !source.finished() {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "{} frames",
+                seen.len()
+            );
+            source.step();
+            frames.clear();
+            source.poll(&mut frames).unwrap();
+            for f in &frames {
+                // Never a frame from the source's future.
+                assert!(f.stamp_s() <= source.time_s() + 1e-12);
+                seen.push(f.stamp_s());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        assert_eq!(seen.len(), 50);
+        assert!(seen.windows(2).all(|w| w[0] < w[1]));
+        assert!((source.distance_m() - 0.49).abs() < 1e-9);
+        assert!(source.send(&ActuatorCommand::Stop).is_ok());
+        assert_eq!(source.commands(), 1);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
