@@ -202,16 +202,7 @@ impl Recorder {
     }
 
     pub fn status(&self) -> RecordingStatus {
-        let s = &self.queue.stats;
-        RecordingStatus {
-            file: self.path.display().to_string(),
-            queued: s.queued.load(Ordering::Relaxed),
-            dropped: s.dropped.load(Ordering::Relaxed),
-            written: s.written.load(Ordering::Relaxed),
-            bytes: s.bytes.load(Ordering::Relaxed),
-            chunks: s.chunks.load(Ordering::Relaxed),
-            error: s.error.lock().ok().and_then(|e| e.clone()),
-        }
+        status_of(&self.path.display().to_string(), &self.queue.stats)
     }
 
     /// Writes the end metadata (with the drop count) and attachments, the summary and the
@@ -248,14 +239,80 @@ impl Recorder {
 }
 
 impl Drop for Recorder {
-    /// A recorder dropped without `finish` (a failed mission) still closes its file.
+    /// A recorder dropped without `finish` still closes its file, without waiting: a full
+    /// queue leaves the file as it is (readable up to its last chunk).
     fn drop(&mut self) {
+        if self.thread.take().is_none() {
+            return;
+        }
         let mut metadata = BTreeMap::new();
         metadata.insert("closed".into(), "without a mission end".into());
-        self.close(Closing {
+        let closing = Closing {
             metadata,
             attachments: Vec::new(),
-        });
+        };
+        if self
+            .queue
+            .tx
+            .try_send(Item::Close(Box::new(closing)))
+            .is_err()
+        {
+            self.queue.count_drop();
+        }
+    }
+}
+
+/// A recording being closed on its own thread: its figures, read as they settle.
+#[derive(Debug, Clone)]
+pub struct Closed {
+    file: String,
+    stats: Arc<RecordingStats>,
+}
+
+impl Closed {
+    pub fn status(&self) -> RecordingStatus {
+        status_of(&self.file, &self.stats)
+    }
+}
+
+impl Recorder {
+    /// [`Self::finish`] on a thread of its own, so that the caller (the server's mission
+    /// thread, which also owns the emergency stop) never waits on the disk.
+    /// The thread is returned for whoever must wait for the file (a shutdown).
+    pub fn finish_detached(
+        self,
+        metadata: BTreeMap<String, String>,
+    ) -> (Closed, Option<JoinHandle<()>>) {
+        let closed = Closed {
+            file: self.path.display().to_string(),
+            stats: Arc::clone(&self.queue.stats),
+        };
+        let spawned =
+            std::thread::Builder::new()
+                .name("mcap-close".into())
+                .spawn(move || match self.finish(metadata, Vec::new()) {
+                    Ok(s) => {
+                        tracing::info!(file = %s.file, dropped = s.dropped, "mission log closed")
+                    }
+                    Err(e) => tracing::warn!("mission log: {e}"),
+                });
+        // Without a thread the recorder was dropped: closed without the end metadata.
+        let thread = spawned
+            .map_err(|e| tracing::warn!("mission log {}: closing: {e}", closed.file))
+            .ok();
+        (closed, thread)
+    }
+}
+
+fn status_of(file: &str, s: &RecordingStats) -> RecordingStatus {
+    RecordingStatus {
+        file: file.to_string(),
+        queued: s.queued.load(Ordering::Relaxed),
+        dropped: s.dropped.load(Ordering::Relaxed),
+        written: s.written.load(Ordering::Relaxed),
+        bytes: s.bytes.load(Ordering::Relaxed),
+        chunks: s.chunks.load(Ordering::Relaxed),
+        error: s.error.lock().ok().and_then(|e| e.clone()),
     }
 }
 

@@ -240,7 +240,7 @@ impl MissionThread {
             if let Some(sink) = &self.sink {
                 sink.attach(None);
             }
-            m.close_recording("server shut down");
+            m.close_recording_now("server shut down");
         }
         self.publish(true);
     }

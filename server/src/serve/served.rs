@@ -39,8 +39,10 @@ pub(super) struct Mission {
     pub(super) last_series_s: f64,
     /// The mission's log (`serve --record`), until the mission ends.
     pub(super) recorder: Option<crate::recording::Recorder>,
-    /// The log's last status, kept after it closed.
-    pub(super) recording: Option<crate::recording::RecordingStatus>,
+    /// The log after it closed (on its own thread).
+    pub(super) recording: Option<crate::recording::recorder::Closed>,
+    /// The thread closing it, joined at shutdown.
+    pub(super) closing: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Mission {
@@ -68,6 +70,7 @@ impl Mission {
             last_series_s: f64::NEG_INFINITY,
             recorder: None,
             recording: None,
+            closing: None,
         }
     }
 
@@ -168,19 +171,31 @@ impl Mission {
     }
 
     /// Closes the mission's log with the engine's final figures (once the mission is over,
-    /// or the server shuts down).
+    /// or the server shuts down), on a thread of its own: this thread never waits on a disk.
     pub(super) fn close_recording(&mut self, why: &str) {
         let Some(recorder) = self.recorder.take() else {
             return;
         };
         let mut end = crate::recording::digest::engine_figures(&self.engine);
         end.insert("closed".into(), why.into());
-        match recorder.finish(end, Vec::new()) {
-            Ok(status) => {
-                tracing::info!(file = %status.file, dropped = status.dropped, "mission log closed");
-                self.recording = Some(status);
-            }
-            Err(e) => tracing::warn!("mission log: {e}"),
+        let (closed, thread) = recorder.finish_detached(end);
+        self.recording = Some(closed);
+        self.closing = thread;
+    }
+
+    /// At shutdown, with the robot stopped: closes the log and waits for it, so that the
+    /// process does not exit before the file's summary is written.
+    pub(super) fn close_recording_now(&mut self, why: &str) {
+        if let Some(thread) = self.closing.take() {
+            let _ = thread.join();
+        }
+        let Some(recorder) = self.recorder.take() else {
+            return;
+        };
+        let mut end = crate::recording::digest::engine_figures(&self.engine);
+        end.insert("closed".into(), why.into());
+        if let Err(e) = recorder.finish(end, Vec::new()) {
+            tracing::warn!("mission log: {e}");
         }
     }
 
@@ -220,7 +235,7 @@ impl Mission {
                 .recorder
                 .as_ref()
                 .map(crate::recording::Recorder::status)
-                .or_else(|| self.recording.clone()),
+                .or_else(|| self.recording.as_ref().map(|c| c.status())),
             ..MissionStatus::default()
         }
     }
