@@ -1,6 +1,8 @@
-//! [`Recorder`]: the mission's side of a mission log. Each call is a clone and one
-//! `try_send` on a bounded queue to the writer thread (`writer.rs`); a full queue drops the
-//! item and counts it, so the mission thread never waits on the disk.
+//! [`Recorder`]: the mission's side of a mission log. Each call is a clone into a batch,
+//! and each batch (a step's frames, commands and decisions, at most [`BATCH_ITEMS`]) one
+//! `try_send` on a bounded queue to the writer thread (`writer.rs`): one wake-up of the
+//! writer per step rather than per frame. A full queue drops the batch and counts its items,
+//! so the mission thread never waits on the disk.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -16,9 +18,11 @@ use super::messages::{CommandsMsg, DecisionMsg};
 use super::writer::{self, WriterSetup};
 use super::RecordingError;
 
-/// Items queued before the writer counts as behind: a few seconds of a fast headless
-/// mission's frames.
-pub const QUEUE_ITEMS: usize = 8192;
+/// Batches queued before the writer counts as behind: with [`BATCH_ITEMS`], at most 16,384
+/// items, a few seconds of a fast headless mission's frames.
+pub const QUEUE_BATCHES: usize = 256;
+/// Items in a batch before it is sent (a step's are sent at the end of the step).
+pub const BATCH_ITEMS: usize = 64;
 
 /// A message for a channel that is not one of the log's own (the foxglove sink's).
 #[derive(Debug)]
@@ -46,6 +50,8 @@ pub(super) enum Item {
     Commands(CommandsMsg),
     Decision(DecisionMsg),
     Raw(RawMessage),
+    /// Items of the mission thread, in order.
+    Batch(Vec<Item>),
     /// The last item: end metadata and attachments, then the summary and footer.
     Close(Box<Closing>),
 }
@@ -90,12 +96,16 @@ pub struct Queue {
 impl Queue {
     /// Queues `item`, or drops and counts it when the writer is behind (or gone).
     pub(super) fn offer(&self, item: Item) {
+        let n = match &item {
+            Item::Batch(items) => items.len() as u64,
+            _ => 1,
+        };
         match self.tx.try_send(item) {
             Ok(()) => {
-                self.stats.queued.fetch_add(1, Ordering::Relaxed);
+                self.stats.queued.fetch_add(n, Ordering::Relaxed);
             }
             Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
-                self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+                self.stats.dropped.fetch_add(n, Ordering::Relaxed);
             }
         }
     }
@@ -128,6 +138,8 @@ pub struct Recorder {
     next_seq: u64,
     commands: u64,
     decisions: u64,
+    /// Items of the current step, sent by [`Self::send_batch`].
+    batch: Vec<Item>,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -137,7 +149,7 @@ impl Recorder {
     pub fn create(path: &Path, header: &MissionHeader) -> Result<Self, RecordingError> {
         let stats = Arc::new(RecordingStats::default());
         let writer = writer::open(path, header)?;
-        let (tx, rx) = mpsc::sync_channel(QUEUE_ITEMS);
+        let (tx, rx) = mpsc::sync_channel(QUEUE_BATCHES);
         let setup = WriterSetup {
             writer,
             stats: Arc::clone(&stats),
@@ -153,6 +165,7 @@ impl Recorder {
             next_seq: 0,
             commands: 0,
             decisions: 0,
+            batch: Vec::with_capacity(BATCH_ITEMS),
             thread: Some(thread),
         })
     }
@@ -170,11 +183,26 @@ impl Recorder {
     pub fn frame(&mut self, frame: &SensorFrame) -> u64 {
         let seq = self.next_seq;
         self.next_seq += 1;
-        self.queue.offer(Item::Frame {
+        self.push(Item::Frame {
             seq,
             frame: frame.clone(),
         });
         seq
+    }
+
+    fn push(&mut self, item: Item) {
+        self.batch.push(item);
+        if self.batch.len() >= BATCH_ITEMS {
+            self.send_batch();
+        }
+    }
+
+    /// Sends what this step recorded (the end of `pump_recorded`).
+    pub fn send_batch(&mut self) {
+        if !self.batch.is_empty() {
+            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ITEMS));
+            self.queue.offer(Item::Batch(batch));
+        }
     }
 
     /// Records the commands frame `seq` made (nothing when there were none).
@@ -183,7 +211,7 @@ impl Recorder {
             return;
         }
         self.commands += 1;
-        self.queue.offer(Item::Commands(CommandsMsg {
+        self.push(Item::Commands(CommandsMsg {
             seq,
             t_s,
             commands: commands.to_vec(),
@@ -192,8 +220,7 @@ impl Recorder {
 
     pub fn decision(&mut self, seq: u64, decision: &engine::Decision) {
         self.decisions += 1;
-        self.queue
-            .offer(Item::Decision(DecisionMsg::new(seq, decision)));
+        self.push(Item::Decision(DecisionMsg::new(seq, decision)));
     }
 
     /// Frames, command messages and decisions recorded (queued or dropped).
@@ -231,6 +258,7 @@ impl Recorder {
         let Some(thread) = self.thread.take() else {
             return;
         };
+        self.send_batch();
         // Blocking send: waits only for the writer to take what is queued.
         if self.queue.tx.send(Item::Close(Box::new(closing))).is_ok() {
             let _ = thread.join();
@@ -245,6 +273,7 @@ impl Drop for Recorder {
         if self.thread.take().is_none() {
             return;
         }
+        self.send_batch();
         let mut metadata = BTreeMap::new();
         metadata.insert("closed".into(), "without a mission end".into());
         let closing = Closing {
@@ -341,8 +370,17 @@ mod tests {
         }
         assert_eq!(queue.stats.queued.load(Ordering::Relaxed), 2);
         assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 3);
+        // A dropped batch counts each of its items.
+        let batch = (5..9)
+            .map(|seq| Item::Frame {
+                seq,
+                frame: frame.clone(),
+            })
+            .collect();
+        queue.offer(Item::Batch(batch));
+        assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 7);
         drop(rx);
-        queue.offer(Item::Frame { seq: 5, frame });
-        assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 4);
+        queue.offer(Item::Frame { seq: 9, frame });
+        assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 8);
     }
 }

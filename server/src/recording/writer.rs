@@ -79,7 +79,8 @@ pub(super) fn open(path: &Path, header: &MissionHeader) -> Result<Writer, Record
         .library(channels::LIBRARY)
         .chunk_size(Some(CHUNK_BYTES))
         // Compression on this thread only: the machine's cores are the mission's.
-        .compression_threads(0);
+        .compression_threads(0)
+        .compression_level(1);
     let mut mcap = options.create(BufWriter::new(file)).map_err(mc)?;
     let mut own = HashMap::new();
     for def in channels::all() {
@@ -187,7 +188,8 @@ impl Writer {
                 self.message(id, m.log_time_ns, &m.data)
                     .map_err(|e| e.to_string())?;
             }
-            Item::Close(_) => {}
+            // Batches are unpacked by the loop, and do not nest; `Close` ends it.
+            Item::Batch(_) | Item::Close(_) => {}
         }
         Ok(true)
     }
@@ -249,12 +251,20 @@ pub(super) fn run(setup: WriterSetup, rx: Receiver<Item>) {
         };
         if failed {
             // After an I/O error the file is left as it is; the queue is drained and counted.
-            if item.is_some() {
-                stats.dropped.fetch_add(1, Ordering::Relaxed);
-            }
+            let n = match &item {
+                Some(Item::Batch(items)) => items.len() as u64,
+                Some(_) => 1,
+                None => 0,
+            };
+            stats.dropped.fetch_add(n, Ordering::Relaxed);
             continue;
         }
-        if let Some(item) = item {
+        let items = match item {
+            Some(Item::Batch(items)) => items,
+            Some(item) => vec![item],
+            None => Vec::new(),
+        };
+        for item in items {
             match writer.item(item) {
                 Ok(true) => {
                     stats.written.fetch_add(1, Ordering::Relaxed);
@@ -265,9 +275,12 @@ pub(super) fn run(setup: WriterSetup, rx: Receiver<Item>) {
                 Err(e) => {
                     failed = true;
                     fail(&stats, e);
-                    continue;
+                    break;
                 }
             }
+        }
+        if failed {
+            continue;
         }
         if writer.unflushed_bytes > 0
             && (writer.unflushed_bytes >= CHUNK_BYTES || last_flush.elapsed() >= FLUSH_PERIOD)

@@ -87,6 +87,9 @@ pub fn pump_recorded(
             driver.send(command)?;
         }
     }
+    if let Some(r) = recorder {
+        r.send_batch();
+    }
     Ok(report)
 }
 
