@@ -1,8 +1,8 @@
 //! [`Recorder`]: the mission's side of a mission log. Each call is a clone into a batch,
 //! and each batch (a step's frames, commands and decisions, at most [`BATCH_ITEMS`]) one
-//! `try_send` on a bounded queue to the writer thread (`writer.rs`): one wake-up of the
-//! writer per step rather than per frame. A full queue drops the batch and counts its items,
-//! so the mission thread never waits on the disk.
+//! `try_send` on a queue to the writer thread (`writer.rs`), bounded at [`QUEUE_ITEMS`]
+//! items: one wake-up of the writer per step rather than per frame. A full queue drops the
+//! batch and counts its items, so the mission thread never waits on the disk.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -18,9 +18,10 @@ use super::messages::{CommandsMsg, DecisionMsg};
 use super::writer::{self, WriterSetup};
 use super::RecordingError;
 
-/// Batches queued before the writer counts as behind: with [`BATCH_ITEMS`], at most 16,384
-/// items, a few seconds of a fast headless mission's frames.
-pub const QUEUE_BATCHES: usize = 256;
+/// Items queued (in batches or alone) before the writer counts as behind: about 16 s of
+/// mission, a tenth of a second of a headless mission at 300x real time, and at most about
+/// 50 MB of frames.
+pub const QUEUE_ITEMS: usize = 16_384;
 /// Items in a batch before it is sent (a step's are sent at the end of the step).
 pub const BATCH_ITEMS: usize = 64;
 
@@ -66,6 +67,8 @@ pub(super) struct Closing {
 #[derive(Debug, Default)]
 pub struct RecordingStats {
     pub queued: AtomicU64,
+    /// Queued and not yet written: the queue's bound is on this.
+    pub in_flight: AtomicU64,
     pub dropped: AtomicU64,
     pub written: AtomicU64,
     pub bytes: AtomicU64,
@@ -100,9 +103,16 @@ impl Queue {
             Item::Batch(items) => items.len() as u64,
             _ => 1,
         };
+        // Two producers may both pass this check at once: the bound is then exceeded by
+        // one batch, and the channel's own capacity bounds it in any case.
+        if self.stats.in_flight.load(Ordering::Relaxed) + n > QUEUE_ITEMS as u64 {
+            self.stats.dropped.fetch_add(n, Ordering::Relaxed);
+            return;
+        }
         match self.tx.try_send(item) {
             Ok(()) => {
                 self.stats.queued.fetch_add(n, Ordering::Relaxed);
+                self.stats.in_flight.fetch_add(n, Ordering::Relaxed);
             }
             Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
                 self.stats.dropped.fetch_add(n, Ordering::Relaxed);
@@ -149,7 +159,8 @@ impl Recorder {
     pub fn create(path: &Path, header: &MissionHeader) -> Result<Self, RecordingError> {
         let stats = Arc::new(RecordingStats::default());
         let writer = writer::open(path, header)?;
-        let (tx, rx) = mpsc::sync_channel(QUEUE_BATCHES);
+        // Every batch holds at least one item: the item bound is reached first.
+        let (tx, rx) = mpsc::sync_channel(QUEUE_ITEMS);
         let setup = WriterSetup {
             writer,
             stats: Arc::clone(&stats),
@@ -165,7 +176,7 @@ impl Recorder {
             next_seq: 0,
             commands: 0,
             decisions: 0,
-            batch: Vec::with_capacity(BATCH_ITEMS),
+            batch: Vec::new(),
             thread: Some(thread),
         })
     }
@@ -200,7 +211,7 @@ impl Recorder {
     /// Sends what this step recorded (the end of `pump_recorded`).
     pub fn send_batch(&mut self) {
         if !self.batch.is_empty() {
-            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ITEMS));
+            let batch = std::mem::take(&mut self.batch);
             self.queue.offer(Item::Batch(batch));
         }
     }
@@ -380,7 +391,34 @@ mod tests {
         queue.offer(Item::Batch(batch));
         assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 7);
         drop(rx);
-        queue.offer(Item::Frame { seq: 9, frame });
+        queue.offer(Item::Frame {
+            seq: 9,
+            frame: frame.clone(),
+        });
         assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 8);
+        // The bound is on items in flight, whatever the batches.
+        let (tx, _rx) = mpsc::sync_channel(QUEUE_ITEMS);
+        let queue = Queue {
+            tx,
+            stats: Arc::new(RecordingStats::default()),
+        };
+        let batch = |n: u64| {
+            Item::Batch(
+                (0..n)
+                    .map(|seq| Item::Frame {
+                        seq,
+                        frame: frame.clone(),
+                    })
+                    .collect(),
+            )
+        };
+        queue.offer(batch(QUEUE_ITEMS as u64 - 10));
+        queue.offer(batch(11));
+        queue.offer(batch(10));
+        assert_eq!(queue.stats.dropped.load(Ordering::Relaxed), 11);
+        assert_eq!(
+            queue.stats.in_flight.load(Ordering::Relaxed),
+            QUEUE_ITEMS as u64
+        );
     }
 }

@@ -256,6 +256,7 @@ pub(super) fn run(setup: WriterSetup, rx: Receiver<Item>) {
                 Some(_) => 1,
                 None => 0,
             };
+            stats.in_flight.fetch_sub(n, Ordering::Relaxed);
             stats.dropped.fetch_add(n, Ordering::Relaxed);
             continue;
         }
@@ -264,6 +265,9 @@ pub(super) fn run(setup: WriterSetup, rx: Receiver<Item>) {
             Some(item) => vec![item],
             None => Vec::new(),
         };
+        stats
+            .in_flight
+            .fetch_sub(items.len() as u64, Ordering::Relaxed);
         for item in items {
             match writer.item(item) {
                 Ok(true) => {
