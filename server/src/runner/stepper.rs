@@ -48,7 +48,8 @@ pub fn pump(
 }
 
 /// [`pump`], with each frame the engine gets, its commands and its decisions in the
-/// mission log when there is one (a `try_send` each: recording never blocks the mission).
+/// mission log when there is one (cloned into one batch, one `try_send` per call: recording
+/// never blocks the mission).
 pub fn pump_recorded(
     driver: &mut dyn RobotDriver,
     engine: &mut Engine,
