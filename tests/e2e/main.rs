@@ -12,6 +12,7 @@ mod foxglove;
 mod generated_worlds;
 mod golden_results;
 mod localization;
+mod mission_logs;
 mod missions;
 mod robot;
 mod semantic;

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use drivers::{LaserScan, SensorFrame};
 use engine::{Engine, EngineEvent};
 
-use super::telemetry::{next_multiple, Telemetry, SLOW_PERIOD_S};
+use super::telemetry::{next_multiple, Telemetry};
 use crate::export::semantic_map::{export_objects, grid_layers};
 use crate::serve::live::Live;
 use crate::serve::messages::{EventMsg, PoseMsg};
@@ -69,14 +69,14 @@ impl EngineFeed {
         }
         if t_s >= self.next_publish_t_s || engine.outcome().is_some() {
             self.next_publish_t_s = next_multiple(t_s, PUBLISH_PERIOD_S);
-            self.fill(engine, t_s, pan_rad);
+            self.fill(engine, t_s, pan_rad, telemetry.slow_period_s());
             telemetry.publish(&self.live);
         }
     }
 
     /// The parts of the publication, as `Mission::publish_into` makes them; the grid only
     /// as often as the telemetry logs it (building it reads every cell).
-    fn fill(&mut self, engine: &Engine, t_s: f64, pan_rad: f64) {
+    fn fill(&mut self, engine: &Engine, t_s: f64, pan_rad: f64, grid_period_s: f64) {
         let live = &mut self.live;
         live.version += 1;
         live.export.stamp_s = t_s;
@@ -93,7 +93,7 @@ impl EngineFeed {
         live.map_from_odom = engine.localization().map_from_odom();
         live.scan.clone_from(&self.scan);
         if t_s >= self.next_grid_t_s || engine.outcome().is_some() {
-            self.next_grid_t_s = next_multiple(t_s, SLOW_PERIOD_S);
+            self.next_grid_t_s = next_multiple(t_s, grid_period_s);
             let (occupancy, view) = grid_layers(engine);
             live.grid =
                 Arc::new(

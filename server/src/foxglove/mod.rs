@@ -4,7 +4,8 @@
 //!
 //! - [`telemetry`]: [`Telemetry`], the channels on one `foxglove::Context` (any sink: the
 //!   live server, an MCAP writer), fed with the server's publication; [`feed`] runs it;
-//!   [`engine_feed`] feeds it from an engine without a server (the headless runner).
+//!   [`engine_feed`] feeds it from an engine without a server (the headless runner);
+//!   [`recorded`]: the same channels into a mission log, stamped in mission time.
 //! - The conversions, pure: [`grid`] (the grids), [`frames`] (frames, pose, laser scan),
 //!   [`objects`] (the 95 % ellipses), [`lines`] (trajectory, path), [`decision`]
 //!   (candidates, frontiers), [`rooms`], [`log`] (events and status), [`geometry`].
@@ -19,6 +20,7 @@ pub mod grid;
 pub mod lines;
 pub mod log;
 pub mod objects;
+pub mod recorded;
 pub mod rooms;
 pub mod server;
 pub mod services;

@@ -140,6 +140,9 @@ pub struct Telemetry {
     time_base: TimeBase,
     clock: Clock,
     head_in_robot: Pose2,
+    /// Mission seconds between two grids and two trajectories (each a whole map or the
+    /// whole path): [`SLOW_PERIOD_S`] live, longer into a log, which keeps every one.
+    slow_period_s: f64,
     seen: Seen,
     /// Events the broadcast dropped before this reader took them (it lagged).
     pub events_lagged: u64,
@@ -157,9 +160,21 @@ impl Telemetry {
             time_base,
             clock,
             head_in_robot,
+            slow_period_s: SLOW_PERIOD_S,
             seen: Seen::default(),
             events_lagged: 0,
         }
+    }
+
+    /// Grids and trajectories at most once per `period_s` of mission time (not below
+    /// [`SLOW_PERIOD_S`]).
+    pub fn with_slow_period(mut self, period_s: f64) -> Self {
+        self.slow_period_s = period_s.max(SLOW_PERIOD_S);
+        self
+    }
+
+    pub fn slow_period_s(&self) -> f64 {
+        self.slow_period_s
     }
 
     pub fn clock(&self) -> Clock {
@@ -221,7 +236,7 @@ impl Telemetry {
             seen.grid.is_none() || seen.grid != Some(grid_key) && t_s >= seen.grid_next_t_s;
         if grid_due && (c.map.has_sinks() || c.view_map.has_sinks()) && grid.geometry.width > 0 {
             seen.grid = Some(grid_key);
-            seen.grid_next_t_s = next_multiple(t_s, SLOW_PERIOD_S);
+            seen.grid_next_t_s = next_multiple(t_s, self.slow_period_s);
             if c.map.has_sinks() {
                 c.map
                     .log_with_time(&grid_message(grid, Layer::Occupancy, stamp), log_time);
@@ -240,7 +255,7 @@ impl Telemetry {
                         .is_some_and(|(seq, _)| seq != live.trail_seq));
         if trajectory_due && c.trajectory.has_sinks() {
             seen.trajectory = Some(trajectory_key);
-            seen.trajectory_next_t_s = next_multiple(t_s, SLOW_PERIOD_S);
+            seen.trajectory_next_t_s = next_multiple(t_s, self.slow_period_s);
             let line = polyline(&live.trail, 0.02, 2.0, colour([250, 120, 40], 1.0));
             c.trajectory
                 .log_with_time(&lines_update("trajectory", vec![line], stamp), log_time);

@@ -14,7 +14,7 @@ pub mod trajectory_samples;
 use std::time::Instant;
 
 use drivers::{SimConfig, Simulator, World};
-pub use stepper::{engine_for, pump, StepReport, Stepper};
+pub use stepper::{engine_for, pump, pump_recorded, StepReport, Stepper};
 
 use crate::export::SemanticMap;
 use engine::rooms::RoomMap;
@@ -69,6 +69,8 @@ pub enum MissionError {
     MaxSimTime(f64),
     #[error("internal error: the semantic map was not exported")]
     NoMap,
+    #[error("mission log: {0}")]
+    Recording(#[from] crate::recording::RecordingError),
 }
 
 /// Coverage is sampled at every decision and at least this often.
@@ -100,7 +102,21 @@ pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, |_, _| {}, at_end)
+    run_full(spec, None, |_, _| {}, at_end).map(|(result, _)| result)
+}
+
+/// [`run_with_end`], recorded into the MCAP file `mcap` (docs/mcap.md): the result, and
+/// what the recording wrote (its drops among them).
+pub fn run_with_end_recorded(
+    spec: &MissionSpec,
+    mcap: &std::path::Path,
+    at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
+) -> Result<(MissionResult, crate::recording::RecordingStatus), MissionError> {
+    let (result, status) = run_full(spec, Some(mcap), |_, _| {}, at_end)?;
+    // `run_full` finishes a recorder it was given, or fails.
+    status.map(|s| (result, s)).ok_or(MissionError::Recording(
+        crate::recording::RecordingError::Writer(mcap.display().to_string(), "no recording".into()),
+    ))
 }
 
 /// Runs a whole mission, calling `observe` after every simulator step with the simulator and
@@ -109,19 +125,34 @@ pub fn run_observed(
     spec: &MissionSpec,
     observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, observe, |_, _, _| {})
+    run_full(spec, None, observe, |_, _, _| {}).map(|(result, _)| result)
 }
 
 fn run_full(
     spec: &MissionSpec,
+    mcap: Option<&std::path::Path>,
     mut observe: impl FnMut(&Simulator, &Engine),
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
-) -> Result<MissionResult, MissionError> {
+) -> Result<(MissionResult, Option<crate::recording::RecordingStatus>), MissionError> {
     if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
         return Err(MissionError::MaxSimTime(spec.max_sim_time_s));
     }
     let wall_start = Instant::now();
     let mut stepper = Stepper::new(spec)?;
+    // The Foxglove view's channels go into the log beside its frames (docs/mcap.md).
+    let mut recorded_channels = None;
+    if let Some(path) = mcap {
+        let recorder = crate::recording::start_run(path, spec, &stepper)?;
+        let sink = crate::recording::McapSink::new(recorder.queue());
+        let head_in_robot = drivers::RobotDriver::spec(&stepper.sim)
+            .camera
+            .head_in_robot;
+        recorded_channels = Some(crate::foxglove::recorded::RecordedChannels::new(
+            sink,
+            head_in_robot,
+        ));
+        stepper.recorder = Some(recorder);
+    }
     let resolution_m = stepper.engine.grid().params().resolution_m;
     let truth = spec.world.truth_grid(resolution_m);
     let reachable = reachable::reachable_floor(
@@ -142,13 +173,21 @@ fn run_full(
             decision_ms.push(ms);
             last_sample_s = f64::NEG_INFINITY;
         }
-        // The engine's events since the last step: the runner needs only the end of exploration.
-        let exploration_ended = stepper
-            .engine
-            .drain_events()
-            .filter(|e| matches!(e, EngineEvent::ExplorationEnded { .. }))
-            .count()
-            > 0;
+        // The engine's events since the last step: the runner needs only the end of
+        // exploration, the recorded channels all of them.
+        let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
+        let exploration_ended = events
+            .iter()
+            .any(|e| matches!(e, EngineEvent::ExplorationEnded { .. }));
+        if let Some(channels) = recorded_channels.as_mut() {
+            channels.step(
+                &stepper.engine,
+                stepper.sim.time_s(),
+                stepper.sim.pan_rad(),
+                stepper.last_frames(),
+                &events,
+            );
+        }
         let (sim, engine) = (&stepper.sim, &stepper.engine);
         observe(sim, engine);
         if let Some(estimate) = engine.pose() {
@@ -291,7 +330,11 @@ fn run_full(
         rooms: rooms_report,
         localization,
     };
-    Ok(result)
+    let recording = match stepper.recorder.take() {
+        Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),
+        None => None,
+    };
+    Ok((result, recording))
 }
 
 fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {

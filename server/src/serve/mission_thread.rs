@@ -104,6 +104,12 @@ pub struct MissionThread {
     /// the mission; this is the thread's part: acting once per press, repeating the stop.
     last_estop_stop: Option<Instant>,
     rooms: RoomsWorker,
+    /// Where each mission's log goes (`serve --record DIR`); `None`: not recorded.
+    record_dir: Option<std::path::PathBuf>,
+    /// `serve --replay FILE`: every mission plays this log back instead of simulating.
+    replay: Option<std::path::PathBuf>,
+    /// Other producers' channels (the Foxglove view's), into the current mission's log.
+    pub(super) sink: Option<Arc<crate::recording::McapSink>>,
 }
 
 impl MissionThread {
@@ -141,7 +147,25 @@ impl MissionThread {
             estop_latch,
             last_estop_stop: None,
             rooms: RoomsWorker::spawn()?,
+            record_dir: None,
+            replay: None,
+            sink: None,
         })
+    }
+
+    /// Records every mission from now on into `dir` (docs/mcap.md).
+    pub fn record_into(&mut self, dir: Option<std::path::PathBuf>) {
+        self.record_dir = dir;
+    }
+
+    /// `sink` follows each mission's log from now on.
+    pub fn record_sink(&mut self, sink: Arc<crate::recording::McapSink>) {
+        self.sink = Some(sink);
+    }
+
+    /// Plays `log` back in every mission from now on, instead of the simulator.
+    pub fn replay_from(&mut self, log: Option<std::path::PathBuf>) {
+        self.replay = log;
     }
 
     /// Runs until `Shutdown` or until every sender is gone; stops the robot on the way out.
@@ -184,6 +208,14 @@ impl MissionThread {
             if let Some(event) = event {
                 let _ = self.events.send(Arc::new(event));
             }
+            if let Some(m) = &mut self.mission {
+                if !m.hold.is_active() && m.recorder.is_some() {
+                    if let Some(sink) = &self.sink {
+                        sink.attach(None);
+                    }
+                    m.close_recording("mission over");
+                }
+            }
             // Stepping ends early when the latch is engaged: stop before anything else.
             self.check_estop();
             if last_publish.elapsed() >= PUBLISH_PERIOD {
@@ -205,6 +237,10 @@ impl MissionThread {
         self.stop_robot();
         if let Some(m) = &mut self.mission {
             m.hold.shut_down(&mut m.drive);
+            if let Some(sink) = &self.sink {
+                sink.attach(None);
+            }
+            m.close_recording_now("server shut down");
         }
         self.publish(true);
     }

@@ -20,6 +20,7 @@ pub mod mission_thread;
 pub mod openapi;
 pub mod page_config;
 pub(crate) mod publish;
+pub mod recordings;
 mod reserved;
 mod rooms_worker;
 pub mod run;
@@ -66,6 +67,8 @@ pub const ROUTES: &[&str] = &[
     "/api/map.yaml",
     "/api/map.png",
     "/api/openapi.json",
+    "/api/recordings",
+    "/api/recordings/{name}",
     "/ws",
 ];
 
@@ -84,6 +87,10 @@ pub struct ServeConfig {
     /// Messages queued per stream client before it counts as behind.
     pub client_queue: usize,
     pub defaults: Defaults,
+    /// `serve --record DIR`: one mission log per mission there (docs/mcap.md).
+    pub record_dir: Option<std::path::PathBuf>,
+    /// `serve --replay FILE`: missions play this log back (docs/mcap.md).
+    pub replay: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeConfig {
@@ -99,6 +106,8 @@ impl Default for ServeConfig {
                 speed: Speed::Factor(1.0),
                 planner: engine::EngineConfig::default().planner,
             },
+            record_dir: None,
+            replay: None,
         }
     }
 }
@@ -128,6 +137,9 @@ pub struct AppState {
     pub page_config: page_config::PageConfig,
     /// The camera's mount on the served robot, for the Foxglove view's frames.
     pub head_in_robot: drivers::Pose2,
+    /// Add to a `foxglove::Context` (`context.add_sink(...)`) to record its channels into
+    /// each mission's log (docs/mcap.md); the mission thread attaches every new recorder.
+    pub recording_sink: Arc<crate::recording::McapSink>,
 }
 
 /// The running mission thread and the state the router needs.
@@ -137,6 +149,8 @@ pub struct Server {
     shutdown: watch::Sender<bool>,
     thread: Option<std::thread::JoinHandle<()>>,
     render_thread: Option<std::thread::JoinHandle<()>>,
+    /// The Foxglove channels into each mission's log, while recording (`--record`).
+    recorded_feed: Option<crate::foxglove::recorded::RecordedFeed>,
 }
 
 impl Server {
@@ -182,7 +196,7 @@ impl Server {
         let spec = robot.as_ref().map_or(&sim_robot, |r| r.driver.spec());
         let page_config = page_config::PageConfig::new(spec);
         let head_in_robot = spec.camera.head_in_robot;
-        let thread = MissionThread::new(
+        let mut thread = MissionThread::new(
             controls_rx,
             live_tx,
             events.clone(),
@@ -190,6 +204,10 @@ impl Server {
             robot,
             estop.clone(),
         )?;
+        thread.record_into(config.record_dir.clone());
+        let recording_sink = crate::recording::McapSink::detached();
+        thread.record_sink(recording_sink.clone());
+        thread.replay_from(config.replay.clone());
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -213,12 +231,18 @@ impl Server {
             map_cache: map_reads::MapCache::default(),
             page_config,
             head_in_robot,
+            recording_sink,
         });
+        let recorded_feed = match state.config.record_dir {
+            Some(_) => Some(crate::foxglove::recorded::RecordedFeed::spawn(&state)?),
+            None => None,
+        };
         Ok(Server {
             state,
             shutdown,
             thread: Some(thread),
             render_thread: Some(render_thread),
+            recorded_feed,
         })
     }
 
@@ -233,6 +257,9 @@ impl Server {
     pub fn stop(&mut self) {
         let _ = self.shutdown.send(true);
         let _ = self.state.controls.send(Control::Shutdown);
+        if let Some(mut feed) = self.recorded_feed.take() {
+            feed.stop();
+        }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
@@ -287,6 +314,8 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/map.yaml", get(map_reads::map_yaml))
         .route("/api/map.png", get(snapshot::map_png))
         .route("/api/openapi.json", get(api::openapi))
+        .route("/api/recordings", get(recordings::list))
+        .route("/api/recordings/{name}", get(recordings::download))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
         .route("/ws", get(api::ws))
         .route("/", get(web::index))

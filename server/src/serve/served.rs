@@ -39,6 +39,12 @@ pub(super) struct Mission {
     pub(super) last_series_s: f64,
     /// The last laser scan handed to the engine, published for the Foxglove view.
     pub(super) last_scan: Option<std::sync::Arc<drivers::LaserScan>>,
+    /// The mission's log (`serve --record`), until the mission ends.
+    pub(super) recorder: Option<crate::recording::Recorder>,
+    /// The log after it closed (on its own thread).
+    pub(super) recording: Option<crate::recording::recorder::Closed>,
+    /// The thread closing it, joined at shutdown.
+    pub(super) closing: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Mission {
@@ -65,6 +71,9 @@ impl Mission {
             final_rooms_submitted: false,
             last_series_s: f64::NEG_INFINITY,
             last_scan: None,
+            recorder: None,
+            recording: None,
+            closing: None,
         }
     }
 
@@ -77,19 +86,12 @@ impl Mission {
     pub(super) fn advance(&mut self, estop: &drivers::EstopLatch) -> Option<EventMsg> {
         let result = match &mut self.drive {
             Drive::Sim(s) => {
-                let now = Instant::now();
-                let elapsed_s = now
-                    .duration_since(s.last_advance)
-                    .as_secs_f64()
-                    .min(MAX_CATCH_UP_S);
-                s.last_advance = now;
-                let sim_now = s.sim.time_s();
-                s.target_s = match self.speed {
-                    Speed::Factor(f) => {
-                        s.target_s.max(sim_now - f * MAX_CATCH_UP_S) + f * elapsed_s
-                    }
-                    Speed::Max => f64::INFINITY,
-                };
+                pace(
+                    &mut s.target_s,
+                    &mut s.last_advance,
+                    s.sim.time_s(),
+                    self.speed,
+                );
                 let started = Instant::now();
                 let mut result = Ok(());
                 // The latch is read before every step: a press waits for one step at most.
@@ -99,10 +101,13 @@ impl Mission {
                     && !estop.is_engaged()
                 {
                     s.sim.step();
-                    let step =
-                        crate::runner::pump(&mut s.sim, &mut self.engine, &mut self.frames, |_| {
-                            true
-                        });
+                    let step = crate::runner::pump_recorded(
+                        &mut s.sim,
+                        &mut self.engine,
+                        &mut self.frames,
+                        |_| true,
+                        self.recorder.as_mut(),
+                    );
                     if let Err(e) = step {
                         result = Err(e);
                         break;
@@ -112,9 +117,45 @@ impl Mission {
                 result
             }
             Drive::Real(r) => {
-                let step = r.step(&mut self.engine, &mut self.frames).map(|_| ());
+                let step = r
+                    .step(&mut self.engine, &mut self.frames, self.recorder.as_mut())
+                    .map(|_| ());
                 remember_scan(&mut self.last_scan, &self.frames);
                 step
+            }
+            Drive::Replay(p) => {
+                pace(
+                    &mut p.target_s,
+                    &mut p.last_advance,
+                    p.source.time_s(),
+                    self.speed,
+                );
+                let started = Instant::now();
+                let mut result = Ok(());
+                while p.source.time_s() < p.target_s
+                    && started.elapsed() < STEP_BUDGET
+                    && self.engine.outcome().is_none()
+                    && !estop.is_engaged()
+                    && !p.source.finished()
+                {
+                    p.source.step();
+                    let step = crate::runner::pump(
+                        &mut p.source,
+                        &mut self.engine,
+                        &mut self.frames,
+                        |_| true,
+                    );
+                    if let Err(e) = step {
+                        result = Err(e);
+                        break;
+                    }
+                    remember_scan(&mut self.last_scan, &self.frames);
+                }
+                if p.source.finished() && self.engine.outcome().is_none() {
+                    let t = p.source.time_s();
+                    return Some(self.fail(format!("the recording ends at t = {t:.1} s")));
+                }
+                result
             }
         };
         if let Err(e) = result {
@@ -136,6 +177,35 @@ impl Mission {
             }
         }
         None
+    }
+
+    /// Closes the mission's log with the engine's final figures (once the mission is over,
+    /// or the server shuts down), on a thread of its own: this thread never waits on a disk.
+    pub(super) fn close_recording(&mut self, why: &str) {
+        let Some(recorder) = self.recorder.take() else {
+            return;
+        };
+        let mut end = crate::recording::digest::engine_figures(&self.engine);
+        end.insert("closed".into(), why.into());
+        let (closed, thread) = recorder.finish_detached(end);
+        self.recording = Some(closed);
+        self.closing = thread;
+    }
+
+    /// At shutdown, with the robot stopped: closes the log and waits for it, so that the
+    /// process does not exit before the file's summary is written.
+    pub(super) fn close_recording_now(&mut self, why: &str) {
+        if let Some(thread) = self.closing.take() {
+            let _ = thread.join();
+        }
+        let Some(recorder) = self.recorder.take() else {
+            return;
+        };
+        let mut end = crate::recording::digest::engine_figures(&self.engine);
+        end.insert("closed".into(), why.into());
+        if let Err(e) = recorder.finish(end, Vec::new()) {
+            tracing::warn!("mission log: {e}");
+        }
     }
 
     fn fail(&mut self, message: String) -> EventMsg {
@@ -170,6 +240,11 @@ impl Mission {
             sample: None,
             error: self.hold.error().map(str::to_owned),
             fault: self.hold.fault().map(str::to_owned),
+            recording: self
+                .recorder
+                .as_ref()
+                .map(crate::recording::Recorder::status)
+                .or_else(|| self.recording.as_ref().map(|c| c.status())),
             ..MissionStatus::default()
         }
     }
@@ -194,4 +269,19 @@ pub(super) fn known_coverage(engine: &Engine) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Moves `target_s` (the mission time to reach) on by the wall time since `last_advance`
+/// at `speed`, catching up at most [`MAX_CATCH_UP_S`] of wall time.
+fn pace(target_s: &mut f64, last_advance: &mut Instant, now_s: f64, speed: Speed) {
+    let now = Instant::now();
+    let elapsed_s = now
+        .duration_since(*last_advance)
+        .as_secs_f64()
+        .min(MAX_CATCH_UP_S);
+    *last_advance = now;
+    *target_s = match speed {
+        Speed::Factor(f) => target_s.max(now_s - f * MAX_CATCH_UP_S) + f * elapsed_s,
+        Speed::Max => f64::INFINITY,
+    };
 }
