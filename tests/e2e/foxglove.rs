@@ -204,21 +204,23 @@ async fn mission_state(server: &Server) -> Value {
     call(server, "GET", "/api/mission", None).await.1
 }
 
+/// The live view of `server` on a free loopback port, on a context of its own.
+async fn start_view(server: &Server, moving_commands: bool) -> server::foxglove::FoxgloveView {
+    let options = FoxgloveOptions {
+        addr: loopback_any_port(),
+        moving_commands,
+    };
+    server::foxglove::start(&server.state, options, ::foxglove::Context::new())
+        .await
+        .unwrap()
+}
+
 /// A mission run until it has objects, then paused: the map, objects and pose a Foxglove
 /// client reads are `/api/map`'s, cell for cell and ellipse for ellipse.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn foxglove_channels_match_the_rest_map() {
     let mut server = Server::start(config(Speed::Factor(40.0)), None).unwrap();
-    let view = server::foxglove::start(
-        &server.state,
-        FoxgloveOptions {
-            addr: loopback_any_port(),
-            moving_commands: false,
-        },
-        ::foxglove::Context::new(),
-    )
-    .await
-    .unwrap();
+    let view = start_view(&server, false).await;
     let (s, _, _) = call(
         &server,
         "POST",
@@ -325,17 +327,8 @@ async fn foxglove_channels_match_the_rest_map() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn foxglove_services_command_the_mission_like_rest() {
     let mut server = Server::start(config(Speed::Factor(5.0)), None).unwrap();
-    let options = |moving_commands| FoxgloveOptions {
-        addr: loopback_any_port(),
-        moving_commands,
-    };
-    let context = ::foxglove::Context::new;
-    let stopping = server::foxglove::start(&server.state, options(false), context())
-        .await
-        .unwrap();
-    let moving = server::foxglove::start(&server.state, options(true), context())
-        .await
-        .unwrap();
+    let stopping = start_view(&server, false).await;
+    let moving = start_view(&server, true).await;
     let mut client = Client::connect(stopping.local_addr).await;
     let mut names: Vec<_> = client.services.keys().cloned().collect();
     names.sort();
@@ -424,16 +417,7 @@ fn serve_runs_foxglove_on_loopback_and_refuses_it_off_loopback() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn foxglove_clients_that_never_read_hold_nothing() {
     let mut server = Server::start(config(Speed::Factor(20.0)), None).unwrap();
-    let view = server::foxglove::start(
-        &server.state,
-        FoxgloveOptions {
-            addr: loopback_any_port(),
-            moving_commands: false,
-        },
-        ::foxglove::Context::new(),
-    )
-    .await
-    .unwrap();
+    let view = start_view(&server, false).await;
     let (s, _, _) = call(&server, "POST", "/api/mission/start", None).await;
     assert_eq!(s, StatusCode::OK);
     let all: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();

@@ -16,6 +16,7 @@ use engine::EngineConfig;
 use super::channels;
 use super::reader::{self, ChannelInfo, Limits, Visitor};
 use super::RecordingError;
+use crate::runner::frame_tally::FrameTally;
 
 /// Frames read ahead of the mission.
 const READ_AHEAD_FRAMES: usize = 4096;
@@ -115,9 +116,7 @@ pub struct LogSource {
     now_s: f64,
     done: bool,
     commands: u64,
-    pan_rad: f64,
-    distance_m: f64,
-    last_odom: Option<drivers::Pose2>,
+    tally: FrameTally,
 }
 
 impl LogSource {
@@ -141,9 +140,7 @@ impl LogSource {
             now_s: 0.0,
             done: false,
             commands: 0,
-            pan_rad: 0.0,
-            distance_m: 0.0,
-            last_odom: None,
+            tally: FrameTally::default(),
         })
     }
 
@@ -172,12 +169,12 @@ impl LogSource {
 
     /// The head's pan in the last camera frame handed out.
     pub fn pan_rad(&self) -> f64 {
-        self.pan_rad
+        self.tally.pan_rad
     }
 
     /// Odometry's path length over the frames handed out.
     pub fn distance_m(&self) -> f64 {
-        self.distance_m
+        self.tally.distance_m
     }
 }
 
@@ -213,16 +210,7 @@ impl RobotDriver for LogSource {
                 self.next = Some(frame);
                 return Ok(());
             }
-            match &frame {
-                SensorFrame::Camera(c) => self.pan_rad = c.pan_rad,
-                SensorFrame::Odometry(o) => {
-                    if let Some(p) = self.last_odom {
-                        self.distance_m += p.distance_to(&o.pose);
-                    }
-                    self.last_odom = Some(o.pose);
-                }
-                _ => {}
-            }
+            self.tally.observe(&frame);
             frames.push(frame);
         }
     }

@@ -2,6 +2,7 @@
 //! allows, measured against the world's ground truth.
 
 pub mod coverage;
+pub mod frame_tally;
 pub mod localization_score;
 pub mod objects_score;
 pub mod reachable;

@@ -9,8 +9,9 @@
 
 use std::time::Instant;
 
-use drivers::{ActuatorCommand, DriverError, Pose2, RobotDriver, SensorFrame, Simulator};
+use drivers::{ActuatorCommand, DriverError, RobotDriver, SensorFrame, Simulator};
 
+use crate::runner::frame_tally::FrameTally;
 use crate::runner::{pump_recorded, MissionError, StepReport};
 use engine::Engine;
 
@@ -41,9 +42,7 @@ pub(super) struct MissionClock {
     held_since_s: Option<f64>,
     /// Frames stamped before this driver time were taken before the start or while held.
     accept_from_s: f64,
-    pan_rad: f64,
-    distance_m: f64,
-    last_odom: Option<Pose2>,
+    tally: FrameTally,
 }
 
 impl MissionClock {
@@ -53,9 +52,7 @@ impl MissionClock {
             held_total_s: 0.0,
             held_since_s: None,
             accept_from_s: start_s,
-            pan_rad: 0.0,
-            distance_m: 0.0,
-            last_odom: None,
+            tally: FrameTally::default(),
         }
     }
 
@@ -83,16 +80,7 @@ impl MissionClock {
         if self.held_since_s.is_some() || frame.stamp_s() < self.accept_from_s {
             return false;
         }
-        match frame {
-            SensorFrame::Camera(c) => self.pan_rad = c.pan_rad,
-            SensorFrame::Odometry(o) => {
-                if let Some(p) = self.last_odom {
-                    self.distance_m += p.distance_to(&o.pose);
-                }
-                self.last_odom = Some(o.pose);
-            }
-            _ => {}
-        }
+        self.tally.observe(frame);
         frame.shift_stamp_s(-(self.start_s + self.held_total_s));
         true
     }
@@ -144,11 +132,11 @@ impl RealDrive {
     }
 
     pub fn pan_rad(&self) -> f64 {
-        self.clock.pan_rad
+        self.clock.tally.pan_rad
     }
 
     pub fn distance_m(&self) -> f64 {
-        self.clock.distance_m
+        self.clock.tally.distance_m
     }
 
     pub fn into_driver(self) -> Box<dyn RobotDriver> {
@@ -253,7 +241,7 @@ impl Drive {
 
 #[cfg(test)]
 mod tests {
-    use drivers::{CameraState, Odometry};
+    use drivers::{CameraState, Odometry, Pose2};
 
     use super::*;
 
@@ -288,7 +276,7 @@ mod tests {
         assert!((f.stamp_s() - 4.0).abs() < 1e-12, "{}", f.stamp_s());
         assert!((clock.time_s(112.0) - 5.0).abs() < 1e-12);
         // The distance counts admitted odometry only: 1.0 -> 1.5.
-        assert!((clock.distance_m - 0.5).abs() < 1e-12);
+        assert!((clock.tally.distance_m - 0.5).abs() < 1e-12);
     }
 
     #[test]
@@ -306,6 +294,6 @@ mod tests {
             pose_in_odom: Pose2::default(),
         });
         assert!(clock.admit(&mut c));
-        assert!((clock.pan_rad - 0.7).abs() < 1e-12);
+        assert!((clock.tally.pan_rad - 0.7).abs() < 1e-12);
     }
 }
