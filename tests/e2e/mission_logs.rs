@@ -522,6 +522,26 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         assert!(Instant::now() < deadline, "{status}");
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
+    // The operator changes the weights mid-mission: the log says from which frame, so the
+    // replay below makes the later decisions with them too.
+    let (s, patched, _) = crate::server::call_with(
+        &server,
+        "PATCH",
+        "/api/mission",
+        Some(r#"{"lambda_dist": 0.77}"#),
+        &auth,
+    )
+    .await;
+    assert_eq!(s, StatusCode::OK, "{patched}");
+    let deadline = Instant::now() + crate::support::PATIENCE;
+    loop {
+        let (_, status, _) = call("GET", "/api/mission".into()).await;
+        if status["figures"]["decisions"].as_u64().unwrap_or(0) >= 6 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "{status}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
     assert_eq!(
         call("POST", "/api/mission/stop".into()).await.0,
         StatusCode::OK
@@ -601,7 +621,16 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         assert!(body["error"].is_string(), "{uri}: {body}");
     }
     server.stop();
-    // The served mission replays identically: the engine is the same whatever drives it.
+    // The served mission replays identically, the weights changed at their frame: the engine
+    // is the same whatever drives it.
+    let weights: Vec<serde_json::Value> = mcap::MessageStream::new(&on_disk)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/engine/weights")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
+    assert_eq!(weights.len(), 1, "{weights:?}");
+    assert_eq!(weights[0]["weights"]["lambda_dist"], 0.77);
     let o = mission_control(&["replay", dir.join(&name).to_str().unwrap()]);
     assert_eq!(
         o.status.code(),

@@ -20,6 +20,8 @@ pub const CAMERA: &str = "/frames/camera";
 pub const DETECTIONS: &str = "/frames/detections";
 pub const COMMANDS: &str = "/engine/commands";
 pub const DECISIONS: &str = "/engine/decisions";
+/// The operator's weight changes (`PATCH /api/mission`), from the frame they first apply to.
+pub const WEIGHTS: &str = "/engine/weights";
 
 /// Attachments (JSON): the engine's exact configuration, the robot it drove, the world.
 pub const ATTACH_ENGINE_CONFIG: &str = "engine_config.json";
@@ -43,7 +45,7 @@ pub struct ChannelDef {
 }
 
 /// Every channel of ours, frames first.
-pub fn all() -> [ChannelDef; 6] {
+pub fn all() -> [ChannelDef; 7] {
     [
         frame_channel(FrameKind::Odometry),
         frame_channel(FrameKind::Laser),
@@ -58,6 +60,11 @@ pub fn all() -> [ChannelDef; 6] {
             topic: DECISIONS,
             schema_name: "mission_control.Decision",
             schema: DECISION_SCHEMA,
+        },
+        ChannelDef {
+            topic: WEIGHTS,
+            schema_name: "mission_control.Weights",
+            schema: WEIGHTS_SCHEMA,
         },
     ]
 }
@@ -142,6 +149,8 @@ const DECISION_SCHEMA: &str = schema!(
     pose!(),
     r#"]},"score":{"type":["number","null"]}},"required":["seq","t_s","number","candidates"]}"#
 );
+
+const WEIGHTS_SCHEMA: &str = r#"{"title":"mission_control.Weights","description":"The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist the operator set, in force from frame seq on","type":"object","properties":{"seq":{"type":"integer"},"t_s":{"type":"number"},"weights":{"type":"object","properties":{"lambda_obj":{"type":"number"},"lambda_map":{"type":"number"},"lambda_dist":{"type":"number"}},"required":["lambda_obj","lambda_map","lambda_dist"]}},"required":["seq","t_s","weights"]}"#;
 
 #[cfg(test)]
 mod tests {

@@ -66,6 +66,14 @@ pub struct CommandsMsg {
     pub commands: Vec<ActuatorCommand>,
 }
 
+/// The operator's weights, in force from frame `seq` (the next the engine handles) on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WeightsMsg {
+    pub seq: u64,
+    pub t_s: f64,
+    pub weights: engine::Weights,
+}
+
 /// One decision, as much as replay compares: which frame made it, and the goal it chose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DecisionMsg {

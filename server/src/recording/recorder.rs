@@ -14,7 +14,7 @@ use std::thread::JoinHandle;
 use drivers::{ActuatorCommand, SensorFrame};
 use serde::Serialize;
 
-use super::messages::{CommandsMsg, DecisionMsg};
+use super::messages::{CommandsMsg, DecisionMsg, WeightsMsg};
 use super::writer::{self, WriterSetup};
 use super::RecordingError;
 
@@ -50,6 +50,7 @@ pub(super) enum Item {
     },
     Commands(CommandsMsg),
     Decision(DecisionMsg),
+    Weights(WeightsMsg),
     Raw(RawMessage),
     /// Items of the mission thread, in order.
     Batch(Vec<Item>),
@@ -232,6 +233,17 @@ impl Recorder {
     pub fn decision(&mut self, seq: u64, decision: &engine::Decision) {
         self.decisions += 1;
         self.push(Item::Decision(DecisionMsg::new(seq, decision)));
+    }
+
+    /// The operator set `weights` at mission time `t_s`: the engine uses them from the next
+    /// frame on. Sent at once (the step's batch may already be gone).
+    pub fn weights(&mut self, t_s: f64, weights: engine::Weights) {
+        self.push(Item::Weights(WeightsMsg {
+            seq: self.next_seq,
+            t_s,
+            weights,
+        }));
+        self.send_batch();
     }
 
     /// Frames, command messages and decisions recorded (queued or dropped).

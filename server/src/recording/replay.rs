@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::channels;
 use super::digest;
-use super::messages::{CommandsMsg, DecisionMsg};
+use super::messages::{CommandsMsg, DecisionMsg, WeightsMsg};
 use super::reader::{self, ChannelInfo, FileInfo, Limits, Visitor};
 use super::RecordingError;
 
@@ -68,9 +68,15 @@ struct Replayer<'a> {
     engine: Option<Engine>,
     error: Option<RecordingError>,
     pending: Option<Pending>,
+    /// The operator's weight changes not yet in force (the next frame's at most, in a log
+    /// as written).
+    weights: Vec<WeightsMsg>,
     next_seq: u64,
     report: ReplayReport,
 }
+
+/// Weight changes waiting for their frame at most: more means a log not written by us.
+const MAX_PENDING_WEIGHTS: usize = 64;
 
 impl std::fmt::Debug for Replayer<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -180,9 +186,28 @@ impl Replayer<'_> {
             self.report.undecodable_frames += 1;
             return ControlFlow::Continue(());
         };
+        let mut weights = std::mem::take(&mut self.weights);
         let engine = match self.engine() {
             Ok(e) => e,
             Err(why) => return self.foreign(why),
+        };
+        // The operator's weights, from the frame they first applied to, as on the server.
+        let mut refused = None;
+        weights.retain(|w| {
+            if w.seq > seq {
+                return true;
+            }
+            if let Err(e) = engine.set_weights(w.weights) {
+                refused = Some(format!("the weights of frame {}: {e}", w.seq));
+            }
+            false
+        });
+        if let Some(why) = refused {
+            return self.foreign(why);
+        }
+        self.weights = weights;
+        let Ok(engine) = self.engine() else {
+            return ControlFlow::Break(());
         };
         let pending_events = engine.pending_event_count();
         let commands = engine.handle(&frame);
@@ -280,6 +305,19 @@ impl Visitor for Replayer<'_> {
                     channel.topic
                 )),
             },
+            channels::WEIGHTS => match serde_json::from_slice::<WeightsMsg>(data) {
+                Ok(_) if self.weights.len() >= MAX_PENDING_WEIGHTS => self.foreign(format!(
+                    "more than {MAX_PENDING_WEIGHTS} weight changes wait for their frame"
+                )),
+                Ok(w) => {
+                    self.weights.push(w);
+                    ControlFlow::Continue(())
+                }
+                Err(e) => self.foreign(format!(
+                    "a message on {} does not decode: {e}",
+                    channel.topic
+                )),
+            },
             channels::DECISIONS => match serde_json::from_slice::<DecisionMsg>(data) {
                 Ok(d) => self.decision(d),
                 Err(e) => self.foreign(format!(
@@ -319,6 +357,7 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
         engine: None,
         error: None,
         pending: None,
+        weights: Vec::new(),
         next_seq: 0,
         report: ReplayReport {
             file: label.clone(),

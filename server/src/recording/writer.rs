@@ -175,6 +175,11 @@ impl Writer {
                 self.own(channels::DECISIONS, ns(d.t_s), &data)
                     .map_err(|e| e.to_string())?;
             }
+            Item::Weights(w) => {
+                let data = json(serde_json::to_vec(&w))?;
+                self.own(channels::WEIGHTS, ns(w.t_s), &data)
+                    .map_err(|e| e.to_string())?;
+            }
             Item::Raw(m) => {
                 let id = match self.raw.get(m.channel.as_ref()) {
                     Some(id) => *id,

@@ -263,6 +263,11 @@ pub(super) fn patch(
             .set_weights(w)
             .map_err(|e| ApiError::bad_request(e.to_string()))?;
         m.setup.spec.weights = w;
+        // So that a replay of the log changes them at the same frame.
+        let t_s = m.drive.time_s();
+        if let Some(recorder) = m.recorder.as_mut() {
+            recorder.weights(t_s, w);
+        }
     }
     if let Some(s) = speed {
         m.speed = s;
