@@ -32,8 +32,14 @@ struct Client {
     services: HashMap<String, u64>,
     /// Subscription id → topic.
     subscriptions: HashMap<u32, String>,
+    /// Messages read while waiting for another topic's (topic, log time, payload), oldest
+    /// first: a republished snapshot comes in the telemetry's order, not the test's.
+    unread: std::collections::VecDeque<(String, u64, Vec<u8>)>,
     next_call: u32,
 }
+
+/// Messages kept for later at most; older ones go.
+const MAX_UNREAD: usize = 10_000;
 
 impl Client {
     /// Connects with the SDK's subprotocol and reads the advertisements (every channel of
@@ -67,6 +73,7 @@ impl Client {
             channels: HashMap::new(),
             services: HashMap::new(),
             subscriptions: HashMap::new(),
+            unread: std::collections::VecDeque::new(),
             next_call: 1,
         };
         let deadline = Instant::now() + PATIENCE;
@@ -141,6 +148,12 @@ impl Client {
 
     /// The payload of the next message on `topic` logged after `after_ns` (log time).
     async fn message(&mut self, topic: &str, after_ns: u64) -> Vec<u8> {
+        let wanted = |t: &str, log_time: u64| t == topic && log_time > after_ns;
+        if let Some(i) = self.unread.iter().position(|(t, l, _)| wanted(t, *l)) {
+            if let Some((_, _, payload)) = self.unread.remove(i) {
+                return payload;
+            }
+        }
         let deadline = Instant::now() + PATIENCE;
         loop {
             assert!(Instant::now() < deadline, "no message on {topic}");
@@ -151,11 +164,16 @@ impl Client {
                 }
                 let id = u32::from_le_bytes(frame[1..5].try_into().unwrap());
                 let log_time = u64::from_le_bytes(frame[5..13].try_into().unwrap());
-                if self.subscriptions.get(&id).map(String::as_str) == Some(topic)
-                    && log_time > after_ns
-                {
+                let Some(t) = self.subscriptions.get(&id).cloned() else {
+                    continue;
+                };
+                if wanted(&t, log_time) {
                     return frame[13..].to_vec();
                 }
+                if self.unread.len() >= MAX_UNREAD {
+                    self.unread.pop_front();
+                }
+                self.unread.push_back((t, log_time, frame[13..].to_vec()));
             }
         }
     }
