@@ -186,29 +186,17 @@ impl Replayer<'_> {
             self.report.undecodable_frames += 1;
             return ControlFlow::Continue(());
         };
-        let mut weights = std::mem::take(&mut self.weights);
-        let engine = match self.engine() {
-            Ok(e) => e,
-            Err(why) => return self.foreign(why),
-        };
-        // The operator's weights, from the frame they first applied to, as on the server.
-        let mut refused = None;
-        weights.retain(|w| {
-            if w.seq > seq {
-                return true;
-            }
-            if let Err(e) = engine.set_weights(w.weights) {
-                refused = Some(format!("the weights of frame {}: {e}", w.seq));
-            }
-            false
-        });
-        if let Some(why) = refused {
+        if let Err(why) = self.engine() {
             return self.foreign(why);
         }
-        self.weights = weights;
-        let Ok(engine) = self.engine() else {
+        let Some(engine) = self.engine.as_mut() else {
+            // Built just above.
             return ControlFlow::Break(());
         };
+        // The operator's weights, from the frame they first applied to, as on the server.
+        if let Err(why) = set_due_weights(engine, &mut self.weights, seq) {
+            return self.foreign(why);
+        }
         let pending_events = engine.pending_event_count();
         let commands = engine.handle(&frame);
         let decisions = engine
@@ -270,6 +258,21 @@ impl Replayer<'_> {
         let (seq, t_s) = (recorded.seq, recorded.t_s);
         self.diverge(seq, t_s, "decision", text(&recorded), replayed)
     }
+}
+
+/// Sets the weight changes due by frame `seq` (in the order recorded) and keeps the rest.
+fn set_due_weights(
+    engine: &mut Engine,
+    weights: &mut Vec<WeightsMsg>,
+    seq: u64,
+) -> Result<(), String> {
+    let due = weights.iter().take_while(|w| w.seq <= seq).count();
+    for w in weights.drain(..due) {
+        engine
+            .set_weights(w.weights)
+            .map_err(|e| format!("the weights of frame {}: {e}", w.seq))?;
+    }
+    Ok(())
 }
 
 impl Visitor for Replayer<'_> {
