@@ -486,7 +486,9 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
     use axum::http::StatusCode;
     use server::serve::speed::Speed;
     let dir = temp_dir("mcap-served");
-    let mut cfg = crate::server::config(Speed::Max);
+    // Not `max`: a writer behind a mission at full speed drops (and counts) what it cannot
+    // take, which is its design but not what this test is about.
+    let mut cfg = crate::server::config(Speed::Factor(30.0));
     cfg.record_dir = Some(dir.clone());
     cfg.token = Some("a-long-enough-test-token".into());
     let mut server = server::serve::Server::start(cfg, None).unwrap();
@@ -583,17 +585,53 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
                 .message
         })
         .collect();
-    assert_eq!(foreign, ["during the mission"]);
+    let (_, after, _) = call("GET", "/api/mission".into()).await;
+    let recording = &after["recording"];
+    assert_eq!(recording["dropped"], 0, "{recording}");
+    assert_eq!(foreign, ["during the mission"], "{recording}");
     // The server's own Foxglove channels (foxglove/recorded.rs), in mission time.
     let stream: Vec<_> = mcap::MessageStream::new(&bytes)
         .unwrap()
         .map(|m| m.unwrap())
         .collect();
     let duration_ns = (entries[0]["duration_s"].as_f64().unwrap() * 1e9) as u64;
-    for topic in ["/map", "/tf", "/robot/pose", "/scan", "/events"] {
+    for topic in [
+        "/map",
+        "/tf",
+        "/robot/pose",
+        "/scan",
+        "/events",
+        "/decision",
+        "/mission/status",
+    ] {
         let of: Vec<_> = stream.iter().filter(|m| m.channel.topic == topic).collect();
         assert!(!of.is_empty(), "{topic} is not in the served mission's log");
         assert!(of.iter().all(|m| m.log_time <= duration_ns + 1_000_000_000));
+    }
+    // Fed by the mission thread after every step (regression: fed from the publication by a
+    // thread of their own, a mission at `max` speed could end before it logged one scan):
+    // a scan for every laser frame of the log.
+    let count = |topic: &str| stream.iter().filter(|m| m.channel.topic == topic).count();
+    assert_eq!(count("/scan"), count("/frames/laser"), "{listing}");
+    // The server's own events are in it too, beside the engine's.
+    let events_logged: Vec<String> = stream
+        .iter()
+        .filter(|m| m.channel.topic == "/events")
+        .map(|m| {
+            <foxglove::schemas::Log as foxglove::Decode>::decode(m.data.as_ref())
+                .unwrap()
+                .name
+        })
+        .collect();
+    for name in [
+        "mission-control/mission_started",
+        "mission-control/goal_reached",
+        "mission-control/mission_stopped",
+    ] {
+        assert!(
+            events_logged.iter().any(|n| n == name),
+            "{name}: {events_logged:?}"
+        );
     }
     // Between missions the sink records nothing (and does not fail).
     events.log_with_time(&log("after the mission"), 2_000_000);

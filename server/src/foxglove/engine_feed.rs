@@ -2,7 +2,7 @@
 //! engine itself, with the mission thread's own conversions (`serve/publish.rs`), and hands
 //! it to a [`Telemetry`] every [`PUBLISH_PERIOD_S`] of mission time: what the headless runner
 //! (`run`) needs to log the channels (into an MCAP sink on the telemetry's context).
-//! Rooms are not segmented here (the server's room worker does that).
+//! Rooms are not segmented here: the server hands its room worker's in (`set_rooms`).
 
 use std::sync::Arc;
 
@@ -12,8 +12,9 @@ use engine::{Engine, EngineEvent};
 use super::telemetry::{next_multiple, Telemetry};
 use crate::export::semantic_map::{export_objects, grid_layers};
 use crate::serve::live::Live;
-use crate::serve::messages::{EventMsg, PoseMsg};
+use crate::serve::messages::{EventMsg, PoseMsg, RoomsMsg};
 use crate::serve::publish::{decision_msg, event_message};
+use crate::serve::status::MissionStatus;
 
 /// Mission seconds between two publications: the server's 10 Hz.
 pub const PUBLISH_PERIOD_S: f64 = 0.1;
@@ -72,6 +73,20 @@ impl EngineFeed {
             self.fill(engine, t_s, pan_rad, telemetry.slow_period_s());
             telemetry.publish(&self.live);
         }
+    }
+
+    /// The server's status (`serve`; headless missions have none), logged at the next
+    /// publication when `status_seq` moved.
+    pub fn set_status(&mut self, status: Arc<MissionStatus>, status_seq: u64) {
+        self.live.status = status;
+        self.live.status_seq = status_seq;
+    }
+
+    /// The server's room segmentation (`serve`), logged at the next publication when
+    /// `rooms_seq` moved.
+    pub fn set_rooms(&mut self, rooms: Arc<RoomsMsg>, rooms_seq: u64) {
+        self.live.rooms = rooms;
+        self.live.rooms_seq = rooms_seq;
     }
 
     /// The parts of the publication, as `Mission::publish_into` makes them; the grid only

@@ -10,10 +10,10 @@ use drivers::{Pose2, SensorFrame};
 use engine::{Engine, EngineEvent};
 
 use super::engine_feed::EngineFeed;
-use super::feed;
 use super::geometry::Clock;
 use super::telemetry::{Telemetry, TimeBase};
-use crate::serve::AppState;
+use crate::serve::messages::{EventMsg, RoomsMsg};
+use crate::serve::status::MissionStatus;
 
 /// Mission time `t_s` is logged at `t_s` after the Unix epoch, as the log's own channels are.
 pub const RECORDED_CLOCK: Clock = Clock { epoch_ns: 0 };
@@ -31,7 +31,9 @@ fn recorded_telemetry(sink: Arc<dyn Sink>, head_in_robot: Pose2) -> (Arc<Context
     (context, telemetry)
 }
 
-/// The channels of a headless mission (`run --mcap`), fed after every step.
+/// The channels of one mission's log, fed by the thread that steps the engine after every
+/// step (`run --mcap`, and each mission of `serve --record`): the same messages at the same
+/// mission times whatever the speed, and the last of them in the log before it closes.
 #[derive(Debug)]
 pub struct RecordedChannels {
     // Dropping a context takes its sinks off its channels: kept with the telemetry.
@@ -62,49 +64,36 @@ impl RecordedChannels {
         self.feed
             .step(&mut self.telemetry, engine, t_s, pan_rad, frames, events);
     }
-}
 
-/// The feed of a server's recorded channels: its own thread over the publication, as the
-/// live view's, into `state.recording_sink` (which follows each mission's log).
-#[derive(Debug)]
-pub struct RecordedFeed {
-    // Dropping a context takes its sinks off its channels: kept while the feed runs.
-    _context: Arc<Context>,
-    thread: Option<std::thread::JoinHandle<()>>,
-    stop: tokio::sync::watch::Sender<bool>,
-}
-
-impl RecordedFeed {
-    pub fn spawn(state: &Arc<AppState>) -> std::io::Result<Self> {
-        let sink: Arc<dyn Sink> = state.recording_sink.clone();
-        let (context, telemetry) = recorded_telemetry(sink, state.head_in_robot);
-        let (stop, stop_rx) = tokio::sync::watch::channel(false);
-        let thread = feed::spawn(
-            telemetry,
-            state.live.clone(),
-            state.events.subscribe(),
-            state.shutdown.clone(),
-            stop_rx,
-            feed::Resend::default(),
-        )?;
-        Ok(Self {
-            _context: context,
-            thread: Some(thread),
-            stop,
-        })
+    /// After a step, with the events the engine queued during it: those past the first
+    /// `pending_before` of its pending events (the server drains them only when it publishes).
+    pub fn step_since(
+        &mut self,
+        engine: &Engine,
+        t_s: f64,
+        pan_rad: f64,
+        frames: &[SensorFrame],
+        pending_before: usize,
+    ) {
+        let events: Vec<EngineEvent> = engine
+            .pending_events()
+            .skip(pending_before)
+            .cloned()
+            .collect();
+        self.step(engine, t_s, pan_rad, frames, &events);
     }
 
-    /// Ends the feed and waits for it.
-    pub fn stop(&mut self) {
-        let _ = self.stop.send(true);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
+    /// An event of the server's own (a command, a hold, a fault): on `/events` at its time.
+    pub fn event(&mut self, event: &EventMsg) {
+        self.telemetry.event(event);
     }
-}
 
-impl Drop for RecordedFeed {
-    fn drop(&mut self) {
-        self.stop();
+    /// The server's status and its rooms, published with the next step's channels.
+    pub fn set_status(&mut self, status: Arc<MissionStatus>, status_seq: u64) {
+        self.feed.set_status(status, status_seq);
+    }
+
+    pub fn set_rooms(&mut self, rooms: Arc<RoomsMsg>, rooms_seq: u64) {
+        self.feed.set_rooms(rooms, rooms_seq);
     }
 }

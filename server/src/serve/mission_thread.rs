@@ -206,7 +206,7 @@ impl MissionThread {
                 }
             };
             if let Some(event) = event {
-                let _ = self.events.send(Arc::new(event));
+                self.event(event.kind, event.message);
             }
             if let Some(m) = &mut self.mission {
                 if !m.hold.is_active() && m.recorder.is_some() {
@@ -253,12 +253,25 @@ impl MissionThread {
         self.mission.as_mut().map(|m| m.drive.driver())
     }
 
-    fn event(&self, kind: EventKind, message: String) {
+    /// An event of the server's own (a command, a hold, a fault): to the clients, and into
+    /// the mission's log.
+    fn event(&mut self, kind: EventKind, message: String) {
+        let event = self.journal(kind, message);
+        if let Some(channels) = self.mission.as_mut().and_then(|m| m.recorded.as_mut()) {
+            channels.event(&event);
+        }
+    }
+
+    /// To the server's log and the clients (the engine's events are already in the mission's
+    /// log, from its recorded channels).
+    fn journal(&self, kind: EventKind, message: String) -> Arc<EventMsg> {
         let t = self.mission.as_ref().map_or(0.0, |m| m.drive.time_s());
         // The mission's journal goes to the server's log too, for whoever reads it later.
         tracing::info!(t_s = t, kind = ?kind, "{message}");
+        let event = Arc::new(EventMsg { t, kind, message });
         // No receiver is not an error: nobody is watching.
-        let _ = self.events.send(Arc::new(EventMsg { t, kind, message }));
+        let _ = self.events.send(event.clone());
+        event
     }
 
     fn status(&self) -> MissionStatus {
@@ -300,9 +313,13 @@ impl MissionThread {
         }
         next.mission_id = status.mission_id;
         next.status = Arc::new(status);
+        if let Some(channels) = self.mission.as_mut().and_then(|m| m.recorded.as_mut()) {
+            channels.set_status(next.status.clone(), next.status_seq);
+            channels.set_rooms(next.rooms.clone(), next.rooms_seq);
+        }
         self.publication = next;
         for (kind, message) in events {
-            self.event(kind, message);
+            self.journal(kind, message);
         }
         // No receiver left only happens at shutdown.
         let _ = self.live.send(Arc::new(self.publication.clone()));

@@ -149,8 +149,6 @@ pub struct Server {
     shutdown: watch::Sender<bool>,
     thread: Option<std::thread::JoinHandle<()>>,
     render_thread: Option<std::thread::JoinHandle<()>>,
-    /// The Foxglove channels into each mission's log, while recording (`--record`).
-    recorded_feed: Option<crate::foxglove::recorded::RecordedFeed>,
 }
 
 impl Server {
@@ -233,16 +231,11 @@ impl Server {
             head_in_robot,
             recording_sink,
         });
-        let recorded_feed = match state.config.record_dir {
-            Some(_) => Some(crate::foxglove::recorded::RecordedFeed::spawn(&state)?),
-            None => None,
-        };
         Ok(Server {
             state,
             shutdown,
             thread: Some(thread),
             render_thread: Some(render_thread),
-            recorded_feed,
         })
     }
 
@@ -257,9 +250,6 @@ impl Server {
     pub fn stop(&mut self) {
         let _ = self.shutdown.send(true);
         let _ = self.state.controls.send(Control::Shutdown);
-        if let Some(mut feed) = self.recorded_feed.take() {
-            feed.stop();
-        }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }

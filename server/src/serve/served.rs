@@ -41,6 +41,8 @@ pub(super) struct Mission {
     pub(super) last_scan: Option<std::sync::Arc<drivers::LaserScan>>,
     /// The mission's log (`serve --record`), until the mission ends.
     pub(super) recorder: Option<crate::recording::Recorder>,
+    /// The Foxglove view's channels into that log, fed after every step as `run --mcap`'s.
+    pub(super) recorded: Option<crate::foxglove::recorded::RecordedChannels>,
     /// The log after it closed (on its own thread).
     pub(super) recording: Option<crate::recording::recorder::Closed>,
     /// The thread closing it, joined at shutdown.
@@ -72,6 +74,7 @@ impl Mission {
             last_series_s: f64::NEG_INFINITY,
             last_scan: None,
             recorder: None,
+            recorded: None,
             recording: None,
             closing: None,
         }
@@ -101,6 +104,7 @@ impl Mission {
                     && !estop.is_engaged()
                 {
                     s.sim.step();
+                    let pending_before = self.engine.pending_event_count();
                     let step = crate::runner::pump_recorded(
                         &mut s.sim,
                         &mut self.engine,
@@ -113,14 +117,23 @@ impl Mission {
                         break;
                     }
                     remember_scan(&mut self.last_scan, &self.frames);
+                    if let Some(r) = self.recorded.as_mut() {
+                        let (t_s, pan_rad) = (s.sim.time_s(), s.sim.pan_rad());
+                        r.step_since(&self.engine, t_s, pan_rad, &self.frames, pending_before);
+                    }
                 }
                 result
             }
             Drive::Real(r) => {
+                let pending_before = self.engine.pending_event_count();
                 let step = r
                     .step(&mut self.engine, &mut self.frames, self.recorder.as_mut())
                     .map(|_| ());
                 remember_scan(&mut self.last_scan, &self.frames);
+                if let Some(channels) = self.recorded.as_mut() {
+                    let (t_s, pan_rad) = (r.time_s(), r.pan_rad());
+                    channels.step_since(&self.engine, t_s, pan_rad, &self.frames, pending_before);
+                }
                 step
             }
             Drive::Replay(p) => {
@@ -182,6 +195,8 @@ impl Mission {
     /// Closes the mission's log with the engine's final figures (once the mission is over,
     /// or the server shuts down), on a thread of its own: this thread never waits on a disk.
     pub(super) fn close_recording(&mut self, why: &str) {
+        // Its channels first: their last messages are queued before the close.
+        self.recorded = None;
         let Some(recorder) = self.recorder.take() else {
             return;
         };
@@ -198,6 +213,8 @@ impl Mission {
         if let Some(thread) = self.closing.take() {
             let _ = thread.join();
         }
+        // Its channels first: their last messages are queued before the close.
+        self.recorded = None;
         let Some(recorder) = self.recorder.take() else {
             return;
         };

@@ -173,7 +173,12 @@ impl MissionThread {
         if let Some(sink) = &self.sink {
             sink.attach(recorder.as_ref().map(crate::recording::Recorder::queue));
         }
+        let head_in_robot = drive_spec(&drive).camera.head_in_robot;
         let mut mission = Mission::new(setup, label.clone(), engine, drive, self.missions_started);
+        mission.recorded = recorder.as_ref().map(|r| {
+            let sink = crate::recording::McapSink::new(r.queue());
+            crate::foxglove::recorded::RecordedChannels::new(sink, head_in_robot)
+        });
         mission.recorder = recorder;
         self.mission = Some(mission);
         // A new mission: every client starts over from a snapshot.
