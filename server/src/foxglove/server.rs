@@ -1,6 +1,11 @@
-//! Serving the live view: the SDK's WebSocket server on its own port, on the server's tokio
+//! Serving the live view: the SDK's WebSocket server on its own port and its own tokio
 //! runtime, with the mission's channels ([`Telemetry`], fed on its own thread) and its
 //! services; who may reach it is `cli/serve.rs`'s rule (docs/security.md, "Foxglove").
+//!
+//! Its own runtime because the SDK bounds neither its connections nor the work of sending
+//! every client its messages: on the server's runtime, a crowd of Foxglove connections would
+//! take the workers that answer the REST API and its emergency stop. On one thread of its
+//! own it only competes for the CPU, as any other thread.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -23,9 +28,14 @@ pub struct FoxgloveOptions {
     pub moving_commands: bool,
 }
 
+/// Worker threads of the live view's runtime.
+const RUNTIME_THREADS: usize = 1;
+
 /// The running live view.
 #[derive(Debug)]
 pub struct FoxgloveView {
+    /// The runtime the SDK's server runs on (see the module's documentation).
+    runtime: Option<tokio::runtime::Runtime>,
     handle: Option<WebSocketServerHandle>,
     feed: Option<std::thread::JoinHandle<()>>,
     stop_feed: tokio::sync::watch::Sender<bool>,
@@ -44,9 +54,12 @@ pub enum FoxgloveViewError {
     },
     #[error("starting the Foxglove feed thread: {0}")]
     Feed(#[from] std::io::Error),
+    #[error("starting the Foxglove server's runtime: {0}")]
+    Runtime(std::io::Error),
 }
 
-/// Starts the live view of `state`'s missions on `context` (called on the server's runtime).
+/// Starts the live view of `state`'s missions on `context` (awaited on the server's runtime;
+/// the view runs on its own).
 pub async fn start(
     state: &Arc<AppState>,
     options: FoxgloveOptions,
@@ -55,7 +68,13 @@ pub async fn start(
     let telemetry = Telemetry::new(&context, state.head_in_robot, TimeBase::Wall);
     let addr = options.addr;
     let resend = feed::Resend::default();
-    let handle = WebSocketServer::new()
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(RUNTIME_THREADS)
+        .thread_name("foxglove")
+        .enable_all()
+        .build()
+        .map_err(FoxgloveViewError::Runtime)?;
+    let server = WebSocketServer::new()
         .context(&context)
         .listener(Arc::new(resend.clone()))
         .name("mission-control")
@@ -63,10 +82,23 @@ pub async fn start(
         .supported_encodings([ENCODING])
         .services(services(state, options.moving_commands))
         .message_backlog_size(CLIENT_BACKLOG)
-        .tokio_runtime(&tokio::runtime::Handle::current())
-        .start()
-        .await
-        .map_err(|source| FoxgloveViewError::Server { addr, source })?;
+        .tokio_runtime(runtime.handle());
+    // Started on its runtime, so that its listening socket (and every connection it accepts)
+    // is driven there too.
+    let started = runtime.spawn(server.start()).await;
+    let handle = match started {
+        Ok(started) => started.map_err(|source| FoxgloveViewError::Server { addr, source }),
+        Err(join) => Err(FoxgloveViewError::Runtime(std::io::Error::other(join))),
+    };
+    let handle = match handle {
+        Ok(handle) => handle,
+        Err(e) => {
+            // Dropping a runtime inside the server's runtime would panic; this one has
+            // nothing left to finish.
+            runtime.shutdown_background();
+            return Err(e);
+        }
+    };
     let local_addr = SocketAddr::new(addr.ip(), handle.port());
     let (stop_feed, stop_rx) = tokio::sync::watch::channel(false);
     let feed = feed::spawn(
@@ -78,6 +110,7 @@ pub async fn start(
         resend,
     )?;
     Ok(FoxgloveView {
+        runtime: Some(runtime),
         handle: Some(handle),
         feed: Some(feed),
         stop_feed,
@@ -95,6 +128,20 @@ impl FoxgloveView {
         }
         if let Some(feed) = self.feed.take() {
             let _ = tokio::task::spawn_blocking(move || feed.join()).await;
+        }
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
+        }
+    }
+}
+
+impl Drop for FoxgloveView {
+    /// A view dropped without [`FoxgloveView::stop`] (an error path) still ends its runtime,
+    /// without waiting (the server's runtime may be the caller's context).
+    fn drop(&mut self) {
+        let _ = self.stop_feed.send(true);
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
         }
     }
 }
