@@ -78,6 +78,7 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
     let mut last_laser_ns = 0;
     let sim_time_ns = (result["sim_time_s"].as_f64().unwrap() * 1e9).round() as u64;
     let mut last_map = None;
+    let mut last_rooms = None;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         *counts.entry(m.channel.topic.clone()).or_default() += 1;
@@ -91,6 +92,9 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
             );
             if m.channel.topic == "/map" {
                 last_map = Some(m.data.to_vec());
+            }
+            if m.channel.topic == "/rooms" {
+                last_rooms = Some(m.data.to_vec());
             }
             continue;
         }
@@ -133,6 +137,16 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
         <foxglove::schemas::Grid as foxglove::Decode>::decode(last_map.expect("a map").as_slice())
             .unwrap();
     assert!(map.column_count > 0 && !map.data.is_empty());
+    // The rooms, segmented at the end, with the last publication (regression: `run --mcap`
+    // logs had an empty `/rooms`): an outline for each room of the result.
+    let rooms = <foxglove::schemas::SceneUpdate as foxglove::Decode>::decode(
+        last_rooms.expect("rooms").as_slice(),
+    )
+    .unwrap();
+    let outlines: usize = rooms.entities.iter().map(|e| e.lines.len()).sum();
+    let detected = result["rooms"]["detected"].as_u64().unwrap() as usize;
+    assert!(detected > 0);
+    assert_eq!(outlines, detected, "{:?}", result["rooms"]);
     // The summary's statistics agree with the stream.
     let stats = summary.stats.expect("statistics");
     assert_eq!(stats.message_count, counts.values().sum::<u64>());

@@ -89,6 +89,23 @@ impl EngineFeed {
         self.live.rooms_seq = rooms_seq;
     }
 
+    pub fn rooms_seq(&self) -> u64 {
+        self.live.rooms_seq
+    }
+
+    /// A publication now, due or not.
+    pub fn publish_now(
+        &mut self,
+        telemetry: &mut Telemetry,
+        engine: &Engine,
+        t_s: f64,
+        pan_rad: f64,
+    ) {
+        self.next_publish_t_s = next_multiple(t_s, PUBLISH_PERIOD_S);
+        self.fill(engine, t_s, pan_rad, telemetry.slow_period_s());
+        telemetry.publish(&self.live);
+    }
+
     /// The parts of the publication, as `Mission::publish_into` makes them; the grid only
     /// as often as the telemetry logs it (building it reads every cell).
     fn fill(&mut self, engine: &Engine, t_s: f64, pan_rad: f64, grid_period_s: f64) {

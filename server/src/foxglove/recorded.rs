@@ -96,4 +96,13 @@ impl RecordedChannels {
     pub fn set_rooms(&mut self, rooms: Arc<RoomsMsg>, rooms_seq: u64) {
         self.feed.set_rooms(rooms, rooms_seq);
     }
+
+    /// At the end of a headless mission: its rooms (segmented only then) with a last
+    /// publication of everything that changed.
+    pub fn finish_with_rooms(&mut self, engine: &Engine, t_s: f64, pan_rad: f64, rooms: RoomsMsg) {
+        let seq = self.feed.rooms_seq() + 1;
+        self.feed.set_rooms(Arc::new(rooms), seq);
+        self.feed
+            .publish_now(&mut self.telemetry, engine, t_s, pan_rad);
+    }
 }

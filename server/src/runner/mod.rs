@@ -296,6 +296,15 @@ fn run_full(
             }),
     };
     let rooms = engine.rooms()?;
+    if let Some(channels) = recorded_channels.as_mut() {
+        // The rooms are segmented at the end only: the log's `/rooms` gets them with the
+        // mission's last publication.
+        let msg = crate::serve::messages::RoomsMsg {
+            rooms: rooms.rooms.clone(),
+            doors: rooms.doors.clone(),
+        };
+        channels.finish_with_rooms(engine, sim.time_s(), sim.pan_rad(), msg);
+    }
     let rooms_report = rooms_score::score(&spec.world, &rooms);
     at_end(sim, engine, &rooms);
     let result = MissionResult {
