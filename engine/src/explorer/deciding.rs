@@ -31,6 +31,7 @@ impl Engine {
         self.scratch
             .cells
             .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
+        self.apply_boundary();
         self.put_dormant_frontiers_to_sleep();
         let camera_done = self.camera_done();
         let configured = self.setup.config.weights;
@@ -141,6 +142,7 @@ impl Engine {
         self.scratch
             .cells
             .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
+        self.apply_boundary();
         let camera_done = self.camera_done();
         let w = self.setup.config.weights;
         let plan = self.plan(&pose, &w, camera_done);
@@ -175,6 +177,7 @@ impl Engine {
     /// The costmap from the grid as it is, with the robot's escape opened.
     pub(super) fn prepare_costmap(&mut self, pose: &Pose2) {
         self.scratch.costmap.set_keepouts(&self.map.keepouts);
+        self.apply_zones_to_costmap();
         self.scratch.costmap.update(&self.map.grid);
         self.scratch.costmap.open_escape(
             &self.map.grid,
@@ -182,6 +185,7 @@ impl Engine {
             self.setup.spec.radius_m,
             ESCAPE_RADIUS_M,
         );
+        self.open_zone_escape(pose);
     }
 
     /// Whether the camera has seen `camera_coverage_goal` of the known free area, on the cells

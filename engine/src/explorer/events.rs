@@ -51,6 +51,13 @@ pub enum EngineEvent {
         y: f64,
         radius_m: f64,
     },
+    /// The operator's zones changed (map/zones.rs): this many keep-outs, and a boundary or
+    /// not, in effect from the next decision.
+    ZonesChanged {
+        t_s: f64,
+        keep_out: usize,
+        boundary: bool,
+    },
     /// The camera pans over its range at a reached goal.
     SweepStarted {
         t_s: f64,

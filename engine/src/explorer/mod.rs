@@ -147,6 +147,10 @@ impl Engine {
                 view,
                 blacklist: Blacklist::default(),
                 keepouts: Vec::new(),
+                zones: Vec::new(),
+                zones_version: 0,
+                zones_changed: false,
+                zone_cells: Default::default(),
                 forgotten_trodden: Vec::new(),
                 objects,
                 localizer,
@@ -560,6 +564,7 @@ mod slam_mapping;
 mod sweeping;
 mod touring;
 mod visit_tour;
+mod zoning;
 use frames::frame_is_finite;
 pub use frames::MAX_POSE_COORD_M;
 pub use parts::Engine;
@@ -582,3 +587,5 @@ use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 mod improvement_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod zoning_tests;

@@ -47,8 +47,16 @@ impl Engine {
         mut nav: Navigation,
         pose: &Pose2,
     ) -> (State, Vec<ActuatorCommand>) {
-        if std::mem::take(&mut self.now.path_check_needed) {
-            match self.check_path(&nav, pose) {
+        // New zones across the path ahead: replanned, even from inside one (the way out).
+        let crosses_new_zone =
+            std::mem::take(&mut self.map.zones_changed) && self.crosses_keep_out(&nav);
+        if std::mem::take(&mut self.now.path_check_needed) || crosses_new_zone {
+            let check = if crosses_new_zone {
+                PathCheck::Blocked
+            } else {
+                self.check_path(&nav, pose)
+            };
+            match check {
                 PathCheck::Fine => {}
                 PathCheck::GoalInvalid => {
                     self.goal_failed(&nav, GoalOutcome::Invalidated);
@@ -240,13 +248,21 @@ impl Engine {
         let goal_clear = self.setup.costmap_params.inflation_radius_m;
         let path = nav.follower.path();
         if let Some(goal) = path.goal() {
-            if self.occupied_within(goal, goal_clear) {
+            if self.occupied_within(goal, goal_clear) || self.enters_keep_out(pose, goal) {
                 return PathCheck::GoalInvalid;
             }
         }
         // Only the stretch ahead matters; the robot itself may be close to something.
         let points = path.points();
         let start = path.index_at(nav.follower.progress_m());
+        // A keep-out zone drawn across the path, however far ahead: replanned now.
+        if !self.map.zones.is_empty()
+            && points[start..]
+                .iter()
+                .any(|&p| self.enters_keep_out(pose, p))
+        {
+            return PathCheck::Blocked;
+        }
         let mut travelled = 0.0;
         for i in start..points.len() {
             if i > start {

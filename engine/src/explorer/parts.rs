@@ -50,6 +50,13 @@ pub(super) struct MapState {
     pub(super) blacklist: Blacklist,
     /// Gaps a path closed in front of the robot (planning/keepout.rs), under the tour.
     pub(super) keepouts: Vec<crate::planning::keepout::Keepout>,
+    /// The operator's zones (map/zones.rs), their version (bumped at every change) and their
+    /// cells on the grid as of the latest decision.
+    pub(super) zones: Vec<crate::map::zones::Zone>,
+    pub(super) zones_version: u64,
+    /// Set by a change of zones, taken by the next navigation step.
+    pub(super) zones_changed: bool,
+    pub(super) zone_cells: crate::map::zones::ZoneCells,
     /// Trodden cells forgotten where the laser stop held the robot, to give back if it
     /// would end shut in without them.
     pub(super) forgotten_trodden: Vec<nalgebra::Point2<f64>>,

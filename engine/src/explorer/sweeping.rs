@@ -117,6 +117,7 @@ impl Engine {
         self.scratch
             .cells
             .rebuild(&self.map.grid, Some(&self.map.view), &self.map.blacklist);
+        self.apply_boundary();
         let res = self.map.grid.geometry().resolution_m;
         let total_cells = (self.setup.config.tour.sweep_min_gain_m2 / (res * res)).ceil() as usize;
         let span = worth_sweeping(

@@ -166,6 +166,35 @@ impl CellFlags {
         &self.geometry
     }
 
+    /// Bounds the exploration to the cells `inside` marks (dense over the geometry; the
+    /// operator's boundary, map/zones.rs): outside, no cell is a frontier or counted by a
+    /// gain, none is unseen floor (marked seen and excluded), and the coverage counts only
+    /// the cells inside. Called after [`CellFlags::rebuild`], before the regions are taken.
+    pub fn bound(&mut self, inside: &[bool]) {
+        if inside.len() != self.flags.len() {
+            return;
+        }
+        let (mut free_out, mut seen_free_out) = (0, 0);
+        for (f, &keep) in self.flags.iter_mut().zip(inside) {
+            if !keep {
+                free_out += usize::from(*f & FREE != 0);
+                seen_free_out += usize::from(*f & (FREE | SEEN) == FREE | SEEN);
+                *f = (*f | SEEN | EXCLUDED) & !(CAMERA | FRONTIER | LASER);
+            }
+        }
+        self.free -= free_out;
+        self.seen_free -= seen_free_out;
+        self.frontier.retain(|&i| inside[i]);
+        let w = self.geometry.width;
+        self.camera_blocks.reset(w, self.geometry.height);
+        for (i, &f) in self.flags.iter().enumerate() {
+            if f & CAMERA != 0 {
+                self.camera_blocks.add(i % w, i / w, 1);
+            }
+        }
+        self.camera_blocks.finish();
+    }
+
     /// The flags, row-major over the geometry.
     #[inline]
     pub fn flags(&self) -> &[u8] {

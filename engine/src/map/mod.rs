@@ -17,3 +17,4 @@ pub mod raycast;
 pub mod trodden;
 pub mod viewmap;
 pub mod visibility;
+pub mod zones;

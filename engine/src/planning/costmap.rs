@@ -102,6 +102,11 @@ pub struct Costmap {
     stale: Option<CellWindow>,
     /// Discs blocked whatever the map says (keepout.rs).
     keepouts: Vec<Keepout>,
+    /// The operator's keep-out zones, rasterised grown by the footprint (map/zones.rs):
+    /// blocked on trodden cells too, and never opened by [`Costmap::open_escape`].
+    zone_cells: Vec<bool>,
+    zone_geometry: GridGeometry,
+    zone_version: u64,
     /// Where the factors changed, for the layers derived from them (the tour's coarse
     /// copy); the generation counts rebuilds.
     changes: ChangeTiles,
@@ -130,6 +135,9 @@ impl Costmap {
             synced: ChangeStamp::NEVER,
             stale: None,
             keepouts: Vec::new(),
+            zone_cells: Vec::new(),
+            zone_geometry: GridGeometry::EMPTY,
+            zone_version: 0,
             changes: ChangeTiles::default(),
             generation: 0,
         }
@@ -225,6 +233,60 @@ impl Costmap {
         }
     }
 
+    /// Blocks the keep-out cells of `zones` from the next [`Costmap::update`] on (every cell
+    /// is recomputed when they changed: zones change at an operator's pace).
+    pub fn set_zone_cells(&mut self, zones: &crate::map::zones::ZoneCells) {
+        if self.zone_version == zones.version && self.zone_geometry == zones.geometry {
+            return;
+        }
+        let had = self.zone_cells.iter().any(|&b| b);
+        self.zone_version = zones.version;
+        self.zone_geometry = zones.geometry;
+        self.zone_cells.clone_from(&zones.keep_out);
+        let g = self.geometry;
+        if (had || zones.any_keep_out()) && !g.is_empty() {
+            self.mark_stale(CellWindow {
+                x0: 0,
+                y0: 0,
+                x1: g.width - 1,
+                y1: g.height - 1,
+            });
+        }
+    }
+
+    /// Whether dense cell `index` lies in a keep-out zone (grown by the footprint).
+    #[inline]
+    pub fn in_zone(&self, index: usize) -> bool {
+        self.zone_geometry == self.geometry && self.zone_cells.get(index).copied().unwrap_or(false)
+    }
+
+    /// Makes `cells` (dense indices) passable at the squeeze cost until the next update: the
+    /// way out of a keep-out zone the robot finds itself in (explorer/zone_escape.rs).
+    pub fn open_cells(&mut self, cells: &[usize]) {
+        let g = self.geometry;
+        for &i in cells {
+            if i >= g.len() {
+                continue;
+            }
+            let cell = g.cell_at(i);
+            let window = CellWindow {
+                x0: (cell[0] - g.origin[0]) as usize,
+                y0: (cell[1] - g.origin[1]) as usize,
+                x1: (cell[0] - g.origin[0]) as usize,
+                y1: (cell[1] - g.origin[1]) as usize,
+            };
+            self.mark_stale(window);
+            self.changes.begin();
+            self.changes.mark_window(window);
+            if self.traversal[i] == Traversal::Blocked {
+                self.traversal[i] = Traversal::Squeeze;
+                let value =
+                    factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params) as f32;
+                self.factor[padded_index(i, g.width)] = value;
+            }
+        }
+    }
+
     fn mark_stale(&mut self, window: CellWindow) {
         self.stale = Some(self.stale.map_or(window, |e| e.union(window)));
     }
@@ -299,6 +361,17 @@ impl Costmap {
             &mut self.traversal,
             &mut self.factor,
         );
+        if self.zone_geometry == geometry && self.zone_cells.len() == geometry.len() {
+            for y in out.y0..=out.y1 {
+                for x in out.x0..=out.x1 {
+                    let i = y * w + x;
+                    if self.zone_cells[i] {
+                        self.traversal[i] = Traversal::Blocked;
+                        self.factor[padded_index(i, w)] = f32::INFINITY;
+                    }
+                }
+            }
+        }
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -357,7 +430,7 @@ impl Costmap {
                 let state = grid.state_at_index(i);
                 let usable = (state == Occupancy::Free && as_clear && d <= r)
                     || (state == Occupancy::Unknown && d <= robot_radius_m);
-                if usable && self.traversal[i] == Traversal::Blocked {
+                if usable && self.traversal[i] == Traversal::Blocked && !self.in_zone(i) {
                     self.traversal[i] = Traversal::Squeeze;
                     let value =
                         factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params)

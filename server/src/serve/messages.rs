@@ -80,6 +80,8 @@ pub enum EventKind {
     AreaBlacklisted,
     /// No paths through a gap any more (it closed in front of the robot).
     PassageClosed,
+    /// The operator's exploration boundary or keep-out zones changed.
+    ZonesChanged,
     SweepStarted,
     SweepDone,
     ObjectFound,

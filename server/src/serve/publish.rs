@@ -189,6 +189,15 @@ pub(crate) fn event_message(
                  closed in front of the robot"
             ),
         ),
+        EngineEvent::ZonesChanged {
+            keep_out, boundary, ..
+        } => (
+            EventKind::ZonesChanged,
+            format!(
+                "zones: {keep_out} keep-out, {} boundary, from the next decision",
+                if *boundary { "a" } else { "no" }
+            ),
+        ),
         EngineEvent::SweepStarted { .. } => (EventKind::SweepStarted, "camera sweep".into()),
         EngineEvent::SweepDone { .. } => (EventKind::SweepDone, "camera sweep done".into()),
         EngineEvent::TrackAdded { id, label, .. } => (
