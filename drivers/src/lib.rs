@@ -64,4 +64,4 @@ pub use types::{
     lerp_angle, wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,
     VelocityCommand,
 };
-pub use world::{TruthGrid, World, WorldError, WorldObject, WorldRoom};
+pub use world::{TruthGrid, World, WorldError, WorldObject, WorldRoom, WorldZone, WorldZoneKind};

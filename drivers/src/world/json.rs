@@ -23,6 +23,8 @@ struct WorldFile {
     objects: Vec<WorldObject>,
     #[serde(default)]
     rooms: Vec<WorldRoom>,
+    #[serde(default)]
+    zones: Vec<super::WorldZone>,
     start: Option<StartPose>,
 }
 
@@ -101,6 +103,7 @@ pub(crate) fn from_json_str(
                 wall_thickness_m: file.wall_thickness_m.unwrap_or(DEFAULT_WALL_THICKNESS_M),
                 objects: file.objects,
                 rooms: file.rooms,
+                zones: Vec::new(),
                 start,
                 pixels: None,
             }
@@ -109,6 +112,17 @@ pub(crate) fn from_json_str(
             let pixels = load_map(&base_dir.join(&map))?;
             map_world(name, pixels, file.objects, file.rooms, start, label)?
         }
+    };
+    if file.zones.len() > super::limits::MAX_ZONES {
+        return Err(err(format!(
+            "zones: {} zones, at most {}",
+            file.zones.len(),
+            super::limits::MAX_ZONES
+        )));
+    }
+    let world = World {
+        zones: file.zones,
+        ..world
     };
     validate::check_world(&world).map_err(err)?;
     Ok(world)
@@ -167,6 +181,7 @@ fn map_world(
         wall_thickness_m: 0.0,
         objects,
         rooms,
+        zones: Vec::new(),
         start,
         pixels: Some(pixels),
     })

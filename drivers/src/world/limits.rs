@@ -55,3 +55,6 @@ pub const MAX_TRUTH_CELLS: usize = 40_000_000;
 
 /// Longest world name, object label or room name, characters.
 pub const MAX_NAME_CHARS: usize = 256;
+
+/// Zones in a world file (`engine::map::zones::MAX_ZONES`, which checks each polygon).
+pub const MAX_ZONES: usize = 64;

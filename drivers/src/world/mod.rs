@@ -65,6 +65,24 @@ pub struct WorldRoom {
     pub polygon: Vec<[f64; 2]>,
 }
 
+/// An operator's zone given in the world file (docs/worlds.md): a keep-out the robot never
+/// enters, or the boundary exploration stays inside. Checked as polygons by the engine when a
+/// mission starts (`engine::map::zones`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldZone {
+    pub kind: WorldZoneKind,
+    /// Corners in order (either winding), not repeating the first; metres, map frame.
+    pub polygon: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WorldZoneKind {
+    KeepOut,
+    Boundary,
+}
+
 /// A validated world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
@@ -78,6 +96,8 @@ pub struct World {
     pub wall_thickness_m: f64,
     pub objects: Vec<WorldObject>,
     pub rooms: Vec<WorldRoom>,
+    /// The world file's zones (none by default).
+    pub zones: Vec<WorldZone>,
     pub start: Pose2,
     /// Map worlds only: every pixel that is not floor reachable from the start is solid.
     /// Truth rasterisation uses these pixels rather than the (simplified) wall segments.

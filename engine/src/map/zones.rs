@@ -41,10 +41,10 @@ pub struct Zone {
 pub enum ZoneError {
     #[error("{count} zones: at most {MAX_ZONES}")]
     TooMany { count: usize },
-    #[error("zones[{zone}].vertices: {count} vertices, need {MIN_VERTICES} to {MAX_VERTICES}")]
+    #[error("zones[{zone}].polygon: {count} vertices, need {MIN_VERTICES} to {MAX_VERTICES}")]
     VertexCount { zone: usize, count: usize },
     #[error(
-        "zones[{zone}].vertices[{vertex}]: ({x}, {y}) is not a finite coordinate within \
+        "zones[{zone}].polygon[{vertex}]: ({x}, {y}) is not a finite coordinate within \
          {MAX_EXTENT_M} m of the origin"
     )]
     BadVertex {
@@ -54,7 +54,7 @@ pub enum ZoneError {
         y: f64,
     },
     #[error(
-        "zones[{zone}].vertices: area {area_m2:.4} m² is degenerate (at least {MIN_AREA_M2} m²)"
+        "zones[{zone}].polygon: area {area_m2:.4} m² is degenerate (at least {MIN_AREA_M2} m²)"
     )]
     Degenerate { zone: usize, area_m2: f64 },
     #[error("zones[{zone}].kind: a second boundary (zone {first} is one); at most one")]
@@ -288,7 +288,7 @@ mod tests {
         let mut nan = ok.clone();
         nan.vertices_in_map[2] = [f64::NAN, 1.0];
         let err = validate(&[ok.clone(), Zone { id: 2, ..nan }]).unwrap_err();
-        assert!(err.to_string().contains("zones[1].vertices[2]"), "{err}");
+        assert!(err.to_string().contains("zones[1].polygon[2]"), "{err}");
         let flat = Zone {
             id: 3,
             kind: ZoneKind::KeepOut,

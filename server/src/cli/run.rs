@@ -98,6 +98,10 @@ pub struct RunArgs {
     /// built-in library (the pictures of assets/objects).
     #[arg(long)]
     pub object_library: Option<PathBuf>,
+    /// Keep-out zones and an exploration boundary from this JSON file, in place of the
+    /// world's (docs/operator.md): `{"zones": [{"kind": "keep_out", "polygon": [[x, y], ...]}]}`.
+    #[arg(long)]
+    pub zones: Option<PathBuf>,
 }
 
 impl Default for RunArgs {
@@ -127,6 +131,7 @@ impl Default for RunArgs {
             detector: "model".into(),
             mcap: None,
             object_library: None,
+            zones: None,
         }
     }
 }
@@ -225,7 +230,30 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
             )))
         }
     }
+    // The world file's zones, checked here so that the error names the world.
+    engine::map::zones::validate(&spec.zones)
+        .map_err(|e| UsageError(format!("{}: {e}", args.world)))?;
+    if let Some(path) = &args.zones {
+        spec.zones = read_zones(path)?;
+    }
     Ok(spec)
+}
+
+/// Largest zones file: 64 polygons of 256 corners, with room to spare.
+const MAX_ZONES_FILE_BYTES: u64 = 4 << 20;
+
+/// The `--zones` file, checked: errors name the file and the zone's field.
+pub fn read_zones(path: &std::path::Path) -> Result<Vec<engine::map::zones::Zone>, UsageError> {
+    let label = path.display();
+    let text = drivers::input::read_text_bounded(path, MAX_ZONES_FILE_BYTES)
+        .map_err(|e| UsageError(format!("--zones {label}: {e}")))?;
+    let body: crate::serve::zones::ZonesBody = crate::serve::setup::parse_body(text.as_bytes())
+        .map_err(|e| {
+            let reason = e.message.trim_start_matches("request body: ").to_owned();
+            UsageError(format!("--zones {label}: {reason}"))
+        })?;
+    crate::serve::zones::to_zones(&body.zones)
+        .map_err(|e| UsageError(format!("--zones {label}: {e}")))
 }
 
 /// `paper` or `tour`; `flag` names the flag in the error.

@@ -11,6 +11,7 @@ pub mod rooms_score;
 pub mod stepper;
 pub mod trajectory_metrics;
 pub mod trajectory_samples;
+pub mod zones;
 
 use std::time::Instant;
 
@@ -39,11 +40,15 @@ pub struct MissionSpec {
     pub engine: EngineConfig,
     /// Base simulator configuration; the seed is set from this spec.
     pub sim: SimConfig,
+    /// The operator's zones at the start (the world file's, unless the request or the
+    /// command line gives others): `engine::map::zones`.
+    pub zones: Vec<engine::map::zones::Zone>,
 }
 
 impl MissionSpec {
     pub fn new(world: World, strategy: Strategy, seed: u64) -> Self {
         Self {
+            zones: zones::from_world(&world),
             world,
             strategy_name: strategy.name().to_string(),
             weights: strategy.weights(),
@@ -70,6 +75,8 @@ pub enum MissionError {
     MaxSimTime(f64),
     #[error("internal error: the semantic map was not exported")]
     NoMap,
+    #[error("zones: {0}")]
+    Zones(#[from] engine::map::zones::ZoneError),
     #[error("mission log: {0}")]
     Recording(#[from] crate::recording::RecordingError),
 }
@@ -156,11 +163,21 @@ fn run_full(
     }
     let resolution_m = stepper.engine.grid().params().resolution_m;
     let truth = spec.world.truth_grid(resolution_m);
+    let robot_radius_m = drivers::RobotDriver::spec(&stepper.sim).radius_m;
     let reachable = reachable::reachable_floor(
         &truth,
-        drivers::RobotDriver::spec(&stepper.sim).radius_m,
+        robot_radius_m,
         [spec.world.start.x, spec.world.start.y],
     );
+    // With a boundary, every coverage figure is of the floor inside it.
+    let (truth, reachable) = match zones::boundary(&spec.zones) {
+        Some(b) => (
+            zones::bounded_truth(&truth, b),
+            zones::bounded_truth(&reachable, b),
+        ),
+        None => (truth, reachable),
+    };
+    let mut keep_out_watch = zones::KeepOutWatch::new(&spec.zones, robot_radius_m);
 
     let mut decision_ms = Vec::new();
     let mut series = Vec::new();
@@ -190,6 +207,7 @@ fn run_full(
             );
         }
         let (sim, engine) = (&stepper.sim, &stepper.engine);
+        keep_out_watch.observe(&sim.true_pose());
         observe(sim, engine);
         if let Some(estimate) = engine.pose() {
             ate.add(&estimate, &sim.true_pose());
@@ -330,6 +348,7 @@ fn run_full(
         improvement,
         rooms: rooms_report,
         localization,
+        zones: (!spec.zones.is_empty()).then(|| keep_out_watch.report(&spec.zones)),
     };
     let recording = match stepper.recorder.take() {
         Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),

@@ -117,6 +117,10 @@ pub struct MissionResult {
     pub rooms: super::rooms_score::RoomScores,
     /// Scan matching against ground truth: trajectory error, map accuracy, failed matches.
     pub localization: super::localization_score::LocalizationReport,
+    /// The operator's zones (runner/zones.rs); absent without any, so results of missions
+    /// without zones are what they were.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zones: Option<super::zones::ZonesReport>,
 }
 
 /// The objects of the final map against the ground truth, and the same before the

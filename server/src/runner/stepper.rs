@@ -33,7 +33,9 @@ pub fn engine_for(spec: &MissionSpec, robot: RobotSpec) -> Result<Engine, Missio
         seed: seed::derive(spec.seed, seed::ENGINE),
         ..spec.engine.clone()
     };
-    Ok(Engine::new(engine_config, robot)?)
+    let mut engine = Engine::new(engine_config, robot)?;
+    engine.set_zones(spec.zones.clone())?;
+    Ok(engine)
 }
 
 /// Polls `driver` once: each frame `keep` accepts (it may also restamp it) goes to the

@@ -45,6 +45,8 @@ pub enum Control {
         speed: Option<Speed>,
         reply: Reply<MissionStatus>,
     },
+    /// An edit of the operator's zones (serve/zones.rs), answered with all of them.
+    Zones(super::zones::ZoneEdit, Reply<Vec<engine::map::zones::Zone>>),
     Shutdown,
 }
 

@@ -33,6 +33,7 @@ pub mod status;
 mod test_robot;
 pub mod web;
 pub mod ws;
+pub mod zones;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -42,6 +43,7 @@ use axum::routing::{get, post};
 use axum::Router;
 use tokio::sync::{broadcast, watch};
 
+use api::ask as api_ask;
 use live::Live;
 use messages::EventMsg;
 pub use mission_thread::RealRobot;
@@ -69,6 +71,8 @@ pub const ROUTES: &[&str] = &[
     "/api/openapi.json",
     "/api/recordings",
     "/api/recordings/{name}",
+    "/api/zones",
+    "/api/zones/{id}",
     "/ws",
 ];
 
@@ -306,6 +310,13 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/openapi.json", get(api::openapi))
         .route("/api/recordings", get(recordings::list))
         .route("/api/recordings/{name}", get(recordings::download))
+        .route(
+            "/api/zones",
+            get(zones::get_zones)
+                .put(zones::put_zones)
+                .post(zones::post_zone),
+        )
+        .route("/api/zones/{id}", axum::routing::delete(zones::delete_zone))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
         .route("/ws", get(api::ws))
         .route("/", get(web::index))

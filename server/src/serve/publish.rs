@@ -93,7 +93,7 @@ impl Mission {
                 .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
         {
             // Against ground truth, which only the simulator has.
-            self.coverage = match self.drive.truth() {
+            self.coverage = match self.coverage_truth() {
                 Some(truth) => {
                     let c = coverage::measure(truth, engine.grid(), engine.view_map());
                     (Some(c.laser), Some(c.camera))

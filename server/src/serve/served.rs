@@ -47,6 +47,8 @@ pub(super) struct Mission {
     pub(super) recording: Option<crate::recording::recorder::Closed>,
     /// The thread closing it, joined at shutdown.
     pub(super) closing: Option<std::thread::JoinHandle<()>>,
+    /// The keep-outs watched, the truth inside the boundary (serve/zones.rs).
+    pub(super) zones: super::zones::MissionZones,
 }
 
 impl Mission {
@@ -58,7 +60,7 @@ impl Mission {
         id: u64,
     ) -> Self {
         let speed = setup.speed;
-        Self {
+        let mut mission = Self {
             setup,
             label,
             engine,
@@ -77,7 +79,10 @@ impl Mission {
             recorded: None,
             recording: None,
             closing: None,
-        }
+            zones: Default::default(),
+        };
+        mission.refresh_zones();
+        mission
     }
 
     pub(super) fn is_real(&self) -> bool {
@@ -117,6 +122,9 @@ impl Mission {
                         break;
                     }
                     remember_scan(&mut self.last_scan, &self.frames);
+                    if let Some(w) = self.zones.watch.as_mut() {
+                        w.observe(&s.sim.true_pose());
+                    }
                     if let Some(r) = self.recorded.as_mut() {
                         let (t_s, pan_rad) = (s.sim.time_s(), s.sim.pan_rad());
                         r.step_since(&self.engine, t_s, pan_rad, &self.frames, pending_before);
@@ -262,6 +270,7 @@ impl Mission {
                 .as_ref()
                 .map(crate::recording::Recorder::status)
                 .or_else(|| self.recording.as_ref().map(|c| c.status())),
+            zones: self.zones_status(),
             ..MissionStatus::default()
         }
     }

@@ -19,6 +19,8 @@ pub struct StartRequest {
     pub lambda_dist: Option<f64>,
     pub seed: Option<u64>,
     pub speed: Option<SpeedJson>,
+    /// The operator's zones (serve/zones.rs), in place of the world's.
+    pub zones: Option<Vec<super::zones::ZoneJson>>,
 }
 
 /// The body of `PATCH /api/mission`.
@@ -125,6 +127,9 @@ impl StartRequest {
         // A served mission runs until the operator stops it.
         spec.max_sim_time_s = f64::MAX;
         spec.engine.planner = defaults.planner;
+        if let Some(zones) = &self.zones {
+            spec.zones = super::zones::to_zones(zones).map_err(ApiError::bad_request)?;
+        }
         Ok(MissionSetup { spec, speed })
     }
 }

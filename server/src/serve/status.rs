@@ -77,6 +77,10 @@ impl Default for MissionStatus {
             estop_delivery_ms: None,
             robot: RobotStatus::default(),
             recording: None,
+            zones: super::zones::ZonesStatus {
+                coverage_region: "world",
+                ..Default::default()
+            },
         }
     }
 }
@@ -107,6 +111,8 @@ pub struct MissionStatus {
     /// The mission's log (`serve --record`): file, messages written, dropped (queue full).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub recording: Option<crate::recording::RecordingStatus>,
+    /// The operator's zones, what coverage is relative to, keep-out entries (serve/zones.rs).
+    pub zones: super::zones::ZonesStatus,
 }
 
 /// The robot the server drives and how its links stand.

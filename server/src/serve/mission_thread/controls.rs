@@ -108,6 +108,17 @@ impl MissionThread {
                 };
                 self.answer(reply, result);
             }
+            Control::Zones(edit, reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.hold.is_active() => m.edit_zones(edit),
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                if result.is_ok() {
+                    // The engine's ZonesChanged event goes out with this publication.
+                    self.publish(true);
+                }
+                let _ = reply.send(result);
+            }
             Control::Shutdown => {}
         }
     }
