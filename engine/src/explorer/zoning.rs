@@ -68,15 +68,16 @@ impl Engine {
         );
     }
 
-    /// Takes the cells outside the boundary out of the decision's goals and coverage.
+    /// Takes the cells outside the boundary and those of keep-outs (unreachable by design)
+    /// out of the decision's goals and coverage.
     pub(super) fn apply_boundary(&mut self) {
-        if !self.map.zones.iter().any(|z| z.kind == ZoneKind::Boundary) {
+        if self.map.zones.is_empty() {
             return;
         }
         self.refresh_zone_cells();
-        let inside = &self.map.zone_cells.inside_boundary;
+        let explorable = &self.map.zone_cells.explorable;
         if self.scratch.cells.geometry() == &self.map.zone_cells.geometry {
-            self.scratch.cells.bound(inside);
+            self.scratch.cells.bound(explorable);
         }
     }
 

@@ -227,6 +227,9 @@ pub struct ZoneCells {
     pub keep_out: Vec<bool>,
     /// Cells whose centre lies inside the boundary; empty when there is none.
     pub inside_boundary: Vec<bool>,
+    /// Cells exploration may count (goals, coverage): inside the boundary and outside every
+    /// keep-out (whose floor the robot can not reach); empty without zones.
+    pub explorable: Vec<bool>,
     /// The zones' version these cells were built from.
     pub version: u64,
 }
@@ -244,10 +247,18 @@ impl ZoneCells {
                 }
             }
         }
+        let explorable = if zones.is_empty() {
+            Vec::new()
+        } else {
+            (0..g.len())
+                .map(|i| !keep_out[i] && inside_boundary.get(i).copied().unwrap_or(true))
+                .collect()
+        };
         Self {
             geometry: *g,
             keep_out,
             inside_boundary,
+            explorable,
             version,
         }
     }
