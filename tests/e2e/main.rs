@@ -21,3 +21,4 @@ mod sharding;
 mod snapshot;
 mod support;
 mod vision;
+mod zones;
