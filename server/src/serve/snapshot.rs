@@ -83,5 +83,16 @@ fn snapshot_of(live: &Live) -> MapSnapshot {
             .as_ref()
             .map(|p| drivers::Pose2::new(p.x, p.y, p.theta)),
         objects: (*live.objects).clone(),
+        zones: live
+            .status
+            .zones
+            .zones
+            .iter()
+            .map(|z| engine::map::zones::Zone {
+                id: z.id.unwrap_or(0),
+                kind: z.kind,
+                vertices_in_map: z.polygon.clone(),
+            })
+            .collect(),
     }
 }

@@ -27,10 +27,12 @@ pub enum Layer {
     Labels,
     Scale,
     Legend,
+    /// The operator's keep-out zones (hatched red) and exploration boundary (dashed blue).
+    Zones,
 }
 
 impl Layer {
-    pub const ALL: [Layer; 13] = [
+    pub const ALL: [Layer; 14] = [
         Layer::Occupancy,
         Layer::Viewmap,
         Layer::Frontiers,
@@ -44,6 +46,7 @@ impl Layer {
         Layer::Labels,
         Layer::Scale,
         Layer::Legend,
+        Layer::Zones,
     ];
 
     pub fn name(self) -> &'static str {
@@ -61,6 +64,7 @@ impl Layer {
             Layer::Labels => "labels",
             Layer::Scale => "scale",
             Layer::Legend => "legend",
+            Layer::Zones => "zones",
         }
     }
 }

@@ -7,6 +7,7 @@ pub mod layers;
 pub mod request;
 pub mod scene;
 pub mod service;
+pub mod zones;
 
 use drivers::Pose2;
 
@@ -51,6 +52,8 @@ pub struct MapSnapshot {
     pub goals: Vec<(Pose2, GoalKind)>,
     pub robot: Option<Pose2>,
     pub objects: Vec<ObjectExport>,
+    /// The operator's zones (engine::map::zones), drawn by `zones.rs`.
+    pub zones: Vec<engine::map::zones::Zone>,
 }
 
 impl MapSnapshot {
@@ -77,6 +80,7 @@ impl MapSnapshot {
             goals: goal_marks(engine),
             robot: engine.pose(),
             objects: export_objects(engine.objects()),
+            zones: engine.zones().to_vec(),
         }
     }
 }

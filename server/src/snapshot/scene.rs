@@ -98,6 +98,9 @@ pub fn scene_with(
             legend.push(entry(DOOR, "door"));
         }
     }
+    if layers.has(Layer::Zones) {
+        super::zones::draw(&mut s, &map.zones, unit, &mut legend);
+    }
     let lines = [
         (
             Layer::Trajectory,
