@@ -7,6 +7,7 @@ import { MapView, LAYERS, scaleBar } from "./map.js";
 import { CoverageChart } from "./chart.js";
 import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
+import { ZoneEditor } from "./zones.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
@@ -378,6 +379,7 @@ function onMission(m) {
     updateButtons();
   }
   renderRobot(m.robot);
+  zones.update(m.zones, ACTIVE.has(app.state));
 
   const now = Date.now();
   if (typeof m.world === "string" && m.world) {
@@ -642,6 +644,17 @@ const map = new MapView($("map"), {
   },
 });
 const chart = new CoverageChart($("chart"));
+const zones = new ZoneEditor(map, {
+  api,
+  toast,
+  els: {
+    list: $("zones-list"),
+    kind: $("zone-kind"),
+    draw: $("zone-draw"),
+    cancel: $("zone-cancel"),
+    hint: $("zone-hint"),
+  },
+});
 document.querySelector(".legend .ramp").style.background = RAMP_CSS;
 for (const l of LAYERS) {
   if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);

@@ -69,6 +69,8 @@ export class MapView {
     this.robot = null;
     this.dominantColours = {};
     this.dirty = true;
+    // Drawers of other modules (zones.js), called with the view after the map's layers.
+    this.overlays = [];
     this.reset();
     this.installInput();
     new ResizeObserver(() => this.resize()).observe(canvas);
@@ -454,6 +456,7 @@ export class MapView {
     if (this.layers.candidates) this.drawCandidates();
     this.drawGoal();
     if (this.layers.objects) this.drawObjects();
+    for (const overlay of this.overlays) overlay(this);
     this.drawRobot();
     if (this.layers.rooms) this.drawRoomLabels();
 
