@@ -330,3 +330,95 @@ async fn a_keep_out_added_during_a_mission_is_never_entered_after() {
     }
     server.stop();
 }
+
+/// `run --zones FILE` and a world file's `zones`: bad ones are one line naming the file and
+/// the field, exit 2; good ones reach the result JSON.
+#[test]
+fn zones_from_the_command_line_and_the_world_file() {
+    use crate::cli::{assert_usage_error, mission_control, stderr_of};
+    let dir = crate::support::temp_dir("cli-zones");
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write");
+        path.to_str().expect("utf-8").to_owned()
+    };
+    let two = write(
+        "two.json",
+        r#"{"zones": [{"kind": "keep_out", "polygon": [[0,0],[1,0]]}]}"#,
+    );
+    assert_usage_error(
+        &["run", "--zones", &two],
+        &["--zones", "two.json", "zones[0].polygon: 2 vertices"],
+    );
+    let kind = write(
+        "kind.json",
+        r#"{"zones": [{"kind": "moat", "polygon": [[0,0],[1,0],[1,1]]}]}"#,
+    );
+    assert_usage_error(&["run", "--zones", &kind], &["kind.json", "zones[0].kind"]);
+    assert_usage_error(
+        &[
+            "run",
+            "--zones",
+            &dir.join("none.json").display().to_string(),
+        ],
+        &["none.json"],
+    );
+    let walls = r#"[[[0,0],[6,0],[6,4],[0,4],[0,0]]]"#;
+    let bad_world = write(
+        "bad_world.json",
+        &format!(
+            r#"{{"walls": {walls}, "start": {{"x": 1, "y": 2}}, "zones": [{{"kind": "keep_out", "polygon": [[4,1],[5,1],[5,1]]}}]}}"#
+        ),
+    );
+    assert_usage_error(
+        &["run", "--world", &bad_world],
+        &["bad_world.json", "zones[0].polygon", "degenerate"],
+    );
+    let world = write(
+        "zoned.json",
+        &format!(
+            r#"{{"walls": {walls}, "start": {{"x": 1, "y": 2}}, "zones": [{{"kind": "keep_out", "polygon": [[3.5,1.5],[4.5,1.5],[4.5,2.5],[3.5,2.5]]}}]}}"#
+        ),
+    );
+    let out = dir.join("result.json");
+    let o = mission_control(&[
+        "run",
+        "--world",
+        &world,
+        "--max-sim-time",
+        "120",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("JSON");
+    assert_eq!(result["zones"]["keep_out_zones"], 1, "{}", result["zones"]);
+    assert_eq!(
+        result["zones"]["keep_out_entries"], 0,
+        "{}",
+        result["zones"]
+    );
+    // The same world with --zones: the file's zones replace the world's.
+    let boundary = write(
+        "boundary.json",
+        r#"{"zones": [{"kind": "boundary", "polygon": [[0,0],[3,0],[3,4],[0,4]]}]}"#,
+    );
+    let o = mission_control(&[
+        "run",
+        "--world",
+        &world,
+        "--zones",
+        &boundary,
+        "--max-sim-time",
+        "120",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("result")).expect("JSON");
+    assert_eq!(result["zones"]["coverage_region"], "boundary");
+    assert_eq!(result["zones"]["keep_out_zones"], 0);
+    assert_eq!(result["zones"]["boundary_area_m2"], 12.0);
+}

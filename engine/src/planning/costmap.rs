@@ -908,3 +908,60 @@ mod tests {
         assert_eq!(cm.traversal(bottom), Traversal::Clear);
     }
 }
+
+#[cfg(test)]
+mod zone_tests {
+    use super::*;
+    use crate::map::zones::{Zone, ZoneCells, ZoneKind};
+    use crate::planning::travel::TravelMap;
+    use crate::testgrid::TestGrid;
+
+    /// A 4 x 4 m walled room with a keep-out square in the middle: lethal on trodden cells
+    /// too, never opened by the escape, lifted when the zones are; a path around it exists.
+    #[test]
+    fn a_keep_out_is_lethal_unopenable_and_lifted_with_its_zones() {
+        let mut grid = TestGrid::walled_square(0.05, 80).to_occupancy();
+        let g = *grid.geometry();
+        let zone = Zone {
+            id: 1,
+            kind: ZoneKind::KeepOut,
+            vertices_in_map: vec![[1.5, 1.5], [2.5, 1.5], [2.5, 2.5], [1.5, 2.5]],
+        };
+        let centre = nalgebra::Point2::new(2.0, 2.0);
+        grid.tread(centre);
+        let mut cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let here = g.index(g.cell_of(centre)).expect("inside");
+        assert_ne!(cm.traversal(here), Traversal::Blocked);
+        cm.set_zone_cells(&ZoneCells::build(std::slice::from_ref(&zone), &g, 0.35, 1));
+        cm.update(&grid);
+        assert_eq!(cm.traversal(here), Traversal::Blocked);
+        assert!(cm.in_zone(here));
+        // Within the margin of the edge, blocked; beyond it, not.
+        let near = g
+            .index(g.cell_of(nalgebra::Point2::new(2.8, 2.0)))
+            .expect("inside");
+        let far = g
+            .index(g.cell_of(nalgebra::Point2::new(3.3, 2.0)))
+            .expect("inside");
+        assert_eq!(cm.traversal(near), Traversal::Blocked);
+        assert_ne!(cm.traversal(far), Traversal::Blocked);
+        cm.open_escape(&grid, centre, 0.25, 0.6);
+        assert_eq!(
+            cm.traversal(here),
+            Traversal::Blocked,
+            "the escape opened a keep-out"
+        );
+        // Around it: a path from one side to the other that keeps out of the zone.
+        let mut travel = TravelMap::new();
+        travel.recompute(&cm, nalgebra::Point2::new(0.6, 2.0));
+        let path = travel
+            .path_to(nalgebra::Point2::new(3.4, 2.0))
+            .expect("a way round");
+        assert!(path
+            .iter()
+            .all(|&c| !zone.contains_grown(g.center_of(c), 0.3)));
+        cm.set_zone_cells(&ZoneCells::build(&[], &g, 0.35, 2));
+        cm.update(&grid);
+        assert_ne!(cm.traversal(here), Traversal::Blocked);
+    }
+}

@@ -275,3 +275,24 @@ fn json_world_with_a_bad_map_names_the_map() {
         &["map ", "m.yaml: image nope.pgm: cannot read"],
     );
 }
+
+#[test]
+fn world_file_zones_are_read_and_a_bad_kind_names_the_field() {
+    let walls = r#""walls": [[[0,0],[4,0],[4,4],[0,4],[0,0]]], "start": {"x": 1, "y": 1}"#;
+    let ok = format!(
+        r#"{{{walls}, "zones": [{{"kind": "keep_out", "polygon": [[2,2],[3,2],[3,3]]}}]}}"#
+    );
+    let w =
+        crate::World::from_json_str(&ok, std::path::Path::new("."), "z.json", None).expect("valid");
+    assert_eq!(w.zones.len(), 1);
+    assert_eq!(w.zones[0].kind, crate::WorldZoneKind::KeepOut);
+    let bad =
+        format!(r#"{{{walls}, "zones": [{{"kind": "moat", "polygon": [[2,2],[3,2],[3,3]]}}]}}"#);
+    let e = crate::World::from_json_str(&bad, std::path::Path::new("."), "z.json", None)
+        .expect_err("unknown kind");
+    let text = e.to_string();
+    assert!(
+        text.contains("z.json") && text.contains("zones[0].kind"),
+        "{text}"
+    );
+}
