@@ -107,7 +107,11 @@ impl Engine {
             FollowStep::Drive(mut v) => {
                 // The latest scan can slip past a wall's very end (no beam hits a corner
                 // exactly); the map remembers the corner's cell.
-                let clear_m = self.now.clear_ahead_m.min(self.clear_ahead_on_map_m(pose));
+                let clear_m = self
+                    .now
+                    .clear_ahead_m
+                    .min(self.clear_ahead_on_map_m(pose))
+                    .min(self.clear_ahead_of_keep_outs_m(pose, MAP_SAFETY_LOOKAHEAD_M));
                 let safe_m_s = (clear_m - SAFETY_STOP_M).max(0.0) / SAFETY_STOP_TIME_S;
                 if v.linear_m_s > safe_m_s {
                     v.linear_m_s = safe_m_s;

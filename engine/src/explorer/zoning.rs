@@ -134,6 +134,25 @@ impl Engine {
         self.scratch.costmap.open_cells(&way);
     }
 
+    /// The safety check's distance ahead along the heading before the robot's centre would
+    /// come within its radius of a keep-out polygon (beside the walls'): the planner keeps
+    /// paths farther, so this only holds a robot that strays off its path towards one.
+    /// Infinite without one within `lookahead_m`, and from inside one (its way out).
+    pub(super) fn clear_ahead_of_keep_outs_m(&self, pose: &Pose2, lookahead_m: f64) -> f64 {
+        if self.map.zones.is_empty() {
+            return f64::INFINITY;
+        }
+        let (cos, sin) = (pose.theta.cos(), pose.theta.sin());
+        let steps = (lookahead_m / KEEP_OUT_SAFETY_STEP_M).ceil().max(0.0) as usize;
+        (0..=steps)
+            .map(|k| k as f64 * KEEP_OUT_SAFETY_STEP_M)
+            .find(|&s| {
+                let p = Point2::new(pose.x + s * cos, pose.y + s * sin);
+                self.enters_keep_out(pose, p)
+            })
+            .unwrap_or(f64::INFINITY)
+    }
+
     /// Whether the path ahead of `nav` touches a keep-out polygon grown by the footprint.
     pub(super) fn crosses_keep_out(&self, nav: &super::Navigation) -> bool {
         let r = self.setup.spec.radius_m;
@@ -160,6 +179,9 @@ impl Engine {
         })
     }
 }
+
+/// The keep-out safety check samples the heading this often, metres.
+const KEEP_OUT_SAFETY_STEP_M: f64 = 0.02;
 
 const NEIGHBOURS: [(i64, i64); 8] = [
     (1, 0),

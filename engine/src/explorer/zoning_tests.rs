@@ -203,3 +203,27 @@ fn a_boundary_keeps_goals_and_coverage_inside() {
         }
     }
 }
+
+/// The safety check's distance ahead to a keep-out: where the centre would come within the
+/// robot's radius of it; none looking away or from inside (the way out).
+#[test]
+fn the_safety_check_sees_a_keep_out_ahead() {
+    let mut run = Run::new(true);
+    let r = run.sim.spec().radius_m;
+    run.engine
+        .set_zones(vec![rect(1, ZoneKind::KeepOut, 5.0, 0.0, 6.0, 2.0)])
+        .expect("valid");
+    let facing = Pose2::new(4.5, 1.0, 0.0);
+    let clear = run.engine.clear_ahead_of_keep_outs_m(&facing, 0.5);
+    assert!((clear - (0.5 - r)).abs() <= 0.021, "{clear}");
+    let away = Pose2::new(4.5, 1.0, std::f64::consts::PI);
+    assert!(run
+        .engine
+        .clear_ahead_of_keep_outs_m(&away, 0.5)
+        .is_infinite());
+    let inside = Pose2::new(5.5, 1.0, 0.0);
+    assert!(run
+        .engine
+        .clear_ahead_of_keep_outs_m(&inside, 0.5)
+        .is_infinite());
+}
