@@ -59,6 +59,22 @@ fn keep_outs_are_never_entered_on_the_built_in_worlds() {
     let runs = (1..=5)
         .map(|seed| (KEEP_OUTS[0], seed))
         .chain(KEEP_OUTS[1..].iter().map(|&k| (k, 1)));
+    check_keep_outs(runs);
+}
+
+/// Every built-in world over seeds 1-5 (15 missions, about 30 s on 2 cores: out of the
+/// default run; `cargo test --release -p server --test e2e -- --ignored keep_outs_over`).
+#[test]
+#[ignore = "15 whole missions: run by hand"]
+fn keep_outs_over_seeds_1_to_5_on_every_built_in_world() {
+    check_keep_outs(
+        KEEP_OUTS
+            .iter()
+            .flat_map(|&k| (1..=5).map(move |seed| (k, seed))),
+    );
+}
+
+fn check_keep_outs(runs: impl Iterator<Item = ((&'static str, [f64; 4]), u64)>) {
     for ((world, bounds), seed) in runs {
         let zone = rect(1, ZoneKind::KeepOut, bounds);
         let spec = mission(world, seed, vec![zone.clone()]);
