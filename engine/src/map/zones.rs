@@ -149,10 +149,17 @@ impl Zone {
                     a[0].max(b[0]) + margin_m,
                     a[1].max(b[1]) + margin_m,
                 ));
-                let xs = lo[0].max(g.origin[0])..=hi[0].min(g.origin[0] + g.width as i64 - 1);
                 let ys = lo[1].max(g.origin[1])..=hi[1].min(g.origin[1] + g.height as i64 - 1);
                 for cy in ys {
-                    for cx in xs.clone() {
+                    // Only the x-range the band covers on this row, not the edge's whole box:
+                    // a long diagonal edge's box is the whole map.
+                    let Some((x0, x1)) = band_on_row(a, b, (cy as f64 + 0.5) * res, margin_m)
+                    else {
+                        continue;
+                    };
+                    let x_lo = ((x0 / res).floor() as i64).max(g.origin[0]);
+                    let x_hi = ((x1 / res).floor() as i64).min(g.origin[0] + g.width as i64 - 1);
+                    for cx in x_lo..=x_hi {
                         if segment_distance(g.center_of([cx, cy]), a, b) <= margin_m {
                             if let Some(k) = g.index([cx, cy]) {
                                 mask[k] = true;
@@ -163,6 +170,29 @@ impl Zone {
             }
         }
     }
+}
+
+/// The x-range (metres) of the points within `margin_m` of segment `a`-`b` on the line
+/// y = `y`: the segment's part whose y lies within the margin of the line, widened by it.
+fn band_on_row(a: [f64; 2], b: [f64; 2], y: f64, margin_m: f64) -> Option<(f64, f64)> {
+    let dy = b[1] - a[1];
+    let (t0, t1) = if dy.abs() < 1e-12 {
+        if (a[1] - y).abs() > margin_m {
+            return None;
+        }
+        (0.0, 1.0)
+    } else {
+        let ta = (y - margin_m - a[1]) / dy;
+        let tb = (y + margin_m - a[1]) / dy;
+        let (lo, hi) = (ta.min(tb).max(0.0), ta.max(tb).min(1.0));
+        if lo > hi {
+            return None;
+        }
+        (lo, hi)
+    };
+    let xa = a[0] + t0 * (b[0] - a[0]);
+    let xb = a[0] + t1 * (b[0] - a[0]);
+    Some((xa.min(xb) - margin_m, xa.max(xb) + margin_m))
 }
 
 fn segment_distance(p: Point2<f64>, a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -380,5 +410,36 @@ mod tests {
         let mut none = vec![false; g.len()];
         off.rasterise_into(&g, 0.3, &mut none);
         assert!(none.iter().all(|&b| !b));
+    }
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::*;
+
+    /// A long diagonal polygon on a large grid: the band is found row by row (a box per edge
+    /// would be the whole map), the same cells as the point test.
+    #[test]
+    fn a_long_diagonal_zone_rasterises_like_the_point_test() {
+        let g = GridGeometry {
+            resolution_m: 0.1,
+            origin: [0, 0],
+            width: 300,
+            height: 300,
+        };
+        let z = Zone {
+            id: 1,
+            kind: ZoneKind::KeepOut,
+            vertices_in_map: vec![[0.5, 0.2], [29.5, 28.7], [28.9, 29.6], [0.1, 1.3]],
+        };
+        let mut mask = vec![false; g.len()];
+        z.rasterise_into(&g, 0.35, &mut mask);
+        for (i, &m) in mask.iter().enumerate() {
+            assert_eq!(
+                m,
+                z.contains_grown(g.center_of(g.cell_at(i)), 0.35),
+                "cell {i}"
+            );
+        }
     }
 }
