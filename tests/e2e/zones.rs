@@ -437,4 +437,19 @@ fn zones_from_the_command_line_and_the_world_file() {
     assert_eq!(result["zones"]["coverage_region"], "boundary");
     assert_eq!(result["zones"]["keep_out_zones"], 0);
     assert_eq!(result["zones"]["boundary_area_m2"], 12.0);
+    // The mission log keeps the zones it started with: its replay decides the same.
+    let mcap = dir.join("zoned.mcap");
+    let mcap = mcap.to_str().expect("utf-8");
+    let o = mission_control(&[
+        "run",
+        "--world",
+        &world,
+        "--max-sim-time",
+        "60",
+        "--mcap",
+        mcap,
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let o = mission_control(&["replay", mcap]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr_of(&o));
 }

@@ -27,6 +27,9 @@ pub const WEIGHTS: &str = "/engine/weights";
 pub const ATTACH_ENGINE_CONFIG: &str = "engine_config.json";
 pub const ATTACH_ROBOT_SPEC: &str = "robot_spec.json";
 pub const ATTACH_WORLD: &str = "world.json";
+/// The operator's zones the mission started with (`{"zones": [...]}`, docs/operator.md),
+/// only when there are some. Changes during the mission are not recorded.
+pub const ATTACH_ZONES: &str = "zones.json";
 /// Written at the end of a headless run: its result JSON (docs/result-json.md).
 pub const ATTACH_RESULT: &str = "result.json";
 pub const JSON_MEDIA_TYPE: &str = "application/json";

@@ -49,6 +49,19 @@ pub fn mission_header(
             serde_json::to_vec_pretty(robot)?,
         ),
     ];
+    if !spec.zones.is_empty() {
+        let body = crate::serve::zones::ZonesBody {
+            zones: spec
+                .zones
+                .iter()
+                .map(crate::serve::zones::ZoneJson::from)
+                .collect(),
+        };
+        attachments.push((
+            channels::ATTACH_ZONES.to_string(),
+            serde_json::to_vec(&body)?,
+        ));
+    }
     if let Some(world) = world {
         attachments.push((
             channels::ATTACH_WORLD.to_string(),

@@ -65,6 +65,8 @@ struct Replayer<'a> {
     mission: Option<BTreeMap<String, String>>,
     config: Option<Vec<u8>>,
     robot: Option<Vec<u8>>,
+    /// The `zones.json` attachment, when the mission started with zones.
+    zones: Option<Vec<u8>>,
     engine: Option<Engine>,
     error: Option<RecordingError>,
     pending: Option<Pending>,
@@ -143,8 +145,13 @@ impl Replayer<'_> {
                     .ok_or("no robot_spec.json attachment")?,
             )
             .map_err(|e| format!("robot_spec.json: {e}"))?;
-            let engine =
+            let mut engine =
                 Engine::new(config, robot).map_err(|e| format!("engine_config.json: {e}"))?;
+            if let Some(data) = self.zones.as_deref() {
+                engine
+                    .set_zones(super::source::zones_of(data)?)
+                    .map_err(|e| format!("zones.json: {e}"))?;
+            }
             self.engine = Some(engine);
         }
         // Set just above.
@@ -337,6 +344,7 @@ impl Visitor for Replayer<'_> {
         match name {
             channels::ATTACH_ENGINE_CONFIG => self.config = Some(data.to_vec()),
             channels::ATTACH_ROBOT_SPEC => self.robot = Some(data.to_vec()),
+            channels::ATTACH_ZONES => self.zones = Some(data.to_vec()),
             _ => {}
         }
     }
@@ -357,6 +365,7 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
         mission: None,
         config: None,
         robot: None,
+        zones: None,
         engine: None,
         error: None,
         pending: None,

@@ -29,12 +29,22 @@ pub struct LogSetup {
     pub config: EngineConfig,
     pub robot: RobotSpec,
     pub mission: BTreeMap<String, String>,
+    /// The zones the mission started with (the `zones.json` attachment; none without it).
+    pub zones: Vec<engine::map::zones::Zone>,
+}
+
+/// The `zones.json` attachment as the engine's zones.
+pub fn zones_of(data: &[u8]) -> Result<Vec<engine::map::zones::Zone>, String> {
+    let body: crate::serve::zones::ZonesBody =
+        serde_json::from_slice(data).map_err(|e| format!("zones.json: {e}"))?;
+    crate::serve::zones::to_zones(&body.zones).map_err(|e| format!("zones.json: {e}"))
 }
 
 #[derive(Debug, Default)]
 struct SetupVisitor {
     config: Option<Vec<u8>>,
     robot: Option<Vec<u8>>,
+    zones: Option<Vec<u8>>,
     mission: Option<BTreeMap<String, String>>,
 }
 
@@ -47,6 +57,7 @@ impl Visitor for SetupVisitor {
         match name {
             channels::ATTACH_ENGINE_CONFIG => self.config = Some(data.to_vec()),
             channels::ATTACH_ROBOT_SPEC => self.robot = Some(data.to_vec()),
+            channels::ATTACH_ZONES => self.zones = Some(data.to_vec()),
             _ => {}
         }
     }
@@ -77,10 +88,15 @@ pub fn read_setup(path: &Path) -> Result<LogSetup, RecordingError> {
             .ok_or_else(|| foreign("no robot_spec.json attachment".into()))?,
     )
     .map_err(|e| foreign(format!("robot_spec.json: {e}")))?;
+    let zones = match v.zones.as_deref() {
+        Some(data) => zones_of(data).map_err(foreign)?,
+        None => Vec::new(),
+    };
     Ok(LogSetup {
         config,
         robot,
         mission,
+        zones,
     })
 }
 

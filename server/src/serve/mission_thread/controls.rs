@@ -211,7 +211,10 @@ impl MissionThread {
             .ok_or_else(|| ApiError::internal("no log to replay"))?;
         let setup = crate::recording::source::read_setup(path)
             .map_err(|e| ApiError::bad_request(e.to_string()))?;
-        let engine = engine::Engine::new(setup.config, setup.robot.clone())
+        let mut engine = engine::Engine::new(setup.config, setup.robot.clone())
+            .map_err(|e| ApiError::bad_request(format!("{}: {e}", path.display())))?;
+        engine
+            .set_zones(setup.zones.clone())
             .map_err(|e| ApiError::bad_request(format!("{}: {e}", path.display())))?;
         let source = crate::recording::source::LogSource::open(path, setup.robot)
             .map_err(|e| ApiError::internal(e.to_string()))?;
