@@ -5,6 +5,7 @@
 
 mod adversarial;
 mod browser;
+mod browser_zones;
 mod cdp;
 mod cli;
 mod experiment;
@@ -21,3 +22,4 @@ mod sharding;
 mod snapshot;
 mod support;
 mod vision;
+mod zones;

@@ -102,6 +102,11 @@ pub struct Costmap {
     stale: Option<CellWindow>,
     /// Discs blocked whatever the map says (keepout.rs).
     keepouts: Vec<Keepout>,
+    /// The operator's keep-out zones, rasterised grown by the footprint (map/zones.rs):
+    /// blocked on trodden cells too, and never opened by [`Costmap::open_escape`].
+    zone_cells: Vec<bool>,
+    zone_geometry: GridGeometry,
+    zone_version: u64,
     /// Where the factors changed, for the layers derived from them (the tour's coarse
     /// copy); the generation counts rebuilds.
     changes: ChangeTiles,
@@ -130,6 +135,9 @@ impl Costmap {
             synced: ChangeStamp::NEVER,
             stale: None,
             keepouts: Vec::new(),
+            zone_cells: Vec::new(),
+            zone_geometry: GridGeometry::EMPTY,
+            zone_version: 0,
             changes: ChangeTiles::default(),
             generation: 0,
         }
@@ -225,6 +233,60 @@ impl Costmap {
         }
     }
 
+    /// Blocks the keep-out cells of `zones` from the next [`Costmap::update`] on (every cell
+    /// is recomputed when they changed: zones change at an operator's pace).
+    pub fn set_zone_cells(&mut self, zones: &crate::map::zones::ZoneCells) {
+        if self.zone_version == zones.version && self.zone_geometry == zones.geometry {
+            return;
+        }
+        let had = self.zone_cells.iter().any(|&b| b);
+        self.zone_version = zones.version;
+        self.zone_geometry = zones.geometry;
+        self.zone_cells.clone_from(&zones.keep_out);
+        let g = self.geometry;
+        if (had || zones.any_keep_out()) && !g.is_empty() {
+            self.mark_stale(CellWindow {
+                x0: 0,
+                y0: 0,
+                x1: g.width - 1,
+                y1: g.height - 1,
+            });
+        }
+    }
+
+    /// Whether dense cell `index` lies in a keep-out zone (grown by the footprint).
+    #[inline]
+    pub fn in_zone(&self, index: usize) -> bool {
+        self.zone_geometry == self.geometry && self.zone_cells.get(index).copied().unwrap_or(false)
+    }
+
+    /// Makes `cells` (dense indices) passable at the squeeze cost until the next update: the
+    /// way out of a keep-out zone the robot finds itself in (explorer/zone_escape.rs).
+    pub fn open_cells(&mut self, cells: &[usize]) {
+        let g = self.geometry;
+        for &i in cells {
+            if i >= g.len() {
+                continue;
+            }
+            let cell = g.cell_at(i);
+            let window = CellWindow {
+                x0: (cell[0] - g.origin[0]) as usize,
+                y0: (cell[1] - g.origin[1]) as usize,
+                x1: (cell[0] - g.origin[0]) as usize,
+                y1: (cell[1] - g.origin[1]) as usize,
+            };
+            self.mark_stale(window);
+            self.changes.begin();
+            self.changes.mark_window(window);
+            if self.traversal[i] == Traversal::Blocked {
+                self.traversal[i] = Traversal::Squeeze;
+                let value =
+                    factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params) as f32;
+                self.factor[padded_index(i, g.width)] = value;
+            }
+        }
+    }
+
     fn mark_stale(&mut self, window: CellWindow) {
         self.stale = Some(self.stale.map_or(window, |e| e.union(window)));
     }
@@ -299,6 +361,17 @@ impl Costmap {
             &mut self.traversal,
             &mut self.factor,
         );
+        if self.zone_geometry == geometry && self.zone_cells.len() == geometry.len() {
+            for y in out.y0..=out.y1 {
+                for x in out.x0..=out.x1 {
+                    let i = y * w + x;
+                    if self.zone_cells[i] {
+                        self.traversal[i] = Traversal::Blocked;
+                        self.factor[padded_index(i, w)] = f32::INFINITY;
+                    }
+                }
+            }
+        }
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -357,7 +430,7 @@ impl Costmap {
                 let state = grid.state_at_index(i);
                 let usable = (state == Occupancy::Free && as_clear && d <= r)
                     || (state == Occupancy::Unknown && d <= robot_radius_m);
-                if usable && self.traversal[i] == Traversal::Blocked {
+                if usable && self.traversal[i] == Traversal::Blocked && !self.in_zone(i) {
                     self.traversal[i] = Traversal::Squeeze;
                     let value =
                         factor_of(Traversal::Squeeze, self.clearance_m[i] as f64, &self.params)
@@ -833,5 +906,62 @@ mod tests {
         let bottom = cm.geometry().index([1, 0]).expect("inside");
         assert_eq!(cm.traversal(top), Traversal::Blocked);
         assert_eq!(cm.traversal(bottom), Traversal::Clear);
+    }
+}
+
+#[cfg(test)]
+mod zone_tests {
+    use super::*;
+    use crate::map::zones::{Zone, ZoneCells, ZoneKind};
+    use crate::planning::travel::TravelMap;
+    use crate::testgrid::TestGrid;
+
+    /// A 4 x 4 m walled room with a keep-out square in the middle: lethal on trodden cells
+    /// too, never opened by the escape, lifted when the zones are; a path around it exists.
+    #[test]
+    fn a_keep_out_is_lethal_unopenable_and_lifted_with_its_zones() {
+        let mut grid = TestGrid::walled_square(0.05, 80).to_occupancy();
+        let g = *grid.geometry();
+        let zone = Zone {
+            id: 1,
+            kind: ZoneKind::KeepOut,
+            vertices_in_map: vec![[1.5, 1.5], [2.5, 1.5], [2.5, 2.5], [1.5, 2.5]],
+        };
+        let centre = nalgebra::Point2::new(2.0, 2.0);
+        grid.tread(centre);
+        let mut cm = Costmap::build(&grid, CostmapParams::for_robot(0.25));
+        let here = g.index(g.cell_of(centre)).expect("inside");
+        assert_ne!(cm.traversal(here), Traversal::Blocked);
+        cm.set_zone_cells(&ZoneCells::build(std::slice::from_ref(&zone), &g, 0.35, 1));
+        cm.update(&grid);
+        assert_eq!(cm.traversal(here), Traversal::Blocked);
+        assert!(cm.in_zone(here));
+        // Within the margin of the edge, blocked; beyond it, not.
+        let near = g
+            .index(g.cell_of(nalgebra::Point2::new(2.8, 2.0)))
+            .expect("inside");
+        let far = g
+            .index(g.cell_of(nalgebra::Point2::new(3.3, 2.0)))
+            .expect("inside");
+        assert_eq!(cm.traversal(near), Traversal::Blocked);
+        assert_ne!(cm.traversal(far), Traversal::Blocked);
+        cm.open_escape(&grid, centre, 0.25, 0.6);
+        assert_eq!(
+            cm.traversal(here),
+            Traversal::Blocked,
+            "the escape opened a keep-out"
+        );
+        // Around it: a path from one side to the other that keeps out of the zone.
+        let mut travel = TravelMap::new();
+        travel.recompute(&cm, nalgebra::Point2::new(0.6, 2.0));
+        let path = travel
+            .path_to(nalgebra::Point2::new(3.4, 2.0))
+            .expect("a way round");
+        assert!(path
+            .iter()
+            .all(|&c| !zone.contains_grown(g.center_of(c), 0.3)));
+        cm.set_zone_cells(&ZoneCells::build(&[], &g, 0.35, 2));
+        cm.update(&grid);
+        assert_ne!(cm.traversal(here), Traversal::Blocked);
     }
 }

@@ -93,7 +93,7 @@ impl Mission {
                 .is_none_or(|at| at.elapsed() >= COVERAGE_PERIOD)
         {
             // Against ground truth, which only the simulator has.
-            self.coverage = match self.drive.truth() {
+            self.coverage = match self.coverage_truth() {
                 Some(truth) => {
                     let c = coverage::measure(truth, engine.grid(), engine.view_map());
                     (Some(c.laser), Some(c.camera))
@@ -187,6 +187,15 @@ pub(crate) fn event_message(
             format!(
                 "no paths within {radius_m:.2} m of ({x:.2}, {y:.2}) any more: the gap there \
                  closed in front of the robot"
+            ),
+        ),
+        EngineEvent::ZonesChanged {
+            keep_out, boundary, ..
+        } => (
+            EventKind::ZonesChanged,
+            format!(
+                "zones: {keep_out} keep-out, {} boundary, from the next decision",
+                if *boundary { "a" } else { "no" }
             ),
         ),
         EngineEvent::SweepStarted { .. } => (EventKind::SweepStarted, "camera sweep".into()),
