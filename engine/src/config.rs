@@ -345,6 +345,14 @@ pub struct EngineConfig {
     pub localization: LocalizationParams,
     /// SLAM with loop closure, under `localization.mode = slam` (`slam/`).
     pub slam: SlamParams,
+    /// At the end of the mission, drive home (the first pose, or the operator's dock) before
+    /// finishing (`explorer/homing.rs`). Logs written before it existed read as `true`.
+    #[serde(default = "return_home_by_default")]
+    pub return_home: bool,
+}
+
+fn return_home_by_default() -> bool {
+    true
 }
 
 impl EngineConfig {
@@ -392,6 +400,7 @@ impl Default for EngineConfig {
             rooms: RoomParams::default(),
             localization: LocalizationParams::default(),
             slam: SlamParams::default(),
+            return_home: true,
         }
     }
 }

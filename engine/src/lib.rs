@@ -34,9 +34,9 @@ pub mod testgrid;
 pub use config::{EngineConfig, GoalSelection, Planner, Strategy, SweepPolicy, Weights};
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
-    Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoalOutcome,
-    GoalRecord, ImprovementVisit, MissionPhase, Outcome, TrackRemoval, TrajectoryPoint,
-    VisitOutcome,
+    Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoToError, GoalKind,
+    GoalOutcome, GoalRecord, GoalStatus, ImprovementVisit, MissionPhase, OperatorGoal, Outcome,
+    ReturnLeg, TrackRemoval, TrajectoryPoint, VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

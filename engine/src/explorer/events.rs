@@ -8,7 +8,7 @@ use std::collections::VecDeque;
 
 use serde::Serialize;
 
-use super::{ImprovementVisit, MissionPhase, Outcome, VisitOutcome};
+use super::{GoalKind, ImprovementVisit, MissionPhase, Outcome, VisitOutcome};
 use crate::decision::scoring::Candidate;
 use crate::localization::MatchFailure;
 use crate::objects::TrackId;
@@ -109,6 +109,55 @@ pub enum EngineEvent {
     MissionFinished {
         t_s: f64,
         outcome: Outcome,
+    },
+    /// `goals[goal]` was given up for the operator's goal.
+    GoalInterrupted {
+        t_s: f64,
+        goal: usize,
+    },
+    /// The operator's goal was set: exploration waits.
+    OperatorGoalSet {
+        t_s: f64,
+        goal_kind: GoalKind,
+        x: f64,
+        y: f64,
+        theta: Option<f64>,
+    },
+    /// The robot reached the operator's goal, `error_m` from it (as the engine estimates).
+    OperatorGoalReached {
+        t_s: f64,
+        goal_kind: GoalKind,
+        error_m: f64,
+    },
+    /// The operator's goal was given up on the way, `error_m` short of it.
+    OperatorGoalFailed {
+        t_s: f64,
+        goal_kind: GoalKind,
+        error_m: f64,
+    },
+    OperatorGoalCancelled {
+        t_s: f64,
+    },
+    /// The operator's goal was cleared: the mission decides again.
+    ExplorationResumed {
+        t_s: f64,
+    },
+    /// The operator set the dock the robot returns to.
+    HomeSet {
+        t_s: f64,
+        x: f64,
+        y: f64,
+        theta: f64,
+    },
+    /// The mission's work is done (`outcome`): the robot drives home.
+    ReturningHome {
+        t_s: f64,
+        outcome: Outcome,
+    },
+    /// Home could not be set off for at the end; the mission finishes where the robot is.
+    ReturnRefused {
+        t_s: f64,
+        reason: String,
     },
 }
 

@@ -31,6 +31,13 @@ pub(super) struct Look {
     target: TargetLook,
 }
 
+impl Look {
+    /// The visit under way from this stop.
+    pub(super) fn current_visit(&self) -> Option<usize> {
+        self.visits.get(self.current).copied()
+    }
+}
+
 /// The look at one object.
 #[derive(Debug, Clone, Copy)]
 struct TargetLook {

@@ -40,6 +40,9 @@ enum State {
     Sweeping(Sweep),
     /// Standing at a viewing position with the head on an object.
     Looking(Look),
+    /// Standing at (or short of) the operator's goal until it is cleared (`operator_goal.rs`);
+    /// the operator's goal is driven to as `Navigating` with [`Purpose::Operator`].
+    Operator,
     Finished(Outcome),
 }
 
@@ -50,6 +53,8 @@ enum Purpose {
     Explore(usize),
     /// To a viewing position, `visits[index]`.
     Improve(usize),
+    /// To the operator's goal, or home.
+    Operator,
 }
 
 #[derive(Debug, Clone)]
@@ -192,6 +197,7 @@ impl Engine {
                 passing_looks: std::collections::BTreeMap::new(),
             },
             events: EventQueue::default(),
+            operator: Default::default(),
         })
     }
 
@@ -293,6 +299,8 @@ impl Engine {
         match self.state {
             State::Starting => MissionPhase::Starting,
             State::Finished(_) => MissionPhase::Finished,
+            _ if self.operator.work_outcome.is_some() => MissionPhase::ReturningHome,
+            _ if self.operator.goal.is_some() => MissionPhase::OperatorGoal,
             _ if self.record.exploration_end.is_some() => MissionPhase::Improving,
             _ => MissionPhase::Exploring,
         }
@@ -385,6 +393,7 @@ impl Engine {
                 self.map.localizer.observe_odometry(&odom.pose);
                 let pose = self.map.localizer.pose_in_map(&odom.pose);
                 self.now.pose = Some(pose);
+                self.remember_start(pose);
                 self.record_trajectory(odom.stamp_s, pose);
                 self.tick()
             }
@@ -536,23 +545,19 @@ impl Engine {
             }
             State::Sweeping(sweep) => self.sweep(sweep, &pose),
             State::Looking(look) => self.look(look, &pose),
+            State::Operator => self.operator_wait(&pose),
             State::Finished(o) => (State::Finished(o), Vec::new()),
         };
         self.state = next;
         commands
     }
-
-    fn finish(&mut self, outcome: Outcome) -> (State, Vec<ActuatorCommand>) {
-        self.scratch.last_candidates.clear();
-        (
-            State::Finished(outcome),
-            vec![ActuatorCommand::Stop, ActuatorCommand::Pan { pan_rad: 0.0 }],
-        )
-    }
 }
 
 mod baseline;
 mod doubt_gaze;
+mod homing;
+mod operator_goal;
+pub use operator_goal::{GoToError, GoalKind, GoalStatus, OperatorGoal, ReturnLeg};
 mod frames;
 mod parts;
 mod records;
@@ -580,5 +585,7 @@ use looking::Look;
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
 #[cfg(test)]
 mod improvement_tests;
+#[cfg(test)]
+mod operator_tests;
 #[cfg(test)]
 mod tests;

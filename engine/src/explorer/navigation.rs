@@ -50,6 +50,9 @@ impl Engine {
         if std::mem::take(&mut self.now.path_check_needed) {
             match self.check_path(&nav, pose) {
                 PathCheck::Fine => {}
+                PathCheck::GoalInvalid if nav.purpose == Purpose::Operator => {
+                    return self.operator_failed();
+                }
                 PathCheck::GoalInvalid => {
                     self.goal_failed(&nav, GoalOutcome::Invalidated);
                     return self.next_goal(pose);
@@ -130,6 +133,7 @@ impl Engine {
                     self.start_sweep(index)
                 }
                 Purpose::Improve(index) => self.start_look(index, pose),
+                Purpose::Operator => self.operator_arrived(),
             },
         }
     }
@@ -141,6 +145,9 @@ impl Engine {
     }
 
     fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        if nav.purpose == Purpose::Operator {
+            return self.operator_failed();
+        }
         self.goal_failed(&nav, GoalOutcome::Abandoned);
         let (state, mut commands) = self.next_goal(pose);
         commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
@@ -172,6 +179,8 @@ impl Engine {
                 let event = events::visit_done(self.now.now_s, index, &self.record.visits[index]);
                 self.events.push(event);
             }
+            // Reported by `operator_failed`, which `navigate` calls instead.
+            Purpose::Operator => {}
         }
     }
 
@@ -326,7 +335,7 @@ impl Engine {
             .is_some_and(|i| self.map.grid.is_trodden_index(i))
     }
 
-    fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
+    pub(super) fn occupied_within(&self, p: Point2<f64>, radius_m: f64) -> bool {
         let g = *self.map.grid.geometry();
         let r = nalgebra::Vector2::new(radius_m, radius_m);
         let (lo, hi): (Cell, Cell) = (g.cell_of(p - r), g.cell_of(p + r));

@@ -31,6 +31,8 @@ pub struct Engine {
     pub(super) state: State,
     pub(super) record: Record,
     pub(super) events: EventQueue,
+    /// The operator's goal, home, and the return at the end (`operator_goal.rs`, `homing.rs`).
+    pub(super) operator: super::operator_goal::OperatorState,
 }
 
 /// Fixed for the mission (the weights aside, which an operator may retune).

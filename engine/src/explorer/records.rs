@@ -27,6 +27,10 @@ pub enum MissionPhase {
     Exploring,
     /// Exploration is over; revisiting uncertain objects (paper, section 4).
     Improving,
+    /// Exploration waits: the robot drives to the operator's goal or stands there.
+    OperatorGoal,
+    /// The mission's work is done; the robot drives home before it is finished.
+    ReturningHome,
     Finished,
 }
 
@@ -39,6 +43,8 @@ pub enum GoalOutcome {
     Abandoned,
     /// The goal itself turned out to be too close to an obstacle.
     Invalidated,
+    /// The operator sent the robot elsewhere on the way.
+    Interrupted,
 }
 
 /// One chosen goal and why it was chosen.
