@@ -25,6 +25,7 @@ pub(crate) fn config(speed: Speed) -> ServeConfig {
             world: "pacom".into(),
             speed,
             planner: engine::EngineConfig::default().planner,
+            return_home: true,
         },
         ..ServeConfig::default()
     }

@@ -141,7 +141,12 @@ impl Engine {
     /// Follows a replanned path to the same goal.
     fn follow(&mut self, nav: &mut Navigation, path: Path) {
         self.record.stats.replans += 1;
-        nav.follower = Follower::new(self.setup.follower_params, path, nav.heading_rad);
+        let params = if nav.purpose == Purpose::Operator {
+            self.operator_follower_params()
+        } else {
+            self.setup.follower_params
+        };
+        nav.follower = Follower::new(params, path, nav.heading_rad);
     }
 
     fn abandon(&mut self, nav: Navigation, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {

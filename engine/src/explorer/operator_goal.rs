@@ -14,6 +14,9 @@ use crate::map::grid::Occupancy;
 use crate::planning::costmap::Traversal;
 use crate::planning::follower::Follower;
 
+/// How close to the operator's goal the robot stops, by its own pose estimate, metres.
+const OPERATOR_GOAL_TOLERANCE_M: f64 = 0.05;
+
 /// Why an operator goal was refused. The texts are shown to the operator as they are.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GoToError {
@@ -204,7 +207,7 @@ impl Engine {
         self.scratch.last_candidates.clear();
         self.state = State::Navigating(Navigation {
             best_remaining_m: path.length_m(),
-            follower: Follower::new(self.setup.follower_params, path, heading_rad),
+            follower: Follower::new(self.operator_follower_params(), path, heading_rad),
             purpose: Purpose::Operator,
             heading_rad,
             last_progress_s: self.now.now_s,
@@ -213,6 +216,15 @@ impl Engine {
             precise_until_s: f64::NEG_INFINITY,
         });
         Ok(())
+    }
+
+    /// The follower's settings for the operator's goals: the position tolerance tightened,
+    /// because the operator asks for a place ("within 0.2 m of home") where exploration
+    /// only needs a view (its 0.12 m tolerance plus the pose error ended 0.11-0.13 m off).
+    pub(super) fn operator_follower_params(&self) -> crate::planning::follower::FollowerParams {
+        let mut params = self.setup.follower_params;
+        params.goal_tolerance_m = params.goal_tolerance_m.min(OPERATOR_GOAL_TOLERANCE_M);
+        params
     }
 
     /// The checks a goal must pass, and the path to it over the current map.

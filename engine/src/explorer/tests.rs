@@ -420,6 +420,8 @@ fn the_improvement_phase_removes_a_ghost_and_keeps_the_real_object() {
             MissionPhase::Starting,
             MissionPhase::Exploring,
             MissionPhase::Improving,
+            // The return home at the end (`homing.rs`).
+            MissionPhase::ReturningHome,
             MissionPhase::Finished
         ]
     );

@@ -53,6 +53,10 @@ pub struct RunArgs {
     /// Skip the uncertainty-reduction phase after exploration.
     #[arg(long)]
     pub no_improvement: bool,
+    /// End the mission where its work ends instead of driving home (the start pose) first;
+    /// the result JSON's `return_home` is then `null`.
+    #[arg(long)]
+    pub no_return_home: bool,
     /// scan-matching (correct odometry against the map), odometry (trust it), or slam
     /// (submaps, a pose graph and loop closure; docs/engine.md).
     #[arg(long, default_value = "scan-matching")]
@@ -114,6 +118,7 @@ impl Default for RunArgs {
             sweep: "auto".into(),
             start: None,
             no_improvement: false,
+            no_return_home: false,
             localization: "scan-matching".into(),
             slam_config: None,
             odometry_noise: "default".into(),
@@ -194,6 +199,7 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     spec.engine.planner = parse_planner("--planner", &args.planner)?;
     spec.engine.sweep = sweep;
     spec.engine.improvement.enabled = !args.no_improvement;
+    spec.engine.return_home = !args.no_return_home;
     if let Some(path) = &args.slam_config {
         spec.engine.slam = crate::replay::read_slam_params(path)
             .map_err(|e| crate::cli::UsageError(format!("{e:#}")))?;
@@ -332,6 +338,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let result = result.context("mission failed")?;
     println!("{}", result.summary_line());
+    if let Some(r) = &result.return_home {
+        println!(
+            "return home: {:.1} m in {:.1} s, ended {:.3} m from home ({})",
+            r.distance_m,
+            r.time_s,
+            r.final_error_m,
+            if r.reached { "reached" } else { "not reached" }
+        );
+    }
     if let Some(s) = recording {
         println!(
             "mission log {}: {} messages, {} bytes, {} dropped",

@@ -45,6 +45,10 @@ pub struct ServeArgs {
     /// Do not start a mission at launch; wait for one from the page or the API.
     #[arg(long)]
     pub idle: bool,
+    /// Missions end where their work ends instead of driving home first (a start request's
+    /// `return_home` still chooses for its mission).
+    #[arg(long)]
+    pub no_return_home: bool,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// How the sampling strategies choose goals, for every mission of this server: tour (the
@@ -136,6 +140,7 @@ impl Default for ServeArgs {
             allow_host: Vec::new(),
             max_connections: None,
             idle: false,
+            no_return_home: false,
             seed: 1,
             planner: "tour".into(),
             robot: None,
@@ -210,12 +215,14 @@ pub fn config(
         },
         speed,
         planner,
+        return_home: !args.no_return_home,
     };
     // A real robot never drives off at launch: the operator starts the mission.
     let initial = (!args.idle && args.robot.is_none()).then(|| {
         let mut spec = MissionSpec::new(world, Strategy::Combined, args.seed);
         spec.max_sim_time_s = f64::MAX;
         spec.engine.planner = planner;
+        spec.engine.return_home = !args.no_return_home;
         MissionSetup { spec, speed }
     });
     Ok((addr, config, initial))

@@ -7,6 +7,7 @@ pub mod localization_score;
 pub mod objects_score;
 pub mod reachable;
 pub mod result;
+pub mod return_leg;
 pub mod rooms_score;
 pub mod stepper;
 pub mod trajectory_metrics;
@@ -205,7 +206,8 @@ fn run_full(
             series.push(sample(sim, engine, &truth));
             last_sample_s = sim.time_s();
         }
-        if let Some(o) = engine.outcome() {
+        // The mission's figures are taken as its work ends; the return home follows.
+        if let Some(o) = engine.work_outcome() {
             break match o {
                 Outcome::Complete => MissionOutcome::Complete,
                 Outcome::Exhausted => MissionOutcome::Exhausted,
@@ -330,7 +332,22 @@ fn run_full(
         improvement,
         rooms: rooms_report,
         localization,
+        return_home: None,
     };
+    let mut result = result;
+    result.return_home = return_leg::drive_home(&mut stepper, |stepper| {
+        let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
+        if let Some(channels) = recorded_channels.as_mut() {
+            channels.step(
+                &stepper.engine,
+                stepper.sim.time_s(),
+                stepper.sim.pan_rad(),
+                stepper.last_frames(),
+                &events,
+            );
+        }
+        observe(&stepper.sim, &stepper.engine);
+    })?;
     let recording = match stepper.recorder.take() {
         Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),
         None => None,

@@ -117,6 +117,10 @@ pub struct MissionResult {
     pub rooms: super::rooms_score::RoomScores,
     /// Scan matching against ground truth: trajectory error, map accuracy, failed matches.
     pub localization: super::localization_score::LocalizationReport,
+    /// The drive home after the mission's work (`EngineConfig::return_home`); every figure
+    /// above is the mission's as its work ended. `null` with `--no-return-home` and after a
+    /// timeout (the work did not end).
+    pub return_home: Option<super::return_leg::ReturnHomeReport>,
 }
 
 /// The objects of the final map against the ground truth, and the same before the

@@ -103,6 +103,8 @@ impl Hold {
             None if self.fault.is_some() => MissionState::Faulted,
             None if self.paused => MissionState::Paused,
             None if phase == MissionPhase::Improving => MissionState::Improving,
+            None if phase == MissionPhase::OperatorGoal => MissionState::OperatorGoal,
+            None if phase == MissionPhase::ReturningHome => MissionState::ReturningHome,
             None => MissionState::Exploring,
         }
     }

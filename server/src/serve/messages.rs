@@ -107,6 +107,21 @@ pub enum EventKind {
     /// battery, firmware fault flags.
     RobotWarning,
     Resync,
+    /// The operator sent the robot to a point or home: exploration waits.
+    OperatorGoalSet,
+    /// The operator's goal (or home) was reached / given up on the way.
+    OperatorGoalReached,
+    OperatorGoalFailed,
+    /// The operator stopped the robot short of its goal.
+    OperatorGoalCancelled,
+    /// The operator cleared the goal: exploration goes on.
+    ExplorationResumed,
+    /// An exploration goal given up for the operator's.
+    GoalInterrupted,
+    /// The operator set the dock.
+    HomeSet,
+    /// The mission's work is done: the robot drives home (or cannot).
+    ReturningHome,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

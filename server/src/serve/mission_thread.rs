@@ -24,6 +24,8 @@ use super::speed::Speed;
 use super::status::{MissionStatus, RobotStatus};
 
 mod controls;
+mod operator;
+pub use operator::OperatorCommand;
 mod rooms;
 mod safety;
 use engine::Weights;
@@ -45,6 +47,8 @@ pub enum Control {
         speed: Option<Speed>,
         reply: Reply<MissionStatus>,
     },
+    /// Send the robot somewhere, bring it home, set home (`mission_thread/operator.rs`).
+    Operator(OperatorCommand, Reply<MissionStatus>),
     Shutdown,
 }
 
@@ -308,6 +312,8 @@ impl MissionThread {
             || status.mission_id != previous.mission_id
             || !status.robot.same_links(&previous.status.robot)
             || status.estop != previous.status.estop
+            || status.operator_goal != previous.status.operator_goal
+            || status.home != previous.status.home
         {
             next.status_seq = previous.status_seq + 1;
         }

@@ -18,6 +18,8 @@ pub mod map_reads;
 pub mod messages;
 pub mod mission_thread;
 pub mod openapi;
+mod operator_events;
+pub mod operator_api;
 pub mod page_config;
 pub(crate) mod publish;
 pub mod recordings;
@@ -38,7 +40,7 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 
 use axum::extract::DefaultBodyLimit;
-use axum::routing::{get, post};
+use axum::routing::{get, post, put};
 use axum::Router;
 use tokio::sync::{broadcast, watch};
 
@@ -62,6 +64,10 @@ pub const ROUTES: &[&str] = &[
     "/api/mission/resume",
     "/api/mission/estop",
     "/api/mission/release",
+    "/api/mission/goto",
+    "/api/mission/explore",
+    "/api/mission/home",
+    "/api/home",
     "/api/map",
     "/api/map.pgm",
     "/api/map.yaml",
@@ -105,6 +111,7 @@ impl Default for ServeConfig {
                 world: "pacom".into(),
                 speed: Speed::Factor(1.0),
                 planner: engine::EngineConfig::default().planner,
+                return_home: true,
             },
             record_dir: None,
             replay: None,
@@ -299,6 +306,13 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/resume", post(api::resume))
         .route("/api/mission/estop", post(api::estop))
         .route("/api/mission/release", post(api::release))
+        .route(
+            "/api/mission/goto",
+            post(operator_api::go_to).delete(operator_api::cancel),
+        )
+        .route("/api/mission/explore", post(operator_api::explore))
+        .route("/api/mission/home", post(operator_api::return_home))
+        .route("/api/home", put(operator_api::set_home))
         .route("/api/map", get(map_reads::map))
         .route("/api/map.pgm", get(map_reads::map_pgm))
         .route("/api/map.yaml", get(map_reads::map_yaml))

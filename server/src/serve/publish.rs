@@ -230,5 +230,6 @@ pub(crate) fn event_message(
             EventKind::MissionFinished,
             lower(format!("mission finished: {outcome:?}")),
         ),
+        other => return super::operator_events::operator_event_message(other),
     })
 }

@@ -262,6 +262,12 @@ impl Mission {
                 .as_ref()
                 .map(crate::recording::Recorder::status)
                 .or_else(|| self.recording.as_ref().map(|c| c.status())),
+            operator_goal: engine.operator_goal(),
+            home: engine.home().map(|h| super::messages::PoseXy {
+                x: h.x,
+                y: h.y,
+                theta: h.theta,
+            }),
             ..MissionStatus::default()
         }
     }

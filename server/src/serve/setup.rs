@@ -19,6 +19,9 @@ pub struct StartRequest {
     pub lambda_dist: Option<f64>,
     pub seed: Option<u64>,
     pub speed: Option<SpeedJson>,
+    /// Drive home when the mission's work is done; default: the server's
+    /// (`serve --no-return-home` turns it off).
+    pub return_home: Option<bool>,
 }
 
 /// The body of `PATCH /api/mission`.
@@ -48,6 +51,8 @@ pub struct Defaults {
     pub speed: Speed,
     /// `serve --planner`: every mission's planner (the API does not choose it).
     pub planner: engine::Planner,
+    /// `serve --no-return-home` makes it false: missions end where their work ends.
+    pub return_home: bool,
 }
 
 pub fn world_names() -> &'static [&'static str] {
@@ -125,6 +130,7 @@ impl StartRequest {
         // A served mission runs until the operator stops it.
         spec.max_sim_time_s = f64::MAX;
         spec.engine.planner = defaults.planner;
+        spec.engine.return_home = self.return_home.unwrap_or(defaults.return_home);
         Ok(MissionSetup { spec, speed })
     }
 }
@@ -190,6 +196,7 @@ mod tests {
             world: world_names()[0].to_string(),
             speed: Speed::Factor(1.0),
             planner: engine::Planner::Paper,
+            return_home: true,
         };
         assert!(start.to_setup(&defaults, None).is_err());
         for ok in ["0.1", "\"0.1x\"", "1000", "\"max\""] {
@@ -316,6 +323,7 @@ mod fuzz_tests {
                     world: world_names()[0].to_string(),
                     speed: Speed::Max,
                     planner: engine::Planner::Paper,
+                    return_home: true,
                 };
                 match request.to_setup(&defaults, real.then_some("pioneer")) {
                     Ok(setup) => {

@@ -15,6 +15,10 @@ pub enum MissionState {
     Exploring,
     /// Revisiting uncertain objects after exploration.
     Improving,
+    /// Exploration waits: the robot drives to the operator's goal (or home), or stands there.
+    OperatorGoal,
+    /// The mission's work is done; the robot drives home before it is complete.
+    ReturningHome,
     Paused,
     /// Held by the emergency stop: the robot is stopped until `POST /api/mission/release`
     /// (after which the mission is paused, to be resumed explicitly).
@@ -38,7 +42,13 @@ impl MissionState {
     pub fn is_active(self) -> bool {
         matches!(
             self,
-            Self::Exploring | Self::Improving | Self::Paused | Self::Estopped | Self::Faulted
+            Self::Exploring
+                | Self::Improving
+                | Self::OperatorGoal
+                | Self::ReturningHome
+                | Self::Paused
+                | Self::Estopped
+                | Self::Faulted
         )
     }
 }
@@ -77,6 +87,8 @@ impl Default for MissionStatus {
             estop_delivery_ms: None,
             robot: RobotStatus::default(),
             recording: None,
+            operator_goal: None,
+            home: None,
         }
     }
 }
@@ -107,6 +119,10 @@ pub struct MissionStatus {
     /// The mission's log (`serve --record`): file, messages written, dropped (queue full).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub recording: Option<crate::recording::RecordingStatus>,
+    /// The operator's goal (or the return home): where, and whether it was reached.
+    pub operator_goal: Option<engine::OperatorGoal>,
+    /// Where the robot returns to: the start pose, or the dock the operator set.
+    pub home: Option<super::messages::PoseXy>,
 }
 
 /// The robot the server drives and how its links stand.

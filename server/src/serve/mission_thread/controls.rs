@@ -108,6 +108,10 @@ impl MissionThread {
                 };
                 self.answer(reply, result);
             }
+            Control::Operator(command, reply) => {
+                let result = self.operator(command);
+                self.answer(reply, result);
+            }
             Control::Shutdown => {}
         }
     }
