@@ -7,12 +7,15 @@ import { MapView, LAYERS, scaleBar } from "./map.js";
 import { CoverageChart } from "./chart.js";
 import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
+import { OperatorPanel } from "./goto.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
 
-const ACTIVE = new Set(["exploring", "improving", "paused", "estopped", "faulted"]);
-const RUNNING = new Set(["exploring", "improving"]);
+const ACTIVE = new Set([
+  "exploring", "improving", "operator_goal", "returning_home", "paused", "estopped", "faulted",
+]);
+const RUNNING = new Set(["exploring", "improving", "operator_goal", "returning_home"]);
 const WEIGHTS = [
   ["lambda_obj", "lambda-obj"],
   ["lambda_map", "lambda-map"],
@@ -398,6 +401,7 @@ function onMission(m) {
     setSpeedSelect(m.speed);
   }
   if (m.sample) chart.add(m.sample);
+  operator.onMission(m);
 }
 
 // The robot the server drives and each of its links.
@@ -642,6 +646,19 @@ const map = new MapView($("map"), {
   },
 });
 const chart = new CoverageChart($("chart"));
+const operator = new OperatorPanel({
+  map,
+  api,
+  toast,
+  elements: {
+    gotoMode: $("goto-mode"),
+    homeMode: $("home-mode"),
+    cancel: $("goto-cancel"),
+    explore: $("explore"),
+    returnHome: $("return-home"),
+    status: $("goto-status"),
+  },
+});
 document.querySelector(".legend .ramp").style.background = RAMP_CSS;
 for (const l of LAYERS) {
   if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);

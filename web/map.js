@@ -69,6 +69,8 @@ export class MapView {
     this.robot = null;
     this.dominantColours = {};
     this.dirty = true;
+    // Drawn over the map's layers, each `(ctx, view)` (goto.js: home and the operator's goal).
+    this.overlays = [];
     this.reset();
     this.installInput();
     new ResizeObserver(() => this.resize()).observe(canvas);
@@ -456,6 +458,7 @@ export class MapView {
     if (this.layers.objects) this.drawObjects();
     this.drawRobot();
     if (this.layers.rooms) this.drawRoomLabels();
+    for (const draw of this.overlays) draw(ctx, this);
 
     this.onRender(this);
   }

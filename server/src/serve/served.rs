@@ -268,6 +268,11 @@ impl Mission {
                 y: h.y,
                 theta: h.theta,
             }),
+            pose: engine.pose().map(|p| super::messages::PoseXy {
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+            }),
             ..MissionStatus::default()
         }
     }

@@ -89,6 +89,7 @@ impl Default for MissionStatus {
             recording: None,
             operator_goal: None,
             home: None,
+            pose: None,
         }
     }
 }
@@ -123,6 +124,8 @@ pub struct MissionStatus {
     pub operator_goal: Option<engine::OperatorGoal>,
     /// Where the robot returns to: the start pose, or the dock the operator set.
     pub home: Option<super::messages::PoseXy>,
+    /// The robot's pose in the map as the engine estimates it; `null` before the first.
+    pub pose: Option<super::messages::PoseXy>,
 }
 
 /// The robot the server drives and how its links stand.

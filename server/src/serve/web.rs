@@ -48,6 +48,11 @@ const FILES: &[(&str, &str, &str)] = &[
         "text/javascript; charset=utf-8",
         include_str!("../../../web/util.js"),
     ),
+    (
+        "goto.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/goto.js"),
+    ),
 ];
 
 fn file(name: &str) -> Response {
