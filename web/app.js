@@ -664,6 +664,9 @@ for (const l of LAYERS) {
   if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);
 }
 
+// For the browser tests and the console: the map's view (toScreen, pose, trail).
+window.missionControl = { map };
+
 installControls();
 renderObjects([]);
 chart.reset([]);

@@ -140,8 +140,8 @@ export class OperatorPanel {
       const what = goal.kind === "point" ? "goal" : "home";
       e.status.textContent = `${what} ${where}: ${goal.status}`;
     }
-    if (this.mode === "goto") e.status.textContent = "click the map (drag for a heading) to send the robot";
-    if (this.mode === "home") e.status.textContent = "click the map (drag for a heading) to set home";
+    if (this.mode === "goto") this.setStatus("click the map (drag for a heading) to send the robot", "picking");
+    if (this.mode === "home") this.setStatus("click the map (drag for a heading) to set home", "picking");
   }
 
   draw(ctx, view) {

@@ -16,12 +16,12 @@ use serde_json::{json, Value};
 use crate::cdp::Cdp;
 use crate::support::temp_dir;
 
-const CHROMIUM: &str = "/usr/bin/chromium";
+pub(crate) const CHROMIUM: &str = "/usr/bin/chromium";
 
 /// Kills its child on drop, so that a failed expectation leaves no server or browser behind.
-struct KillOnDrop {
+pub(crate) struct KillOnDrop {
     name: &'static str,
-    child: Child,
+    pub(crate) child: Child,
     /// What the child wrote on stderr, for failure messages.
     stderr: Arc<Mutex<String>>,
 }
@@ -77,7 +77,7 @@ fn wait_line(rx: &mpsc::Receiver<String>, prefix: &str, timeout: Duration) -> Op
 }
 
 /// `mission-control serve` on a free loopback port; returns the guard and the base URL.
-fn start_server() -> (KillOnDrop, String) {
+pub(crate) fn start_server() -> (KillOnDrop, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
         // --idle: no mission at launch, so the page starts from `idle` and Start is the
         // test's own mission; max speed keeps it short.
@@ -123,7 +123,7 @@ fn start_server() -> (KillOnDrop, String) {
 }
 
 /// Headless Chromium with its own profile; returns the guard and the DevTools WebSocket URL.
-fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
+pub(crate) fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
     let mut child = Command::new(CHROMIUM)
         .args([
             "--headless",
@@ -162,7 +162,7 @@ fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
 }
 
 /// Polls `expression` until `done` accepts its value; the last value is in the panic message.
-async fn wait_for(
+pub(crate) async fn wait_for(
     cdp: &mut Cdp,
     session: &str,
     what: &str,
@@ -202,7 +202,7 @@ fn percent(text: &Value) -> Option<f64> {
 // What the page records of its own failures: uncaught errors, rejected promises and
 // console.error (where the page reports the messages it had to skip). Installed before the
 // page's scripts run.
-const ERROR_HOOK: &str = r#"
+pub(crate) const ERROR_HOOK: &str = r#"
 window.__pageErrors = [];
 addEventListener("error", (e) => window.__pageErrors.push("error: " + e.message));
 addEventListener("unhandledrejection", (e) => window.__pageErrors.push("rejection: " + e.reason));

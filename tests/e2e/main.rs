@@ -14,6 +14,8 @@ mod golden_results;
 mod localization;
 mod mission_logs;
 mod missions;
+mod operator;
+mod operator_browser;
 mod robot;
 mod semantic;
 mod server;
