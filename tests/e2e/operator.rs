@@ -16,10 +16,11 @@ use crate::server::{assert_error, call, config};
 use crate::support::{temp_dir, PATIENCE};
 
 /// pacom.json: the start room is 0.5-3.5 m square with the robot at (2, 2); its top wall
-/// runs along y = 3.5; the corridor beyond its door is 2 m wide, centred on y = 1.5.
+/// runs along y = 3.5; the corridor beyond its door is 2 m wide, centred on y = 1.5, with a
+/// bin at (5.5, 1.35) and a box at (8.0, 1.6).
 const HOME: (f64, f64) = (2.0, 2.0);
 const WALL: (f64, f64) = (2.0, 3.5);
-const CORRIDOR: (f64, f64) = (6.0, 1.5);
+const CORRIDOR: (f64, f64) = (6.8, 1.5);
 
 async fn mission(server: &Server) -> Value {
     call(server, "GET", "/api/mission", None).await.1
@@ -104,9 +105,10 @@ async fn a_robot_sent_through_the_api_waits_there_then_completes_and_returns_hom
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let reached = wait_status(&server, "the goal reached", |m| {
-        m["operator_goal"]["status"] == "reached"
+        m["operator_goal"]["status"] != "driving"
     })
     .await;
+    assert_eq!(reached["operator_goal"]["status"], "reached", "{reached}");
     let off_m = distance(&reached["pose"], CORRIDOR);
     assert!(off_m < 0.2, "stopped {off_m} m from the goal: {reached}");
     let heading = reached["pose"]["theta"].as_f64().unwrap_or(f64::NAN);
