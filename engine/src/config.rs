@@ -346,13 +346,10 @@ pub struct EngineConfig {
     /// SLAM with loop closure, under `localization.mode = slam` (`slam/`).
     pub slam: SlamParams,
     /// At the end of the mission, drive home (the first pose, or the operator's dock) before
-    /// finishing (`explorer/homing.rs`). Logs written before it existed read as `true`.
-    #[serde(default = "return_home_by_default")]
+    /// finishing (`explorer/homing.rs`); on by default. A mission log written before it
+    /// existed reads as `false`: its robot did not return, and its replay must not either.
+    #[serde(default)]
     pub return_home: bool,
-}
-
-fn return_home_by_default() -> bool {
-    true
 }
 
 impl EngineConfig {

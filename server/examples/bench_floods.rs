@@ -200,6 +200,7 @@ fn main() -> anyhow::Result<()> {
             world: "office".into(),
             speed,
             planner: engine::EngineConfig::default().planner,
+            return_home: true,
         },
         ..ServeConfig::default()
     };

@@ -67,6 +67,7 @@ fn main() -> anyhow::Result<()> {
                     world: "office".into(),
                     speed: Speed::Factor(speed),
                     planner: engine::EngineConfig::default().planner,
+                    return_home: true,
                 },
                 ..ServeConfig::default()
             };

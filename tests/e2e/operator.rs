@@ -34,7 +34,10 @@ async fn wait_status(server: &Server, what: &str, mut done: impl FnMut(&Value) -
         if done(&m) {
             return m;
         }
-        assert!(Instant::now() < deadline, "{what}: not within {PATIENCE:?}; last {m}");
+        assert!(
+            Instant::now() < deadline,
+            "{what}: not within {PATIENCE:?}; last {m}"
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
@@ -54,7 +57,13 @@ async fn a_robot_sent_through_the_api_waits_there_then_completes_and_returns_hom
     };
     // No mission: refused, and so is a body without a position.
     assert_error(
-        &call(&server, "POST", "/api/mission/goto", Some(&goto(1.0, 1.0, None))).await,
+        &call(
+            &server,
+            "POST",
+            "/api/mission/goto",
+            Some(&goto(1.0, 1.0, None)),
+        )
+        .await,
         StatusCode::CONFLICT,
         "no mission",
     );
@@ -101,7 +110,11 @@ async fn a_robot_sent_through_the_api_waits_there_then_completes_and_returns_hom
             break;
         }
         assert_eq!(sent.0, StatusCode::UNPROCESSABLE_ENTITY, "{}", sent.1);
-        assert!(Instant::now() < deadline, "the corridor never became a goal: {}", sent.1);
+        assert!(
+            Instant::now() < deadline,
+            "the corridor never became a goal: {}",
+            sent.1
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let reached = wait_status(&server, "the goal reached", |m| {
@@ -130,7 +143,13 @@ async fn a_robot_sent_through_the_api_waits_there_then_completes_and_returns_hom
         StatusCode::CONFLICT,
         "no operator goal",
     );
-    let (s, _, _) = call(&server, "PATCH", "/api/mission", Some(r#"{"speed": "max"}"#)).await;
+    let (s, _, _) = call(
+        &server,
+        "PATCH",
+        "/api/mission",
+        Some(r#"{"speed": "max"}"#),
+    )
+    .await;
     assert_eq!(s, StatusCode::OK);
     let done = wait_status(&server, "the mission complete", |m| {
         !matches!(
@@ -204,7 +223,8 @@ async fn the_operator_sets_a_dock_and_sends_the_robot_there() {
     let (s, cancelled, _) = call(&server, "DELETE", "/api/mission/goto", None).await;
     assert_eq!(s, StatusCode::OK, "{cancelled}");
     assert!(
-        ["cancelled", "reached"].contains(&cancelled["operator_goal"]["status"].as_str().unwrap_or("")),
+        ["cancelled", "reached"]
+            .contains(&cancelled["operator_goal"]["status"].as_str().unwrap_or("")),
         "{cancelled}"
     );
     server.stop();
@@ -234,7 +254,13 @@ fn a_headless_run_ends_at_home_and_reports_the_return_leg() {
     let stay = run_pacom(&["--no-return-home"], &dir.join("stay.json"));
     assert!(stay["return_home"].is_null(), "{}", stay["return_home"]);
     // The exploration's figures are the mission's as its work ended: the same either way.
-    for field in ["outcome", "sim_time_s", "path_length_m", "decisions", "camera_coverage"] {
+    for field in [
+        "outcome",
+        "sim_time_s",
+        "path_length_m",
+        "decisions",
+        "camera_coverage",
+    ] {
         assert_eq!(home[field], stay[field], "{field}");
     }
     let _ = std::fs::remove_dir_all(&dir);

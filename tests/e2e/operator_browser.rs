@@ -35,9 +35,14 @@ async fn open_page(cdp: &mut Cdp, url: &str) -> String {
         )
         .await
         .expect("Target.attachToTarget");
-    let session = attached["sessionId"].as_str().expect("a sessionId").to_string();
+    let session = attached["sessionId"]
+        .as_str()
+        .expect("a sessionId")
+        .to_string();
     let s = Some(session.as_str());
-    cdp.call(s, "Page.enable", json!({})).await.expect("Page.enable");
+    cdp.call(s, "Page.enable", json!({}))
+        .await
+        .expect("Page.enable");
     cdp.call(
         s,
         "Page.addScriptToEvaluateOnNewDocument",
@@ -55,9 +60,7 @@ async fn open_page(cdp: &mut Cdp, url: &str) -> String {
 
 /// A press at (`x`, `y`) (CSS pixels), a drag to (`to_x`, `to_y`) and a release.
 async fn mouse_drag(cdp: &mut Cdp, s: &str, (x, y): (f64, f64), (to_x, to_y): (f64, f64)) {
-    let event = |kind: &str, x: f64, y: f64, buttons: u32| {
-        json!({ "type": kind, "x": x, "y": y, "button": "left", "buttons": buttons, "clickCount": 1 })
-    };
+    let event = |kind: &str, x: f64, y: f64, buttons: u32| json!({ "type": kind, "x": x, "y": y, "button": "left", "buttons": buttons, "clickCount": 1 });
     let steps = [
         event("mousePressed", x, y, 1),
         event("mouseMoved", (x + to_x) / 2.0, (y + to_y) / 2.0, 1),
@@ -82,8 +85,16 @@ async fn click(cdp: &mut Cdp, s: &str, server: &KillOnDrop, id: &str) {
         r##"(() => {{ const b = document.getElementById("{id}");
              if (!b || b.disabled) return false; b.click(); return true; }})()"##
     );
-    wait_for(cdp, s, &format!("clicking #{id}"), &expression, PATIENCE, |v| v == &Value::Bool(true), server)
-        .await;
+    wait_for(
+        cdp,
+        s,
+        &format!("clicking #{id}"),
+        &expression,
+        PATIENCE,
+        |v| v == &Value::Bool(true),
+        server,
+    )
+    .await;
 }
 
 /// Where (`x`, `y`) in the map is on the screen, if the map canvas itself is there (no
@@ -119,13 +130,20 @@ fn distance(pose: &Value, (x, y): (f64, f64)) -> f64 {
 
 async fn screenshot(cdp: &mut Cdp, s: &str, name: &str) {
     let shot = cdp
-        .call(Some(s), "Page.captureScreenshot", json!({ "format": "png" }))
+        .call(
+            Some(s),
+            "Page.captureScreenshot",
+            json!({ "format": "png" }),
+        )
         .await
         .expect("Page.captureScreenshot");
     let png = base64::engine::general_purpose::STANDARD
         .decode(shot["data"].as_str().expect("screenshot data"))
         .expect("base64");
-    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 8 * 1024, "{name}");
+    assert!(
+        png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 8 * 1024,
+        "{name}"
+    );
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let mut dirs = vec![root.join("target/e2e-artifacts")];
     if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
@@ -140,7 +158,10 @@ async fn screenshot(cdp: &mut Cdp, s: &str, name: &str) {
 #[tokio::test]
 async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     if !Path::new(CHROMIUM).exists() {
-        assert!(std::env::var_os("CI").is_none(), "{CHROMIUM} is missing: run scripts/setup.sh");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{CHROMIUM} is missing: run scripts/setup.sh"
+        );
         eprintln!("SKIPPED: no {CHROMIUM} (scripts/setup.sh installs it)");
         return;
     }
@@ -199,7 +220,11 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
             "the refusal shown",
             r##"document.querySelector("#goto-status").textContent"##,
             PATIENCE,
-            |v| v.as_str().is_some_and(|t| t.starts_with("refused: the goal (") && t.contains("outside the map")),
+            |v| {
+                v.as_str().is_some_and(|t| {
+                    t.starts_with("refused: the goal (") && t.contains("outside the map")
+                })
+            },
             &server,
         )
         .await;
@@ -210,7 +235,11 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     // the next one is tried.
     let points: Vec<(f64, f64)> = trail
         .as_array()
-        .map(|t| t.iter().filter_map(|p| Some((p[0].as_f64()?, p[1].as_f64()?))).collect())
+        .map(|t| {
+            t.iter()
+                .filter_map(|p| Some((p[0].as_f64()?, p[1].as_f64()?)))
+                .collect()
+        })
         .unwrap_or_default();
     let robot = status(&mut cdp, s).await["pose"].clone();
     let mut goal = None;
@@ -246,9 +275,17 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
         driving["operator_goal"]["x"].as_f64().unwrap_or(f64::NAN),
         driving["operator_goal"]["y"].as_f64().unwrap_or(f64::NAN),
     );
-    assert!(distance(&json!({"x": goal.0, "y": goal.1}), sent_to) < 0.1, "{driving}");
-    let theta = driving["operator_goal"]["theta"].as_f64().unwrap_or(f64::NAN);
-    assert!(theta.abs() < 0.1, "a drag to the right is heading 0: {theta}");
+    assert!(
+        distance(&json!({"x": goal.0, "y": goal.1}), sent_to) < 0.1,
+        "{driving}"
+    );
+    let theta = driving["operator_goal"]["theta"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(
+        theta.abs() < 0.1,
+        "a drag to the right is heading 0: {theta}"
+    );
     screenshot(&mut cdp, s, "goto-driving.png").await;
     wait_for(
         &mut cdp,
@@ -264,9 +301,16 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     assert_eq!(there["state"], "operator_goal", "{there}");
     let off_m = distance(&there["pose"], sent_to);
     assert!(off_m < 0.2, "stopped {off_m} m from the goal: {there}");
-    let events = eval(&mut cdp, s, r##"document.querySelector("#events-list").textContent"##).await;
+    let events = eval(
+        &mut cdp,
+        s,
+        r##"document.querySelector("#events-list").textContent"##,
+    )
+    .await;
     assert!(
-        events.as_str().is_some_and(|t| t.contains("operator: go to")),
+        events
+            .as_str()
+            .is_some_and(|t| t.contains("operator: go to")),
         "the operator's command in the events: {events}"
     );
 

@@ -40,10 +40,7 @@ fn goals_the_robot_cannot_stand_on_are_refused_with_the_reason() {
     let close = refused(&mut engine, 1.5, 0.72);
     assert!(matches!(close, GoToError::Blocked { .. }), "{close}");
     let beyond = refused(&mut engine, 1.5, 1.6);
-    assert!(
-        matches!(beyond, GoToError::Unreachable { .. }),
-        "{beyond}"
-    );
+    assert!(matches!(beyond, GoToError::Unreachable { .. }), "{beyond}");
     // Nothing was interrupted: the mission was left as it was.
     assert!(engine.operator_goal().is_none());
     assert_eq!(engine.phase(), MissionPhase::Exploring);
@@ -51,7 +48,10 @@ fn goals_the_robot_cannot_stand_on_are_refused_with_the_reason() {
     engine.go_to(0.6, 0.4, Some(1.0)).expect("reachable");
     assert_eq!(engine.phase(), MissionPhase::OperatorGoal);
     let goal = engine.operator_goal().expect("set");
-    assert_eq!((goal.status, goal.kind), (GoalStatus::Driving, GoalKind::Point));
+    assert_eq!(
+        (goal.status, goal.kind),
+        (GoalStatus::Driving, GoalKind::Point)
+    );
     assert!(engine.current_path().is_some());
 }
 
@@ -121,7 +121,9 @@ fn the_robot_drives_to_the_goal_waits_there_and_resumes_on_request() {
     assert!(m.run_until(60.0, |e| e.phase() == MissionPhase::Exploring
         && e.stats().decisions >= 2));
     let (x, y, theta) = (2.5, 3.0, std::f64::consts::FRAC_PI_2);
-    m.engine.go_to(x, y, Some(theta)).expect("a free goal in the first room");
+    m.engine
+        .go_to(x, y, Some(theta))
+        .expect("a free goal in the first room");
     let reached = m.run_until(m.sim.time_s() + 60.0, |e| {
         e.operator_goal().map(|g| g.status) == Some(GoalStatus::Reached)
     });
@@ -172,7 +174,10 @@ fn a_cancelled_goal_stops_the_robot_and_an_operator_return_goes_home() {
         e.operator_goal().map(|g| g.status) == Some(GoalStatus::Reached)
     }));
     assert!(m.true_distance_to(2.0, 2.0) < 0.2);
-    assert_eq!(m.engine.operator_goal().map(|g| g.kind), Some(GoalKind::Home));
+    assert_eq!(
+        m.engine.operator_goal().map(|g| g.kind),
+        Some(GoalKind::Home)
+    );
 }
 
 #[test]
@@ -194,4 +199,16 @@ fn without_return_home_the_mission_ends_where_its_work_ends() {
     assert!(home.engine.go_to(2.0, 2.0, None) == Err(GoToError::MissionOver));
     assert!(home.run_until(1800.0, |e| e.outcome().is_some()));
     assert!(home.true_distance_to(1.0, 1.0) < 0.2);
+}
+
+#[test]
+fn a_configuration_from_before_the_return_home_does_not_return() {
+    let mut value = serde_json::to_value(EngineConfig::default()).expect("serialises");
+    assert_eq!(value["return_home"], true);
+    value
+        .as_object_mut()
+        .expect("an object")
+        .remove("return_home");
+    let old: EngineConfig = serde_json::from_value(value).expect("an old log's config");
+    assert!(!old.return_home);
 }

@@ -49,7 +49,10 @@ pub async fn mission(State(state): State<Arc<AppState>>) -> Json<MissionStatus> 
 }
 
 /// Sends a command to the mission thread and waits for its answer.
-pub(super) async fn ask<T>(state: &AppState, make: impl FnOnce(Reply<T>) -> Control) -> Result<T, ApiError> {
+pub(super) async fn ask<T>(
+    state: &AppState,
+    make: impl FnOnce(Reply<T>) -> Control,
+) -> Result<T, ApiError> {
     let (tx, rx) = oneshot::channel();
     state
         .controls

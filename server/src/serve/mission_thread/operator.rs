@@ -14,7 +14,11 @@ use engine::GoToError;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OperatorCommand {
     /// Go to (`x`, `y`) in the map, facing `theta` there when given.
-    GoTo { x: f64, y: f64, theta: Option<f64> },
+    GoTo {
+        x: f64,
+        y: f64,
+        theta: Option<f64>,
+    },
     /// Stop short of the goal; exploration stays paused.
     Cancel,
     /// Clear the goal: exploration goes on.
