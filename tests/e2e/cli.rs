@@ -47,7 +47,15 @@ fn run_writes_the_result_json_and_prints_a_summary() {
     ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    // The summary, then the return home (docs/operator.md).
+    assert_eq!(stdout.lines().count(), 2, "{stdout}");
+    assert!(
+        stdout
+            .lines()
+            .nth(1)
+            .is_some_and(|l| l.starts_with("return home: ")),
+        "{stdout}"
+    );
     assert!(
         stdout.contains("pacom combined seed 1: complete"),
         "{stdout}"

@@ -12,6 +12,11 @@ use crate::cli::{mission_control, stderr_of};
 use crate::support::temp_dir;
 
 /// The pacom mission's log, recorded once for the tests of this module.
+/// Where a mission's log ends: its work's end plus the return home (docs/operator.md).
+fn logged_until_s(result: &serde_json::Value) -> f64 {
+    result["sim_time_s"].as_f64().unwrap() + result["return_home"]["time_s"].as_f64().unwrap_or(0.0)
+}
+
 fn pacom_log() -> &'static (PathBuf, serde_json::Value) {
     static LOG: std::sync::OnceLock<(PathBuf, serde_json::Value)> = std::sync::OnceLock::new();
     LOG.get_or_init(|| {
@@ -76,7 +81,7 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
     let mut seqs = Vec::new();
     let mut last_laser_ns = 0;
-    let sim_time_ns = (result["sim_time_s"].as_f64().unwrap() * 1e9).round() as u64;
+    let sim_time_ns = (logged_until_s(result) * 1e9).round() as u64;
     let mut last_map = None;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
@@ -114,7 +119,7 @@ fn a_pacom_mission_log_reads_back_with_the_mcap_crate() {
         counts["/engine/decisions"],
         result["decisions"].as_u64().unwrap()
     );
-    let sim_time_s = result["sim_time_s"].as_f64().unwrap();
+    let sim_time_s = logged_until_s(result);
     let scans = counts["/frames/laser"] as f64;
     // The simulated laser runs at 10 Hz (SimConfig); odometry at least as often.
     assert!(
@@ -200,9 +205,7 @@ fn replay_reproduces_the_pacom_mission() {
     assert_eq!(info["complete"], true);
     assert_eq!(info["frames"], report["frames"]);
     assert_eq!(info["dropped"], 0);
-    assert!(
-        (info["duration_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap()).abs() < 0.2
-    );
+    assert!((info["duration_s"].as_f64().unwrap() - logged_until_s(&result)).abs() < 0.2);
 }
 
 /// Rewrites `from` into `to` with every JSON message passed through `edit` (topic, JSON);
@@ -742,9 +745,7 @@ async fn serve_replay_shows_the_recorded_mission_again() {
     assert_eq!(end["state"], "complete", "{end}");
     assert_eq!(end["figures"]["decisions"], result["decisions"], "{end}");
     assert!(
-        (end["figures"]["sim_time_s"].as_f64().unwrap() - result["sim_time_s"].as_f64().unwrap())
-            .abs()
-            < 0.1,
+        (end["figures"]["sim_time_s"].as_f64().unwrap() - logged_until_s(&result)).abs() < 0.1,
         "{end}"
     );
     // The map it published is the replayed engine's.

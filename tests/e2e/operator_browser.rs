@@ -175,7 +175,7 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
         &mut cdp,
         s,
         "the stream going live and the world list loaded",
-        r##"document.body.dataset.connection === "live" && !!document.querySelector('#world option[value="pacom"]')
+        r##"!!document.body && document.body.dataset.connection === "live" && !!document.querySelector('#world option[value="pacom"]')
            && !!document.querySelector("#strategy").value"##,
         PATIENCE,
         |v| v == &Value::Bool(true),

@@ -99,7 +99,7 @@ pub fn run_with_map(spec: &MissionSpec) -> Result<(MissionResult, SemanticMap), 
 }
 
 /// Runs a whole mission, calling `at_end` once with the simulator, the engine and the rooms
-/// at the end (for exports of the final map).
+/// at the end, after the return home (for exports of the final map).
 pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
@@ -297,9 +297,7 @@ fn run_full(
                 map_rebuilds,
             }),
     };
-    let rooms = engine.rooms()?;
-    let rooms_report = rooms_score::score(&spec.world, &rooms);
-    at_end(sim, engine, &rooms);
+    let rooms_report = rooms_score::score(&spec.world, &engine.rooms()?);
     let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
@@ -348,6 +346,9 @@ fn run_full(
         }
         observe(&stepper.sim, &stepper.engine);
     })?;
+    // The exports (the map, the PNG) are of the mission as it ended, home again.
+    let (sim, engine) = (&stepper.sim, &stepper.engine);
+    at_end(sim, engine, &engine.rooms()?);
     let recording = match stepper.recorder.take() {
         Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),
         None => None,
