@@ -57,6 +57,11 @@ pub struct ImprovementVisit {
 
 impl Engine {
     pub(super) fn observe_detections(&mut self, frame: &Detections) {
+        // The drive home at the end adds nothing to the object map: the improvement phase
+        // that would confirm or drop a new sighting is over (`homing.rs`).
+        if self.operator.work_outcome.is_some() {
+            return;
+        }
         // The image's pose in the map, and its uncertainty added to every measurement's.
         let frame = Detections {
             pose_in_odom: self.map.localizer.pose_in_map(&frame.pose_in_odom),

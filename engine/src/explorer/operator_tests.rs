@@ -197,8 +197,11 @@ fn without_return_home_the_mission_ends_where_its_work_ends() {
     assert_eq!(home.sim.time_s(), m.sim.time_s());
     assert_eq!(home.engine.phase(), MissionPhase::ReturningHome);
     assert!(home.engine.go_to(2.0, 2.0, None) == Err(GoToError::MissionOver));
+    let tracks = home.engine.objects().tracks().to_vec();
     assert!(home.run_until(1800.0, |e| e.outcome().is_some()));
     assert!(home.true_distance_to(1.0, 1.0) < 0.2);
+    // The drive home adds nothing to the object map.
+    assert_eq!(home.engine.objects().tracks(), tracks.as_slice());
 }
 
 #[test]
