@@ -189,9 +189,9 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     let trail = wait_for(
         &mut cdp,
         s,
-        "the robot 1.5 m from home",
+        "the robot 2.5 m from home",
         r##"(() => { const m = window.missionControl.map; const p = m.pose;
-             if (!p || Math.hypot(p.x - 2, p.y - 2) < 1.5) return null; return m.trail; })()"##,
+             if (!p || Math.hypot(p.x - 2, p.y - 2) < 2.5) return null; return m.trail; })()"##,
         PATIENCE,
         |v| v.is_array(),
         &server,
@@ -233,7 +233,8 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     // Send the robot to a point of its trail 1 m or more from it and from home, facing +x
     // (a drag to the right); a point too close to a wall is refused with its reason and
     // the next one is tried.
-    let points: Vec<(f64, f64)> = trail
+    let robot = status(&mut cdp, s).await["pose"].clone();
+    let mut points: Vec<(f64, f64)> = trail
         .as_array()
         .map(|t| {
             t.iter()
@@ -241,9 +242,18 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
                 .collect()
         })
         .unwrap_or_default();
-    let robot = status(&mut cdp, s).await["pose"].clone();
+    // The farthest from the robot first: a drive long enough to watch (and to photograph).
+    points.sort_by(|a, b| distance(&robot, *b).total_cmp(&distance(&robot, *a)));
+    // Candidates 0.5 m apart: a refused one's neighbours would be refused too.
+    let mut spread: Vec<(f64, f64)> = Vec::new();
+    for p in points {
+        let xy = json!({"x": p.0, "y": p.1});
+        if spread.iter().all(|&q| distance(&xy, q) >= 0.5) {
+            spread.push(p);
+        }
+    }
     let mut goal = None;
-    for &p in points.iter().step_by(3) {
+    for &p in spread.iter().take(12) {
         if distance(&robot, p) < 1.0 || distance(&json!({"x": HOME.0, "y": HOME.1}), p) < 1.0 {
             continue;
         }
