@@ -745,7 +745,7 @@ async fn serve_replay_shows_the_recorded_mission_again() {
     assert_eq!(end["state"], "complete", "{end}");
     assert_eq!(end["figures"]["decisions"], result["decisions"], "{end}");
     assert!(
-        (end["figures"]["sim_time_s"].as_f64().unwrap() - logged_until_s(&result)).abs() < 0.1,
+        (end["figures"]["sim_time_s"].as_f64().unwrap() - logged_until_s(result)).abs() < 0.1,
         "{end}"
     );
     // The map it published is the replayed engine's.
