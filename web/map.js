@@ -69,7 +69,8 @@ export class MapView {
     this.robot = null;
     this.dominantColours = {};
     this.dirty = true;
-    // Drawers of other modules (zones.js), called with the view after the map's layers.
+    // Drawn over the map's layers, each `(ctx, view)` (zones.js: the zones; goto.js: home and
+    // the operator's goal).
     this.overlays = [];
     this.reset();
     this.installInput();
@@ -456,7 +457,7 @@ export class MapView {
     if (this.layers.candidates) this.drawCandidates();
     this.drawGoal();
     if (this.layers.objects) this.drawObjects();
-    for (const overlay of this.overlays) overlay(this);
+    for (const draw of this.overlays) draw(ctx, this);
     this.drawRobot();
     if (this.layers.rooms) this.drawRoomLabels();
 

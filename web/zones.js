@@ -27,7 +27,7 @@ export class ZoneEditor {
     this.zones = [];
     this.draft = null; // { kind, points: [[x, y], ...] } while drawing
     this.active = false; // a mission is under way (zones can be edited)
-    map.overlays.push((view) => this.draw(view));
+    map.overlays.push((_ctx, view) => this.draw(view));
     this.installInput();
     this.render();
   }

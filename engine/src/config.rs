@@ -345,6 +345,11 @@ pub struct EngineConfig {
     pub localization: LocalizationParams,
     /// SLAM with loop closure, under `localization.mode = slam` (`slam/`).
     pub slam: SlamParams,
+    /// At the end of the mission, drive home (the first pose, or the operator's dock) before
+    /// finishing (`explorer/homing.rs`); on by default. A mission log written before it
+    /// existed reads as `false`: its robot did not return, and its replay must not either.
+    #[serde(default)]
+    pub return_home: bool,
 }
 
 impl EngineConfig {
@@ -392,6 +397,7 @@ impl Default for EngineConfig {
             rooms: RoomParams::default(),
             localization: LocalizationParams::default(),
             slam: SlamParams::default(),
+            return_home: true,
         }
     }
 }

@@ -175,6 +175,10 @@ impl Served {
         let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
             .args(["serve", "--addr", "127.0.0.1:0", "--robot"])
             .arg(robot_file)
+            // Its mission logs beside the robot file, in the test's directory (regression: the
+            // default `recordings` put one into the source tree).
+            .arg("--record")
+            .arg(robot_file.with_extension("recordings"))
             .env("RUST_LOG", "info")
             .stdout(Stdio::piped())
             .stderr(stderr)

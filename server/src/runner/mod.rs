@@ -7,6 +7,7 @@ pub mod localization_score;
 pub mod objects_score;
 pub mod reachable;
 pub mod result;
+pub mod return_leg;
 pub mod rooms_score;
 pub mod stepper;
 pub mod trajectory_metrics;
@@ -105,7 +106,7 @@ pub fn run_with_map(spec: &MissionSpec) -> Result<(MissionResult, SemanticMap), 
 }
 
 /// Runs a whole mission, calling `at_end` once with the simulator, the engine and the rooms
-/// at the end (for exports of the final map).
+/// at the end, after the return home (for exports of the final map).
 pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
@@ -223,7 +224,8 @@ fn run_full(
             series.push(sample(sim, engine, &truth));
             last_sample_s = sim.time_s();
         }
-        if let Some(o) = engine.outcome() {
+        // The mission's figures are taken as its work ends; the return home follows.
+        if let Some(o) = engine.work_outcome() {
             break match o {
                 Outcome::Complete => MissionOutcome::Complete,
                 Outcome::Exhausted => MissionOutcome::Exhausted,
@@ -313,18 +315,7 @@ fn run_full(
                 map_rebuilds,
             }),
     };
-    let rooms = engine.rooms()?;
-    if let Some(channels) = recorded_channels.as_mut() {
-        // The rooms are segmented at the end only: the log's `/rooms` gets them with the
-        // mission's last publication.
-        let msg = crate::serve::messages::RoomsMsg {
-            rooms: rooms.rooms.clone(),
-            doors: rooms.doors.clone(),
-        };
-        channels.finish_with_rooms(engine, sim.time_s(), sim.pan_rad(), msg);
-    }
-    let rooms_report = rooms_score::score(&spec.world, &rooms);
-    at_end(sim, engine, &rooms);
+    let rooms_report = rooms_score::score(&spec.world, &engine.rooms()?);
     let result = MissionResult {
         world: spec.world.name.clone(),
         strategy: spec.strategy_name.clone(),
@@ -358,7 +349,35 @@ fn run_full(
         rooms: rooms_report,
         localization,
         zones: (!spec.zones.is_empty()).then(|| keep_out_watch.report(&spec.zones)),
+        return_home: None,
     };
+    let mut result = result;
+    result.return_home = return_leg::drive_home(&mut stepper, |stepper| {
+        let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
+        if let Some(channels) = recorded_channels.as_mut() {
+            channels.step(
+                &stepper.engine,
+                stepper.sim.time_s(),
+                stepper.sim.pan_rad(),
+                stepper.last_frames(),
+                &events,
+            );
+        }
+        observe(&stepper.sim, &stepper.engine);
+    })?;
+    // The exports (the map, the PNG) are of the mission as it ended, home again.
+    let (sim, engine) = (&stepper.sim, &stepper.engine);
+    let rooms = engine.rooms()?;
+    if let Some(channels) = recorded_channels.as_mut() {
+        // The rooms are segmented at the end only: the log's `/rooms` gets them with the
+        // mission's last publication.
+        let msg = crate::serve::messages::RoomsMsg {
+            rooms: rooms.rooms.clone(),
+            doors: rooms.doors.clone(),
+        };
+        channels.finish_with_rooms(engine, sim.time_s(), sim.pan_rad(), msg);
+    }
+    at_end(sim, engine, &rooms);
     let recording = match stepper.recorder.take() {
         Some(r) => Some(crate::recording::finish_run(r, &stepper.engine, &result)?),
         None => None,

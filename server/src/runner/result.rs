@@ -121,6 +121,10 @@ pub struct MissionResult {
     /// without zones are what they were.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub zones: Option<super::zones::ZonesReport>,
+    /// The drive home after the mission's work (`EngineConfig::return_home`); every figure
+    /// above is the mission's as its work ended. `null` with `--no-return-home` and after a
+    /// timeout (the work did not end).
+    pub return_home: Option<super::return_leg::ReturnHomeReport>,
 }
 
 /// The objects of the final map against the ground truth, and the same before the

@@ -24,6 +24,8 @@ use super::speed::Speed;
 use super::status::{MissionStatus, RobotStatus};
 
 mod controls;
+mod operator;
+pub use operator::OperatorCommand;
 mod rooms;
 mod safety;
 use engine::Weights;
@@ -47,6 +49,8 @@ pub enum Control {
     },
     /// An edit of the operator's zones (serve/zones.rs), answered with all of them.
     Zones(super::zones::ZoneEdit, Reply<Vec<engine::map::zones::Zone>>),
+    /// Send the robot somewhere, bring it home, set home (`mission_thread/operator.rs`).
+    Operator(OperatorCommand, Reply<MissionStatus>),
     Shutdown,
 }
 
@@ -310,6 +314,8 @@ impl MissionThread {
             || status.mission_id != previous.mission_id
             || !status.robot.same_links(&previous.status.robot)
             || status.estop != previous.status.estop
+            || status.operator_goal != previous.status.operator_goal
+            || status.home != previous.status.home
         {
             next.status_seq = previous.status_seq + 1;
         }

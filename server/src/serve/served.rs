@@ -271,6 +271,17 @@ impl Mission {
                 .map(crate::recording::Recorder::status)
                 .or_else(|| self.recording.as_ref().map(|c| c.status())),
             zones: self.zones_status(),
+            operator_goal: engine.operator_goal(),
+            home: engine.home().map(|h| super::messages::PoseXy {
+                x: h.x,
+                y: h.y,
+                theta: h.theta,
+            }),
+            pose: engine.pose().map(|p| super::messages::PoseXy {
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+            }),
             ..MissionStatus::default()
         }
     }

@@ -21,6 +21,9 @@ pub struct StartRequest {
     pub speed: Option<SpeedJson>,
     /// The operator's zones (serve/zones.rs), in place of the world's.
     pub zones: Option<Vec<super::zones::ZoneJson>>,
+    /// Drive home when the mission's work is done; default: the server's
+    /// (`serve --no-return-home` turns it off).
+    pub return_home: Option<bool>,
 }
 
 /// The body of `PATCH /api/mission`.
@@ -50,6 +53,8 @@ pub struct Defaults {
     pub speed: Speed,
     /// `serve --planner`: every mission's planner (the API does not choose it).
     pub planner: engine::Planner,
+    /// `serve --no-return-home` makes it false: missions end where their work ends.
+    pub return_home: bool,
 }
 
 pub fn world_names() -> &'static [&'static str] {
@@ -130,6 +135,7 @@ impl StartRequest {
         if let Some(zones) = &self.zones {
             spec.zones = super::zones::to_zones(zones).map_err(ApiError::bad_request)?;
         }
+        spec.engine.return_home = self.return_home.unwrap_or(defaults.return_home);
         Ok(MissionSetup { spec, speed })
     }
 }
@@ -195,6 +201,7 @@ mod tests {
             world: world_names()[0].to_string(),
             speed: Speed::Factor(1.0),
             planner: engine::Planner::Paper,
+            return_home: true,
         };
         assert!(start.to_setup(&defaults, None).is_err());
         for ok in ["0.1", "\"0.1x\"", "1000", "\"max\""] {
@@ -321,6 +328,7 @@ mod fuzz_tests {
                     world: world_names()[0].to_string(),
                     speed: Speed::Max,
                     planner: engine::Planner::Paper,
+                    return_home: true,
                 };
                 match request.to_setup(&defaults, real.then_some("pioneer")) {
                     Ok(setup) => {

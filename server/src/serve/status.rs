@@ -15,6 +15,10 @@ pub enum MissionState {
     Exploring,
     /// Revisiting uncertain objects after exploration.
     Improving,
+    /// Exploration waits: the robot drives to the operator's goal (or home), or stands there.
+    OperatorGoal,
+    /// The mission's work is done; the robot drives home before it is complete.
+    ReturningHome,
     Paused,
     /// Held by the emergency stop: the robot is stopped until `POST /api/mission/release`
     /// (after which the mission is paused, to be resumed explicitly).
@@ -38,7 +42,13 @@ impl MissionState {
     pub fn is_active(self) -> bool {
         matches!(
             self,
-            Self::Exploring | Self::Improving | Self::Paused | Self::Estopped | Self::Faulted
+            Self::Exploring
+                | Self::Improving
+                | Self::OperatorGoal
+                | Self::ReturningHome
+                | Self::Paused
+                | Self::Estopped
+                | Self::Faulted
         )
     }
 }
@@ -81,6 +91,9 @@ impl Default for MissionStatus {
                 coverage_region: "world",
                 ..Default::default()
             },
+            operator_goal: None,
+            home: None,
+            pose: None,
         }
     }
 }
@@ -113,6 +126,12 @@ pub struct MissionStatus {
     pub recording: Option<crate::recording::RecordingStatus>,
     /// The operator's zones, what coverage is relative to, keep-out entries (serve/zones.rs).
     pub zones: super::zones::ZonesStatus,
+    /// The operator's goal (or the return home): where, and whether it was reached.
+    pub operator_goal: Option<engine::OperatorGoal>,
+    /// Where the robot returns to: the start pose, or the dock the operator set.
+    pub home: Option<super::messages::PoseXy>,
+    /// The robot's pose in the map as the engine estimates it; `null` before the first.
+    pub pose: Option<super::messages::PoseXy>,
 }
 
 /// The robot the server drives and how its links stand.

@@ -119,6 +119,10 @@ impl MissionThread {
                 }
                 let _ = reply.send(result);
             }
+            Control::Operator(command, reply) => {
+                let result = self.operator(command);
+                self.answer(reply, result);
+            }
             Control::Shutdown => {}
         }
     }
