@@ -333,7 +333,7 @@ async fn a_keep_out_added_during_a_mission_is_never_entered_after() {
         let (_, status, _) = call(&server, "GET", "/api/mission", None).await;
         let state = status["state"].as_str().unwrap_or_default().to_owned();
         // Added at t < 1 s of mission time, before the robot can reach x = 6.5 m from x = 1.
-        if !matches!(state.as_str(), "exploring" | "improving") {
+        if !matches!(state.as_str(), "exploring" | "improving" | "returning_home") {
             assert_eq!(status["zones"]["keep_out_entries"], 0, "{status}");
             assert!(matches!(state.as_str(), "complete" | "stalled"), "{status}");
             break;
