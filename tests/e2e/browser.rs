@@ -161,6 +161,56 @@ pub(crate) fn start_chromium(profile: &Path) -> (KillOnDrop, String) {
     (guard, ws)
 }
 
+/// Opens `url` in a new page of the browser, with the page-error hook installed and, if given,
+/// a `(width, height)` window in CSS pixels; returns the session.
+pub(crate) async fn open_page(cdp: &mut Cdp, url: &str, window: Option<(u32, u32)>) -> String {
+    let target = cdp
+        .call(None, "Target.createTarget", json!({ "url": "about:blank" }))
+        .await
+        .expect("Target.createTarget")["targetId"]
+        .as_str()
+        .expect("a targetId")
+        .to_string();
+    let attached = cdp
+        .call(
+            None,
+            "Target.attachToTarget",
+            json!({ "targetId": target, "flatten": true }),
+        )
+        .await
+        .expect("Target.attachToTarget");
+    let session = attached["sessionId"]
+        .as_str()
+        .expect("a sessionId")
+        .to_string();
+    let s = Some(session.as_str());
+    cdp.call(s, "Page.enable", json!({}))
+        .await
+        .expect("Page.enable");
+    if let Some((width, height)) = window {
+        cdp.call(
+            s,
+            "Emulation.setDeviceMetricsOverride",
+            json!({ "width": width, "height": height, "deviceScaleFactor": 1, "mobile": false }),
+        )
+        .await
+        .expect("window size");
+    }
+    cdp.call(
+        s,
+        "Page.addScriptToEvaluateOnNewDocument",
+        json!({ "source": ERROR_HOOK }),
+    )
+    .await
+    .expect("install the error hook");
+    let nav = cdp
+        .call(s, "Page.navigate", json!({ "url": url }))
+        .await
+        .expect("Page.navigate");
+    assert!(nav.get("errorText").is_none(), "navigating to {url}: {nav}");
+    session
+}
+
 /// Polls `expression` until `done` accepts its value; the last value is in the panic message.
 pub(crate) async fn wait_for(
     cdp: &mut Cdp,

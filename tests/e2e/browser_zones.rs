@@ -11,7 +11,7 @@ use std::time::Duration;
 use base64::Engine as _;
 use serde_json::{json, Value};
 
-use crate::browser::{start_chromium, start_server, status, wait_for, CHROMIUM, ERROR_HOOK};
+use crate::browser::{open_page, start_chromium, start_server, status, wait_for, CHROMIUM};
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
 
@@ -39,50 +39,8 @@ async fn a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect() {
     let profile = temp_dir("chromium-zones");
     let (chromium, devtools) = start_chromium(&profile);
     let mut cdp = Cdp::connect(&devtools).await.expect("connect to DevTools");
-    let target = cdp
-        .call(None, "Target.createTarget", json!({ "url": "about:blank" }))
-        .await
-        .expect("Target.createTarget")["targetId"]
-        .as_str()
-        .expect("a targetId")
-        .to_string();
-    let attached = cdp
-        .call(
-            None,
-            "Target.attachToTarget",
-            json!({ "targetId": target, "flatten": true }),
-        )
-        .await
-        .expect("Target.attachToTarget");
-    let session = attached["sessionId"]
-        .as_str()
-        .expect("a sessionId")
-        .to_string();
+    let session = open_page(&mut cdp, &format!("{base}/"), Some((1280, 800))).await;
     let s = session.as_str();
-    cdp.call(Some(s), "Page.enable", json!({}))
-        .await
-        .expect("Page.enable");
-    cdp.call(
-        Some(s),
-        "Emulation.setDeviceMetricsOverride",
-        json!({ "width": 1280, "height": 800, "deviceScaleFactor": 1, "mobile": false }),
-    )
-    .await
-    .expect("window size");
-    cdp.call(
-        Some(s),
-        "Page.addScriptToEvaluateOnNewDocument",
-        json!({ "source": ERROR_HOOK }),
-    )
-    .await
-    .expect("install the error hook");
-    cdp.call(
-        Some(s),
-        "Page.navigate",
-        json!({ "url": format!("{base}/") }),
-    )
-    .await
-    .expect("Page.navigate");
     let ok = |v: &Value| v == &Value::Bool(true);
 
     // Start a mission at 1x from the page (the server's default is max speed: too short to

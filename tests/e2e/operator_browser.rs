@@ -11,52 +11,12 @@ use std::time::Duration;
 use base64::Engine as _;
 use serde_json::{json, Value};
 
-use crate::browser::{start_chromium, start_server, wait_for, KillOnDrop, CHROMIUM, ERROR_HOOK};
+use crate::browser::{open_page, start_chromium, start_server, wait_for, KillOnDrop, CHROMIUM};
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
 
 /// pacom.json's start pose: home.
 const HOME: (f64, f64) = (2.0, 2.0);
-
-/// Opens `url` in a page of the browser; returns the session.
-async fn open_page(cdp: &mut Cdp, url: &str) -> String {
-    let target = cdp
-        .call(None, "Target.createTarget", json!({ "url": "about:blank" }))
-        .await
-        .expect("Target.createTarget")["targetId"]
-        .as_str()
-        .expect("a targetId")
-        .to_string();
-    let attached = cdp
-        .call(
-            None,
-            "Target.attachToTarget",
-            json!({ "targetId": target, "flatten": true }),
-        )
-        .await
-        .expect("Target.attachToTarget");
-    let session = attached["sessionId"]
-        .as_str()
-        .expect("a sessionId")
-        .to_string();
-    let s = Some(session.as_str());
-    cdp.call(s, "Page.enable", json!({}))
-        .await
-        .expect("Page.enable");
-    cdp.call(
-        s,
-        "Page.addScriptToEvaluateOnNewDocument",
-        json!({ "source": ERROR_HOOK }),
-    )
-    .await
-    .expect("install the error hook");
-    let nav = cdp
-        .call(s, "Page.navigate", json!({ "url": url }))
-        .await
-        .expect("Page.navigate");
-    assert!(nav.get("errorText").is_none(), "navigating to {url}: {nav}");
-    session
-}
 
 /// A press at (`x`, `y`) (CSS pixels), a drag to (`to_x`, `to_y`) and a release.
 async fn mouse_drag(cdp: &mut Cdp, s: &str, (x, y): (f64, f64), (to_x, to_y): (f64, f64)) {
@@ -169,7 +129,7 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     let profile = temp_dir("chromium-operator");
     let (chromium, devtools) = start_chromium(&profile);
     let mut cdp = Cdp::connect(&devtools).await.expect("connect to DevTools");
-    let session = open_page(&mut cdp, &format!("{base}/")).await;
+    let session = open_page(&mut cdp, &format!("{base}/"), None).await;
     let s = session.as_str();
     wait_for(
         &mut cdp,
