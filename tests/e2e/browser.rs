@@ -269,6 +269,48 @@ const STATUS: &str = r##"JSON.stringify({
   camera: (document.querySelector("#camera-coverage") || {}).textContent,
 })"##;
 
+/// A screenshot of the page as `name` in target/e2e-artifacts, and in `docs_dir` (relative to
+/// the repository) too when `UPDATE_SCREENSHOTS` is set: the docs' pictures are the tests'.
+pub(crate) async fn screenshot(cdp: &mut Cdp, s: &str, name: &str, docs_dir: &str) {
+    let shot = cdp
+        .call(
+            Some(s),
+            "Page.captureScreenshot",
+            json!({ "format": "png" }),
+        )
+        .await
+        .expect("Page.captureScreenshot");
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(shot["data"].as_str().expect("screenshot data"))
+        .expect("base64");
+    assert!(
+        png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 8 * 1024,
+        "{name}"
+    );
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let mut dirs = vec![root.join("target/e2e-artifacts")];
+    if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
+        dirs.push(root.join(docs_dir));
+    }
+    for dir in dirs {
+        std::fs::create_dir_all(&dir).expect("create the screenshot folder");
+        std::fs::write(dir.join(name), &png).expect("write the screenshot");
+    }
+}
+
+/// Whether headless Chromium is installed; without it `test` is skipped, and under CI fails.
+pub(crate) fn has_chromium(test: &str) -> bool {
+    if Path::new(CHROMIUM).exists() {
+        return true;
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{CHROMIUM} is missing: run scripts/setup.sh (it installs Debian's chromium)"
+    );
+    eprintln!("SKIPPED {test}: no {CHROMIUM} (scripts/setup.sh installs it)");
+    false
+}
+
 pub(crate) fn status(v: &Value) -> Value {
     v.as_str()
         .and_then(|s| serde_json::from_str(s).ok())
@@ -277,12 +319,7 @@ pub(crate) fn status(v: &Value) -> Value {
 
 #[tokio::test]
 async fn the_page_shows_a_mission_started_from_it() {
-    if !Path::new(CHROMIUM).exists() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{CHROMIUM} is missing: run scripts/setup.sh (it installs Debian's chromium)"
-        );
-        eprintln!("SKIPPED the_page_shows_a_mission_started_from_it: no {CHROMIUM} (scripts/setup.sh installs it)");
+    if !has_chromium("the_page_shows_a_mission_started_from_it") {
         return;
     }
     let (server, base) = start_server();

@@ -3,15 +3,15 @@
 //! zones list, in the mission's status and drawn on the canvas; a boundary added through the
 //! API shows up on the page through the stream; the keep-out removed with its button. The
 //! screenshot goes to target/e2e-artifacts/zones.png, and to docs/images/operator-zones.png
-//! (docs/operator.md) when MC_DOCS_SCREENSHOTS=1.
+//! (docs/operator.md) when UPDATE_SCREENSHOTS=1.
 
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use base64::Engine as _;
 use serde_json::{json, Value};
 
-use crate::browser::{open_page, start_chromium, start_server, status, wait_for, CHROMIUM};
+use crate::browser::{
+    has_chromium, open_page, screenshot, start_chromium, start_server, status, wait_for,
+};
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
 
@@ -27,12 +27,7 @@ async fn mouse(cdp: &mut Cdp, s: &str, kind: &str, x: f64, y: f64, clicks: u32) 
 
 #[tokio::test]
 async fn a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect() {
-    if !Path::new(CHROMIUM).exists() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{CHROMIUM} is missing: run scripts/setup.sh"
-        );
-        eprintln!("SKIPPED a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect: no {CHROMIUM}");
+    if !has_chromium("a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect") {
         return;
     }
     let (server, base) = start_server();
@@ -174,29 +169,7 @@ async fn a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect() {
     )
     .await;
     tokio::time::sleep(Duration::from_millis(500)).await;
-    let shot = cdp
-        .call(
-            Some(s),
-            "Page.captureScreenshot",
-            json!({ "format": "png" }),
-        )
-        .await
-        .expect("Page.captureScreenshot");
-    let png = base64::engine::general_purpose::STANDARD
-        .decode(shot["data"].as_str().expect("screenshot data"))
-        .expect("base64");
-    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 8 * 1024);
-    let dir = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../target/e2e-artifacts"
-    ));
-    std::fs::create_dir_all(&dir).expect("create target/e2e-artifacts");
-    std::fs::write(dir.join("zones.png"), &png).expect("write the screenshot");
-    if std::env::var_os("MC_DOCS_SCREENSHOTS").is_some() {
-        let docs = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/images"));
-        std::fs::create_dir_all(&docs).expect("create docs/images");
-        std::fs::write(docs.join("operator-zones.png"), &png).expect("write the docs screenshot");
-    }
+    screenshot(&mut cdp, s, "operator-zones.png", "docs/images").await;
 
     // Removed with its button: the list and the server agree.
     cdp.evaluate(

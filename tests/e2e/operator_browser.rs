@@ -5,13 +5,13 @@
 //! home" and checks it got home; screenshots in target/e2e-artifacts/ (and, with
 //! `UPDATE_SCREENSHOTS=1`, in docs/operator/ for docs/operator.md).
 
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use base64::Engine as _;
 use serde_json::{json, Value};
 
-use crate::browser::{open_page, start_chromium, start_server, wait_for, KillOnDrop, CHROMIUM};
+use crate::browser::{
+    has_chromium, open_page, screenshot, start_chromium, start_server, wait_for, KillOnDrop,
+};
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
 
@@ -88,41 +88,9 @@ fn distance(pose: &Value, (x, y): (f64, f64)) -> f64 {
     (px - x).hypot(py - y)
 }
 
-async fn screenshot(cdp: &mut Cdp, s: &str, name: &str) {
-    let shot = cdp
-        .call(
-            Some(s),
-            "Page.captureScreenshot",
-            json!({ "format": "png" }),
-        )
-        .await
-        .expect("Page.captureScreenshot");
-    let png = base64::engine::general_purpose::STANDARD
-        .decode(shot["data"].as_str().expect("screenshot data"))
-        .expect("base64");
-    assert!(
-        png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 8 * 1024,
-        "{name}"
-    );
-    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    let mut dirs = vec![root.join("target/e2e-artifacts")];
-    if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
-        dirs.push(root.join("docs/operator"));
-    }
-    for dir in dirs {
-        std::fs::create_dir_all(&dir).expect("create the screenshot folder");
-        std::fs::write(dir.join(name), &png).expect("write the screenshot");
-    }
-}
-
 #[tokio::test]
 async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
-    if !Path::new(CHROMIUM).exists() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{CHROMIUM} is missing: run scripts/setup.sh"
-        );
-        eprintln!("SKIPPED: no {CHROMIUM} (scripts/setup.sh installs it)");
+    if !has_chromium("the_page_sends_the_robot_by_clicking_and_brings_it_home") {
         return;
     }
     let (server, base) = start_server();
@@ -256,7 +224,7 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
         theta.abs() < 0.1,
         "a drag to the right is heading 0: {theta}"
     );
-    screenshot(&mut cdp, s, "goto-driving.png").await;
+    screenshot(&mut cdp, s, "goto-driving.png", "docs/operator").await;
     wait_for(
         &mut cdp,
         s,
@@ -300,7 +268,7 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
     let home = status(&mut cdp, s).await;
     let home_m = distance(&home["pose"], HOME);
     assert!(home_m < 0.2, "ended {home_m} m from home: {home}");
-    screenshot(&mut cdp, s, "goto-home.png").await;
+    screenshot(&mut cdp, s, "goto-home.png", "docs/operator").await;
 
     // Resume exploration from the page.
     click(&mut cdp, s, &server, "explore").await;
