@@ -540,6 +540,12 @@ const handlers = {
     map.setRooms(m.rooms);
     renderObjects(m.objects);
     chart.reset(m.series);
+    // The mission's latest events (oldest first), so that a page opened mid-mission or
+    // after it shows what happened before: the list is the server's history again.
+    if (Array.isArray(m.events)) {
+      $("events-list").replaceChildren();
+      for (const e of m.events) addEvent(e);
+    }
     onMission(m.mission);
     if (!map.userMoved) map.fit();
   },

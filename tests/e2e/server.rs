@@ -544,6 +544,23 @@ async fn the_stream_sends_a_snapshot_then_deltas_candidates_and_state_changes() 
         paused_event |= v["type"] == "event" && v["kind"] == "mission_paused";
         paused_state |= v["type"] == "mission" && v["state"] == "paused";
     }
+    // A page that connects now gets the mission's history with its snapshot (regression: a
+    // page opened mid-mission had an empty events panel), oldest first.
+    let (mut late, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
+        .await
+        .unwrap();
+    assert_eq!(next_json(&mut late).await["type"], "hello");
+    let snap = next_json(&mut late).await;
+    assert_eq!(snap["type"], "snapshot");
+    let kinds: Vec<&str> = snap["events"]
+        .as_array()
+        .expect("the snapshot's events")
+        .iter()
+        .filter_map(|e| e["kind"].as_str())
+        .collect();
+    assert_eq!(kinds.first(), Some(&"mission_started"), "{kinds:?}");
+    assert!(kinds.contains(&"mission_paused"), "{kinds:?}");
+    drop(late);
     ws.send(WsMessage::Text(r#"{"type":"ping"}"#.into()))
         .await
         .unwrap();

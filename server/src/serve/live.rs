@@ -168,6 +168,8 @@ pub struct Live {
     pub rooms: Arc<RoomsMsg>,
     pub rooms_seq: u64,
     pub series: Arc<Vec<SeriesSample>>,
+    /// The mission's latest events, oldest first (serve/recent_events.rs), for snapshots.
+    pub recent_events: Arc<Vec<super::messages::EventMsg>>,
     /// Goals and improvement visits so far, for snapshots (not streamed: the stream sends
     /// each decision as it is made).
     pub goals: Arc<Vec<(drivers::Pose2, GoalKind)>>,

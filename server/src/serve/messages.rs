@@ -152,6 +152,8 @@ pub enum Message<'a> {
         objects: &'a [ObjectExport],
         rooms: &'a RoomsMsg,
         series: &'a [SeriesSample],
+        /// The mission's latest events, oldest first, up to this publication.
+        events: &'a [EventMsg],
     },
     SnapshotDone,
     Grid(GridMsg),

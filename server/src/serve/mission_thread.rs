@@ -116,6 +116,8 @@ pub struct MissionThread {
     replay: Option<std::path::PathBuf>,
     /// Other producers' channels (the Foxglove view's), into the current mission's log.
     pub(super) sink: Option<Arc<crate::recording::McapSink>>,
+    /// The mission's latest events, for the snapshot of a page that connects later.
+    pub(super) recent: super::recent_events::RecentEvents,
 }
 
 impl MissionThread {
@@ -143,6 +145,7 @@ impl MissionThread {
             missions_started: 0,
             publication: Live::default(),
             version: 0,
+            recent: super::recent_events::RecentEvents::default(),
             idle_speed,
             robot: robot.map(|r| RobotSlot {
                 name: r.name,
@@ -270,11 +273,12 @@ impl MissionThread {
 
     /// To the server's log and the clients (the engine's events are already in the mission's
     /// log, from its recorded channels).
-    fn journal(&self, kind: EventKind, message: String) -> Arc<EventMsg> {
+    fn journal(&mut self, kind: EventKind, message: String) -> Arc<EventMsg> {
         let t = self.mission.as_ref().map_or(0.0, |m| m.drive.time_s());
         // The mission's journal goes to the server's log too, for whoever reads it later.
         tracing::info!(t_s = t, kind = ?kind, "{message}");
         let event = Arc::new(EventMsg { t, kind, message });
+        self.recent.push(&event);
         // No receiver is not an error: nobody is watching.
         let _ = self.events.send(event.clone());
         event
@@ -321,6 +325,7 @@ impl MissionThread {
         }
         next.mission_id = status.mission_id;
         next.status = Arc::new(status);
+        self.recent.publish_into(&mut next);
         if let Some(channels) = self.mission.as_mut().and_then(|m| m.recorded.as_mut()) {
             channels.set_status(next.status.clone(), next.status_seq);
             channels.set_rooms(next.rooms.clone(), next.rooms_seq);

@@ -22,6 +22,7 @@ pub mod operator_api;
 mod operator_events;
 pub mod page_config;
 pub(crate) mod publish;
+mod recent_events;
 pub mod recordings;
 mod reserved;
 mod rooms_worker;

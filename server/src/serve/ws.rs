@@ -163,6 +163,7 @@ fn snapshot(out: &Out, live: &Live, sent: &mut Sent) -> Push {
         objects: &live.objects,
         rooms: &live.rooms,
         series: &live.series,
+        events: &live.recent_events,
     });
     if !matches!(r, Push::Ok) {
         return r;
