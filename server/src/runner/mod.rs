@@ -194,19 +194,10 @@ fn run_full(
         }
         // The engine's events since the last step: the runner needs only the end of
         // exploration, the recorded channels all of them.
-        let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
+        let events = drain_and_record(&mut stepper, recorded_channels.as_mut());
         let exploration_ended = events
             .iter()
             .any(|e| matches!(e, EngineEvent::ExplorationEnded { .. }));
-        if let Some(channels) = recorded_channels.as_mut() {
-            channels.step(
-                &stepper.engine,
-                stepper.sim.time_s(),
-                stepper.sim.pan_rad(),
-                stepper.last_frames(),
-                &events,
-            );
-        }
         let (sim, engine) = (&stepper.sim, &stepper.engine);
         keep_out_watch.observe(&sim.true_pose());
         observe(sim, engine);
@@ -353,16 +344,7 @@ fn run_full(
     };
     let mut result = result;
     result.return_home = return_leg::drive_home(&mut stepper, |stepper| {
-        let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
-        if let Some(channels) = recorded_channels.as_mut() {
-            channels.step(
-                &stepper.engine,
-                stepper.sim.time_s(),
-                stepper.sim.pan_rad(),
-                stepper.last_frames(),
-                &events,
-            );
-        }
+        drain_and_record(stepper, recorded_channels.as_mut());
         observe(&stepper.sim, &stepper.engine);
     })?;
     // The exports (the map, the PNG) are of the mission as it ended, home again.
@@ -383,6 +365,25 @@ fn run_full(
         None => None,
     };
     Ok((result, recording))
+}
+
+/// The engine's events since the last step, after the mission log's Foxglove channels (when
+/// recording) took the step with them.
+fn drain_and_record(
+    stepper: &mut Stepper,
+    channels: Option<&mut crate::foxglove::recorded::RecordedChannels>,
+) -> Vec<EngineEvent> {
+    let events: Vec<EngineEvent> = stepper.engine.drain_events().collect();
+    if let Some(channels) = channels {
+        channels.step(
+            &stepper.engine,
+            stepper.sim.time_s(),
+            stepper.sim.pan_rad(),
+            stepper.last_frames(),
+            &events,
+        );
+    }
+    events
 }
 
 fn sample(sim: &Simulator, engine: &Engine, truth: &drivers::TruthGrid) -> SeriesSample {
