@@ -9,6 +9,7 @@ import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
 import { ZoneEditor } from "./zones.js";
 import { OperatorPanel } from "./goto.js";
+import { ParametersPanel } from "./parameters.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
@@ -404,6 +405,8 @@ function onMission(m) {
   }
   if (m.sample) chart.add(m.sample);
   operator.onMission(m);
+  parameters.setActive(ACTIVE.has(app.state));
+  parameters.onMission(m);
 }
 
 // The robot the server drives and each of its links.
@@ -632,6 +635,7 @@ function applyConfig(c) {
   if (presets[want]) sel.value = want;
   if (first && !ACTIVE.has(app.state) && presets[sel.value]) setSliders(presets[sel.value]);
   map.setConfig(c);
+  parameters.setInfos(c.parameters);
   const colours = (c.palette && c.palette.dominant) || {};
   for (const el of document.querySelectorAll(".legend [data-dominant]")) {
     const colour = colours[el.dataset.dominant];
@@ -678,6 +682,7 @@ const operator = new OperatorPanel({
     status: $("goto-status"),
   },
 });
+const parameters = new ParametersPanel({ api, toast, list: $("parameters-list") });
 document.querySelector(".legend .ramp").style.background = RAMP_CSS;
 for (const l of LAYERS) {
   if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);

@@ -12,7 +12,7 @@
 //!   the global layer above them: the remaining work as regions and the tour through them.
 //! - [`objects`]: the Kalman-filtered object tracks; [`rooms`]: rooms and doors from the grid;
 //!   [`localization`]: scan matching against the map.
-//! - [`config`]: every tunable; [`seed`]: one mission seed split into streams.
+//! - [`config`]: every tunable; [`parameters`]: those an operator tunes mid-mission; [`seed`]: one mission seed split into streams.
 //!
 //! Data flow per frame (see [`explorer`]): laser scans go into the occupancy grid (after
 //! localisation corrects odometry), camera states into the view-map; at each odometry frame
@@ -24,6 +24,7 @@ pub mod explorer;
 pub mod localization;
 pub mod map;
 pub mod objects;
+pub mod parameters;
 pub mod planning;
 pub mod rooms;
 pub mod seed;

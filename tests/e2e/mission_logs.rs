@@ -504,8 +504,9 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
     use server::serve::speed::Speed;
     let dir = temp_dir("mcap-served");
     // Not `max`: a writer behind a mission at full speed drops (and counts) what it cannot
-    // take, which is its design but not what this test is about.
-    let mut cfg = crate::server::config(Speed::Factor(30.0));
+    // take, which is its design but not what this test is about (at 30x it did on a loaded
+    // machine).
+    let mut cfg = crate::server::config(Speed::Factor(15.0));
     cfg.record_dir = Some(dir.clone());
     cfg.token = Some("a-long-enough-test-token".into());
     let mut server = server::serve::Server::start(cfg, None).unwrap();
@@ -552,6 +553,23 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
     )
     .await;
     assert_eq!(s, StatusCode::OK, "{patched}");
+    // So do a parameter and a zone (regression: zone edits were not in the log, and a
+    // replay of a mission whose zones changed diverged).
+    for (method, uri, body) in [
+        (
+            "PATCH",
+            "/api/parameters",
+            r#"{"camera_coverage_goal": 0.9}"#,
+        ),
+        (
+            "POST",
+            "/api/zones",
+            r#"{"kind": "keep_out", "polygon": [[-3, -3], [-2, -3], [-2, -2]]}"#,
+        ),
+    ] {
+        let (s, body, _) = crate::server::call_with(&server, method, uri, Some(body), &auth).await;
+        assert_eq!(s, StatusCode::OK, "{uri}: {body}");
+    }
     let deadline = Instant::now() + crate::support::PATIENCE;
     loop {
         let (_, status, _) = call("GET", "/api/mission".into()).await;
@@ -644,6 +662,7 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         "mission-control/mission_started",
         "mission-control/goal_reached",
         "mission-control/mission_stopped",
+        "mission-control/parameters_changed",
     ] {
         assert!(
             events_logged.iter().any(|n| n == name),
@@ -686,6 +705,16 @@ async fn served_missions_are_recorded_listed_and_downloaded() {
         .collect();
     assert_eq!(weights.len(), 1, "{weights:?}");
     assert_eq!(weights[0]["weights"]["lambda_dist"], 0.77);
+    let inputs: Vec<String> = mcap::MessageStream::new(&on_disk)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/engine/operator")
+        .map(|m| {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            v["input"]["kind"].as_str().unwrap().to_string()
+        })
+        .collect();
+    assert_eq!(inputs, ["parameters", "zones"]);
     let o = mission_control(&["replay", dir.join(&name).to_str().unwrap()]);
     assert_eq!(
         o.status.code(),

@@ -133,6 +133,7 @@ impl Engine {
                 && !config.selection.is_baseline())
             .then_some(TURN_BRAKING_RAD_S2),
         };
+        let limits = crate::parameters::ParameterLimits::of(&spec);
         let grid = OccupancyGrid::new(config.occupancy);
         let view = ViewMap::new(*grid.geometry());
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -146,6 +147,7 @@ impl Engine {
                 spec,
                 costmap_params,
                 follower_params,
+                limits,
             },
             map: MapState {
                 grid,
@@ -568,6 +570,7 @@ mod records;
 mod slam_mapping;
 mod sweeping;
 mod touring;
+mod tuning;
 mod visit_tour;
 mod zoning;
 use frames::frame_is_finite;

@@ -42,6 +42,8 @@ pub(super) struct Setup {
     pub(super) spec: RobotSpec,
     pub(super) costmap_params: CostmapParams,
     pub(super) follower_params: FollowerParams,
+    /// What the robot allows the operator's parameters (`parameters.rs`): the spec as built.
+    pub(super) limits: crate::parameters::ParameterLimits,
 }
 
 /// What the engine knows of the building: the semantic map and the localisation in it.

@@ -22,13 +22,16 @@ pub const COMMANDS: &str = "/engine/commands";
 pub const DECISIONS: &str = "/engine/decisions";
 /// The operator's weight changes (`PATCH /api/mission`), from the frame they first apply to.
 pub const WEIGHTS: &str = "/engine/weights";
+/// The operator's other changes (zones, parameters, goals, home: `operator_input.rs`), from
+/// the frame they first apply to.
+pub const OPERATOR: &str = "/engine/operator";
 
 /// Attachments (JSON): the engine's exact configuration, the robot it drove, the world.
 pub const ATTACH_ENGINE_CONFIG: &str = "engine_config.json";
 pub const ATTACH_ROBOT_SPEC: &str = "robot_spec.json";
 pub const ATTACH_WORLD: &str = "world.json";
 /// The operator's zones the mission started with (`{"zones": [...]}`, docs/operator.md),
-/// only when there are some. Changes during the mission are not recorded.
+/// only when there are some. Changes during the mission are on [`OPERATOR`].
 pub const ATTACH_ZONES: &str = "zones.json";
 /// Written at the end of a headless run: its result JSON (docs/result-json.md).
 pub const ATTACH_RESULT: &str = "result.json";
@@ -48,7 +51,7 @@ pub struct ChannelDef {
 }
 
 /// Every channel of ours, frames first.
-pub fn all() -> [ChannelDef; 7] {
+pub fn all() -> [ChannelDef; 8] {
     [
         frame_channel(FrameKind::Odometry),
         frame_channel(FrameKind::Laser),
@@ -68,6 +71,11 @@ pub fn all() -> [ChannelDef; 7] {
             topic: WEIGHTS,
             schema_name: "mission_control.Weights",
             schema: WEIGHTS_SCHEMA,
+        },
+        ChannelDef {
+            topic: OPERATOR,
+            schema_name: "mission_control.OperatorInput",
+            schema: OPERATOR_SCHEMA,
         },
     ]
 }
@@ -152,6 +160,8 @@ const DECISION_SCHEMA: &str = schema!(
     pose!(),
     r#"]},"score":{"type":["number","null"]}},"required":["seq","t_s","number","candidates"]}"#
 );
+
+const OPERATOR_SCHEMA: &str = r#"{"title":"mission_control.OperatorInput","description":"A change the operator made (zones, parameters, a goal, home), in force from frame seq on; input.kind is zones, parameters, go_to, cancel_goal, explore, return_home or set_home","type":"object","properties":{"seq":{"type":"integer"},"t_s":{"type":"number"},"input":{"type":"object","properties":{"kind":{"type":"string","enum":["zones","parameters","go_to","cancel_goal","explore","return_home","set_home"]}},"required":["kind"]}},"required":["seq","t_s","input"]}"#;
 
 const WEIGHTS_SCHEMA: &str = r#"{"title":"mission_control.Weights","description":"The weights of S = l_obj S_obj + l_map S_map + l_dist S_dist the operator set, in force from frame seq on","type":"object","properties":{"seq":{"type":"integer"},"t_s":{"type":"number"},"weights":{"type":"object","properties":{"lambda_obj":{"type":"number"},"lambda_map":{"type":"number"},"lambda_dist":{"type":"number"}},"required":["lambda_obj","lambda_map","lambda_dist"]}},"required":["seq","t_s","weights"]}"#;
 

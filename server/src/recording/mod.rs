@@ -2,7 +2,8 @@
 //! CLI open, and that `mission-control replay` feeds back through the engine.
 //!
 //! - [`recorder`]: the mission's handle, a bounded queue to the writer thread (`writer`).
-//! - [`channels`], [`messages`]: the log's own channels, their JSON messages and schemas.
+//! - [`channels`], [`messages`]: the log's own channels, their JSON messages and schemas;
+//!   [`operator_input`]: the operator's changes a replay applies again.
 //! - [`sink`]: the foxglove SDK sink that puts a `foxglove::Context`'s channels in the file.
 //! - [`reader`]: bounded front-to-back reading; [`replay`]: the engine over the frames;
 //!   [`digest`]: what a replay compares at the end; [`header`]: what a log starts with;
@@ -15,6 +16,7 @@ pub mod files;
 pub mod header;
 pub mod messages;
 mod mission;
+pub mod operator_input;
 pub mod reader;
 pub mod recorder;
 pub mod replay;

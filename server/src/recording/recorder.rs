@@ -51,6 +51,7 @@ pub(super) enum Item {
     Commands(CommandsMsg),
     Decision(DecisionMsg),
     Weights(WeightsMsg),
+    Operator(super::operator_input::OperatorInputMsg),
     Raw(RawMessage),
     /// Items of the mission thread, in order.
     Batch(Vec<Item>),
@@ -242,6 +243,17 @@ impl Recorder {
             seq: self.next_seq,
             t_s,
             weights,
+        }));
+        self.send_batch();
+    }
+
+    /// The operator changed `input` at mission time `t_s`: in force from the next frame on.
+    /// Sent at once, as the weights are.
+    pub fn operator_input(&mut self, t_s: f64, input: super::operator_input::OperatorInput) {
+        self.push(Item::Operator(super::operator_input::OperatorInputMsg {
+            seq: self.next_seq,
+            t_s,
+            input,
         }));
         self.send_batch();
     }

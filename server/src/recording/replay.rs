@@ -14,6 +14,7 @@ use serde::Serialize;
 use super::channels;
 use super::digest;
 use super::messages::{CommandsMsg, DecisionMsg, WeightsMsg};
+use super::operator_input::OperatorInputMsg;
 use super::reader::{self, ChannelInfo, FileInfo, Limits, Visitor};
 use super::RecordingError;
 
@@ -73,6 +74,8 @@ struct Replayer<'a> {
     /// The operator's weight changes not yet in force (the next frame's at most, in a log
     /// as written).
     weights: Vec<WeightsMsg>,
+    /// The operator's other changes not yet in force, likewise.
+    inputs: Vec<OperatorInputMsg>,
     next_seq: u64,
     report: ReplayReport,
 }
@@ -204,6 +207,9 @@ impl Replayer<'_> {
         if let Err(why) = set_due_weights(engine, &mut self.weights, seq) {
             return self.foreign(why);
         }
+        if let Err(why) = apply_due_inputs(engine, &mut self.inputs, seq) {
+            return self.foreign(why);
+        }
         let pending_events = engine.pending_event_count();
         let commands = engine.handle(&frame);
         let decisions = engine
@@ -282,6 +288,21 @@ fn set_due_weights(
     Ok(())
 }
 
+/// Applies the operator's changes due by frame `seq` (in the order recorded), keeps the rest.
+fn apply_due_inputs(
+    engine: &mut Engine,
+    inputs: &mut Vec<OperatorInputMsg>,
+    seq: u64,
+) -> Result<(), String> {
+    let due = inputs.iter().take_while(|i| i.seq <= seq).count();
+    for i in inputs.drain(..due) {
+        i.input
+            .apply(engine)
+            .map_err(|e| format!("the operator's change at frame {}: {e}", i.seq))?;
+    }
+    Ok(())
+}
+
 impl Visitor for Replayer<'_> {
     fn message(
         &mut self,
@@ -321,6 +342,19 @@ impl Visitor for Replayer<'_> {
                 )),
                 Ok(w) => {
                     self.weights.push(w);
+                    ControlFlow::Continue(())
+                }
+                Err(e) => self.foreign(format!(
+                    "a message on {} does not decode: {e}",
+                    channel.topic
+                )),
+            },
+            channels::OPERATOR => match serde_json::from_slice::<OperatorInputMsg>(data) {
+                Ok(_) if self.inputs.len() >= MAX_PENDING_WEIGHTS => self.foreign(format!(
+                    "more than {MAX_PENDING_WEIGHTS} operator changes wait for their frame"
+                )),
+                Ok(i) => {
+                    self.inputs.push(i);
                     ControlFlow::Continue(())
                 }
                 Err(e) => self.foreign(format!(
@@ -370,6 +404,7 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
         error: None,
         pending: None,
         weights: Vec::new(),
+        inputs: Vec::new(),
         next_seq: 0,
         report: ReplayReport {
             file: label.clone(),

@@ -180,6 +180,11 @@ impl Writer {
                 self.own(channels::WEIGHTS, ns(w.t_s), &data)
                     .map_err(|e| e.to_string())?;
             }
+            Item::Operator(o) => {
+                let data = json(serde_json::to_vec(&o))?;
+                self.own(channels::OPERATOR, ns(o.t_s), &data)
+                    .map_err(|e| e.to_string())?;
+            }
             Item::Raw(m) => {
                 let id = match self.raw.get(m.channel.as_ref()) {
                     Some(id) => *id,

@@ -124,6 +124,8 @@ pub enum EventKind {
     HomeSet,
     /// The mission's work is done: the robot drives home (or cannot).
     ReturningHome,
+    /// The operator changed parameters (`PATCH /api/parameters`).
+    ParametersChanged,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -49,6 +49,8 @@ pub enum Control {
     },
     /// An edit of the operator's zones (serve/zones.rs), answered with all of them.
     Zones(super::zones::ZoneEdit, Reply<Vec<engine::map::zones::Zone>>),
+    /// A change of the operator's parameters (`serve/parameters.rs`).
+    Parameters(engine::parameters::ParameterChanges, Reply<MissionStatus>),
     /// Send the robot somewhere, bring it home, set home (`mission_thread/operator.rs`).
     Operator(OperatorCommand, Reply<MissionStatus>),
     Shutdown,

@@ -21,6 +21,7 @@ pub mod openapi;
 pub mod operator_api;
 mod operator_events;
 pub mod page_config;
+pub mod parameters;
 pub(crate) mod publish;
 mod recent_events;
 pub mod recordings;
@@ -318,6 +319,10 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/explore", post(operator_api::explore))
         .route("/api/mission/home", post(operator_api::return_home))
         .route("/api/home", put(operator_api::set_home))
+        .route(
+            "/api/parameters",
+            get(parameters::get_parameters).patch(parameters::patch_parameters),
+        )
         .route("/api/map", get(map_reads::map))
         .route("/api/map.pgm", get(map_reads::map_pgm))
         .route("/api/map.yaml", get(map_reads::map_yaml))

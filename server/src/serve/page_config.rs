@@ -20,6 +20,9 @@ pub struct PageConfig {
     pub default_strategy: &'static str,
     pub robot: RobotShape,
     pub palette: Palette,
+    /// The parameters an operator tunes, with unit, range and explanation
+    /// (`engine::parameters`), for this robot.
+    pub parameters: Vec<engine::parameters::ParameterInfo>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -67,6 +70,7 @@ impl PageConfig {
                     .map(|d| (dominant_name(d), goal_colour(d.into()).to_hex()))
                     .collect(),
             },
+            parameters: engine::parameters::ParameterLimits::of(robot).infos(),
         }
     }
 }

@@ -200,6 +200,18 @@ impl Mission {
         None
     }
 
+    /// Keeps an operator's change in the mission's log, for a replay to apply at the same
+    /// frame.
+    pub(super) fn record_operator_input(
+        &mut self,
+        input: crate::recording::operator_input::OperatorInput,
+    ) {
+        let t_s = self.drive.time_s();
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.operator_input(t_s, input);
+        }
+    }
+
     /// Closes the mission's log with the engine's final figures (once the mission is over,
     /// or the server shuts down), on a thread of its own: this thread never waits on a disk.
     pub(super) fn close_recording(&mut self, why: &str) {
@@ -282,6 +294,7 @@ impl Mission {
                 y: p.y,
                 theta: p.theta,
             }),
+            parameters: Some(engine.parameters()),
             ..MissionStatus::default()
         }
     }

@@ -94,6 +94,7 @@ impl Default for MissionStatus {
             operator_goal: None,
             home: None,
             pose: None,
+            parameters: None,
         }
     }
 }
@@ -132,6 +133,9 @@ pub struct MissionStatus {
     pub home: Option<super::messages::PoseXy>,
     /// The robot's pose in the map as the engine estimates it; `null` before the first.
     pub pose: Option<super::messages::PoseXy>,
+    /// The operator's parameters in force (`GET /api/parameters` describes them); `null`
+    /// before the first mission.
+    pub parameters: Option<engine::parameters::Parameters>,
 }
 
 /// The robot the server drives and how its links stand.

@@ -58,6 +58,11 @@ const FILES: &[(&str, &str, &str)] = &[
         "text/javascript; charset=utf-8",
         include_str!("../../../web/goto.js"),
     ),
+    (
+        "parameters.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/parameters.js"),
+    ),
 ];
 
 fn file(name: &str) -> Response {

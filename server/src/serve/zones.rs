@@ -229,6 +229,9 @@ impl super::served::Mission {
             .set_zones(zones.clone())
             .map_err(|e| ApiError::bad_request(e.to_string()))?;
         self.setup.spec.zones = zones.clone();
+        self.record_operator_input(crate::recording::operator_input::OperatorInput::Zones {
+            zones: zones.clone(),
+        });
         self.refresh_zones();
         // Measured again at the next publication, against the new region.
         self.last_coverage = None;

@@ -119,6 +119,13 @@ impl MissionThread {
                 }
                 let _ = reply.send(result);
             }
+            Control::Parameters(changes, reply) => {
+                let result = match &mut self.mission {
+                    Some(m) if m.hold.is_active() => m.set_parameters(&changes),
+                    _ => Err(ApiError::conflict("no mission is running")),
+                };
+                self.answer(reply, result);
+            }
             Control::Operator(command, reply) => {
                 let result = self.operator(command);
                 self.answer(reply, result);

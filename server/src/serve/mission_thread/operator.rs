@@ -7,6 +7,7 @@ use super::super::error::ApiError;
 use super::super::messages::EventKind;
 use super::super::served::Mission;
 use super::MissionThread;
+use crate::recording::operator_input::OperatorInput;
 use drivers::Pose2;
 use engine::GoToError;
 
@@ -52,7 +53,20 @@ impl MissionThread {
                 "a replay plays its log back: the robot cannot be sent anywhere",
             ));
         }
-        apply(m, command)
+        let applied = apply(m, command)?;
+        m.record_operator_input(recorded(command));
+        Ok(applied)
+    }
+}
+
+/// The command as the mission log keeps it, for a replay to apply again.
+fn recorded(command: OperatorCommand) -> OperatorInput {
+    match command {
+        OperatorCommand::GoTo { x, y, theta } => OperatorInput::GoTo { x, y, theta },
+        OperatorCommand::Cancel => OperatorInput::CancelGoal,
+        OperatorCommand::Explore => OperatorInput::Explore,
+        OperatorCommand::ReturnHome => OperatorInput::ReturnHome,
+        OperatorCommand::SetHome(pose) => OperatorInput::SetHome { pose },
     }
 }
 
