@@ -263,7 +263,14 @@ async fn foxglove_channels_match_the_rest_map() {
     for (topic, schema) in TOPICS {
         assert_eq!(client.channels[*topic].1, *schema, "{topic}");
     }
-    client.subscribe(&["/map", "/objects", "/robot/pose"]).await;
+    client
+        .subscribe(&["/map", "/objects", "/robot/pose", "/operator"])
+        .await;
+    // Home (the start pose) on /operator, where the page draws it.
+    let marks = SceneUpdate::decode(client.message("/operator", 0).await.as_slice()).unwrap();
+    let entity = &marks.entities[0];
+    assert_eq!(entity.arrows.len(), 1, "{entity:?}");
+    assert!(entity.texts.iter().any(|t| t.text == "home"), "{entity:?}");
     let grid = Grid::decode(client.message("/map", 0).await.as_slice()).unwrap();
     let g = &map["grid"];
     let cells = base64::engine::general_purpose::STANDARD

@@ -151,6 +151,11 @@ impl EngineFeed {
             live.objects = Arc::new(objects);
             live.objects_seq += 1;
         }
+        let marks = super::operator::OperatorMarks::of(engine);
+        if marks != *live.operator {
+            live.operator = Arc::new(marks);
+            live.operator_seq += 1;
+        }
     }
 }
 

@@ -20,6 +20,7 @@ pub mod grid;
 pub mod lines;
 pub mod log;
 pub mod objects;
+pub mod operator;
 pub mod recorded;
 pub mod rooms;
 pub mod server;

@@ -21,6 +21,7 @@ use super::grid::{grid_message, Layer};
 use super::lines::{lines_update, polyline};
 use super::log::{event_log, status_log};
 use super::objects::objects_update;
+use super::operator::operator_update;
 use super::rooms::rooms_update;
 use crate::serve::live::Live;
 use crate::serve::messages::EventMsg;
@@ -50,6 +51,7 @@ pub const TOPICS: &[(&str, &str)] = &[
     ("/decision", "foxglove.SceneUpdate"),
     ("/frontiers", "foxglove.PointCloud"),
     ("/rooms", "foxglove.SceneUpdate"),
+    ("/operator", "foxglove.SceneUpdate"),
     ("/events", "foxglove.Log"),
     ("/mission/status", "foxglove.Log"),
 ];
@@ -89,6 +91,7 @@ struct Channels {
     decision: Channel<SceneUpdate>,
     frontiers: Channel<PointCloud>,
     rooms: Channel<SceneUpdate>,
+    operator: Channel<SceneUpdate>,
     events: Channel<Log>,
     status: Channel<Log>,
 }
@@ -108,6 +111,7 @@ impl Channels {
             decision: at("/decision").build(),
             frontiers: at("/frontiers").build(),
             rooms: at("/rooms").build(),
+            operator: at("/operator").build(),
             events: at("/events").build(),
             status: at("/mission/status").build(),
         }
@@ -130,6 +134,7 @@ struct Seen {
     object_ids: Vec<u64>,
     decision_seq: Option<u64>,
     rooms_seq: Option<u64>,
+    operator_seq: Option<u64>,
     status_seq: Option<u64>,
 }
 
@@ -287,6 +292,11 @@ impl Telemetry {
             seen.rooms_seq = Some(live.rooms_seq);
             c.rooms
                 .log_with_time(&rooms_update(&live.rooms, stamp), log_time);
+        }
+        if seen.operator_seq != Some(live.operator_seq) && c.operator.has_sinks() {
+            seen.operator_seq = Some(live.operator_seq);
+            c.operator
+                .log_with_time(&operator_update(&live.operator, stamp), log_time);
         }
     }
 

@@ -167,6 +167,10 @@ pub struct Live {
     pub objects_seq: u64,
     pub rooms: Arc<RoomsMsg>,
     pub rooms_seq: u64,
+    /// The operator's zones, home and goal, for the Foxglove view (the stream sends them
+    /// with the status).
+    pub operator: Arc<crate::foxglove::operator::OperatorMarks>,
+    pub operator_seq: u64,
     pub series: Arc<Vec<SeriesSample>>,
     /// The mission's latest events, oldest first (serve/recent_events.rs), for snapshots.
     pub recent_events: Arc<Vec<super::messages::EventMsg>>,

@@ -83,6 +83,11 @@ impl Mission {
             next.objects = Arc::new(objects);
             next.objects_seq += 1;
         }
+        let marks = crate::foxglove::operator::OperatorMarks::of(engine);
+        if marks != *next.operator {
+            next.operator = Arc::new(marks);
+            next.operator_seq += 1;
+        }
         let phase = engine.phase();
         let series_due = t - self.last_series_s >= SERIES_PERIOD_S
             || phase == MissionPhase::Finished && next.series.last().is_none_or(|s| s.t != t);
