@@ -9,7 +9,8 @@
 //!
 //! Frontiers, the tour, the costmap and the rooms are derived from the grid at each decision,
 //! so they follow it. The blacklist's areas, the goals and viewing positions recorded so far,
-//! the trajectory and the heading wanted at the current goal move too; the pan targets of a
+//! the trajectory, home, the operator's goal and the heading wanted at the current goal move
+//! too; the pan targets of a
 //! sweep or a look are relative to the robot, which moved with the map.
 
 use drivers::{LaserScan, Pose2};
@@ -164,6 +165,19 @@ impl Engine {
         for visit in &mut self.record.visits {
             visit.pose = move_pose(&visit.pose);
         }
+        // Home and the operator's goal are places in the building: they move with the map.
+        let operator = &mut self.operator;
+        for pose in [&mut operator.start, &mut operator.dock]
+            .into_iter()
+            .flatten()
+        {
+            *pose = move_pose(pose);
+        }
+        if let Some(goal) = &mut operator.goal {
+            let moved = move_pose(&Pose2::new(goal.x, goal.y, goal.theta.unwrap_or(0.0)));
+            (goal.x, goal.y) = (moved.x, moved.y);
+            goal.theta = goal.theta.map(|_| moved.theta);
+        }
         for point in &mut self.record.trajectory {
             let moved = move_pose(&Pose2::new(point.x, point.y, point.theta));
             (point.x, point.y, point.theta) = (moved.x, moved.y, moved.theta);
@@ -207,7 +221,7 @@ mod tests {
     use drivers::RobotSpec;
 
     #[test]
-    fn a_correction_moves_the_recorded_goals_and_the_trajectory_with_the_map() {
+    fn a_correction_moves_the_recorded_goals_the_dock_and_the_trajectory_with_the_map() {
         let mut config = EngineConfig::default();
         config.localization.mode = LocalizationMode::Slam;
         let weights = config.weights;
@@ -246,8 +260,15 @@ mod tests {
         // turns 0.05 rad.
         let before = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(5.0, 0.0, 0.0)];
         let after = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(5.0, 0.2, 0.05)];
+        // The operator's dock beside the second keyframe.
+        engine.operator.dock = Some(Pose2::new(5.0, 0.0, 0.0));
         assert_eq!(engine.map_moves(), 0);
         engine.follow_corrections(&Corrections::new(&before, &after));
+        let dock = engine.home().expect("the dock");
+        assert!(
+            dock.distance_to(&Pose2::new(5.0, 0.2, 0.05)) < 1e-9,
+            "{dock:?}"
+        );
         assert_eq!(engine.map_moves(), 1);
         let goal = engine.goals()[0].candidate.pose;
         assert!(
