@@ -10,8 +10,8 @@
 //! Frontiers, the tour, the costmap and the rooms are derived from the grid at each decision,
 //! so they follow it. The blacklist's areas, the goals and viewing positions recorded so far,
 //! the trajectory, home, the operator's goal and the heading wanted at the current goal move
-//! too; the pan targets of a
-//! sweep or a look are relative to the robot, which moved with the map.
+//! too; the pan targets of a sweep or a look are relative to the robot, which moved with the
+//! map.
 
 use drivers::{LaserScan, Pose2};
 
