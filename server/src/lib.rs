@@ -9,6 +9,7 @@
 //! - [`export`]: the semantic map export (JSON) and map_server files.
 //! - [`snapshot`]: PNG snapshots of the map through the renderer.
 //! - [`replay`]: a CARMEN laser log through the engine's localisation.
+//! - [`report`]: the mission report, one HTML page for the building's owner.
 //! - [`cli`]: the `mission-control` command line, one file per subcommand.
 
 pub mod cli;
@@ -17,6 +18,7 @@ pub mod export;
 pub mod foxglove;
 pub mod recording;
 pub mod replay;
+pub mod report;
 pub mod runner;
 pub mod serve;
 pub mod snapshot;

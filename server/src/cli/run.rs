@@ -106,6 +106,10 @@ pub struct RunArgs {
     /// world's (docs/operator.md): `{"zones": [{"kind": "keep_out", "polygon": [[x, y], ...]}]}`.
     #[arg(long)]
     pub zones: Option<PathBuf>,
+    /// Write the mission report here at the end (docs/report.md): DIR/report.html, a
+    /// self-contained page for the building's owner, and its map picture DIR/map.png.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
 }
 
 impl Default for RunArgs {
@@ -137,6 +141,7 @@ impl Default for RunArgs {
             mcap: None,
             object_library: None,
             zones: None,
+            report: None,
         }
     }
 }
@@ -336,13 +341,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let spec = mission_spec(args)?;
     let png_request = snapshot_request(args)?;
     // The device is made before the mission, so a machine without a graphics driver fails
-    // at once rather than after the mission.
-    let mut renderer = match png_request {
-        Some(_) => Some(renderer::Renderer::new().context("--png")?),
-        None => None,
-    };
+    // at once rather than after the mission; the report goes without its picture instead.
+    let mut renderer = None;
+    let mut renderer_error = None;
+    if png_request.is_some() || args.report.is_some() {
+        match renderer::Renderer::new() {
+            Ok(r) => renderer = Some(r),
+            Err(e) if png_request.is_some() => return Err(anyhow::Error::new(e).context("--png")),
+            Err(e) => renderer_error = Some(e.to_string()),
+        }
+    }
     let mut map = None;
     let mut snapshot = None;
+    let mut report_end = None;
+    let mut event_log = crate::report::events::EventLog::default();
     let at_end =
         |sim: &drivers::Simulator, engine: &engine::Engine, rooms: &engine::rooms::RoomMap| {
             if args.map_out.is_some() {
@@ -356,15 +368,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             if png_request.is_some() {
                 snapshot = Some(MapSnapshot::from_engine(engine, rooms));
             }
+            if args.report.is_some() {
+                report_end = Some(crate::report::from_run::RunEnd::from_engine(engine, rooms));
+            }
         };
-    let (result, recording) = match &args.mcap {
-        None => (runner::run_with_end(&spec, at_end), None),
-        Some(path) => match runner::run_with_end_recorded(&spec, path, at_end) {
-            Ok((r, s)) => (Ok(r), Some(s)),
-            Err(e) => (Err(e), None),
-        },
+    let on_events = |engine: &engine::Engine, t_s: f64, events: &[engine::EngineEvent]| {
+        if args.report.is_some() {
+            event_log.add(engine, t_s, events);
+        }
     };
-    let result = result.context("mission failed")?;
+    let (result, recording) =
+        runner::run_with_events(&spec, args.mcap.as_deref(), on_events, at_end)
+            .context("mission failed")?;
     println!("{}", result.summary_line());
     if let Some(r) = &result.return_home {
         println!(
@@ -397,6 +412,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             .render_png(&prepared.scene, prepared.width_px, prepared.height_px)
             .context("rendering the snapshot")?;
         std::fs::write(path, png).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(dir), Some(end)) = (&args.report, &report_end) {
+        use crate::report::{from_run, picture};
+        let why = renderer_error.as_deref().unwrap_or("no device");
+        let picture = picture::render(renderer.as_mut().ok_or(why), &end.snapshot);
+        if let crate::report::Picture::Unavailable(why) = &picture {
+            eprintln!("report: without the map picture: {why}");
+        }
+        let report = from_run::report(&result, end, event_log, picture);
+        let path = from_run::write_dir(dir, &report).context("--report")?;
+        println!("report {}", path.display());
     }
     Ok(())
 }

@@ -111,7 +111,7 @@ pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, None, |_, _| {}, at_end).map(|(result, _)| result)
+    run_full(spec, None, |_, _| {}, |_, _, _| {}, at_end).map(|(result, _)| result)
 }
 
 /// [`run_with_end`], recorded into the MCAP file `mcap` (docs/mcap.md): the result, and
@@ -121,7 +121,7 @@ pub fn run_with_end_recorded(
     mcap: &std::path::Path,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<(MissionResult, crate::recording::RecordingStatus), MissionError> {
-    let (result, status) = run_full(spec, Some(mcap), |_, _| {}, at_end)?;
+    let (result, status) = run_full(spec, Some(mcap), |_, _| {}, |_, _, _| {}, at_end)?;
     // `run_full` finishes a recorder it was given, or fails.
     status.map(|s| (result, s)).ok_or(MissionError::Recording(
         crate::recording::RecordingError::Writer(mcap.display().to_string(), "no recording".into()),
@@ -134,13 +134,26 @@ pub fn run_observed(
     spec: &MissionSpec,
     observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, None, observe, |_, _, _| {}).map(|(result, _)| result)
+    run_full(spec, None, observe, |_, _, _| {}, |_, _, _| {}).map(|(result, _)| result)
+}
+
+/// Runs a whole mission (recorded into `mcap` when given), handing every step's engine
+/// events to `on_events` with the engine and the mission time (the report's event lines,
+/// `report::events`), and calling `at_end` as [`run_with_end`] does.
+pub fn run_with_events(
+    spec: &MissionSpec,
+    mcap: Option<&std::path::Path>,
+    on_events: impl FnMut(&Engine, f64, &[EngineEvent]),
+    at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
+) -> Result<(MissionResult, Option<crate::recording::RecordingStatus>), MissionError> {
+    run_full(spec, mcap, |_, _| {}, on_events, at_end)
 }
 
 fn run_full(
     spec: &MissionSpec,
     mcap: Option<&std::path::Path>,
     mut observe: impl FnMut(&Simulator, &Engine),
+    mut on_events: impl FnMut(&Engine, f64, &[EngineEvent]),
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<(MissionResult, Option<crate::recording::RecordingStatus>), MissionError> {
     if !(spec.max_sim_time_s.is_finite() && spec.max_sim_time_s > 0.0) {
@@ -195,6 +208,7 @@ fn run_full(
         // The engine's events since the last step: the runner needs only the end of
         // exploration, the recorded channels all of them.
         let events = drain_and_record(&mut stepper, recorded_channels.as_mut());
+        on_events(&stepper.engine, stepper.sim.time_s(), &events);
         let exploration_ended = events
             .iter()
             .any(|e| matches!(e, EngineEvent::ExplorationEnded { .. }));
@@ -344,7 +358,8 @@ fn run_full(
     };
     let mut result = result;
     result.return_home = return_leg::drive_home(&mut stepper, |stepper| {
-        drain_and_record(stepper, recorded_channels.as_mut());
+        let events = drain_and_record(stepper, recorded_channels.as_mut());
+        on_events(&stepper.engine, stepper.sim.time_s(), &events);
         observe(&stepper.sim, &stepper.engine);
     })?;
     // The exports (the map, the PNG) are of the mission as it ended, home again.

@@ -29,6 +29,16 @@ impl MissionOutcome {
             Self::Timeout => "timeout",
         }
     }
+
+    /// In words, for the mission report.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Complete => "Complete",
+            Self::Exhausted => "Ended: nothing left to explore",
+            Self::Stalled => "Stalled: goals could not be reached",
+            Self::Timeout => "Timed out",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -24,6 +24,7 @@ pub mod page_config;
 pub(crate) mod publish;
 mod recent_events;
 pub mod recordings;
+pub mod report;
 mod reserved;
 mod rooms_worker;
 pub mod run;
@@ -67,6 +68,7 @@ pub const ROUTES: &[&str] = &[
     "/api/mission/resume",
     "/api/mission/estop",
     "/api/mission/release",
+    "/api/mission/report",
     "/api/mission/goto",
     "/api/mission/explore",
     "/api/mission/home",
@@ -311,6 +313,7 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/resume", post(api::resume))
         .route("/api/mission/estop", post(api::estop))
         .route("/api/mission/release", post(api::release))
+        .route("/api/mission/report", get(report::mission_report))
         .route(
             "/api/mission/goto",
             post(operator_api::go_to).delete(operator_api::cancel),

@@ -20,6 +20,9 @@ pub struct PageConfig {
     pub default_strategy: &'static str,
     pub robot: RobotShape,
     pub palette: Palette,
+    /// The mission states in words, by wire name (`MissionState::label`): the page's
+    /// state line.
+    pub state_labels: BTreeMap<&'static str, &'static str>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -67,6 +70,10 @@ impl PageConfig {
                     .map(|d| (dominant_name(d), goal_colour(d.into()).to_hex()))
                     .collect(),
             },
+            state_labels: super::status::MissionState::ALL
+                .iter()
+                .map(|s| (s.name(), s.label()))
+                .collect(),
         }
     }
 }

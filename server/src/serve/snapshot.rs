@@ -54,7 +54,7 @@ pub async fn map_png(
 }
 
 /// The publication as the snapshot's map.
-fn snapshot_of(live: &Live) -> MapSnapshot {
+pub(super) fn snapshot_of(live: &Live) -> MapSnapshot {
     let decision = live.decision.as_deref();
     MapSnapshot {
         geometry: live.grid.geometry,

@@ -37,6 +37,58 @@ pub enum MissionState {
 }
 
 impl MissionState {
+    /// Every state, for the page's labels (`PageConfig::state_labels`).
+    pub const ALL: [MissionState; 12] = [
+        Self::Idle,
+        Self::Exploring,
+        Self::Improving,
+        Self::OperatorGoal,
+        Self::ReturningHome,
+        Self::Paused,
+        Self::Estopped,
+        Self::Faulted,
+        Self::Complete,
+        Self::Stalled,
+        Self::Stopped,
+        Self::Failed,
+    ];
+
+    /// The wire name (`state` in the status).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Idle => "idle",
+            Self::Exploring => "exploring",
+            Self::Improving => "improving",
+            Self::OperatorGoal => "operator_goal",
+            Self::ReturningHome => "returning_home",
+            Self::Paused => "paused",
+            Self::Estopped => "estopped",
+            Self::Faulted => "faulted",
+            Self::Complete => "complete",
+            Self::Stalled => "stalled",
+            Self::Stopped => "stopped",
+            Self::Failed => "failed",
+        }
+    }
+
+    /// In words, for people: the page's state line and the mission report.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Idle => "Idle",
+            Self::Exploring => "Exploring",
+            Self::Improving => "Taking second looks at objects",
+            Self::OperatorGoal => "Going to the operator's goal",
+            Self::ReturningHome => "Returning home",
+            Self::Paused => "Paused",
+            Self::Estopped => "Emergency stop",
+            Self::Faulted => "Waiting for the robot",
+            Self::Complete => "Complete",
+            Self::Stalled => "Stalled",
+            Self::Stopped => "Stopped",
+            Self::Failed => "Failed",
+        }
+    }
+
     /// Whether a mission is under way (exploring, improving, or held: paused, e-stopped,
     /// faulted).
     pub fn is_active(self) -> bool {
@@ -194,6 +246,15 @@ mod tests {
 
     /// The camera's counts change with every frame; resending the status to every stream
     /// each tick for them alone would flood the clients.
+    #[test]
+    fn state_names_are_the_wire_names_and_every_state_has_a_label() {
+        for state in MissionState::ALL {
+            let wire = serde_json::to_value(state).unwrap();
+            assert_eq!(wire, state.name(), "{state:?}");
+            assert!(!state.label().is_empty() && !state.label().contains('_'));
+        }
+    }
+
     #[test]
     fn frame_counts_alone_are_the_same_links_and_a_state_change_is_not() {
         let camera = |received: u64, state: LinkState| DeviceHealth {
