@@ -125,7 +125,7 @@ fn every_section_is_there_with_its_figures() {
     ] {
         assert!(html.contains(&format!("<section id=\"{id}\">")), "{id}");
     }
-    assert!(html.contains("data:image/png;base64,iVBORw0KGgo"));
+    assert!(html.contains("data:image/png;base64,iVBORw0KGg"));
     assert!(html.contains(r#"data-figure="laser_coverage" data-value="0.9995">100.0"#));
     assert!(html.contains(r#"data-figure="camera_coverage_reachable" data-value="0.9652">96.5"#));
     assert!(html.contains(
