@@ -17,6 +17,7 @@ mod mission_logs;
 mod missions;
 mod operator;
 mod operator_browser;
+mod report;
 mod robot;
 mod semantic;
 mod server;
