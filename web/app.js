@@ -9,6 +9,7 @@ import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
 import { ZoneEditor } from "./zones.js";
 import { OperatorPanel } from "./goto.js";
+import { labelIcon } from "./icons.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
@@ -26,6 +27,7 @@ const MAX_EVENTS = 50;
 // After the operator changes a weight or the speed, the mission messages already on their
 // way still carry the old value: do not let them move the control back for this long.
 const USER_HOLD_MS = 1500;
+const LEGEND_KEY = "mission-control.legend-open";
 
 const app = {
   estop: false,
@@ -44,6 +46,8 @@ const app = {
   // The strategy presets by name, from the server's hello; null before the first.
   presets: null,
   strategyTouched: false,
+  // The mission states in words, by wire name, from the server's hello.
+  stateLabels: {},
 };
 
 // ---- errors ------------------------------------------------------------------------------
@@ -286,13 +290,28 @@ function installControls() {
   for (const box of document.querySelectorAll("#layers input[data-layer]")) {
     box.addEventListener("change", () => map.setLayer(box.dataset.layer, box.checked));
   }
+  // The legend folds away; the page remembers whether it was folded.
+  const legend = $("legend");
+  try {
+    const open = localStorage.getItem(LEGEND_KEY);
+    if (open !== null) legend.open = open === "1";
+  } catch {
+    // storage refused (private mode): the legend starts open
+  }
+  legend.addEventListener("toggle", () => {
+    try {
+      localStorage.setItem(LEGEND_KEY, legend.open ? "1" : "0");
+    } catch {
+      // not remembered
+    }
+  });
   $("fit").addEventListener("click", () => {
     map.userMoved = false;
     map.fit();
   });
 
   // A link cannot send the Authorization header: with a token, fetch the file and save it.
-  for (const id of ["download-json", "download-pgm", "download-yaml", "download-png"]) {
+  for (const id of ["download-json", "download-pgm", "download-yaml", "download-png", "download-report"]) {
     const a = $(id);
     const path = a.getAttribute("href");
     if (!token) continue;
@@ -332,13 +351,21 @@ function setState(state) {
   const changed = state !== app.state;
   app.state = state;
   const el = $("state");
-  el.textContent = state;
+  // In words (the server's labels); the wire name stays in data-state for styles and tests.
+  el.textContent = stateLabel(state);
   el.dataset.state = state;
   document.body.dataset.missionState = state;
   if (changed || app.awaitingState !== null) {
     if (app.awaitingState !== null && app.awaitingState !== state) app.awaitingState = null;
     updateButtons();
   }
+}
+
+function stateLabel(state) {
+  const label = app.stateLabels[state];
+  if (typeof label === "string" && label) return label;
+  const words = String(state).replace(/_/g, " ");
+  return words.charAt(0).toUpperCase() + words.slice(1);
 }
 
 function onMission(m) {
@@ -441,14 +468,17 @@ function renderObjects(list) {
     li.tabIndex = 0;
     li.dataset.id = String(o.id);
     if (o.id === app.selected) li.classList.add("selected");
+    // The detection's crop; without one the label's icon (icons.js), or nothing.
     const thumb = rgbCanvas(o.image);
     if (thumb) {
       thumb.className = "thumb";
       li.append(thumb);
     } else {
-      const ph = document.createElement("span");
-      ph.className = "thumb none";
-      li.append(ph);
+      const cell = document.createElement("span");
+      const icon = labelIcon(o.label);
+      cell.className = icon ? "thumb icon" : "thumb none";
+      if (icon) cell.append(icon);
+      li.append(cell);
     }
     const semi = o.ellipse && finite(o.ellipse.semi_major_m) ? o.ellipse.semi_major_m : null;
     const cells = [
@@ -632,6 +662,10 @@ function applyConfig(c) {
   if (presets[want]) sel.value = want;
   if (first && !ACTIVE.has(app.state) && presets[sel.value]) setSliders(presets[sel.value]);
   map.setConfig(c);
+  if (c.state_labels && typeof c.state_labels === "object") {
+    app.stateLabels = { ...c.state_labels };
+    if (app.state !== null) $("state").textContent = stateLabel(app.state);
+  }
   const colours = (c.palette && c.palette.dominant) || {};
   for (const el of document.querySelectorAll(".legend [data-dominant]")) {
     const colour = colours[el.dataset.dominant];

@@ -4,6 +4,10 @@
 // toScreen() and the grid image through a y-flipped transform.
 
 import { finite, points, scoreColor, roomColor } from "./util.js";
+import { placeLabels, OBJECT_SPOTS, ROOM_SPOTS } from "./labels.js";
+
+const LABEL_FONT = "12px system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif";
+const ROOM_FONT = `600 ${LABEL_FONT}`;
 
 const UNKNOWN = [59, 64, 72, 255];
 const FREE = [211, 216, 223, 255];
@@ -72,6 +76,10 @@ export class MapView {
     // Drawn over the map's layers, each `(ctx, view)` (zones.js: the zones; goto.js: home and
     // the operator's goal).
     this.overlays = [];
+    // The labels of the last frame, with their boxes (CSS pixels), and how many did not
+    // fit (labels.js): the browser test reads them.
+    this.placedLabels = [];
+    this.hiddenLabels = 0;
     this.reset();
     this.installInput();
     new ResizeObserver(() => this.resize()).observe(canvas);
@@ -459,7 +467,7 @@ export class MapView {
     if (this.layers.objects) this.drawObjects();
     for (const draw of this.overlays) draw(ctx, this);
     this.drawRobot();
-    if (this.layers.rooms) this.drawRoomLabels();
+    this.drawLabels();
 
     this.onRender(this);
   }
@@ -531,21 +539,46 @@ export class MapView {
     ctx.restore();
   }
 
-  drawRoomLabels() {
+  // Room names, then object labels, placed so that none covers another (labels.js).
+  drawLabels() {
+    const requests = [];
+    if (this.layers.rooms) {
+      const rooms = [...this.rooms.rooms].sort((a, b) => (b.area_m2 || 0) - (a.area_m2 || 0));
+      for (const room of rooms) {
+        const c = room.centroid_m;
+        if (!Array.isArray(c) || !finite(c[0]) || !finite(c[1])) continue;
+        const [x, y] = this.toScreen(c[0], c[1]);
+        const kind = typeof room.kind === "string" ? room.kind : "room";
+        const name = typeof room.name === "string" && room.name ? room.name : `${kind} ${room.id}`;
+        const area = finite(room.area_m2) ? ` · ${room.area_m2.toFixed(1)} m²` : "";
+        requests.push({ kind: "room", id: room.id, text: `${name}${area}`, x, y, font: ROOM_FONT,
+          color: roomColor(room.id)(1), spots: ROOM_SPOTS });
+      }
+    }
+    if (this.layers.objects) {
+      const objects = [...this.objects].sort((a, b) =>
+        (b.id === this.selectedObject) - (a.id === this.selectedObject) || a.id - b.id);
+      for (const o of objects) {
+        const [x, y] = this.toScreen(o.mean[0], o.mean[1]);
+        const selected = o.id === this.selectedObject;
+        const label = typeof o.label === "string" ? o.label : "?";
+        requests.push({ kind: "object", id: o.id, text: `${label} ${o.id}`, x, y, font: LABEL_FONT,
+          color: selected ? "#ffffff" : "#ffe57f", spots: OBJECT_SPOTS });
+      }
+    }
+    const { w, h } = this.size();
     const ctx = this.ctx;
     ctx.save();
-    ctx.font = "600 12px system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif";
-    ctx.textAlign = "center";
+    const { placed, hidden } = placeLabels(ctx, requests, w, h);
+    ctx.textAlign = "left";
     ctx.textBaseline = "middle";
-    for (const room of this.rooms.rooms) {
-      const c = room.centroid_m;
-      if (!Array.isArray(c) || !finite(c[0]) || !finite(c[1])) continue;
-      const [sx, sy] = this.toScreen(c[0], c[1]);
-      const kind = typeof room.kind === "string" ? room.kind : "room";
-      const area = finite(room.area_m2) ? ` · ${room.area_m2.toFixed(1)} m²` : "";
-      haloText(ctx, `${kind} ${room.id}${area}`, sx, sy, roomColor(room.id)(1));
+    for (const p of placed) {
+      ctx.font = p.font;
+      haloText(ctx, p.text, p.box.left + 2, (p.box.top + p.box.bottom) / 2, p.color);
     }
     ctx.restore();
+    this.placedLabels = placed.map((p) => ({ kind: p.kind, id: p.id, text: p.text, box: p.box }));
+    this.hiddenLabels = hidden;
   }
 
   drawFrontiers() {
@@ -662,8 +695,6 @@ export class MapView {
     const ctx = this.ctx;
     const s = this.view.scale;
     ctx.save();
-    ctx.font = "12px system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif";
-    ctx.textBaseline = "middle";
     for (const o of this.objects) {
       const [sx, sy] = this.toScreen(o.mean[0], o.mean[1]);
       const selected = o.id === this.selectedObject;
@@ -697,9 +728,6 @@ export class MapView {
         ctx.lineWidth = 2;
         ctx.stroke();
       }
-      const label = typeof o.label === "string" ? o.label : "?";
-      ctx.textAlign = "left";
-      haloText(ctx, `${label} ${o.id}`, sx + 7, sy - 8, selected ? "#ffffff" : "#ffe57f");
     }
     ctx.restore();
   }

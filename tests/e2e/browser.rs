@@ -265,7 +265,7 @@ addEventListener("unhandledrejection", (e) => window.__pageErrors.push("rejectio
 const STATUS: &str = r##"JSON.stringify({
   connection: document.body ? document.body.dataset.connection : null,
   mapDrawn: document.body ? document.body.dataset.mapDrawn : null,
-  state: (document.querySelector("#state") || {}).textContent,
+  state: (document.querySelector("#state") || { dataset: {} }).dataset.state,
   camera: (document.querySelector("#camera-coverage") || {}).textContent,
 })"##;
 
@@ -483,7 +483,7 @@ async fn the_page_shows_a_mission_started_from_it() {
             r##"(() => { const b = document.querySelector("#estop");
                  if (!b.disabled) b.click();
                  // At max speed the mission may be over already; the stop holds all the same.
-                 const st = document.querySelector("#state").textContent;
+                 const st = document.querySelector("#state").dataset.state;
                  return ["estopped", "complete", "stalled"].includes(st)
                    && document.body.dataset.estop === "true"
                    && !document.querySelector("#release").hidden; })()"##,
@@ -492,7 +492,7 @@ async fn the_page_shows_a_mission_started_from_it() {
             "clicking Release and seeing the mission paused",
             r##"(() => { const b = document.querySelector("#release");
                  if (!b.hidden && !b.disabled) b.click();
-                 const st = document.querySelector("#state").textContent;
+                 const st = document.querySelector("#state").dataset.state;
                  return ["paused", "complete", "stalled"].includes(st)
                    && document.body.dataset.estop === "false"
                    && document.querySelector("#release").hidden

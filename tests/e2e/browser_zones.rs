@@ -59,7 +59,7 @@ async fn a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect() {
         s,
         "the map drawn and Draw zone enabled",
         r##"document.body.dataset.mapDrawn === "1"
-            && document.querySelector("#state").textContent === "exploring"
+            && document.querySelector("#state").dataset.state === "exploring"
             && !document.querySelector("#zone-draw").disabled"##,
         PATIENCE,
         ok,

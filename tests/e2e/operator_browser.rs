@@ -276,7 +276,7 @@ async fn the_page_sends_the_robot_by_clicking_and_brings_it_home() {
         &mut cdp,
         s,
         "exploring again",
-        r##"document.querySelector("#state").textContent"##,
+        r##"document.querySelector("#state").dataset.state"##,
         PATIENCE,
         |v| v != "operator_goal",
         &server,

@@ -54,6 +54,16 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../../../web/util.js"),
     ),
     (
+        "labels.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/labels.js"),
+    ),
+    (
+        "icons.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/icons.js"),
+    ),
+    (
         "goto.js",
         "text/javascript; charset=utf-8",
         include_str!("../../../web/goto.js"),
