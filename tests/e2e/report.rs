@@ -184,7 +184,7 @@ async fn the_api_serves_the_report_of_the_mission_so_far_and_of_the_last_one() {
         let (_, _, body) = call(&server, "GET", "/api/mission/report", None).await;
         let html = String::from_utf8(body).unwrap();
         let (_, map, _) = call(&server, "GET", "/api/map", None).await;
-        let (_, again, _) = call(&server, "GET", "/api/mission/report", None).await;
+        let (_, _, again) = call(&server, "GET", "/api/mission/report", None).await;
         if String::from_utf8(again).unwrap() == html || Instant::now() > deadline {
             assert!(html.contains("<span id=\"state\" class=\"state\">Stopped</span>"));
             assert!(html.contains("served mission 1 ·"), "not `so far` any more");
