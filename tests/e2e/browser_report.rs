@@ -41,6 +41,17 @@ async fn the_page_declutters_its_labels_folds_its_legend_and_links_the_report() 
     let s = session.as_str();
     let ok = |v: &Value| v == &Value::Bool(true);
 
+    // The page's script running (Start is clickable before it is: the button is in the HTML).
+    wait_for(
+        &mut cdp,
+        s,
+        "the stream going live",
+        r##"!!document.body && document.body.dataset.connection === "live" && !!window.missionControl"##,
+        PATIENCE,
+        ok,
+        &server,
+    )
+    .await;
     wait_for(
         &mut cdp,
         s,
@@ -142,16 +153,24 @@ async fn the_page_declutters_its_labels_folds_its_legend_and_links_the_report() 
     );
 
     // The legend folds, and stays folded after a reload.
-    let folded = cdp
-        .evaluate(
-            s,
-            r##"(() => { document.querySelector("#legend summary").click();
-                 return [document.querySelector("#legend").open,
-                         localStorage.getItem("mission-control.legend-open")]; })()"##,
-        )
-        .await
-        .expect("fold the legend");
-    assert_eq!(folded, json!([false, "0"]));
+    cdp.evaluate(
+        s,
+        r##"document.querySelector("#legend summary").click(); true"##,
+    )
+    .await
+    .expect("fold the legend");
+    // The toggle event comes after the click.
+    wait_for(
+        &mut cdp,
+        s,
+        "the legend folded and remembered",
+        r##"document.querySelector("#legend").open === false
+            && localStorage.getItem("mission-control.legend-open") === "0""##,
+        PATIENCE,
+        ok,
+        &server,
+    )
+    .await;
     cdp.call(Some(s), "Page.reload", json!({}))
         .await
         .expect("reload");
@@ -159,7 +178,7 @@ async fn the_page_declutters_its_labels_folds_its_legend_and_links_the_report() 
         &mut cdp,
         s,
         "the legend still folded after the reload",
-        r##"document.body.dataset.connection === "live" && document.querySelector("#legend").open === false"##,
+        r##"!!document.body && document.body.dataset.connection === "live" && !!window.missionControl && document.querySelector("#legend").open === false"##,
         PATIENCE,
         ok,
         &server,
