@@ -119,6 +119,7 @@ async fn the_page_declutters_its_labels_folds_its_legend_and_links_the_report() 
     eprintln!("labels at the fitted view: {fitted}");
     assert_eq!(fitted["overlapping"], json!([]), "{fitted}");
     assert!(fitted["objects"].as_u64() > Some(0), "{fitted}");
+    screenshot(&mut cdp, s, "labels.png", "docs/operator").await;
     // Zoomed far out, the labels crowd: some are left out, still none overlapping.
     cdp.evaluate(
         s,

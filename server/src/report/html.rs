@@ -162,14 +162,16 @@ fn coverage(out: &mut String, r: &Report) {
         &pct(known),
         known,
     );
-    let free = num(c.free_area_m2, 1, " m²");
-    figure(
-        out,
-        "free_area_m2",
-        "Free floor of the building",
-        &free,
-        c.free_area_m2,
-    );
+    if c.free_area_m2.is_some() {
+        let free = num(c.free_area_m2, 1, " m²");
+        figure(
+            out,
+            "free_area_m2",
+            "Free floor of the building",
+            &free,
+            c.free_area_m2,
+        );
+    }
     match &c.reachable {
         Some(reach) => {
             let (l, k, a) = (Some(reach.laser), Some(reach.camera), Some(reach.area_m2));
@@ -242,15 +244,21 @@ fn path(out: &mut String, r: &Report) {
         &decisions,
         Some(f.decisions as f64),
     );
-    let goals = format!(
-        "{} ({} reached, {} abandoned, {} too near an obstacle, {} interrupted, {} under way)",
-        g.total(),
-        g.reached,
-        g.abandoned,
-        g.invalidated,
-        g.interrupted,
-        g.pending
-    );
+    let parts: Vec<String> = [
+        (g.reached, "reached"),
+        (g.abandoned, "abandoned"),
+        (g.invalidated, "too near an obstacle"),
+        (g.interrupted, "interrupted"),
+        (g.pending, "under way"),
+    ]
+    .into_iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|(n, what)| format!("{n} {what}"))
+    .collect();
+    let goals = match parts.is_empty() {
+        true => g.total().to_string(),
+        false => format!("{}: {}", g.total(), parts.join(", ")),
+    };
     figure(out, "goals", "Goals", &goals, Some(g.total() as f64));
     let visits = g.visits.to_string();
     figure(

@@ -145,7 +145,7 @@ fn every_section_is_there_with_its_figures() {
     assert!(room1 < room2 && room2 < chair && chair < loose);
     assert!(html.contains("<td class=\"n\">5.50</td><td class=\"n\">1.40</td><td class=\"n\">123</td><td class=\"n\">45</td>"));
     assert!(html.contains("<td class=\"n\">01:05</td><td class=\"kind\">object found</td>"));
-    assert!(html.contains("12 min 05 s") && html.contains("2 (1 reached, 1 abandoned"));
+    assert!(html.contains("12 min 05 s") && html.contains("2: 1 reached, 1 abandoned<"));
     assert!(!html.contains("<script"), "the report runs no script");
 }
 

@@ -62,7 +62,10 @@ pub fn from_live(live: &Live, picture: Picture) -> Report {
             seed: status.seed,
             state: status.state.label().to_string(),
             source,
-            robot: format!("{} ({})", status.robot.name, status.robot.driver),
+            robot: match status.robot.name == status.robot.driver {
+                true => status.robot.name.clone(),
+                false => format!("{} ({})", status.robot.name, status.robot.driver),
+            },
         },
         figures: Figures {
             mission_time_s: f.sim_time_s,
