@@ -18,14 +18,14 @@ const CSS: &str = include_str!("report.css");
 pub fn render(report: &Report) -> String {
     let h = &report.heading;
     let mut out = String::with_capacity(64 * 1024);
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>Mission report: {world}</title>\n<style>\n{CSS}</style>\n</head>\n<body>\n\
          <header>\n<h1>Mission report: {world}</h1>\n\
          <p class=\"sub\"><span id=\"state\" class=\"state\">{state}</span> · {source} · \
-         strategy {strategy}{planner} · seed {seed} · robot {robot}</p>\n</header>\n",
+         strategy {strategy}{planner} · seed {seed} · robot {robot}</p>\n</header>",
         world = esc(&h.world),
         state = esc(&h.state),
         source = esc(&h.source),
@@ -45,10 +45,10 @@ pub fn render(report: &Report) -> String {
     rooms(&mut out, report);
     objects(&mut out, report);
     events(&mut out, report);
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<footer>mission-control {} · figures as docs/report.md describes them</footer>\n\
-         </body>\n</html>\n",
+         </body>\n</html>",
         env!("CARGO_PKG_VERSION")
     );
     out
@@ -60,9 +60,9 @@ fn figure(out: &mut String, name: &str, title: &str, shown: &str, value: Option<
     let raw = value
         .filter(|v| v.is_finite())
         .map_or(String::new(), |v| format!(" data-value=\"{v}\""));
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "<div><dt>{title}</dt><dd data-figure=\"{name}\"{raw}>{shown}</dd></div>\n"
+        "<div><dt>{title}</dt><dd data-figure=\"{name}\"{raw}>{shown}</dd></div>"
     );
 }
 
@@ -119,17 +119,17 @@ fn picture(out: &mut String, p: &Picture) {
     match p {
         Picture::Png(png) => {
             let b64 = base64::engine::general_purpose::STANDARD.encode(png);
-            let _ = write!(
+            let _ = writeln!(
                 out,
                 "<img class=\"map\" alt=\"The map: occupancy grid, floor seen by the camera, \
                  rooms, the robot's path and the objects with their 95 % ellipses\" \
-                 src=\"data:image/png;base64,{b64}\">\n"
+                 src=\"data:image/png;base64,{b64}\">"
             );
         }
         Picture::Unavailable(why) => {
-            let _ = write!(
+            let _ = writeln!(
                 out,
-                "<p class=\"unavailable\">The map picture is unavailable: {}.</p>\n",
+                "<p class=\"unavailable\">The map picture is unavailable: {}.</p>",
                 esc(why)
             );
         }
@@ -336,10 +336,10 @@ fn return_home(out: &mut String, r: &Report) {
 
 fn rooms(out: &mut String, r: &Report) {
     let total: f64 = r.rooms.iter().map(|room| room.area_m2).sum();
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<section id=\"rooms\">\n<h2>Rooms</h2>\n<p>{} rooms and corridors, {} m² in all, \
-         {} doors.</p>\n",
+         {} doors.</p>",
         r.rooms.len(),
         num(Some(total), 1, ""),
         r.doors
@@ -355,10 +355,10 @@ fn rooms(out: &mut String, r: &Report) {
     );
     for room in &r.rooms {
         let objects = r.objects.iter().filter(|o| o.room == Some(room.id)).count();
-        let _ = write!(
+        let _ = writeln!(
             out,
             "<tr data-room=\"{id}\"><td>{name}</td><td class=\"n\" data-area-m2=\"{area}\">{a}</td>\
-             <td class=\"n\">{w}</td><td class=\"n\">{doors}</td><td class=\"n\">{objects}</td></tr>\n",
+             <td class=\"n\">{w}</td><td class=\"n\">{doors}</td><td class=\"n\">{objects}</td></tr>",
             id = room.id,
             name = esc(&room_name(room)),
             area = room.area_m2,
@@ -371,11 +371,11 @@ fn rooms(out: &mut String, r: &Report) {
 }
 
 fn objects(out: &mut String, r: &Report) {
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<section id=\"objects\">\n<h2>Objects</h2>\n<p>{} objects. Positions are in metres \
          in the map's frame; ± is the 95 % ellipse's semi-axes: \
-         the object is within it with 95 % probability.</p>\n",
+         the object is within it with 95 % probability.</p>",
         r.objects.len()
     );
     let mut groups: Vec<(String, Vec<&PlacedObject>)> = r
@@ -401,24 +401,24 @@ fn objects(out: &mut String, r: &Report) {
     let loose: Vec<&PlacedObject> = r.objects.iter().filter(|o| !known(o)).collect();
     groups.push(("In no room".to_string(), loose));
     for (title, list) in groups.iter().filter(|(_, l)| !l.is_empty()) {
-        let _ = write!(
+        let _ = writeln!(
             out,
             "<h3>{}</h3>\n<table class=\"objects\">\n<thead><tr><th class=\"n\">id</th>\
              <th>label</th><th class=\"n\">x m</th><th class=\"n\">y m</th>\
              <th class=\"n\">± major mm</th><th class=\"n\">± minor mm</th>\
              <th class=\"n\">axis °</th><th class=\"n\">sightings</th>\
-             <th class=\"n\">p(object)</th></tr></thead>\n<tbody>\n",
+             <th class=\"n\">p(object)</th></tr></thead>\n<tbody>",
             esc(title)
         );
         for p in list {
             let o = &p.object;
             let e = &o.ellipse;
-            let _ = write!(
+            let _ = writeln!(
                 out,
                 "<tr data-object=\"{id}\"><td class=\"n\">{id}</td><td>{label}</td>\
                  <td class=\"n\">{x}</td><td class=\"n\">{y}</td><td class=\"n\">{maj}</td>\
                  <td class=\"n\">{min}</td><td class=\"n\">{deg}</td><td class=\"n\">{hits}</td>\
-                 <td class=\"n\">{p}</td></tr>\n",
+                 <td class=\"n\">{p}</td></tr>",
                 id = o.id,
                 label = esc(&o.label),
                 x = num(Some(o.mean[0]), 2, ""),
@@ -437,9 +437,9 @@ fn objects(out: &mut String, r: &Report) {
 
 fn events(out: &mut String, r: &Report) {
     let e = &r.events;
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "<section id=\"events\">\n<h2>Events</h2>\n<p>{} events{}.</p>\n",
+        "<section id=\"events\">\n<h2>Events</h2>\n<p>{} events{}.</p>",
         e.lines.len(),
         e.note
             .as_deref()
@@ -458,9 +458,9 @@ fn events(out: &mut String, r: &Report) {
             .ok()
             .and_then(|v| v.as_str().map(|s| s.replace('_', " ")))
             .unwrap_or_default();
-        let _ = write!(
+        let _ = writeln!(
             out,
-            "<tr><td class=\"n\">{}</td><td class=\"kind\">{}</td><td>{}</td></tr>\n",
+            "<tr><td class=\"n\">{}</td><td class=\"kind\">{}</td><td>{}</td></tr>",
             clock(line.t),
             esc(&kind),
             esc(&line.message)
