@@ -197,3 +197,23 @@ async fn the_api_serves_the_report_of_the_mission_so_far_and_of_the_last_one() {
     }
     server.stop();
 }
+
+/// Without a graphics adapter (`WGPU_BACKEND=dx12` asks for one Linux has not) the mission
+/// still runs and the report says why it has no picture.
+#[test]
+fn run_report_without_a_graphics_adapter_says_the_picture_is_unavailable() {
+    let dir = temp_dir("report-no-adapter");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_mission-control"))
+        .env("WGPU_BACKEND", "dx12")
+        .args(["run", "--world", "pacom", "--localization", "odometry"])
+        .args(["--odometry-noise", "none", "--report"])
+        .arg(&dir)
+        .output()
+        .expect("run mission-control");
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("The map picture is unavailable: no renderer: no graphics adapter"));
+    assert!(!html.contains("data:image/png") && !dir.join("map.png").exists());
+    assert!(html.contains("<section id=\"objects\">") && html.contains("<tr data-object="));
+    let _ = std::fs::remove_dir_all(&dir);
+}
