@@ -452,6 +452,11 @@ async fn the_hello_gives_the_page_the_engine_presets_the_robot_and_the_png_palet
         config["palette"]["dominant"],
         serde_json::json!({"vision": VISION.to_hex(), "frontier": FRONTIER_GOAL.to_hex()}),
     );
+    // Every state in words, for the page's state line.
+    let labels = config["state_labels"].as_object().expect("state_labels");
+    assert_eq!(labels.len(), server::serve::status::MissionState::ALL.len());
+    assert_eq!(labels["operator_goal"], "Going to the operator's goal");
+    assert_eq!(labels["returning_home"], "Returning home");
     server.stop();
 }
 
