@@ -10,6 +10,7 @@ import { showRecordings } from "./recordings.js";
 import { ZoneEditor } from "./zones.js";
 import { OperatorPanel } from "./goto.js";
 import { labelIcon } from "./icons.js";
+import { ParametersPanel } from "./parameters.js";
 
 const $ = (id) => document.getElementById(id);
 const token = new URLSearchParams(location.search).get("token");
@@ -431,6 +432,8 @@ function onMission(m) {
   }
   if (m.sample) chart.add(m.sample);
   operator.onMission(m);
+  parameters.setActive(ACTIVE.has(app.state));
+  parameters.onMission(m);
 }
 
 // The robot the server drives and each of its links.
@@ -666,6 +669,7 @@ function applyConfig(c) {
     app.stateLabels = { ...c.state_labels };
     if (app.state !== null) $("state").textContent = stateLabel(app.state);
   }
+  parameters.setInfos(c.parameters);
   const colours = (c.palette && c.palette.dominant) || {};
   for (const el of document.querySelectorAll(".legend [data-dominant]")) {
     const colour = colours[el.dataset.dominant];
@@ -712,6 +716,7 @@ const operator = new OperatorPanel({
     status: $("goto-status"),
   },
 });
+const parameters = new ParametersPanel({ api, toast, list: $("parameters-list") });
 document.querySelector(".legend .ramp").style.background = RAMP_CSS;
 for (const l of LAYERS) {
   if (!document.querySelector(`#layers input[data-layer="${l}"]`)) console.warn(`no toggle for layer ${l}`);

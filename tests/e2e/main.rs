@@ -18,6 +18,7 @@ mod mission_logs;
 mod missions;
 mod operator;
 mod operator_browser;
+mod parameters;
 mod report;
 mod robot;
 mod semantic;

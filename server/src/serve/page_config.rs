@@ -23,6 +23,9 @@ pub struct PageConfig {
     /// The mission states in words, by wire name (`MissionState::label`): the page's
     /// state line.
     pub state_labels: BTreeMap<&'static str, &'static str>,
+    /// The parameters an operator tunes, with unit, range and explanation
+    /// (`engine::parameters`), for this robot.
+    pub parameters: Vec<engine::parameters::ParameterInfo>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -74,6 +77,7 @@ impl PageConfig {
                 .iter()
                 .map(|s| (s.name(), s.label()))
                 .collect(),
+            parameters: engine::parameters::ParameterLimits::of(robot).infos(),
         }
     }
 }
