@@ -5,6 +5,7 @@
 
 mod adversarial;
 mod browser;
+mod browser_report;
 mod browser_zones;
 mod cdp;
 mod cli;
@@ -18,6 +19,7 @@ mod missions;
 mod operator;
 mod operator_browser;
 mod parameters;
+mod report;
 mod robot;
 mod semantic;
 mod server;
