@@ -58,7 +58,7 @@ pub use odometry_noise::{relative_pose, OdometryNoise};
 pub use robot_file::{DriverKind, RobotFile, RobotFileError};
 pub use rosbridge::{RosbridgeConfig, RosbridgeRobot};
 pub use scan_guard::ScanGuard;
-pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, Simulator};
+pub use sim::{CameraImageConfig, DetectorModel, SimConfig, SimError, SimResume, Simulator};
 pub use spec::{CameraSpec, LaserSpec, RobotSpec};
 pub use types::{
     lerp_angle, wrap_angle, ActuatorCommand, CameraState, LaserScan, Odometry, Pose2, SensorFrame,

@@ -72,6 +72,17 @@ const ODOMETRY_STREAM: u64 = 0x0d0_e7a1;
 #[cfg(feature = "vision")]
 const CAMERA_STREAM: u64 = 0xca3e_7a00;
 
+/// Where a continued mission's simulator starts (`Simulator::resumed`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimResume {
+    /// The robot's true pose when the mission was saved.
+    pub pose: Pose2,
+    /// Simulator steps so far: the clock starts at `steps * dt_s`.
+    pub steps: u64,
+    pub distance_m: f64,
+    pub collisions: u64,
+}
+
 /// A simulated robot in a world.
 pub struct Simulator {
     world: World,
@@ -121,6 +132,26 @@ impl Simulator {
     /// A simulator with the robot at the world's start pose, with its first odometry, camera
     /// and laser frames (t = 0) already queued.
     pub fn new(world: World, config: SimConfig) -> Result<Self, SimError> {
+        Self::starting(world, config, None)
+    }
+
+    /// A simulator that goes on with a saved mission (docs/saved-state.md): the same world with
+    /// the robot at `at.pose`, the clock at `at.steps` steps and the distance and collisions
+    /// counted on from the saved ones. Odometry starts again at the true pose; its drift and
+    /// the noise are drawn afresh from `config.seed`.
+    pub fn resumed(mut world: World, config: SimConfig, at: SimResume) -> Result<Self, SimError> {
+        let ok = at.pose.is_finite() && at.distance_m.is_finite() && at.distance_m >= 0.0;
+        if !ok {
+            return Err(SimError::World {
+                world: world.name.clone(),
+                reason: "the saved pose or distance is not finite".into(),
+            });
+        }
+        world.start = at.pose;
+        Self::starting(world, config, Some(at))
+    }
+
+    fn starting(world: World, config: SimConfig, at: Option<SimResume>) -> Result<Self, SimError> {
         config.validate()?;
         check_world(&world)?;
         let scene = Scene::new(&world);
@@ -199,6 +230,15 @@ impl Simulator {
             scene,
         };
         sim.pan_rad = sim.pan_target_rad;
+        if let Some(at) = at {
+            sim.steps = at.steps;
+            sim.distance_m = at.distance_m;
+            sim.collisions = at.collisions;
+            // The frames due from now on, not the ones before the clock's new start.
+            let slack_s = sim.time_s() + sim.config.dt_s / 2.0;
+            sim.scans = (slack_s / sim.config.laser_period_s).floor() as u64;
+            sim.detection_frames = (slack_s / sim.config.detection_period_s).floor() as u64;
+        }
         sim.emit_frames();
         Ok(sim)
     }
@@ -380,6 +420,11 @@ impl Simulator {
 
     pub fn time_s(&self) -> f64 {
         self.steps as f64 * self.config.dt_s
+    }
+
+    /// Steps taken since the mission's start (a continued mission counts on).
+    pub fn steps(&self) -> u64 {
+        self.steps
     }
 
     /// Where the robot really is: for metrics and tests only, never for the engine.

@@ -33,7 +33,8 @@ pub enum VisitOutcome {
 }
 
 /// Tracks the improvement phase removed without a visit of their own.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct ImprovementCounts {
     /// Disproved by earlier images (see `ImprovementParams::is_disproved`).
     pub pruned: u32,

@@ -187,6 +187,8 @@ impl Engine {
                 gaze_sent_s: f64::NEG_INFINITY,
                 doubt_gaze: Default::default(),
                 path_check_needed: false,
+                anchor: None,
+                resume_finish: None,
             },
             state: State::Starting,
             record: Record {
@@ -365,6 +367,11 @@ impl Engine {
             return Vec::new();
         }
         self.now.now_s = self.now.now_s.max(frame.stamp_s());
+        if let Some(pose_in_map) = self.now.anchor.take() {
+            if !self.anchor_at(&pose_in_map, frame) {
+                self.now.anchor = Some(pose_in_map);
+            }
+        }
         let phase_before = self.phase();
         let commands = self.handle_valid(frame);
         let phase = self.phase();
@@ -523,7 +530,7 @@ impl Engine {
                 let turned = turned_rad + drivers::wrap_angle(pose.theta - last_theta).abs();
                 self.spin(pose.theta, turned, started_s, &pose)
             }
-            State::Starting | State::Deciding => self.decide_and_go(&pose),
+            State::Starting | State::Deciding => self.next_goal(&pose),
             State::Navigating(nav) => {
                 let (state, mut commands) = self.navigate(nav, &pose);
                 match state {
@@ -563,6 +570,8 @@ mod homing;
 mod operator_goal;
 pub use operator_goal::{GoToError, GoalKind, GoalStatus, OperatorGoal, ReturnLeg};
 mod frames;
+mod mission_state;
+pub use mission_state::{GridState, MissionState};
 mod parts;
 mod records;
 mod slam_mapping;

@@ -253,6 +253,9 @@ impl Engine {
 
     /// The next goal of the current phase.
     pub(super) fn next_goal(&mut self, pose: &Pose2) -> (State, Vec<ActuatorCommand>) {
+        if let Some(outcome) = self.now.resume_finish.take() {
+            return self.finish(outcome);
+        }
         if self.record.exploration_end.is_some() {
             self.improve_next(pose)
         } else {

@@ -1,12 +1,12 @@
 //! What the engine reports about a mission: how it ended, its phase, its goals and counts.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::Weights;
 use crate::decision::scoring::{Candidate, Dominant};
 
 /// How an exploration ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// The camera has seen the target fraction of the known free area.
@@ -60,7 +60,8 @@ pub struct GoalRecord {
     pub outcome: GoalOutcome,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct EngineStats {
     pub decisions: u64,
     pub goals_reached: u64,
@@ -83,14 +84,14 @@ pub struct EngineStats {
 }
 
 /// The end of the exploration phase.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ExplorationEnd {
     pub outcome: Outcome,
     pub t_s: f64,
 }
 
 /// A pose of the robot's trajectory (its own estimate).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryPoint {
     pub t: f64,
     pub x: f64,

@@ -22,7 +22,7 @@ impl Engine {
         // A base that does not turn (fault) must not hold the mission.
         let limit_s = 3.0 * std::f64::consts::TAU / self.setup.spec.max_angular_rad_s.max(0.1);
         if turned_rad >= std::f64::consts::TAU || self.now.now_s - started_s > limit_s {
-            let (state, mut commands) = self.decide_and_go(pose);
+            let (state, mut commands) = self.next_goal(pose);
             commands.insert(0, ActuatorCommand::Velocity(VelocityCommand::STOP));
             return (state, commands);
         }

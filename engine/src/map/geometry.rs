@@ -222,6 +222,15 @@ impl<T: Copy> Layer<T> {
         self.cells.clear();
         self.cells.resize(geometry.len(), self.fill);
     }
+
+    /// A layer of `cells` on `geometry` (a loaded map), or `None` when the counts differ.
+    pub fn from_cells(geometry: GridGeometry, cells: Vec<T>, fill: T) -> Option<Self> {
+        (cells.len() == geometry.len()).then_some(Self {
+            geometry,
+            cells,
+            fill,
+        })
+    }
 }
 
 #[cfg(test)]

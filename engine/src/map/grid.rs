@@ -409,6 +409,82 @@ impl OccupancyGrid {
         self.generation = generation;
     }
 
+    /// A grid from saved layers (a continued mission, `explorer/mission_state.rs`): per cell of
+    /// `geometry`, row-major, the log-odds, the hit sums ([`OccupancyGrid::hit_sums`]) and the
+    /// trodden marks. Refused, naming what is wrong, when a count differs from the geometry's,
+    /// the resolution is not the params', or a value is not finite or out of its range.
+    pub fn from_layers(
+        params: OccupancyParams,
+        geometry: GridGeometry,
+        log_odds: Vec<f32>,
+        hit_sums: Vec<[f32; 3]>,
+        trodden: Vec<bool>,
+    ) -> Result<Self, String> {
+        if geometry.resolution_m != params.resolution_m {
+            return Err(format!(
+                "resolution {} m differs from the engine's {} m",
+                geometry.resolution_m, params.resolution_m
+            ));
+        }
+        if geometry.len() > crate::map::geometry::MAX_GRID_CELLS {
+            return Err(format!(
+                "{} x {} cells: at most {} cells",
+                geometry.width,
+                geometry.height,
+                crate::map::geometry::MAX_GRID_CELLS
+            ));
+        }
+        let (lo, hi) = (params.log_odds_min, params.log_odds_max);
+        if let Some(i) = log_odds.iter().position(|v| !(lo..=hi).contains(v)) {
+            return Err(format!(
+                "log-odds of cell {i} is {}: not in [{lo}, {hi}]",
+                log_odds[i]
+            ));
+        }
+        let bad_hit = |h: &[f32; 3]| {
+            let half = params.resolution_m as f32 * 0.5 + 1e-4;
+            let ok = h[2].is_finite()
+                && (0.0..=MAX_HIT_WEIGHT).contains(&h[2])
+                && h[..2]
+                    .iter()
+                    .all(|v| v.is_finite() && v.abs() <= half * h[2]);
+            !ok
+        };
+        if let Some(i) = hit_sums.iter().position(bad_hit) {
+            return Err(format!(
+                "hit sums of cell {i} are {:?}: not finite, or outside the cell, or a weight outside [0, {MAX_HIT_WEIGHT}]",
+                hit_sums[i]
+            ));
+        }
+        let count =
+            |name: &str, n: usize| format!("{n} {name} values for {} cells", geometry.len());
+        let (n_log, n_hit, n_trod) = (log_odds.len(), hit_sums.len(), trodden.len());
+        let log_odds =
+            Layer::from_cells(geometry, log_odds, 0.0).ok_or_else(|| count("log-odds", n_log))?;
+        let hit_sums = Layer::from_cells(geometry, hit_sums, [0.0; 3])
+            .ok_or_else(|| count("hit-sum", n_hit))?;
+        let trodden =
+            TroddenCells::from_marks(geometry, trodden).ok_or_else(|| count("trodden", n_trod))?;
+        let mut changes = ChangeTiles::default();
+        changes.reset(geometry.width, geometry.height);
+        Ok(Self {
+            params,
+            log_odds,
+            scan_stamp: Layer::new(geometry, 0),
+            scans: 0,
+            hit_sums,
+            generation: 1,
+            changes,
+            trodden,
+        })
+    }
+
+    /// Per cell, row-major, the sums of the hits' offsets from the cell's centre (x, y, metres)
+    /// and their weight: what [`OccupancyGrid::hit_point_at_index`] reads.
+    pub fn hit_sums(&self) -> &[[f32; 3]] {
+        self.hit_sums.as_slice()
+    }
+
     /// Replaces the map by clear-cut states on `geometry` (hand-made maps, loaded maps).
     pub fn set_from_states(&mut self, geometry: &GridGeometry, states: &[Occupancy]) {
         let (free, occupied) = (self.params.log_odds_min, self.params.log_odds_max);

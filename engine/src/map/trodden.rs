@@ -40,6 +40,14 @@ impl TroddenCells {
         self.cells.resize_to(geometry);
     }
 
+    /// The marks of a saved map (`cells` on `geometry`), or `None` when the counts differ.
+    pub fn from_marks(geometry: GridGeometry, cells: Vec<bool>) -> Option<Self> {
+        Some(Self {
+            cells: Layer::from_cells(geometry, cells, false)?,
+            last: None,
+        })
+    }
+
     /// Forgets every mark, for hand-made and loaded maps.
     pub fn reset(&mut self, geometry: GridGeometry) {
         self.cells.reset(geometry);

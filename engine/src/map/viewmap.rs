@@ -24,6 +24,15 @@ impl ViewMap {
         }
     }
 
+    /// The view-map of a saved mission: `seen` on `geometry`, or `None` when the counts differ.
+    pub fn from_seen(geometry: GridGeometry, seen: Vec<bool>) -> Option<Self> {
+        let seen_count = seen.iter().filter(|&&s| s).count();
+        Some(Self {
+            seen: Layer::from_cells(geometry, seen, false)?,
+            seen_count,
+        })
+    }
+
     /// Moves every seen cell's centre by `f` (the map moved under it) onto `geometry`.
     pub fn move_cells(
         &mut self,

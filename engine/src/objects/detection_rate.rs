@@ -34,7 +34,7 @@ pub struct DetectionRatePrior {
 
 /// Images in which an established track should have been seen, and in how many it was
 /// detected, per (camera rate bin, distance bin).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct DetectionRates {
     pub expected: [[u64; DISTANCE_BINS]; RATE_BINS],
     pub detected: [[u64; DISTANCE_BINS]; RATE_BINS],
@@ -71,6 +71,16 @@ impl RateBin {
 pub struct MissesByBin([[u32; DISTANCE_BINS]; RATE_BINS]);
 
 impl MissesByBin {
+    /// Misses by (camera rate bin, distance bin), as [`MissesByBin::counts`] gives them (a
+    /// saved track).
+    pub fn from_counts(counts: [[u32; DISTANCE_BINS]; RATE_BINS]) -> Self {
+        Self(counts)
+    }
+
+    pub fn counts(&self) -> [[u32; DISTANCE_BINS]; RATE_BINS] {
+        self.0
+    }
+
     pub fn add(&mut self, bin: RateBin) {
         let n = &mut self.0[bin.rate][bin.distance];
         *n = n.saturating_add(1);

@@ -140,7 +140,8 @@ impl ObjectParams {
 }
 
 /// Counts of what happened to detections and tracks.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ObjectStats {
     pub frames: u64,
     pub detections: u64,
@@ -194,6 +195,79 @@ impl ObjectMap {
             stats: ObjectStats::default(),
             last_axis: None,
         }
+    }
+
+    /// The object map of a saved mission: its tracks, the next id to give (ids are never
+    /// reused) and its counts (the measured detection rates weigh every later miss). Refused,
+    /// naming the track and the field, when an id repeats or is not below `next_id`, a
+    /// label is empty, or a position or covariance is not finite or not symmetric positive
+    /// semi-definite.
+    pub fn restore(
+        params: ObjectParams,
+        tracks: Vec<Track>,
+        next_id: TrackId,
+        stats: ObjectStats,
+    ) -> Result<Self, String> {
+        let mut ids = std::collections::BTreeSet::new();
+        for (i, t) in tracks.iter().enumerate() {
+            let bad =
+                |field: &str, why: String| format!("tracks[{i}] (id {}): {field} {why}", t.id);
+            if t.id == 0 || t.id >= next_id || !ids.insert(t.id) {
+                return Err(bad(
+                    "id",
+                    format!("repeats, is 0 or is not below next_id {next_id}"),
+                ));
+            }
+            if t.label.is_empty() {
+                return Err(bad("label", "is empty".into()));
+            }
+            if !(t.filter.mean.x.is_finite() && t.filter.mean.y.is_finite()) {
+                return Err(bad("mean", "is not finite".into()));
+            }
+            for (name, c) in [
+                ("covariance", &t.filter.covariance),
+                ("frame_covariance", &t.frame_covariance),
+            ] {
+                let psd = c.iter().all(|v| v.is_finite())
+                    && (c[(0, 1)] - c[(1, 0)]).abs() <= 1e-9 * (1.0 + c[(0, 1)].abs())
+                    && c[(0, 0)] >= 0.0
+                    && c[(1, 1)] >= 0.0
+                    && c[(0, 0)] * c[(1, 1)] - c[(0, 1)] * c[(1, 0)] >= -1e-12;
+                if !psd {
+                    return Err(bad(
+                        name,
+                        "is not a finite symmetric positive semi-definite matrix".into(),
+                    ));
+                }
+            }
+            let times_ok = t.first_seen_s.is_finite()
+                && t.last_seen_s.is_finite()
+                && t.first_seen_s <= t.last_seen_s;
+            if !times_ok {
+                return Err(bad(
+                    "first_seen_s/last_seen_s",
+                    "are not finite and in order".into(),
+                ));
+            }
+            if !(0.0..=1.0).contains(&t.best_confidence) {
+                return Err(bad(
+                    "best_confidence",
+                    format!("{} is not in [0, 1]", t.best_confidence),
+                ));
+            }
+        }
+        Ok(Self {
+            params,
+            tracks,
+            next_id,
+            stats,
+            last_axis: None,
+        })
+    }
+
+    /// The id the next new track gets.
+    pub fn next_id(&self) -> TrackId {
+        self.next_id
     }
 
     /// Moves every track by the rigid move `f` gives for its position (the map moved under

@@ -1,0 +1,208 @@
+//! A mission's state as plain data, to save and to continue from ("Continue tomorrow",
+//! docs/saved-state.md): what the engine knows of the building (the grid's layers, the
+//! view-map, the object tracks, the zones), home, where the robot stood, the clock and the
+//! counts. The server writes and reads it (`server/src/saved_state`); the engine only takes
+//! it apart and puts it together.
+//!
+//! What is not saved is rebuilt: the costmap, travel maps, tour, blacklist and keep-out discs
+//! from the loaded map at the first decision; the localiser starts over from the saved pose
+//! (`Now::anchor`: the first frame's odometry sets `map_from_odom`). A goal under way, the
+//! decisions' records and the visits are not continued: the continued mission decides afresh.
+
+use drivers::{Pose2, RobotSpec, SensorFrame};
+
+use super::{
+    Engine, EngineError, EngineStats, ExplorationEnd, ImprovementCounts, Outcome, State,
+    TrajectoryPoint,
+};
+use crate::config::EngineConfig;
+use crate::localization::LocalizationMode;
+use crate::map::geometry::GridGeometry;
+use crate::map::grid::OccupancyGrid;
+use crate::map::viewmap::ViewMap;
+use crate::map::zones::Zone;
+use crate::objects::{ObjectMap, ObjectStats, Track, TrackId};
+
+/// The occupancy grid's layers, row-major on `geometry` (row 0 at the bottom: the engine's
+/// order, not an image's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridState {
+    pub geometry: GridGeometry,
+    pub log_odds: Vec<f32>,
+    /// Per cell, the sums of the hits' offsets from the cell's centre (x, y, metres) and their
+    /// weight.
+    pub hit_sums: Vec<[f32; 3]>,
+    pub trodden: Vec<bool>,
+}
+
+/// Everything a mission needs to go on where it was.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionState {
+    pub grid: GridState,
+    /// The view-map's seen cells, on the grid's geometry.
+    pub seen: Vec<bool>,
+    pub tracks: Vec<Track>,
+    pub next_track_id: TrackId,
+    pub object_stats: ObjectStats,
+    pub tracks_at_exploration_end: Vec<Track>,
+    pub zones: Vec<Zone>,
+    /// The mission's first pose (home unless a dock is set) and the operator's dock, in the map.
+    pub start: Option<Pose2>,
+    pub dock: Option<Pose2>,
+    /// The robot's pose in the map when saved (`None` before its first frame).
+    pub pose_in_map: Option<Pose2>,
+    /// Mission time when saved: the continued mission's frames are stamped from here on.
+    pub now_s: f64,
+    pub stats: EngineStats,
+    pub exploration_end: Option<ExplorationEnd>,
+    pub improvement_counts: ImprovementCounts,
+    /// The mission's work was over and the robot was driving home.
+    pub work_outcome: Option<Outcome>,
+    /// The mission was finished.
+    pub outcome: Option<Outcome>,
+    pub trajectory: Vec<TrajectoryPoint>,
+}
+
+impl Engine {
+    /// The mission's state now, to save.
+    pub fn mission_state(&self) -> MissionState {
+        let grid = &self.map.grid;
+        MissionState {
+            grid: GridState {
+                geometry: *grid.geometry(),
+                log_odds: grid.log_odds().to_vec(),
+                hit_sums: grid.hit_sums().to_vec(),
+                trodden: grid.trodden().to_vec(),
+            },
+            seen: self.map.view.layer().as_slice().to_vec(),
+            tracks: self.map.objects.tracks().to_vec(),
+            next_track_id: self.map.objects.next_id(),
+            object_stats: self.map.objects.stats(),
+            tracks_at_exploration_end: self.record.tracks_at_exploration_end.clone(),
+            zones: self.map.zones.clone(),
+            start: self.operator.start,
+            dock: self.operator.dock,
+            pose_in_map: self.now.pose,
+            now_s: self.now.now_s,
+            stats: self.record.stats,
+            exploration_end: self.record.exploration_end,
+            improvement_counts: self.record.improvement_counts,
+            work_outcome: self.operator.work_outcome,
+            outcome: self.outcome(),
+            trajectory: self.record.trajectory.clone(),
+        }
+    }
+
+    /// An engine that continues the mission `state` was saved from. The driver's frames must
+    /// be stamped in mission time from `state.now_s` on, and its first frame's odometry is
+    /// taken to be at `state.pose_in_map`. Refused, naming what is wrong, for a state that
+    /// does not fit `config` (another resolution, bad values) and under SLAM, whose map is
+    /// rebuilt from its own keyframes and would drop the loaded one.
+    pub fn resume(
+        config: EngineConfig,
+        spec: RobotSpec,
+        state: MissionState,
+    ) -> Result<Self, EngineError> {
+        if !state.now_s.is_finite() || state.now_s < 0.0 {
+            return Err(EngineError::Config(format!(
+                "saved mission time {} s is not a finite non-negative number",
+                state.now_s
+            )));
+        }
+        let pose_in_map = state.pose_in_map;
+        let mut engine = Self::on_known_map(config, spec, &state, pose_in_map)?;
+        engine.operator.start = state.start.or(pose_in_map);
+        engine.operator.dock = state.dock;
+        engine.now.now_s = state.now_s;
+        engine.record.stats = state.stats;
+        engine.record.exploration_end = state.exploration_end;
+        engine.record.improvement_counts = state.improvement_counts;
+        engine.record.tracks_at_exploration_end = state.tracks_at_exploration_end;
+        engine.record.trajectory = state.trajectory;
+        if let Some(outcome) = state.outcome {
+            engine.state = State::Finished(outcome);
+        } else if let Some(outcome) = state.work_outcome {
+            engine.now.resume_finish = Some(outcome);
+        }
+        Ok(engine)
+    }
+
+    /// A new mission on the map of `state` (its grid, view-map, objects and zones; not its
+    /// clock, counts or home), the robot at `pose_in_map` at its first frame (`None`: the
+    /// map frame is the odometry frame, as in a new mission).
+    pub fn on_known_map(
+        config: EngineConfig,
+        spec: RobotSpec,
+        state: &MissionState,
+        pose_in_map: Option<Pose2>,
+    ) -> Result<Self, EngineError> {
+        if config.localization.mode == LocalizationMode::Slam {
+            return Err(EngineError::Config(
+                "a saved map cannot be loaded under localization slam (the SLAM rebuilds the map from its own keyframes): use scan matching".into(),
+            ));
+        }
+        if let Some(p) = pose_in_map {
+            let ok = p.is_finite()
+                && p.x.abs() <= super::MAX_POSE_COORD_M
+                && p.y.abs() <= super::MAX_POSE_COORD_M;
+            if !ok {
+                return Err(EngineError::Config(format!(
+                    "the robot's pose ({}, {}, {}) is not finite or too far out",
+                    p.x, p.y, p.theta
+                )));
+            }
+        }
+        let mut engine = Self::new(config, spec)?;
+        let g = &state.grid;
+        let grid = OccupancyGrid::from_layers(
+            *engine.map.grid.params(),
+            g.geometry,
+            g.log_odds.clone(),
+            g.hit_sums.clone(),
+            g.trodden.clone(),
+        )
+        .map_err(|e| EngineError::Config(format!("saved grid: {e}")))?;
+        let view = ViewMap::from_seen(g.geometry, state.seen.clone()).ok_or_else(|| {
+            EngineError::Config(format!(
+                "saved view-map: {} cells for a grid of {}",
+                state.seen.len(),
+                g.geometry.len()
+            ))
+        })?;
+        let objects = ObjectMap::restore(
+            engine.setup.config.objects,
+            state.tracks.clone(),
+            state.next_track_id,
+            state.object_stats,
+        )
+        .map_err(|e| EngineError::Config(format!("saved objects: {e}")))?;
+        engine.map.grid = grid;
+        engine.map.view = view;
+        engine.map.objects = objects;
+        engine
+            .set_zones(state.zones.clone())
+            .map_err(|e| EngineError::Config(format!("saved zones: {e}")))?;
+        // The zones were the mission's already: no change to tell.
+        engine.events.drain().for_each(drop);
+        engine.now.anchor = pose_in_map;
+        Ok(engine)
+    }
+
+    /// Sets `map_from_odom` so that the robot's odometry pose in `frame` is `pose_in_map`;
+    /// false for a camera frame, whose pose is the head's: the next frame anchors instead.
+    pub(super) fn anchor_at(&mut self, pose_in_map: &Pose2, frame: &SensorFrame) -> bool {
+        let pose_in_odom = match frame {
+            SensorFrame::Odometry(o) => o.pose,
+            SensorFrame::Laser(s) => s.pose_in_odom,
+            SensorFrame::Camera(_) | SensorFrame::Detections(_) => return false,
+        };
+        let map_from_odom = pose_in_map.to_isometry() * pose_in_odom.to_isometry().inverse();
+        self.map
+            .localizer
+            .set_map_from_odom(Pose2::from_isometry(&map_from_odom));
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,138 @@
+//! A mission saved part-way on a small simulated building and continued: the state round
+//! trips, the continued engine keeps the map and the objects, starts at the saved pose, ends
+//! the mission, and does so the same way twice.
+
+use std::path::Path;
+
+use drivers::{RobotDriver, SimConfig, SimResume, Simulator, World};
+
+use super::*;
+use crate::config::Strategy;
+use crate::localization::LocalizationMode;
+
+/// Four rooms off a corridor (explorer/zoning_tests.rs), with two objects.
+const ROOMS: &str = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
+    [[0,2],[1,2]], [[2,2],[4,2]], [[5,2],[7,2]], [[8,2],[10,2]], [[11,2],[12,2]],
+    [[3,2],[3,6]], [[6,2],[6,6]], [[9,2],[9,6]]],
+    "objects": [{"label": "chair", "x": 1.5, "y": 4.5, "radius": 0.2}, {"label": "plant", "x": 7.5, "y": 5.0, "radius": 0.2}],
+    "start": {"x": 1, "y": 1, "theta": 0}}"#;
+
+fn world() -> World {
+    World::from_json_str(ROOMS, Path::new("."), "t.json", None).expect("world")
+}
+
+fn config() -> EngineConfig {
+    EngineConfig {
+        weights: Strategy::Combined.weights(),
+        ..EngineConfig::default()
+    }
+}
+
+/// Steps `sim` and `engine` until the engine finishes or `until_s` passes.
+fn run(sim: &mut Simulator, engine: &mut Engine, until_s: f64) {
+    let mut frames = Vec::new();
+    while engine.outcome().is_none() && sim.time_s() < until_s {
+        frames.clear();
+        sim.poll(&mut frames).expect("poll");
+        for f in &frames {
+            for c in engine.handle(f) {
+                sim.send(&c).expect("send");
+            }
+        }
+        sim.step();
+    }
+}
+
+/// A mission saved at 60 s: the state, and where the simulated robot really stood.
+fn saved_at_60_s() -> (MissionState, SimResume) {
+    let mut sim = Simulator::new(world(), SimConfig::default()).expect("simulator");
+    let mut engine = Engine::new(config(), sim.spec().clone()).expect("engine");
+    run(&mut sim, &mut engine, 60.0);
+    assert!(
+        engine.outcome().is_none(),
+        "the mission is still going at 60 s"
+    );
+    let at = SimResume {
+        pose: sim.true_pose(),
+        steps: sim.steps(),
+        distance_m: sim.distance_travelled_m(),
+        collisions: sim.collisions(),
+    };
+    (engine.mission_state(), at)
+}
+
+fn continued(state: &MissionState, at: SimResume) -> (Simulator, Engine) {
+    let sim_config = SimConfig {
+        seed: 7,
+        ..SimConfig::default()
+    };
+    let sim = Simulator::resumed(world(), sim_config, at).expect("simulator");
+    let engine = Engine::resume(config(), sim.spec().clone(), state.clone()).expect("resume");
+    (sim, engine)
+}
+
+#[test]
+fn the_state_round_trips_through_a_resumed_engine() {
+    let (state, _) = saved_at_60_s();
+    assert!(state.grid.geometry.len() > 0 && state.seen.iter().any(|&s| s));
+    let spec = drivers::RobotSpec::default();
+    let resumed = Engine::resume(config(), spec, state.clone()).expect("resume");
+    let mut again = resumed.mission_state();
+    // The pose comes with the first frame.
+    assert_eq!(again.pose_in_map, None);
+    again.pose_in_map = state.pose_in_map;
+    assert_eq!(again, state);
+}
+
+#[test]
+fn a_continued_mission_keeps_its_map_starts_where_it_stood_and_finishes_the_same_way_twice() {
+    let (state, at) = saved_at_60_s();
+    let seen_before = state.seen.iter().filter(|&&s| s).count();
+    let ids_before: Vec<_> = state.tracks.iter().map(|t| t.id).collect();
+    let (mut sim, mut engine) = continued(&state, at);
+    assert_eq!(sim.time_s(), at.steps as f64 * SimConfig::default().dt_s);
+    // The first frame puts the robot where it was saved, whatever odometry says.
+    let soon_s = sim.time_s() + 0.05;
+    run(&mut sim, &mut engine, soon_s);
+    let pose = engine.pose().expect("a pose after the first frame");
+    let saved = state.pose_in_map.expect("a saved pose");
+    assert!(
+        pose.distance_to(&saved) < 0.02,
+        "{pose:?} against {saved:?}"
+    );
+    // Its tracks are the saved ones, ids included, and new ones get new ids.
+    let ids_now: Vec<_> = engine.objects().tracks().iter().map(|t| t.id).collect();
+    assert_eq!(ids_now, ids_before);
+    assert!(engine.objects().next_id() >= state.next_track_id);
+    run(&mut sim, &mut engine, 1500.0);
+    assert!(engine.outcome().is_some(), "the continued mission finishes");
+    assert!(engine.view_map().seen_count() >= seen_before);
+    let (seen, free) = engine.camera_coverage_counts();
+    assert!(
+        seen as f64 / free as f64 > 0.9,
+        "camera coverage {seen}/{free}"
+    );
+    // The same state and seed: the same continued mission.
+    let (mut sim2, mut engine2) = continued(&state, at);
+    run(&mut sim2, &mut engine2, 1500.0);
+    assert_eq!(engine2.trajectory(), engine.trajectory());
+    assert_eq!(engine2.stats(), engine.stats());
+}
+
+#[test]
+fn a_state_that_does_not_fit_is_refused_naming_the_part() {
+    let (state, _) = saved_at_60_s();
+    let spec = drivers::RobotSpec::default();
+    let mut short = state.clone();
+    short.seen.pop();
+    let e = Engine::resume(config(), spec.clone(), short).expect_err("short view-map");
+    assert!(e.to_string().contains("view-map"), "{e}");
+    let mut bad = state.clone();
+    bad.grid.log_odds[3] = f32::NAN;
+    let e = Engine::resume(config(), spec.clone(), bad).expect_err("NaN log-odds");
+    assert!(e.to_string().contains("cell 3"), "{e}");
+    let mut slam = config();
+    slam.localization.mode = LocalizationMode::Slam;
+    let e = Engine::resume(slam, spec, state).expect_err("slam");
+    assert!(e.to_string().contains("slam"), "{e}");
+}
