@@ -35,8 +35,9 @@ pub use config::{EngineConfig, GoalSelection, Planner, Strategy, SweepPolicy, We
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
     Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoToError, GoalKind,
-    GoalOutcome, GoalRecord, GoalStatus, ImprovementVisit, MissionPhase, OperatorGoal, Outcome,
-    ReturnLeg, TrackRemoval, TrajectoryPoint, VisitOutcome,
+    GoalOutcome, GoalRecord, GoalStatus, GridState, ImprovementCounts, ImprovementVisit,
+    MissionPhase, MissionState, OperatorGoal, Outcome, ReturnLeg, TrackRemoval, TrajectoryPoint,
+    VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

@@ -9,6 +9,7 @@
 //! - [`export`]: the semantic map export (JSON) and map_server files.
 //! - [`snapshot`]: PNG snapshots of the map through the renderer.
 //! - [`replay`]: a CARMEN laser log through the engine's localisation.
+//! - [`saved_state`]: a mission's state on disk, to continue it or to start on its map.
 //! - [`cli`]: the `mission-control` command line, one file per subcommand.
 
 pub mod cli;
@@ -18,5 +19,6 @@ pub mod foxglove;
 pub mod recording;
 pub mod replay;
 pub mod runner;
+pub mod saved_state;
 pub mod serve;
 pub mod snapshot;

@@ -22,6 +22,7 @@
 
 mod correlative;
 mod field;
+pub mod global;
 mod matcher;
 mod motion_filter;
 mod odometry_scale;

@@ -106,6 +106,24 @@ pub struct RunArgs {
     /// world's (docs/operator.md): `{"zones": [{"kind": "keep_out", "polygon": [[x, y], ...]}]}`.
     #[arg(long)]
     pub zones: Option<PathBuf>,
+    /// Save the mission's state into this folder at the end (docs/saved-state.md), to
+    /// continue it with `--resume` or start another mission on its map with `--known-map`.
+    #[arg(long, value_name = "DIR")]
+    pub save_state: Option<PathBuf>,
+    /// With `--save-state`: also save every this many simulated seconds.
+    #[arg(long, value_name = "S")]
+    pub save_every: Option<f64>,
+    /// Continue the mission saved in this folder (its world, strategy, seed and settings;
+    /// `--max-sim-time` counts the saved part too).
+    #[arg(long, value_name = "DIR", conflicts_with = "known_map")]
+    pub resume: Option<PathBuf>,
+    /// Start a new mission on the map saved in this folder (grid, view-map, objects, zones):
+    /// the robot at `--start-pose`, or found by matching its first scan against the map.
+    #[arg(long, value_name = "DIR")]
+    pub known_map: Option<PathBuf>,
+    /// With `--known-map`: where the robot stands in that map, `x,y,theta` (metres, radians).
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true, requires = "known_map")]
+    pub start_pose: Option<Pose2>,
 }
 
 impl Default for RunArgs {
@@ -137,6 +155,11 @@ impl Default for RunArgs {
             mcap: None,
             object_library: None,
             zones: None,
+            save_state: None,
+            save_every: None,
+            resume: None,
+            known_map: None,
+            start_pose: None,
         }
     }
 }
@@ -159,6 +182,16 @@ fn parse_pose(text: &str) -> Result<Pose2, String> {
 
 /// Builds the mission a `run` asks for, checking every argument.
 pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
+    if args.save_every.is_some_and(|s| !(s.is_finite() && s > 0.0))
+        || (args.save_every.is_some() && args.save_state.is_none())
+    {
+        return Err(UsageError(
+            "--save-every: a positive number of simulated seconds, with --save-state".into(),
+        ));
+    }
+    if let Some(dir) = &args.resume {
+        return super::run_state::resumed_spec(args, dir);
+    }
     let strategy = Strategy::parse(&args.strategy).ok_or_else(|| {
         UsageError(format!(
             "--strategy: unknown strategy {:?} (expected vision, frontier, combined, custom, nearest-frontier or explore-lite)",
@@ -241,6 +274,9 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
         .map_err(|e| UsageError(format!("{}: {e}", args.world)))?;
     if let Some(path) = &args.zones {
         spec.zones = read_zones(path)?;
+    }
+    if let Some(dir) = &args.known_map {
+        super::run_state::on_known_map(args, dir, &mut spec)?;
     }
     Ok(spec)
 }
@@ -343,8 +379,33 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let mut map = None;
     let mut snapshot = None;
+    let mut saved = None;
+    let world_label = super::run_state::world_label(args, &spec);
+    // Periodic saves go through the writer thread; the one at the end is written here.
+    let writer = match (&args.save_state, args.save_every) {
+        (Some(_), Some(_)) => Some(crate::saved_state::writer::StateWriter::spawn()?),
+        _ => None,
+    };
+    let mut next_save_s = args.save_every.unwrap_or(f64::INFINITY);
+    let observe = |sim: &drivers::Simulator, engine: &engine::Engine| {
+        if let (Some(w), Some(dir), Some(every)) = (&writer, &args.save_state, args.save_every) {
+            if sim.time_s() >= next_save_s {
+                next_save_s = sim.time_s() + every;
+                let saved =
+                    super::run_state::saved_now(&spec, &world_label, sim, engine, "periodic");
+                w.offer(crate::saved_state::writer::SaveJob {
+                    dir: dir.clone(),
+                    saved,
+                });
+            }
+        }
+    };
     let at_end =
         |sim: &drivers::Simulator, engine: &engine::Engine, rooms: &engine::rooms::RoomMap| {
+            if args.save_state.is_some() {
+                let s = super::run_state::saved_now(&spec, &world_label, sim, engine, "end");
+                saved = Some((s, rooms.clone()));
+            }
             if args.map_out.is_some() {
                 map = Some(SemanticMap::from_engine(
                     &spec.world.name,
@@ -357,14 +418,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                 snapshot = Some(MapSnapshot::from_engine(engine, rooms));
             }
         };
-    let (result, recording) = match &args.mcap {
-        None => (runner::run_with_end(&spec, at_end), None),
-        Some(path) => match runner::run_with_end_recorded(&spec, path, at_end) {
-            Ok((r, s)) => (Ok(r), Some(s)),
-            Err(e) => (Err(e), None),
-        },
-    };
-    let result = result.context("mission failed")?;
+    let (result, recording) = runner::run_hooked(&spec, args.mcap.as_deref(), observe, at_end)
+        .context("mission failed")?;
+    if let Some(mut w) = writer {
+        w.finish();
+    }
+    if let (Some(dir), Some((s, rooms))) = (&args.save_state, &saved) {
+        crate::saved_state::save(dir, s, Some(rooms)).context("--save-state")?;
+        println!(
+            "saved state {} at t = {:.1} s",
+            dir.display(),
+            s.state.now_s
+        );
+    }
     println!("{}", result.summary_line());
     if let Some(r) = &result.return_home {
         println!(

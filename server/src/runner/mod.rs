@@ -44,6 +44,25 @@ pub struct MissionSpec {
     /// The operator's zones at the start (the world file's, unless the request or the
     /// command line gives others): `engine::map::zones`.
     pub zones: Vec<engine::map::zones::Zone>,
+    /// A new mission, one that continues a saved one, or one on a saved map.
+    pub start: MissionStart,
+}
+
+/// How a mission begins (docs/saved-state.md).
+#[derive(Debug, Clone, Default)]
+pub enum MissionStart {
+    #[default]
+    Fresh,
+    /// Continue the saved mission: its map, objects, clock and counts, the simulated robot
+    /// where it truly stood.
+    Resume(std::sync::Arc<crate::saved_state::SavedMission>),
+    /// A new mission on the saved mission's map (grid, view-map, objects, zones), the robot
+    /// told where it stands in that map (`None`: the map frame is the odometry frame, as the
+    /// saved mission's was at its start).
+    KnownMap(
+        std::sync::Arc<crate::saved_state::SavedMission>,
+        Option<drivers::Pose2>,
+    ),
 }
 
 impl MissionSpec {
@@ -60,6 +79,7 @@ impl MissionSpec {
                 ..EngineConfig::default()
             },
             sim: SimConfig::default(),
+            start: MissionStart::Fresh,
         }
     }
 }
@@ -101,7 +121,7 @@ pub fn run_with_map(spec: &MissionSpec) -> Result<(MissionResult, SemanticMap), 
             rooms,
         ));
     })?;
-    // `run_full` calls `at_end` once before it returns a result; a missing map would be a bug.
+    // `run_hooked` calls `at_end` once before it returns a result; a missing map would be a bug.
     map.map(|m| (result, m)).ok_or(MissionError::NoMap)
 }
 
@@ -111,7 +131,7 @@ pub fn run_with_end(
     spec: &MissionSpec,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, None, |_, _| {}, at_end).map(|(result, _)| result)
+    run_hooked(spec, None, |_, _| {}, at_end).map(|(result, _)| result)
 }
 
 /// [`run_with_end`], recorded into the MCAP file `mcap` (docs/mcap.md): the result, and
@@ -121,8 +141,8 @@ pub fn run_with_end_recorded(
     mcap: &std::path::Path,
     at_end: impl FnOnce(&Simulator, &Engine, &RoomMap),
 ) -> Result<(MissionResult, crate::recording::RecordingStatus), MissionError> {
-    let (result, status) = run_full(spec, Some(mcap), |_, _| {}, at_end)?;
-    // `run_full` finishes a recorder it was given, or fails.
+    let (result, status) = run_hooked(spec, Some(mcap), |_, _| {}, at_end)?;
+    // `run_hooked` finishes a recorder it was given, or fails.
     status.map(|s| (result, s)).ok_or(MissionError::Recording(
         crate::recording::RecordingError::Writer(mcap.display().to_string(), "no recording".into()),
     ))
@@ -134,10 +154,12 @@ pub fn run_observed(
     spec: &MissionSpec,
     observe: impl FnMut(&Simulator, &Engine),
 ) -> Result<MissionResult, MissionError> {
-    run_full(spec, None, observe, |_, _, _| {}).map(|(result, _)| result)
+    run_hooked(spec, None, observe, |_, _, _| {}).map(|(result, _)| result)
 }
 
-fn run_full(
+/// Runs a whole mission with every hook: recorded into `mcap` when given, `observe` after
+/// every step, `at_end` once at the end, after the return home.
+pub fn run_hooked(
     spec: &MissionSpec,
     mcap: Option<&std::path::Path>,
     mut observe: impl FnMut(&Simulator, &Engine),

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use drivers::{ActuatorCommand, RobotDriver, RobotSpec, SensorFrame, SimConfig, Simulator};
 
-use super::{MissionError, MissionSpec};
+use super::{MissionError, MissionSpec, MissionStart};
 use crate::recording::Recorder;
 use engine::{seed, Engine, EngineConfig, EngineEvent};
 
@@ -27,13 +27,20 @@ pub struct StepReport {
 }
 
 /// The mission's engine for a robot of `robot`, seeded from the spec's seed.
+/// A continued mission's engine takes the saved state, one on a known map its map.
 pub fn engine_for(spec: &MissionSpec, robot: RobotSpec) -> Result<Engine, MissionError> {
     let engine_config = EngineConfig {
         weights: spec.weights,
         seed: seed::derive(spec.seed, seed::ENGINE),
         ..spec.engine.clone()
     };
-    let mut engine = Engine::new(engine_config, robot)?;
+    let mut engine = match &spec.start {
+        MissionStart::Fresh => Engine::new(engine_config, robot)?,
+        MissionStart::Resume(saved) => Engine::resume(engine_config, robot, saved.state.clone())?,
+        MissionStart::KnownMap(saved, pose) => {
+            Engine::on_known_map(engine_config, robot, &saved.state, *pose)?
+        }
+    };
     engine.set_zones(spec.zones.clone())?;
     Ok(engine)
 }
@@ -103,7 +110,21 @@ impl Stepper {
             seed: seed::derive(spec.seed, seed::SIMULATOR),
             ..spec.sim.clone()
         };
-        let sim = Simulator::new(spec.world.clone(), sim_config)?;
+        let sim = match &spec.start {
+            // The continued simulator draws its noise afresh, from the seed and its clock.
+            MissionStart::Resume(saved) => match &saved.sim {
+                Some((_, at)) => Simulator::resumed(
+                    spec.world.clone(),
+                    SimConfig {
+                        seed: sim_config.seed.wrapping_add(at.steps),
+                        ..sim_config
+                    },
+                    *at,
+                )?,
+                None => Simulator::new(spec.world.clone(), sim_config)?,
+            },
+            _ => Simulator::new(spec.world.clone(), sim_config)?,
+        };
         let engine = engine_for(spec, sim.spec().clone())?;
         Ok(Self {
             sim,

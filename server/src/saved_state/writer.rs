@@ -1,0 +1,111 @@
+//! The thread that writes saved states, so that the mission thread never waits on a disk:
+//! it hands a [`SaveJob`] over with `try_send` on a bounded queue; a full queue drops the
+//! job and counts it (the next save carries a newer state anyway). The thread segments the
+//! saved map into rooms for `state.json` and writes the directory atomically.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use super::SavedMission;
+
+/// Saves waiting at most: one being written, one behind it.
+const QUEUE: usize = 2;
+
+#[derive(Debug)]
+pub struct SaveJob {
+    pub dir: PathBuf,
+    pub saved: SavedMission,
+}
+
+/// What the writer has done, for the status.
+#[derive(Debug, Default)]
+pub struct WriterCounts {
+    pub written: AtomicU64,
+    pub dropped: AtomicU64,
+    pub failed: AtomicU64,
+    pub last_error: Mutex<Option<String>>,
+}
+
+#[derive(Debug)]
+pub struct StateWriter {
+    jobs: Option<SyncSender<SaveJob>>,
+    thread: Option<JoinHandle<()>>,
+    pub counts: Arc<WriterCounts>,
+}
+
+impl StateWriter {
+    pub fn spawn() -> std::io::Result<Self> {
+        let (tx, rx) = sync_channel::<SaveJob>(QUEUE);
+        let counts = Arc::new(WriterCounts::default());
+        let c = counts.clone();
+        let thread = std::thread::Builder::new()
+            .name("state-writer".into())
+            .spawn(move || {
+                for job in rx {
+                    let rooms = rooms_of(&job.saved);
+                    match super::save(&job.dir, &job.saved, rooms.as_ref()) {
+                        Ok(()) => {
+                            c.written.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Err(e) => {
+                            c.failed.fetch_add(1, Ordering::Relaxed);
+                            tracing::warn!("{e}");
+                            if let Ok(mut last) = c.last_error.lock() {
+                                *last = Some(e.to_string());
+                            }
+                        }
+                    }
+                }
+            })?;
+        Ok(Self {
+            jobs: Some(tx),
+            thread: Some(thread),
+            counts,
+        })
+    }
+
+    /// Queues `job` without waiting; false (and counted) when the queue is full.
+    pub fn offer(&self, job: SaveJob) -> bool {
+        let Some(tx) = &self.jobs else {
+            return false;
+        };
+        match tx.try_send(job) {
+            Ok(()) => true,
+            Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
+                self.counts.dropped.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+        }
+    }
+
+    /// Writes what is queued and ends the thread (at shutdown, or the end of a `run`).
+    pub fn finish(&mut self) {
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for StateWriter {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+/// The saved map's rooms, for other tools; none when the map cannot be segmented.
+fn rooms_of(saved: &SavedMission) -> Option<engine::rooms::RoomMap> {
+    let g = &saved.state.grid;
+    let grid = engine::OccupancyGrid::from_layers(
+        saved.engine_config.occupancy,
+        g.geometry,
+        g.log_odds.clone(),
+        g.hit_sums.clone(),
+        g.trodden.clone(),
+    )
+    .ok()?;
+    engine::rooms::segment_rooms(&grid, &saved.engine_config.rooms).ok()
+}
