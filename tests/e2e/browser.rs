@@ -89,6 +89,7 @@ pub(crate) fn start_server() -> (KillOnDrop, String) {
             "max",
             "--idle",
             "--no-record",
+            "--no-save",
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())

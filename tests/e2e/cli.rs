@@ -398,6 +398,7 @@ fn serve_shuts_down_cleanly_on_sigterm() {
             "--speed",
             "10x",
             "--no-record",
+            "--no-save",
         ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())

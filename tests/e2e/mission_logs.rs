@@ -434,6 +434,7 @@ fn a_server_killed_mid_mission_leaves_a_readable_log() {
             "20x",
             "--record",
             dir.to_str().unwrap(),
+            "--no-save",
         ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())

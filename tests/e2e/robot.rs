@@ -179,6 +179,7 @@ impl Served {
             // default `recordings` put one into the source tree).
             .arg("--record")
             .arg(robot_file.with_extension("recordings"))
+            .arg("--no-save")
             .env("RUST_LOG", "info")
             .stdout(Stdio::piped())
             .stderr(stderr)

@@ -31,17 +31,8 @@ pub fn resumed_spec(args: &RunArgs, dir: &Path) -> Result<MissionSpec, UsageErro
     };
     let world = World::resolve(&world_arg, None)
         .map_err(|e| UsageError(format!("--resume {}: world: {e}", dir.display())))?;
-    let strategy = engine::Strategy::parse(&saved.strategy).unwrap_or(engine::Strategy::Custom);
-    let mut spec = MissionSpec::new(world, strategy, saved.seed);
-    spec.strategy_name = saved.strategy.clone();
-    spec.engine = saved.engine_config.clone();
-    spec.weights = saved.engine_config.weights;
-    if let Some((sim, _)) = &saved.sim {
-        spec.sim = sim.clone();
-    }
-    spec.zones = saved.state.zones.clone();
+    let mut spec = saved_state::spec::to_continue(saved, world);
     spec.max_sim_time_s = args.max_sim_time;
-    spec.start = MissionStart::Resume(Arc::new(saved));
     Ok(spec)
 }
 

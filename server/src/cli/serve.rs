@@ -66,6 +66,14 @@ pub struct ServeArgs {
     /// Do not record missions.
     #[arg(long)]
     pub no_record: bool,
+    /// Save every mission's state into this directory (periodically, at every pause and
+    /// stop), one folder each (docs/saved-state.md); a server started with an unfinished one
+    /// there offers to continue it instead of starting a new mission. Created if missing.
+    #[arg(long, value_name = "DIR", default_value = "saved-missions")]
+    pub state_dir: std::path::PathBuf,
+    /// Do not save missions.
+    #[arg(long)]
+    pub no_save: bool,
     /// Show a recorded mission (an MCAP file of `run --mcap` or `serve --record`) instead of
     /// simulating one: its frames through the engine at --speed, with pause and resume.
     #[arg(long, value_name = "FILE.mcap", conflicts_with_all = ["robot", "world"])]
@@ -147,6 +155,8 @@ impl Default for ServeArgs {
             foxglove: FoxgloveArgs::default(),
             record: "recordings".into(),
             no_record: false,
+            state_dir: "saved-missions".into(),
+            no_save: false,
             replay: None,
         }
     }
@@ -202,6 +212,7 @@ pub fn config(
         ..ServeConfig::default()
     };
     config.record_dir = (!args.no_record).then(|| args.record.clone());
+    config.state_dir = (!args.no_save && args.replay.is_none()).then(|| args.state_dir.clone());
     if let Some(log) = &args.replay {
         crate::recording::source::read_setup(log)
             .map_err(|e| UsageError(format!("--replay: {e}")))?;
@@ -223,7 +234,11 @@ pub fn config(
         spec.max_sim_time_s = f64::MAX;
         spec.engine.planner = planner;
         spec.engine.return_home = !args.no_return_home;
-        MissionSetup { spec, speed }
+        MissionSetup {
+            spec,
+            speed,
+            continues: None,
+        }
     });
     Ok((addr, config, initial))
 }
@@ -277,7 +292,23 @@ async fn start_foxglove(
 
 /// Runs the server until Ctrl-C or SIGTERM.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
-    let (addr, config, initial) = config(args)?;
+    let (addr, config, mut initial) = config(args)?;
+    if let Some(dir) = &config.state_dir {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| UsageError(format!("--state-dir {}: {e}", dir.display())))?;
+        // An unfinished mission is offered instead of starting a new one over it.
+        let unfinished = crate::saved_state::listing::list(dir)
+            .into_iter()
+            .find(|e| !e.finished);
+        if let Some(e) = unfinished {
+            if initial.take().is_some() {
+                eprintln!(
+                    "saved mission {} ({}, {:.0} s) can be continued: the page's \"Continue the saved mission\" or POST /api/mission/continue",
+                    e.name, e.world, e.saved_at_s
+                );
+            }
+        }
+    }
     let foxglove = foxglove_options(&args.foxglove)?;
     let robot_file = args.robot.as_deref().map(robot_file).transpose()?;
     if let Some(dir) = &config.record_dir {

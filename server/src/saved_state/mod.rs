@@ -10,6 +10,7 @@ pub mod json;
 pub mod layers;
 pub mod listing;
 pub mod netpbm;
+pub mod spec;
 pub mod writer;
 
 use std::path::Path;

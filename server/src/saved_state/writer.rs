@@ -4,7 +4,7 @@
 //! saved map into rooms for `state.json` and writes the directory atomically.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -27,6 +27,8 @@ pub struct WriterCounts {
     pub dropped: AtomicU64,
     pub failed: AtomicU64,
     pub last_error: Mutex<Option<String>>,
+    /// Jobs queued or being written.
+    pending: AtomicUsize,
 }
 
 #[derive(Debug)]
@@ -46,9 +48,12 @@ impl StateWriter {
             .spawn(move || {
                 for job in rx {
                     let rooms = rooms_of(&job.saved);
+                    // Counted down whatever the outcome, after the disk.
+                    let done = || c.pending.fetch_sub(1, Ordering::Relaxed);
                     match super::save(&job.dir, &job.saved, rooms.as_ref()) {
                         Ok(()) => {
                             c.written.fetch_add(1, Ordering::Relaxed);
+                            done();
                         }
                         Err(e) => {
                             c.failed.fetch_add(1, Ordering::Relaxed);
@@ -56,6 +61,7 @@ impl StateWriter {
                             if let Ok(mut last) = c.last_error.lock() {
                                 *last = Some(e.to_string());
                             }
+                            done();
                         }
                     }
                 }
@@ -72,13 +78,25 @@ impl StateWriter {
         let Some(tx) = &self.jobs else {
             return false;
         };
+        self.counts.pending.fetch_add(1, Ordering::Relaxed);
         match tx.try_send(job) {
             Ok(()) => true,
             Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
-                self.counts.dropped.fetch_add(1, Ordering::Relaxed);
+                self.counts.pending.fetch_sub(1, Ordering::Relaxed);
+                self.count_dropped();
                 false
             }
         }
+    }
+
+    /// Whether the queue is full: a caller can skip making a job that would be dropped.
+    pub fn busy(&self) -> bool {
+        self.counts.pending.load(Ordering::Relaxed) >= QUEUE
+    }
+
+    /// A save skipped because the writer was behind.
+    pub fn count_dropped(&self) {
+        self.counts.dropped.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Writes what is queued and ends the thread (at shutdown, or the end of a `run`).

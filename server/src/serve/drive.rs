@@ -97,6 +97,19 @@ impl RealDrive {
         Self { driver, clock }
     }
 
+    /// A continued mission starting now at mission time `mission_s` (its frames stamped from
+    /// there on, as the saved engine expects).
+    pub fn continuing(driver: Box<dyn RobotDriver>, mission_s: f64) -> Self {
+        let mut drive = Self::new(driver);
+        let now_s = drive.driver.now_s();
+        drive.clock = MissionClock {
+            start_s: now_s - mission_s.max(0.0),
+            accept_from_s: now_s,
+            ..MissionClock::new(now_s)
+        };
+        drive
+    }
+
     pub fn time_s(&self) -> f64 {
         self.clock.time_s(self.driver.now_s())
     }

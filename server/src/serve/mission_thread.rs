@@ -28,6 +28,7 @@ mod operator;
 pub use operator::OperatorCommand;
 mod rooms;
 mod safety;
+pub(super) mod saving;
 use engine::Weights;
 
 pub type Reply<T> = oneshot::Sender<Result<T, ApiError>>;
@@ -118,6 +119,8 @@ pub struct MissionThread {
     pub(super) sink: Option<Arc<crate::recording::McapSink>>,
     /// The mission's latest events, for the snapshot of a page that connects later.
     pub(super) recent: super::recent_events::RecentEvents,
+    /// Where missions are saved (`serve --state-dir`) and the thread that writes them.
+    pub(super) saver: Option<saving::Saver>,
 }
 
 impl MissionThread {
@@ -159,6 +162,7 @@ impl MissionThread {
             record_dir: None,
             replay: None,
             sink: None,
+            saver: None,
         })
     }
 
@@ -217,6 +221,7 @@ impl MissionThread {
             if let Some(event) = event {
                 self.event(event.kind, event.message);
             }
+            self.save_if_due();
             if let Some(m) = &mut self.mission {
                 if !m.hold.is_active() && m.recorder.is_some() {
                     if let Some(sink) = &self.sink {
@@ -244,6 +249,12 @@ impl MissionThread {
 
     fn shut_down(&mut self) {
         self.stop_robot();
+        if self.mission.as_ref().is_some_and(|m| m.hold.is_active()) {
+            self.save_now("shutdown");
+        }
+        if let Some(saver) = &mut self.saver {
+            saver.writer.finish();
+        }
         if let Some(m) = &mut self.mission {
             m.hold.shut_down(&mut m.drive);
             if let Some(sink) = &self.sink {

@@ -27,6 +27,7 @@ pub mod recordings;
 mod reserved;
 mod rooms_worker;
 pub mod run;
+pub mod saved_api;
 mod served;
 pub mod setup;
 pub mod snapshot;
@@ -78,6 +79,8 @@ pub const ROUTES: &[&str] = &[
     "/api/openapi.json",
     "/api/recordings",
     "/api/recordings/{name}",
+    "/api/saved",
+    "/api/mission/continue",
     "/api/zones",
     "/api/zones/{id}",
     "/ws",
@@ -102,6 +105,9 @@ pub struct ServeConfig {
     pub record_dir: Option<std::path::PathBuf>,
     /// `serve --replay FILE`: missions play this log back (docs/mcap.md).
     pub replay: Option<std::path::PathBuf>,
+    /// `serve --state-dir DIR`: every mission saved there, to continue it after a restart
+    /// (docs/saved-state.md); `None`: not saved.
+    pub state_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeConfig {
@@ -120,6 +126,7 @@ impl Default for ServeConfig {
             },
             record_dir: None,
             replay: None,
+            state_dir: None,
         }
     }
 }
@@ -218,6 +225,7 @@ impl Server {
         let recording_sink = crate::recording::McapSink::detached();
         thread.record_sink(recording_sink.clone());
         thread.replay_from(config.replay.clone());
+        thread.save_into(config.state_dir.clone())?;
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -325,6 +333,8 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/openapi.json", get(api::openapi))
         .route("/api/recordings", get(recordings::list))
         .route("/api/recordings/{name}", get(recordings::download))
+        .route("/api/saved", get(saved_api::list))
+        .route("/api/mission/continue", post(saved_api::continue_mission))
         .route(
             "/api/zones",
             get(zones::get_zones)

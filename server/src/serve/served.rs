@@ -49,6 +49,9 @@ pub(super) struct Mission {
     pub(super) closing: Option<std::thread::JoinHandle<()>>,
     /// The keep-outs watched, the truth inside the boundary (serve/zones.rs).
     pub(super) zones: super::zones::MissionZones,
+    /// Where the mission is saved (a folder of the state directory) and when next
+    /// (`mission_thread/saving.rs`).
+    pub(super) saving: super::mission_thread::saving::MissionSaving,
 }
 
 impl Mission {
@@ -80,6 +83,7 @@ impl Mission {
             recording: None,
             closing: None,
             zones: Default::default(),
+            saving: Default::default(),
         };
         mission.refresh_zones();
         mission

@@ -44,6 +44,9 @@ pub const DEFAULT_STRATEGY: Strategy = Strategy::Combined;
 pub struct MissionSetup {
     pub spec: MissionSpec,
     pub speed: Speed,
+    /// The saved mission (its folder in the state directory) this one continues, and saves
+    /// into again; `None`: a new mission, saved into a folder of its own.
+    pub continues: Option<String>,
 }
 
 /// Server-wide defaults a request falls back on.
@@ -136,7 +139,11 @@ impl StartRequest {
             spec.zones = super::zones::to_zones(zones).map_err(ApiError::bad_request)?;
         }
         spec.engine.return_home = self.return_home.unwrap_or(defaults.return_home);
-        Ok(MissionSetup { spec, speed })
+        Ok(MissionSetup {
+            spec,
+            speed,
+            continues: None,
+        })
     }
 }
 

@@ -72,6 +72,7 @@ pub(super) fn real_mission(clock: &Clock) -> Mission {
     let setup = MissionSetup {
         spec,
         speed: Speed::Factor(1.0),
+        continues: None,
     };
     Mission::new(setup, "robot".into(), engine, drive, 1)
 }

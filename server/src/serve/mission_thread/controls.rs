@@ -49,7 +49,11 @@ impl MissionThread {
                     }),
                     None => Err(HoldError::NotActive),
                 };
+                let saved = result.is_ok();
                 self.answer(reply, result.map_err(ApiError::from));
+                if saved {
+                    self.save_now("stopped");
+                }
             }
             Control::Pause(reply) => {
                 let result = match &mut self.mission {
@@ -57,7 +61,11 @@ impl MissionThread {
                     None => Err(HoldError::NotActive),
                 };
                 let event = (EventKind::MissionPaused, "paused".into());
+                let saved = result.is_ok();
                 self.answer(reply, result.map(|()| Some(event)).map_err(ApiError::from));
+                if saved {
+                    self.save_now("paused");
+                }
             }
             Control::Resume(reply) => {
                 let result = match &mut self.mission {
@@ -196,6 +204,7 @@ impl MissionThread {
         });
         mission.recorder = recorder;
         self.mission = Some(mission);
+        self.start_saving();
         // A new mission: every client starts over from a snapshot.
         self.publication = Live::default();
         self.event(
@@ -256,7 +265,13 @@ impl MissionThread {
                 _ => return Err(ApiError::internal("the robot's driver is gone")),
             },
         };
-        let drive = RealDrive::new(driver);
+        // A continued mission's clock goes on from the saved mission time.
+        let drive = match &setup.spec.start {
+            crate::runner::MissionStart::Resume(saved) => {
+                RealDrive::continuing(driver, saved.state.now_s)
+            }
+            _ => RealDrive::new(driver),
+        };
         match engine_for(&setup.spec, drive.driver.spec().clone()) {
             Ok(engine) => Ok((engine, Drive::Real(drive))),
             Err(e) => {
