@@ -7,6 +7,7 @@ import { MapView, LAYERS, scaleBar } from "./map.js";
 import { CoverageChart } from "./chart.js";
 import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
+import { showSaved } from "./saved.js";
 import { ZoneEditor } from "./zones.js";
 import { OperatorPanel } from "./goto.js";
 
@@ -16,6 +17,8 @@ const token = new URLSearchParams(location.search).get("token");
 const ACTIVE = new Set([
   "exploring", "improving", "operator_goal", "returning_home", "paused", "estopped", "faulted",
 ]);
+// The saved-mission button (saved.js), once installed.
+let saved = null;
 const RUNNING = new Set(["exploring", "improving", "operator_goal", "returning_home"]);
 const WEIGHTS = [
   ["lambda_obj", "lambda-obj"],
@@ -170,6 +173,8 @@ function updateButtons() {
   const s = app.state;
   const busy = app.busy || app.awaitingState !== null;
   $("start").disabled = busy || ACTIVE.has(s);
+  $("continue").disabled = busy;
+  saved?.refresh();
   $("pause").disabled = busy || !RUNNING.has(s);
   $("resume").disabled = busy || s !== "paused";
   $("stop").disabled = busy || !ACTIVE.has(s);
@@ -692,6 +697,9 @@ chart.reset([]);
 updateButtons();
 loadWorlds();
 showRecordings($("recordings-list"), $("recordings-note"), token, authHeaders());
+saved = showSaved($("continue"), authHeaders(), () => ACTIVE.has(app.state), (name) =>
+  action("/api/mission/continue", { name }),
+);
 
 const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${
   token ? `?token=${encodeURIComponent(token)}` : ""

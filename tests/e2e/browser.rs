@@ -78,6 +78,11 @@ fn wait_line(rx: &mpsc::Receiver<String>, prefix: &str, timeout: Duration) -> Op
 
 /// `mission-control serve` on a free loopback port; returns the guard and the base URL.
 pub(crate) fn start_server() -> (KillOnDrop, String) {
+    start_server_with(&["--no-save"])
+}
+
+/// [`start_server`] with `extra` arguments (`--state-dir DIR` or `--no-save`).
+pub(crate) fn start_server_with(extra: &[&str]) -> (KillOnDrop, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mission-control"))
         // --idle: no mission at launch, so the page starts from `idle` and Start is the
         // test's own mission; max speed keeps it short.
@@ -89,8 +94,8 @@ pub(crate) fn start_server() -> (KillOnDrop, String) {
             "max",
             "--idle",
             "--no-record",
-            "--no-save",
         ])
+        .args(extra)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

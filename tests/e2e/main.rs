@@ -8,6 +8,7 @@ mod browser;
 mod browser_zones;
 mod cdp;
 mod cli;
+mod continue_mission;
 mod experiment;
 mod foxglove;
 mod generated_worlds;
