@@ -75,7 +75,7 @@ pub enum GlobalError {
         best_fraction: f64,
         min: f64,
     },
-    #[error("the scan fits two places: ({:.2}, {:.2}, {:.2}) with {fa:.2} of its points on a wall and ({:.2}, {:.2}, {:.2}) with {fb:.2}: give the start pose", a.x, a.y, a.theta, b.x, b.y, b.theta)]
+    #[error("the scan fits two places: ({:.2}, {:.2}, {:.2}) with {fa:.2} of its points on a wall and ({:.2}, {:.2}, {:.2}) with {fb:.2}", a.x, a.y, a.theta, b.x, b.y, b.theta)]
     Ambiguous {
         a: Pose2,
         fa: f64,

@@ -49,7 +49,7 @@ pub fn locate_on(
         &spec.engine.localization,
         &GlobalParams::default(),
     )
-    .map_err(|e| label(format!("{e} (or give --start-pose x,y,theta)")))?;
+    .map_err(|e| label(format!("{e}: give --start-pose x,y,theta")))?;
     // The scan's robot pose is its odometry pose: the map pose of the robot is the match.
     eprintln!(
         "found on the known map at ({:.2}, {:.2}, {:.2}), {:.0} % of the scan on its walls",

@@ -74,7 +74,7 @@ fn continued(state: &MissionState, at: SimResume) -> (Simulator, Engine) {
 #[test]
 fn the_state_round_trips_through_a_resumed_engine() {
     let (state, _) = saved_at_60_s();
-    assert!(state.grid.geometry.len() > 0 && state.seen.iter().any(|&s| s));
+    assert!(!state.grid.geometry.is_empty() && state.seen.iter().any(|&s| s));
     let spec = drivers::RobotSpec::default();
     let resumed = Engine::resume(config(), spec, state.clone()).expect("resume");
     let mut again = resumed.mission_state();
