@@ -171,6 +171,12 @@ async fn a_server_killed_mid_mission_is_continued_after_a_restart_to_the_same_co
     }
     let (code, _, _) = crate::server::call(&server, "POST", "/api/mission/continue", None).await;
     assert_eq!(code, 404);
+    let (_, listed, _) = crate::server::call(&server, "GET", "/api/saved", None).await;
+    assert!(
+        listed["saves"]["written"].as_u64().unwrap() >= 1,
+        "the last save: {listed}"
+    );
+    assert_eq!(listed["saves"]["failed"], 0, "{listed}");
     server.stop();
 }
 
@@ -281,4 +287,5 @@ async fn the_page_continues_a_saved_mission() {
         &server,
     )
     .await;
+    screenshot(&mut cdp, s, "continued.png", "docs/operator").await;
 }

@@ -38,6 +38,18 @@ pub struct StateWriter {
     pub counts: Arc<WriterCounts>,
 }
 
+impl WriterCounts {
+    /// `{written, dropped, failed, last_error}` for the API.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "written": self.written.load(Ordering::Relaxed),
+            "dropped": self.dropped.load(Ordering::Relaxed),
+            "failed": self.failed.load(Ordering::Relaxed),
+            "last_error": self.last_error.lock().ok().and_then(|e| e.clone()),
+        })
+    }
+}
+
 impl StateWriter {
     pub fn spawn() -> std::io::Result<Self> {
         let (tx, rx) = sync_channel::<SaveJob>(QUEUE);

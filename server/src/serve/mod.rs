@@ -159,6 +159,8 @@ pub struct AppState {
     /// Add to a `foxglove::Context` (`context.add_sink(...)`) to record its channels into
     /// each mission's log (docs/mcap.md); the mission thread attaches every new recorder.
     pub recording_sink: Arc<crate::recording::McapSink>,
+    /// What the saved-state writer has done (`GET /api/saved`); `None` under `--no-save`.
+    pub saves: Option<Arc<crate::saved_state::writer::WriterCounts>>,
 }
 
 /// The running mission thread and the state the router needs.
@@ -226,6 +228,7 @@ impl Server {
         thread.record_sink(recording_sink.clone());
         thread.replay_from(config.replay.clone());
         thread.save_into(config.state_dir.clone())?;
+        let saves = thread.save_counts();
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -250,6 +253,7 @@ impl Server {
             page_config,
             head_in_robot,
             recording_sink,
+            saves,
         });
         Ok(Server {
             state,

@@ -38,7 +38,11 @@ pub async fn list(State(state): State<Arc<AppState>>) -> Result<Json<serde_json:
     let entries = tokio::task::spawn_blocking(move || listing::list(&dir))
         .await
         .map_err(|_| ApiError::internal("listing the saved missions failed"))?;
-    Ok(Json(json!({ "saving": true, "saved": entries })))
+    // Saves written, skipped because the writer was behind, and failed (with the last error).
+    let saves = state.saves.as_ref().map(|c| c.to_json());
+    Ok(Json(
+        json!({ "saving": true, "saved": entries, "saves": saves }),
+    ))
 }
 
 pub async fn continue_mission(

@@ -56,6 +56,11 @@ impl MissionThread {
         Ok(())
     }
 
+    /// The writer's counts, for the API.
+    pub fn save_counts(&self) -> Option<std::sync::Arc<crate::saved_state::writer::WriterCounts>> {
+        self.saver.as_ref().map(|s| s.writer.counts.clone())
+    }
+
     /// The folder a mission starting now saves into: the one it continues, or its own.
     pub(super) fn start_saving(&mut self) {
         let Some(m) = &mut self.mission else {
