@@ -38,6 +38,17 @@ pub struct StateFile {
     pub rooms: Vec<Room>,
     #[serde(default)]
     pub doors: Vec<Door>,
+    /// Figures of the saved map, for a listing that does not open the images.
+    #[serde(default)]
+    pub summary: SummaryJson,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SummaryJson {
+    /// Seen cells over free cells of the saved map.
+    pub camera_coverage_of_known: f64,
+    pub objects: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

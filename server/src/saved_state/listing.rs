@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 /// Folders listed at most.
-pub const MAX_LISTED: usize = 100;
+pub const MAX_LISTED: usize = 20;
 pub const MAX_NAME_BYTES: usize = 128;
 
 /// One saved mission in the listing.
@@ -62,30 +62,18 @@ pub fn list(dir: &Path) -> Vec<SavedEntry> {
         .into_iter()
         .take(MAX_LISTED)
         .filter_map(|name| {
-            let saved = super::load(&dir.join(&name))
+            // `state.json` only: a listing (polled by every page) never reads the images.
+            let file = super::read_description(&dir.join(&name))
                 .map_err(|e| tracing::warn!("saved state {name} is not listed: {e}"))
                 .ok()?;
-            let seen = saved.state.seen.iter().filter(|&&s| s).count();
-            let free_below = saved.engine_config.occupancy.free_threshold;
-            let free = saved
-                .state
-                .grid
-                .log_odds
-                .iter()
-                .filter(|&&l| l < free_below)
-                .count();
             Some(SavedEntry {
                 name,
-                world: saved.world.clone(),
-                saved_at_s: saved.state.now_s,
-                reason: saved.reason.clone(),
-                finished: saved.finished(),
-                camera_coverage_of_known: if free > 0 {
-                    seen as f64 / free as f64
-                } else {
-                    0.0
-                },
-                objects: saved.state.tracks.len(),
+                world: file.mission.world,
+                saved_at_s: file.progress.now_s,
+                reason: file.reason,
+                finished: file.progress.outcome.is_some(),
+                camera_coverage_of_known: file.summary.camera_coverage_of_known,
+                objects: file.summary.objects,
             })
         })
         .collect()

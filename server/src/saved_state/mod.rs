@@ -140,6 +140,10 @@ pub fn encode(
             .collect(),
         rooms: rooms.map(|r| r.rooms.clone()).unwrap_or_default(),
         doors: rooms.map(|r| r.doors.clone()).unwrap_or_default(),
+        summary: json::SummaryJson {
+            camera_coverage_of_known: known_coverage(saved),
+            objects: s.tracks.len(),
+        },
     };
     // Serialising plain data with string keys cannot fail; an empty file would be refused
     // by `load`, naming it.
@@ -174,33 +178,23 @@ pub fn encode(
     ]
 }
 
-/// The saved grid's cell states, for map_server's PGM.
-struct StatesOf<'a>(&'a engine::GridState, &'a EngineConfig);
-
-impl engine::map::visibility::CellStates for StatesOf<'_> {
-    fn geometry(&self) -> &GridGeometry {
-        &self.0.geometry
-    }
-
-    fn state_at(&self, index: usize) -> engine::Occupancy {
-        let o = &self.1.occupancy;
-        let l = self.0.log_odds[index];
-        if l > o.occupied_threshold {
-            engine::Occupancy::Occupied
-        } else if l < o.free_threshold {
-            engine::Occupancy::Free
-        } else {
-            engine::Occupancy::Unknown
-        }
+/// Seen cells over free cells of the saved map.
+fn known_coverage(saved: &SavedMission) -> f64 {
+    let free_below = saved.engine_config.occupancy.free_threshold;
+    let s = &saved.state;
+    let free = s.grid.log_odds.iter().filter(|&&l| l < free_below).count();
+    let seen = s.seen.iter().filter(|&&v| v).count();
+    if free > 0 {
+        seen as f64 / free as f64
+    } else {
+        0.0
     }
 }
 
-/// Reads the saved state in `dir` (or, when a save was cut off between its two renames,
-/// in `dir.old`: `atomic.rs`). Every file is read with a size cap and every field checked;
-/// the engine checks the rest when it takes the state (`Engine::resume`).
-pub fn load(dir: &Path) -> Result<SavedMission, SavedStateError> {
-    let dir = atomic::readable_dir(dir);
-    let json_path = dir.join(STATE_JSON);
+/// `state.json` of the saved state in `dir`, read and checked for format and version only
+/// (listings; [`load`] checks the rest).
+pub fn read_description(dir: &Path) -> Result<StateFile, SavedStateError> {
+    let json_path = atomic::readable_dir(dir).join(STATE_JSON);
     let text = drivers::input::read_text_bounded(&json_path, MAX_STATE_JSON_BYTES)
         .map_err(|e| SavedStateError::file(&json_path, e))?;
     let file: StateFile = serde_json::from_str(&text).map_err(|e| {
@@ -227,6 +221,38 @@ pub fn load(dir: &Path) -> Result<SavedMission, SavedStateError> {
             ),
         ));
     }
+    Ok(file)
+}
+
+/// The saved grid's cell states, for map_server's PGM.
+struct StatesOf<'a>(&'a engine::GridState, &'a EngineConfig);
+
+impl engine::map::visibility::CellStates for StatesOf<'_> {
+    fn geometry(&self) -> &GridGeometry {
+        &self.0.geometry
+    }
+
+    fn state_at(&self, index: usize) -> engine::Occupancy {
+        let o = &self.1.occupancy;
+        let l = self.0.log_odds[index];
+        if l > o.occupied_threshold {
+            engine::Occupancy::Occupied
+        } else if l < o.free_threshold {
+            engine::Occupancy::Free
+        } else {
+            engine::Occupancy::Unknown
+        }
+    }
+}
+
+/// Reads the saved state in `dir` (or, when a save was cut off between its two renames,
+/// in `dir.old`: `atomic.rs`). Every file is read with a size cap and every field checked;
+/// the engine checks the rest when it takes the state (`Engine::resume`).
+pub fn load(dir: &Path) -> Result<SavedMission, SavedStateError> {
+    let file = read_description(dir)?;
+    let dir = atomic::readable_dir(dir);
+    let json_path = dir.join(STATE_JSON);
+    let field = |f: &str, why: String| SavedStateError::field(&json_path, f, why);
     let g = geometry(&file.grid).map_err(|why| field("grid", why))?;
     let occ = file.mission.engine_config.occupancy;
     if (file.grid.log_odds_min, file.grid.log_odds_max) != (occ.log_odds_min, occ.log_odds_max) {
