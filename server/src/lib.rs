@@ -10,6 +10,7 @@
 //! - [`snapshot`]: PNG snapshots of the map through the renderer.
 //! - [`replay`]: a CARMEN laser log through the engine's localisation.
 //! - [`report`]: the mission report, one HTML page for the building's owner.
+//! - [`saved_state`]: a mission's state on disk, to continue it or to start on its map.
 //! - [`cli`]: the `mission-control` command line, one file per subcommand.
 
 pub mod cli;
@@ -20,5 +21,6 @@ pub mod recording;
 pub mod replay;
 pub mod report;
 pub mod runner;
+pub mod saved_state;
 pub mod serve;
 pub mod snapshot;

@@ -9,6 +9,7 @@ mod browser_report;
 mod browser_zones;
 mod cdp;
 mod cli;
+mod continue_mission;
 mod experiment;
 mod foxglove;
 mod generated_worlds;

@@ -29,6 +29,7 @@ pub mod report;
 mod reserved;
 mod rooms_worker;
 pub mod run;
+pub mod saved_api;
 mod served;
 pub mod setup;
 pub mod snapshot;
@@ -81,6 +82,8 @@ pub const ROUTES: &[&str] = &[
     "/api/openapi.json",
     "/api/recordings",
     "/api/recordings/{name}",
+    "/api/saved",
+    "/api/mission/continue",
     "/api/zones",
     "/api/zones/{id}",
     "/ws",
@@ -105,6 +108,9 @@ pub struct ServeConfig {
     pub record_dir: Option<std::path::PathBuf>,
     /// `serve --replay FILE`: missions play this log back (docs/mcap.md).
     pub replay: Option<std::path::PathBuf>,
+    /// `serve --state-dir DIR`: every mission saved there, to continue it after a restart
+    /// (docs/saved-state.md); `None`: not saved.
+    pub state_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for ServeConfig {
@@ -123,6 +129,7 @@ impl Default for ServeConfig {
             },
             record_dir: None,
             replay: None,
+            state_dir: None,
         }
     }
 }
@@ -155,6 +162,8 @@ pub struct AppState {
     /// Add to a `foxglove::Context` (`context.add_sink(...)`) to record its channels into
     /// each mission's log (docs/mcap.md); the mission thread attaches every new recorder.
     pub recording_sink: Arc<crate::recording::McapSink>,
+    /// What the saved-state writer has done (`GET /api/saved`); `None` under `--no-save`.
+    pub saves: Option<Arc<crate::saved_state::writer::WriterCounts>>,
 }
 
 /// The running mission thread and the state the router needs.
@@ -221,6 +230,8 @@ impl Server {
         let recording_sink = crate::recording::McapSink::detached();
         thread.record_sink(recording_sink.clone());
         thread.replay_from(config.replay.clone());
+        thread.save_into(config.state_dir.clone())?;
+        let saves = thread.save_counts();
         let thread = std::thread::Builder::new()
             .name("mission".into())
             .spawn(move || thread.run())?;
@@ -245,6 +256,7 @@ impl Server {
             page_config,
             head_in_robot,
             recording_sink,
+            saves,
         });
         Ok(Server {
             state,
@@ -333,6 +345,8 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/openapi.json", get(api::openapi))
         .route("/api/recordings", get(recordings::list))
         .route("/api/recordings/{name}", get(recordings::download))
+        .route("/api/saved", get(saved_api::list))
+        .route("/api/mission/continue", post(saved_api::continue_mission))
         .route(
             "/api/zones",
             get(zones::get_zones)
