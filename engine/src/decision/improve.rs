@@ -124,7 +124,10 @@ impl ImprovementParams {
     /// Whether more images would still tell something: too few detections to believe, or an
     /// ellipse too wide (whatever the visits so far).
     pub fn needs_look(&self, track: &Track) -> bool {
-        track.hits < self.min_hits || track.map_ellipse().semi_major_m > self.max_semi_major_m
+        // The operator confirmed it: nothing to look for.
+        !track.confirmed
+            && (track.hits < self.min_hits
+                || track.map_ellipse().semi_major_m > self.max_semi_major_m)
     }
 }
 
@@ -251,6 +254,7 @@ mod tests {
             best_confidence: 0.8,
             image: None,
             visits: 0,
+            confirmed: false,
         }
     }
 

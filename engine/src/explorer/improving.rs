@@ -238,7 +238,7 @@ impl Engine {
                 .objects
                 .tracks()
                 .iter()
-                .filter(|t| t.hits < min_hits)
+                .filter(|t| t.hits < min_hits && !t.confirmed)
                 .map(|t| t.id)
                 .collect();
             for id in unconfirmed {

@@ -10,6 +10,7 @@
 //! estimates agree within the merge gate are fused, so that an object first seen twice from
 //! far away does not stay two objects.
 
+pub mod corrections;
 pub mod detection_rate;
 pub mod ellipse;
 pub mod kalman;
@@ -155,6 +156,9 @@ pub struct ObjectStats {
     /// Tracks that reached `established_hits` detections: with `tracks_created`, how often a
     /// first sighting turns out to be an object.
     pub tracks_established: u64,
+    /// Detections that would have started a track where the operator deleted or relabelled
+    /// one (`corrections.rs`).
+    pub suppressed_detections: u64,
     /// The recogniser's measured detection rate: images in which an established track
     /// should have been seen, and in how many it was, by camera rate and distance.
     pub detection_rates: DetectionRates,
@@ -183,6 +187,8 @@ pub struct ObjectMap {
     stats: ObjectStats,
     /// The stamp and camera axis (heading + pan) of the last detection frame.
     last_axis: Option<(f64, f64)>,
+    /// The operator's suppressions (`corrections.rs`).
+    corrections: corrections::ObjectCorrections,
 }
 
 impl ObjectMap {
@@ -193,6 +199,7 @@ impl ObjectMap {
             next_id: 1,
             stats: ObjectStats::default(),
             last_axis: None,
+            corrections: Default::default(),
         }
     }
 
@@ -205,6 +212,7 @@ impl ObjectMap {
             track.filter.covariance = crate::slam::rotate_covariance(&m, &track.filter.covariance);
             track.frame_covariance = crate::slam::rotate_covariance(&m, &track.frame_covariance);
         }
+        self.move_suppressions(&f);
     }
 
     pub fn tracks(&self) -> &[Track] {
@@ -301,6 +309,10 @@ impl ObjectMap {
     /// against those that did not, each count plus one), raised by every further detection
     /// (`extra_hit_nats`) and lowered by the misses (`evidence_against_nats`).
     pub fn existence_probability(&self, track: &Track) -> f64 {
+        // The operator's word is not weighed against images.
+        if track.confirmed {
+            return 1.0;
+        }
         let established = self.stats.tracks_established as f64;
         let others = (self.stats.tracks_created as f64 - established).max(0.0);
         let prior_log_odds = ((established + 1.0) / (others + 1.0)).ln();
@@ -446,6 +458,9 @@ impl ObjectMap {
                 continue;
             }
             let d = &frame.detections[*i];
+            if self.suppressed(&d.label, m.point) {
+                continue;
+            }
             let id = self.next_id;
             self.next_id += 1;
             self.stats.tracks_created += 1;
@@ -461,6 +476,7 @@ impl ObjectMap {
                 best_confidence: d.confidence,
                 image: d.image.clone(),
                 visits: 0,
+                confirmed: false,
             });
             outcome.created.push(id);
         }
@@ -480,7 +496,8 @@ impl ObjectMap {
         let mut i = 0;
         while i < self.tracks.len() {
             let t = &self.tracks[i];
-            let into = (t.hits < n)
+            // The operator's label is not a confusion.
+            let into = (t.hits < n && !t.confirmed)
                 .then(|| {
                     self.tracks.iter().find(|e| {
                         e.hits >= n
@@ -521,6 +538,7 @@ impl ObjectMap {
                     let kept = &mut self.tracks[a];
                     kept.filter = filter;
                     kept.hits += gone.hits;
+                    kept.confirmed |= gone.confirmed;
                     kept.misses_by_bin.merge(&gone.misses_by_bin);
                     kept.first_seen_s = kept.first_seen_s.min(gone.first_seen_s);
                     kept.last_seen_s = kept.last_seen_s.max(gone.last_seen_s);

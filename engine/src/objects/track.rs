@@ -34,6 +34,8 @@ pub struct Track {
     pub image: Option<ImageCrop>,
     /// Times the uncertainty-reduction phase came to look at it.
     pub visits: u32,
+    /// The operator confirmed it (`corrections.rs`): it exists, whatever the images say.
+    pub confirmed: bool,
 }
 
 impl Track {

@@ -133,6 +133,7 @@ mod tests {
             best_confidence: 0.9,
             image: None,
             visits: 0,
+            confirmed: false,
         }
     }
 
