@@ -34,9 +34,10 @@ pub mod testgrid;
 pub use config::{EngineConfig, GoalSelection, Planner, Strategy, SweepPolicy, Weights};
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
-    Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoToError, GoalKind,
-    GoalOutcome, GoalRecord, GoalStatus, ImprovementVisit, MissionPhase, OperatorGoal, Outcome,
-    ReturnLeg, TrackRemoval, TrajectoryPoint, VisitOutcome,
+    Correction, CorrectionRecord, Decision, Engine, EngineError, EngineEvent, EngineStats,
+    ExplorationEnd, GoToError, GoalKind, GoalOutcome, GoalRecord, GoalStatus, ImprovementVisit,
+    MapCorrectionError, MissionPhase, OperatorGoal, Outcome, ReturnLeg, TrackRemoval,
+    TrajectoryPoint, VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

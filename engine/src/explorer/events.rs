@@ -166,6 +166,9 @@ pub enum EngineEvent {
         t_s: f64,
         reason: String,
     },
+    /// The operator corrected the map (`corrections.rs`); a deletion is also a
+    /// `TrackRemoved` with [`TrackRemoval::Operator`].
+    MapCorrected(Box<super::CorrectionRecord>),
 }
 
 /// Why a track was deleted.
@@ -178,6 +181,8 @@ pub enum TrackRemoval {
     NotSeenOnVisit,
     /// Too few sightings when the mission ended.
     Unconfirmed,
+    /// Deleted by the operator.
+    Operator,
 }
 
 /// One decision as the engine made it.

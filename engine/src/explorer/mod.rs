@@ -202,6 +202,7 @@ impl Engine {
             },
             events: EventQueue::default(),
             operator: Default::default(),
+            corrections: Default::default(),
         })
     }
 
@@ -337,8 +338,12 @@ impl Engine {
 
     /// The free space of the current map split into rooms and doors.
     pub fn rooms(&self) -> Result<super::rooms::RoomMap, EngineError> {
-        super::rooms::segment_rooms(&self.map.grid, &self.setup.config.rooms)
-            .map_err(EngineError::Config)
+        super::rooms::segment_rooms_corrected(
+            &self.map.grid,
+            &self.setup.config.rooms,
+            &self.corrections.rooms,
+        )
+        .map_err(EngineError::Config)
     }
 
     /// The robot's path so far, every [`TRAJECTORY_STEP_M`].
@@ -558,6 +563,7 @@ impl Engine {
 }
 
 mod baseline;
+mod corrections;
 mod doubt_gaze;
 mod homing;
 mod operator_goal;
@@ -580,6 +586,7 @@ pub use records::{
 
 mod deciding;
 mod events;
+pub use corrections::{Correction, CorrectionRecord, MapCorrectionError, MAX_CORRECTIONS};
 pub use events::{Decision, EngineEvent, EventQueue, TrackRemoval, MAX_PENDING_EVENTS};
 mod gazing;
 mod improving;
@@ -588,6 +595,8 @@ mod navigation;
 pub use improving::{ImprovementCounts, ImprovementVisit, VisitOutcome};
 use looking::Look;
 use navigation::{clear_ahead_m, SAFETY_MARGIN_M};
+#[cfg(test)]
+mod corrections_tests;
 #[cfg(test)]
 mod improvement_tests;
 #[cfg(test)]

@@ -33,6 +33,8 @@ pub struct Engine {
     pub(super) events: EventQueue,
     /// The operator's goal, home, and the return at the end (`operator_goal.rs`, `homing.rs`).
     pub(super) operator: super::operator_goal::OperatorState,
+    /// The operator's corrections of the map (`corrections.rs`).
+    pub(super) corrections: super::corrections::Corrections,
 }
 
 /// Fixed for the mission (the weights aside, which an operator may retune).

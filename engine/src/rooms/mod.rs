@@ -40,6 +40,7 @@
 //! Plain synchronous code over one grid: no I/O, no clock. A 400 x 400 grid takes about
 //! 12 ms (release, one core of a 2-core development machine).
 
+pub mod corrections;
 mod doors;
 mod furniture;
 mod islands;
@@ -60,6 +61,7 @@ use crate::map::distance::DistanceTransform;
 use crate::map::geometry::{Cell, GridGeometry};
 use crate::map::visibility::CellStates;
 
+pub use corrections::{RoomCorrection, RoomCorrectionError, RoomCorrections};
 pub use params::RoomParams;
 
 use plane::Plane;
@@ -90,6 +92,9 @@ pub struct Room {
     pub outline_m: Vec<[f64; 2]>,
     /// Ids of its doors, ascending.
     pub door_ids: Vec<usize>,
+    /// The operator's name for it (`corrections.rs`), if any.
+    #[serde(default)]
+    pub name: Option<String>,
 }
 
 /// A line where two rooms meet.
@@ -169,6 +174,16 @@ pub fn segment_rooms<S: CellStates + ?Sized>(
     map: &S,
     params: &RoomParams,
 ) -> Result<RoomMap, String> {
+    segment_rooms_corrected(map, params, &RoomCorrections::default())
+}
+
+/// [`segment_rooms`] with the operator's corrections applied (after the segmentation's own
+/// merges, before the rooms' figures, outlines and doors are made).
+pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
+    map: &S,
+    params: &RoomParams,
+    corrections: &RoomCorrections,
+) -> Result<RoomMap, String> {
     params.validate()?;
     let geometry = *map.geometry();
     let res = geometry.resolution_m;
@@ -205,6 +220,18 @@ pub fn segment_rooms<S: CellStates + ?Sized>(
     if islands::merge_around_islands(&plane, &mut labels, &meets, params.island_max_area_m2) {
         count = renumber(&mut labels);
         lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+    }
+    if !corrections.is_empty() {
+        let mut flat: Vec<u32> = (0..geometry.len())
+            .map(|i| labels[padded(&plane, i)])
+            .collect();
+        if corrections.apply(&geometry, &mut flat) {
+            for (i, &l) in flat.iter().enumerate() {
+                labels[padded(&plane, i)] = l;
+            }
+            count = renumber(&mut labels);
+            lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+        }
     }
 
     // Per room: cells, first cell, sums of centres, squared clearances.
@@ -253,6 +280,7 @@ pub fn segment_rooms<S: CellStates + ?Sized>(
                     params.outline_tolerance_m,
                 ),
                 door_ids: Vec::new(),
+                name: None,
             }
         })
         .collect();
@@ -277,15 +305,20 @@ pub fn segment_rooms<S: CellStates + ?Sized>(
 
     let mut out = vec![0u16; geometry.len()];
     for (i, o) in out.iter_mut().enumerate() {
-        let p = (i / geometry.width + 1) * plane.width + i % geometry.width + 1;
-        *o = labels[p] as u16;
+        *o = labels[padded(&plane, i)] as u16;
     }
+    corrections.name(&geometry, &out, &mut rooms);
     Ok(RoomMap {
         geometry,
         labels: out,
         rooms,
         doors,
     })
+}
+
+/// The framed plane's index of the map's dense cell index `i`.
+fn padded(plane: &Plane, i: usize) -> usize {
+    (i / plane.geometry.width + 1) * plane.width + i % plane.geometry.width + 1
 }
 
 #[derive(Debug, Clone, Default)]

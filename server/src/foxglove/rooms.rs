@@ -100,6 +100,7 @@ mod tests {
                 width_m: 3.0,
                 outline_m: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
                 door_ids: vec![0],
+                name: None,
             }],
             doors: vec![Door {
                 id: 0,

@@ -31,7 +31,13 @@ fn seen(stamp_s: f64, label: &str, bearing_rad: f64) -> Detections {
 /// The sightings of one chair 2 m ahead, `n` images of it.
 fn sightings(n: usize, t0_s: f64) -> Vec<Detections> {
     (0..n)
-        .map(|k| seen(t0_s + k as f64, "chair", if k % 2 == 0 { 0.01 } else { -0.01 }))
+        .map(|k| {
+            seen(
+                t0_s + k as f64,
+                "chair",
+                if k % 2 == 0 { 0.01 } else { -0.01 },
+            )
+        })
         .collect()
 }
 
@@ -52,7 +58,10 @@ fn a_deleted_object_is_not_recreated_by_the_same_sightings() {
     let id = map.tracks()[0].id;
     assert_eq!(map.delete_by_operator(id), Ok("chair".into()));
     assert!(map.tracks().is_empty());
-    assert_eq!(map.delete_by_operator(id), Err(CorrectionError::UnknownObject(id)));
+    assert_eq!(
+        map.delete_by_operator(id),
+        Err(CorrectionError::UnknownObject(id))
+    );
 
     // The same sightings again: suppressed, counted, no track.
     let again = sightings(6, 10.0);
@@ -130,8 +139,14 @@ fn a_relabelled_object_keeps_its_ellipse_and_the_old_label_stays_away() {
 #[test]
 fn labels_are_checked() {
     assert!(matches!(check_label(""), Err(CorrectionError::BadLabel(_))));
-    assert!(matches!(check_label("   "), Err(CorrectionError::BadLabel(_))));
-    assert!(matches!(check_label("a\nb"), Err(CorrectionError::BadLabel(_))));
+    assert!(matches!(
+        check_label("   "),
+        Err(CorrectionError::BadLabel(_))
+    ));
+    assert!(matches!(
+        check_label("a\nb"),
+        Err(CorrectionError::BadLabel(_))
+    ));
     let long = "x".repeat(MAX_LABEL_CHARS + 1);
     let e = check_label(&long).unwrap_err();
     assert_eq!(e.to_string(), "label: 65 characters, at most 64");
