@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::{Engine, EngineEvent, TrackRemoval};
 use crate::objects::corrections::CorrectionError;
 use crate::objects::TrackId;
-use crate::rooms::{RoomCorrectionError, RoomCorrections, RoomMap};
+use crate::rooms::{RoomCorrection, RoomCorrectionError, RoomCorrections, RoomMap};
 
 /// Corrections recorded at most; past them the engine refuses more (bounded memory).
 pub const MAX_CORRECTIONS: usize = 1024;
@@ -140,6 +140,36 @@ impl Engine {
         Ok(self.record_correction(Correction::ObjectRelabelled { id, from, to }))
     }
 
+    /// Keeps a room correction made against the segmentation the operator saw, in which
+    /// `ids` were the rooms named (one, or the two merged), and applies it to every later
+    /// segmentation.
+    pub fn correct_rooms(
+        &mut self,
+        correction: RoomCorrection,
+        ids: [u16; 2],
+    ) -> Result<CorrectionRecord, MapCorrectionError> {
+        self.check_room_for_more()?;
+        self.corrections.rooms.push(correction.clone())?;
+        let record = match correction {
+            RoomCorrection::Rename { at_m, name } => Correction::RoomRenamed {
+                room: ids[0],
+                at_m,
+                name,
+            },
+            RoomCorrection::Merge { a_m, b_m } => Correction::RoomsMerged {
+                rooms: ids,
+                a_m,
+                b_m,
+            },
+            RoomCorrection::Split { from_m, to_m } => Correction::RoomSplit {
+                room: ids[0],
+                from_m,
+                to_m,
+            },
+        };
+        Ok(self.record_correction(record))
+    }
+
     /// Calls room `id` of `rooms` (the segmentation the operator saw) `name`.
     pub fn rename_room(
         &mut self,
@@ -147,13 +177,7 @@ impl Engine {
         id: u16,
         name: &str,
     ) -> Result<CorrectionRecord, MapCorrectionError> {
-        self.check_room_for_more()?;
-        let (at_m, name) = self.corrections.rooms.rename(rooms, id, name)?;
-        Ok(self.record_correction(Correction::RoomRenamed {
-            room: id,
-            at_m,
-            name,
-        }))
+        self.correct_rooms(RoomCorrection::rename(rooms, id, name)?, [id, id])
     }
 
     /// Makes rooms `a` and `b` of `rooms` one.
@@ -163,13 +187,7 @@ impl Engine {
         a: u16,
         b: u16,
     ) -> Result<CorrectionRecord, MapCorrectionError> {
-        self.check_room_for_more()?;
-        let (a_m, b_m) = self.corrections.rooms.merge(rooms, a, b)?;
-        Ok(self.record_correction(Correction::RoomsMerged {
-            rooms: [a, b],
-            a_m,
-            b_m,
-        }))
+        self.correct_rooms(RoomCorrection::merge(rooms, a, b)?, [a, b])
     }
 
     /// Cuts room `id` of `rooms` along the segment `from_m`-`to_m` (map frame, metres).
@@ -180,12 +198,6 @@ impl Engine {
         from_m: [f64; 2],
         to_m: [f64; 2],
     ) -> Result<CorrectionRecord, MapCorrectionError> {
-        self.check_room_for_more()?;
-        self.corrections.rooms.split(rooms, id, from_m, to_m)?;
-        Ok(self.record_correction(Correction::RoomSplit {
-            room: id,
-            from_m,
-            to_m,
-        }))
+        self.correct_rooms(RoomCorrection::split(rooms, id, from_m, to_m)?, [id, id])
     }
 }

@@ -108,47 +108,17 @@ fn check_point(field: &'static str, p: [f64; 2]) -> Result<(), RoomCorrectionErr
     }
 }
 
-impl RoomCorrections {
-    pub fn list(&self) -> &[RoomCorrection] {
-        &self.list
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.list.is_empty()
-    }
-
-    fn push(&mut self, c: RoomCorrection) -> Result<(), RoomCorrectionError> {
-        if self.list.len() >= MAX_ROOM_CORRECTIONS {
-            return Err(RoomCorrectionError::TooMany);
-        }
-        self.list.push(c);
-        Ok(())
-    }
-
-    /// Room `id` of `rooms` (the rooms as last segmented and corrected) is called `name`;
-    /// the seed that names it from now on, and the name as kept.
-    pub fn rename(
-        &mut self,
-        rooms: &RoomMap,
-        id: u16,
-        name: &str,
-    ) -> Result<([f64; 2], String), RoomCorrectionError> {
+impl RoomCorrection {
+    /// Room `id` of `rooms` (the rooms as last segmented and corrected) is to be called
+    /// `name`: the correction, its seed deep in the room.
+    pub fn rename(rooms: &RoomMap, id: u16, name: &str) -> Result<Self, RoomCorrectionError> {
         let name = check_name(name)?;
         let at_m = seed_of(rooms, id).ok_or(RoomCorrectionError::UnknownRoom(id))?;
-        self.push(RoomCorrection::Rename {
-            at_m,
-            name: name.clone(),
-        })?;
-        Ok((at_m, name))
+        Ok(Self::Rename { at_m, name })
     }
 
-    /// Rooms `a` and `b` of `rooms` are one; they must meet. Their seeds.
-    pub fn merge(
-        &mut self,
-        rooms: &RoomMap,
-        a: u16,
-        b: u16,
-    ) -> Result<([f64; 2], [f64; 2]), RoomCorrectionError> {
+    /// Rooms `a` and `b` of `rooms` are to be one; they must meet.
+    pub fn merge(rooms: &RoomMap, a: u16, b: u16) -> Result<Self, RoomCorrectionError> {
         let a_m = seed_of(rooms, a).ok_or(RoomCorrectionError::UnknownRoom(a))?;
         let b_m = seed_of(rooms, b).ok_or(RoomCorrectionError::UnknownRoom(b))?;
         if a == b {
@@ -158,24 +128,19 @@ impl RoomCorrections {
         if !rooms.doors.iter().any(|d| d.rooms == pair) {
             return Err(RoomCorrectionError::NotNeighbours(a, b));
         }
-        self.push(RoomCorrection::Merge { a_m, b_m })?;
-        Ok((a_m, b_m))
+        Ok(Self::Merge { a_m, b_m })
     }
 
-    /// Room `id` of `rooms` is cut along the segment `from_m`-`to_m`, which must divide it.
+    /// Room `id` of `rooms` is to be cut along the segment `from_m`-`to_m`, which must
+    /// divide it.
     pub fn split(
-        &mut self,
         rooms: &RoomMap,
         id: u16,
         from_m: [f64; 2],
         to_m: [f64; 2],
-    ) -> Result<(), RoomCorrectionError> {
-        check_point("from", from_m)?;
-        check_point("to", to_m)?;
-        let length_m = (to_m[0] - from_m[0]).hypot(to_m[1] - from_m[1]);
-        if !(MIN_SPLIT_M..=MAX_SPLIT_M).contains(&length_m) {
-            return Err(RoomCorrectionError::BadLength(length_m));
-        }
+    ) -> Result<Self, RoomCorrectionError> {
+        let split = Self::Split { from_m, to_m };
+        split.check()?;
         if rooms.room(id).is_none() {
             return Err(RoomCorrectionError::UnknownRoom(id));
         }
@@ -184,7 +149,50 @@ impl RoomCorrections {
         if !divided.contains(&u32::from(id)) {
             return Err(RoomCorrectionError::NoCut(id));
         }
-        self.push(RoomCorrection::Split { from_m, to_m })
+        Ok(split)
+    }
+
+    /// The checks that need no map: finite points, a split's length, a name's.
+    pub fn check(&self) -> Result<(), RoomCorrectionError> {
+        match self {
+            Self::Rename { at_m, name } => {
+                check_point("at", *at_m)?;
+                check_name(name).map(|_| ())
+            }
+            Self::Merge { a_m, b_m } => {
+                check_point("a", *a_m)?;
+                check_point("b", *b_m)
+            }
+            Self::Split { from_m, to_m } => {
+                check_point("from", *from_m)?;
+                check_point("to", *to_m)?;
+                let length_m = (to_m[0] - from_m[0]).hypot(to_m[1] - from_m[1]);
+                if !(MIN_SPLIT_M..=MAX_SPLIT_M).contains(&length_m) {
+                    return Err(RoomCorrectionError::BadLength(length_m));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl RoomCorrections {
+    pub fn list(&self) -> &[RoomCorrection] {
+        &self.list
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// Keeps `c` (checked again, cheaply: it may come from elsewhere than the constructors).
+    pub fn push(&mut self, c: RoomCorrection) -> Result<(), RoomCorrectionError> {
+        c.check()?;
+        if self.list.len() >= MAX_ROOM_CORRECTIONS {
+            return Err(RoomCorrectionError::TooMany);
+        }
+        self.list.push(c);
+        Ok(())
     }
 
     /// Splits and merges, in order, on `labels` (a room label per cell of `geometry`, 0 for

@@ -124,13 +124,71 @@ pub enum EventKind {
     HomeSet,
     /// The mission's work is done: the robot drives home (or cannot).
     ReturningHome,
+    /// The operator's corrections of the map (docs/operator.md, "Correcting the map").
+    ObjectDeleted,
+    ObjectConfirmed,
+    ObjectRelabelled,
+    RoomRenamed,
+    RoomsMerged,
+    RoomSplit,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Who an event comes from: the operator's commands and corrections, the engine's findings
+/// and decisions, or the server's own (robot links, the stream).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventSource {
+    Operator,
+    Engine,
+    Server,
+}
+
+impl EventKind {
+    pub fn source(self) -> EventSource {
+        use EventKind as K;
+        match self {
+            K::MissionStarted
+            | K::MissionPaused
+            | K::MissionResumed
+            | K::MissionStopped
+            | K::EstopEngaged
+            | K::EstopReleased
+            | K::ZonesChanged
+            | K::OperatorGoalSet
+            | K::OperatorGoalCancelled
+            | K::ExplorationResumed
+            | K::HomeSet
+            | K::ObjectDeleted
+            | K::ObjectConfirmed
+            | K::ObjectRelabelled
+            | K::RoomRenamed
+            | K::RoomsMerged
+            | K::RoomSplit => EventSource::Operator,
+            K::RobotFault | K::RobotRecovered | K::RobotWarning | K::Resync => EventSource::Server,
+            _ => EventSource::Engine,
+        }
+    }
+}
+
+/// One line of the mission's events; written `{t, kind, source, message}`, the source
+/// following from the kind.
+#[derive(Debug, Clone, PartialEq)]
 pub struct EventMsg {
     pub t: f64,
     pub kind: EventKind,
     pub message: String,
+}
+
+impl Serialize for EventMsg {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut s = serializer.serialize_struct("EventMsg", 4)?;
+        s.serialize_field("t", &self.t)?;
+        s.serialize_field("kind", &self.kind)?;
+        s.serialize_field("source", &self.kind.source())?;
+        s.serialize_field("message", &self.message)?;
+        s.end()
+    }
 }
 
 /// Every text message, tagged by `type`.
@@ -234,6 +292,24 @@ mod tests {
         assert_eq!(&f[TILE_HEADER_BYTES..], &[3, 6]);
         let f = tile_frame(LAYER_OCCUPANCY, &cells, 3, 2, 0, 0);
         assert_eq!(&f[TILE_HEADER_BYTES..], &[1, 2, 4, 5]);
+    }
+
+    #[test]
+    fn events_say_whose_they_are() {
+        let event = |kind| EventMsg {
+            t: 1.5,
+            kind,
+            message: "m".into(),
+        };
+        let json = serde_json::to_string(&event(EventKind::ObjectDeleted)).unwrap();
+        assert_eq!(
+            json,
+            r#"{"t":1.5,"kind":"object_deleted","source":"operator","message":"m"}"#
+        );
+        let json = serde_json::to_string(&event(EventKind::ObjectFound)).unwrap();
+        assert!(json.contains(r#""source":"engine""#), "{json}");
+        let json = serde_json::to_string(&event(EventKind::RobotFault)).unwrap();
+        assert!(json.contains(r#""source":"server""#), "{json}");
     }
 
     #[test]

@@ -36,6 +36,13 @@ const TWO_ROOMS: [[f64; 4]; 3] = [
     [4.2, 1.8, 4.4, 2.6],
 ];
 
+fn add(
+    c: &mut RoomCorrections,
+    r: Result<RoomCorrection, RoomCorrectionError>,
+) -> Result<(), RoomCorrectionError> {
+    c.push(r?)
+}
+
 fn rooms_of(grid: &TestGrid, corrections: &RoomCorrections) -> RoomMap {
     segment_rooms_corrected(grid, &RoomParams::default(), corrections).unwrap()
 }
@@ -59,7 +66,7 @@ fn a_name_follows_its_room_when_the_map_grows_and_the_ids_change() {
     assert_eq!(rooms.rooms.len(), 2);
     let right = id_at(&rooms, 6.0, 6.2);
     let mut c = RoomCorrections::default();
-    c.rename(&rooms, right, " Lab ").unwrap();
+    add(&mut c, RoomCorrection::rename(&rooms, right, " Lab ")).unwrap();
     let named = rooms_of(&grid, &c);
     assert_eq!(
         named.room_at_point(6.0, 6.2).unwrap().name.as_deref(),
@@ -89,7 +96,7 @@ fn a_merge_survives_every_segmentation_and_removes_the_door() {
     assert_eq!((rooms.rooms.len(), rooms.doors.len()), (2, 1));
     let total: f64 = rooms.rooms.iter().map(|r| r.area_m2).sum();
     let mut c = RoomCorrections::default();
-    c.merge(&rooms, 1, 2).unwrap();
+    add(&mut c, RoomCorrection::merge(&rooms, 1, 2)).unwrap();
     for _ in 0..3 {
         let merged = rooms_of(&grid, &c);
         assert_eq!(merged.rooms.len(), 1);
@@ -98,11 +105,11 @@ fn a_merge_survives_every_segmentation_and_removes_the_door() {
         assert_eq!(id_at(&merged, 2.0, 2.0), id_at(&merged, 6.0, 2.0));
     }
     assert_eq!(
-        c.merge(&rooms, 1, 1),
+        add(&mut c, RoomCorrection::merge(&rooms, 1, 1)),
         Err(RoomCorrectionError::SameRoom(1, 1))
     );
     assert_eq!(
-        c.merge(&rooms, 1, 7),
+        add(&mut c, RoomCorrection::merge(&rooms, 1, 7)),
         Err(RoomCorrectionError::UnknownRoom(7))
     );
 }
@@ -114,7 +121,7 @@ fn rooms_that_do_not_meet_are_not_merged() {
     assert_eq!(rooms.rooms.len(), 2);
     let mut c = RoomCorrections::default();
     assert_eq!(
-        c.merge(&rooms, 1, 2),
+        add(&mut c, RoomCorrection::merge(&rooms, 1, 2)),
         Err(RoomCorrectionError::NotNeighbours(1, 2))
     );
     assert!(c.is_empty());
@@ -129,11 +136,18 @@ fn a_split_line_from_wall_to_wall_makes_two_rooms_with_a_door() {
     let mut c = RoomCorrections::default();
     // Ending inside the floor: nothing is cut, and nothing is kept.
     assert_eq!(
-        c.split(&rooms, 1, [3.0, 0.0], [3.0, 3.0]),
+        add(
+            &mut c,
+            RoomCorrection::split(&rooms, 1, [3.0, 0.0], [3.0, 3.0])
+        ),
         Err(RoomCorrectionError::NoCut(1))
     );
     assert!(c.is_empty());
-    c.split(&rooms, 1, [3.05, -0.3], [3.05, 4.7]).unwrap();
+    add(
+        &mut c,
+        RoomCorrection::split(&rooms, 1, [3.05, -0.3], [3.05, 4.7]),
+    )
+    .unwrap();
     let split = rooms_of(&grid, &c);
     assert_eq!(split.rooms.len(), 2, "{:?}", split.rooms);
     let (a, b) = (id_at(&split, 1.0, 2.0), id_at(&split, 6.0, 2.0));
@@ -147,8 +161,8 @@ fn a_split_line_from_wall_to_wall_makes_two_rooms_with_a_door() {
 
     // Split, then name the two halves: the names stick to each half.
     let split_rooms = split.clone();
-    c.rename(&split_rooms, a, "west").unwrap();
-    c.rename(&split_rooms, b, "east").unwrap();
+    add(&mut c, RoomCorrection::rename(&split_rooms, a, "west")).unwrap();
+    add(&mut c, RoomCorrection::rename(&split_rooms, b, "east")).unwrap();
     let named = rooms_of(&grid, &c);
     assert_eq!(
         named.room_at_point(1.0, 2.0).unwrap().name.as_deref(),
@@ -160,7 +174,7 @@ fn a_split_line_from_wall_to_wall_makes_two_rooms_with_a_door() {
     );
 
     // A merge of the halves after the split undoes it, in the operator's order.
-    c.merge(&split_rooms, a, b).unwrap();
+    add(&mut c, RoomCorrection::merge(&split_rooms, a, b)).unwrap();
     assert_eq!(rooms_of(&grid, &c).rooms.len(), 1);
 }
 
@@ -170,42 +184,53 @@ fn bad_corrections_are_refused_naming_the_field() {
     let rooms = segment_rooms(&grid, &RoomParams::default()).unwrap();
     let mut c = RoomCorrections::default();
     assert_eq!(
-        c.rename(&rooms, 9, "x"),
+        add(&mut c, RoomCorrection::rename(&rooms, 9, "x")),
         Err(RoomCorrectionError::UnknownRoom(9))
     );
     assert!(matches!(
-        c.rename(&rooms, 1, " "),
+        add(&mut c, RoomCorrection::rename(&rooms, 1, " ")),
         Err(RoomCorrectionError::BadName(_))
     ));
     assert!(matches!(
-        c.rename(&rooms, 1, "a\u{7}"),
+        add(&mut c, RoomCorrection::rename(&rooms, 1, "a\u{7}")),
         Err(RoomCorrectionError::BadName(_))
     ));
     let long = "é".repeat(MAX_NAME_CHARS + 1);
     assert_eq!(
-        c.rename(&rooms, 1, &long).unwrap_err().to_string(),
+        add(&mut c, RoomCorrection::rename(&rooms, 1, &long))
+            .unwrap_err()
+            .to_string(),
         "name: 65 characters, at most 64"
     );
     assert_eq!(
-        c.split(&rooms, 1, [f64::NAN, 0.0], [1.0, 1.0])
-            .unwrap_err()
-            .to_string(),
+        add(
+            &mut c,
+            RoomCorrection::split(&rooms, 1, [f64::NAN, 0.0], [1.0, 1.0])
+        )
+        .unwrap_err()
+        .to_string(),
         "from: (NaN, 0) is not a finite point within 10000 m of the origin"
     );
     assert!(matches!(
-        c.split(&rooms, 1, [0.0, 0.0], [0.0, 1e6]),
+        add(
+            &mut c,
+            RoomCorrection::split(&rooms, 1, [0.0, 0.0], [0.0, 1e6])
+        ),
         Err(RoomCorrectionError::BadPoint { field: "to", .. })
     ));
     assert!(matches!(
-        c.split(&rooms, 1, [1.0, 1.0], [1.0, 1.05]),
+        add(
+            &mut c,
+            RoomCorrection::split(&rooms, 1, [1.0, 1.0], [1.0, 1.05])
+        ),
         Err(RoomCorrectionError::BadLength(_))
     ));
     assert!(c.is_empty());
     for k in 0..MAX_ROOM_CORRECTIONS {
-        c.rename(&rooms, 1, &format!("n{k}")).unwrap();
+        add(&mut c, RoomCorrection::rename(&rooms, 1, &format!("n{k}"))).unwrap();
     }
     assert_eq!(
-        c.rename(&rooms, 1, "one more"),
+        add(&mut c, RoomCorrection::rename(&rooms, 1, "one more")),
         Err(RoomCorrectionError::TooMany)
     );
 }
