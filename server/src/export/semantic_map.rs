@@ -10,7 +10,8 @@ use engine::objects::ellipse::Ellipse;
 use engine::objects::ObjectMap;
 use engine::rooms::RoomMap;
 use engine::{
-    Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy, TrajectoryPoint,
+    CorrectionRecord, Dominant, Engine, GoalOutcome, ImprovementVisit, MissionPhase, Occupancy,
+    TrajectoryPoint,
 };
 
 pub const FORMAT: &str = "mission-control/semantic-map";
@@ -34,6 +35,10 @@ pub struct SemanticMap {
     pub trajectory: Vec<TrajectoryPoint>,
     pub goals: Vec<GoalExport>,
     pub improvement_visits: Vec<ImprovementVisit>,
+    /// The operator's corrections, in order (docs/map-export.md): objects deleted, confirmed
+    /// or relabelled, rooms renamed, merged or split. The objects and rooms above already
+    /// show them.
+    pub corrections: Vec<CorrectionRecord>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -72,6 +77,8 @@ pub struct ObjectExport {
     /// The best detection's crop: `{width_px, height_px, rgb}` with `rgb` base64, 3 bytes per
     /// pixel, row-major from the top; `null` when the detector gave none.
     pub image: Option<ImageExport>,
+    /// The operator confirmed it (or gave its label): not weighed against the images.
+    pub confirmed: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -156,6 +163,7 @@ pub fn export_objects(objects: &ObjectMap) -> Vec<ObjectExport> {
                     height_px: i.height_px,
                     rgb: b64(&i.rgb),
                 }),
+                confirmed: t.confirmed,
             }
         })
         .collect()
@@ -178,6 +186,7 @@ pub struct MapParts<'a> {
     pub trajectory: &'a [TrajectoryPoint],
     pub goals: &'a [GoalExport],
     pub improvement_visits: &'a [ImprovementVisit],
+    pub corrections: &'a [CorrectionRecord],
 }
 
 /// The goals as exported.
@@ -216,6 +225,7 @@ impl SemanticMap {
             trajectory: engine.trajectory(),
             goals: &goals,
             improvement_visits: engine.improvement_visits(),
+            corrections: engine.corrections(),
         })
     }
 
@@ -248,6 +258,7 @@ impl SemanticMap {
             trajectory: parts.trajectory.to_vec(),
             goals: parts.goals.to_vec(),
             improvement_visits: parts.improvement_visits.to_vec(),
+            corrections: parts.corrections.to_vec(),
         }
     }
 }

@@ -143,6 +143,7 @@ mod tests {
             first_seen_s: 0.0,
             last_seen_s: 0.0,
             image: None,
+            confirmed: false,
         }
     }
 

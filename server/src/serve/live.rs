@@ -138,6 +138,8 @@ pub struct ExportParts {
     pub visits: Arc<Vec<ImprovementVisit>>,
     /// The last room segmentation, with its labels (at most `ROOMS_PERIOD` old).
     pub rooms: Arc<RoomMap>,
+    /// The operator's corrections so far (`Engine::corrections`).
+    pub corrections: Arc<Vec<engine::CorrectionRecord>>,
 }
 
 /// One publication.

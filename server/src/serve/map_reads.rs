@@ -115,6 +115,7 @@ fn semantic_map_json(live: &Live) -> Result<Bytes, ApiError> {
         trajectory: &e.trajectory,
         goals: &e.goals,
         improvement_visits: &e.visits,
+        corrections: &e.corrections,
     });
     serde_json::to_vec(&map)
         .map(Bytes::from)

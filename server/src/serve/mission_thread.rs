@@ -24,6 +24,8 @@ use super::speed::Speed;
 use super::status::{MissionStatus, RobotStatus};
 
 mod controls;
+mod corrections;
+pub use corrections::{correction_error, CorrectionCommand};
 mod operator;
 pub use operator::OperatorCommand;
 mod rooms;
@@ -51,6 +53,8 @@ pub enum Control {
     Zones(super::zones::ZoneEdit, Reply<Vec<engine::map::zones::Zone>>),
     /// Send the robot somewhere, bring it home, set home (`mission_thread/operator.rs`).
     Operator(OperatorCommand, Reply<MissionStatus>),
+    /// The operator's correction of the map (`mission_thread/corrections.rs`).
+    Correct(CorrectionCommand, Reply<engine::CorrectionRecord>),
     Shutdown,
 }
 

@@ -9,6 +9,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod corrections;
 mod drive;
 pub mod error;
 mod hold;
@@ -80,6 +81,13 @@ pub const ROUTES: &[&str] = &[
     "/api/recordings/{name}",
     "/api/zones",
     "/api/zones/{id}",
+    "/api/objects/{id}",
+    "/api/objects/{id}/confirm",
+    "/api/objects/{id}/label",
+    "/api/rooms/{id}/name",
+    "/api/rooms/merge",
+    "/api/rooms/{id}/split",
+    "/api/corrections",
     "/ws",
 ];
 
@@ -332,6 +340,20 @@ pub fn app(state: Arc<AppState>) -> Router {
                 .post(zones::post_zone),
         )
         .route("/api/zones/{id}", axum::routing::delete(zones::delete_zone))
+        // The operator's corrections of the map (serve/corrections.rs).
+        .route(
+            "/api/objects/{id}",
+            axum::routing::delete(corrections::delete_object),
+        )
+        .route(
+            "/api/objects/{id}/confirm",
+            post(corrections::confirm_object),
+        )
+        .route("/api/objects/{id}/label", put(corrections::relabel_object))
+        .route("/api/rooms/{id}/name", put(corrections::rename_room))
+        .route("/api/rooms/merge", post(corrections::merge_rooms))
+        .route("/api/rooms/{id}/split", post(corrections::split_room))
+        .route("/api/corrections", get(corrections::list))
         .route("/api/{*rest}", get(api::not_found).post(api::not_found))
         .route("/ws", get(api::ws))
         .route("/", get(web::index))

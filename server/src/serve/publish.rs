@@ -54,6 +54,9 @@ impl Mission {
         if goal_exports != *next.export.goals {
             next.export.goals = Arc::new(goal_exports);
         }
+        if engine.corrections().len() != next.export.corrections.len() {
+            next.export.corrections = Arc::new(engine.corrections().to_vec());
+        }
         if engine.improvement_visits() != next.export.visits.as_slice() {
             next.export.visits = Arc::new(engine.improvement_visits().to_vec());
         }
@@ -164,6 +167,13 @@ pub(crate) fn event_message(
     let lower = |text: String| text.to_lowercase();
     Some(match event {
         EngineEvent::Decided(_) | EngineEvent::TrackUpdated { .. } => return None,
+        // The operator's corrections are logged as the operator's when the mission thread
+        // takes them (`mission_thread/corrections.rs`).
+        EngineEvent::MapCorrected(_)
+        | EngineEvent::TrackRemoved {
+            reason: engine::TrackRemoval::Operator,
+            ..
+        } => return None,
         EngineEvent::GoalReached { goal, .. } => {
             (EventKind::GoalReached, format!("goal {} reached", goal + 1))
         }

@@ -8,13 +8,15 @@ use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 
 use super::live::GridLayers;
-use engine::rooms::{segment_rooms, RoomMap, RoomParams};
+use engine::rooms::{segment_rooms_corrected, RoomCorrections, RoomMap, RoomParams};
 
 #[derive(Debug)]
 pub(super) struct Job {
     pub(super) mission_id: u64,
     pub(super) grid: Arc<GridLayers>,
     pub(super) params: RoomParams,
+    /// The operator's, applied after the segmentation (`engine::rooms::corrections`).
+    pub(super) corrections: RoomCorrections,
 }
 
 #[derive(Debug)]
@@ -39,7 +41,8 @@ impl RoomsWorker {
             .name("rooms".into())
             .spawn(move || {
                 for job in job_rx {
-                    let rooms = segment_rooms(job.grid.as_ref(), &job.params);
+                    let rooms =
+                        segment_rooms_corrected(job.grid.as_ref(), &job.params, &job.corrections);
                     let done = Done {
                         mission_id: job.mission_id,
                         rooms,
@@ -129,6 +132,7 @@ mod tests {
             mission_id: id,
             grid: grid.clone(),
             params: RoomParams::default(),
+            corrections: RoomCorrections::default(),
         };
         assert!(worker.submit(job(7)));
         assert!(worker.is_busy());
@@ -140,7 +144,7 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(1));
         };
         assert_eq!(done.mission_id, 7);
-        let expected = segment_rooms(grid.as_ref(), &RoomParams::default());
+        let expected = engine::rooms::segment_rooms(grid.as_ref(), &RoomParams::default());
         assert_eq!(
             done.rooms, expected,
             "the same rooms as on the mission thread"

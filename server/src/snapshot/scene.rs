@@ -338,7 +338,11 @@ fn rooms(s: &mut Scene, map: &MapSnapshot, unit: f32) {
         };
         s.labels.push(Label {
             position_m: room.centroid_m,
-            text: format!("{kind} {} · {:.0} m²", room.id, room.area_m2),
+            // The operator's name where there is one (docs/operator.md, "Correcting the map").
+            text: match &room.name {
+                Some(name) => format!("{name} · {:.0} m²", room.area_m2),
+                None => format!("{kind} {} · {:.0} m²", room.id, room.area_m2),
+            },
             colour,
             size_px: Some(unit),
             anchor: Anchor::Centre,
@@ -415,6 +419,28 @@ mod tests {
             &s.grids[0].cells[4..8],
             &[I_UNKNOWN, I_FREE, I_FREE, I_OCCUPIED]
         );
+    }
+
+    #[test]
+    fn a_room_the_operator_named_is_labelled_with_its_name() {
+        let room = |id: u16, name: Option<&str>| engine::rooms::Room {
+            id,
+            kind: RoomKind::Room,
+            area_m2: 12.0,
+            centroid_m: [1.0, 1.0],
+            width_m: 3.0,
+            outline_m: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]],
+            door_ids: Vec::new(),
+            name: name.map(str::to_owned),
+        };
+        let named = MapSnapshot {
+            rooms: vec![room(1, Some("Kitchen")), room(2, None)],
+            ..map()
+        };
+        let s = to_scene(&named, Layers::all(), None, [100, 100]);
+        let texts: Vec<&str> = s.labels.iter().map(|l| l.text.as_str()).collect();
+        assert!(texts.contains(&"Kitchen · 12 m²"), "{texts:?}");
+        assert!(texts.contains(&"room 2 · 12 m²"), "{texts:?}");
     }
 
     #[test]

@@ -123,6 +123,10 @@ impl MissionThread {
                 let result = self.operator(command);
                 self.answer(reply, result);
             }
+            Control::Correct(command, reply) => {
+                let result = self.correct(command);
+                let _ = reply.send(result);
+            }
             Control::Shutdown => {}
         }
     }

@@ -42,6 +42,7 @@ impl MissionThread {
                 mission_id: m.id,
                 grid: next.grid.clone(),
                 params: m.engine.config().rooms,
+                corrections: m.engine.room_corrections().clone(),
             };
             if self.rooms.submit(job) {
                 m.last_rooms = Some(Instant::now());
