@@ -8,6 +8,7 @@ mod browser;
 mod browser_zones;
 mod cdp;
 mod cli;
+mod corrections;
 mod experiment;
 mod foxglove;
 mod generated_worlds;
