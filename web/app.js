@@ -8,6 +8,7 @@ import { CoverageChart } from "./chart.js";
 import { finite, fmt, pct, duration, rgbCanvas, RAMP_CSS } from "./util.js";
 import { showRecordings } from "./recordings.js";
 import { ZoneEditor } from "./zones.js";
+import { Corrections } from "./corrections.js";
 import { OperatorPanel } from "./goto.js";
 
 const $ = (id) => document.getElementById(id);
@@ -383,6 +384,8 @@ function onMission(m) {
   }
   renderRobot(m.robot);
   zones.update(m.zones, ACTIVE.has(app.state));
+  // Corrections are taken while a mission exists, running, paused or over.
+  corrections.setActive(app.state !== null && app.state !== "idle");
 
   const now = Date.now();
   if (typeof m.world === "string" && m.world) {
@@ -441,6 +444,7 @@ function renderObjects(list) {
     li.tabIndex = 0;
     li.dataset.id = String(o.id);
     if (o.id === app.selected) li.classList.add("selected");
+    if (o.confirmed === true) li.classList.add("confirmed");
     const thumb = rgbCanvas(o.image);
     if (thumb) {
       thumb.className = "thumb";
@@ -470,6 +474,7 @@ function renderObjects(list) {
       span.title = title;
       li.append(span);
     }
+    li.append(corrections.objectActions(o));
     const pick = () => {
       app.selected = o.id;
       map.select(o.id);
@@ -501,6 +506,7 @@ function addEvent(m) {
   const li = document.createElement("li");
   const kind = typeof m.kind === "string" ? m.kind : "event";
   li.className = `ev ev-${kind.replace(/[^a-z_]/g, "")}`;
+  if (typeof m.source === "string") li.dataset.source = m.source;
   const t = document.createElement("span");
   t.className = "ev-t";
   t.textContent = finite(m.t) ? `${m.t.toFixed(1)} s` : "";
@@ -538,6 +544,7 @@ const handlers = {
     map.setPath(m.path);
     map.setObjects(m.objects);
     map.setRooms(m.rooms);
+    corrections.setRooms(m.rooms);
     renderObjects(m.objects);
     chart.reset(m.series);
     // The mission's latest events (oldest first), so that a page opened mid-mission or
@@ -576,6 +583,7 @@ const handlers = {
   },
   rooms(m) {
     map.setRooms(m);
+    corrections.setRooms(m);
   },
   mission(m) {
     onMission(m);
@@ -663,6 +671,22 @@ const zones = new ZoneEditor(map, {
     draw: $("zone-draw"),
     cancel: $("zone-cancel"),
     hint: $("zone-hint"),
+  },
+});
+const corrections = new Corrections(map, {
+  api,
+  toast,
+  els: {
+    list: $("rooms-list"),
+    hint: $("room-hint"),
+    tools: {
+      name: $("room-name-tool"),
+      merge: $("room-merge-tool"),
+      split: $("room-split-tool"),
+      cancel: $("room-tool-cancel"),
+    },
+    relabel: { form: $("relabel-form"), input: $("relabel-input"), what: $("relabel-what"), cancel: $("relabel-cancel") },
+    rename: { form: $("room-name-form"), input: $("room-name-input"), what: $("room-name-what"), cancel: $("room-name-cancel") },
   },
 });
 const operator = new OperatorPanel({

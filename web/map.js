@@ -543,7 +543,9 @@ export class MapView {
       const [sx, sy] = this.toScreen(c[0], c[1]);
       const kind = typeof room.kind === "string" ? room.kind : "room";
       const area = finite(room.area_m2) ? ` · ${room.area_m2.toFixed(1)} m²` : "";
-      haloText(ctx, `${kind} ${room.id}${area}`, sx, sy, roomColor(room.id)(1));
+      // The operator's name where there is one (corrections.js).
+      const title = typeof room.name === "string" && room.name ? room.name : `${kind} ${room.id}`;
+      haloText(ctx, `${title}${area}`, sx, sy, roomColor(room.id)(1));
     }
     ctx.restore();
   }

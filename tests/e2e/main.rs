@@ -5,6 +5,7 @@
 
 mod adversarial;
 mod browser;
+mod browser_corrections;
 mod browser_zones;
 mod cdp;
 mod cli;

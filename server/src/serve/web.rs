@@ -44,6 +44,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../../../web/recordings.js"),
     ),
     (
+        "corrections.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/corrections.js"),
+    ),
+    (
         "zones.js",
         "text/javascript; charset=utf-8",
         include_str!("../../../web/zones.js"),
