@@ -44,7 +44,11 @@ pub fn rooms_update(rooms: &RoomsMsg, timestamp: Timestamp) -> SceneUpdate {
             font_size: 13.0,
             scale_invariant: true,
             color: Some(colour(rgb, 1.0)),
-            text: format!("{kind} {} ({:.0} m²)", room.id, room.area_m2),
+            // The operator's name where there is one (docs/operator.md, "Correcting the map").
+            text: match &room.name {
+                Some(name) => format!("{name} ({:.0} m²)", room.area_m2),
+                None => format!("{kind} {} ({:.0} m²)", room.id, room.area_m2),
+            },
         });
     }
     let mut cylinders = Vec::with_capacity(rooms.doors.len());
