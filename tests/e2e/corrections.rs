@@ -51,7 +51,7 @@ fn room_at(map: &Value, p: [f64; 2]) -> u16 {
     u16::from_le_bytes([labels[k], labels[k + 1]])
 }
 
-fn room<'a>(map: &'a Value, id: u16) -> Option<&'a Value> {
+fn room(map: &Value, id: u16) -> Option<&Value> {
     map["rooms"]["rooms"]
         .as_array()
         .unwrap()
