@@ -367,13 +367,14 @@ fn split_labels(
     };
     for l in cut {
         // The pieces of room l off the line, 4-connected.
-        let mut piece = vec![usize::MAX; labels.len()];
+        // u32: a building-sized map's pieces in half the memory of usize.
+        let mut piece = vec![u32::MAX; labels.len()];
         let mut pieces: Vec<Vec<usize>> = Vec::new();
         for start in 0..labels.len() {
-            if labels[start] != l || on_line[start] || piece[start] != usize::MAX {
+            if labels[start] != l || on_line[start] || piece[start] != u32::MAX {
                 continue;
             }
-            let k = pieces.len();
+            let k = pieces.len() as u32;
             let mut cells = vec![start];
             piece[start] = k;
             let mut head = 0;
@@ -381,7 +382,7 @@ fn split_labels(
                 let i = cells[head];
                 head += 1;
                 for j in neighbours(i).into_iter().flatten() {
-                    if labels[j] == l && !on_line[j] && piece[j] == usize::MAX {
+                    if labels[j] == l && !on_line[j] && piece[j] == u32::MAX {
                         piece[j] = k;
                         cells.push(j);
                     }
@@ -418,7 +419,7 @@ fn split_labels(
                     let j = neighbours(i)
                         .into_iter()
                         .flatten()
-                        .find(|&j| piece[j] != usize::MAX)?;
+                        .find(|&j| piece[j] != u32::MAX)?;
                     Some((i, labels[j]))
                 })
                 .collect();
@@ -429,7 +430,7 @@ fn split_labels(
                 labels[i] = label;
                 piece[i] = 0;
             }
-            pending.retain(|&i| piece[i] == usize::MAX);
+            pending.retain(|&i| piece[i] == u32::MAX);
         }
     }
     divided
