@@ -35,10 +35,10 @@ pub mod testgrid;
 pub use config::{EngineConfig, GoalSelection, Planner, Strategy, SweepPolicy, Weights};
 pub use decision::scoring::{Candidate, CandidateSource, Dominant};
 pub use explorer::{
-    Decision, Engine, EngineError, EngineEvent, EngineStats, ExplorationEnd, GoToError, GoalKind,
-    GoalOutcome, GoalRecord, GoalStatus, GridState, ImprovementCounts, ImprovementVisit,
-    MissionPhase, MissionState, OperatorGoal, Outcome, ReturnLeg, TrackRemoval, TrajectoryPoint,
-    VisitOutcome,
+    Correction, CorrectionRecord, Decision, Engine, EngineError, EngineEvent, EngineStats,
+    ExplorationEnd, GoToError, GoalKind, GoalOutcome, GoalRecord, GoalStatus, GridState,
+    ImprovementCounts, ImprovementVisit, MapCorrectionError, MissionPhase, MissionState,
+    OperatorGoal, Outcome, ReturnLeg, TrackRemoval, TrajectoryPoint, VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

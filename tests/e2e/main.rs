@@ -5,11 +5,13 @@
 
 mod adversarial;
 mod browser;
+mod browser_corrections;
 mod browser_report;
 mod browser_zones;
 mod cdp;
 mod cli;
 mod continue_mission;
+mod corrections;
 mod experiment;
 mod foxglove;
 mod generated_worlds;

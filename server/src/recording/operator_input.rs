@@ -1,5 +1,6 @@
 //! What the operator changed on a running engine, as the mission log keeps it
-//! (`/engine/operator`, docs/mcap.md): the zones, the parameters, a goal, home. A replay
+//! (`/engine/operator`, docs/mcap.md): the zones, the parameters, a goal, home, the
+//! corrections of the map. A replay
 //! applies each at the frame it first applied to on the server, so that a mission the
 //! operator steered replays to the same decisions. (The weights have their channel of
 //! their own, `/engine/weights`, older than this one.)
@@ -7,6 +8,7 @@
 use drivers::Pose2;
 use engine::map::zones::Zone;
 use engine::parameters::ParameterChanges;
+use engine::rooms::RoomCorrection;
 use engine::Engine;
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +34,23 @@ pub enum OperatorInput {
     SetHome {
         pose: Pose2,
     },
+    /// The operator's corrections of the map (docs/operator.md, "Correcting the map").
+    DeleteObject {
+        id: u64,
+    },
+    ConfirmObject {
+        id: u64,
+    },
+    RelabelObject {
+        id: u64,
+        label: String,
+    },
+    /// A room correction, with the ids of the rooms it named in the segmentation the
+    /// operator saw.
+    CorrectRooms {
+        correction: RoomCorrection,
+        ids: [u16; 2],
+    },
 }
 
 impl OperatorInput {
@@ -49,8 +68,18 @@ impl OperatorInput {
             Self::Explore => engine.resume_exploration().map_err(|e| e.to_string()),
             Self::ReturnHome => engine.return_home().map_err(|e| e.to_string()),
             Self::SetHome { pose } => engine.set_home(*pose).map_err(|e| e.to_string()),
+            Self::DeleteObject { id } => corrected(engine.delete_object(*id)),
+            Self::ConfirmObject { id } => corrected(engine.confirm_object(*id)),
+            Self::RelabelObject { id, label } => corrected(engine.relabel_object(*id, label)),
+            Self::CorrectRooms { correction, ids } => {
+                corrected(engine.correct_rooms(correction.clone(), *ids))
+            }
         }
     }
+}
+
+fn corrected<T>(result: Result<T, engine::MapCorrectionError>) -> Result<(), String> {
+    result.map(|_| ()).map_err(|e| e.to_string())
 }
 
 /// An operator's change, in force from frame `seq` (the next the engine handles) on.
@@ -85,6 +114,17 @@ mod tests {
             OperatorInput::ReturnHome,
             OperatorInput::SetHome {
                 pose: Pose2::new(1.0, 2.0, 0.5),
+            },
+            OperatorInput::RelabelObject {
+                id: 3,
+                label: "chair".into(),
+            },
+            OperatorInput::CorrectRooms {
+                correction: RoomCorrection::Split {
+                    from_m: [0.0, 1.0],
+                    to_m: [2.0, 1.0],
+                },
+                ids: [4, 4],
             },
         ];
         for input in inputs {

@@ -442,6 +442,15 @@ pub fn replay(path: &Path, limits: &Limits, partial: bool) -> Result<ReplayRepor
     if r.engine.is_none() {
         return Err(RecordingError::Foreign(label, "it holds no frames".into()));
     }
+    // Changes made after the last frame (a paused or ended mission's map corrected) are in
+    // the final figures: applied before they are compared.
+    if let Some(engine) = r.engine.as_mut() {
+        let applied = set_due_weights(engine, &mut r.weights, u64::MAX)
+            .and_then(|()| apply_due_inputs(engine, &mut r.inputs, u64::MAX));
+        if let Err(why) = applied {
+            return Err(RecordingError::Foreign(label, why));
+        }
+    }
     if let (Some(end), Some(engine)) = (info.metadata(channels::META_END), &r.engine) {
         let mine = digest::engine_figures(engine);
         for (key, recorded) in end.iter().filter(|(k, _)| k.starts_with("engine.")) {

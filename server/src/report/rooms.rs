@@ -9,8 +9,12 @@ use crate::export::semantic_map::ObjectExport;
 /// stand on furniture and against walls, cells the segmentation leaves out of every room.
 pub const ROOM_SEARCH_M: f64 = 0.6;
 
-/// The room's name as the page shows it: "room 3", "corridor 1".
+/// The room's name as the page shows it: the operator's (docs/operator.md, "Correcting the
+/// map"), else "room 3", "corridor 1".
 pub fn room_name(room: &Room) -> String {
+    if let Some(name) = room.name.as_deref().filter(|n| !n.is_empty()) {
+        return name.to_owned();
+    }
     let kind = match room.kind {
         RoomKind::Room => "room",
         RoomKind::Corridor => "corridor",
@@ -89,6 +93,7 @@ mod tests {
             width_m: 1.0,
             outline_m: vec![],
             door_ids: vec![],
+            name: None,
         };
         RoomMap {
             geometry,

@@ -30,6 +30,7 @@ fn object(id: u64, label: &str, mean: [f64; 2]) -> ObjectExport {
         first_seen_s: 1.0,
         last_seen_s: 2.0,
         image: None,
+        confirmed: false,
     }
 }
 
@@ -42,6 +43,7 @@ fn sample(picture: Picture) -> Report {
         width_m: 2.0,
         outline_m: vec![],
         door_ids: vec![0],
+        name: None,
     };
     Report {
         heading: Heading {

@@ -125,6 +125,9 @@ pub struct TrackJson {
     pub last_seen_s: f64,
     pub best_confidence: f64,
     pub visits: u32,
+    /// Confirmed by the operator (docs/operator.md, "Correcting the map"): never disproved.
+    #[serde(default)]
+    pub confirmed: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -154,6 +157,7 @@ impl TrackJson {
             last_seen_s: t.last_seen_s,
             best_confidence: t.best_confidence,
             visits: t.visits,
+            confirmed: t.confirmed,
         }
     }
 
@@ -175,6 +179,7 @@ impl TrackJson {
             best_confidence: self.best_confidence,
             image: None,
             visits: self.visits,
+            confirmed: self.confirmed,
         }
     }
 }

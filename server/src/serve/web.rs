@@ -49,6 +49,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../../../web/saved.js"),
     ),
     (
+        "corrections.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../web/corrections.js"),
+    ),
+    (
         "zones.js",
         "text/javascript; charset=utf-8",
         include_str!("../../../web/zones.js"),
