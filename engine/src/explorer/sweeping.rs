@@ -92,19 +92,26 @@ impl Engine {
         }
         let camera = &self.setup.spec.camera;
         let nominal_s = full_pan_s(camera);
-        let there = (self.now.pan_rad - self.now.scan_target_rad).abs() < 0.05;
+        // Looked at again at most every half second: a head held on one pan is not sent it
+        // again every step.
+        let there = (self.now.pan_rad - self.now.scan_target_rad).abs() < 0.05
+            && self.now.now_s - self.now.scan_started_s > 0.5;
         let late = self.now.now_s - self.now.scan_started_s > 2.0 * nominal_s + 1.0;
         if !(there || late) {
             return None;
         }
-        let next = if self.now.scan_target_rad >= 0.0 {
-            camera.pan_min_rad
+        let (lo, hi) = self
+            .unseen_pan_span()
+            .unwrap_or((camera.pan_min_rad, camera.pan_max_rad));
+        let next = if (self.now.pan_rad - lo).abs() > (self.now.pan_rad - hi).abs() {
+            lo
         } else {
-            camera.pan_max_rad
+            hi
         };
+        let same = (next - self.now.scan_target_rad).abs() < 1e-9;
         self.now.scan_target_rad = next;
         self.now.scan_started_s = self.now.now_s;
-        Some(ActuatorCommand::Pan { pan_rad: next })
+        (!same).then_some(ActuatorCommand::Pan { pan_rad: next })
     }
 
     /// The part of the pan range that still shows unseen floor from where the robot stands,
@@ -164,5 +171,72 @@ impl Engine {
         let (state, mut commands) = self.decide_and_go(pose);
         commands.insert(0, ActuatorCommand::Pan { pan_rad: 0.0 });
         (state, commands)
+    }
+}
+
+/// Unseen free cells a sector must show for the head to scan over it while driving.
+const DRIVE_SECTOR_MIN_CELLS: usize = 6;
+
+impl Engine {
+    /// The pans whose view shows unseen free floor from where the robot is, by rays over the
+    /// grid and the view-map in sectors half the field of view wide; `None` when none does.
+    fn unseen_pan_span(&self) -> Option<(f64, f64)> {
+        let pose = self.now.pose?;
+        let camera = &self.setup.spec.camera;
+        let grid = &self.map.grid;
+        let view = &self.map.view;
+        let g = *grid.geometry();
+        let half_fov = camera.hfov_rad / 2.0;
+        let lo = camera.pan_min_rad - half_fov;
+        let hi = camera.pan_max_rad + half_fov;
+        let sector_rad = half_fov.max(0.05);
+        let sectors = (((hi - lo) / sector_rad).ceil() as usize).clamp(1, 64);
+        let width = (hi - lo) / sectors as f64;
+        let ray_step_rad = (2.0 * g.resolution_m / camera.perception_max_m).max(1e-3);
+        let rays = ((width / ray_step_rad).ceil() as usize).clamp(1, 64);
+        let step_m = g.resolution_m * 0.7;
+        let mut gaining: Option<(f64, f64)> = None;
+        for s in 0..sectors {
+            let from = lo + s as f64 * width;
+            let mut unseen = 0usize;
+            for r in 0..rays {
+                let bearing = pose.theta + from + (r as f64 + 0.5) * width / rays as f64;
+                let (dx, dy) = (bearing.cos(), bearing.sin());
+                let mut last = usize::MAX;
+                let mut d = 0.0;
+                while d <= camera.perception_max_m {
+                    let p = nalgebra::Point2::new(pose.x + d * dx, pose.y + d * dy);
+                    let Some(i) = g.index(g.cell_of(p)) else {
+                        break;
+                    };
+                    d += step_m;
+                    if i == last {
+                        continue;
+                    }
+                    last = i;
+                    if grid.state_at_index(i) != crate::map::grid::Occupancy::Free {
+                        break;
+                    }
+                    if d >= camera.perception_min_m && !view.is_seen_index(i) {
+                        unseen += 1;
+                    }
+                }
+            }
+            if unseen >= DRIVE_SECTOR_MIN_CELLS {
+                gaining = Some(match gaining {
+                    None => (from, from + width),
+                    Some((a, _)) => (a, from + width),
+                });
+            }
+        }
+        let (a, b) = gaining?;
+        let clamp = |p: f64| p.clamp(camera.pan_min_rad, camera.pan_max_rad);
+        let (first, last) = (clamp(a + half_fov), clamp(b - half_fov));
+        Some(if first > last {
+            let middle = clamp((a + b) / 2.0);
+            (middle, middle)
+        } else {
+            (first, last)
+        })
     }
 }
