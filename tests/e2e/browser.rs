@@ -217,6 +217,34 @@ pub(crate) async fn open_page(cdp: &mut Cdp, url: &str, window: Option<(u32, u32
     session
 }
 
+/// Starts a mission on `world` at `speed` (the page's speed choice: `"1"`, `"10"`, `"max"`)
+/// with the page's own Start button, once the page offers the world and Start is enabled.
+pub(crate) async fn start_from_page(
+    cdp: &mut Cdp,
+    session: &str,
+    server: &KillOnDrop,
+    world: &str,
+    speed: &str,
+) {
+    let expression = format!(
+        r##"(() => {{ const b = document.querySelector("#start");
+             const w = document.querySelector("#world");
+             if (!b || b.disabled || ![...w.options].some((o) => o.value === "{world}")) return false;
+             w.value = "{world}"; document.querySelector("#speed").value = "{speed}";
+             b.click(); return true; }})()"##
+    );
+    wait_for(
+        cdp,
+        session,
+        &format!("starting a {world} mission at speed {speed}"),
+        &expression,
+        crate::support::PATIENCE,
+        |v| v == &Value::Bool(true),
+        server,
+    )
+    .await;
+}
+
 /// Polls `expression` until `done` accepts its value; the last value is in the panic message.
 pub(crate) async fn wait_for(
     cdp: &mut Cdp,

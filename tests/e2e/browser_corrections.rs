@@ -11,7 +11,8 @@ use std::time::Duration;
 use serde_json::{json, Value};
 
 use crate::browser::{
-    has_chromium, open_page, screenshot, start_chromium, start_server, status, wait_for,
+    has_chromium, open_page, screenshot, start_chromium, start_from_page, start_server, status,
+    wait_for,
 };
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
@@ -81,20 +82,7 @@ async fn the_operator_corrects_objects_and_rooms_on_the_page() {
     )
     .await;
 
-    wait_for(
-        &mut cdp,
-        s,
-        "starting a pacom mission at 10x",
-        r##"(() => { const b = document.querySelector("#start");
-             const w = document.querySelector("#world");
-             if (!b || b.disabled || ![...w.options].some((o) => o.value === "pacom")) return false;
-             w.value = "pacom"; document.querySelector("#speed").value = "10";
-             b.click(); return true; })()"##,
-        PATIENCE,
-        ok,
-        &server,
-    )
-    .await;
+    start_from_page(&mut cdp, s, &server, "pacom", "10").await;
     // Until two objects are listed and the start room and the corridor (past x = 7.5 m) are
     // rooms of their own.
     wait_for(

@@ -9,7 +9,8 @@
 use serde_json::{json, Value};
 
 use crate::browser::{
-    has_chromium, open_page, screenshot, start_chromium, start_server, status, wait_for,
+    has_chromium, open_page, screenshot, start_chromium, start_from_page, start_server, status,
+    wait_for,
 };
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
@@ -52,20 +53,7 @@ async fn the_page_declutters_its_labels_folds_its_legend_and_links_the_report() 
         &server,
     )
     .await;
-    wait_for(
-        &mut cdp,
-        s,
-        "starting a pacom mission at max speed",
-        r##"(() => { const b = document.querySelector("#start");
-             const w = document.querySelector("#world");
-             if (!b || b.disabled || ![...w.options].some((o) => o.value === "pacom")) return false;
-             w.value = "pacom"; document.querySelector("#speed").value = "max";
-             b.click(); return true; })()"##,
-        PATIENCE,
-        ok,
-        &server,
-    )
-    .await;
+    start_from_page(&mut cdp, s, &server, "pacom", "max").await;
     // The state in words, its wire name in data-state.
     let state = wait_for(
         &mut cdp,

@@ -10,7 +10,8 @@ use std::time::Duration;
 use serde_json::{json, Value};
 
 use crate::browser::{
-    has_chromium, open_page, screenshot, start_chromium, start_server, status, wait_for,
+    has_chromium, open_page, screenshot, start_chromium, start_from_page, start_server, status,
+    wait_for,
 };
 use crate::cdp::Cdp;
 use crate::support::{temp_dir, PATIENCE};
@@ -40,20 +41,7 @@ async fn a_zone_drawn_on_the_page_is_listed_drawn_and_in_effect() {
 
     // Start a mission at 1x from the page (the server's default is max speed: too short to
     // draw in), on office, and wait for the map.
-    wait_for(
-        &mut cdp,
-        s,
-        "starting an office mission at 1x",
-        r##"(() => { const b = document.querySelector("#start");
-             const w = document.querySelector("#world");
-             if (!b || b.disabled || ![...w.options].some((o) => o.value === "office")) return false;
-             w.value = "office"; document.querySelector("#speed").value = "1";
-             b.click(); return true; })()"##,
-        PATIENCE,
-        ok,
-        &server,
-    )
-    .await;
+    start_from_page(&mut cdp, s, &server, "office", "1").await;
     wait_for(
         &mut cdp,
         s,

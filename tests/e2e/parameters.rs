@@ -11,7 +11,9 @@ use serde_json::Value;
 use server::serve::speed::Speed;
 use server::serve::Server;
 
-use crate::browser::{has_chromium, open_page, screenshot, start_chromium, start_server, wait_for};
+use crate::browser::{
+    has_chromium, open_page, screenshot, start_chromium, start_from_page, start_server, wait_for,
+};
 use crate::cdp::Cdp;
 use crate::server::{assert_error, call, config};
 use crate::support::{temp_dir, PATIENCE};
@@ -170,13 +172,7 @@ async fn the_page_changes_a_parameter_and_shows_a_refusal() {
         &server,
     )
     .await;
-    cdp.evaluate(
-        s,
-        r##"document.querySelector("#speed").value = "10"; document.querySelector("#world").value = "pacom";
-            document.getElementById("start").click(); true"##,
-    )
-    .await
-    .unwrap();
+    start_from_page(&mut cdp, s, &server, "pacom", "10").await;
     let set = |value: &str| {
         format!(
             r##"(() => {{ const i = document.querySelector('#parameters-list input[name="max_linear_m_s"]');
