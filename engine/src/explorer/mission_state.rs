@@ -2,7 +2,8 @@
 //! docs/saved-state.md): what the engine knows of the building (the grid's layers, the
 //! view-map, the object tracks, the zones), home, where the robot stood, the clock and the
 //! counts. The server writes and reads it (`server/src/saved_state`); the engine only takes
-//! it apart and puts it together.
+//! it apart and puts it together. The operator's corrections (room names, merges, splits;
+//! deleted objects' suppressions) and parameters are saved with it.
 //!
 //! What is not saved is rebuilt: the costmap, travel maps, tour, blacklist and keep-out discs
 //! from the loaded map at the first decision; the localiser starts over from the saved pose
@@ -61,6 +62,13 @@ pub struct MissionState {
     /// The mission was finished.
     pub outcome: Option<Outcome>,
     pub trajectory: Vec<TrajectoryPoint>,
+    /// The operator's room corrections (names, merges, splits), in order: every later
+    /// segmentation applies them.
+    pub room_corrections: Vec<crate::rooms::RoomCorrection>,
+    /// Where the operator's deletions keep new tracks of a label from starting.
+    pub suppressions: Vec<crate::objects::corrections::Suppression>,
+    /// The operator's parameters in force (`None`: the configuration's).
+    pub parameters: Option<crate::parameters::Parameters>,
 }
 
 impl Engine {
@@ -90,6 +98,9 @@ impl Engine {
             work_outcome: self.operator.work_outcome,
             outcome: self.outcome(),
             trajectory: self.record.trajectory.clone(),
+            room_corrections: self.room_corrections().list().to_vec(),
+            suppressions: self.map.objects.suppressions().to_vec(),
+            parameters: Some(self.parameters()),
         }
     }
 
@@ -119,6 +130,19 @@ impl Engine {
         engine.record.improvement_counts = state.improvement_counts;
         engine.record.tracks_at_exploration_end = state.tracks_at_exploration_end;
         engine.record.trajectory = state.trajectory;
+        if let Some(p) = state.parameters {
+            let changes = crate::parameters::ParameterChanges {
+                camera_coverage_goal: Some(p.camera_coverage_goal),
+                sweep_policy: Some(p.sweep_policy),
+                max_linear_m_s: Some(p.max_linear_m_s),
+                max_angular_rad_s: Some(p.max_angular_rad_s),
+                perception_min_m: Some(p.perception_min_m),
+                perception_max_m: Some(p.perception_max_m),
+            };
+            engine
+                .set_parameters(&changes)
+                .map_err(|e| EngineError::Config(format!("saved parameters: {e}")))?;
+        }
         if let Some(outcome) = state.outcome {
             engine.state = State::Finished(outcome);
         } else if let Some(outcome) = state.work_outcome {
@@ -179,6 +203,20 @@ impl Engine {
         engine.map.grid = grid;
         engine.map.view = view;
         engine.map.objects = objects;
+        // The operator's corrections are the map's: its rooms keep their names, and deleted
+        // objects stay deleted.
+        engine
+            .map
+            .objects
+            .restore_suppressions(state.suppressions.clone())
+            .map_err(|e| EngineError::Config(format!("saved objects: {e}")))?;
+        for (i, c) in state.room_corrections.iter().enumerate() {
+            engine
+                .corrections
+                .rooms
+                .push(c.clone())
+                .map_err(|e| EngineError::Config(format!("saved room_corrections[{i}]: {e}")))?;
+        }
         engine
             .set_zones(state.zones.clone())
             .map_err(|e| EngineError::Config(format!("saved zones: {e}")))?;

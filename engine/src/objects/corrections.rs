@@ -37,7 +37,7 @@ pub enum CorrectionError {
 }
 
 /// Where new tracks of a label may not start for now.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Suppression {
     pub label: String,
     pub center_in_map: [f64; 2],
@@ -116,6 +116,42 @@ impl ObjectMap {
     /// Where the operator's deletions and relabellings keep new tracks from starting.
     pub fn suppressions(&self) -> &[Suppression] {
         &self.corrections.suppressions
+    }
+
+    /// Puts back saved suppressions (a continued mission, docs/saved-state.md), each checked:
+    /// its label as the operator may give one, a finite centre, a radius and counts as
+    /// `suppress` makes them; at most [`MAX_SUPPRESSIONS`].
+    pub fn restore_suppressions(&mut self, saved: Vec<Suppression>) -> Result<(), String> {
+        if saved.len() > MAX_SUPPRESSIONS {
+            return Err(format!(
+                "{} suppressions: at most {MAX_SUPPRESSIONS}",
+                saved.len()
+            ));
+        }
+        for (i, s) in saved.iter().enumerate() {
+            check_label(&s.label).map_err(|e| format!("suppressions[{i}].{e}"))?;
+            let [x, y] = s.center_in_map;
+            let far = crate::explorer::MAX_POSE_COORD_M;
+            if !(x.is_finite() && y.is_finite() && x.abs() <= far && y.abs() <= far) {
+                return Err(format!(
+                    "suppressions[{i}].center_in_map: ({x}, {y}) is not finite within {far} m"
+                ));
+            }
+            if !(SUPPRESS_MIN_RADIUS_M..=SUPPRESS_MAX_RADIUS_M).contains(&s.radius_m) {
+                return Err(format!(
+                    "suppressions[{i}].radius_m: {} is not in [{SUPPRESS_MIN_RADIUS_M}, {SUPPRESS_MAX_RADIUS_M}]",
+                    s.radius_m
+                ));
+            }
+            if s.lift_at_hits == 0 || s.hits >= s.lift_at_hits {
+                return Err(format!(
+                    "suppressions[{i}]: hits {} must be below lift_at_hits {} (at least 1)",
+                    s.hits, s.lift_at_hits
+                ));
+            }
+        }
+        self.corrections.suppressions = saved;
+        Ok(())
     }
 
     fn suppress(&mut self, label: &str, at: Point2<f64>, radius_m: f64, lift_at_hits: u32) {

@@ -41,6 +41,25 @@ pub struct StateFile {
     /// Figures of the saved map, for a listing that does not open the images.
     #[serde(default)]
     pub summary: SummaryJson,
+    /// The operator's corrections of the map and parameters (docs/operator.md); absent in
+    /// files written before they were saved.
+    #[serde(default)]
+    pub operator: OperatorJson,
+}
+
+/// What the operator changed that a continued mission keeps.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatorJson {
+    /// Room names, merges and splits, in order (each a map point or line, metres).
+    #[serde(default)]
+    pub room_corrections: Vec<engine::rooms::RoomCorrection>,
+    /// Where deleted objects' labels may not start a track again yet.
+    #[serde(default)]
+    pub suppressions: Vec<engine::objects::corrections::Suppression>,
+    /// The parameters in force (`null`: the configuration's).
+    #[serde(default)]
+    pub parameters: Option<engine::parameters::Parameters>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

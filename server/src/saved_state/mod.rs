@@ -125,6 +125,11 @@ pub fn encode(
             stats: s.object_stats,
         },
         zones: s.zones.clone(),
+        operator: json::OperatorJson {
+            room_corrections: s.room_corrections.clone(),
+            suppressions: s.suppressions.clone(),
+            parameters: s.parameters,
+        },
         progress: ProgressJson {
             now_s: s.now_s,
             stats: s.stats,
@@ -374,6 +379,10 @@ pub fn load(dir: &Path) -> Result<SavedMission, SavedStateError> {
                 theta: p[3],
             })
             .collect(),
+        // Checked by the engine when it takes them (`Engine::on_known_map`).
+        room_corrections: file.operator.room_corrections,
+        suppressions: file.operator.suppressions,
+        parameters: file.operator.parameters,
     };
     Ok(SavedMission {
         state,

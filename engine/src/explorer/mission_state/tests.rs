@@ -84,6 +84,44 @@ fn the_state_round_trips_through_a_resumed_engine() {
     assert_eq!(again, state);
 }
 
+/// Regression: a server restarted during a mission lost the operator's room names, the
+/// deletions' suppressions and the parameters (they were not in the state).
+#[test]
+fn the_operators_corrections_and_parameters_survive_a_resume() {
+    let (_, at) = saved_at_60_s();
+    let mut sim = Simulator::new(world(), SimConfig::default()).expect("simulator");
+    let mut engine = Engine::new(config(), sim.spec().clone()).expect("engine");
+    run(&mut sim, &mut engine, 60.0);
+    let id = engine.objects().tracks()[0].id;
+    engine.delete_object(id).expect("delete");
+    let rename = crate::rooms::RoomCorrection::Rename {
+        at_m: [1.0, 1.0],
+        name: "Lobby".into(),
+    };
+    engine
+        .correct_rooms(rename.clone(), [1, 1])
+        .expect("rename");
+    let changes = crate::parameters::ParameterChanges {
+        camera_coverage_goal: Some(0.9),
+        max_linear_m_s: Some(0.3),
+        ..Default::default()
+    };
+    let parameters = engine.set_parameters(&changes).expect("parameters");
+    let state = engine.mission_state();
+    assert_eq!(state.suppressions.len(), 1);
+    let (_, resumed) = continued(&state, at);
+    assert_eq!(resumed.room_corrections().list(), [rename]);
+    assert_eq!(resumed.objects().suppressions(), state.suppressions);
+    assert_eq!(resumed.parameters(), parameters);
+    // A hostile suppression is refused, naming it.
+    let mut bad = state.clone();
+    bad.suppressions[0].radius_m = f64::NAN;
+    let error = Engine::resume(config(), drivers::RobotSpec::default(), bad)
+        .expect_err("refused")
+        .to_string();
+    assert!(error.contains("suppressions[0].radius_m"), "{error}");
+}
+
 #[test]
 fn a_continued_mission_keeps_its_map_starts_where_it_stood_and_finishes_the_same_way_twice() {
     let (state, at) = saved_at_60_s();
