@@ -210,6 +210,23 @@ async fn the_operator_corrects_objects_and_rooms_through_the_api() {
         (&named["kind"], &named["name"]),
         (&"room_renamed".into(), &"Dock".into())
     );
+    // The rename has the paused map segmented again (regression: the count below was taken
+    // from the rooms as they were before the pause, which a later segmentation of the paused
+    // map could change, and the test failed under load).
+    let deadline = Instant::now() + PATIENCE;
+    let renamed_map = loop {
+        let m = map().await;
+        let named_now = room(&m, room_at(&m, START_ROOM)).is_some_and(|r| r["name"] == "Dock");
+        if named_now {
+            break m;
+        }
+        assert!(Instant::now() < deadline, "the name never showed");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    let (start, corridor) = (
+        room_at(&renamed_map, START_ROOM),
+        room_at(&renamed_map, CORRIDOR_WEST),
+    );
     let (s, merged, _) = send(
         "POST",
         "/api/rooms/merge".into(),
@@ -219,7 +236,7 @@ async fn the_operator_corrects_objects_and_rooms_through_the_api() {
     assert_eq!(s, StatusCode::OK, "{merged}");
     // The rooms are segmented again with the corrections: one room from the dock to the
     // corridor, named.
-    let rooms_before = before["rooms"]["rooms"].as_array().unwrap().len();
+    let rooms_before = renamed_map["rooms"]["rooms"].as_array().unwrap().len();
     let deadline = Instant::now() + PATIENCE;
     let merged_map = loop {
         let m = map().await;
