@@ -198,7 +198,6 @@ async fn the_operator_corrects_objects_and_rooms_through_the_api() {
 
     // ---- rooms ----
     let start = room_at(&before, START_ROOM);
-    let corridor = room_at(&before, CORRIDOR_WEST);
     let (s, named, _) = send(
         "PUT",
         format!("/api/rooms/{start}/name"),

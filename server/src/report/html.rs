@@ -10,7 +10,7 @@ use base64::Engine as _;
 use super::escape::text as esc;
 use super::format::{clock, duration, num, pct, NONE};
 use super::rooms::room_name;
-use super::{Picture, PlacedObject, Report};
+use super::{Figures, Picture, PlacedObject, Report};
 
 const CSS: &str = include_str!("report.css");
 
@@ -66,9 +66,8 @@ fn figure(out: &mut String, name: &str, title: &str, shown: &str, value: Option<
     );
 }
 
-fn summary(out: &mut String, r: &Report) {
-    let f = &r.figures;
-    out.push_str("<section id=\"summary\">\n<h2>Summary</h2>\n<dl class=\"figs\">\n");
+/// The mission's time and distance, which the summary and the path's section both lead with.
+fn time_and_distance(out: &mut String, f: &Figures) {
     let time = duration(f.mission_time_s);
     figure(
         out,
@@ -85,6 +84,12 @@ fn summary(out: &mut String, r: &Report) {
         &dist,
         Some(f.path_length_m),
     );
+}
+
+fn summary(out: &mut String, r: &Report) {
+    let f = &r.figures;
+    out.push_str("<section id=\"summary\">\n<h2>Summary</h2>\n<dl class=\"figs\">\n");
+    time_and_distance(out, f);
     let camera = pct(r.coverage.camera);
     figure(
         out,
@@ -220,22 +225,7 @@ fn path(out: &mut String, r: &Report) {
     let f = &r.figures;
     let g = &r.goals;
     out.push_str("<section id=\"path\">\n<h2>Path, time and distance</h2>\n<dl class=\"figs\">\n");
-    let time = duration(f.mission_time_s);
-    figure(
-        out,
-        "mission_time_s",
-        "Mission time",
-        &time,
-        Some(f.mission_time_s),
-    );
-    let dist = num(Some(f.path_length_m), 1, " m");
-    figure(
-        out,
-        "path_length_m",
-        "Distance driven",
-        &dist,
-        Some(f.path_length_m),
-    );
+    time_and_distance(out, f);
     let decisions = f.decisions.to_string();
     figure(
         out,
