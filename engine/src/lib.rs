@@ -38,7 +38,8 @@ pub use explorer::{
     Correction, CorrectionRecord, Decision, Engine, EngineError, EngineEvent, EngineStats,
     ExplorationEnd, GoToError, GoalKind, GoalOutcome, GoalRecord, GoalStatus, GridState,
     ImprovementCounts, ImprovementVisit, MapCorrectionError, MissionPhase, MissionState,
-    OperatorGoal, Outcome, ReturnLeg, TrackRemoval, TrajectoryPoint, VisitOutcome,
+    OperatorGoal, Outcome, PoseOnMap, ReturnLeg, SetPoseError, TrackRemoval, TrajectoryPoint,
+    VisitOutcome,
 };
 pub use map::grid::{Occupancy, OccupancyGrid};
 pub use map::viewmap::ViewMap;

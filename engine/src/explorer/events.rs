@@ -108,6 +108,19 @@ pub enum EngineEvent {
         t_s: f64,
         failure: MatchFailure,
     },
+    /// The mission's first scan was found on its known map (`locating.rs`): the robot stands
+    /// at `pose`, `hit_fraction` of the scan on the map's walls.
+    Located {
+        t_s: f64,
+        pose: drivers::Pose2,
+        hit_fraction: f64,
+    },
+    /// The first scan fits no place on the known map, or two: the robot stands still until
+    /// the operator says where it is (`Engine::set_pose_in_map`).
+    NotLocated {
+        t_s: f64,
+        reason: String,
+    },
     /// Exploration ended (the improvement phase may follow).
     ExplorationEnded {
         t_s: f64,

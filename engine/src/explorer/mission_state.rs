@@ -10,8 +10,9 @@
 //! (`Now::anchor`: the first frame's odometry sets `map_from_odom`). A goal under way, the
 //! decisions' records and the visits are not continued: the continued mission decides afresh.
 
-use drivers::{Pose2, RobotSpec, SensorFrame};
+use drivers::{Pose2, RobotSpec};
 
+use super::locating::PoseOnMap;
 use super::{
     Engine, EngineError, EngineStats, ExplorationEnd, ImprovementCounts, Outcome, State,
     TrajectoryPoint,
@@ -121,7 +122,8 @@ impl Engine {
             )));
         }
         let pose_in_map = state.pose_in_map;
-        let mut engine = Self::on_known_map(config, spec, &state, pose_in_map)?;
+        let at = pose_in_map.map_or(PoseOnMap::OdometryFrame, PoseOnMap::Told);
+        let mut engine = Self::on_known_map(config, spec, &state, at)?;
         engine.operator.start = state.start.or(pose_in_map);
         engine.operator.dock = state.dock;
         engine.now.now_s = state.now_s;
@@ -152,24 +154,20 @@ impl Engine {
     }
 
     /// A new mission on the map of `state` (its grid, view-map, objects and zones; not its
-    /// clock, counts or home), the robot at `pose_in_map` at its first frame (`None`: the
-    /// map frame is the odometry frame, as in a new mission).
+    /// clock, counts or home), the robot where `at` says at its first frame (`locating.rs`).
     pub fn on_known_map(
         config: EngineConfig,
         spec: RobotSpec,
         state: &MissionState,
-        pose_in_map: Option<Pose2>,
+        at: PoseOnMap,
     ) -> Result<Self, EngineError> {
         if config.localization.mode == LocalizationMode::Slam {
             return Err(EngineError::Config(
                 "a saved map cannot be loaded under localization slam (the SLAM rebuilds the map from its own keyframes): use scan matching".into(),
             ));
         }
-        if let Some(p) = pose_in_map {
-            let ok = p.is_finite()
-                && p.x.abs() <= super::MAX_POSE_COORD_M
-                && p.y.abs() <= super::MAX_POSE_COORD_M;
-            if !ok {
+        if let PoseOnMap::Told(p) = at {
+            if !super::locating::pose_in_range(&p) {
                 return Err(EngineError::Config(format!(
                     "the robot's pose ({}, {}, {}) is not finite or too far out",
                     p.x, p.y, p.theta
@@ -222,23 +220,8 @@ impl Engine {
             .map_err(|e| EngineError::Config(format!("saved zones: {e}")))?;
         // The zones were the mission's already: no change to tell.
         engine.events.drain().for_each(drop);
-        engine.now.anchor = pose_in_map;
+        engine.now.anchor = at.anchor();
         Ok(engine)
-    }
-
-    /// Sets `map_from_odom` so that the robot's odometry pose in `frame` is `pose_in_map`;
-    /// false for a camera frame, whose pose is the head's: the next frame anchors instead.
-    pub(super) fn anchor_at(&mut self, pose_in_map: &Pose2, frame: &SensorFrame) -> bool {
-        let pose_in_odom = match frame {
-            SensorFrame::Odometry(o) => o.pose,
-            SensorFrame::Laser(s) => s.pose_in_odom,
-            SensorFrame::Camera(_) | SensorFrame::Detections(_) => return false,
-        };
-        let map_from_odom = pose_in_map.to_isometry() * pose_in_odom.to_isometry().inverse();
-        self.map
-            .localizer
-            .set_map_from_odom(Pose2::from_isometry(&map_from_odom));
-        true
     }
 }
 

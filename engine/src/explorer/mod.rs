@@ -374,10 +374,9 @@ impl Engine {
             return Vec::new();
         }
         self.now.now_s = self.now.now_s.max(frame.stamp_s());
-        if let Some(pose_in_map) = self.now.anchor.take() {
-            if !self.anchor_at(&pose_in_map, frame) {
-                self.now.anchor = Some(pose_in_map);
-            }
+        if self.anchoring(frame) {
+            // Where the robot stands is not known yet: nothing goes into the map.
+            return Vec::new();
         }
         let phase_before = self.phase();
         let commands = self.handle_valid(frame);
@@ -575,10 +574,12 @@ mod baseline;
 mod corrections;
 mod doubt_gaze;
 mod homing;
+mod locating;
 mod operator_goal;
 pub use operator_goal::{GoToError, GoalKind, GoalStatus, OperatorGoal, ReturnLeg};
 mod frames;
 mod mission_state;
+pub use locating::{PoseOnMap, SetPoseError};
 pub use mission_state::{GridState, MissionState};
 mod parts;
 mod records;

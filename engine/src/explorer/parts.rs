@@ -120,9 +120,10 @@ pub(super) struct Now {
     pub(super) gaze_sent_s: f64,
     /// The sighting in doubt the head rests on while exploring (`doubt_gaze.rs`).
     pub(super) doubt_gaze: super::doubt_gaze::DoubtGaze,
-    /// Where the robot stands in the map at the first frame of a continued mission or of one
-    /// on a known map (`mission_state.rs`): that frame's odometry sets `map_from_odom`.
-    pub(super) anchor: Option<Pose2>,
+    /// What is still to learn of where the robot stands in the map, at the start of a
+    /// continued mission or of one on a known map (`locating.rs`): the frame that answers
+    /// sets `map_from_odom`.
+    pub(super) anchor: Option<super::locating::Anchor>,
     /// A continued mission saved while driving home at its end: the return starts again.
     pub(super) resume_finish: Option<super::Outcome>,
 }

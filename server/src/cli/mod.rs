@@ -7,7 +7,6 @@ pub mod generate_world;
 pub mod mcap;
 pub mod recognise;
 pub mod run;
-mod run_locate;
 pub mod run_state;
 pub mod serve;
 mod usage;

@@ -3,8 +3,6 @@
 //! (docs/saved-state.md).
 
 use std::path::Path;
-use std::sync::Arc;
-
 use drivers::{SimResume, Simulator, World};
 use engine::Engine;
 
@@ -37,24 +35,15 @@ pub fn resumed_spec(args: &RunArgs, dir: &Path) -> Result<MissionSpec, UsageErro
 }
 
 /// `--known-map DIR`: the new mission `spec` starts on the saved map, the robot at
-/// `--start-pose` in it.
+/// `--start-pose` in it, or found there by its first scan (the run fails, saying why, when
+/// no place or two fit it).
 pub fn on_known_map(args: &RunArgs, dir: &Path, spec: &mut MissionSpec) -> Result<(), UsageError> {
     let saved = saved_state::load(dir).map_err(|e| UsageError(format!("--known-map: {e}")))?;
-    let res = spec.engine.occupancy.resolution_m;
-    if saved.state.grid.geometry.resolution_m != res {
-        return Err(UsageError(format!(
-            "--known-map {}: the map's resolution is {} m, this mission's {res} m",
-            dir.display(),
-            saved.state.grid.geometry.resolution_m
-        )));
-    }
-    let pose = match args.start_pose {
-        Some(p) => Some(p),
-        None => Some(super::run_locate::locate_on(&saved, spec, dir)?),
-    };
-    spec.zones = saved.state.zones.clone();
-    spec.start = MissionStart::KnownMap(Arc::new(saved), pose);
-    Ok(())
+    let at = args
+        .start_pose
+        .map_or(engine::PoseOnMap::Locate, engine::PoseOnMap::Told);
+    saved_state::spec::on_known_map(saved, spec, at)
+        .map_err(|e| UsageError(format!("--known-map {}: {e}", dir.display())))
 }
 
 /// The mission now, to save: `world` as the command line gave it.

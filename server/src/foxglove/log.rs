@@ -9,7 +9,7 @@ use crate::serve::status::MissionStatus;
 /// What the operator must act on is a warning or an error; the rest is information.
 pub fn level(kind: EventKind) -> Level {
     match kind {
-        EventKind::EstopEngaged | EventKind::RobotFault => Level::Error,
+        EventKind::EstopEngaged | EventKind::RobotFault | EventKind::NotLocated => Level::Error,
         EventKind::GoalAbandoned
         | EventKind::GoalInvalidated
         | EventKind::LocalizationFailed

@@ -34,6 +34,10 @@ pub enum OperatorInput {
     SetHome {
         pose: Pose2,
     },
+    /// Where the robot stands on a known map its first scan did not find it on.
+    SetPose {
+        pose: Pose2,
+    },
     /// The operator's corrections of the map (docs/operator.md, "Correcting the map").
     DeleteObject {
         id: u64,
@@ -68,6 +72,7 @@ impl OperatorInput {
             Self::Explore => engine.resume_exploration().map_err(|e| e.to_string()),
             Self::ReturnHome => engine.return_home().map_err(|e| e.to_string()),
             Self::SetHome { pose } => engine.set_home(*pose).map_err(|e| e.to_string()),
+            Self::SetPose { pose } => engine.set_pose_in_map(*pose).map_err(|e| e.to_string()),
             Self::DeleteObject { id } => corrected(engine.delete_object(*id)),
             Self::ConfirmObject { id } => corrected(engine.confirm_object(*id)),
             Self::RelabelObject { id, label } => corrected(engine.relabel_object(*id, label)),
@@ -114,6 +119,9 @@ mod tests {
             OperatorInput::ReturnHome,
             OperatorInput::SetHome {
                 pose: Pose2::new(1.0, 2.0, 0.5),
+            },
+            OperatorInput::SetPose {
+                pose: Pose2::new(-1.0, 2.5, 3.0),
             },
             OperatorInput::RelabelObject {
                 id: 3,

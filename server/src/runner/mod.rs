@@ -57,11 +57,10 @@ pub enum MissionStart {
     /// where it truly stood.
     Resume(std::sync::Arc<crate::saved_state::SavedMission>),
     /// A new mission on the saved mission's map (grid, view-map, objects, zones), the robot
-    /// told where it stands in that map (`None`: the map frame is the odometry frame, as the
-    /// saved mission's was at its start).
+    /// where the [`engine::PoseOnMap`] says: told, or found by its first scan.
     KnownMap(
         std::sync::Arc<crate::saved_state::SavedMission>,
-        Option<drivers::Pose2>,
+        engine::PoseOnMap,
     ),
 }
 
@@ -100,6 +99,8 @@ pub enum MissionError {
     Zones(#[from] engine::map::zones::ZoneError),
     #[error("mission log: {0}")]
     Recording(#[from] crate::recording::RecordingError),
+    #[error("the robot was not found on the known map: {0}; give its pose in the map (--start-pose x,y,theta)")]
+    NotLocated(String),
 }
 
 /// Coverage is sampled at every decision and at least this often.
@@ -231,6 +232,13 @@ pub fn run_hooked(
         // exploration, the recorded channels all of them.
         let events = drain_and_record(&mut stepper, recorded_channels.as_mut());
         on_events(&stepper.engine, stepper.sim.time_s(), &events);
+        // A headless mission has no operator to say where the robot is.
+        if let Some(reason) = events.iter().find_map(|e| match e {
+            EngineEvent::NotLocated { reason, .. } => Some(reason.clone()),
+            _ => None,
+        }) {
+            return Err(MissionError::NotLocated(reason));
+        }
         let exploration_ended = events
             .iter()
             .any(|e| matches!(e, EngineEvent::ExplorationEnded { .. }));

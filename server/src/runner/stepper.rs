@@ -37,8 +37,8 @@ pub fn engine_for(spec: &MissionSpec, robot: RobotSpec) -> Result<Engine, Missio
     let mut engine = match &spec.start {
         MissionStart::Fresh => Engine::new(engine_config, robot)?,
         MissionStart::Resume(saved) => Engine::resume(engine_config, robot, saved.state.clone())?,
-        MissionStart::KnownMap(saved, pose) => {
-            Engine::on_known_map(engine_config, robot, &saved.state, *pose)?
+        MissionStart::KnownMap(saved, at) => {
+            Engine::on_known_map(engine_config, robot, &saved.state, *at)?
         }
     };
     engine.set_zones(spec.zones.clone())?;

@@ -67,7 +67,10 @@ pub async fn start(
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
     let request: StartRequest = parse_body(&bytes)?;
-    let setup = request.to_setup(&state.defaults, state.robot.as_deref())?;
+    let mut setup = request.to_setup(&state.defaults, state.robot.as_deref())?;
+    if let Some(known) = &request.known_map {
+        super::known_map::start_on(&state, &request, known, &mut setup).await?;
+    }
     ask(&state, |r| Control::Start(Box::new(setup), r))
         .await
         .map(Json)

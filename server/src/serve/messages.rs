@@ -98,6 +98,12 @@ pub enum EventKind {
     MissionFinished,
     /// A run of failed scan matches began (odometry is trusted meanwhile).
     LocalizationFailed,
+    /// The robot was found on the known map by its first scan / was not: the mission waits
+    /// for the operator to say where it is (`PUT /api/mission/pose`).
+    Located,
+    NotLocated,
+    /// The operator said where the robot stands on the known map.
+    PoseSet,
     /// The emergency stop was engaged / released.
     EstopEngaged,
     EstopReleased,
@@ -166,7 +172,8 @@ impl EventKind {
             | K::RoomRenamed
             | K::RoomsMerged
             | K::RoomSplit
-            | K::ParametersChanged => EventSource::Operator,
+            | K::ParametersChanged
+            | K::PoseSet => EventSource::Operator,
             K::RobotFault | K::RobotRecovered | K::RobotWarning | K::Resync => EventSource::Server,
             _ => EventSource::Engine,
         }

@@ -13,6 +13,7 @@ pub mod corrections;
 mod drive;
 pub mod error;
 mod hold;
+mod known_map;
 pub mod listener;
 pub mod live;
 pub mod map_reads;
@@ -76,6 +77,7 @@ pub const ROUTES: &[&str] = &[
     "/api/mission/explore",
     "/api/mission/home",
     "/api/home",
+    "/api/mission/pose",
     "/api/map",
     "/api/map.pgm",
     "/api/map.yaml",
@@ -342,6 +344,7 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/mission/explore", post(operator_api::explore))
         .route("/api/mission/home", post(operator_api::return_home))
         .route("/api/home", put(operator_api::set_home))
+        .route("/api/mission/pose", put(operator_api::set_pose))
         .route(
             "/api/parameters",
             get(parameters::get_parameters).patch(parameters::patch_parameters),

@@ -1,6 +1,6 @@
 //! The REST endpoints of the operator's goal and home (documented by `/api/openapi.json`):
 //! `POST/DELETE /api/mission/goto`, `POST /api/mission/explore`, `POST /api/mission/home`,
-//! `PUT /api/home`. Behind the token like every command.
+//! `PUT /api/home`, `PUT /api/mission/pose`. Behind the token like every command.
 
 use std::sync::Arc;
 
@@ -75,4 +75,16 @@ pub async fn set_home(
     let (x, y) = request.xy()?;
     let pose = drivers::Pose2::new(x, y, request.theta.unwrap_or(0.0));
     command(&state, OperatorCommand::SetHome(pose)).await
+}
+
+/// Where the robot stands on the known map, when its first scan did not find it there
+/// (rviz's "2D Pose Estimate"); `theta` defaults to 0.
+pub async fn set_pose(
+    State(state): State<Arc<AppState>>,
+    bytes: Bytes,
+) -> Result<Json<MissionStatus>, ApiError> {
+    let request: PoseRequest = parse_body(&bytes)?;
+    let (x, y) = request.xy()?;
+    let pose = drivers::Pose2::new(x, y, request.theta.unwrap_or(0.0));
+    command(&state, OperatorCommand::SetPose(pose)).await
 }

@@ -246,6 +246,22 @@ pub(crate) fn event_message(
             EventKind::LocalizationFailed,
             format!("scan match failed ({failure}): trusting odometry"),
         ),
+        EngineEvent::Located {
+            pose, hit_fraction, ..
+        } => (
+            EventKind::Located,
+            format!(
+                "found on the known map at ({:.2}, {:.2}) m, facing {:.2} rad ({:.0} % of the scan on its walls)",
+                pose.x,
+                pose.y,
+                pose.theta,
+                hit_fraction * 100.0
+            ),
+        ),
+        EngineEvent::NotLocated { reason, .. } => (
+            EventKind::NotLocated,
+            format!("not found on the known map ({reason}): say where the robot is (Set pose)"),
+        ),
         EngineEvent::ExplorationEnded { outcome, .. } => (
             EventKind::ExplorationEnded,
             lower(format!("exploration ended: {outcome:?}")),

@@ -299,6 +299,7 @@ impl Mission {
                 theta: p.theta,
             }),
             parameters: Some(engine.parameters()),
+            awaiting_pose: engine.awaiting_pose(),
             ..MissionStatus::default()
         }
     }

@@ -24,6 +24,9 @@ pub struct StartRequest {
     /// Drive home when the mission's work is done; default: the server's
     /// (`serve --no-return-home` turns it off).
     pub return_home: Option<bool>,
+    /// Start on the map of a saved mission (`GET /api/saved`), not in an unknown building
+    /// (serve/known_map.rs).
+    pub known_map: Option<super::known_map::KnownMapRequest>,
 }
 
 /// The body of `PATCH /api/mission`.

@@ -147,6 +147,7 @@ impl Default for MissionStatus {
             home: None,
             pose: None,
             parameters: None,
+            awaiting_pose: false,
         }
     }
 }
@@ -188,6 +189,9 @@ pub struct MissionStatus {
     /// The operator's parameters in force (`GET /api/parameters` describes them); `null`
     /// before the first mission.
     pub parameters: Option<engine::parameters::Parameters>,
+    /// A mission on a known map whose first scan did not find the robot on it: it waits for
+    /// the operator to say where the robot is (`PUT /api/mission/pose`).
+    pub awaiting_pose: bool,
 }
 
 /// The robot the server drives and how its links stand.

@@ -8,6 +8,7 @@ use drivers::{RobotDriver, SimConfig, SimResume, Simulator, World};
 
 use super::*;
 use crate::config::Strategy;
+use crate::SetPoseError;
 use crate::localization::LocalizationMode;
 
 /// Four rooms off a corridor (explorer/zoning_tests.rs), with two objects.
@@ -173,4 +174,95 @@ fn a_state_that_does_not_fit_is_refused_naming_the_part() {
     slam.localization.mode = LocalizationMode::Slam;
     let e = Engine::resume(slam, spec, state).expect_err("slam");
     assert!(e.to_string().contains("slam"), "{e}");
+}
+
+/// An L-shaped floor with a stub wall and a pillar: no two places in it look alike.
+const L_FLOOR: &str = r#"{"walls": [[[0,0],[10,0],[10,4],[4,4],[4,8],[0,8],[0,0]],
+    [[2,0],[2,1.5]], [[6.5,2.5],[7,2.5],[7,3],[6.5,3],[6.5,2.5]]],
+    "objects": [{"label": "chair", "x": 1.0, "y": 6.0, "radius": 0.2}],
+    "start": {"x": 1, "y": 1, "theta": 0}}"#;
+
+fn l_floor(start: drivers::Pose2) -> World {
+    let mut w = World::from_json_str(L_FLOOR, Path::new("."), "l.json", None).expect("world");
+    w.start = start;
+    w
+}
+
+/// Steps a mission on `world`'s known map until `until_s`, collecting the engine's events.
+fn on_known_map(
+    world: World,
+    state: &MissionState,
+    at: PoseOnMap,
+    until_s: f64,
+) -> (Simulator, Engine, Vec<super::super::EngineEvent>) {
+    let mut sim = Simulator::new(world, SimConfig::default()).expect("simulator");
+    let mut engine =
+        Engine::on_known_map(config(), sim.spec().clone(), state, at).expect("on known map");
+    run(&mut sim, &mut engine, until_s);
+    let events = engine.drain_events().collect();
+    (sim, engine, events)
+}
+
+#[test]
+fn a_mission_on_a_known_map_finds_the_robot_by_its_first_scan() {
+    let first_start = drivers::Pose2::new(1.0, 1.0, 0.0);
+    let mut sim = Simulator::new(l_floor(first_start), SimConfig::default()).expect("simulator");
+    let mut engine = Engine::new(config(), sim.spec().clone()).expect("engine");
+    run(&mut sim, &mut engine, 200.0);
+    let state = engine.mission_state();
+    // The second robot starts elsewhere, turned; the saved map's frame is the world's (the
+    // simulator's odometry starts at the start pose).
+    let start = drivers::Pose2::new(7.5, 1.5, 2.0);
+    let truth = start;
+    let (_, engine, events) = on_known_map(l_floor(start), &state, PoseOnMap::Locate, 1.0);
+    let located = events.iter().find_map(|e| match e {
+        super::super::EngineEvent::Located { pose, .. } => Some(*pose),
+        _ => None,
+    });
+    let located = located.expect("a located event");
+    assert!(
+        located.distance_to(&truth) < 0.1
+            && drivers::wrap_angle(located.theta - truth.theta).abs() < 0.05,
+        "{located:?} against {truth:?}"
+    );
+    let pose = engine.pose().expect("a pose once located");
+    assert!(pose.distance_to(&truth) < 0.1, "{pose:?} against {truth:?}");
+    assert!(!engine.awaiting_pose());
+}
+
+#[test]
+fn a_first_scan_that_fits_two_places_waits_for_the_operators_pose() {
+    // The four rooms are alike: the corridor seen from the start is the corridor seen from
+    // one door further.
+    let (state, _) = saved_at_60_s();
+    let (mut sim, mut engine, events) = on_known_map(world(), &state, PoseOnMap::Locate, 5.0);
+    let reason = events.iter().find_map(|e| match e {
+        super::super::EngineEvent::NotLocated { reason, .. } => Some(reason.clone()),
+        _ => None,
+    });
+    let reason = reason.expect("a not-located event");
+    assert!(reason.contains("fits two places"), "{reason}");
+    assert!(engine.awaiting_pose());
+    assert!(engine.pose().is_none(), "no pose while it is not known");
+    assert_eq!(engine.stats().decisions, 0, "nothing decided meanwhile");
+    assert_eq!(sim.distance_travelled_m(), 0.0, "the robot stood still");
+    // Told where it is, it sets off.
+    let bad = drivers::Pose2::new(f64::NAN, 0.0, 0.0);
+    assert!(matches!(
+        engine.set_pose_in_map(bad),
+        Err(SetPoseError::OutOfRange { .. })
+    ));
+    engine
+        .set_pose_in_map(drivers::Pose2::new(1.0, 1.0, 0.0))
+        .expect("the operator's pose");
+    run(&mut sim, &mut engine, 40.0);
+    assert!(!engine.awaiting_pose());
+    assert!(engine.stats().decisions > 0, "the mission started");
+    let pose = engine.pose().expect("a pose");
+    let truth = sim.true_pose();
+    assert!(pose.distance_to(&truth) < 0.3, "{pose:?} against {truth:?}");
+    assert_eq!(
+        engine.set_pose_in_map(drivers::Pose2::new(0.0, 0.0, 0.0)),
+        Err(SetPoseError::NotAwaiting)
+    );
 }

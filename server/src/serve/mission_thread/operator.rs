@@ -26,6 +26,8 @@ pub enum OperatorCommand {
     Explore,
     ReturnHome,
     SetHome(Pose2),
+    /// Where the robot stands on the known map, while the mission waits for it.
+    SetPose(Pose2),
 }
 
 /// Refused goals: 422 when the goal itself is the problem, 409 when the mission's state is.
@@ -67,6 +69,7 @@ fn recorded(command: OperatorCommand) -> OperatorInput {
         OperatorCommand::Explore => OperatorInput::Explore,
         OperatorCommand::ReturnHome => OperatorInput::ReturnHome,
         OperatorCommand::SetHome(pose) => OperatorInput::SetHome { pose },
+        OperatorCommand::SetPose(pose) => OperatorInput::SetPose { pose },
     }
 }
 
@@ -115,6 +118,19 @@ fn apply(
                 EventKind::HomeSet,
                 format!(
                     "operator: home set to ({:.2}, {:.2}) m, facing {:.2} rad",
+                    pose.x, pose.y, pose.theta
+                ),
+            )
+        }
+        OperatorCommand::SetPose(pose) => {
+            engine.set_pose_in_map(pose).map_err(|e| match e {
+                engine::SetPoseError::NotAwaiting => ApiError::conflict(e.to_string()),
+                engine::SetPoseError::OutOfRange { .. } => ApiError::unprocessable(e.to_string()),
+            })?;
+            (
+                EventKind::PoseSet,
+                format!(
+                    "operator: the robot stands at ({:.2}, {:.2}) m, facing {:.2} rad; the mission starts",
                     pose.x, pose.y, pose.theta
                 ),
             )
