@@ -189,7 +189,9 @@ function updateButtons() {
   $("release").hidden = !app.estop;
   $("release").disabled = busy;
   // World, strategy and seed apply at Start; weights and speed can change on the way.
-  for (const id of ["world", "strategy", "seed"]) $(id).disabled = ACTIVE.has(s);
+  for (const id of ["world", "strategy", "seed", "known-map"]) $(id).disabled = ACTIVE.has(s);
+  // A saved map's world is the map's.
+  if ($("known-map").value) $("world").disabled = true;
 }
 
 async function action(path, body) {
@@ -231,13 +233,20 @@ function startMission() {
     toast("No strategy to start with: the server has not sent its presets yet.");
     return;
   }
-  action("/api/mission/start", {
+  const body = {
     world,
     strategy: $("strategy").value,
     ...weightsFromSliders(),
     seed,
     speed: speedValue(),
-  });
+  };
+  // On a saved map the robot drives in that map's world, found there by its first scan.
+  const known = $("known-map").value;
+  if (known) {
+    delete body.world;
+    body.known_map = { name: known };
+  }
+  action("/api/mission/start", body);
 }
 
 let weightsTimer = null;
@@ -257,6 +266,11 @@ function weightsChanged(immediate) {
 
 function installControls() {
   $("start").addEventListener("click", startMission);
+  $("known-map").addEventListener("change", () => {
+    const o = $("known-map").selectedOptions[0];
+    if (o && o.dataset.world) $("world").value = o.dataset.world;
+    updateButtons();
+  });
   $("pause").addEventListener("click", () => action("/api/mission/pause"));
   $("resume").addEventListener("click", () => action("/api/mission/resume"));
   $("stop").addEventListener("click", () => action("/api/mission/stop"));
@@ -739,6 +753,7 @@ const operator = new OperatorPanel({
   elements: {
     gotoMode: $("goto-mode"),
     homeMode: $("home-mode"),
+    poseMode: $("pose-mode"),
     cancel: $("goto-cancel"),
     explore: $("explore"),
     returnHome: $("return-home"),
@@ -760,7 +775,7 @@ chart.reset([]);
 updateButtons();
 loadWorlds();
 showRecordings($("recordings-list"), $("recordings-note"), token, authHeaders());
-saved = showSaved($("continue"), authHeaders(), () => ACTIVE.has(app.state), (name) =>
+saved = showSaved($("continue"), $("known-map"), authHeaders(), () => ACTIVE.has(app.state), (name) =>
   action("/api/mission/continue", { name }),
 );
 

@@ -1,6 +1,8 @@
 // Send the robot somewhere and bring it home: the map's "send" and "set home" modes (click a
 // point, drag for a heading), the stop, resume-exploration and return-home buttons, and home
-// and the operator's goal drawn on the map. Refused goals show the server's reason.
+// and the operator's goal drawn on the map. Refused goals show the server's reason. The "set
+// pose" mode (rviz's 2D Pose Estimate) says where the robot stands on a known map its first
+// scan did not find it on.
 //
 // The modes take the map's pointer events before its panning does (a capture listener on
 // the canvas), so that outside them a click pans as before.
@@ -11,6 +13,7 @@ import { finite } from "./util.js";
 const MIN_DRAG_PX = 12;
 const HOME = "#4ade80";
 const OPERATOR_GOAL = "#38bdf8";
+const POSE = "#f472b6";
 // States where a goal can be sent (the mission thread refuses the rest with the reason).
 const SENDABLE = new Set(["exploring", "improving", "operator_goal", "paused", "estopped", "faulted"]);
 
@@ -24,7 +27,7 @@ export class OperatorPanel {
     this.api = api;
     this.toast = toast;
     this.el = elements;
-    this.mode = null; // "goto" | "home" | null
+    this.mode = null; // "goto" | "home" | "pose" | null
     this.drag = null; // { x, y, sx, sy, theta } while choosing
     this.mission = null;
     this.installButtons();
@@ -37,6 +40,7 @@ export class OperatorPanel {
     const e = this.el;
     e.gotoMode.addEventListener("click", () => this.setMode(this.mode === "goto" ? null : "goto"));
     e.homeMode.addEventListener("click", () => this.setMode(this.mode === "home" ? null : "home"));
+    e.poseMode.addEventListener("click", () => this.setMode(this.mode === "pose" ? null : "pose"));
     e.cancel.addEventListener("click", () => this.send("DELETE", "/api/mission/goto", undefined, "stopped"));
     e.explore.addEventListener("click", () => this.send("POST", "/api/mission/explore", undefined, "exploring again"));
     e.returnHome.addEventListener("click", () => this.send("POST", "/api/mission/home", undefined, "returning home"));
@@ -84,8 +88,10 @@ export class OperatorPanel {
       this.setMode(null);
       const body = { x, y };
       if (finite(theta)) body.theta = theta;
+      const posed = { ...body, theta: finite(theta) ? theta : 0 };
       if (mode === "goto") this.send("POST", "/api/mission/goto", body, "driving there");
-      else this.send("PUT", "/api/home", { ...body, theta: finite(theta) ? theta : 0 }, "home set");
+      else if (mode === "pose") this.send("PUT", "/api/mission/pose", posed, "pose set: the mission starts");
+      else this.send("PUT", "/api/home", posed, "home set");
     };
     c.addEventListener("pointerup", up, { capture: true });
     c.addEventListener("pointercancel", () => {
@@ -131,6 +137,14 @@ export class OperatorPanel {
     e.returnHome.disabled = !sendable;
     e.gotoMode.setAttribute("aria-pressed", String(this.mode === "goto"));
     e.homeMode.setAttribute("aria-pressed", String(this.mode === "home"));
+    const awaiting = m.awaiting_pose === true;
+    e.poseMode.hidden = !awaiting;
+    e.poseMode.disabled = !awaiting;
+    e.poseMode.setAttribute("aria-pressed", String(this.mode === "pose"));
+    document.body.dataset.awaitingPose = String(awaiting);
+    if (awaiting && !this.mode && e.status.dataset.kind !== "pending") {
+      this.setStatus("not found on the known map: Set pose, then click where the robot stands", "refused");
+    }
     const own = goal && goal.kind !== "home_at_end";
     e.cancel.disabled = !(own && goal.status === "driving");
     e.explore.disabled = !own;
@@ -142,6 +156,7 @@ export class OperatorPanel {
     }
     if (this.mode === "goto") this.setStatus("click the map (drag for a heading) to send the robot", "picking");
     if (this.mode === "home") this.setStatus("click the map (drag for a heading) to set home", "picking");
+    if (this.mode === "pose") this.setStatus("click where the robot stands (drag for its heading)", "picking");
   }
 
   draw(ctx, view) {
@@ -155,7 +170,8 @@ export class OperatorPanel {
     }
     if (this.drag) {
       const [x, y] = [this.drag.x, this.drag.y];
-      marker(ctx, view, x, y, this.drag.theta, this.mode === "home" ? HOME : OPERATOR_GOAL, "");
+      const colour = { home: HOME, pose: POSE }[this.mode] || OPERATOR_GOAL;
+      marker(ctx, view, x, y, this.drag.theta, colour, "");
     }
   }
 }

@@ -16,6 +16,7 @@ mod experiment;
 mod foxglove;
 mod generated_worlds;
 mod golden_results;
+mod known_map;
 mod localization;
 mod mission_logs;
 mod missions;

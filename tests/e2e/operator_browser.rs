@@ -19,7 +19,12 @@ use crate::support::{temp_dir, PATIENCE};
 const HOME: (f64, f64) = (2.0, 2.0);
 
 /// A press at (`x`, `y`) (CSS pixels), a drag to (`to_x`, `to_y`) and a release.
-async fn mouse_drag(cdp: &mut Cdp, s: &str, (x, y): (f64, f64), (to_x, to_y): (f64, f64)) {
+pub(crate) async fn mouse_drag(
+    cdp: &mut Cdp,
+    s: &str,
+    (x, y): (f64, f64),
+    (to_x, to_y): (f64, f64),
+) {
     let event = |kind: &str, x: f64, y: f64, buttons: u32| json!({ "type": kind, "x": x, "y": y, "button": "left", "buttons": buttons, "clickCount": 1 });
     let steps = [
         event("mousePressed", x, y, 1),
@@ -40,7 +45,7 @@ async fn eval(cdp: &mut Cdp, s: &str, expression: &str) -> Value {
         .unwrap_or_else(|e| panic!("{expression}: {e}"))
 }
 
-async fn click(cdp: &mut Cdp, s: &str, server: &KillOnDrop, id: &str) {
+pub(crate) async fn click(cdp: &mut Cdp, s: &str, server: &KillOnDrop, id: &str) {
     let expression = format!(
         r##"(() => {{ const b = document.getElementById("{id}");
              if (!b || b.disabled) return false; b.click(); return true; }})()"##
@@ -59,7 +64,7 @@ async fn click(cdp: &mut Cdp, s: &str, server: &KillOnDrop, id: &str) {
 
 /// Where (`x`, `y`) in the map is on the screen, if the map canvas itself is there (no
 /// panel over it).
-async fn on_screen(cdp: &mut Cdp, s: &str, (x, y): (f64, f64)) -> Option<(f64, f64)> {
+pub(crate) async fn on_screen(cdp: &mut Cdp, s: &str, (x, y): (f64, f64)) -> Option<(f64, f64)> {
     let v = eval(
         cdp,
         s,
@@ -73,7 +78,7 @@ async fn on_screen(cdp: &mut Cdp, s: &str, (x, y): (f64, f64)) -> Option<(f64, f
     Some((v[0].as_f64()?, v[1].as_f64()?))
 }
 
-async fn status(cdp: &mut Cdp, s: &str) -> Value {
+pub(crate) async fn status(cdp: &mut Cdp, s: &str) -> Value {
     eval(
         cdp,
         s,

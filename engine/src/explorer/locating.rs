@@ -53,10 +53,7 @@ impl Engine {
     /// anchors the map there and the mission starts.
     pub fn set_pose_in_map(&mut self, pose: Pose2) -> Result<(), SetPoseError> {
         // Also before the first scan: the operator may know better than the match.
-        if !matches!(
-            self.now.anchor,
-            Some(Anchor::Locate | Anchor::AwaitingPose)
-        ) {
+        if !matches!(self.now.anchor, Some(Anchor::Locate | Anchor::AwaitingPose)) {
             return Err(SetPoseError::NotAwaiting);
         }
         if !pose_in_range(&pose) {

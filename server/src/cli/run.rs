@@ -434,6 +434,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             }
         };
     let on_events = |engine: &engine::Engine, t_s: f64, events: &[engine::EngineEvent]| {
+        for e in events {
+            if let engine::EngineEvent::Located {
+                pose, hit_fraction, ..
+            } = e
+            {
+                eprintln!(
+                    "found on the known map at ({:.2}, {:.2}, {:.2}), {:.0} % of the scan on its walls",
+                    pose.x,
+                    pose.y,
+                    pose.theta,
+                    hit_fraction * 100.0
+                );
+            }
+        }
         if args.report.is_some() {
             event_log.add(engine, t_s, events);
         }

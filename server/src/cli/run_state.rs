@@ -2,9 +2,9 @@
 //! [--start-pose x,y,theta]`: a headless mission saved, continued, or started on a saved map
 //! (docs/saved-state.md).
 
-use std::path::Path;
 use drivers::{SimResume, Simulator, World};
 use engine::Engine;
+use std::path::Path;
 
 use super::run::RunArgs;
 use super::UsageError;

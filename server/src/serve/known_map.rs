@@ -38,7 +38,9 @@ pub async fn start_on(
     setup: &mut MissionSetup,
 ) -> Result<(), ApiError> {
     let dir = state.config.state_dir.clone().ok_or_else(|| {
-        ApiError::conflict("known_map: this server keeps no saved missions (started with --no-save)")
+        ApiError::conflict(
+            "known_map: this server keeps no saved missions (started with --no-save)",
+        )
     })?;
     let name = known.name.clone();
     let saved = tokio::task::spawn_blocking(move || {

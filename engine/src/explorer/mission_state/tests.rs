@@ -8,8 +8,8 @@ use drivers::{RobotDriver, SimConfig, SimResume, Simulator, World};
 
 use super::*;
 use crate::config::Strategy;
-use crate::SetPoseError;
 use crate::localization::LocalizationMode;
+use crate::SetPoseError;
 
 /// Four rooms off a corridor (explorer/zoning_tests.rs), with two objects.
 const ROOMS: &str = r#"{"walls": [[[0,0],[12,0],[12,6],[0,6],[0,0]],
