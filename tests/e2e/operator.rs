@@ -265,3 +265,28 @@ fn a_headless_run_ends_at_home_and_reports_the_return_leg() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_cut_off_by_its_time_limit_still_returns_home() {
+    // Regression: a mission that timed out ended where its time ran out, far from home.
+    let dir = temp_dir("return-home-timeout");
+    let cut = run_pacom(&["--max-sim-time", "100"], &dir.join("cut.json"));
+    assert_eq!(cut["outcome"], "timeout", "{}", cut["outcome"]);
+    let leg = &cut["return_home"];
+    assert_eq!(leg["reached"], true, "{leg}");
+    let error_m = leg["final_error_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(error_m < 0.2, "ended {error_m} m from home");
+    assert!(leg["distance_m"].as_f64().is_some_and(|d| d > 1.0), "{leg}");
+    // The figures are the mission's when its time ran out, the return after them.
+    assert!(
+        cut["sim_time_s"].as_f64().unwrap() <= 100.1,
+        "{}",
+        cut["sim_time_s"]
+    );
+    let stay = run_pacom(
+        &["--max-sim-time", "100", "--no-return-home"],
+        &dir.join("stay.json"),
+    );
+    assert!(stay["return_home"].is_null(), "{}", stay["return_home"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

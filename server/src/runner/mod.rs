@@ -387,11 +387,16 @@ pub fn run_hooked(
         return_home: None,
     };
     let mut result = result;
-    result.return_home = return_leg::drive_home(&mut stepper, |stepper| {
+    let each_step = |stepper: &mut Stepper| {
         let events = drain_and_record(stepper, recorded_channels.as_mut());
         on_events(&stepper.engine, stepper.sim.time_s(), &events);
         observe(&stepper.sim, &stepper.engine);
-    })?;
+    };
+    result.return_home = if outcome == MissionOutcome::Timeout {
+        return_leg::drive_home_after_timeout(&mut stepper, each_step)?
+    } else {
+        return_leg::drive_home(&mut stepper, each_step)?
+    };
     // The exports (the map, the PNG) are of the mission as it ended, home again.
     let (sim, engine) = (&stepper.sim, &stepper.engine);
     let rooms = engine.rooms()?;

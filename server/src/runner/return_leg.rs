@@ -27,27 +27,61 @@ pub struct ReturnHomeReport {
 /// passes), calling `each_step` after every step; `None` when the engine is not returning.
 pub fn drive_home(
     stepper: &mut Stepper,
-    mut each_step: impl FnMut(&mut Stepper),
+    each_step: impl FnMut(&mut Stepper),
 ) -> Result<Option<ReturnHomeReport>, MissionError> {
     if stepper.engine.return_leg().is_none() {
         return Ok(None);
     }
+    let report = measured(stepper, each_step, |s| s.engine.outcome().is_none())?;
+    let reached = stepper.engine.return_leg().is_some_and(|l| l.reached);
+    Ok(Some(ReturnHomeReport { reached, ..report }))
+}
+
+/// A mission cut off by its time limit, its work not done, also drives home when the
+/// engine is configured to (`EngineConfig::return_home`): sent home as the operator would,
+/// stepped until it gets there or gives up (or [`MAX_RETURN_S`] passes). `None` when the
+/// return is off or there is no home yet.
+pub fn drive_home_after_timeout(
+    stepper: &mut Stepper,
+    each_step: impl FnMut(&mut Stepper),
+) -> Result<Option<ReturnHomeReport>, MissionError> {
+    if !stepper.engine.config().return_home || stepper.engine.return_home().is_err() {
+        return Ok(None);
+    }
+    let driving = |s: &Stepper| {
+        s.engine
+            .operator_goal()
+            .is_some_and(|g| g.status == engine::GoalStatus::Driving)
+    };
+    let report = measured(stepper, each_step, driving)?;
+    let reached = stepper
+        .engine
+        .operator_goal()
+        .is_some_and(|g| g.status == engine::GoalStatus::Reached);
+    Ok(Some(ReturnHomeReport { reached, ..report }))
+}
+
+/// Steps while `going` (at most [`MAX_RETURN_S`]), stops the robot if it still goes, and
+/// measures the leg against ground truth (`reached` left for the caller).
+fn measured(
+    stepper: &mut Stepper,
+    mut each_step: impl FnMut(&mut Stepper),
+    going: impl Fn(&Stepper) -> bool,
+) -> Result<ReturnHomeReport, MissionError> {
     let (start_s, start_m) = (stepper.sim.time_s(), stepper.sim.distance_travelled_m());
     let home = stepper.engine.home();
-    while stepper.engine.outcome().is_none() && stepper.sim.time_s() - start_s < MAX_RETURN_S {
+    while going(stepper) && stepper.sim.time_s() - start_s < MAX_RETURN_S {
         stepper.step()?;
         each_step(stepper);
     }
-    if stepper.engine.outcome().is_none() {
+    if going(stepper) || stepper.engine.outcome().is_none() {
         stepper.stop_robot()?;
     }
     let truth = stepper.sim.true_pose();
-    let final_error_m = home.map_or(f64::NAN, |h| (truth.x - h.x).hypot(truth.y - h.y));
-    let reached = stepper.engine.return_leg().is_some_and(|l| l.reached);
-    Ok(Some(ReturnHomeReport {
+    Ok(ReturnHomeReport {
         distance_m: stepper.sim.distance_travelled_m() - start_m,
         time_s: stepper.sim.time_s() - start_s,
-        final_error_m,
-        reached,
-    }))
+        final_error_m: home.map_or(f64::NAN, |h| (truth.x - h.x).hypot(truth.y - h.y)),
+        reached: false,
+    })
 }
