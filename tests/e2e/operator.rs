@@ -165,6 +165,26 @@ async fn a_robot_sent_through_the_api_waits_there_then_completes_and_returns_hom
     let home_m = distance(&done["pose"], HOME);
     assert!(home_m < 0.2, "ended {home_m} m from home: {done}");
     assert_eq!(done["figures"]["collisions"], 0);
+    // The return leg, measured: driven, taken, and ended at home.
+    let leg = &done["return_home"];
+    assert_eq!(
+        (leg["ended"].as_bool(), leg["reached"].as_bool()),
+        (Some(true), Some(true)),
+        "{leg}"
+    );
+    assert!(leg["distance_m"].as_f64().is_some_and(|d| d > 0.5), "{leg}");
+    assert!(leg["time_s"].as_f64().is_some_and(|t| t > 1.0), "{leg}");
+    assert!(
+        leg["from_home_m"].as_f64().is_some_and(|e| e < 0.2),
+        "{leg}"
+    );
+    let (s, _, report) = call(&server, "GET", "/api/mission/report", None).await;
+    assert_eq!(s, StatusCode::OK);
+    let report = String::from_utf8_lossy(&report);
+    assert!(
+        report.contains("return_distance_m"),
+        "the report measures the return"
+    );
     assert_error(
         &call(&server, "POST", "/api/mission/home", None).await,
         StatusCode::CONFLICT,

@@ -84,7 +84,16 @@ pub fn from_live(live: &Live, picture: Picture) -> Report {
         },
         return_home: ReturnHome {
             home_m: status.home.map(|p| [p.x, p.y]),
-            measured: None,
+            // Ended: driven and taken, and (the server has no ground truth of a real robot)
+            // where the engine's own estimate ended from home.
+            measured: status.return_home.filter(|l| l.ended).map(|l| {
+                crate::runner::return_leg::ReturnHomeReport {
+                    distance_m: l.distance_m,
+                    time_s: l.time_s,
+                    final_error_m: l.from_home_m.unwrap_or(f64::NAN),
+                    reached: l.reached,
+                }
+            }),
             status: Some(return_status(status)),
         },
         rooms: rooms.rooms.clone(),

@@ -300,8 +300,37 @@ impl Mission {
             }),
             parameters: Some(engine.parameters()),
             awaiting_pose: engine.awaiting_pose(),
+            return_home: self.return_leg_status(),
             ..MissionStatus::default()
         }
+    }
+}
+
+impl Mission {
+    /// The return home at the end, measured as it goes: the length of the engine's
+    /// trajectory since it set off (a tick at max speed may hold the whole return, so the
+    /// distance driven is not sampled at its start), the time taken, and how far from home
+    /// the engine puts the robot.
+    fn return_leg_status(&self) -> Option<super::status::ReturnLegStatus> {
+        let leg = self.engine.return_leg()?;
+        let trajectory = self.engine.trajectory();
+        let first = trajectory.partition_point(|p| p.t < leg.started_s);
+        let distance_m = trajectory[first.saturating_sub(1)..]
+            .windows(2)
+            .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+            .sum();
+        let now_s = leg.ended_s.unwrap_or_else(|| self.drive.time_s());
+        let from_home_m = match (self.engine.pose(), self.engine.home()) {
+            (Some(p), Some(h)) => Some((p.x - h.x).hypot(p.y - h.y)),
+            _ => None,
+        };
+        Some(super::status::ReturnLegStatus {
+            distance_m,
+            time_s: now_s - leg.started_s,
+            ended: leg.ended_s.is_some(),
+            reached: leg.reached,
+            from_home_m,
+        })
     }
 }
 

@@ -148,6 +148,7 @@ impl Default for MissionStatus {
             pose: None,
             parameters: None,
             awaiting_pose: false,
+            return_home: None,
         }
     }
 }
@@ -192,6 +193,22 @@ pub struct MissionStatus {
     /// A mission on a known map whose first scan did not find the robot on it: it waits for
     /// the operator to say where the robot is (`PUT /api/mission/pose`).
     pub awaiting_pose: bool,
+    /// The return home at the end of the mission, once it has set off.
+    pub return_home: Option<ReturnLegStatus>,
+}
+
+/// The return home at the end, as far as it has come.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReturnLegStatus {
+    /// Driven since the mission's work ended (along the engine's trajectory).
+    pub distance_m: f64,
+    pub time_s: f64,
+    /// Home reached, or given up.
+    pub ended: bool,
+    /// The engine reached home (within its goal tolerance, by its own pose estimate).
+    pub reached: bool,
+    /// Where the engine puts the robot from home, now.
+    pub from_home_m: Option<f64>,
 }
 
 /// The robot the server drives and how its links stand.
