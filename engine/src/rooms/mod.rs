@@ -51,6 +51,7 @@ mod outline;
 mod params;
 mod pinch;
 mod plane;
+mod shape;
 
 #[cfg(test)]
 mod tests;
@@ -248,7 +249,18 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
         let c = plane.center_m(p);
         s.sum[0] += c[0];
         s.sum[1] += c[1];
+        s.moments.add(c);
         s.clear_sq.push(clear_sq[p]);
+    }
+    // Each room's extents along its own axes, for its kind.
+    let mut extents: Vec<shape::Extents> = stats
+        .iter()
+        .map(|s| shape::Extents::new(s.moments.major_axis()))
+        .collect();
+    for (p, &l) in labels.iter().enumerate() {
+        if let Some(e) = extents.get_mut((l as usize).wrapping_sub(1)) {
+            e.add(plane.center_m(p));
+        }
     }
 
     let mut rooms: Vec<Room> = stats
@@ -260,7 +272,13 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
             let n = s.cells.max(1) as f64;
             let largest = s.clear_sq.iter().copied().max().unwrap_or(0);
             let width_m = 2.0 * opening::clearance_m(largest, res, cap_m);
-            let corridor = is_corridor(&mut s.clear_sq, area_m2, res, cap_m, params);
+            let corridor = is_corridor(&mut s.clear_sq, area_m2, res, cap_m, params)
+                && extents[k].is_long_or_sparse(
+                    area_m2,
+                    res,
+                    params.corridor_min_elongation,
+                    CORRIDOR_MAX_FILL,
+                );
             Room {
                 id: label as u16,
                 kind: if corridor {
@@ -327,7 +345,13 @@ struct RoomStats {
     first: usize,
     sum: [f64; 2],
     clear_sq: Vec<u32>,
+    moments: shape::Moments,
 }
+
+/// A room narrow enough for a corridor is one only if it is long, or fills at most this share
+/// of its rectangle (an L, a T, a U, a ring around a block): an office's floor around its
+/// table is as narrow, but compact.
+const CORRIDOR_MAX_FILL: f64 = 0.5;
 
 /// The share of a straight strip's cells whose clearance exceeds 0.45 of its width.
 const TOP_SHARE: f64 = 0.1;

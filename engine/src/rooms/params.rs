@@ -42,9 +42,10 @@ pub struct RoomParams {
     /// room's (a tenth of a strip's cells are clearer than 0.45 of its width), so that a bend
     /// or a door's mouth, locally wider, does not widen a corridor.
     pub corridor_max_width_m: f64,
-    /// ... and at least this many times as long as it is wide (area / width²) is a corridor.
-    /// Default 3: a 6 x 4 m office comes out at about 2.4, a 1.1 m wide, 4 m long passage at
-    /// about 4.
+    /// ... and at least this many times as long as it is wide (area / width²) is a corridor,
+    /// if the room as a whole is also this many times as long along its principal axis as
+    /// across it, or sparse (`rooms/shape.rs`). Default 3: a 6 x 4 m office comes out at
+    /// about 2.4, a 1.1 m wide, 4 m long passage at about 4.
     pub corridor_min_elongation: f64,
     /// Douglas-Peucker tolerance of the room outlines: about one cell of the default grid.
     /// Default 0.05 m.

@@ -603,18 +603,19 @@ fn builtin(name: &str) -> World {
 /// For each named room of the world: the detected room holding most of its cells, and the
 /// share of its cells in that room.
 fn match_named_rooms(world: &World, map: &RoomMap) -> Vec<(String, u16, f64)> {
+    // One pass over the cells: counts[named room][detected room].
+    let mut counts = vec![vec![0usize; map.rooms.len() + 1]; world.rooms.len()];
+    for (i, &l) in map.labels.iter().enumerate() {
+        let c = map.geometry.center_of(map.geometry.cell_at(i));
+        if let Some(k) = world.room_index_at([c.x, c.y]) {
+            counts[k][usize::from(l)] += 1;
+        }
+    }
     world
         .rooms
         .iter()
-        .enumerate()
-        .map(|(k, named)| {
-            let mut counts = vec![0usize; map.rooms.len() + 1];
-            for (i, &l) in map.labels.iter().enumerate() {
-                let c = map.geometry.center_of(map.geometry.cell_at(i));
-                if world.room_index_at([c.x, c.y]) == Some(k) {
-                    counts[usize::from(l)] += 1;
-                }
-            }
+        .zip(&counts)
+        .map(|(named, counts)| {
             let total: usize = counts[1..].iter().sum();
             let (best, n) = counts
                 .iter()
@@ -825,5 +826,48 @@ fn the_pacom_world_keeps_its_four_rooms_in_a_rough_map() {
             assert_eq!(map.rooms.len(), clean.rooms.len(), "{name} seed {seed}");
             assert_eq!(map.doors.len(), clean.doors.len(), "{name} seed {seed}");
         }
+    }
+}
+
+/// The generated floors of the large suite (worlds/large), loaded.
+fn large_suite() -> Vec<World> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/large");
+    ["office-1000", "office-1500", "office-2000", "office-3000"]
+        .iter()
+        .map(|name| {
+            let path = dir.join(format!("{name}.json"));
+            World::load(&path, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        })
+        .collect()
+}
+
+/// The kind a named room of a generated floor has: its name says (docs/worlds.md).
+fn named_kind(name: &str) -> RoomKind {
+    if name.contains("corridor") || name.contains("connector") {
+        RoomKind::Corridor
+    } else {
+        RoomKind::Room
+    }
+}
+
+/// Regression: the floor of an office, meeting room or lab around its table is as narrow as
+/// a corridor, and 27 of the suite's 246 rooms were called corridors (reports listing
+/// "corridor 12 · 31 m²" for an office). A room found alone (no other named room in it)
+/// must have the kind its name says, but for one per floor.
+#[test]
+fn rooms_of_the_large_suite_have_the_kind_their_names_say() {
+    for world in large_suite() {
+        let map = segment(&world_grid(&world, RES));
+        let matches = match_named_rooms(&world, &map);
+        let alone = |id: u16| matches.iter().filter(|m| m.1 == id).count() == 1;
+        let wrong: Vec<String> = matches
+            .iter()
+            .filter(|(_, id, _)| alone(*id))
+            .filter_map(|(name, id, _)| {
+                let kind = map.room(*id).map(|r| r.kind);
+                (kind != Some(named_kind(name))).then(|| format!("{name}: {kind:?}"))
+            })
+            .collect();
+        assert!(wrong.len() <= 1, "{}: {wrong:?}", world.name);
     }
 }
