@@ -19,6 +19,7 @@ use crate::browser::{
 };
 use crate::cdp::Cdp;
 use crate::cli::{mission_control, stderr_of};
+use crate::known_map::saved_pacom;
 use crate::support::{run_builtin, temp_dir, PATIENCE};
 
 /// Seeds 1-3 of pacom `combined` uninterrupted: (laser, camera) coverage of seed 1 and the
@@ -232,17 +233,7 @@ async fn the_page_continues_a_saved_mission() {
         return;
     }
     let state_dir = temp_dir("continue-page");
-    let saved = state_dir.join("pacom-150");
-    let o = mission_control(&[
-        "run",
-        "--world",
-        "pacom",
-        "--max-sim-time",
-        "150",
-        "--save-state",
-        saved.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    saved_pacom(&state_dir);
     let (server, base) = start_server_with(&["--state-dir", state_dir.to_str().unwrap()]);
     let profile = temp_dir("chromium-continue");
     let (_chromium, devtools) = start_chromium(&profile);

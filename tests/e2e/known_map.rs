@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use axum::http::StatusCode;
 use serde_json::Value;
 use server::serve::speed::Speed;
 
@@ -23,7 +24,13 @@ use crate::support::{temp_dir, PATIENCE};
 const PACOM_START: (f64, f64) = (2.0, 2.0);
 
 /// `run --world pacom --max-sim-time 150 --save-state DIR/pacom-150`: the saved map.
-fn saved_pacom(dir: &Path) -> PathBuf {
+/// `PUT /api/mission/pose` with `body`.
+async fn put_pose(server: &server::serve::Server, body: &str) -> (StatusCode, Value) {
+    let (c, answer, _) = call(server, "PUT", "/api/mission/pose", Some(body)).await;
+    (c, answer)
+}
+
+pub(crate) fn saved_pacom(dir: &Path) -> PathBuf {
     let saved = dir.join("pacom-150");
     let o = mission_control(&[
         "run",
@@ -154,13 +161,7 @@ async fn the_api_starts_a_mission_on_a_known_map_and_takes_the_operators_pose() 
             "{body}: {answer}"
         );
     }
-    let (c, answer, _) = call(
-        &server,
-        "PUT",
-        "/api/mission/pose",
-        Some(r#"{"x": 1, "y": 1}"#),
-    )
-    .await;
+    let (c, answer) = put_pose(&server, r#"{"x": 1, "y": 1}"#).await;
     assert_eq!(c, 409, "no mission: {answer}");
 
     // Found by its first scan, where pacom's robot starts, on a map it already knows part of.
@@ -182,13 +183,7 @@ async fn the_api_starts_a_mission_on_a_known_map_and_takes_the_operators_pose() 
             > 0.3,
         "{going}"
     );
-    let (c, answer, _) = call(
-        &server,
-        "PUT",
-        "/api/mission/pose",
-        Some(r#"{"x": 1, "y": 1}"#),
-    )
-    .await;
+    let (c, answer) = put_pose(&server, r#"{"x": 1, "y": 1}"#).await;
     assert_eq!(c, 409, "the pose is known: {answer}");
     let end = until(&server, "the end", |s| {
         s["state"] == "complete" || s["state"] == "stalled"

@@ -71,10 +71,7 @@ pub async fn set_home(
     State(state): State<Arc<AppState>>,
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
-    let request: PoseRequest = parse_body(&bytes)?;
-    let (x, y) = request.xy()?;
-    let pose = drivers::Pose2::new(x, y, request.theta.unwrap_or(0.0));
-    command(&state, OperatorCommand::SetHome(pose)).await
+    command(&state, OperatorCommand::SetHome(pose_of(&bytes)?)).await
 }
 
 /// Where the robot stands on the known map, when its first scan did not find it there
@@ -83,8 +80,12 @@ pub async fn set_pose(
     State(state): State<Arc<AppState>>,
     bytes: Bytes,
 ) -> Result<Json<MissionStatus>, ApiError> {
-    let request: PoseRequest = parse_body(&bytes)?;
+    command(&state, OperatorCommand::SetPose(pose_of(&bytes)?)).await
+}
+
+/// A `PoseRequest` body as a pose; `theta` defaults to 0.
+fn pose_of(bytes: &Bytes) -> Result<drivers::Pose2, ApiError> {
+    let request: PoseRequest = parse_body(bytes)?;
     let (x, y) = request.xy()?;
-    let pose = drivers::Pose2::new(x, y, request.theta.unwrap_or(0.0));
-    command(&state, OperatorCommand::SetPose(pose)).await
+    Ok(drivers::Pose2::new(x, y, request.theta.unwrap_or(0.0)))
 }
