@@ -73,13 +73,16 @@ impl Sink for McapSink {
         msg: &[u8],
         metadata: &Metadata,
     ) -> Result<(), FoxgloveError> {
-        // A poisoned lock only means another logger panicked; the value is still whole.
-        let Some(queue) = self
+        // A poisoned lock only means another logger panicked; the value is still whole. Held
+        // until the message is offered (a non-blocking send): `attach(None)` before a log's
+        // close then waits for a message under way, which lands before the close instead of
+        // after it, counted as dropped (regression: the served-missions test saw one such
+        // drop under the fresh-clone CI's load).
+        let attached = self
             .queue
             .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .clone()
-        else {
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let Some(queue) = attached.as_ref() else {
             return Ok(());
         };
         if msg.len() > MAX_SINK_MESSAGE_BYTES {

@@ -182,6 +182,11 @@ impl MissionThread {
         self.missions_started += 1;
         // The previous mission's log, if still open, ends before the next one starts.
         if let Some(m) = &mut self.mission {
+            // Detached first, as at a mission's end: nothing logged meanwhile reaches the
+            // closed log (it would count as dropped there).
+            if let Some(sink) = &self.sink {
+                sink.attach(None);
+            }
             m.close_recording("next mission started");
         }
         // A replay is not recorded again.
