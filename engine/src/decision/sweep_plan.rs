@@ -18,6 +18,32 @@ pub struct PanSpan {
     pub last_rad: f64,
 }
 
+/// The sectors, half the camera's field of view wide, over everything a sweep could show:
+/// the first one's start, their width and their number (directions in the robot's frame).
+pub(crate) fn pan_sectors(camera: &CameraSpec) -> (f64, f64, usize) {
+    let half_fov = camera.hfov_rad / 2.0;
+    let lo = camera.pan_min_rad - half_fov;
+    let hi = camera.pan_max_rad + half_fov;
+    let sector_rad = half_fov.max(0.05);
+    let sectors = (((hi - lo) / sector_rad).ceil() as usize).clamp(1, 64);
+    (lo, (hi - lo) / sectors as f64, sectors)
+}
+
+/// The first and last pans whose views together show the directions `[a, b]`, within the
+/// head's range: the middle one alone when `[a, b]` is narrower than the field of view.
+pub(crate) fn pans_showing(camera: &CameraSpec, a: f64, b: f64) -> (f64, f64) {
+    // The camera centred at pan p shows [p - half_fov, p + half_fov].
+    let half_fov = camera.hfov_rad / 2.0;
+    let clamp = |p: f64| p.clamp(camera.pan_min_rad, camera.pan_max_rad);
+    let (first, last) = (clamp(a + half_fov), clamp(b - half_fov));
+    if first > last {
+        let middle = clamp((a + b) / 2.0);
+        (middle, middle)
+    } else {
+        (first, last)
+    }
+}
+
 /// The span of pan angles whose view still gains: directions are taken in sectors half the
 /// camera's field of view wide over everything the sweep could show; a sector gains when it
 /// would show at least `min_sector_cells` unseen free cells, and the sweep is worth it when
@@ -31,12 +57,7 @@ pub fn worth_sweeping(
     min_sector_cells: usize,
     min_total_cells: usize,
 ) -> Option<PanSpan> {
-    let half_fov = camera.hfov_rad / 2.0;
-    let lo = camera.pan_min_rad - half_fov;
-    let hi = camera.pan_max_rad + half_fov;
-    let sector_rad = half_fov.max(0.05);
-    let sectors = (((hi - lo) / sector_rad).ceil() as usize).clamp(1, 64);
-    let width = (hi - lo) / sectors as f64;
+    let (lo, width, sectors) = pan_sectors(camera);
     let g = cells.geometry();
     let mut scratch = FanScratch::default();
     let mut gaining: Option<(f64, f64)> = None;
@@ -71,14 +92,7 @@ pub fn worth_sweeping(
     if total < min_total_cells {
         return None;
     }
-    // The camera centred at pan p shows [p - half_fov, p + half_fov].
-    let clamp = |p: f64| p.clamp(camera.pan_min_rad, camera.pan_max_rad);
-    let (mut first, mut last) = (clamp(a + half_fov), clamp(b - half_fov));
-    if first > last {
-        let middle = clamp((a + b) / 2.0);
-        first = middle;
-        last = middle;
-    }
+    let (mut first, mut last) = pans_showing(camera, a, b);
     if (pan_now_rad - last).abs() < (pan_now_rad - first).abs() {
         std::mem::swap(&mut first, &mut last);
     }

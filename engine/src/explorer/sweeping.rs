@@ -4,7 +4,7 @@ use drivers::{ActuatorCommand, Pose2, VelocityCommand};
 
 use super::{Engine, EngineEvent, State, Sweep};
 use crate::config::SweepPolicy;
-use crate::decision::sweep_plan::worth_sweeping;
+use crate::decision::sweep_plan::{pan_sectors, pans_showing, worth_sweeping};
 
 /// How long the head takes to pan over its whole range, nominally.
 fn full_pan_s(camera: &drivers::CameraSpec) -> f64 {
@@ -186,12 +186,7 @@ impl Engine {
         let grid = &self.map.grid;
         let view = &self.map.view;
         let g = *grid.geometry();
-        let half_fov = camera.hfov_rad / 2.0;
-        let lo = camera.pan_min_rad - half_fov;
-        let hi = camera.pan_max_rad + half_fov;
-        let sector_rad = half_fov.max(0.05);
-        let sectors = (((hi - lo) / sector_rad).ceil() as usize).clamp(1, 64);
-        let width = (hi - lo) / sectors as f64;
+        let (lo, width, sectors) = pan_sectors(camera);
         let ray_step_rad = (2.0 * g.resolution_m / camera.perception_max_m).max(1e-3);
         let rays = ((width / ray_step_rad).ceil() as usize).clamp(1, 64);
         let step_m = g.resolution_m * 0.7;
@@ -230,13 +225,6 @@ impl Engine {
             }
         }
         let (a, b) = gaining?;
-        let clamp = |p: f64| p.clamp(camera.pan_min_rad, camera.pan_max_rad);
-        let (first, last) = (clamp(a + half_fov), clamp(b - half_fov));
-        Some(if first > last {
-            let middle = clamp((a + b) / 2.0);
-            (middle, middle)
-        } else {
-            (first, last)
-        })
+        Some(pans_showing(camera, a, b))
     }
 }
