@@ -21,6 +21,8 @@ pub(super) struct DoorLine {
     pub rooms: [u32; 2],
     pub center_m: [f64; 2],
     pub width_m: f64,
+    /// Unit vector along the line (the principal axis of its edges' midpoints).
+    pub along: [f64; 2],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -111,7 +113,7 @@ pub(super) fn meeting_lines(
                 .collect();
             let clearest = edge_clear.iter().copied().max().unwrap_or(0);
             let res = plane.resolution_m();
-            let (_, extent_m) = centre_and_extent(&midpoints);
+            let (_, extent_m, along) = centre_and_extent(&midpoints);
             let mut width_m = extent_m + res;
             if clearest != BEYOND {
                 // Centre distance D of the middle cell of an n-cell gap: n = 2D or 2D - 1.
@@ -123,12 +125,13 @@ pub(super) fn meeting_lines(
                 .filter(|(_, &c)| c == clearest)
                 .map(|(&m, _)| m)
                 .collect();
-            let (center_m, _) = centre_and_extent(&middle);
+            let (center_m, _, _) = centre_and_extent(&middle);
             if width_m >= min_width_m {
                 doors.push(DoorLine {
                     rooms,
                     center_m,
                     width_m,
+                    along,
                 });
             }
         }
@@ -153,7 +156,7 @@ fn union(parent: &mut [usize], a: usize, b: usize) {
 }
 
 /// The mean of some points and their extent along their principal axis.
-fn centre_and_extent(points: &[[f64; 2]]) -> ([f64; 2], f64) {
+fn centre_and_extent(points: &[[f64; 2]]) -> ([f64; 2], f64, [f64; 2]) {
     let n = points.len().max(1) as f64;
     let cx = points.iter().map(|p| p[0]).sum::<f64>() / n;
     let cy = points.iter().map(|p| p[1]).sum::<f64>() / n;
@@ -174,5 +177,5 @@ fn centre_and_extent(points: &[[f64; 2]]) -> ([f64; 2], f64) {
         hi = hi.max(t);
     }
     let extent = if hi >= lo { hi - lo } else { 0.0 };
-    ([cx, cy], extent)
+    ([cx, cy], extent, [ux, uy])
 }

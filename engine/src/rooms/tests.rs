@@ -316,6 +316,48 @@ fn a_table_near_a_wall_does_not_make_a_room_of_the_strip_behind_it() {
     assert_eq!(map.doors.len(), 2, "{:?}", map.doors);
 }
 
+/// Regression (the large suite's connectors merged into their corridors): a 1.6 m passage
+/// joining a 1.9 m corridor from the side, its mouth as wide as the passage and nearly as wide
+/// as the corridor across, is a room of its own, and its mouth a door.
+#[test]
+fn a_passage_joining_a_corridor_from_the_side_is_a_room_of_its_own() {
+    // The corridor along x (0.5-14.5, 0.5-2.4), the passage up from its middle (6.7-8.3).
+    let mut plan = Plan::new(15.0, 11.0);
+    plan.free(0.5, 0.5, 14.5, 2.4).free(6.7, 2.4, 8.3, 10.5);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 2, "{:?}", map.rooms);
+    assert_eq!(map.doors.len(), 1, "{:?}", map.doors);
+    let (corridor, passage) = (id_at(&map, 2.0, 1.5), id_at(&map, 7.5, 7.0));
+    assert!(corridor != 0 && passage != 0 && corridor != passage);
+    let door = &map.doors[0];
+    assert!(close(door.center_m[0], 7.5, 0.2), "{door:?}");
+    assert!(close(door.center_m[1], 2.4, 0.4), "{door:?}");
+
+    // A pinch of a hallway, as wide as that mouth, still joins the hallway's two halves.
+    let mut plan = Plan::new(15.0, 3.0);
+    plan.free(0.5, 0.5, 14.5, 2.4)
+        .set(7.0, 0.5, 7.4, 0.65, Occupancy::Occupied);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 1, "{:?}", map.rooms);
+}
+
+/// Regression (the large suite's lounges and labs came out in four pieces): a block in the
+/// middle of a narrow room leaves a strip on each side and the room's two ends, four rooms
+/// around it that meet at its corners; they are one room.
+#[test]
+fn a_block_in_the_middle_of_a_room_leaves_it_one_room() {
+    // A 4.2 x 11 m room, a 1.4 x 3.4 m block in its middle: strips of 1.4 m beside it.
+    let mut plan = Plan::new(5.2, 12.0);
+    plan.free(0.5, 0.5, 4.7, 11.5)
+        .set(1.9, 4.3, 3.3, 7.7, Occupancy::Occupied);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 1, "{:?}", map.rooms);
+    assert!(map.doors.is_empty(), "{:?}", map.doors);
+}
+
 #[test]
 fn a_closet_behind_a_door_is_part_of_its_room() {
     let mut plan = Plan::new(6.0, 5.0);
