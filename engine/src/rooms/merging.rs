@@ -38,7 +38,7 @@ impl RoomMerges {
         self.merged
     }
 
-    fn find(&mut self, mut i: u32) -> u32 {
+    pub(super) fn find(&mut self, mut i: u32) -> u32 {
         while self.parent[i as usize] != i {
             self.parent[i as usize] = self.parent[self.parent[i as usize] as usize];
             i = self.parent[i as usize];

@@ -44,6 +44,7 @@ pub mod corrections;
 mod doors;
 mod furniture;
 mod islands;
+mod junctions;
 mod merging;
 mod narrow;
 mod opening;
@@ -222,6 +223,11 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
         count = renumber(&mut labels);
         lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
     }
+    let corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
+    if junctions::split_junctions(&plane, &mut labels, &corridor, params) {
+        count = renumber(&mut labels);
+        lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+    }
     if !corrections.is_empty() {
         let mut flat: Vec<u32> = (0..geometry.len())
             .map(|i| labels[padded(&plane, i)])
@@ -249,19 +255,9 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
         let c = plane.center_m(p);
         s.sum[0] += c[0];
         s.sum[1] += c[1];
-        s.moments.add(c);
-        s.clear_sq.push(clear_sq[p]);
+        s.largest_clear_sq = s.largest_clear_sq.max(clear_sq[p]);
     }
-    // Each room's extents along its own axes, for its kind.
-    let mut extents: Vec<shape::Extents> = stats
-        .iter()
-        .map(|s| shape::Extents::new(s.moments.major_axis()))
-        .collect();
-    for (p, &l) in labels.iter().enumerate() {
-        if let Some(e) = extents.get_mut((l as usize).wrapping_sub(1)) {
-            e.add(plane.center_m(p));
-        }
-    }
+    let corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
 
     let mut rooms: Vec<Room> = stats
         .iter_mut()
@@ -270,18 +266,10 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
             let label = k as u32 + 1;
             let area_m2 = plane.area_m2(s.cells);
             let n = s.cells.max(1) as f64;
-            let largest = s.clear_sq.iter().copied().max().unwrap_or(0);
-            let width_m = 2.0 * opening::clearance_m(largest, res, cap_m);
-            let corridor = is_corridor(&mut s.clear_sq, area_m2, res, cap_m, params)
-                && extents[k].is_long_or_sparse(
-                    area_m2,
-                    res,
-                    params.corridor_min_elongation,
-                    CORRIDOR_MAX_FILL,
-                );
+            let width_m = 2.0 * opening::clearance_m(s.largest_clear_sq, res, cap_m);
             Room {
                 id: label as u16,
-                kind: if corridor {
+                kind: if corridor[label as usize] {
                     RoomKind::Corridor
                 } else {
                     RoomKind::Room
@@ -344,8 +332,7 @@ struct RoomStats {
     cells: usize,
     first: usize,
     sum: [f64; 2],
-    clear_sq: Vec<u32>,
-    moments: shape::Moments,
+    largest_clear_sq: u32,
 }
 
 /// A room narrow enough for a corridor is one only if it is long, or fills at most this share
@@ -362,6 +349,51 @@ const TOP_SHARE: f64 = 0.1;
 /// most `corridor_max_width_m`, and its area at least `corridor_min_elongation` squares of
 /// that width. The largest clearance would do for a straight corridor, but a bend or the
 /// mouth of a door widens it locally, and a dog-leg passage would come out a third wider.
+/// Per label (index 0 unused): whether the room is a corridor, narrow as a corridor
+/// (`is_corridor`) and long or sparse as a whole (`shape.rs`).
+fn corridor_kinds(
+    plane: &Plane,
+    labels: &[u32],
+    clear_sq: &[u32],
+    count: usize,
+    cap_m: f64,
+    params: &RoomParams,
+) -> Vec<bool> {
+    let res = plane.resolution_m();
+    let mut clear: Vec<Vec<u32>> = vec![Vec::new(); count + 1];
+    let mut moments = vec![shape::Moments::default(); count + 1];
+    for (p, &l) in labels.iter().enumerate() {
+        if l != 0 {
+            clear[l as usize].push(clear_sq[p]);
+            moments[l as usize].add(plane.center_m(p));
+        }
+    }
+    let mut extents: Vec<shape::Extents> = moments
+        .iter()
+        .map(|m| shape::Extents::new(m.major_axis()))
+        .collect();
+    for (p, &l) in labels.iter().enumerate() {
+        if l != 0 {
+            extents[l as usize].add(plane.center_m(p));
+        }
+    }
+    clear
+        .iter_mut()
+        .zip(&extents)
+        .map(|(c, e)| {
+            let area_m2 = plane.area_m2(c.len());
+            !c.is_empty()
+                && is_corridor(c, area_m2, res, cap_m, params)
+                && e.is_long_or_sparse(
+                    area_m2,
+                    res,
+                    params.corridor_min_elongation,
+                    CORRIDOR_MAX_FILL,
+                )
+        })
+        .collect()
+}
+
 fn is_corridor(
     clear_sq: &mut [u32],
     area_m2: f64,

@@ -343,6 +343,35 @@ fn a_passage_joining_a_corridor_from_the_side_is_a_room_of_its_own() {
     assert_eq!(map.rooms.len(), 1, "{:?}", map.rooms);
 }
 
+/// Regression (the 3,000 m² floor's corridors, connectors and dead ends came out as one
+/// room): a passage as wide as a corridor, joining it from the side, holds the disc of door
+/// width all along and has no line to the corridor; it is a room of its own, split at the
+/// corridor's wall (a T), while a corridor's bend (an L) stays one room.
+#[test]
+fn a_corridor_wide_passage_off_a_corridor_is_a_room_of_its_own_but_a_bend_is_not() {
+    // The corridor along x (0.5-20.5, 0.5-2.9), the passage up from it (9.0-10.9) to 12 m.
+    let mut plan = Plan::new(21.0, 12.5);
+    plan.free(0.5, 0.5, 20.5, 2.9).free(9.0, 2.9, 10.9, 12.0);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 2, "{:?}", map.rooms);
+    let (corridor, passage) = (id_at(&map, 2.0, 1.7), id_at(&map, 10.0, 8.0));
+    assert!(corridor != 0 && passage != 0 && corridor != passage);
+    // The corridor keeps the square where they meet.
+    assert_eq!(id_at(&map, 10.0, 2.0), corridor);
+    assert_eq!(id_at(&map, 10.0, 3.5), passage);
+    for room in &map.rooms {
+        assert_eq!(room.kind, RoomKind::Corridor, "{room:?}");
+    }
+
+    // The same two as an L: the passage at the corridor's end.
+    let mut plan = Plan::new(21.0, 12.5);
+    plan.free(0.5, 0.5, 20.5, 2.9).free(18.6, 2.9, 20.5, 12.0);
+    let map = segment(&plan.grid());
+    check_invariants(&map, &RoomParams::default());
+    assert_eq!(map.rooms.len(), 1, "{:?}", map.rooms);
+}
+
 /// Regression (the large suite's lounges and labs came out in four pieces): a block in the
 /// middle of a narrow room leaves a strip on each side and the room's two ends, four rooms
 /// around it that meet at its corners; they are one room.
