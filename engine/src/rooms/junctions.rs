@@ -52,39 +52,9 @@ pub(super) fn split_junctions(
 ) -> bool {
     let (w, h) = (plane.width, plane.height);
     let res = plane.resolution_m();
-    // Run lengths through each cell, along x and along y.
-    let mut run_x = vec![0u32; labels.len()];
-    let mut run_y = vec![0u32; labels.len()];
-    for y in 0..h {
-        let mut x = 0;
-        while x < w {
-            let l = labels[y * w + x];
-            let start = x;
-            while x < w && labels[y * w + x] == l {
-                x += 1;
-            }
-            if l != 0 {
-                for k in start..x {
-                    run_x[y * w + k] = (x - start) as u32;
-                }
-            }
-        }
-    }
-    for x in 0..w {
-        let mut y = 0;
-        while y < h {
-            let l = labels[y * w + x];
-            let start = y;
-            while y < h && labels[y * w + x] == l {
-                y += 1;
-            }
-            if l != 0 {
-                for k in start..y {
-                    run_y[k * w + x] = (y - start) as u32;
-                }
-            }
-        }
-    }
+    // Run lengths through each cell, along x (rows: cell (k, y) at y * w + k) and along y.
+    let run_x = runs(labels, h, w, |y, k| y * w + k);
+    let run_y = runs(labels, w, h, |x, k| k * w + x);
     let along_x = |p: usize| run_x[p] >= run_y[p];
 
     // The pieces: 4-connected cells of one room and one class.
@@ -244,4 +214,31 @@ pub(super) fn split_junctions(
         }
     }
     split
+}
+
+/// Per cell, the length of the run of equal non-zero labels through it along `lines` lines of
+/// `length` cells each, `index(line, k)` the cell at `k` on `line` (0 where unlabelled).
+fn runs(
+    labels: &[u32],
+    lines: usize,
+    length: usize,
+    index: impl Fn(usize, usize) -> usize,
+) -> Vec<u32> {
+    let mut out = vec![0u32; labels.len()];
+    for line in 0..lines {
+        let mut k = 0;
+        while k < length {
+            let l = labels[index(line, k)];
+            let start = k;
+            while k < length && labels[index(line, k)] == l {
+                k += 1;
+            }
+            if l != 0 {
+                for m in start..k {
+                    out[index(line, m)] = (k - start) as u32;
+                }
+            }
+        }
+    }
+    out
 }
