@@ -942,3 +942,33 @@ fn rooms_of_the_large_suite_have_the_kind_their_names_say() {
         assert!(wrong.len() <= 1, "{}: {wrong:?}", world.name);
     }
 }
+
+/// Regression (the large suite's rooms: corridor networks merged, lounges and labs with a block
+/// in them split, 4 of 8 missions within one of the true count): on the suite's truth, every
+/// floor's rooms are within one of the named ones, and each named room is found alone (its
+/// own room holds most of it, and no other named room holds more of that room) on at least
+/// 90 % of them.
+#[test]
+fn the_large_suite_segments_into_its_named_rooms() {
+    for world in large_suite() {
+        let map = segment(&world_grid(&world, RES));
+        let matches = match_named_rooms(&world, &map);
+        let alone = matches
+            .iter()
+            .filter(|(_, id, _)| *id != 0 && matches.iter().filter(|m| m.1 == *id).count() == 1)
+            .count();
+        let truth = world.rooms.len();
+        assert!(
+            map.rooms.len().abs_diff(truth) <= 1,
+            "{}: {} rooms of {truth}",
+            world.name,
+            map.rooms.len()
+        );
+        assert!(
+            alone as f64 >= 0.9 * truth as f64,
+            "{}: {alone} of {truth} named rooms alone ({} found)",
+            world.name,
+            map.rooms.len()
+        );
+    }
+}
