@@ -65,6 +65,10 @@ pub struct RunArgs {
     /// defaults), for `--localization slam`.
     #[arg(long)]
     pub slam_config: Option<std::path::PathBuf>,
+    /// Scan matching and motion filter settings as JSON (`engine::localization::
+    /// LocalizationParams`, fields left out at their defaults; the mode is `--localization`'s).
+    #[arg(long)]
+    pub localization_config: Option<std::path::PathBuf>,
     /// The simulator's odometry drift: default (docs/worlds.md), none, or a factor that
     /// scales every default value (2 is twice the drift).
     #[arg(long, default_value = "default")]
@@ -147,6 +151,7 @@ impl Default for RunArgs {
             no_return_home: false,
             localization: "scan-matching".into(),
             slam_config: None,
+            localization_config: None,
             odometry_noise: "default".into(),
             out: None,
             map_out: None,
@@ -246,6 +251,10 @@ pub fn mission_spec(args: &RunArgs) -> Result<MissionSpec, UsageError> {
     if let Some(path) = &args.slam_config {
         spec.engine.slam = crate::replay::read_slam_params(path)
             .map_err(|e| crate::cli::UsageError(format!("{e:#}")))?;
+    }
+    if let Some(path) = &args.localization_config {
+        spec.engine.localization = crate::replay::read_localization_params(path)
+            .map_err(|e| UsageError(format!("{e:#}")))?;
     }
     spec.engine.localization.mode =
         LocalizationMode::parse(&args.localization).ok_or_else(|| {
@@ -641,5 +650,44 @@ mod tests {
                 .submap_travel_m,
             12.0
         );
+    }
+
+    #[test]
+    fn a_localization_config_file_sets_the_matcher_and_names_its_errors() {
+        let dir = std::env::temp_dir().join(format!("localization-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("matcher.json");
+        let with = |text: &str| {
+            std::fs::write(&file, text).unwrap();
+            mission_spec(&RunArgs {
+                localization_config: Some(file.clone()),
+                localization: "slam".into(),
+                ..RunArgs::default()
+            })
+        };
+        let spec =
+            with(r#"{"match_travel_m": 0.1, "odometry_scale_prior_sigma": 0.01}"#).expect("valid");
+        let l = spec.engine.localization;
+        assert_eq!(
+            (l.match_travel_m, l.odometry_scale_prior_sigma),
+            (0.1, 0.01)
+        );
+        // Fields left out keep their defaults; the mode is --localization's.
+        let defaults = engine::localization::LocalizationParams::default();
+        assert_eq!(l.search_xy_m, defaults.search_xy_m);
+        assert_eq!(l.mode, LocalizationMode::Slam);
+        for (text, names) in [
+            (r#"{"search_xy_m": -1}"#, "search_xy_m"),
+            (r#"{"serch_xy_m": 0.1}"#, "serch_xy_m"),
+            (r#"{"mode": "odometry"}"#, "mode"),
+            (r#"{"max_points": "many"}"#, "not localisation settings"),
+            ("[1, 2]", "not a JSON object"),
+        ] {
+            let e = with(text).unwrap_err().0;
+            assert!(
+                e.contains(names) && e.contains("matcher.json"),
+                "{text}: {e}"
+            );
+        }
     }
 }

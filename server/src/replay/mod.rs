@@ -206,6 +206,36 @@ pub(crate) fn read_slam_params(path: &std::path::Path) -> anyhow::Result<SlamPar
     Ok(params)
 }
 
+/// A `--localization-config` file: JSON, the fields it names laid over the defaults (an
+/// unknown field, or `mode`, which `--localization` sets, is an error), checked.
+pub(crate) fn read_localization_params(
+    path: &std::path::Path,
+) -> anyhow::Result<LocalizationParams> {
+    let name = || format!("--localization-config {}", path.display());
+    let text = std::fs::read_to_string(path).with_context(name)?;
+    let given: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a JSON object", name()))?;
+    let mut fields = match serde_json::to_value(LocalizationParams::default())? {
+        serde_json::Value::Object(fields) => fields,
+        _ => anyhow::bail!("{}: the defaults are not an object", name()),
+    };
+    for (key, value) in given {
+        if key == "mode" || !fields.contains_key(&key) {
+            anyhow::bail!(
+                "{}: unknown field {key:?} (the mode is --localization's)",
+                name()
+            );
+        }
+        fields.insert(key, value);
+    }
+    let params: LocalizationParams = serde_json::from_value(serde_json::Value::Object(fields))
+        .with_context(|| format!("{}: not localisation settings", name()))?;
+    params
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", name()))?;
+    Ok(params)
+}
+
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let noise = crate::cli::parse_odometry_noise(&args.odometry_noise)?;
     let png_request = match &args.png {
