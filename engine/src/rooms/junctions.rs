@@ -25,7 +25,7 @@ use super::plane::Plane;
 /// A strip runs on past a border's end by at least this to make a T there.
 const PAST_END_M: f64 = 0.5;
 
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct Piece {
     room: u32,
     /// Classed by its row runs (along x) or its column runs.

@@ -223,10 +223,13 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
         count = renumber(&mut labels);
         lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
     }
-    let corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
+    // The kinds, for the junction split and, while the rooms stay as they are, the rooms'.
+    let mut corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
+    let mut relabelled = false;
     if junctions::split_junctions(&plane, &mut labels, &corridor, params) {
         count = renumber(&mut labels);
         lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+        relabelled = true;
     }
     if !corrections.is_empty() {
         let mut flat: Vec<u32> = (0..geometry.len())
@@ -238,7 +241,11 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
             }
             count = renumber(&mut labels);
             lines = doors::meeting_lines(&plane, &labels, &clear_sq, params.door_min_width_m);
+            relabelled = true;
         }
+    }
+    if relabelled {
+        corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
     }
 
     // Per room: cells, first cell, sums of centres, squared clearances.
@@ -257,7 +264,6 @@ pub fn segment_rooms_corrected<S: CellStates + ?Sized>(
         s.sum[1] += c[1];
         s.largest_clear_sq = s.largest_clear_sq.max(clear_sq[p]);
     }
-    let corridor = corridor_kinds(&plane, &labels, &clear_sq, count, cap_m, params);
 
     let mut rooms: Vec<Room> = stats
         .iter_mut()

@@ -81,7 +81,7 @@ fn extent_along(
     let [ux, uy] = line.along;
     let normal = [-uy, ux];
     let max_steps = (ALONG_DOORS * params.door_max_width_m / res).ceil() as usize;
-    let in_room = |x: f64, y: f64| framed_index(plane, x, y).is_some_and(|p| labels[p] == room);
+    let in_room = |x: f64, y: f64| plane.index_of_m(x, y).is_some_and(|p| labels[p] == room);
     let mut longest: f64 = 0.0;
     for depth in INSIDE_M {
         for side in [1.0, -1.0] {
@@ -102,15 +102,6 @@ fn extent_along(
         }
     }
     longest
-}
-
-/// The framed cell holding a point in metres, if it is inside the plane.
-fn framed_index(plane: &Plane, x_m: f64, y_m: f64) -> Option<usize> {
-    let res = plane.resolution_m();
-    let fx = (x_m / res).floor() - plane.geometry.origin[0] as f64 + 1.0;
-    let fy = (y_m / res).floor() - plane.geometry.origin[1] as f64 + 1.0;
-    let inside = fx >= 0.0 && fy >= 0.0 && fx < plane.width as f64 && fy < plane.height as f64;
-    inside.then(|| fy as usize * plane.width + fx as usize)
 }
 
 /// The largest squared clearance of `room`'s cells within `radius_cells` of `center_m`.

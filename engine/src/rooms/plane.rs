@@ -93,6 +93,16 @@ impl Plane {
         [(x + 0.5) * res, (y + 0.5) * res]
     }
 
+    /// The framed cell holding a point in metres (the inverse of `center_m`), if it is inside
+    /// the framed plane.
+    pub fn index_of_m(&self, x_m: f64, y_m: f64) -> Option<usize> {
+        let res = self.resolution_m();
+        let fx = (x_m / res).floor() - self.geometry.origin[0] as f64 + 1.0;
+        let fy = (y_m / res).floor() - self.geometry.origin[1] as f64 + 1.0;
+        let inside = fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64;
+        inside.then(|| fy as usize * self.width + fx as usize)
+    }
+
     /// A corner of the cell lattice, given in framed cell coordinates (corner `(x, y)` is the
     /// lower left one of framed cell `(x, y)`), in metres.
     #[inline]
